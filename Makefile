@@ -1,0 +1,54 @@
+# delfly_avoid: the two commands are `make demo` and `make test`; both run `make setup` first.
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := .venv
+STAMP := $(VENV)/.delfly_avoid_setup
+# Where a ROS 2 Jazzy install is sourced, use its rclpy instead of the PyPI wheels.
+ifeq ($(ROS_DISTRO),jazzy)
+VENV_FLAGS := --system-site-packages
+ROS_REQS :=
+else
+VENV_FLAGS :=
+ROS_REQS := -r .ci/requirements-ros.txt
+endif
+# Every process started from here stays on loopback, in a domain of its own unless one is given.
+export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+RUN_DOMAIN := $(shell echo $$(( ($$$$ % 200) + 20 )))
+ENV := source $(VENV)/bin/activate && export AMENT_PREFIX_PATH="$$VIRTUAL_ENV$${AMENT_PREFIX_PATH:+:$$AMENT_PREFIX_PATH}" \
+       && source install/setup.bash && export ROS_DOMAIN_ID=$${ROS_DOMAIN_ID:-$(RUN_DOMAIN)}
+SOURCES := $(shell find delfly_avoid config -type f -not -name '*.pyc') setup.py setup.cfg package.xml
+
+.PHONY: setup build test demo bench clean distclean
+
+setup: $(STAMP) install/.built
+
+$(STAMP): .ci/requirements.txt .ci/requirements-ros.txt
+	$(PYTHON) -m venv $(VENV_FLAGS) $(VENV)
+	touch $(VENV)/COLCON_IGNORE
+	$(VENV)/bin/python -m pip install -q --upgrade pip
+	$(VENV)/bin/python -m pip install -q -r .ci/requirements.txt $(ROS_REQS)
+	touch $@
+
+install/.built: $(STAMP) $(SOURCES)
+	source $(VENV)/bin/activate && colcon build --base-paths . --event-handlers console_cohesion- > build-log.txt 2>&1 \
+	  || { cat build-log.txt; exit 1; }
+	@source $(VENV)/bin/activate && colcon list --base-paths . | grep -q '(ros.ament_python)' || { echo 'colcon does not see an ament_python package'; exit 1; }
+	touch $@
+
+build: setup
+
+test: setup
+	$(ENV) && python -m pytest test $(PYTEST_ARGS)
+
+demo: setup
+	$(ENV) && python -m delfly_avoid.tools.demo $(DEMO_ARGS)
+
+bench: setup
+	$(ENV) && python -m delfly_avoid.tools.bench_textons && python -m delfly_avoid.tools.bench_optic_flow \
+	  && python -m delfly_avoid.tools.bench_latency
+
+clean:
+	rm -rf build install log build-log.txt
+
+distclean: clean
+	rm -rf $(VENV)

@@ -1,0 +1,126 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+sensor_msgs/Image <-> numpy, for every encoding the package accepts.
+
+The only module that knows image encodings. Messages are duck-typed (any
+object with ``height``, ``width``, ``encoding``, ``is_bigendian``, ``step``,
+``data``), so this module needs neither rclpy nor cv_bridge.
+"""
+
+import cv2
+import numpy as np
+
+
+class ImageError(ValueError):
+    """A message that cannot be turned into an image."""
+
+
+# encoding -> (bytes per pixel, channels, numpy dtype)
+_LAYOUT = {
+    'mono8': (1, 1, np.uint8), '8uc1': (1, 1, np.uint8),
+    'mono16': (2, 1, np.uint16), '16uc1': (2, 1, np.uint16),
+    'rgb8': (3, 3, np.uint8), 'bgr8': (3, 3, np.uint8), '8uc3': (3, 3, np.uint8),
+    'rgba8': (4, 4, np.uint8), 'bgra8': (4, 4, np.uint8), '8uc4': (4, 4, np.uint8),
+    'yuv422': (2, 2, np.uint8), 'uyvy': (2, 2, np.uint8),
+    'yuv422_yuy2': (2, 2, np.uint8), 'yuyv': (2, 2, np.uint8),
+}
+ENCODINGS = tuple(sorted(_LAYOUT))
+
+
+def _pixels(msg):
+    """Return the message's pixels as an (H, W[, C]) array view, validated."""
+    enc = str(msg.encoding).lower()
+    if enc not in _LAYOUT:
+        raise ImageError(f'unsupported encoding {msg.encoding!r} (supported: '
+                         f'{", ".join(ENCODINGS)})')
+    bpp, channels, dtype = _LAYOUT[enc]
+    height, width, step = int(msg.height), int(msg.width), int(msg.step)
+    if height <= 0 or width <= 0:
+        raise ImageError(f'empty image {width}x{height}')
+    if step < width * bpp:
+        raise ImageError(f'step {step} is smaller than width x {bpp} bytes = {width * bpp}')
+    if channels == 2 and width % 2:
+        raise ImageError(f'{enc} needs an even width, got {width}')
+    data = msg.data
+    buf = np.frombuffer(data if isinstance(data, (bytes, bytearray, memoryview))
+                        else memoryview(data), dtype=np.uint8)
+    if buf.size < step * height:
+        raise ImageError(f'data has {buf.size} bytes, step x height needs {step * height}')
+    rows = buf[:step * height].reshape(height, step)[:, :width * bpp]
+    if dtype == np.uint16:
+        order = '>' if msg.is_bigendian else '<'
+        px = np.ascontiguousarray(rows).view(np.dtype(order + 'u2')).reshape(height, width)
+        return enc, px
+    if channels == 1:
+        return enc, rows
+    return enc, rows.reshape(height, width, channels)
+
+
+def to_gray(msg):
+    """Return the message as a 2-D uint8 gray image (a copy, safe to keep)."""
+    enc, px = _pixels(msg)
+    if enc in ('mono8', '8uc1'):
+        return np.array(px, dtype=np.uint8)
+    if enc in ('mono16', '16uc1'):
+        return (px >> 8).astype(np.uint8)
+    if enc in ('rgb8',):
+        return cv2.cvtColor(np.ascontiguousarray(px), cv2.COLOR_RGB2GRAY)
+    if enc in ('bgr8', '8uc3'):
+        return cv2.cvtColor(np.ascontiguousarray(px), cv2.COLOR_BGR2GRAY)
+    if enc == 'rgba8':
+        return cv2.cvtColor(np.ascontiguousarray(px), cv2.COLOR_RGBA2GRAY)
+    if enc in ('bgra8', '8uc4'):
+        return cv2.cvtColor(np.ascontiguousarray(px), cv2.COLOR_BGRA2GRAY)
+    if enc in ('yuv422', 'uyvy'):          # U Y V Y: luma at odd bytes
+        return np.ascontiguousarray(px.reshape(px.shape[0], -1)[:, 1::2])
+    return np.ascontiguousarray(px.reshape(px.shape[0], -1)[:, 0::2])  # Y U Y V
+
+
+def resize_gray(gray, width, height):
+    """Resize a gray image to width x height (area filter when shrinking)."""
+    if gray.shape[1] == width and gray.shape[0] == height:
+        return gray
+    shrink = gray.shape[1] > width or gray.shape[0] > height
+    return cv2.resize(gray, (width, height),
+                      interpolation=cv2.INTER_AREA if shrink else cv2.INTER_LINEAR)
+
+
+def from_gray(gray, encoding='mono8'):
+    """Encode a uint8 gray image as (encoding, step, bytes) for a sensor_msgs/Image."""
+    gray = np.ascontiguousarray(gray, dtype=np.uint8)
+    h, w = gray.shape
+    enc = encoding.lower()
+    if enc == 'mono8':
+        img = gray
+    elif enc == 'mono16':
+        img = (gray.astype('<u2') * 257)
+    elif enc in ('rgb8', 'bgr8'):
+        img = np.repeat(gray[:, :, None], 3, axis=2)
+    elif enc in ('rgba8', 'bgra8'):
+        img = np.dstack([gray, gray, gray, np.full_like(gray, 255)])
+    elif enc in ('yuv422', 'uyvy', 'yuv422_yuy2', 'yuyv'):
+        if w % 2:
+            raise ImageError(f'{enc} needs an even width, got {w}')
+        img = np.empty((h, w * 2), np.uint8)
+        chroma = np.full((h, w), 128, np.uint8)
+        y_first = enc in ('yuv422_yuy2', 'yuyv')
+        img[:, 0::2] = gray if y_first else chroma
+        img[:, 1::2] = chroma if y_first else gray
+    else:
+        raise ImageError(f'cannot encode {encoding!r}')
+    return encoding, img.strides[0], img.tobytes()
+
+
+def fill_image_msg(msg, gray, encoding='mono8', stamp=None, frame_id='camera'):
+    """Fill an already constructed sensor_msgs/Image from a gray image."""
+    encoding, step, data = from_gray(gray, encoding)
+    msg.height, msg.width = int(gray.shape[0]), int(gray.shape[1])
+    msg.encoding = encoding
+    msg.is_bigendian = 0
+    msg.step = int(step)
+    msg.data = data
+    msg.header.frame_id = frame_id
+    if stamp is not None:
+        msg.header.stamp = stamp
+    return msg

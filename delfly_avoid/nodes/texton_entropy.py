@@ -1,0 +1,74 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""Node texton_entropy: the appearance variation cue (TMG) on camera/image_raw."""
+
+import time
+
+from rclpy.node import Node
+from std_msgs.msg import Float32
+
+from . import common
+from ..textons import default_dictionary_path, TextonDictionary, TextonEntropy
+
+
+class TextonEntropyNode(Node):
+    """Publish appearance/entropy (bits) for the newest frame at rate_hz."""
+
+    def __init__(self):
+        super().__init__('texton_entropy')
+        self.stats = common.Stats()
+        self._dict_cache = {}
+        self.engine = None
+        self.params = common.Parameters(self, 'texton_entropy', self._apply)
+        self._apply(self.params.values)
+        self.gate = common.RateGate(self.params['rate_hz'])
+        self.pub = self.create_publisher(Float32, 'appearance/entropy', 10)
+        self.input = common.ImageInput(self, self.stats, self._on_frame, gate=self.gate)
+        self.diagnostics = common.Diagnostics(self, self._status)
+        self.get_logger().info(f'texton_entropy: {self.engine.dictionary.n} textons from '
+                               f'{self._dict_path}, s={self.params["samples"]}, '
+                               f'{self.params["rate_hz"]} Hz')
+
+    def _apply(self, v):
+        """Build the entropy engine from a proposed parameter set (raises to refuse)."""
+        path = v['dictionary'] or default_dictionary_path()
+        dictionary = TextonDictionary.load(path)     # DictionaryError is a ValueError
+        self.engine = TextonEntropy(dictionary, v['samples'], v['image_width'],
+                                    v['image_height'], v['random_seed'])
+        self._dict_path = path
+        if hasattr(self, 'gate'):
+            self.gate.set_rate(v['rate_hz'])
+
+    def _on_frame(self, gray, t, msg):
+        t0 = time.perf_counter()
+        h = self.engine.entropy(gray)
+        self.pub.publish(Float32(data=h))
+        self.stats.processed(time.perf_counter() - t0)
+        self.last_entropy = h
+
+    def _status(self):
+        rate, mean_ms, max_ms = self.stats.take_window()
+        c = self.stats.counts
+        level, text = common.Diagnostics.OK, 'ok'
+        if c.get('frames_received', 0) == 0:
+            level, text = common.Diagnostics.WARN, 'no images received'
+        elif rate == 0:
+            level, text = common.Diagnostics.WARN, 'no frame processed in the last second'
+        return level, text, {
+            'rate_hz': float(rate), 'target_rate_hz': self.params['rate_hz'],
+            'processing_ms_mean': mean_ms, 'processing_ms_max': max_ms,
+            'frames_received': c.get('frames_received', 0),
+            'frames_processed': c.get('processed', 0),
+            'frames_dropped': c.get('frames_skipped', 0) + c.get('frames_bad', 0),
+            'frames_bad': c.get('frames_bad', 0),
+            'samples': self.params['samples'], 'dictionary': self._dict_path,
+        }
+
+
+def main(args=None):
+    """Run the texton_entropy node."""
+    common.run(TextonEntropyNode, args)
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,205 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Procedural gray textures (uint8), and photographs that ship inside scikit-image.
+
+Every texture is a function ``make(kind, size, seed) -> (H, W) uint8`` so rooms
+can name textures in their data files. Vectorised numpy/OpenCV only.
+"""
+
+import cv2
+import numpy as np
+
+
+def _noise(size, seed, octaves=4, base=8, persistence=0.55):
+    """Fractal value noise in [0, 1], shape (size, size)."""
+    rng = np.random.default_rng(seed)
+    out = np.zeros((size, size), np.float32)
+    amp, total = 1.0, 0.0
+    for o in range(octaves):
+        cells = base * 2 ** o
+        grid = rng.random((cells + 1, cells + 1)).astype(np.float32)
+        out += amp * cv2.resize(grid, (size, size), interpolation=cv2.INTER_CUBIC)
+        total += amp
+        amp *= persistence
+    out /= total
+    return np.clip((out - out.min()) / max(float(np.ptp(out)), 1e-6), 0, 1)
+
+
+def _to_u8(x):
+    return np.clip(x, 0, 255).astype(np.uint8)
+
+
+def plain(size, seed, level=170, grain=6.0):
+    """Make a nearly uniform painted wall: low-frequency shading plus fine grain."""
+    rng = np.random.default_rng(seed)
+    shade = (_noise(size, seed, octaves=2, base=2) - 0.5) * 18
+    return _to_u8(level + shade + rng.normal(0, grain, (size, size)))
+
+
+def bricks(size, seed, rows=8):
+    """Brick wall: mortar lines, per-brick shade, grain."""
+    rng = np.random.default_rng(seed)
+    y, x = np.mgrid[0:size, 0:size]
+    bh = size / rows
+    row = (y // bh).astype(int)
+    bw = 2 * bh
+    shift = (row % 2) * bw / 2
+    col = ((x + shift) // bw).astype(int)
+    shade = rng.uniform(90, 170, (rows + 1, int(size / bw) + 3))[row, col]
+    mortar = ((y % bh) < bh * 0.1) | (((x + shift) % bw) < bh * 0.1)
+    img = np.where(mortar, 215, shade) + (_noise(size, seed + 7, base=16) - 0.5) * 40
+    return _to_u8(img)
+
+
+def wood(size, seed):
+    """Wood grain: bent stripes with noise (desks, doors)."""
+    n = _noise(size, seed, octaves=3, base=4)
+    y, x = np.mgrid[0:size, 0:size] / size
+    rings = np.sin((x * 18 + n * 6) * np.pi)
+    return _to_u8(120 + 45 * rings + (_noise(size, seed + 1, base=32) - 0.5) * 30)
+
+
+def carpet(size, seed):
+    """Fine isotropic noise (floor)."""
+    rng = np.random.default_rng(seed)
+    return _to_u8(110 + rng.normal(0, 25, (size, size)) + (_noise(size, seed) - 0.5) * 50)
+
+
+def ceiling(size, seed, tiles=6):
+    """Suspended-ceiling tiles with a grid."""
+    rng = np.random.default_rng(seed)
+    y, x = np.mgrid[0:size, 0:size]
+    t = size / tiles
+    grid = ((y % t) < 3) | ((x % t) < 3)
+    return _to_u8(np.where(grid, 120, 205) + rng.normal(0, 8, (size, size)))
+
+
+def bookshelf(size, seed, shelves=5):
+    """Shelves of book spines of varied width, shade and lettering: richly detailed."""
+    rng = np.random.default_rng(seed)
+    img = np.zeros((size, size), np.float32)
+    sh = size // shelves
+    for s in range(shelves):
+        x = 0
+        while x < size:
+            bw = int(rng.integers(max(3, size // 80), max(6, size // 25)))
+            top = int(sh * rng.uniform(0.05, 0.3))
+            img[s * sh + top:(s + 1) * sh - 4, x:x + bw] = rng.uniform(20, 235)
+            # lettering bands on the spine
+            for _k in range(int(rng.integers(0, 4))):
+                yy = s * sh + int(rng.uniform(top + 2, sh - 10))
+                img[yy:yy + 3, x + 1:x + bw - 1] = rng.uniform(0, 255)
+            x += bw
+        img[(s + 1) * sh - 4:(s + 1) * sh] = 60
+    return _to_u8(img + rng.normal(0, 6, img.shape))
+
+
+def poster(size, seed, blobs=40):
+    """Random shapes of many gray levels (posters, clutter, cupboard contents)."""
+    rng = np.random.default_rng(seed)
+    img = np.full((size, size), 150, np.uint8)
+    for _ in range(blobs):
+        c = int(rng.integers(0, 256))
+        x, y = (int(v) for v in rng.integers(0, size, 2))
+        r = int(rng.integers(size // 40 + 1, size // 8 + 2))
+        if rng.random() < 0.5:
+            cv2.circle(img, (x, y), r, c, -1)
+        else:
+            cv2.rectangle(img, (x - r, y - r // 2), (x + r, y + r // 2), c, -1)
+    return cv2.GaussianBlur(img, (3, 3), 0)
+
+
+def cupboard(size, seed):
+    """Cupboard doors: large flat panels with frames and handles."""
+    rng = np.random.default_rng(seed)
+    img = np.full((size, size), 185.0, np.float32)
+    doors = 3
+    dw = size // doors
+    for d in range(doors):
+        x0 = d * dw
+        img[:, x0:x0 + 4] = 90
+        img[size // 2 - size // 20:size // 2 + size // 20, x0 + dw - 16:x0 + dw - 10] = 50
+    return _to_u8(img + rng.normal(0, 4, img.shape) + (_noise(size, seed, base=3) - .5) * 20)
+
+
+def checker(size, seed, cells=8):
+    """Checkerboard (test pattern)."""
+    y, x = np.mgrid[0:size, 0:size] * cells // size
+    return np.where((x + y) % 2, 200, 55).astype(np.uint8)
+
+
+def noise(size, seed):
+    """Smooth random texture with strong gradients everywhere (optic-flow friendly)."""
+    return _to_u8(255 * _noise(size, seed, octaves=5, base=8, persistence=0.6))
+
+
+KINDS = {
+    'plain': plain, 'bricks': bricks, 'wood': wood, 'carpet': carpet, 'ceiling': ceiling,
+    'bookshelf': bookshelf, 'poster': poster, 'cupboard': cupboard, 'checker': checker,
+    'noise': noise,
+}
+
+
+def make(kind, size=512, seed=0):
+    """Return a size x size uint8 texture of a named kind, or a scikit-image photograph."""
+    if kind.startswith('skimage:'):
+        return photograph(kind.split(':', 1)[1], size)
+    if kind not in KINDS:
+        raise ValueError(f'unknown texture {kind!r}; known: {sorted(KINDS)} or skimage:NAME')
+    return KINDS[kind](size, seed)
+
+
+def photograph(name, size=None):
+    """Return a gray photograph shipped inside scikit-image (no download)."""
+    from skimage import data  # optional dependency, imported only when asked for
+    img = getattr(data, name)()
+    if isinstance(img, tuple):
+        img = img[0]
+    img = np.asarray(img)
+    if img.ndim == 3:
+        img = cv2.cvtColor(img[..., :3].astype(np.uint8), cv2.COLOR_RGB2GRAY)
+    img = img.astype(np.uint8) if img.dtype == np.uint8 else _to_u8(
+        255 * (img - img.min()) / max(float(np.ptp(img)), 1e-9))
+    if size:
+        img = cv2.resize(img, (size, size), interpolation=cv2.INTER_AREA)
+    return img
+
+
+# Training images for the default dictionary. The approach tests use other seeds and the
+# photographs in TEST_PHOTOS, so no test sequence is drawn from the training set.
+TRAINING_KINDS = ('plain', 'bricks', 'wood', 'carpet', 'ceiling', 'bookshelf', 'poster',
+                  'cupboard', 'noise')
+TRAINING_PROCEDURAL = [(k, s) for k in TRAINING_KINDS for s in (1, 2)]
+TRAINING_PHOTOS = ['brick', 'grass', 'gravel', 'camera', 'coffee', 'chelsea', 'rocket',
+                   'coins', 'astronaut', 'moon']
+TEST_PHOTOS = ['stereo_motorcycle']
+
+
+def training_images(size=512, photos=True):
+    """Return (gray images, source names) of the default dictionary's training set."""
+    imgs, names = [], []
+    for kind, seed in TRAINING_PROCEDURAL:
+        imgs.append(make(kind, size, seed))
+        names.append(f'procedural:{kind}:seed{seed}')
+    if photos:
+        for name in TRAINING_PHOTOS:
+            imgs.append(photograph(name))
+            names.append(f'skimage.data.{name}')
+    return imgs, names
+
+
+def collage(width=2400, height=1800, seed=100, kinds=None):
+    """Make an indoor-like scene: a mosaic of textured objects (for simulated approaches)."""
+    rng = np.random.default_rng(seed)
+    kinds = kinds or ['plain', 'bricks', 'wood', 'poster', 'cupboard', 'ceiling', 'carpet']
+    img = np.empty((height, width), np.uint8)
+    ys = np.linspace(0, height, 4).astype(int)
+    xs = np.linspace(0, width, 5).astype(int)
+    for i in range(3):
+        for j in range(4):
+            h, w = ys[i + 1] - ys[i], xs[j + 1] - xs[j]
+            k = kinds[int(rng.integers(len(kinds)))]
+            tex = make(k, max(h, w), seed=seed + 10 * i + j)
+            img[ys[i]:ys[i + 1], xs[j]:xs[j + 1]] = tex[:h, :w]
+    return img

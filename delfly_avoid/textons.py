@@ -1,0 +1,342 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The appearance variation cue, "TMG" (paper section 2): textons and entropy.
+
+* :func:`learn_som` learns a dictionary of n textons (w x h gray patches) with a
+  Kohonen self-organising map (online, Gaussian neighbourhood on a 2-D lattice
+  that shrinks, exponentially decaying learning rate, linear PCA
+  initialisation, dead units re-seeded).
+* :class:`TextonDictionary` is the dictionary and its JSON file.
+* :class:`TextonEntropy` turns a gray frame into the Shannon entropy (bits) of
+  its texton histogram from s random samples, or from every position (s = 0).
+
+Textons are stored as integer gray levels. With integer pixels every squared
+distance is then an exact integer, so the nearest texton is exact (ties go to
+the lower index, as ``numpy.argmin``) and the all-positions search can pack the
+texton index into the low bits of the score.
+No rclpy in this module.
+"""
+
+import datetime
+import json
+import math
+import os
+
+import numpy as np
+
+from .images import resize_gray
+
+FORMAT = 'delfly_avoid/texton-dictionary'
+VERSION = 1
+
+
+class DictionaryError(ValueError):
+    """A dictionary file that cannot be used."""
+
+
+class TextonDictionary:
+    """n textons of w x h gray levels, with the record of how they were made."""
+
+    def __init__(self, textons, w=5, h=5, made_by=None, lattice=None):
+        textons = np.asarray(textons, dtype=np.float64)
+        if textons.ndim != 2 or textons.shape[1] != w * h:
+            raise DictionaryError(f'textons must be n x {w * h}, got {textons.shape}')
+        if textons.shape[0] < 2:
+            raise DictionaryError('a dictionary needs at least 2 textons')
+        if not np.all(np.isfinite(textons)) or textons.min() < 0 or textons.max() > 255:
+            raise DictionaryError('texton values must be gray levels in [0, 255]')
+        self.textons = np.round(textons).astype(np.float32)
+        self.w, self.h = int(w), int(h)
+        self.made_by = dict(made_by or {})
+        self.lattice = list(lattice) if lattice else None
+
+    @property
+    def n(self):
+        """Return the number of textons."""
+        return self.textons.shape[0]
+
+    def to_json(self):
+        """Return the dictionary as a JSON-serialisable dict (the file format)."""
+        return {
+            'format': FORMAT,
+            'version': VERSION,
+            'description': 'Texton dictionary for the appearance variation cue: n textons of '
+                           'w x h gray levels (0-255), each a row-major list of w*h integers.',
+            'n': self.n, 'w': self.w, 'h': self.h,
+            'lattice': self.lattice,
+            'made_by': self.made_by,
+            'textons': self.textons.astype(int).tolist(),
+        }
+
+    def save(self, path):
+        """Write the dictionary file atomically (temp file, then rename)."""
+        tmp = f'{path}.tmp{os.getpid()}'
+        with open(tmp, 'w', encoding='utf-8') as f:
+            json.dump(self.to_json(), f, indent=1)
+            f.write('\n')
+        os.replace(tmp, path)
+
+    @classmethod
+    def load(cls, path):
+        """Read and validate a dictionary file; raise DictionaryError when unusable."""
+        try:
+            with open(os.path.expanduser(path), encoding='utf-8') as f:
+                doc = json.load(f)
+        except (OSError, ValueError) as e:
+            raise DictionaryError(f'cannot read dictionary {path!r}: {e}') from e
+        if not isinstance(doc, dict) or doc.get('format') != FORMAT:
+            raise DictionaryError(f'{path!r} is not a {FORMAT} file')
+        if doc.get('version') != VERSION:
+            raise DictionaryError(f'{path!r}: unsupported version {doc.get("version")!r}')
+        try:
+            n, w, h = int(doc['n']), int(doc['w']), int(doc['h'])
+            textons = np.asarray(doc['textons'], dtype=np.float64)
+        except (KeyError, TypeError, ValueError) as e:
+            raise DictionaryError(f'{path!r}: malformed dictionary: {e}') from e
+        if textons.shape != (n, w * h):
+            raise DictionaryError(f'{path!r}: textons have shape {textons.shape}, '
+                                  f'header says {n} x {w * h}')
+        return cls(textons, w, h, doc.get('made_by'), doc.get('lattice'))
+
+
+def default_dictionary_path():
+    """Return the path of the packaged default dictionary (install share or source tree)."""
+    name = 'textons_default.json'
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        p = os.path.join(get_package_share_directory('delfly_avoid'), 'config', name)
+        if os.path.isfile(p):
+            return p
+    except Exception:  # noqa: B902 - not installed, or no ament index: use the source tree
+        pass
+    return os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                        'config', name)
+
+
+def entropy_bits(counts):
+    """Shannon entropy in bits of a histogram: H = -sum p log2 p, p = g / s."""
+    g = np.asarray(counts, dtype=np.float64)
+    s = g.sum()
+    if s <= 0:
+        return float('nan')
+    p = g[g > 0] / s
+    return float(max(0.0, -(p * np.log2(p)).sum()))
+
+
+class TextonEntropy:
+    """Texton histogram and entropy of gray frames (the TMG cue)."""
+
+    def __init__(self, dictionary, samples=100, width=160, height=120, seed=0):
+        self.dictionary = dictionary
+        self.width, self.height = int(width), int(height)
+        if self.width < dictionary.w or self.height < dictionary.h:
+            raise ValueError('the frame is smaller than a texton')
+        self.samples = int(samples)
+        self.rng = np.random.default_rng(None if seed is None or seed < 0 else seed)
+        w, h = dictionary.w, dictionary.h
+        self.out_h, self.out_w = self.height - h + 1, self.width - w + 1
+        t = dictionary.textons.astype(np.float64)
+        # score_i(a) = ||b_i||^2 - 2 a.b_i  (= ||a - b_i||^2 - ||a||^2): exact integers
+        self._a = np.ascontiguousarray(
+            np.concatenate([-2.0 * t, (t ** 2).sum(1)[:, None]], 1).astype(np.float32))
+        dy, dx = np.divmod(np.arange(w * h), w)
+        self._offsets = (dy * self.width + dx).astype(np.intp)
+        self._cols = None
+        self._bits = max(1, int(math.ceil(math.log2(dictionary.n))))
+        max_abs = 3 * 255 ** 2 * w * h            # bound of |score|
+        self._key_dtype = np.int32 if (max_abs << self._bits) < 2 ** 31 else np.int64
+        self._idx = np.arange(dictionary.n, dtype=self._key_dtype)[:, None]
+
+    @property
+    def positions(self):
+        """Return the number of patch positions, (W - w + 1)(H - h + 1)."""
+        return self.out_h * self.out_w
+
+    def prepare(self, gray):
+        """Resize a uint8 gray frame to W x H; return it as float32."""
+        g = resize_gray(np.asarray(gray), self.width, self.height)
+        return g.astype(np.float32)
+
+    def labels_all(self, img):
+        """Return the nearest-texton index at every position, shape (H-h+1, W-w+1)."""
+        n, (w, h) = self.dictionary.n, (self.dictionary.w, self.dictionary.h)
+        oh, ow, npos = self.out_h, self.out_w, self.positions
+        if self._cols is None:
+            self._cols = np.ones((w * h + 1, oh, ow), np.float32)
+            self._scores = np.empty((n, npos), np.float32)
+            self._keys = np.empty((n, npos), self._key_dtype)
+        cols = self._cols
+        for k in range(w * h):           # im2col: one shifted copy per texton pixel
+            dy, dx = divmod(k, w)
+            cols[k] = img[dy:dy + oh, dx:dx + ow]
+        np.matmul(self._a, cols.reshape(w * h + 1, npos), out=self._scores)
+        keys = self._keys
+        np.copyto(keys, self._scores, casting='unsafe')   # exact: integer-valued floats
+        np.left_shift(keys, self._bits, out=keys)   # pack the index into the low bits
+        np.add(keys, self._idx, out=keys)
+        return (keys.min(axis=0) & ((1 << self._bits) - 1)).reshape(oh, ow)
+
+    def labels_at(self, img, ys, xs):
+        """Return the nearest-texton index of the patches whose top-left corners are given."""
+        flat = img.reshape(-1)
+        base = np.asarray(ys, np.intp) * self.width + np.asarray(xs, np.intp)
+        patches = flat[base[:, None] + self._offsets[None, :]]
+        scores = patches @ self._a[:, :-1].T + self._a[:, -1]
+        return np.argmin(scores, axis=1)
+
+    def sample_positions(self, s):
+        """Draw s uniformly random top-left corners (with replacement)."""
+        k = self.rng.integers(0, self.positions, size=s)
+        return np.divmod(k, self.out_w)
+
+    def histogram(self, gray, samples=None):
+        """Return the texton histogram g of a frame (s samples, or all positions if 0)."""
+        img = self.prepare(gray)
+        s = self.samples if samples is None else int(samples)
+        if s == 0:
+            labels = self.labels_all(img)
+        else:
+            ys, xs = self.sample_positions(s)
+            labels = self.labels_at(img, ys, xs)
+        return np.bincount(labels.ravel(), minlength=self.dictionary.n)
+
+    def entropy(self, gray, samples=None):
+        """Return the appearance variation of a frame: the texton-histogram entropy in bits."""
+        return entropy_bits(self.histogram(gray, samples))
+
+
+# ----------------------------------------------------------------------------- learning
+def lattice_shape(n):
+    """Return the most square rows x cols lattice with rows * cols = n."""
+    rows = int(math.sqrt(n))
+    while n % rows:
+        rows -= 1
+    return rows, n // rows
+
+
+def quantisation_error(patches, textons):
+    """Return the mean Euclidean distance of each patch to its nearest texton, and the BMUs."""
+    t = np.asarray(textons, np.float64)
+    x = np.asarray(patches, np.float64)
+    d2 = (x ** 2).sum(1)[:, None] - 2 * x @ t.T + (t ** 2).sum(1)[None, :]
+    bmu = np.argmin(d2, axis=1)
+    qe = float(np.sqrt(np.maximum(d2[np.arange(len(x)), bmu], 0.0)).mean())
+    return qe, bmu
+
+
+def _linear_init(x, rows, cols):
+    """Kohonen's linear initialisation: a grid on the plane of the first two PCs."""
+    mean = x.mean(0)
+    _, s, vt = np.linalg.svd(x - mean, full_matrices=False)
+    sd = s / math.sqrt(max(len(x) - 1, 1))
+    a = np.linspace(-1, 1, rows) if rows > 1 else np.zeros(1)
+    b = np.linspace(-1, 1, cols) if cols > 1 else np.zeros(1)
+    aa, bb = np.meshgrid(a, b, indexing='ij')
+    units = (mean + aa.reshape(-1, 1) * sd[0] * vt[0]
+             + bb.reshape(-1, 1) * sd[min(1, len(sd) - 1)] * vt[min(1, len(vt) - 1)])
+    return np.clip(units, 0, 255)
+
+
+def learn_som(patches, n=30, iterations=30000, seed=0, lr_start=0.5, lr_end=0.01,
+              sigma_start=None, sigma_end=0.5):
+    """
+    Learn n textons from patches (m x w*h gray levels) with a Kohonen SOM.
+
+    Returns (textons (n x w*h float), info dict with lattice, errors, iterations).
+    """
+    x = np.asarray(patches, dtype=np.float64)
+    if x.ndim != 2 or len(x) < n:
+        raise ValueError(f'need at least n={n} patches as rows, got {x.shape}')
+    rng = np.random.default_rng(seed)
+    rows, cols = lattice_shape(n)
+    grid = np.stack(np.meshgrid(np.arange(rows), np.arange(cols), indexing='ij'),
+                    -1).reshape(-1, 2).astype(np.float64)
+    lat_d2 = ((grid[:, None, :] - grid[None, :, :]) ** 2).sum(-1)
+    units = _linear_init(x, rows, cols)
+    qe_init, _ = quantisation_error(x, units)
+    sigma_start = sigma_start or max(rows, cols) / 2.0
+    order = rng.integers(0, len(x), size=iterations)
+    frac = np.arange(iterations) / max(iterations - 1, 1)
+    lrs = lr_start * (lr_end / lr_start) ** frac
+    sigmas = sigma_start * (sigma_end / sigma_start) ** frac
+    unit_sq = (units ** 2).sum(1)
+    for t in range(iterations):          # online SOM: one sample per step
+        v = x[order[t]]
+        bmu = int(np.argmin(unit_sq - 2 * units @ v))
+        hn = lrs[t] * np.exp(-lat_d2[bmu] / (2 * sigmas[t] ** 2))
+        units += hn[:, None] * (v - units)
+        unit_sq = (units ** 2).sum(1)
+    # Re-seed dead units (no patch maps to them) at the worst-quantised patches, then refine
+    # with a neighbourhood-free pass so the map stays ordered and every unit is used.
+    reseeded = 0
+    for _ in range(5):
+        _, bmu = quantisation_error(x, units)
+        dead = np.setdiff1d(np.arange(n), np.unique(bmu))
+        if len(dead) == 0:
+            break
+        d = ((x - units[bmu]) ** 2).sum(1)
+        worst = np.argsort(d)[::-1][:len(dead)]
+        units[dead] = x[worst]
+        reseeded += len(dead)
+        for _k in range(3):                 # k-means style refinement of the final map
+            _, bmu = quantisation_error(x, units)
+            for i in range(n):
+                members = x[bmu == i]
+                if len(members):
+                    units[i] = members.mean(0)
+    units = np.clip(np.round(units), 0, 255)
+    qe_final, bmu = quantisation_error(x, units)
+    info = {
+        'algorithm': 'Kohonen self-organising map (online), Gaussian neighbourhood',
+        'lattice': [rows, cols], 'iterations': int(iterations), 'patches': int(len(x)),
+        'seed': int(seed), 'learning_rate': [lr_start, lr_end],
+        'sigma': [float(sigma_start), sigma_end], 'initialisation': 'linear (PCA plane)',
+        'dead_units_reseeded': int(reseeded),
+        'units_used': int(len(np.unique(bmu))),
+        'quantisation_error_initial': round(qe_init, 4),
+        'quantisation_error_final': round(qe_final, 4),
+    }
+    return units, info
+
+
+def extract_patches(gray_images, w=5, h=5, width=160, height=120, crops_per_image=8,
+                    patches_per_crop=250, seed=0):
+    """
+    Draw w x h patches from random crops (4:3, random scale) resized to width x height.
+
+    Crops span from the whole image down to width x height pixels, the scale range of the
+    paper's approach sequences, so textons see both far and near views.
+    """
+    rng = np.random.default_rng(seed)
+    out = []
+    for gray in gray_images:
+        gray = np.asarray(gray)
+        gh, gw = gray.shape
+        for _ in range(crops_per_image):
+            cw_max = min(gw, gh * width / height)
+            cw = rng.uniform(min(width, cw_max), cw_max)
+            ch = cw * height / width
+            x0 = rng.uniform(0, gw - cw)
+            y0 = rng.uniform(0, gh - ch)
+            crop = gray[int(y0):int(y0 + ch), int(x0):int(x0 + cw)]
+            img = resize_gray(crop, width, height).astype(np.float32)
+            ys = rng.integers(0, height - h + 1, patches_per_crop)
+            xs = rng.integers(0, width - w + 1, patches_per_crop)
+            dy, dx = np.divmod(np.arange(w * h), w)
+            out.append(img[ys[:, None] + dy[None, :], xs[:, None] + dx[None, :]])
+    return np.concatenate(out, 0)
+
+
+def learn_dictionary(gray_images, n=30, w=5, h=5, iterations=30000, seed=0, sources=None,
+                     command=None):
+    """Learn a TextonDictionary from gray images; record how it was made."""
+    patches = extract_patches(gray_images, w, h, seed=seed)
+    textons, info = learn_som(patches, n=n, iterations=iterations, seed=seed)
+    info.update({
+        'sources': list(sources or []),
+        'command': command or '',
+        'date': datetime.date.today().isoformat(),
+        'patch_sampling': 'random 4:3 crops resized to 160x120, random 5x5 positions',
+    })
+    return TextonDictionary(textons, w, h, made_by=info, lattice=info['lattice'])

@@ -1,0 +1,105 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Learn a texton dictionary with a Kohonen SOM from images, a video or a rosbag2 bag.
+
+Typical uses, from the shell:
+    learn_textons --builtin -o config/textons_default.json      # the packaged default
+    learn_textons --images DIR -o my.json
+    learn_textons --video flight.avi -o my.json
+    learn_textons --bag BAG [--topic /camera/image_raw] -o my.json
+"""
+
+import argparse
+import glob
+import os
+import sys
+
+import cv2
+
+from ..images import ImageError, to_gray
+from ..textons import learn_dictionary
+
+
+def images_from_folder(folder):
+    """Yield (gray image, name) for every readable image file in a folder."""
+    for path in sorted(glob.glob(os.path.join(folder, '*'))):
+        img = cv2.imread(path, cv2.IMREAD_GRAYSCALE)
+        if img is not None:
+            yield img, os.path.basename(path)
+
+
+def images_from_video(path, every=5):
+    """Yield every ``every``-th frame of a video file as gray."""
+    cap = cv2.VideoCapture(path)
+    k = 0
+    while True:
+        ok, frame = cap.read()
+        if not ok:
+            break
+        if k % every == 0:
+            yield cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY), f'{os.path.basename(path)}#{k}'
+        k += 1
+    cap.release()
+
+
+def images_from_bag(path, topic=None, every=5):
+    """Yield every ``every``-th sensor_msgs/Image of a rosbag2 bag as gray."""
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import get_typestore, Stores
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    with Reader(path) as reader:
+        conns = [c for c in reader.connections if c.msgtype == 'sensor_msgs/msg/Image'
+                 and (topic is None or c.topic == topic)]
+        for k, (conn, _t, raw) in enumerate(reader.messages(connections=conns)):
+            if k % every:
+                continue
+            try:
+                yield to_gray(ts.deserialize_cdr(raw, conn.msgtype)), f'{conn.topic}#{k}'
+            except ImageError:
+                continue
+
+
+def main(argv=None):
+    """Command-line entry point."""
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    src = ap.add_mutually_exclusive_group(required=True)
+    src.add_argument('--builtin', action='store_true',
+                     help='procedural textures + photographs shipped in scikit-image')
+    src.add_argument('--images', metavar='DIR')
+    src.add_argument('--video', metavar='FILE')
+    src.add_argument('--bag', metavar='BAG')
+    ap.add_argument('--topic', default=None, help='image topic in the bag (default: all)')
+    ap.add_argument('-o', '--output', required=True)
+    ap.add_argument('-n', type=int, default=30, help='number of textons (paper: 30)')
+    ap.add_argument('--size', type=int, default=5, help='texton w = h (paper: 5)')
+    ap.add_argument('--iterations', type=int, default=30000)
+    ap.add_argument('--seed', type=int, default=0)
+    args = ap.parse_args(argv)
+    if args.builtin:
+        from ..sim.textures import training_images
+        images, names = training_images()
+    else:
+        gen = (images_from_folder(args.images) if args.images else
+               images_from_video(args.video) if args.video else
+               images_from_bag(args.bag, args.topic))
+        pairs = list(gen)
+        images, names = [p[0] for p in pairs], [p[1] for p in pairs]
+    if not images:
+        print('no images found', file=sys.stderr)
+        return 1
+    command = 'learn_textons ' + ' '.join(argv if argv is not None else sys.argv[1:])
+    d = learn_dictionary(images, n=args.n, w=args.size, h=args.size,
+                         iterations=args.iterations, seed=args.seed, sources=names,
+                         command=command)
+    d.save(args.output)
+    info = d.made_by
+    print(f'{args.output}: n={d.n} {d.w}x{d.h} from {info["patches"]} patches of '
+          f'{len(images)} images; quantisation error {info["quantisation_error_initial"]} '
+          f'-> {info["quantisation_error_final"]}; units used {info["units_used"]}/{d.n}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,37 @@
+"""Build script for the delfly_avoid ament_python package."""
+from glob import glob
+import os
+
+from setuptools import find_packages, setup
+
+package_name = 'delfly_avoid'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        (os.path.join('share', package_name, 'config'),
+         [f for f in glob('config/*') if os.path.isfile(f)]),
+        (os.path.join('share', package_name, 'config', 'rooms'), glob('config/rooms/*.json')),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='delfly_avoid developers',
+    maintainer_email='delfly-avoid@example.com',
+    description='Appearance-variation and optic-flow obstacle avoidance for the DelFly II',
+    license='Apache-2.0',
+    tests_require=['pytest'],
+    entry_points={
+        'console_scripts': [
+            'texton_entropy = delfly_avoid.nodes.texton_entropy:main',
+            'optic_flow = delfly_avoid.nodes.optic_flow:main',
+            'rudder_controller = delfly_avoid.nodes.rudder_controller:main',
+            'mavlink_bridge = delfly_avoid.nodes.mavlink_bridge:main',
+            'delfly_sim = delfly_avoid.nodes.delfly_sim:main',
+            'learn_textons = delfly_avoid.tools.learn_textons:main',
+        ],
+    },
+)

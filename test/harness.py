@@ -1,0 +1,288 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Test harness for real node processes, parameter services and rosbag2 bags.
+
+* :class:`NodeProcess` starts an installed executable (what ``ros2 run`` starts) with
+  ``--ros-args`` and stops it with SIGINT.
+* :class:`RosTester` is an rclpy node of the test: publish, collect, wait, and the
+  ``set_parameters`` / ``get_parameters`` service calls that ``ros2 param`` makes.
+* :func:`write_bag` / :func:`replay_bag` write a rosbag2 bag with ``rosbags`` and replay
+  it into topics, publishing ``/clock`` before each message for ``use_sim_time`` nodes.
+
+The environment of every process comes from :func:`ros_env` (conftest.py sets a
+per-run ROS_DOMAIN_ID and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST).
+"""
+
+import os
+import signal
+import subprocess
+import tempfile
+import time
+
+PKG = 'delfly_avoid'
+
+
+def ros_env(extra=None):
+    """Return the environment for a child process: loopback discovery, this run's domain."""
+    env = dict(os.environ)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    assert 'ROS_DOMAIN_ID' in env, 'conftest.py sets a per-run ROS_DOMAIN_ID'
+    env['PYTHONUNBUFFERED'] = '1'
+    env['MAVLINK20'] = '1'
+    env.update(extra or {})
+    return env
+
+
+def exe_path(name):
+    """Return install/<pkg>/lib/<pkg>/<name>, exactly the file ``ros2 run`` starts."""
+    from ament_index_python.packages import get_package_prefix
+    path = os.path.join(get_package_prefix(PKG), 'lib', PKG, name)
+    if not os.access(path, os.X_OK):
+        raise FileNotFoundError(f'{path} is not an installed executable: run `make setup`')
+    return path
+
+
+def _param_arg(name, value):
+    if isinstance(value, bool):
+        text = 'true' if value else 'false'
+    elif isinstance(value, (list, tuple)):
+        text = '[' + ','.join(repr(v) for v in value) + ']'
+    elif isinstance(value, str):
+        text = value if value else "''"
+    else:
+        text = repr(value)
+    return ['-p', f'{name}:={text}']
+
+
+class NodeProcess:
+    """One node executable as a real process."""
+
+    def __init__(self, exe, params=None, remaps=None, args=(), name=None, env=None):
+        cmd = [exe_path(exe), *args, '--ros-args']
+        if name:
+            cmd += ['-r', f'__node:={name}']
+        for k, v in (remaps or {}).items():
+            cmd += ['-r', f'{k}:={v}']
+        for k, v in (params or {}).items():
+            cmd += _param_arg(k, v)
+        self.cmd = cmd
+        self.log = tempfile.NamedTemporaryFile('w+', prefix=f'{exe}-', suffix='.log',
+                                               delete=False)
+        self.proc = subprocess.Popen(cmd, stdout=self.log, stderr=subprocess.STDOUT,
+                                     env=ros_env(env), start_new_session=True)
+
+    def alive(self):
+        """Return True while the process runs."""
+        return self.proc.poll() is None
+
+    def output(self):
+        """Return everything the process printed so far."""
+        with open(self.log.name, encoding='utf-8', errors='replace') as f:
+            return f.read()
+
+    def stop(self, sig=signal.SIGINT, timeout=10.0):
+        """Send a signal and wait; return the exit code (killed after timeout)."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(sig)
+            try:
+                self.proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        return self.proc.returncode
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.stop()
+        try:
+            os.unlink(self.log.name)
+        except OSError:
+            pass
+
+
+class Collector:
+    """Messages received on one topic, with receipt times (steady and ROS clock)."""
+
+    def __init__(self):
+        self.msgs, self.times = [], []
+
+    def values(self):
+        """Return the ``data`` field of every message."""
+        return [m.data for m in self.msgs]
+
+    def __len__(self):
+        return len(self.msgs)
+
+
+class RosTester:
+    """The test's own rclpy node, in a context of its own."""
+
+    def __init__(self, name='tester', use_sim_time=False):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        self.rclpy = rclpy
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node(f'{name}_{os.getpid()}', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self._pubs = {}
+
+    def close(self):
+        """Destroy the node and shut the context down."""
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.rclpy.try_shutdown(context=self.context)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def spin(self, seconds):
+        """Process callbacks for a while."""
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=min(0.01, max(0.0, end - time.monotonic())))
+
+    def wait_for(self, predicate, timeout=10.0):
+        """Spin until predicate() is true; return whether it became true."""
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if predicate():
+                return True
+            self.executor.spin_once(timeout_sec=0.01)
+        return predicate()
+
+    def publisher(self, topic, msg_type, qos=10):
+        """Return (and cache) a publisher."""
+        key = (topic, msg_type)
+        if key not in self._pubs:
+            self._pubs[key] = self.node.create_publisher(msg_type, topic, qos)
+        return self._pubs[key]
+
+    def publish(self, topic, msg, qos=10):
+        """Publish one message."""
+        self.publisher(topic, type(msg), qos).publish(msg)
+
+    def collect(self, topic, msg_type, qos=10):
+        """Subscribe and return a Collector that fills while the tester spins."""
+        c = Collector()
+
+        def cb(msg):
+            c.msgs.append(msg)
+            c.times.append(time.monotonic())
+        c.sub = self.node.create_subscription(msg_type, topic, cb, qos)
+        return c
+
+    def wait_for_subscribers(self, topic, count=1, timeout=15.0):
+        """Wait until a topic has subscribers (discovery done)."""
+        return self.wait_for(lambda: self.node.count_subscribers(topic) >= count, timeout)
+
+    def wait_for_publishers(self, topic, count=1, timeout=15.0):
+        """Wait until a topic has publishers."""
+        return self.wait_for(lambda: self.node.count_publishers(topic) >= count, timeout)
+
+    def _call(self, srv_type, name, request, timeout=10.0):
+        client = self.node.create_client(srv_type, name)
+        try:
+            if not client.wait_for_service(timeout_sec=timeout):
+                raise TimeoutError(f'service {name} not available')
+            future = client.call_async(request)
+            if not self.wait_for(future.done, timeout):
+                raise TimeoutError(f'service {name} did not answer')
+            return future.result()
+        finally:
+            self.node.destroy_client(client)
+
+    def set_parameters(self, node_name, values):
+        """Call NODE/set_parameters as ``ros2 param set`` does; return [(ok, reason)]."""
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+        req = SetParameters.Request()
+        req.parameters = [Parameter(k, value=v).to_parameter_msg() for k, v in values.items()]
+        res = self._call(SetParameters, f'{node_name}/set_parameters', req)
+        return [(r.successful, r.reason) for r in res.results]
+
+    def get_parameters(self, node_name, names):
+        """Call NODE/get_parameters as ``ros2 param get`` does; return {name: value}."""
+        from rcl_interfaces.srv import GetParameters
+        from rclpy.parameter import parameter_value_to_python
+        req = GetParameters.Request(names=list(names))
+        res = self._call(GetParameters, f'{node_name}/get_parameters', req)
+        out = {}
+        for n, v in zip(names, res.values):
+            val = parameter_value_to_python(v)
+            out[n] = val.tolist() if hasattr(val, 'tolist') else (
+                list(val) if isinstance(val, (tuple,)) else val)
+        return out
+
+
+def write_bag(path, messages, storage='mcap'):
+    """Write (topic, t_ns, rclpy message) items into a rosbag2 bag with ``rosbags``."""
+    from rclpy.serialization import serialize_message
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import get_typestore, Stores
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    plugin = StoragePlugin.MCAP if storage == 'mcap' else StoragePlugin.SQLITE3
+    conns = {}
+    with Writer(path, version=9, storage_plugin=plugin) as w:
+        for topic, t_ns, msg in messages:
+            mt = type(msg)
+            typename = f'{mt.__module__.split(".")[0]}/msg/{mt.__name__}'
+            if topic not in conns:
+                conns[topic] = w.add_connection(topic, typename, typestore=ts)
+            w.write(conns[topic], int(t_ns), serialize_message(msg))
+    return path
+
+
+def read_bag(path):
+    """Yield (topic, t_ns, rclpy message) from a rosbag2 bag."""
+    import importlib
+    from rclpy.serialization import deserialize_message
+    from rosbags.rosbag2 import Reader
+    with Reader(path) as r:
+        types = {}
+        for conn, t_ns, raw in r.messages():
+            if conn.msgtype not in types:
+                pkg, _, name = conn.msgtype.split('/')
+                types[conn.msgtype] = getattr(importlib.import_module(f'{pkg}.msg'), name)
+            yield conn.topic, t_ns, deserialize_message(raw, types[conn.msgtype])
+
+
+def replay_bag(tester, path, pace=None, after_each=None):
+    """
+    Replay a bag: /clock (bag time) before each message, then the message.
+
+    ``pace`` (s) sleeps-while-spinning between messages; ``after_each(k)`` may instead
+    spin until the nodes under test have answered message k (lock-step replay).
+    """
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import Image
+    from rclpy.qos import qos_profile_sensor_data
+    k = 0
+    for topic, t_ns, msg in read_bag(path):
+        clock = Clock()
+        clock.clock.sec, clock.clock.nanosec = divmod(int(t_ns), 10 ** 9)
+        tester.publish('/clock', clock)
+        qos = qos_profile_sensor_data if isinstance(msg, Image) else 10
+        tester.publish(topic, msg, qos)
+        if after_each is not None:
+            after_each(k)
+        elif pace:
+            tester.spin(pace)
+        k += 1
+    return k
+
+
+def image_msg(gray, t, encoding='mono8', frame_id='camera'):
+    """Build a sensor_msgs/Image from a gray array at time t (s)."""
+    from builtin_interfaces.msg import Time
+    from sensor_msgs.msg import Image
+    from delfly_avoid.images import fill_image_msg
+    sec, nsec = divmod(int(round(t * 1e9)), 10 ** 9)
+    return fill_image_msg(Image(), gray, encoding, Time(sec=sec, nanosec=nsec), frame_id)

@@ -1,0 +1,57 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""config/delfly_avoid.yaml and the code's defaults are one definition."""
+
+import os
+
+from delfly_avoid import params as P
+from delfly_avoid.tools import write_config
+import pytest
+import yaml
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+CONFIG = os.path.join(ROOT, 'config', 'delfly_avoid.yaml')
+
+
+def test_yaml_holds_every_default_with_its_type():
+    doc = yaml.safe_load(open(CONFIG, encoding='utf-8'))
+    assert set(doc) == set(P.NODES)
+    for node, specs in P.NODES.items():
+        values = doc[node]['ros__parameters']
+        assert set(values) == {s.name for s in specs}, node
+        for s in specs:
+            assert values[s.name] == s.default and type(values[s.name]) is type(s.default), \
+                (node, s.name)
+
+
+def test_yaml_is_what_the_generator_writes():
+    assert open(CONFIG, encoding='utf-8').read() == write_config.render()
+
+
+@pytest.mark.parametrize('node', sorted(P.NODES))
+def test_defaults_validate_and_are_typed(node):
+    for s in P.NODES[node]:
+        assert P.validate(s, s.default) is None, (node, s.name)
+        assert s.description
+        if s.kind in (int, float):
+            assert s.lo is not None and s.hi is not None, (node, s.name)
+
+
+def test_paper_defaults():
+    assert P.defaults('texton_entropy')['rate_hz'] == 13.0
+    assert P.defaults('texton_entropy')['samples'] == 100
+    assert P.defaults('optic_flow')['fov_horizontal_deg'] == 61.3
+    c = P.defaults('rudder_controller')
+    assert (c['tau_max'], c['tau_sigma_max'], c['entropy_threshold'],
+            c['yaw_rate_gate_deg_s']) == (2.0, 2.0, 2.2, 12.0)
+    assert c['turn_commands'] == [-0.8] and c['turn_durations'] == [1.5]
+
+
+def test_validation_reasons():
+    rate = P.spec('texton_entropy', 'rate_hz')
+    assert 'below the minimum' in P.validate(rate, 0.0)
+    assert 'expected float' in P.validate(rate, 'x')
+    assert 'not a finite' in P.validate(rate, float('nan'))
+    assert 'odd' in P.validate(P.spec('optic_flow', 'window_size'), 20)
+    assert P.validate(P.spec('mavlink_bridge', 'connection'), 'udpout:127.0.0.1:14550') is None
+    assert P.validate(P.spec('mavlink_bridge', 'connection'), 'http://x') is not None

@@ -1,0 +1,94 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""sensor_msgs/Image <-> numpy for every encoding, and the refusal of bad frames."""
+
+from types import SimpleNamespace
+
+from delfly_avoid import images
+import numpy as np
+import pytest
+
+ENCODINGS = ['mono8', 'mono16', 'rgb8', 'bgr8', 'rgba8', 'bgra8', 'yuv422', 'yuv422_yuy2']
+
+
+def msg(gray, encoding, pad=0):
+    enc, step, data = images.from_gray(gray, encoding)
+    h = gray.shape[0]
+    if pad:
+        rows = np.frombuffer(data, np.uint8).reshape(h, step)
+        rows = np.hstack([rows, np.full((h, pad), 7, np.uint8)])
+        step, data = step + pad, rows.tobytes()
+    return SimpleNamespace(height=h, width=gray.shape[1], encoding=enc, is_bigendian=0,
+                           step=step, data=data)
+
+
+@pytest.fixture
+def gray():
+    return np.random.default_rng(3).integers(0, 256, (24, 32)).astype(np.uint8)
+
+
+@pytest.mark.parametrize('encoding', ENCODINGS)
+@pytest.mark.parametrize('pad', [0, 6])
+def test_round_trip_every_encoding(gray, encoding, pad):
+    out = images.to_gray(msg(gray, encoding, pad))
+    assert out.dtype == np.uint8 and out.shape == gray.shape
+    # colour conversions of a gray pixel give the same gray level (+-1 rounding)
+    assert np.abs(out.astype(int) - gray).max() <= 1
+
+
+def test_mono16_scaling_and_big_endian():
+    v = np.array([[0, 256, 65535, 4660]], np.uint16)
+    little = SimpleNamespace(height=1, width=4, encoding='mono16', is_bigendian=0, step=8,
+                             data=v.astype('<u2').tobytes())
+    big = SimpleNamespace(height=1, width=4, encoding='mono16', is_bigendian=1, step=8,
+                          data=v.astype('>u2').tobytes())
+    for m in (little, big):
+        assert images.to_gray(m).tolist() == [[0, 1, 255, 0x12]]
+
+
+def test_yuv_orders_take_luma():
+    uyvy = SimpleNamespace(height=1, width=2, encoding='yuv422', is_bigendian=0, step=4,
+                           data=bytes([10, 100, 20, 200]))
+    yuyv = SimpleNamespace(height=1, width=2, encoding='yuv422_yuy2', is_bigendian=0, step=4,
+                           data=bytes([100, 10, 200, 20]))
+    assert images.to_gray(uyvy).tolist() == [[100, 200]]
+    assert images.to_gray(yuyv).tolist() == [[100, 200]]
+
+
+def test_rgb_and_bgr_differ_by_channel_order():
+    px = np.zeros((1, 1, 3), np.uint8)
+    px[..., 0] = 255     # first byte
+    rgb = SimpleNamespace(height=1, width=1, encoding='rgb8', is_bigendian=0, step=3,
+                          data=px.tobytes())
+    bgr = SimpleNamespace(**{**rgb.__dict__, 'encoding': 'bgr8'})
+    assert images.to_gray(rgb)[0, 0] == 76     # 0.299 * 255 (red)
+    assert images.to_gray(bgr)[0, 0] == 29     # 0.114 * 255 (blue)
+
+
+@pytest.mark.parametrize('bad, words', [
+    ({'encoding': 'jpeg'}, 'unsupported encoding'),
+    ({'height': 0}, 'empty image'),
+    ({'width': 0, 'step': 0}, 'empty image'),
+    ({'step': 10}, 'smaller than width'),
+    ({'data': bytes(100)}, 'data has 100 bytes'),
+])
+def test_bad_frames_are_refused_with_a_reason(gray, bad, words):
+    m = msg(gray, 'mono8')
+    for k, v in bad.items():
+        setattr(m, k, v)
+    with pytest.raises(images.ImageError, match=words):
+        images.to_gray(m)
+
+
+def test_yuv_odd_width_refused():
+    m = SimpleNamespace(height=1, width=3, encoding='yuv422', is_bigendian=0, step=6,
+                        data=bytes(6))
+    with pytest.raises(images.ImageError, match='even width'):
+        images.to_gray(m)
+
+
+def test_resize_any_size():
+    big = np.random.default_rng(0).integers(0, 256, (480, 640)).astype(np.uint8)
+    assert images.resize_gray(big, 160, 120).shape == (120, 160)
+    small = big[:60, :80]
+    assert images.resize_gray(small, 160, 120).shape == (120, 160)
