@@ -41,8 +41,8 @@ optic_flow:
     image_width: 160
     # Height H the frame is resized to (paper: 120). [px]
     image_height: 120
-    # Remove the measured yaw rotation from the flow before the FoE fit (off = the paper's plain FoE fit).
-    derotate: true
+    # row_corrected: remove yaw and the row shifts of the line-by-line read-out (a smooth fit per row) before the FoE fit; paper: the paper's plain FoE fit on the raw vectors.
+    flow_model: "row_corrected"
     # Frame rate assumed when header stamps are missing or equal. [Hz]
     nominal_rate_hz: 30.0
 

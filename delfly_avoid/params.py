@@ -141,8 +141,9 @@ OPTIC_FLOW = (
           hi=4096, unit='px'),
     Param('image_height', 120, 'Height H the frame is resized to (paper: 120).', lo=16,
           hi=4096, unit='px'),
-    Param('derotate', True, 'Remove the measured yaw rotation from the flow before the FoE '
-          "fit (off = the paper's plain FoE fit)."),
+    Param('flow_model', 'row_corrected', 'row_corrected: remove yaw and the row shifts of '
+          'the line-by-line read-out (a smooth fit per row) before the FoE fit; paper: '
+          "the paper's plain FoE fit on the raw vectors.", choices=('row_corrected', 'paper')),
     Param('nominal_rate_hz', 30.0, 'Frame rate assumed when header stamps are missing or '
           'equal.', **RATE),
 )

@@ -19,6 +19,7 @@ def _noise(size, seed, octaves=4, base=8, persistence=0.55):
     for o in range(octaves):
         cells = base * 2 ** o
         grid = rng.random((cells + 1, cells + 1)).astype(np.float32)
+        grid[-1, :], grid[:, -1] = grid[0, :], grid[:, 0]      # tiles without a seam
         out += amp * cv2.resize(grid, (size, size), interpolation=cv2.INTER_CUBIC)
         total += amp
         amp *= persistence

@@ -1,0 +1,78 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""Node optic_flow: tau_OF, sigma_OF and yaw rate from every camera frame."""
+
+import math
+import time
+
+from rclpy.node import Node
+from std_msgs.msg import Float32
+
+from . import common
+from ..optic_flow import FlowConfig, OpticFlow
+
+
+class OpticFlowNode(Node):
+    """Publish optic_flow/tau, optic_flow/tau_sigma (s) and optic_flow/yaw_rate (rad/s)."""
+
+    def __init__(self):
+        super().__init__('optic_flow')
+        self.stats = common.Stats()
+        self.flow = None
+        self.last = None
+        self.params = common.Parameters(self, 'optic_flow', self._apply)
+        self._apply(self.params.values)
+        self.pub_tau = self.create_publisher(Float32, 'optic_flow/tau', 10)
+        self.pub_sigma = self.create_publisher(Float32, 'optic_flow/tau_sigma', 10)
+        self.pub_yaw = self.create_publisher(Float32, 'optic_flow/yaw_rate', 10)
+        self.input = common.ImageInput(self, self.stats, self._on_frame)
+        self.diagnostics = common.Diagnostics(self, self._status)
+
+    def _apply(self, v):
+        if v['min_features'] > v['max_features']:
+            return 'min_features must not exceed max_features'
+        self.flow = OpticFlow(FlowConfig.from_params(v))     # a new config restarts tracking
+
+    def _on_frame(self, gray, t, msg):
+        t0 = time.perf_counter()
+        est = self.flow.update(gray, t)
+        self.pub_tau.publish(Float32(data=est.tau))
+        self.pub_sigma.publish(Float32(data=est.tau_sigma))
+        self.pub_yaw.publish(Float32(data=est.yaw_rate))
+        self.stats.processed(time.perf_counter() - t0)
+        if est.reason.startswith('time jumped back'):
+            self.stats.count('tracking_restarts')
+            self.get_logger().warning('frame time jumped back: optic-flow tracking restarted')
+        if not est.valid:
+            self.stats.count('no_estimate')
+        self.last = est
+
+    def _status(self):
+        rate, mean_ms, max_ms = self.stats.take_window()
+        c = self.stats.counts
+        est = self.last
+        level, text = common.Diagnostics.OK, 'ok'
+        if c.get('frames_received', 0) == 0:
+            level, text = common.Diagnostics.WARN, 'no images received'
+        elif est is not None and not est.valid:
+            level, text = common.Diagnostics.WARN, f'no estimate: {est.reason}'
+        return level, text, {
+            'rate_hz': float(rate), 'processing_ms_mean': mean_ms,
+            'processing_ms_max': max_ms,
+            'tracked_vectors': est.vectors if est else 0,
+            'tau_s': est.tau if est else math.nan,
+            'frames_received': c.get('frames_received', 0),
+            'frames_processed': c.get('processed', 0),
+            'frames_bad': c.get('frames_bad', 0),
+            'frames_without_estimate': c.get('no_estimate', 0),
+            'tracking_restarts': c.get('tracking_restarts', 0),
+        }
+
+
+def main(args=None):
+    """Run the optic_flow node."""
+    common.run(OpticFlowNode, args)
+
+
+if __name__ == '__main__':
+    main()

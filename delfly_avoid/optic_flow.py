@@ -1,0 +1,248 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Optic-flow time-to-impact (paper section 3.1): tau_OF, sigma_OF and the yaw rate.
+
+Shi-Tomasi corners are tracked between consecutive frames with pyramidal Lucas-Kanade
+(OpenCV), with a forward-backward check. The yaw rate is the paper's
+psi_dot = (median f_x / W) * FOV_h per frame, times the frame rate (REP 103: positive =
+turning left, seen from above, when the scene flows to the right). By default
+(``flow_model='row_corrected'``) the horizontal flow that is not expansion, yaw plus the
+row shifts of the DelFly's line-by-line read-out (paper fig. 2), is fitted as a smooth
+function of the row and removed before the Focus of Expansion is fitted by least squares
+(Takeda et al.: every flow vector is a line through the FoE); ``'paper'`` fits the FoE
+to the raw vectors, as the paper does, letting yaw shift the FoE. Each vector gives
+tau_hat = d_e,t / delta d_e,t frames; tau_OF is the median, sigma_OF the standard
+deviation, in seconds from the real frame interval. No rclpy in this module.
+"""
+
+from dataclasses import dataclass, field
+import math
+
+import cv2
+import numpy as np
+
+from .images import resize_gray
+
+NAN = float('nan')
+
+
+@dataclass
+class FlowConfig:
+    """Tuning of the optic-flow estimator (defaults: delfly_avoid.params.OPTIC_FLOW)."""
+
+    max_features: int = 100
+    min_features: int = 40
+    quality_level: float = 0.01
+    min_distance: float = 5.0
+    window_size: int = 21
+    pyramid_levels: int = 3
+    fb_threshold: float = 1.0
+    min_vectors: int = 8
+    fov_horizontal_deg: float = 61.3
+    image_width: int = 160
+    image_height: int = 120
+    flow_model: str = 'row_corrected'
+    nominal_rate_hz: float = 30.0
+    max_gap: float = 1.0          # s; a longer gap between frames restarts tracking
+
+    @classmethod
+    def from_params(cls, values):
+        """Build from a node's parameter dict (unknown keys ignored)."""
+        names = cls.__dataclass_fields__
+        return cls(**{k: v for k, v in values.items() if k in names})
+
+
+@dataclass
+class FlowEstimate:
+    """One frame's result; NaN fields mean 'no estimate', with the reason."""
+
+    tau: float = NAN              # s, negative = receding
+    tau_sigma: float = NAN        # s
+    yaw_rate: float = NAN         # rad/s, REP 103 (positive = left)
+    foe: tuple = (NAN, NAN)       # px in the W x H frame
+    vectors: int = 0
+    dt: float = NAN
+    reason: str = ''
+    taus: np.ndarray = field(default_factory=lambda: np.empty(0), repr=False)
+
+    @property
+    def valid(self):
+        """Return True when tau_OF is a number."""
+        return math.isfinite(self.tau)
+
+
+def fit_foe(p0, p1):
+    """
+    Least-squares Focus of Expansion of flow vectors p0 -> p1 (N x 2 each).
+
+    Minimises sum ((p1 - p0) x (e - p0))^2, the squared distances of e to the lines
+    through the vectors weighted by their squared lengths (Takeda et al.). Returns
+    (e, residuals) or (None, None) when the lines do not fix a point.
+    """
+    f = p1 - p0
+    n = np.stack([-f[:, 1], f[:, 0]], 1)              # normals, |n| = |f|
+    a = n.T @ n
+    b = n.T @ (n * p0).sum(1)
+    det = a[0, 0] * a[1, 1] - a[0, 1] * a[1, 0]
+    if det <= 1e-8 * (a[0, 0] + a[1, 1]) ** 2:        # (near) parallel lines
+        return None, None
+    e = np.array([a[1, 1] * b[0] - a[0, 1] * b[1], a[0, 0] * b[1] - a[1, 0] * b[0]]) / det
+    res = np.abs(((e - p0) * n).sum(1)) / np.maximum(np.hypot(*f.T), 1e-9)
+    return e, res
+
+
+class OpticFlow:
+    """Stateful estimator: feed frames in time order with :meth:`update`."""
+
+    def __init__(self, config=None):
+        self.config = config or FlowConfig()
+        self.reset()
+
+    def reset(self):
+        """Forget the previous frame and the tracked points."""
+        self._prev = None
+        self._prev_t = None
+        self._pts = None
+
+    def _detect(self, gray):
+        c = self.config
+        pts = cv2.goodFeaturesToTrack(gray, maxCorners=c.max_features,
+                                      qualityLevel=c.quality_level,
+                                      minDistance=c.min_distance, blockSize=5)
+        return None if pts is None else pts.reshape(-1, 2).astype(np.float32)
+
+    def _track(self, prev, cur, pts):
+        c = self.config
+        lk = {'winSize': (c.window_size, c.window_size), 'maxLevel': c.pyramid_levels,
+              'criteria': (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 20, 0.03)}
+        p0 = pts.reshape(-1, 1, 2)
+        p1, st1, _ = cv2.calcOpticalFlowPyrLK(prev, cur, p0, None, **lk)
+        pb, st2, _ = cv2.calcOpticalFlowPyrLK(cur, prev, p1, None, **lk)
+        p0, p1, pb = p0.reshape(-1, 2), p1.reshape(-1, 2), pb.reshape(-1, 2)
+        fb = np.hypot(*(p0 - pb).T)
+        h, w = cur.shape
+        ok = ((st1.ravel() == 1) & (st2.ravel() == 1) & (fb < c.fb_threshold)
+              & (p1[:, 0] >= 0) & (p1[:, 0] <= w - 1) & (p1[:, 1] >= 0) & (p1[:, 1] <= h - 1))
+        return p0[ok].astype(np.float64), p1[ok].astype(np.float64)
+
+    def update(self, gray, t=None):
+        """Process the frame taken at time t (s); return a FlowEstimate."""
+        c = self.config
+        cur = resize_gray(np.asarray(gray, np.uint8), c.image_width, c.image_height)
+        prev, prev_t = self._prev, self._prev_t
+        if prev is not None and prev.shape != cur.shape:
+            prev = None
+        if prev is None:
+            self._store(cur, t, None)
+            return FlowEstimate(reason='first frame')
+        if t is not None and prev_t is not None and t < prev_t:
+            self._store(cur, t, None)
+            return FlowEstimate(reason='time jumped back: tracking restarted')
+        if t is None or prev_t is None or t == prev_t:
+            dt = 1.0 / c.nominal_rate_hz
+        else:
+            dt = t - prev_t
+        if dt > c.max_gap:
+            self._store(cur, t, None)
+            return FlowEstimate(reason=f'gap of {dt:.2f} s: tracking restarted')
+        pts = self._pts
+        if pts is None or len(pts) < c.min_features:
+            pts = self._detect(prev)
+        if pts is None or len(pts) == 0:
+            self._store(cur, t, None)
+            return FlowEstimate(dt=dt, reason='no features')
+        p0, p1 = self._track(prev, cur, pts)
+        self._store(cur, t, p1.astype(np.float32))
+        return self.estimate(p0, p1, dt)
+
+    def _store(self, cur, t, pts):
+        self._prev, self._prev_t, self._pts = cur, t, pts
+
+    def estimate(self, p0, p1, dt):
+        """Turn matched points of two frames dt apart into tau_OF, sigma_OF, yaw rate."""
+        c = self.config
+        n = len(p0)
+        if n < c.min_vectors:
+            return FlowEstimate(vectors=n, dt=dt, reason=f'only {n} flow vectors')
+        w, h = c.image_width, c.image_height
+        fov = math.radians(c.fov_horizontal_deg)
+        if c.flow_model == 'paper':
+            # paper: f_x = median horizontal flow; the FoE fit absorbs the yaw shift
+            yaw_rate = float(np.median(p1[:, 0] - p0[:, 0])) / w * fov / dt
+            q1 = p1
+        else:
+            g = horizontal_row_field(p0, p1, w, h)
+            yaw_rate = float(np.median(g)) / w * fov / dt
+            q1 = p1.copy()
+            q1[:, 0] -= g
+        return self._tau(p0, q1, dt, yaw_rate)
+
+    def _tau(self, p0, q1, dt, yaw_rate):
+        c = self.config
+        n = len(p0)
+        e, res = fit_foe(p0, q1)
+        if e is not None and n > c.min_vectors:     # one pass of outlier rejection
+            mad = np.median(res) * 1.4826 + 1e-6
+            keep = res < max(3 * mad, 0.5)
+            if keep.sum() >= c.min_vectors:
+                p0, q1 = p0[keep], q1[keep]
+                e, _ = fit_foe(p0, q1)
+        if e is None:
+            return FlowEstimate(yaw_rate=yaw_rate, vectors=n, dt=dt,
+                                reason='flow lines do not fix a FoE')
+        d0 = np.hypot(*(p0 - e).T)
+        d1 = np.hypot(*(q1 - e).T)
+        dd = d1 - d0
+        ok = np.abs(dd) > 1e-9
+        if ok.sum() < c.min_vectors:
+            return FlowEstimate(yaw_rate=yaw_rate, foe=tuple(e), vectors=n, dt=dt,
+                                reason='no expansion')
+        taus = d0[ok] / dd[ok] * dt
+        return FlowEstimate(tau=float(np.median(taus)), tau_sigma=float(np.std(taus)),
+                            yaw_rate=yaw_rate, foe=(float(e[0]), float(e[1])),
+                            vectors=int(len(p0)), dt=dt, taus=taus)
+
+
+def _polyfit(x, y, deg):
+    """Least-squares polynomial (highest power first), by the normal equations."""
+    v = np.vander(x, deg + 1)
+    return np.linalg.solve(v.T @ v + 1e-12 * np.eye(deg + 1), v.T @ y)
+
+
+def _robust_polyfit(x, y, deg, rounds=2):
+    coef = _polyfit(x, y, deg)
+    for _ in range(rounds):
+        res = y - np.polyval(coef, x)
+        keep = np.abs(res) < 3 * (np.median(np.abs(res)) * 1.4826 + 1e-6)
+        if keep.sum() <= deg + 3:
+            break
+        coef = _polyfit(x[keep], y[keep], deg)
+    return coef
+
+
+def horizontal_row_field(p0, p1, w, h, max_degree=3):
+    """
+    Return, per vector, the horizontal flow that is not expansion: yaw plus row shifts.
+
+    The DelFly's camera reads rows out one after another while the wings beat, so every
+    row is shifted sideways by its own amount (paper fig. 2); a yaw adds the same shift to
+    every row. Rows do not move vertically, so the expansion rate ``a`` is fitted robustly
+    to the vertical flow (v = a (y - y_e)); the horizontal flow minus the expansion about
+    the image centre, a (x - c_x), is then fitted with a smooth (cubic) function of the
+    row. Without deformation this is the constant yaw shift: the paper's median f_x, freed
+    of the bias that an uneven spread of features around the FoE gives it.
+    """
+    cx, cy = w / 2 - 0.5, h / 2 - 0.5
+    n = len(p0)
+    u = p1[:, 0] - p0[:, 0]
+    v = p1[:, 1] - p0[:, 1]
+    a = 0.0
+    if np.ptp(p0[:, 1]) > 0.1 * h:
+        a = float(_robust_polyfit(p0[:, 1] - cy, v, 1)[0])
+    r = u - a * (p0[:, 0] - cx)
+    yn = (p0[:, 1] - cy) / h
+    deg = int(min(max_degree, max(0, n // 10 - 1)))
+    if np.ptp(yn) < 0.2:
+        deg = 0
+    return np.polyval(_robust_polyfit(yn, r, deg), yn)

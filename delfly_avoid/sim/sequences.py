@@ -1,0 +1,57 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""Rendered camera sequences with exact ground truth (time-to-impact, yaw rate)."""
+
+import math
+
+import numpy as np
+
+from .camera import Camera, Degradation
+from .world import single_wall
+
+
+def wall_approach(tau_start=3.0, tau_end=0.3, speed=1.0, yaw_rate_deg_s=0.0,
+                  degradation=0.0, seed=0, fps=30.0, texture='noise', scale=1.5,
+                  segment_s=0.5, height=1.5, **degradation_kwargs):
+    """
+    Fly a DelFly-FOV camera at constant speed toward a fronto-parallel textured wall.
+
+    Returns a dict of lists: ``frames`` (uint8 160 x 120), ``t`` (s), ``tau`` (true
+    time-to-impact along the heading, s; negative when receding: speed < 0) and
+    ``yaw_rate`` (true, rad/s, REP 103). With a yaw rate the flight is cut into segments
+    of ``segment_s`` in which the heading turns at that constant rate through the wall
+    normal (so the wall stays in view); segments are 2 s apart in time, which restarts
+    tracking. The camera moves along its heading.
+    """
+    wall_x = 20.0
+    room = single_wall(wall_x, texture=texture, seed=seed + 5, scale=scale)
+    cam = Camera(room)
+    deg = Degradation(degradation, seed=seed, frame_rate=fps, **degradation_kwargs)
+    om = math.radians(yaw_rate_deg_s)
+    v = abs(speed)
+    dt = 1.0 / fps
+    out = {'frames': [], 't': [], 'tau': [], 'yaw_rate': []}
+    if om == 0.0:
+        starts, seg_frames = [tau_start], int(round((tau_start - tau_end) * fps)) + 1
+    else:
+        seg_frames = int(round(segment_s * fps))
+        starts = list(np.arange(tau_start, tau_end + segment_s - 1e-9, -segment_s))
+    t0 = 0.0
+    for tau0 in starts:
+        psi = -om * (seg_frames - 1) * dt / 2
+        x, y = wall_x - tau0 * v, 0.0
+        for k in range(seg_frames):
+            t = t0 + k * dt
+            d = room.distance_ahead(x, y, psi)
+            if d / v < 0.05:
+                break
+            out['frames'].append(deg.apply(cam.render(x, y, height, psi), t))
+            out['t'].append(t)
+            out['tau'].append(d / v if speed >= 0 else -d / v)
+            out['yaw_rate'].append(om)
+            psi += om * dt
+            step = speed * dt
+            x += step * math.cos(psi)
+            y += step * math.sin(psi)
+        t0 = t + 2.0
+    return out

@@ -1,0 +1,151 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Rooms as 2-D floor plans of vertical walls, with a textured floor and ceiling.
+
+A room file (JSON) looks like::
+
+    {"name": "office", "size": [6.0, 7.0], "height": 2.6,
+     "floor": {"texture": "carpet", "seed": 3, "scale": 2.0},
+     "ceiling": {"texture": "ceiling", "seed": 4, "scale": 3.0},
+     "walls": [{"from": [0, 0], "to": [6, 0], "texture": "plain", "seed": 5,
+                "scale": 2.5}, ...],
+     "boxes": [{"center": [2, 3], "size": [1.6, 0.8], "yaw_deg": 0,
+                "texture": "wood", "seed": 6, "scale": 1.0}],
+     "start": {"pose": [3.0, 1.0, 90.0], "spread": [0.5, 0.5, 30.0]}}
+
+Coordinates follow REP 103: x, y on the floor in metres, z up, yaw counter-clockwise
+from the x axis. ``scale`` is the size in metres that one texture image covers.
+Boxes (desks, cupboards) become four walls each.
+"""
+
+import json
+import math
+import os
+
+import numpy as np
+
+from . import textures
+
+ROOMS_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
+    os.path.abspath(__file__)))), 'config', 'rooms')
+
+
+class Surface:
+    """A texture and the metres one texture image spans."""
+
+    def __init__(self, texture, seed=0, scale=2.0, size=512):
+        self.name, self.seed, self.scale = texture, int(seed), float(scale)
+        self.image = textures.make(texture, size, self.seed)
+
+
+class Room:
+    """Wall segments (N x 4: x1, y1, x2, y2) with a surface each, floor and ceiling."""
+
+    def __init__(self, doc):
+        self.doc = doc
+        self.name = doc.get('name', 'room')
+        self.height = float(doc.get('height', 2.6))
+        self.surfaces = []
+        self._ids = {}
+        self.floor = self._surface(doc.get('floor', {'texture': 'carpet'}))
+        self.ceiling = self._surface(doc.get('ceiling', {'texture': 'ceiling'}))
+        segs, sid = [], []
+        for w in doc.get('walls', []):
+            segs.append([*w['from'], *w['to']])
+            sid.append(self._surface(w))
+        for b in doc.get('boxes', []):
+            cx, cy = b['center']
+            sx, sy = b['size']
+            a = math.radians(b.get('yaw_deg', 0.0))
+            c, s = math.cos(a), math.sin(a)
+            corners = [(cx + c * dx - s * dy, cy + s * dx + c * dy)
+                       for dx, dy in ((-sx / 2, -sy / 2), (sx / 2, -sy / 2),
+                                      (sx / 2, sy / 2), (-sx / 2, sy / 2))]
+            k = self._surface(b)
+            for i in range(4):
+                segs.append([*corners[i], *corners[(i + 1) % 4]])
+                sid.append(k)
+        self.segments = np.array(segs, np.float64).reshape(-1, 4)
+        self.surface_of = np.array(sid, np.intp)
+        start = doc.get('start', {})
+        self.start_pose = tuple(start.get('pose', [1.0, 1.0, 0.0]))
+        self.start_spread = tuple(start.get('spread', [0.0, 0.0, 0.0]))
+
+    def _surface(self, spec):
+        key = (spec.get('texture', 'plain'), int(spec.get('seed', 0)),
+               float(spec.get('scale', 2.0)))
+        if key not in self._ids:
+            self._ids[key] = len(self.surfaces)
+            self.surfaces.append(Surface(*key))
+        return self._ids[key]
+
+    def ray_hits(self, px, py, dx, dy):
+        """
+        Intersect 2-D rays from (px, py) along (dx[k], dy[k]) with every wall.
+
+        Returns (t, s, segment): the nearest hit distance in units of |d|, the distance
+        along the wall from its start (m), and the wall index; t = inf where nothing is hit.
+        """
+        a = self.segments[:, :2]
+        e = self.segments[:, 2:] - a                       # wall direction
+        dx, dy = np.asarray(dx)[:, None], np.asarray(dy)[:, None]
+        den = dx * e[None, :, 1] - dy * e[None, :, 0]
+        rx, ry = a[None, :, 0] - px, a[None, :, 1] - py
+        with np.errstate(divide='ignore', invalid='ignore'):
+            t = (rx * e[None, :, 1] - ry * e[None, :, 0]) / den
+            u = (rx * dy - ry * dx) / den
+        ok = (np.abs(den) > 1e-12) & (t > 1e-9) & (u >= 0) & (u <= 1)
+        t = np.where(ok, t, np.inf)
+        k = np.argmin(t, axis=1)
+        rows = np.arange(len(k))
+        tk = t[rows, k]
+        sk = u[rows, k] * np.hypot(e[k, 0], e[k, 1])
+        return tk, np.where(np.isfinite(tk), sk, 0.0), k
+
+    def distance_ahead(self, x, y, yaw):
+        """Return the distance (m) from (x, y) along the heading to the first wall."""
+        t, _, _ = self.ray_hits(x, y, [math.cos(yaw)], [math.sin(yaw)])
+        return float(t[0])
+
+    def clearance(self, x, y):
+        """Return the distance (m) from (x, y) to the nearest wall segment."""
+        a = self.segments[:, :2]
+        e = self.segments[:, 2:] - a
+        p = np.array([x, y]) - a
+        s = np.clip((p * e).sum(1) / np.maximum((e * e).sum(1), 1e-12), 0, 1)
+        return float(np.min(np.hypot(*(p - s[:, None] * e).T)))
+
+
+def load_room(name_or_path):
+    """Load a built-in room by name, or a room JSON file by path."""
+    path = name_or_path
+    if not os.path.isfile(path):
+        path = os.path.join(ROOMS_DIR, f'{name_or_path}.json')
+    if not os.path.isfile(path):
+        try:
+            from ament_index_python.packages import get_package_share_directory
+            path = os.path.join(get_package_share_directory('delfly_avoid'), 'config',
+                                'rooms', f'{name_or_path}.json')
+        except Exception:  # noqa: B902 - no ament index: report the missing room below
+            pass
+    if not os.path.isfile(path):
+        raise FileNotFoundError(f'no room {name_or_path!r} (built-in: {builtin_rooms()})')
+    with open(path, encoding='utf-8') as f:
+        return Room(json.load(f))
+
+
+def builtin_rooms():
+    """Return the names of the rooms shipped in config/rooms."""
+    if not os.path.isdir(ROOMS_DIR):
+        return []
+    return sorted(f[:-5] for f in os.listdir(ROOMS_DIR) if f.endswith('.json'))
+
+
+def single_wall(distance=3.0, texture='noise', seed=5, scale=2.0, width=40.0, height=6.0):
+    """Return a room with one wide wall across x = distance (for exact approach tests)."""
+    return Room({'name': 'wall', 'height': height,
+                 'floor': {'texture': 'carpet', 'seed': 1, 'scale': 2.0},
+                 'ceiling': {'texture': 'ceiling', 'seed': 2, 'scale': 2.0},
+                 'walls': [{'from': [distance, width / 2], 'to': [distance, -width / 2],
+                            'texture': texture, 'seed': seed, 'scale': scale}]})

@@ -1,0 +1,161 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""Optic-flow accuracy against rendered approaches whose time-to-impact is known exactly."""
+
+import math
+
+from delfly_avoid.optic_flow import fit_foe, FlowConfig, OpticFlow
+from delfly_avoid.sim.sequences import wall_approach
+import numpy as np
+import pytest
+
+# 'DelFly' = noise, blur, flicker and the line-by-line deformation of paper fig. 2;
+# 'noise+blur' = the same without the deformation (rows not shifted).
+CONDITIONS = {
+    'clean': {'degradation': 0.0},
+    'noise+blur': {'degradation': 1.0, 'shift_px': 0.0},
+    'DelFly': {'degradation': 1.0},
+}
+_cache = {}
+
+
+def run(condition, yaw_deg_s=0.0, speed=1.0, model='row_corrected', seed=0):
+    key = (condition, yaw_deg_s, speed, model, seed)
+    if key not in _cache:
+        s = wall_approach(yaw_rate_deg_s=yaw_deg_s, speed=speed, seed=seed,
+                          **CONDITIONS[condition])
+        of = OpticFlow(FlowConfig(flow_model=model))
+        est = [of.update(f, t) for f, t in zip(s['frames'], s['t'])]
+        _cache[key] = (np.array(s['tau']), np.array([e.tau for e in est]),
+                       np.array(s['yaw_rate']), np.array([e.yaw_rate for e in est]),
+                       np.array([e.tau_sigma for e in est]))
+    return _cache[key]
+
+
+def errors(condition, yaw_deg_s=0.0, **kw):
+    tau, est, yaw, yaw_est, sigma = run(condition, yaw_deg_s, **kw)
+    sel = (np.abs(tau) >= 0.5) & (np.abs(tau) <= 3.0)
+    valid = sel & np.isfinite(est)
+    rel = np.abs(est[valid] - tau[valid]) / np.abs(tau[valid])
+    yaw_err = np.degrees(np.abs(yaw_est - yaw))
+    return (float(np.median(rel)), float(np.nanmedian(yaw_err)), valid.sum() / sel.sum(),
+            float(np.nanmedian(sigma[valid])))
+
+
+def test_error_table(capsys):
+    """Print the accuracy table that the README quotes (and check its floors)."""
+    lines = [f'{"condition":<11}{"yaw deg/s":>10}{"tau err med":>12}{"yaw err":>9}'
+             f'{"valid":>7}{"sigma med":>10}   model']
+    for model in ('row_corrected', 'paper'):
+        for cond in CONDITIONS:
+            for yaw in (0.0, 10.0, 20.0, 30.0):
+                e, ye, ok, sg = errors(cond, yaw, model=model)
+                lines.append(f'{cond:<11}{yaw:>10.0f}{100 * e:>11.1f}%{ye:>9.2f}{ok:>7.2f}'
+                             f'{sg:>10.2f}   {model}')
+    with capsys.disabled():
+        print('\noptic flow, tau in [0.5, 3] s, median relative error of tau_OF:')
+        print('\n'.join(lines))
+
+
+def test_clean_approach_within_10_percent():
+    e, _, valid, _ = errors('clean')
+    assert e <= 0.10 and valid > 0.9
+
+
+@pytest.mark.parametrize('condition', ['noise+blur', 'DelFly'])
+def test_degraded_approach_within_25_percent(condition):
+    e, _, valid, _ = errors(condition)
+    assert e <= 0.25 and valid > 0.8
+
+
+@pytest.mark.parametrize('yaw', [10.0, 20.0, 30.0])
+@pytest.mark.parametrize('condition', ['clean', 'noise+blur', 'DelFly'])
+def test_with_constant_yaw_tau_within_25_percent(condition, yaw):
+    e, _, valid, _ = errors(condition, yaw)
+    assert e <= 0.25 and valid > 0.8
+
+
+@pytest.mark.parametrize('yaw', [0.0, 10.0, 20.0, 30.0])
+@pytest.mark.parametrize('condition', ['clean', 'noise+blur'])
+def test_yaw_rate_within_1_deg_s(condition, yaw):
+    _, yaw_err, _, _ = errors(condition, yaw)
+    assert yaw_err <= 1.0
+
+
+def test_yaw_sign_follows_rep103():
+    _, _, yaw, yaw_est, _ = run('clean', 20.0)
+    assert np.nanmedian(yaw_est) > 0 and yaw[0] > 0          # turning left = positive
+    _, _, _, yaw_right, _ = run('clean', -20.0)
+    assert np.nanmedian(yaw_right) < 0
+
+
+def test_receding_camera_gives_negative_tau():
+    tau, est, _, _, _ = run('clean', speed=-1.0)
+    assert np.all(tau < 0)
+    ok = np.isfinite(est)
+    assert ok.mean() > 0.9 and np.all(est[ok] < 0)
+    assert np.median(np.abs(est[ok] - tau[ok]) / np.abs(tau[ok])) < 0.1
+
+
+def test_foe_least_squares_exact():
+    rng = np.random.default_rng(0)
+    e = np.array([97.0, 41.0])
+    p0 = rng.uniform(0, 160, (50, 2))
+    p1 = e + (p0 - e) * 1.05
+    est, res = fit_foe(p0, p1)
+    assert np.allclose(est, e) and np.allclose(res, 0, atol=1e-9)
+    assert fit_foe(p0, p0 + [1.0, 0.0])[0] is None          # parallel lines: no FoE
+
+
+def test_tau_from_synthetic_vectors_is_exact():
+    """Points expanding about the image centre by Z_t / Z_t+1 give tau = Z_t+1 / speed."""
+    of = OpticFlow()
+    rng = np.random.default_rng(1)
+    p0 = rng.uniform(5, 155, (80, 2))
+    c = np.array([79.5, 59.5])
+    z0, z1, dt = 2.0, 2.0 - 1.0 / 30, 1.0 / 30
+    p1 = c + (p0 - c) * z0 / z1
+    for model in ('row_corrected', 'paper'):
+        of.config.flow_model = model
+        est = of.estimate(p0, p1, dt)
+        assert est.tau == pytest.approx(z1 / 1.0, rel=1e-9)
+        assert est.tau_sigma == pytest.approx(0.0, abs=1e-6)
+        if model == 'paper':   # psi_dot = median f_x / W * FOV_h / dt: biased by expansion
+            paper = np.median(p1[:, 0] - p0[:, 0]) / 160 * math.radians(61.3) / dt
+            assert est.yaw_rate == pytest.approx(paper, rel=1e-12) and est.yaw_rate != 0
+        else:                  # the row field removes expansion first: no yaw
+            assert est.yaw_rate == pytest.approx(0.0, abs=1e-9)
+
+
+def test_too_few_vectors_and_blank_frames_give_nan():
+    of = OpticFlow()
+    blank = np.full((120, 160), 128, np.uint8)
+    assert math.isnan(of.update(blank, 0.0).tau)
+    est = of.update(blank, 1 / 30)
+    assert math.isnan(est.tau) and math.isnan(est.yaw_rate) and est.reason
+    est = of.estimate(np.zeros((3, 2)), np.ones((3, 2)), 1 / 30)
+    assert math.isnan(est.tau) and 'only 3' in est.reason
+
+
+def test_frame_interval_comes_from_the_stamps():
+    s = wall_approach(tau_start=2.0, tau_end=1.0)
+    a, b = OpticFlow(), OpticFlow()
+    ea = [a.update(f, t) for f, t in zip(s['frames'], s['t'])]
+    eb = [b.update(f, 2 * t) for f, t in zip(s['frames'], s['t'])]       # stamps 2x apart
+    ta = np.array([e.tau for e in ea[1:]])
+    tb = np.array([e.tau for e in eb[1:]])
+    assert np.allclose(tb, 2 * ta)
+    c = OpticFlow()                                         # equal stamps: nominal 30 Hz
+    ec = [c.update(f, 5.0) for f in s['frames']]
+    assert np.allclose([e.tau for e in ec[1:]], ta)
+
+
+def test_time_jump_back_restarts_tracking():
+    s = wall_approach(tau_start=2.0, tau_end=1.5)
+    of = OpticFlow()
+    for f, t in zip(s['frames'], s['t']):
+        of.update(f, t)
+    est = of.update(s['frames'][0], 0.0)
+    assert math.isnan(est.tau) and 'jumped back' in est.reason
+    est = of.update(s['frames'][1], s['t'][1])
+    assert est.valid and abs(est.tau - s['tau'][1]) / s['tau'][1] < 0.1

@@ -1,0 +1,107 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""The optic_flow node as a real process: replayed bag vs the core, parameters, bad input."""
+
+import math
+
+from delfly_avoid.optic_flow import FlowConfig, OpticFlow
+from delfly_avoid.params import defaults
+from delfly_avoid.sim.sequences import wall_approach
+from harness import image_msg, NodeProcess, replay_bag, RosTester, write_bag
+import numpy as np
+import pytest
+from rclpy.qos import qos_profile_sensor_data
+from std_msgs.msg import Float32
+
+TOPIC = 'camera/image_raw'
+
+
+@pytest.fixture
+def tester():
+    with RosTester('flow_test') as t:
+        yield t
+
+
+def outputs(tester):
+    names = ('tau', 'tau_sigma', 'yaw_rate')
+    return {k: tester.collect(f'optic_flow/{k}', Float32) for k in names}
+
+
+def lockstep(tester, out):
+    """Return an after_each that waits for the node's answer to message k."""
+    def wait(k):
+        assert tester.wait_for(lambda: len(out['yaw_rate']) >= k + 1, 5), k
+    return wait
+
+
+def test_replayed_bag_gives_the_cores_numbers(tester, tmp_path):
+    s = wall_approach(tau_start=3.0, tau_end=0.4, yaw_rate_deg_s=0.0, degradation=1.0)
+    bag = write_bag(str(tmp_path / 'approach'), [
+        (f'/{TOPIC}', int((20 + t) * 1e9), image_msg(f, 20 + t))
+        for f, t in zip(s['frames'], s['t'])])
+    with NodeProcess('optic_flow', params={'use_sim_time': True}) as node:
+        out = outputs(tester)
+        assert tester.wait_for_subscribers(TOPIC), node.output()
+        assert tester.wait_for_publishers('optic_flow/yaw_rate')
+        tester.spin(0.3)
+        n = replay_bag(tester, bag, after_each=lockstep(tester, out))
+        assert node.alive()
+    core = OpticFlow(FlowConfig.from_params(defaults('optic_flow')))
+    stamps = [image_msg(f, 20 + t).header.stamp for f, t in zip(s['frames'], s['t'])]
+    est = [core.update(f, st.sec + st.nanosec * 1e-9) for f, st in zip(s['frames'], stamps)]
+    assert n == len(est) == len(out['tau'])
+    for key in ('tau', 'tau_sigma', 'yaw_rate'):
+        got = np.array(out[key].values(), np.float32)
+        want = np.array([getattr(e, key) for e in est], np.float32)
+        assert np.array_equal(np.isnan(got), np.isnan(want)), key
+        ok = ~np.isnan(want)
+        assert np.array_equal(got[ok], want[ok]), key
+    tau = np.array(out['tau'].values())
+    assert math.isnan(tau[0])                                   # first frame: no estimate
+    true = np.array(s['tau'])
+    sel = (true >= 0.5) & (true <= 3.0)
+    print(f'node tau error (DelFly frames): '
+          f'{np.nanmedian(np.abs(tau[sel] - true[sel]) / true[sel]):.3f}')
+
+
+def test_parameters_and_bad_input(tester):
+    s = wall_approach(tau_start=2.0, tau_end=1.4)
+    with NodeProcess('optic_flow') as node:
+        out = outputs(tester)
+        assert tester.wait_for_subscribers(TOPIC), node.output()
+        tester.spin(0.3)
+        name = '/optic_flow'
+
+        def send(frames, t0):
+            start = len(out['tau'])
+            for k, f in enumerate(frames):
+                tester.publish(TOPIC, image_msg(f, t0 + k / 30), qos_profile_sensor_data)
+                assert tester.wait_for(lambda: len(out['tau']) > start + k, 5)
+            return np.array(out['tau'].values()[start:])
+
+        base = send(s['frames'][:8], 10.0)
+        assert np.all(np.isfinite(base[1:]))
+        # min_vectors above max_features: no estimate can be made -> NaN, said explicitly
+        assert tester.set_parameters(name, {'min_vectors': 500}) == [(True, '')]
+        assert np.all(np.isnan(send(s['frames'][:8], 20.0)))
+        assert tester.set_parameters(name, {'min_vectors': 8}) == [(True, '')]
+        assert np.all(np.isfinite(send(s['frames'][:8], 30.0)[1:]))
+        for change in ({'window_size': 20}, {'max_features': 2}, {'quality_level': 0.0},
+                       {'fov_horizontal_deg': 200.0}, {'flow_model': 'magic'},
+                       {'min_features': 1000}):
+            (ok, reason), = tester.set_parameters(name, change)
+            assert not ok and reason, change
+        got = tester.get_parameters(name, ['window_size', 'max_features', 'flow_model'])
+        assert got == {'window_size': 21, 'max_features': 100, 'flow_model': 'row_corrected'}
+        # a jump back in time restarts tracking instead of giving a garbage tau
+        after = send([s['frames'][0], s['frames'][1]], 5.0)
+        assert math.isnan(after[0]) and math.isfinite(after[1])
+        # bad frames are dropped with a logged error; the node keeps running
+        bad = image_msg(s['frames'][0], 40.0)
+        bad.encoding = 'bayer_rggb8'
+        tester.publish(TOPIC, bad, qos_profile_sensor_data)
+        tester.spin(0.3)
+        assert np.all(np.isfinite(send(s['frames'][:4], 50.0)[1:]))
+        assert node.alive()
+        assert 'unsupported encoding' in node.output()
+        assert 'jumped back' in node.output()
