@@ -56,10 +56,8 @@ rudder_controller:
     entropy_threshold: 2.2
     # A detection starts a turn only when |yaw rate| is below this (paper: 12 deg/s). [deg/s]
     yaw_rate_gate_deg_s: 12.0
-    # Open-loop turn: rudder command of each step, in [-1, 1] (paper: -0.8).
-    turn_commands: [-0.8]
-    # Open-loop turn: duration of each step (paper: ~1.5 s). [s]
-    turn_durations: [1.5]
+    # Open-loop turn as (command, duration) pairs: [c1, d1, c2, d2, ...], commands in [-1, 1], durations in s (paper: -0.8 for ~1.5 s). One parameter, so `ros2 param set` changes it in one step.
+    turn_sequence: [-0.8, 1.5]
     # Use the optic-flow rule (tau_OF and sigma_OF).
     use_optic_flow: true
     # Use the appearance-variation rule (TMG entropy).

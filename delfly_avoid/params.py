@@ -79,6 +79,17 @@ def _nonempty_list(value):
     return None if len(value) > 0 else 'the list must not be empty'
 
 
+def _turn_sequence(value):
+    if len(value) == 0 or len(value) % 2:
+        return 'turn_sequence needs (command, duration) pairs: an even, non-zero length'
+    commands, durations = value[0::2], value[1::2]
+    if any(abs(c) > 1 for c in commands):
+        return 'turn_sequence commands must lie in [-1, 1]'
+    if any(d < 0 for d in durations) or sum(durations) <= 0:
+        return 'turn_sequence durations must be >= 0 s with a positive total'
+    return None
+
+
 def _path_exists_or_empty(value):
     if value == '' or os.path.isfile(os.path.expanduser(value)):
         return None
@@ -157,10 +168,10 @@ RUDDER_CONTROLLER = (
           '(paper: 2.2 bits).', lo=0.0, hi=32.0, unit='bit'),
     Param('yaw_rate_gate_deg_s', 12.0, 'A detection starts a turn only when |yaw rate| is '
           'below this (paper: 12 deg/s).', lo=0.0, hi=1000.0, unit='deg/s'),
-    Param('turn_commands', [-0.8], 'Open-loop turn: rudder command of each step, in [-1, 1] '
-          '(paper: -0.8).', lo=-1.0, hi=1.0, check=_nonempty_list),
-    Param('turn_durations', [1.5], 'Open-loop turn: duration of each step (paper: ~1.5 s).',
-          lo=0.0, hi=60.0, check=_nonempty_list, unit='s'),
+    Param('turn_sequence', [-0.8, 1.5], 'Open-loop turn as (command, duration) pairs: '
+          '[c1, d1, c2, d2, ...], commands in [-1, 1], durations in s (paper: -0.8 for '
+          '~1.5 s). One parameter, so `ros2 param set` changes it in one step.',
+          check=_turn_sequence),
     Param('use_optic_flow', True, 'Use the optic-flow rule (tau_OF and sigma_OF).'),
     Param('use_appearance', True, 'Use the appearance-variation rule (TMG entropy).'),
     Param('rate_hz', 30.0, 'Rate at which rudder/command is published.', **RATE),

@@ -44,7 +44,7 @@ def test_paper_defaults():
     c = P.defaults('rudder_controller')
     assert (c['tau_max'], c['tau_sigma_max'], c['entropy_threshold'],
             c['yaw_rate_gate_deg_s']) == (2.0, 2.0, 2.2, 12.0)
-    assert c['turn_commands'] == [-0.8] and c['turn_durations'] == [1.5]
+    assert c['turn_sequence'] == [-0.8, 1.5]
 
 
 def test_validation_reasons():

@@ -1,0 +1,176 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Rudder control (paper section 4, fig. 6): detection rule, yaw gate, open-loop turn.
+
+While flying straight (command 0) a collision is detected when
+(0 <= tau_OF < tau_max and sigma_OF < tau_sigma_max) or TMG < entropy_threshold.
+A detection starts a turn only when |yaw rate| < the gate, so the MAV does not spiral
+down. A turn is an open-loop sequence of (command, duration) steps that always runs to
+its end before anything new is accepted. Time is always given by the caller. No rclpy.
+"""
+
+from dataclasses import dataclass, field
+import math
+from typing import Optional
+
+CUES = ('tau', 'tau_sigma', 'yaw_rate', 'entropy')
+
+
+@dataclass
+class ControlConfig:
+    """Thresholds and the turn (defaults: delfly_avoid.params.RUDDER_CONTROLLER)."""
+
+    tau_max: float = 2.0
+    tau_sigma_max: float = 2.0
+    entropy_threshold: float = 2.2
+    yaw_rate_gate_deg_s: float = 12.0
+    turn_commands: tuple = (-0.8,)
+    turn_durations: tuple = (1.5,)
+    use_optic_flow: bool = True
+    use_appearance: bool = True
+    input_timeout: float = 0.5
+
+    @classmethod
+    def from_params(cls, values):
+        """Build from a node's parameter dict (unknown keys ignored)."""
+        names = cls.__dataclass_fields__
+        cfg = cls(**{k: v for k, v in values.items() if k in names})
+        seq = values.get('turn_sequence')
+        if seq is not None:                   # [c1, d1, c2, d2, ...]
+            cfg.turn_commands = tuple(float(c) for c in seq[0::2])
+            cfg.turn_durations = tuple(float(d) for d in seq[1::2])
+        return cfg
+
+    def check(self):
+        """Return None when consistent, else the reason."""
+        if len(self.turn_commands) != len(self.turn_durations):
+            return (f'turn_commands has {len(self.turn_commands)} steps but turn_durations '
+                    f'has {len(self.turn_durations)}')
+        if not self.turn_commands:
+            return 'the turn needs at least one step'
+        if any(abs(c) > 1 for c in self.turn_commands):
+            return 'turn commands must lie in [-1, 1]'
+        if any(d < 0 for d in self.turn_durations) or sum(self.turn_durations) <= 0:
+            return 'turn durations must be >= 0 with a positive total'
+        if not (self.use_optic_flow or self.use_appearance):
+            return ('at least one cue must be on (use_optic_flow or use_appearance); '
+                    'stop the node to hand the rudder back to the pilot')
+        return None
+
+    @property
+    def required(self):
+        """Return the cues whose freshness the rule needs."""
+        need = []
+        if self.use_optic_flow:
+            need += ['tau', 'tau_sigma']
+        if self.use_appearance:
+            need += ['entropy']
+        return need
+
+
+@dataclass
+class Event:
+    """A started turn: the time, which cue(s) fired, and every cue's value."""
+
+    t: float
+    cues: list
+    values: dict
+
+    def as_dict(self):
+        """Return a JSON-friendly dict (NaN -> None)."""
+        vals = {k: (None if v is None or not math.isfinite(v) else round(v, 4))
+                for k, v in self.values.items()}
+        return {'t': round(self.t, 4), 'cues': list(self.cues), **vals}
+
+
+@dataclass
+class Decision:
+    """What the controller says at one instant; command None = stale, send nothing."""
+
+    command: Optional[float]
+    state: str
+    event: Optional[Event] = None
+    detections: list = field(default_factory=list)
+    blocked_by_gate: bool = False
+    stale: list = field(default_factory=list)
+
+
+def detect(cfg, tau, tau_sigma, entropy):
+    """Return the cues whose condition holds (NaN never holds)."""
+    fired = []
+    if cfg.use_optic_flow and tau >= 0 and tau < cfg.tau_max and tau_sigma < cfg.tau_sigma_max:
+        fired.append('optic_flow')      # comparisons with NaN are False
+    if cfg.use_appearance and entropy < cfg.entropy_threshold:
+        fired.append('appearance')
+    return fired
+
+
+class RudderController:
+    """The fig. 6 state machine: STRAIGHT -> TURNING -> STRAIGHT, and STALE without inputs."""
+
+    STRAIGHT, TURNING, STALE = 'straight', 'turning', 'stale'
+
+    def __init__(self, config=None):
+        self.config = config or ControlConfig()
+        reason = self.config.check()
+        if reason:
+            raise ValueError(reason)
+        self.values = dict.fromkeys(CUES, math.nan)
+        self.stamps = dict.fromkeys(CUES)
+        self.state = self.STALE
+        self.turn_start = None
+        self.turns = 0
+        self.gate_blocks = 0
+
+    def update_cue(self, name, value, t):
+        """Record a cue value received at time t (NaN = the cue has no estimate)."""
+        if name not in self.values:
+            raise KeyError(name)
+        self.values[name] = float(value)
+        self.stamps[name] = float(t)
+
+    def stale_cues(self, t):
+        """Return the required cues older than input_timeout (or never received)."""
+        timeout = self.config.input_timeout
+        return [k for k in self.config.required
+                if self.stamps[k] is None or t - self.stamps[k] > timeout]
+
+    def turn_command(self, elapsed):
+        """Return the turn's command after ``elapsed`` seconds, or None when it is over."""
+        end = 0.0
+        for c, d in zip(self.config.turn_commands, self.config.turn_durations):
+            end += d
+            if elapsed < end:
+                return c
+        return None
+
+    def step(self, t):
+        """Advance to time t and return the Decision."""
+        cfg = self.config
+        stale = self.stale_cues(t)
+        if stale:
+            self.state, self.turn_start = self.STALE, None
+            return Decision(None, self.STALE, stale=stale)
+        if self.state == self.TURNING:
+            c = self.turn_command(t - self.turn_start)
+            if c is not None:
+                return Decision(c, self.TURNING)
+            self.state, self.turn_start = self.STRAIGHT, None
+        self.state = self.STRAIGHT
+        v = self.values
+        fired = detect(cfg, v['tau'], v['tau_sigma'], v['entropy'])
+        if not fired:
+            return Decision(0.0, self.STRAIGHT)
+        yaw = v['yaw_rate']
+        yaw_fresh = self.stamps['yaw_rate'] is not None and \
+            t - self.stamps['yaw_rate'] <= cfg.input_timeout
+        # an unknown yaw rate (NaN, or no optic flow running) does not block a turn
+        if yaw_fresh and math.isfinite(yaw) and \
+                abs(math.degrees(yaw)) >= cfg.yaw_rate_gate_deg_s:
+            self.gate_blocks += 1
+            return Decision(0.0, self.STRAIGHT, detections=fired, blocked_by_gate=True)
+        self.state, self.turn_start = self.TURNING, t
+        self.turns += 1
+        event = Event(t, fired, dict(v))
+        return Decision(self.turn_command(0.0), self.TURNING, event=event, detections=fired)

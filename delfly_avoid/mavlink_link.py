@@ -1,0 +1,253 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Rudder command -> MAVLink 2 frames, heartbeat, release, signing and link state (pymavlink).
+
+:class:`MavLink` never raises on link faults: a missing serial device, a refused TCP
+peer or a write error marks the link down, and it is reopened with exponential backoff.
+It has no threads: its owner calls :meth:`MavLink.poll` and the send methods. No rclpy.
+"""
+
+from dataclasses import dataclass
+import hashlib
+import os
+import time
+from typing import Optional
+
+os.environ.setdefault('MAVLINK20', '1')     # before pymavlink.mavutil is imported
+from pymavlink import mavutil  # noqa: E402  (must follow MAVLINK20)
+
+UINT16_MAX = 65535
+INT16_MAX = 32767
+RC_CHANNELS = 18
+
+
+@dataclass
+class LinkConfig:
+    """Connection and output mapping (defaults: delfly_avoid.params.MAVLINK_BRIDGE)."""
+
+    connection: str = 'udpout:127.0.0.1:14550'
+    baudrate: int = 57600
+    source_system: int = 255
+    source_component: int = 190
+    target_system: int = 1
+    target_component: int = 1
+    output: str = 'rc_override'
+    rc_channel: int = 4
+    pwm_center: int = 1500
+    pwm_half_range: int = 500
+    reverse: bool = False
+    heartbeat_timeout: float = 5.0
+    reconnect_max_interval: float = 5.0
+    signing_key: Optional[bytes] = None
+
+    @classmethod
+    def from_params(cls, values, signing_key=None):
+        """Build from a node's parameter dict (unknown keys ignored)."""
+        names = cls.__dataclass_fields__
+        cfg = cls(**{k: v for k, v in values.items() if k in names and k != 'signing_key'})
+        cfg.signing_key = signing_key
+        return cfg
+
+
+def load_signing_key(path):
+    """
+    Return the 32-byte signing key in a file.
+
+    The file holds the raw 32 bytes, 64 hex digits, or a passphrase whose SHA-256 is the
+    key (as MAVProxy's ``signing setup PASSPHRASE``). Raises ValueError without ever
+    showing the key.
+    """
+    try:
+        with open(os.path.expanduser(path), 'rb') as f:
+            raw = f.read()
+    except OSError as e:
+        raise ValueError(f'cannot read the signing key file: {e.strerror}') from None
+    if len(raw) == 32:
+        return raw
+    text = raw.strip()
+    if not text:
+        raise ValueError('the signing key file is empty')
+    try:
+        if len(text) == 64:
+            return bytes.fromhex(text.decode('ascii'))
+    except ValueError:
+        pass
+    return hashlib.sha256(text).digest()
+
+
+def command_to_pwm(command, center=1500, half_range=500, reverse=False):
+    """Map a rudder command in [-1, 1] (clamped) to a PWM pulse width in us."""
+    c = max(-1.0, min(1.0, float(command)))
+    if reverse:
+        c = -c
+    return int(round(center + c * half_range))
+
+
+def rc_override_channels(channel, pwm):
+    """Return the 18 channel values: ``pwm`` on ``channel``, UINT16_MAX (ignore) elsewhere."""
+    values = [UINT16_MAX] * RC_CHANNELS
+    values[channel - 1] = int(pwm)
+    return values
+
+
+def rc_release_channels(channel):
+    """Return the 18 values that hand ``channel`` back to the RC radio, ignoring the rest."""
+    return rc_override_channels(channel, 0 if channel <= 8 else UINT16_MAX - 1)
+
+
+def manual_control_axes(command):
+    """Return MANUAL_CONTROL (x, y, z, r): r = command x 1000, the other axes invalid."""
+    c = max(-1.0, min(1.0, float(command)))
+    return INT16_MAX, INT16_MAX, INT16_MAX, int(round(c * 1000))
+
+
+class MavLink:
+    """The ground-station end of the MAVLink link, with link state for diagnostics."""
+
+    def __init__(self, config, clock=time.monotonic):
+        self.config = config
+        self.clock = clock
+        self.conn = None
+        self.state = 'closed'
+        self.last_error = ''
+        self.packets_sent = 0
+        self.send_errors = 0
+        self.opens = 0
+        self.bad_frames = 0
+        self.vehicle_last_seen = None
+        self.vehicle_seen_ever = False
+        self._backoff = 0.25
+        self._next_open = 0.0
+        self._opened_at = None
+
+    # ------------------------------------------------------------------ connection
+    def _open(self, now):
+        cfg = self.config
+        try:
+            kwargs = {'source_system': cfg.source_system,
+                      'source_component': cfg.source_component,
+                      'autoreconnect': False}
+            if cfg.connection.startswith('tcp'):
+                kwargs['retries'] = 0               # one attempt; we do the backoff
+            else:
+                kwargs['baud'] = cfg.baudrate
+            conn = mavutil.mavlink_connection(cfg.connection, **kwargs)
+            if cfg.signing_key is not None:
+                conn.setup_signing(cfg.signing_key, sign_outgoing=True,
+                                   allow_unsigned_callback=None)
+        except Exception as e:  # noqa: B902 - serial, socket and pymavlink errors alike
+            self._down(now, e)
+            return False
+        self.conn = conn
+        self.state = 'open'
+        self.opens += 1
+        self._backoff = 0.25
+        self._opened_at = now
+        return True
+
+    def _down(self, now, error):
+        if self.conn is not None:
+            try:
+                self.conn.close()
+            except Exception:  # noqa: B902 - closing a broken link may fail too
+                pass
+        self.conn = None
+        self.state = 'down'
+        self.last_error = f'{type(error).__name__}: {error}'
+        self._next_open = now + self._backoff
+        self._backoff = min(self._backoff * 2, self.config.reconnect_max_interval)
+
+    def ensure_open(self):
+        """Open the link if it is down and the backoff has passed; return whether open."""
+        if self.conn is not None:
+            return True
+        now = self.clock()
+        if now < self._next_open:
+            return False
+        return self._open(now)
+
+    def close(self):
+        """Close the link."""
+        if self.conn is not None:
+            try:
+                self.conn.close()
+            except Exception:  # noqa: B902
+                pass
+        self.conn = None
+        self.state = 'closed'
+
+    @property
+    def stream(self):
+        """Return True for links that can die at the socket (TCP, serial)."""
+        return not self.config.connection.startswith(('udp', 'udpin', 'udpout'))
+
+    def vehicle_alive(self):
+        """Return True when the vehicle's HEARTBEAT came within heartbeat_timeout."""
+        return (self.vehicle_last_seen is not None
+                and self.clock() - self.vehicle_last_seen <= self.config.heartbeat_timeout)
+
+    # ------------------------------------------------------------------ traffic
+    def _send(self, fn):
+        if not self.ensure_open():
+            return False
+        try:
+            fn(self.conn.mav)
+        except Exception as e:  # noqa: B902 - a dropping radio must never kill the node
+            self.send_errors += 1
+            self._down(self.clock(), e)
+            return False
+        self.packets_sent += 1
+        return True
+
+    def send_heartbeat(self):
+        """Send a GCS HEARTBEAT."""
+        return self._send(lambda m: m.heartbeat_send(
+            mavutil.mavlink.MAV_TYPE_GCS, mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
+            mavutil.mavlink.MAV_STATE_ACTIVE))
+
+    def send_command(self, command):
+        """Send one rudder command in the configured output form."""
+        cfg = self.config
+        if cfg.output == 'manual_control':
+            x, y, z, r = manual_control_axes(-command if cfg.reverse else command)
+            return self._send(lambda m: m.manual_control_send(
+                cfg.target_system, x, y, z, r, 0))
+        pwm = command_to_pwm(command, cfg.pwm_center, cfg.pwm_half_range, cfg.reverse)
+        ch = rc_override_channels(cfg.rc_channel, pwm)
+        return self._send(lambda m: m.rc_channels_override_send(
+            cfg.target_system, cfg.target_component, *ch))
+
+    def send_release(self):
+        """Hand the rudder back to the pilot's radio."""
+        cfg = self.config
+        if cfg.output == 'manual_control':
+            return self._send(lambda m: m.manual_control_send(
+                cfg.target_system, INT16_MAX, INT16_MAX, INT16_MAX, INT16_MAX, 0))
+        ch = rc_release_channels(cfg.rc_channel)
+        return self._send(lambda m: m.rc_channels_override_send(
+            cfg.target_system, cfg.target_component, *ch))
+
+    def poll(self, max_messages=200):
+        """Read what the vehicle sent; track its heartbeat; reopen dead stream links."""
+        if not self.ensure_open():
+            return
+        now = self.clock()
+        try:
+            for _ in range(max_messages):
+                msg = self.conn.recv_match(blocking=False)
+                if msg is None:
+                    break
+                kind = msg.get_type()
+                if kind == 'BAD_DATA':
+                    self.bad_frames += 1
+                elif kind == 'HEARTBEAT' and msg.get_srcSystem() == self.config.target_system:
+                    self.vehicle_last_seen = now
+                    self.vehicle_seen_ever = True
+        except Exception as e:  # noqa: B902
+            self._down(now, e)
+            return
+        # a TCP peer or serial radio that went silent is reopened (UDP sockets never die)
+        if self.stream and self.vehicle_seen_ever and not self.vehicle_alive():
+            self.vehicle_seen_ever = False
+            self._down(now, ConnectionError('vehicle heartbeat lost'))

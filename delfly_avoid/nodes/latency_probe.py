@@ -1,0 +1,103 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Latency probe: cue messages in, MAVLink packets out, timed on one monotonic clock.
+
+Run by ``python -m delfly_avoid.tools.bench_latency``, which starts rudder_controller and
+mavlink_bridge next to it. The probe publishes safe cues, then an obstacle (tau_OF 0.8 s)
+and times until the vehicle end (a pymavlink udpin socket on 127.0.0.1 in this process)
+receives the turn's RC_CHANNELS_OVERRIDE; then the same for rudder/command -> packet.
+"""
+
+import argparse
+import json
+import sys
+import time
+
+import rclpy
+from rclpy.node import Node
+from std_msgs.msg import Float32
+
+from ..mavlink_link import mavutil          # sets MAVLINK20 before importing mavutil
+
+CUES = {'tau': 'optic_flow/tau', 'tau_sigma': 'optic_flow/tau_sigma',
+        'yaw_rate': 'optic_flow/yaw_rate', 'entropy': 'appearance/entropy'}
+SAFE = {'tau': 6.0, 'tau_sigma': 0.5, 'yaw_rate': 0.0, 'entropy': 4.0}
+
+
+class LatencyProbe(Node):
+    """Publish cues / commands and time the MAVLink packets that follow."""
+
+    def __init__(self, port):
+        super().__init__('latency_probe')
+        self.pubs = {k: self.create_publisher(Float32, t, 10) for k, t in CUES.items()}
+        self.cmd_pub = self.create_publisher(Float32, 'rudder/command', 10)
+        self.peer = mavutil.mavlink_connection(f'udpin:127.0.0.1:{port}', source_system=1)
+
+    def spin_for(self, seconds):
+        """Spin briefly and drain the peer."""
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            rclpy.spin_once(self, timeout_sec=0.002)
+            while self.peer.recv_match(blocking=False) is not None:
+                pass
+
+    def publish_cues(self, **values):
+        """Publish one set of cues; return the monotonic time of the last publish."""
+        v = dict(SAFE, **values)
+        for k in ('tau_sigma', 'yaw_rate', 'entropy', 'tau'):
+            self.pubs[k].publish(Float32(data=float(v[k])))
+        return time.monotonic()
+
+    def wait_packet(self, pwm, timeout=1.0):
+        """Return the receive time of the first override with chan4 == pwm, or None."""
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            m = self.peer.recv_match(blocking=True, timeout=0.01)
+            if m is not None and m.get_type() == 'RC_CHANNELS_OVERRIDE' and m.chan4_raw == pwm:
+                return time.monotonic()
+        return None
+
+
+def main(args=None):
+    """Measure and print JSON lines with the latencies (ms)."""
+    argv = rclpy.utilities.remove_ros_args(args if args is not None else sys.argv)[1:]
+    ap = argparse.ArgumentParser()
+    ap.add_argument('--port', type=int, required=True)
+    ap.add_argument('--cycles', type=int, default=60)
+    opts = ap.parse_args(argv)
+    rclpy.init(args=args)
+    probe = LatencyProbe(opts.port)
+    try:
+        end = time.monotonic() + 10
+        while probe.count_subscribers('optic_flow/tau') == 0 or \
+                probe.count_subscribers('rudder/command') < 1:
+            probe.spin_for(0.05)
+            if time.monotonic() > end:
+                raise RuntimeError('controller and bridge not found')
+        results = {'cue_to_packet': [], 'command_to_packet': []}
+        for _ in range(opts.cycles):
+            for _k in range(6):                           # straight flight
+                probe.publish_cues()
+                probe.spin_for(1 / 30)
+            t0 = probe.publish_cues(tau=0.8)              # obstacle: the turn starts
+            t1 = probe.wait_packet(1100)
+            if t1 is not None:
+                results['cue_to_packet'].append(1e3 * (t1 - t0))
+            probe.spin_for(0.12)                          # the short test turn ends
+        for k in range(opts.cycles):
+            value = 0.2 if k % 2 else -0.2
+            probe.spin_for(0.03)
+            t0 = time.monotonic()
+            probe.cmd_pub.publish(Float32(data=value))
+            t1 = probe.wait_packet(1600 if k % 2 else 1400)
+            if t1 is not None:
+                results['command_to_packet'].append(1e3 * (t1 - t0))
+        print(json.dumps(results), flush=True)
+    finally:
+        probe.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()

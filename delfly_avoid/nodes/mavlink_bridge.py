@@ -1,0 +1,139 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""Node mavlink_bridge: rudder/command -> MAVLink 2 to the ground-station radio."""
+
+import math
+import time
+
+from rclpy.clock import Clock
+from rclpy.node import Node
+from std_msgs.msg import Float32
+
+from . import common
+from ..mavlink_link import LinkConfig, load_signing_key, MavLink
+
+
+class MavlinkBridgeNode(Node):
+    """Forward fresh rudder commands at once, repeat them, release the rudder when stale."""
+
+    def __init__(self):
+        super().__init__('mavlink_bridge')
+        self.stats = common.Stats()
+        self.link = None
+        self.command = None
+        self.command_time = None        # steady clock, never sim time
+        self.overriding = False
+        self.releases_pending = 0
+        self.params = common.Parameters(self, 'mavlink_bridge', self._apply)
+        self._apply(self.params.values)
+        self.sub = self.create_subscription(Float32, 'rudder/command', self._on_command, 10)
+        steady = Clock(clock_type=common.STEADY)
+        self.send_timer = self.create_timer(1.0 / self.params['send_rate_hz'], self._send_tick,
+                                            clock=steady)
+        self.hb_timer = self.create_timer(1.0 / self.params['heartbeat_rate_hz'],
+                                          self._heartbeat, clock=steady)
+        self.poll_timer = self.create_timer(0.02, self._poll, clock=steady)
+        self.diagnostics = common.Diagnostics(self, self._status)
+        self._heartbeat()
+
+    def _apply(self, v):
+        key = None
+        if v['signing_key_file']:
+            key = load_signing_key(v['signing_key_file'])     # ValueError refuses
+        cfg = LinkConfig.from_params(v, signing_key=key)
+        old = self.link
+        if old is not None:
+            if self.overriding:
+                old.send_release()
+            old.close()
+        self.link = MavLink(cfg)
+        self.overriding = False
+        self.link.ensure_open()
+        for name, timer in (('send_rate_hz', 'send_timer'), ('heartbeat_rate_hz', 'hb_timer')):
+            t = getattr(self, timer, None)
+            if t is not None and v[name] != self.params[name]:
+                t.timer_period_ns = int(1e9 / v[name])
+                t.reset()
+        self.get_logger().info(f'MAVLink {cfg.connection} ({cfg.output}, signing '
+                               f'{"on" if key else "off"}), link {self.link.state}')
+        return None
+
+    def _fresh(self):
+        return (self.command_time is not None and
+                time.monotonic() - self.command_time <= self.params['command_timeout'])
+
+    def _on_command(self, msg):
+        if not math.isfinite(msg.data):
+            self.stats.count('commands_invalid')
+            common.throttled_error(self, f'ignoring a non-finite rudder command {msg.data}')
+            return
+        self.stats.count('commands_received')
+        self.command = max(-1.0, min(1.0, float(msg.data)))
+        self.command_time = time.monotonic()
+        self._send_command()                    # at once, not on the next tick
+
+    def _send_command(self):
+        if self.link.send_command(self.command):
+            self.overriding = True
+            self.releases_pending = 0
+            self.stats.count('commands_sent')
+
+    def _send_tick(self):
+        if self._fresh():
+            self._send_command()
+        elif self.overriding or self.releases_pending:
+            if self.overriding:
+                self.get_logger().warning('rudder/command stale: rudder released to the pilot')
+                self.overriding = False
+                self.releases_pending = 3          # repeat the release on a lossy radio
+            if self.link.send_release():
+                self.releases_pending -= 1
+                self.stats.count('releases_sent')
+
+    def _heartbeat(self):
+        self.link.send_heartbeat()
+
+    def _poll(self):
+        was = self.link.state
+        self.link.poll()
+        if self.link.state != was and self.link.state == 'down':
+            common.throttled_error(self, f'MAVLink link down ({self.link.last_error}); '
+                                   'retrying with backoff')
+
+    def on_shutdown(self):
+        """Hand the rudder back to the pilot before exiting (also on SIGINT)."""
+        if self.link is not None:
+            for _ in range(3):
+                self.link.send_release()
+            self.link.close()
+
+    def _status(self):
+        link = self.link
+        if link.conn is None:
+            level, text = common.Diagnostics.ERROR, f'link down: {link.last_error}'
+        elif not link.vehicle_alive():
+            level, text = common.Diagnostics.WARN, 'no vehicle heartbeat'
+        else:
+            level, text = common.Diagnostics.OK, 'overriding rudder' if self.overriding \
+                else 'rudder with the pilot'
+        c = self.stats.counts
+        return level, text, {
+            'connection': link.config.connection, 'link_state': link.state,
+            'vehicle_heartbeat_seen': link.vehicle_alive(), 'packets_sent': link.packets_sent,
+            'send_errors': link.send_errors, 'link_opens': link.opens,
+            'bad_frames_received': link.bad_frames, 'last_error': link.last_error,
+            'overriding': self.overriding, 'output': link.config.output,
+            'signing': link.config.signing_key is not None,
+            'last_command': self.command if self.command is not None else math.nan,
+            'commands_received': c.get('commands_received', 0),
+            'releases_sent': c.get('releases_sent', 0),
+        }
+
+
+def main(args=None):
+    """Run the mavlink_bridge node."""
+    common.run(MavlinkBridgeNode, args)
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,106 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""Node rudder_controller: the paper's fig. 6 rule from the cue topics to rudder/command."""
+
+import json
+
+from rclpy.node import Node
+from std_msgs.msg import Float32, String
+
+from . import common
+from ..control import ControlConfig, RudderController
+
+TOPICS = {'tau': 'optic_flow/tau', 'tau_sigma': 'optic_flow/tau_sigma',
+          'yaw_rate': 'optic_flow/yaw_rate', 'entropy': 'appearance/entropy'}
+
+
+class RudderControllerNode(Node):
+    """Publish rudder/command at rate_hz while the inputs are fresh, and avoidance/event."""
+
+    def __init__(self):
+        super().__init__('rudder_controller')
+        self.stats = common.Stats()
+        self.controller = None
+        self.last = None
+        self._published = None
+        self.params = common.Parameters(self, 'rudder_controller', self._apply)
+        self._apply(self.params.values)
+        self.pub_cmd = self.create_publisher(Float32, 'rudder/command', 10)
+        self.pub_event = self.create_publisher(String, 'avoidance/event', 10)
+        self.subs = [self.create_subscription(Float32, topic, self._cue_callback(name), 10)
+                     for name, topic in TOPICS.items()]
+        self.timer = self.create_timer(1.0 / self.params['rate_hz'], self._tick)
+        self.diagnostics = common.Diagnostics(self, self._status)
+
+    def _apply(self, v):
+        cfg = ControlConfig.from_params(v)
+        reason = cfg.check()
+        if reason:
+            return reason
+        if self.controller is None:
+            self.controller = RudderController(cfg)
+        else:                          # thresholds change in flight; a running turn goes on
+            self.controller.config = cfg
+        if getattr(self, 'timer', None) is not None and v['rate_hz'] != self.params['rate_hz']:
+            self.timer.cancel()
+            self.destroy_timer(self.timer)
+            self.timer = self.create_timer(1.0 / v['rate_hz'], self._tick)
+        return None
+
+    def _now(self):
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _cue_callback(self, name):
+        def callback(msg):
+            self.stats.count(f'{name}_received')
+            self.controller.update_cue(name, msg.data, self._now())
+            self._decide(immediate=True)
+        return callback
+
+    def _tick(self):
+        self._decide(immediate=False)
+
+    def _decide(self, immediate):
+        d = self.controller.step(self._now())
+        if d.event is not None:
+            self.pub_event.publish(String(data=json.dumps(d.event.as_dict())))
+            self.get_logger().info(f'turn started by {"+".join(d.event.cues)}: '
+                                   f'{json.dumps(d.event.as_dict())}')
+        if d.blocked_by_gate:
+            self.stats.count('gate_blocked')
+        if d.command is None:
+            if self.last is None or self.last.command is not None:
+                self.get_logger().warning(f'inputs stale ({", ".join(d.stale)}): '
+                                          'no rudder commands, the pilot has the rudder')
+        elif not immediate or d.command != self._published:
+            # on a cue message only a changed command goes out at once; the timer repeats
+            self.pub_cmd.publish(Float32(data=d.command))
+            self._published = d.command
+        if d.command is None:
+            self._published = None
+        self.last = d
+
+    def _status(self):
+        d = self.last
+        c = self.stats.counts
+        if d is None or d.command is None:
+            level = common.Diagnostics.WARN
+            text = 'inputs stale: not commanding the rudder' + (
+                f' ({", ".join(d.stale)})' if d else '')
+        else:
+            level, text = common.Diagnostics.OK, f'{d.state}, command {d.command:+.2f}'
+        values = {'state': d.state if d else 'starting',
+                  'turns': self.controller.turns,
+                  'detections_blocked_by_yaw_gate': self.controller.gate_blocks}
+        values.update({f'{k}_received': c.get(f'{k}_received', 0) for k in TOPICS})
+        values.update(self.controller.values)
+        return level, text, values
+
+
+def main(args=None):
+    """Run the rudder_controller node."""
+    common.run(RudderControllerNode, args)
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,78 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+End-to-end latency: cue message -> rudder_controller -> mavlink_bridge -> MAVLink packet.
+
+    python -m delfly_avoid.tools.bench_latency [--cycles 60]
+
+Starts the installed rudder_controller and mavlink_bridge (loopback discovery, a domain
+of its own, MAVLink on 127.0.0.1) and nodes/latency_probe.py; prints median and p99.
+"""
+
+import argparse
+import json
+import os
+import socket
+import subprocess
+import sys
+
+import numpy as np
+
+
+def run_env():
+    """Return the environment of every process this tool starts."""
+    env = dict(os.environ)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env.setdefault('ROS_DOMAIN_ID', str(100 + os.getpid() % 100))
+    env['MAVLINK20'] = '1'
+    return env
+
+
+def executable(name):
+    """Return install/delfly_avoid/lib/delfly_avoid/<name> (what `ros2 run` starts)."""
+    from ament_index_python.packages import get_package_prefix
+    return os.path.join(get_package_prefix('delfly_avoid'), 'lib', 'delfly_avoid', name)
+
+
+def main(argv=None):
+    """Command-line entry point."""
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument('--cycles', type=int, default=60)
+    args = ap.parse_args(argv)
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(('127.0.0.1', 0))
+        port = s.getsockname()[1]
+    env = run_env()
+    procs = [
+        subprocess.Popen([executable('rudder_controller'), '--ros-args', '-p',
+                          'turn_sequence:=[-0.8, 0.05]'], env=env,
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL),
+        subprocess.Popen([executable('mavlink_bridge'), '--ros-args', '-p',
+                          f'connection:=udpout:127.0.0.1:{port}'], env=env,
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL),
+    ]
+    try:
+        out = subprocess.run([sys.executable, '-m', 'delfly_avoid.nodes.latency_probe',
+                              '--port', str(port), '--cycles', str(args.cycles)],
+                             env=env, capture_output=True, text=True, timeout=600)
+    finally:
+        for p in procs:
+            p.terminate()
+            p.wait(10)
+    lines = [x for x in out.stdout.splitlines() if x.startswith('{')]
+    if not lines:
+        print(out.stdout, out.stderr, file=sys.stderr)
+        return 1
+    res = json.loads(lines[-1])
+    print(f'{"path":<42}{"n":>4}{"median ms":>11}{"p99 ms":>9}{"max ms":>9}')
+    for key, label in (('cue_to_packet', 'cue message -> MAVLink packet (2 nodes)'),
+                       ('command_to_packet', 'rudder/command -> MAVLink packet')):
+        v = np.array(res[key])
+        if len(v):
+            print(f'{label:<42}{len(v):>4}{np.median(v):>11.2f}{np.percentile(v, 99):>9.2f}'
+                  f'{v.max():>9.2f}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

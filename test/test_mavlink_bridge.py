@@ -1,0 +1,234 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""The mavlink_bridge node against an independent pymavlink peer on 127.0.0.1."""
+
+import os
+import signal
+import time
+import tty
+
+from diagnostic_msgs.msg import DiagnosticArray
+from harness import NodeProcess, RosTester
+from mav_peer import free_port, Peer
+import pytest
+from std_msgs.msg import Float32
+
+RC = 'RC_CHANNELS_OVERRIDE'
+
+
+@pytest.fixture
+def tester():
+    with RosTester('bridge_test') as t:
+        yield t
+
+
+def chan(m, k):
+    return getattr(m, f'chan{k}_raw')
+
+
+def bridge(tester, connection, **params):
+    node = NodeProcess('mavlink_bridge', params={'connection': connection, **params})
+    assert tester.wait_for_subscribers('rudder/command'), node.output()
+    return node
+
+
+def command(tester, value, seconds=0.0, rate=30.0):
+    """Publish one rudder command value, repeated for ``seconds``."""
+    end = time.monotonic() + seconds
+    while True:
+        tester.publish('rudder/command', Float32(data=value))
+        if time.monotonic() >= end:
+            return
+        tester.spin(1.0 / rate)
+
+
+def is_override(m, pwm=None, ch=4):
+    return m.get_type() == RC and (pwm is None or chan(m, ch) == pwm)
+
+
+def test_exact_pwm_channels_ids_and_release_after_timeout(tester):
+    port = free_port()
+    peer = Peer(f'udpin:127.0.0.1:{port}')
+    with bridge(tester, f'udpout:127.0.0.1:{port}') as node:
+        command(tester, 0.5)
+        hit = peer.wait_for(lambda m: is_override(m, 1750))
+        assert hit, node.output()
+        m = hit[1]
+        assert (m.target_system, m.target_component) == (1, 1)
+        assert (m.get_srcSystem(), m.get_srcComponent()) == (255, 190)
+        assert all(chan(m, k) == 65535 for k in range(1, 19) if k != 4)
+        command(tester, -0.8, seconds=1.0)
+        last = time.monotonic()
+        rel = peer.wait_for(lambda m: is_override(m, 0), timeout=2.0)
+        assert rel, 'no release after the command stopped'
+        delay = rel[0] - last
+        print(f'release {delay * 1e3:.0f} ms after the last command')
+        assert 0.45 <= delay <= 0.6
+        assert any(is_override(m, 1100) for _, m in peer.received)
+        # after the release: no more overrides of the rudder
+        peer.pump(1.0)
+        after = [m for t, m in peer.of_type(RC, since=rel[0] + 0.2)]
+        assert all(chan(m, 4) == 0 for m in after)
+        assert node.alive()
+    peer.close()
+
+
+def test_heartbeat_rate_and_ids(tester):
+    port = free_port()
+    peer = Peer(f'udpin:127.0.0.1:{port}')
+    with bridge(tester, f'udpout:127.0.0.1:{port}'):
+        start = time.monotonic()
+        peer.pump(3.6)
+        hbs = peer.of_type('HEARTBEAT', since=start)
+    assert 3 <= len(hbs) <= 5, len(hbs)
+    gaps = [b[0] - a[0] for a, b in zip(hbs, hbs[1:])]
+    assert all(0.8 < g < 1.2 for g in gaps), gaps
+    m = hbs[0][1]
+    assert (m.get_srcSystem(), m.get_srcComponent(), m.type) == (255, 190, 6)   # MAV_TYPE_GCS
+    peer.close()
+
+
+def test_release_on_sigint_and_clean_exit(tester):
+    port = free_port()
+    peer = Peer(f'udpin:127.0.0.1:{port}')
+    node = bridge(tester, f'udpout:127.0.0.1:{port}')
+    command(tester, 0.3, seconds=0.3)
+    assert peer.wait_for(lambda m: is_override(m, 1650))
+    t_sig = time.monotonic()
+    rc = node.stop(signal.SIGINT)
+    rel = peer.wait_for(lambda m: is_override(m, 0), timeout=2.0)
+    assert rel and rel[0] - t_sig < 1.0, node.output()
+    assert rc == 0, node.output()
+    peer.close()
+
+
+def test_manual_control_reverse_and_other_channel(tester):
+    port = free_port()
+    peer = Peer(f'udpin:127.0.0.1:{port}')
+    with bridge(tester, f'udpout:127.0.0.1:{port}', output='manual_control'):
+        command(tester, -0.8)
+        hit = peer.wait_for(lambda m: m.get_type() == 'MANUAL_CONTROL')
+        assert hit
+        m = hit[1]
+        assert (m.target, m.x, m.y, m.z, m.r) == (1, 32767, 32767, 32767, -800)
+    port = free_port()
+    peer2 = Peer(f'udpin:127.0.0.1:{port}')
+    with bridge(tester, f'udpout:127.0.0.1:{port}', rc_channel=10, reverse=True):
+        command(tester, 0.5, seconds=0.2)
+        hit = peer2.wait_for(lambda m: is_override(m, 1250, ch=10))
+        assert hit and chan(hit[1], 4) == 65535
+        rel = peer2.wait_for(lambda m: is_override(m, 65534, ch=10), timeout=2.0)
+        assert rel                                   # channels 9-18 release with 65534
+    peer.close()
+    peer2.close()
+
+
+def diagnostics(tester):
+    out = tester.collect('/diagnostics', DiagnosticArray)
+
+    def latest(key):
+        for msg in reversed(out.msgs):
+            for st in msg.status:
+                if st.name.endswith('mavlink_bridge'):
+                    return {kv.key: kv.value for kv in st.values}.get(key)
+        return None
+    return latest
+
+
+def test_signing_wrong_key_ignored(tester, tmp_path):
+    import hashlib
+    key_file = tmp_path / 'key'
+    key_file.write_text('delfly passphrase\n')
+    key = hashlib.sha256(b'delfly passphrase').digest()          # as MAVProxy derives it
+    port, bad_port = free_port(), free_port()
+    good = Peer(f'udpin:127.0.0.1:{port}', key=key)
+    wrong = Peer(f'udpin:127.0.0.1:{bad_port}', key=bytes(32))
+    with bridge(tester, f'udpout:127.0.0.1:{port}', signing_key_file=str(key_file)) as node:
+        command(tester, 0.2, seconds=0.3)
+        hit = good.wait_for(lambda m: is_override(m, 1600))
+        assert hit and hit[1]._signed
+        log = node.output()
+    assert 'delfly passphrase' not in log and key.hex() not in log
+    with bridge(tester, f'udpout:127.0.0.1:{bad_port}', signing_key_file=str(key_file)):
+        command(tester, 0.2, seconds=1.0)
+        wrong.pump(0.5)
+    assert not any(is_override(m) for _, m in wrong.received)   # a wrong key reads nothing
+    good.close()
+    wrong.close()
+
+
+@pytest.mark.parametrize('vehicle_key, seen',
+                         [('wrong', False), ('none', False), ('right', True)])
+def test_signed_bridge_accepts_only_the_right_keys_heartbeats(tester, tmp_path,
+                                                              vehicle_key, seen):
+    import hashlib
+    key_file = tmp_path / 'key'
+    key_file.write_text('delfly passphrase\n')
+    key = {'wrong': bytes(32), 'none': None,
+           'right': hashlib.sha256(b'delfly passphrase').digest()}[vehicle_key]
+    port = free_port()
+    vehicle = Peer(f'udpin:127.0.0.1:{port}', key=key)
+    latest = diagnostics(tester)
+    with bridge(tester, f'udpout:127.0.0.1:{port}', signing_key_file=str(key_file)):
+        assert vehicle.wait_for(lambda m: m.get_type() == 'HEARTBEAT' or
+                                m.get_type() == 'BAD_DATA', 3)      # learn the address
+        for _ in range(6):
+            vehicle.heartbeat()
+            tester.spin(0.25)
+        assert tester.wait_for(lambda: latest('vehicle_heartbeat_seen') == str(seen), 4)
+        if not seen:
+            assert latest('bad_frames_received') != '0'
+    vehicle.close()
+
+
+def test_serial_radio_through_a_pty(tester, tmp_path):
+    master, slave = os.openpty()
+    tty.setraw(master)
+    os.set_blocking(master, False)
+    peer = Peer(fd=master)
+    with bridge(tester, os.ttyname(slave), baudrate=57600) as node:
+        command(tester, -0.8, seconds=0.3)
+        hit = peer.wait_for(lambda m: is_override(m, 1100), timeout=5)
+        assert hit, node.output()
+        assert peer.wait_for(lambda m: m.get_type() == 'HEARTBEAT', timeout=3)
+    os.close(master)
+    os.close(slave)
+
+
+def test_missing_radio_then_plugged_in_then_unplugged(tester, tmp_path):
+    dev = tmp_path / 'ttyRADIO'
+    latest = diagnostics(tester)
+    with bridge(tester, str(dev), reconnect_max_interval=0.5) as node:
+        command(tester, 0.1, seconds=1.5)
+        assert node.alive()
+        assert tester.wait_for(lambda: latest('link_state') == 'down', 5), node.output()
+        master, slave = os.openpty()
+        tty.setraw(master)
+        os.set_blocking(master, False)
+        os.symlink(os.ttyname(slave), dev)
+        peer = Peer(fd=master)
+        command(tester, 0.1, seconds=1.5)
+        assert peer.wait_for(lambda m: is_override(m, 1550), timeout=5), node.output()
+        os.close(master)                          # radio unplugged
+        os.close(slave)
+        os.unlink(dev)
+        command(tester, 0.1, seconds=2.0)
+        assert node.alive()
+        assert tester.wait_for(lambda: latest('link_state') == 'down', 5)
+
+
+def test_tcp_peer_refused_then_listening(tester):
+    port = free_port(kind=1)
+    latest = diagnostics(tester)
+    with bridge(tester, f'tcp:127.0.0.1:{port}', reconnect_max_interval=0.5) as node:
+        command(tester, 0.0, seconds=1.0)
+        assert node.alive()
+        assert tester.wait_for(lambda: latest('link_state') == 'down', 5), node.output()
+        peer = Peer(f'tcpin:127.0.0.1:{port}')
+        got = None
+        end = time.monotonic() + 6
+        while got is None and time.monotonic() < end:
+            command(tester, 0.4, seconds=0.2)
+            got = peer.wait_for(lambda m: is_override(m, 1700), timeout=0.1)
+        assert got, node.output()
+        peer.close()

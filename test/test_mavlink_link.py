@@ -1,0 +1,64 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""Command encoding and key handling of the MAVLink core, without ROS."""
+
+import hashlib
+
+from delfly_avoid import mavlink_link as ml
+import pytest
+
+
+@pytest.mark.parametrize('cmd, reverse, pwm', [
+    (0.0, False, 1500), (1.0, False, 2000), (-1.0, False, 1000), (-0.8, False, 1100),
+    (0.5, True, 1250), (3.0, False, 2000), (-7.0, False, 1000), (0.0011, False, 1501)])
+def test_pwm(cmd, reverse, pwm):
+    assert ml.command_to_pwm(cmd, 1500, 500, reverse) == pwm
+
+
+def test_channels_ignore_all_but_the_rudder_and_never_release_them():
+    ch = ml.rc_override_channels(4, 1100)
+    assert len(ch) == 18 and ch[3] == 1100
+    assert all(v == 65535 for i, v in enumerate(ch) if i != 3)
+    assert ml.rc_release_channels(4)[3] == 0
+    assert ml.rc_release_channels(12)[11] == 65534          # channels 9-18 release value
+    assert all(v == 65535 for i, v in enumerate(ml.rc_release_channels(12)) if i != 11)
+
+
+def test_manual_control_axes():
+    assert ml.manual_control_axes(-0.8) == (32767, 32767, 32767, -800)
+    assert ml.manual_control_axes(2.0)[3] == 1000
+
+
+def test_signing_key_forms(tmp_path):
+    raw = bytes(range(32))
+    p = tmp_path / 'k'
+    p.write_bytes(raw)
+    assert ml.load_signing_key(str(p)) == raw
+    p.write_text(raw.hex() + '\n')
+    assert ml.load_signing_key(str(p)) == raw
+    p.write_text('correct horse battery staple\n')
+    assert ml.load_signing_key(str(p)) == hashlib.sha256(b'correct horse battery staple').digest()
+    p.write_text('')
+    with pytest.raises(ValueError):
+        ml.load_signing_key(str(p))
+    with pytest.raises(ValueError, match='cannot read'):
+        ml.load_signing_key(str(tmp_path / 'missing'))
+
+
+def test_link_faults_never_raise_and_back_off():
+    t = [0.0]
+    cfg = ml.LinkConfig(connection='/nonexistent/radio', reconnect_max_interval=2.0)
+    link = ml.MavLink(cfg, clock=lambda: t[0])
+    assert not link.send_command(0.5) and link.state == 'down' and link.last_error
+    tries = link.opens
+    intervals = []
+    last = 0.0
+    for k in range(400):
+        t[0] = k * 0.05
+        before = link._next_open
+        link.send_heartbeat()
+        if link._next_open != before:
+            intervals.append(round(t[0] - last, 2))
+            last = t[0]
+    assert link.opens == tries == 0
+    assert max(intervals) <= 2.05 and intervals[-1] >= 1.95     # capped exponential backoff
