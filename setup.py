@@ -31,6 +31,7 @@ setup(
             'rudder_controller = delfly_avoid.nodes.rudder_controller:main',
             'mavlink_bridge = delfly_avoid.nodes.mavlink_bridge:main',
             'delfly_sim = delfly_avoid.nodes.delfly_sim:main',
+            'bag_recorder = delfly_avoid.nodes.bag_recorder:main',
             'learn_textons = delfly_avoid.tools.learn_textons:main',
         ],
     },

@@ -43,6 +43,8 @@ optic_flow:
     image_height: 120
     # row_corrected: remove yaw and the row shifts of the line-by-line read-out (a smooth fit per row) before the FoE fit; paper: the paper's plain FoE fit on the raw vectors.
     flow_model: "row_corrected"
+    # Frames averaged into the published yaw rate: the wing-beat wobble of the read-out adds per-frame apparent yaw (1 = the paper, per frame).
+    yaw_window: 5
     # Frame rate assumed when header stamps are missing or equal. [Hz]
     nominal_rate_hz: 30.0
 
@@ -122,9 +124,13 @@ delfly_sim:
     max_yaw_rate_deg_s: 90.0
     # Standard deviation of the random draft yaw disturbance. [deg/s]
     draft_deg_s: 4.0
-    # Vehicle end of the MAVLink link.
+    # Vehicle end of the MAVLink link (udpin on 127.0.0.1 only: the bridge connects with udpout).
     mavlink_connection: "udpin:127.0.0.1:14550"
     # Pilot takes the rudder back after this long without overrides. [s]
     override_timeout: 1.0
-    # Step at camera_rate_hz on the wall clock (false = as fast as possible).
-    real_time: true
+    # The pilot holds the DelFly at its launch pose this long before it flies (camera frames are published meanwhile). [s]
+    start_delay: 0.0
+    # Flight height held by the pilot. [m]
+    height: 1.2
+    # Encoding of camera/image_raw.
+    encoding: "mono8"

@@ -13,9 +13,13 @@ function of the row and removed before the Focus of Expansion is fitted by least
 (Takeda et al.: every flow vector is a line through the FoE); ``'paper'`` fits the FoE
 to the raw vectors, as the paper does, letting yaw shift the FoE. Each vector gives
 tau_hat = d_e,t / delta d_e,t frames; tau_OF is the median, sigma_OF the standard
-deviation, in seconds from the real frame interval. No rclpy in this module.
+deviation, in seconds from the real frame interval. The published yaw rate is the mean
+over the last ``yaw_window`` frames (default 5): the wing-beat wobble of the read-out
+(about 12 Hz against 30 Hz frames) adds a per-frame apparent yaw that this averages out;
+``yaw_window = 1`` gives the paper's per-frame value. No rclpy in this module.
 """
 
+from collections import deque
 from dataclasses import dataclass, field
 import math
 
@@ -43,6 +47,7 @@ class FlowConfig:
     image_width: int = 160
     image_height: int = 120
     flow_model: str = 'row_corrected'
+    yaw_window: int = 5           # frames averaged into the published yaw rate (1 = paper)
     nominal_rate_hz: float = 30.0
     max_gap: float = 1.0          # s; a longer gap between frames restarts tracking
 
@@ -104,6 +109,7 @@ class OpticFlow:
         self._prev = None
         self._prev_t = None
         self._pts = None
+        self._yaws = deque(maxlen=max(1, int(self.config.yaw_window)))
 
     def _detect(self, gray):
         c = self.config
@@ -154,7 +160,11 @@ class OpticFlow:
             return FlowEstimate(dt=dt, reason='no features')
         p0, p1 = self._track(prev, cur, pts)
         self._store(cur, t, p1.astype(np.float32))
-        return self.estimate(p0, p1, dt)
+        est = self.estimate(p0, p1, dt)
+        if math.isfinite(est.yaw_rate):
+            self._yaws.append(est.yaw_rate)
+            est.yaw_rate = float(np.mean(self._yaws))
+        return est
 
     def _store(self, cur, t, pts):
         self._prev, self._prev_t, self._pts = cur, t, pts

@@ -155,6 +155,9 @@ OPTIC_FLOW = (
     Param('flow_model', 'row_corrected', 'row_corrected: remove yaw and the row shifts of '
           'the line-by-line read-out (a smooth fit per row) before the FoE fit; paper: '
           "the paper's plain FoE fit on the raw vectors.", choices=('row_corrected', 'paper')),
+    Param('yaw_window', 5, 'Frames averaged into the published yaw rate: the wing-beat '
+          'wobble of the read-out adds per-frame apparent yaw (1 = the paper, per frame).',
+          lo=1, hi=100),
     Param('nominal_rate_hz', 30.0, 'Frame rate assumed when header stamps are missing or '
           'equal.', **RATE),
 )
@@ -224,11 +227,18 @@ DELFLY_SIM = (
           hi=1000.0, unit='deg/s'),
     Param('draft_deg_s', 4.0, 'Standard deviation of the random draft yaw disturbance.',
           lo=0.0, hi=200.0, unit='deg/s'),
-    Param('mavlink_connection', 'udpin:127.0.0.1:14550', 'Vehicle end of the MAVLink link.'),
+    Param('mavlink_connection', 'udpin:127.0.0.1:14550', 'Vehicle end of the MAVLink link '
+          '(udpin on 127.0.0.1 only: the bridge connects with udpout).',
+          check=lambda v: None if v.startswith(('udpin:127.0.0.1:', 'udpin:localhost:'))
+          else 'the simulated vehicle listens on udpin:127.0.0.1:PORT only'),
     Param('override_timeout', 1.0, 'Pilot takes the rudder back after this long without '
           'overrides.', lo=0.05, hi=60.0, unit='s'),
-    Param('real_time', True, 'Step at camera_rate_hz on the wall clock (false = as fast as '
-          'possible).'),
+    Param('start_delay', 0.0, 'The pilot holds the DelFly at its launch pose this long '
+          'before it flies (camera frames are published meanwhile).', lo=0.0, hi=60.0,
+          unit='s'),
+    Param('height', 1.2, 'Flight height held by the pilot.', lo=0.2, hi=2.4, unit='m'),
+    Param('encoding', 'mono8', 'Encoding of camera/image_raw.',
+          choices=('mono8', 'rgb8', 'bgr8', 'yuv422', 'yuv422_yuy2')),
 )
 
 NODES = {

@@ -12,7 +12,7 @@ from .world import single_wall
 
 def wall_approach(tau_start=3.0, tau_end=0.3, speed=1.0, yaw_rate_deg_s=0.0,
                   degradation=0.0, seed=0, fps=30.0, texture='noise', scale=1.5,
-                  segment_s=0.5, height=1.5, **degradation_kwargs):
+                  segment_s=0.5, height=1.5, incidence_deg=0.0, **degradation_kwargs):
     """
     Fly a DelFly-FOV camera at constant speed toward a fronto-parallel textured wall.
 
@@ -21,7 +21,8 @@ def wall_approach(tau_start=3.0, tau_end=0.3, speed=1.0, yaw_rate_deg_s=0.0,
     ``yaw_rate`` (true, rad/s, REP 103). With a yaw rate the flight is cut into segments
     of ``segment_s`` in which the heading turns at that constant rate through the wall
     normal (so the wall stays in view); segments are 2 s apart in time, which restarts
-    tracking. The camera moves along its heading.
+    tracking. The camera moves along its heading; ``incidence_deg`` turns the heading
+    away from the wall normal (an oblique approach; tau is along the heading).
     """
     wall_x = 20.0
     room = single_wall(wall_x, texture=texture, seed=seed + 5, scale=scale)
@@ -38,8 +39,9 @@ def wall_approach(tau_start=3.0, tau_end=0.3, speed=1.0, yaw_rate_deg_s=0.0,
         starts = list(np.arange(tau_start, tau_end + segment_s - 1e-9, -segment_s))
     t0 = 0.0
     for tau0 in starts:
-        psi = -om * (seg_frames - 1) * dt / 2
-        x, y = wall_x - tau0 * v, 0.0
+        psi = math.radians(incidence_deg) - om * (seg_frames - 1) * dt / 2
+        x = wall_x - tau0 * v * math.cos(math.radians(incidence_deg))
+        y = 0.0
         for k in range(seg_frames):
             t = t0 + k * dt
             d = room.distance_ahead(x, y, psi)

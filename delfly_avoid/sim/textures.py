@@ -31,9 +31,10 @@ def _to_u8(x):
     return np.clip(x, 0, 255).astype(np.uint8)
 
 
-def plain(size, seed, level=170, grain=6.0):
+def plain(size, seed, level=None, grain=6.0):
     """Make a nearly uniform painted wall: low-frequency shading plus fine grain."""
     rng = np.random.default_rng(seed)
+    level = 130 + (seed * 37) % 90 if level is None else level
     shade = (_noise(size, seed, octaves=2, base=2) - 0.5) * 18
     return _to_u8(level + shade + rng.normal(0, grain, (size, size)))
 

@@ -1,0 +1,74 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Node bag_recorder: record topics into a rosbag2 bag (MCAP) with ``rosbags``.
+
+Stands in for ``ros2 bag record`` where rosbag2 is not installed; the bag it writes is
+read by ``ros2 bag play`` / ``ros2 bag info`` and by ``rosbags``. The bag is closed (and
+complete) on shutdown, also after SIGINT.
+"""
+
+import importlib
+
+from rclpy.node import Node
+
+from . import common
+
+DEFAULT_TOPICS = [
+    'camera/image_raw:sensor_msgs/msg/Image', 'appearance/entropy:std_msgs/msg/Float32',
+    'optic_flow/tau:std_msgs/msg/Float32', 'optic_flow/tau_sigma:std_msgs/msg/Float32',
+    'optic_flow/yaw_rate:std_msgs/msg/Float32', 'rudder/command:std_msgs/msg/Float32',
+    'avoidance/event:std_msgs/msg/String', 'sim/pose:geometry_msgs/msg/PoseStamped',
+    'sim/time_to_impact:std_msgs/msg/Float32', 'sim/collision:std_msgs/msg/String',
+    'sim/rudder:std_msgs/msg/Float32', '/diagnostics:diagnostic_msgs/msg/DiagnosticArray',
+]
+
+
+class BagRecorderNode(Node):
+    """Subscribe to TOPIC:TYPE pairs and write every serialized message."""
+
+    def __init__(self):
+        super().__init__('bag_recorder')
+        from rcl_interfaces.msg import ParameterDescriptor
+        self.declare_parameter('output', 'delfly_bag', ParameterDescriptor(
+            description='Path of the bag folder to create (must not exist).', read_only=True))
+        self.declare_parameter('topics', DEFAULT_TOPICS, ParameterDescriptor(
+            description='TOPIC:TYPE pairs to record.', read_only=True))
+        from rosbags.rosbag2 import StoragePlugin, Writer
+        from rosbags.typesys import get_typestore, Stores
+        self.typestore = get_typestore(Stores.ROS2_JAZZY)
+        path = self.get_parameter('output').value
+        self.writer = Writer(path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self.writer.open()
+        self.count = 0
+        self.subs = []
+        for item in self.get_parameter('topics').value:
+            topic, typename = item.rsplit(':', 1)
+            pkg, _, name = typename.split('/')
+            msg_type = getattr(importlib.import_module(f'{pkg}.msg'), name)
+            topic_name = self.resolve_topic_name(topic)
+            conn = self.writer.add_connection(topic_name, typename, typestore=self.typestore)
+            qos = common.sensor_qos(50) if typename.endswith('/Image') else 50
+            self.subs.append(self.create_subscription(
+                msg_type, topic, self._writer_for(conn), qos, raw=True))
+        self.get_logger().info(f'recording {len(self.subs)} topics into {path}')
+
+    def _writer_for(self, conn):
+        def write(raw):
+            self.writer.write(conn, self.get_clock().now().nanoseconds, bytes(raw))
+            self.count += 1
+        return write
+
+    def on_shutdown(self):
+        """Close the bag so that it is complete."""
+        self.writer.close()
+        self.get_logger().info(f'bag closed: {self.count} messages')
+
+
+def main(args=None):
+    """Run the bag_recorder node."""
+    common.run(BagRecorderNode, args)
+
+
+if __name__ == '__main__':
+    main()

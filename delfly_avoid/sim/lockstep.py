@@ -1,0 +1,129 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Lock-step closed loop: the same cores the nodes run, stepped frame by frame without ROS.
+
+Every camera frame: render -> degrade -> optic flow (every frame) and texton entropy
+(13 Hz, on frame times) -> rudder controller -> vehicle, with the command applied from
+the next frame on (one frame of latency, as over the radio). Deterministic for a seed,
+and faster than real time. No rclpy.
+"""
+
+from dataclasses import dataclass, field
+import math
+
+import numpy as np
+
+from .camera import Camera, Degradation
+from .vehicle import Vehicle, VehicleConfig
+from .world import load_room
+from .. import params as P
+from ..control import ControlConfig, RudderController
+from ..optic_flow import FlowConfig, OpticFlow
+from ..textons import default_dictionary_path, TextonDictionary, TextonEntropy
+from ..timing import RateGate
+
+RULES = {
+    'paper': {'use_optic_flow': True, 'use_appearance': True},
+    'optic_flow': {'use_optic_flow': True, 'use_appearance': False},
+    'appearance': {'use_optic_flow': False, 'use_appearance': True},
+    'none': None,                                    # rudder released: the pilot flies straight
+}
+
+
+@dataclass
+class FlightConfig:
+    """One simulated flight."""
+
+    room: str = 'office'
+    duration: float = 60.0
+    seed: int = 1
+    degradation: float = 0.5
+    rule: str = 'paper'
+    fps: float = 30.0
+    vehicle: VehicleConfig = field(default_factory=VehicleConfig)
+    control: dict = field(default_factory=dict)       # overrides of rudder_controller params
+    flow: dict = field(default_factory=dict)          # overrides of optic_flow params
+    samples: int = 100
+
+
+@dataclass
+class Flight:
+    """The record of a flight: per-frame arrays plus the events."""
+
+    room: object
+    rows: dict
+    turns: list
+    collisions: list
+    config: FlightConfig
+
+    def summary(self):
+        """Return the flight summary (flight time, collisions, turns by cue, closest wall)."""
+        r = self.rows
+        minutes = max(r['t'][-1] - r['t'][0], 1e-9) / 60.0 if len(r['t']) else 1e-9
+        by_cue = {}
+        for turn in self.turns:
+            key = '+'.join(turn['cues'])
+            by_cue[key] = by_cue.get(key, 0) + 1
+        return {
+            'room': self.room.name, 'rule': self.config.rule, 'seed': self.config.seed,
+            'flight_time_s': round(float(r['t'][-1]) if len(r['t']) else 0.0, 2),
+            'collisions': len(self.collisions), 'turns': len(self.turns),
+            'turns_by_cue': by_cue,
+            'collisions_per_min': round(len(self.collisions) / minutes, 3),
+            'turns_per_min': round(len(self.turns) / minutes, 3),
+            'closest_approach_m': round(float(np.min(r['clearance'])), 3),
+        }
+
+
+def fly(cfg):
+    """Fly one seeded flight in lock-step; return a Flight."""
+    room = load_room(cfg.room)
+    cam = Camera(room)
+    deg = Degradation(cfg.degradation, seed=cfg.seed, frame_rate=cfg.fps)
+    vehicle = Vehicle(room, cfg.vehicle, seed=cfg.seed)
+    flow = OpticFlow(FlowConfig.from_params({**P.defaults('optic_flow'), **cfg.flow}))
+    tex_p = P.defaults('texton_entropy')
+    tex = TextonEntropy(TextonDictionary.load(default_dictionary_path()), cfg.samples,
+                        tex_p['image_width'], tex_p['image_height'], seed=cfg.seed)
+    gate = RateGate(tex_p['rate_hz'])
+    ctl = None
+    if RULES[cfg.rule] is not None:
+        cp = {**P.defaults('rudder_controller'), **RULES[cfg.rule], **cfg.control}
+        ctl = RudderController(ControlConfig.from_params(cp))
+    dt = 1.0 / cfg.fps
+    n = int(round(cfg.duration * cfg.fps))
+    keys = ('t', 'x', 'y', 'yaw', 'yaw_rate_true', 'tti_true', 'clearance', 'tau', 'tau_sigma',
+            'entropy', 'yaw_rate', 'command')
+    rows = {k: np.full(n, np.nan) for k in keys}
+    turns, collisions = [], []
+    entropy = math.nan
+    command = 0.0
+    for k in range(n):
+        t = k * dt
+        s = vehicle.state
+        gray = deg.apply(cam.render(s.x, s.y, s.z, s.yaw), t)
+        est = flow.update(gray, t)
+        if gate.due(t):
+            entropy = tex.entropy(gray)
+        rows_k = {'t': t, 'x': s.x, 'y': s.y, 'yaw': s.yaw,
+                  'yaw_rate_true': vehicle.total_yaw_rate(), 'tti_true': vehicle.time_to_impact(),
+                  'clearance': room.clearance(s.x, s.y), 'tau': est.tau,
+                  'tau_sigma': est.tau_sigma, 'entropy': entropy, 'yaw_rate': est.yaw_rate}
+        if ctl is not None:
+            for name, value in (('tau', est.tau), ('tau_sigma', est.tau_sigma),
+                                ('yaw_rate', est.yaw_rate), ('entropy', entropy)):
+                ctl.update_cue(name, value, t)
+            d = ctl.step(t)
+            command = 0.0 if d.command is None else d.command
+            if d.event is not None:
+                turns.append({**d.event.as_dict(), 'x': s.x, 'y': s.y})
+        rows_k['command'] = command
+        for key, v in rows_k.items():
+            rows[key][k] = v
+        vehicle.step(command, dt)                        # applied from the next frame on
+        if vehicle.collided():
+            collisions.append({'t': t + dt, 'x': vehicle.state.x, 'y': vehicle.state.y})
+            vehicle.state = vehicle.launch()             # caught and launched again
+            flow.reset()
+    return Flight(room, rows, turns, collisions, cfg)

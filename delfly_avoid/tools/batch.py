@@ -1,0 +1,86 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Batch mode: many seeded lock-step flights (no ROS, faster than real time) -> a table.
+
+    python -m delfly_avoid.tools.batch [--rooms office plain bookshelf]
+        [--rules paper optic_flow appearance none] [--seeds 5] [--duration 60]
+        [--degradation 0.5] [--jobs 2] [--output batch_output]
+
+Prints a Markdown table of collisions per minute and turns per minute (mean and range
+over the seeds) for each room and rule, and writes batch.json and one figure per room.
+"""
+
+import argparse
+from concurrent.futures import ProcessPoolExecutor
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+from .plot import flight_series, plot_flight
+from ..sim.lockstep import fly, FlightConfig, RULES
+
+
+def _one(args):
+    room, rule, seed, duration, degradation = args
+    f = fly(FlightConfig(room=room, rule=rule, seed=seed, duration=duration,
+                         degradation=degradation))
+    return f.summary()
+
+
+def main(argv=None):
+    """Command-line entry point."""
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument('--rooms', nargs='+', default=['office', 'plain', 'bookshelf'])
+    ap.add_argument('--rules', nargs='+', default=['paper', 'optic_flow', 'appearance', 'none'],
+                    choices=sorted(RULES))
+    ap.add_argument('--seeds', type=int, default=5)
+    ap.add_argument('--duration', type=float, default=60.0)
+    ap.add_argument('--degradation', type=float, default=0.5)
+    ap.add_argument('--jobs', type=int, default=2)
+    ap.add_argument('--output', default='batch_output')
+    args = ap.parse_args(argv)
+    os.makedirs(args.output, exist_ok=True)
+    work = [(room, rule, seed, args.duration, args.degradation)
+            for room in args.rooms for rule in args.rules for seed in range(1, args.seeds + 1)]
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+        results = list(pool.map(_one, work))
+    wall = time.perf_counter() - t0
+    flown = len(work) * args.duration
+    print(f'{len(work)} flights of {args.duration:.0f} s ({flown / 60:.0f} min flown) in '
+          f'{wall:.0f} s wall time with {args.jobs} processes '
+          f'({flown / wall:.1f}x real time)\n')
+    print('| room | rule | collisions / min | turns / min | closest approach (m) |')
+    print('|---|---|---|---|---|')
+    table = []
+    for room in args.rooms:
+        for rule in args.rules:
+            rs = [r for r in results if r['room'] == room and r['rule'] == rule]
+            c = np.array([r['collisions_per_min'] for r in rs])
+            t = np.array([r['turns_per_min'] for r in rs])
+            a = np.array([r['closest_approach_m'] for r in rs])
+            table.append({'room': room, 'rule': rule, 'collisions_per_min': c.mean(),
+                          'turns_per_min': t.mean(), 'seeds': len(rs)})
+            print(f'| {room} | {rule} | {c.mean():.2f} ({c.min():.1f}-{c.max():.1f}) | '
+                  f'{t.mean():.1f} ({t.min():.1f}-{t.max():.1f}) | {np.median(a):.2f} |')
+    with open(os.path.join(args.output, 'batch.json'), 'w') as f:
+        json.dump({'args': vars(args), 'flights': results, 'table': table}, f, indent=1)
+    for room in args.rooms:                      # one figure per room: the paper rule, seed 1
+        f = fly(FlightConfig(room=room, rule='paper', seed=1, duration=args.duration,
+                             degradation=args.degradation))
+        s = f.summary()
+        path = os.path.join(args.output, f'lockstep_{room}.png')
+        plot_flight(f.room, flight_series(f), f.turns, f.collisions, path,
+                    title=f'lock-step, {room} room, paper rule, seed 1: {s["turns"]} turns, '
+                          f'{s["collisions"]} collisions')
+        print(f'figure: {path}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

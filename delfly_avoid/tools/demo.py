@@ -1,0 +1,246 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The main job: a closed-loop DelFly flight in a simulated room, through ROS and MAVLink.
+
+    python -m delfly_avoid.tools.demo [--room office] [--duration 60] [--seed 1]
+        [--degradation 0.5] [--rule paper|optic_flow|appearance|none] [--output DIR]
+
+Starts delfly_sim, texton_entropy, optic_flow, rudder_controller and mavlink_bridge as
+separate processes (the installed executables, what ``ros2 run`` starts), talking over
+topics and over MAVLink on 127.0.0.1, plus bag_recorder. With ``--rule none`` no bridge
+runs: the rudder stays with the simulated pilot, who flies straight. At the end it prints
+a summary and writes into the output folder: ``bag/`` (rosbag2, MCAP, every topic),
+``flight.png`` (like the paper's fig. 7), ``summary.json`` and ``logs/``.
+Every process gets ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and this run's ROS_DOMAIN_ID.
+"""
+
+import argparse
+import json
+import os
+import random
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+from .plot import plot_flight
+from ..sim.lockstep import RULES
+from ..sim.world import load_room
+
+
+def run_env():
+    """Return the environment of every process of this run (loopback, own domain)."""
+    env = dict(os.environ)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    if 'ROS_DOMAIN_ID' not in env:
+        env['ROS_DOMAIN_ID'] = str(random.Random(os.getpid()).randint(20, 220))
+    env['MAVLINK20'] = '1'
+    env['PYTHONUNBUFFERED'] = '1'
+    return env
+
+
+def executable(name):
+    """Return install/delfly_avoid/lib/delfly_avoid/<name>."""
+    from ament_index_python.packages import get_package_prefix
+    return os.path.join(get_package_prefix('delfly_avoid'), 'lib', 'delfly_avoid', name)
+
+
+def free_udp_port():
+    """Return a free UDP port on 127.0.0.1."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(('127.0.0.1', 0))
+        return s.getsockname()[1]
+
+
+def _param_args(params):
+    out = []
+    for k, v in params.items():
+        text = ('true' if v else 'false') if isinstance(v, bool) else str(v)
+        out += ['-p', f'{k}:={text}']
+    return out
+
+
+def start_nodes(opts, out_dir, env):
+    """Start every process of the flight; return [(name, Popen)] in start order."""
+    port = free_udp_port()
+    logs = os.path.join(out_dir, 'logs')
+    os.makedirs(logs, exist_ok=True)
+    rule = RULES[opts.rule]
+    plan = [('bag_recorder', {'output': os.path.join(out_dir, 'bag')}),
+            ('texton_entropy', {}), ('optic_flow', {})]
+    if rule is not None:
+        plan += [('rudder_controller', rule),
+                 ('mavlink_bridge', {'connection': f'udpout:127.0.0.1:{port}'})]
+    plan.append(('delfly_sim', {'room': opts.room, 'seed': opts.seed, 'start_delay': 2.0,
+                                'degradation': float(opts.degradation),
+                                'mavlink_connection': f'udpin:127.0.0.1:{port}'}))
+    procs = []
+    for name, params in plan:
+        log = open(os.path.join(logs, f'{name}.log'), 'w')
+        cmd = [executable(name), '--ros-args', *_param_args(params)]
+        procs.append((name, subprocess.Popen(cmd, env=env, stdout=log,
+                                             stderr=subprocess.STDOUT)))
+        if name == 'bag_recorder':
+            time.sleep(1.0)
+    return procs
+
+
+def stop_nodes(procs, timeout=15.0):
+    """SIGINT every process (recorder last, so the bag holds the end); return exit codes."""
+    codes = {}
+    for name, p in sorted(procs, key=lambda np_: np_[0] == 'bag_recorder'):
+        if p.poll() is None:
+            p.send_signal(signal.SIGINT)
+            try:
+                p.wait(timeout)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+        codes[name] = p.returncode
+    return codes
+
+
+def read_flight(bag_path):
+    """Read the recorded topics into series, turns and collisions (with rosbags)."""
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import get_typestore, Stores
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    data = {}
+    turns, collisions = [], []
+    counts = {}
+    with Reader(bag_path) as reader:
+        for conn, t_ns, raw in reader.messages():
+            counts[conn.topic] = counts.get(conn.topic, 0) + 1
+            if conn.msgtype == 'sensor_msgs/msg/Image' or conn.topic == '/diagnostics':
+                continue
+            msg = ts.deserialize_cdr(raw, conn.msgtype)
+            t = t_ns * 1e-9
+            if conn.topic == '/sim/pose':
+                p = msg.pose.position
+                q = msg.pose.orientation
+                data.setdefault('pose', []).append((t, p.x, p.y, 2 * np.arctan2(q.z, q.w)))
+            elif conn.topic == '/avoidance/event':
+                ev = json.loads(msg.data)
+                ev['t'] = t
+                turns.append(ev)
+            elif conn.topic == '/sim/collision':
+                c = json.loads(msg.data)
+                collisions.append({**c, 't': t})
+            elif conn.msgtype == 'std_msgs/msg/Float32':
+                data.setdefault(conn.topic.strip('/'), []).append((t, msg.data))
+    return data, turns, collisions, counts
+
+
+def summarise(room, data, turns, collisions, counts, opts):
+    """Build the summary dict and the plotting series."""
+    pose = np.array(data.get('pose', []), float).reshape(-1, 4)
+    series = {'pose': (pose[:, 0], pose[:, 1], pose[:, 2])}
+    for key, topic in (('tau', 'optic_flow/tau'), ('tau_sigma', 'optic_flow/tau_sigma'),
+                       ('entropy', 'appearance/entropy'), ('yaw_rate', 'optic_flow/yaw_rate'),
+                       ('command', 'sim/rudder')):
+        arr = np.array(data.get(topic, []), float).reshape(-1, 2)
+        series[key] = (arr[:, 0], arr[:, 1])
+    # place each turn at the vehicle's pose at that moment
+    for tr in turns:
+        k = int(np.clip(np.searchsorted(pose[:, 0], tr['t']), 0, max(len(pose) - 1, 0)))
+        if len(pose):
+            tr['x'], tr['y'] = float(pose[k, 1]), float(pose[k, 2])
+    clearance = [room.clearance(x, y) for x, y in pose[:, 1:3]] if len(pose) else [np.nan]
+    by_cue = {}
+    for tr in turns:
+        key = '+'.join(tr['cues'])
+        by_cue[key] = by_cue.get(key, 0) + 1
+    flight_time = float(pose[-1, 0] - pose[0, 0]) if len(pose) > 1 else 0.0
+    summary = {
+        'room': room.name, 'rule': opts.rule, 'seed': opts.seed,
+        'degradation': opts.degradation, 'flight_time_s': round(flight_time, 2),
+        'collisions': len(collisions), 'turns': len(turns), 'turns_by_cue': by_cue,
+        'closest_approach_m': round(float(np.nanmin(clearance)), 3),
+        'messages': counts,
+    }
+    return summary, series
+
+
+def print_summary(s, turns, t0):
+    """Print the flight summary."""
+    print(f'\nflight in the {s["room"]} room, rule {s["rule"]}, seed {s["seed"]}, '
+          f'degradation {s["degradation"]}')
+    print(f'  flight time        {s["flight_time_s"]:.1f} s')
+    print(f'  collisions         {s["collisions"]}')
+    print(f'  turns              {s["turns"]}  ' +
+          ', '.join(f'{k}: {v}' for k, v in s['turns_by_cue'].items()))
+    print(f'  closest approach   {s["closest_approach_m"]:.2f} m to a wall '
+          f'(collision at < 0.14 m, the half-span)')
+    for tr in turns:
+        print(f'    turn at t = {tr["t"] - t0:5.1f} s by {"+".join(tr["cues"]):<22} '
+              f'tau_OF {tr.get("tau")}, sigma_OF {tr.get("tau_sigma")}, '
+              f'TMG {tr.get("entropy")}')
+
+
+def run(opts):
+    """Fly once; return the summary dict."""
+    out_dir = os.path.abspath(opts.output)
+    os.makedirs(out_dir, exist_ok=True)
+    bag = os.path.join(out_dir, 'bag')
+    if os.path.exists(bag):
+        shutil.rmtree(bag)
+    room = load_room(opts.room)
+    env = run_env()
+    print(f'ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}, discovery on localhost; flying '
+          f'{opts.duration:.0f} s in the {room.name} room ({opts.rule} rule) ...', flush=True)
+    procs = start_nodes(opts, out_dir, env)
+    end = time.monotonic() + opts.duration + 2.0        # + the 2 s held at launch
+    died = None
+    try:
+        while time.monotonic() < end:
+            time.sleep(0.25)
+            died = next((n for n, p in procs if p.poll() is not None), None)
+            if died:
+                break
+    finally:
+        codes = stop_nodes(procs)
+    if died:
+        log = open(os.path.join(out_dir, 'logs', f'{died}.log')).read()
+        raise RuntimeError(f'{died} exited early ({codes[died]}):\n{log[-3000:]}')
+    data, turns, collisions, counts = read_flight(bag)
+    summary, series = summarise(room, data, turns, collisions, counts, opts)
+    summary['exit_codes'] = codes
+    t0 = float(series['pose'][0][0]) if len(series['pose'][0]) else 0.0
+    print_summary(summary, turns, t0)
+    fig = plot_flight(room, series, turns, collisions, os.path.join(out_dir, 'flight.png'),
+                      title=f'{room.name} room, {opts.rule} rule, seed {opts.seed}: '
+                            f'{summary["turns"]} turns, {summary["collisions"]} collisions')
+    with open(os.path.join(out_dir, 'summary.json'), 'w') as f:
+        json.dump(summary, f, indent=1)
+    print(f'  output             {out_dir}: bag/, flight.png, summary.json, logs/')
+    summary['figure'] = fig
+    return summary
+
+
+def parser():
+    """Return the argument parser."""
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument('--room', default='office', help='built-in room or a room JSON file')
+    ap.add_argument('--duration', type=float, default=60.0, help='seconds of flight')
+    ap.add_argument('--seed', type=int, default=1)
+    ap.add_argument('--degradation', type=float, default=0.5,
+                    help='DelFly image degradation strength (0 = clean)')
+    ap.add_argument('--rule', default='paper', choices=sorted(RULES))
+    ap.add_argument('--output', default='demo_output')
+    return ap
+
+
+def main(argv=None):
+    """Command-line entry point."""
+    run(parser().parse_args(argv))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,111 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Print the README's topic and parameter tables of every node (from the code).
+
+    python -m delfly_avoid.tools.doc_tables
+
+test/test_readme.py checks that README.md holds exactly these tables.
+"""
+
+import json
+import sys
+
+from .. import params as P
+
+F32 = 'std_msgs/Float32'
+TOPICS = {
+    'texton_entropy': [
+        ('sub', 'camera/image_raw', 'sensor_msgs/Image', 'camera frames, sensor-data QoS; '
+         'mono8, mono16, rgb8, bgr8, rgba8, bgra8, yuv422 (UYVY), yuv422_yuy2 (YUYV)'),
+        ('pub', 'appearance/entropy', F32, 'TMG: texton-histogram entropy (bits)'),
+        ('pub', '/diagnostics', 'diagnostic_msgs/DiagnosticArray',
+         '1 Hz: rate, processing time, dropped frames'),
+    ],
+    'optic_flow': [
+        ('sub', 'camera/image_raw', 'sensor_msgs/Image', 'as texton_entropy; every frame'),
+        ('pub', 'optic_flow/tau', F32, 'tau_OF, median time-to-impact (s); negative = '
+         'receding; NaN = no estimate'),
+        ('pub', 'optic_flow/tau_sigma', F32, 'sigma_OF, standard deviation of tau_hat (s)'),
+        ('pub', 'optic_flow/yaw_rate', F32, 'yaw rate (rad/s, REP 103: + = left)'),
+        ('pub', '/diagnostics', 'diagnostic_msgs/DiagnosticArray',
+         '1 Hz: rate, processing time, tracked vectors'),
+    ],
+    'rudder_controller': [
+        ('sub', 'optic_flow/tau, optic_flow/tau_sigma, optic_flow/yaw_rate', F32, 'the cues'),
+        ('sub', 'appearance/entropy', F32, 'the appearance cue'),
+        ('pub', 'rudder/command', F32, 'rudder command in [-1, 1] at rate_hz, and at once on '
+         'a change; nothing while the inputs are stale'),
+        ('pub', 'avoidance/event', 'std_msgs/String', 'JSON, once per started turn: t, cues '
+         'that fired, tau, tau_sigma, yaw_rate, entropy'),
+        ('pub', '/diagnostics', 'diagnostic_msgs/DiagnosticArray', '1 Hz: state, turns, '
+         'gate blocks, staleness'),
+    ],
+    'mavlink_bridge': [
+        ('sub', 'rudder/command', F32, 'forwarded at once, repeated at send_rate_hz while '
+         'fresh'),
+        ('MAVLink out', 'HEARTBEAT, RC_CHANNELS_OVERRIDE or MANUAL_CONTROL', 'MAVLink 2',
+         'to connection; release on timeout and on shutdown'),
+        ('pub', '/diagnostics', 'diagnostic_msgs/DiagnosticArray', '1 Hz: link state, '
+         'vehicle heartbeat, packets sent, errors'),
+    ],
+    'delfly_sim': [
+        ('pub', 'camera/image_raw', 'sensor_msgs/Image', '160 x 120 at camera_rate_hz'),
+        ('pub', 'sim/pose', 'geometry_msgs/PoseStamped', 'ground-truth pose (frame map)'),
+        ('pub', 'sim/time_to_impact', F32, 'true time-to-impact along the heading (s)'),
+        ('pub', 'sim/collision', 'std_msgs/String', 'JSON per collision: t, x, y, count'),
+        ('pub', 'sim/rudder', F32, 'rudder in effect (ground station or pilot)'),
+        ('MAVLink in', 'RC_CHANNELS_OVERRIDE, MANUAL_CONTROL', 'MAVLink 2',
+         'vehicle end on mavlink_connection; sends HEARTBEAT as system 1'),
+        ('pub', '/diagnostics', 'diagnostic_msgs/DiagnosticArray', '1 Hz'),
+    ],
+}
+
+
+def _value(v):
+    if isinstance(v, bool):
+        return 'true' if v else 'false'
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, list):
+        return '[' + ', '.join(_value(x) for x in v) + ']'
+    return repr(v)
+
+
+def _num(x):
+    return str(int(x)) if float(x).is_integer() else f'{x:g}'
+
+
+def _cell(text):
+    return str(text).replace('|', '\\|')
+
+
+def tables(node):
+    """Return the Markdown topic and parameter tables of one node."""
+    lines = ['| direction | topic | type | meaning |', '|---|---|---|---|']
+    for d, topic, kind, text in TOPICS[node]:
+        lines.append(f'| {d} | `{topic}` | {kind} | {_cell(text)} |')
+    lines += ['', '| parameter | default | range | meaning |', '|---|---|---|---|']
+    for s in P.NODES[node]:
+        if s.choices:
+            rng = ', '.join(map(str, s.choices))
+        elif s.lo is not None or s.hi is not None:
+            rng = f'{_num(s.lo)} .. {_num(s.hi)}' + (f' {s.unit}' if s.unit else '')
+        else:
+            rng = s.unit
+        lines.append(f'| `{s.name}` | `{_value(s.default)}` | {_cell(rng)} | '
+                     f'{_cell(s.description)} |')
+    return '\n'.join(lines)
+
+
+def main(argv=None):
+    """Print every node's tables."""
+    for node in P.NODES:
+        print(f'### `{node}`\n')
+        print(tables(node))
+        print()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

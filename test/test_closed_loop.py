@@ -1,0 +1,53 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""Closed loop through ROS and MAVLink: the simulator and the four nodes as processes."""
+
+import json
+import os
+
+from delfly_avoid.tools import demo
+from harness import read_bag
+import pytest
+
+ROOM, SEED, SECONDS = 'plain', 2, 20.0
+
+
+def flight(tmp_path, rule):
+    opts = demo.parser().parse_args(['--room', ROOM, '--seed', str(SEED), '--rule', rule,
+                                     '--duration', str(SECONDS),
+                                     '--output', str(tmp_path / rule)])
+    return demo.run(opts)
+
+
+@pytest.fixture(scope='module')
+def flights(tmp_path_factory):
+    base = tmp_path_factory.mktemp('closed_loop')
+    return {rule: flight(base, rule) for rule in ('paper', 'none')}
+
+
+def test_paper_rule_flies_without_collision(flights):
+    s = flights['paper']
+    assert s['flight_time_s'] >= SECONDS - 1
+    assert s['collisions'] == 0, s
+    assert s['turns'] >= 1 and s['closest_approach_m'] > 0.14
+    assert all(code == 0 for code in s['exit_codes'].values()), s['exit_codes']
+
+
+def test_released_rudder_hits_a_wall(flights):
+    s = flights['none']
+    assert s['collisions'] >= 1 and s['turns'] == 0, s
+
+
+def test_output_folder_bag_and_figure(flights):
+    s = flights['paper']
+    out = os.path.dirname(s['figure'])
+    assert os.path.getsize(s['figure']) > 10000
+    assert json.load(open(os.path.join(out, 'summary.json')))['turns'] == s['turns']
+    topics = {}
+    for topic, _t, msg in read_bag(os.path.join(out, 'bag')):  # rclpy reads the rosbags bag
+        topics[topic] = topics.get(topic, 0) + 1
+    for topic in ('/camera/image_raw', '/appearance/entropy', '/optic_flow/tau',
+                  '/rudder/command', '/avoidance/event', '/sim/pose', '/diagnostics'):
+        assert topics.get(topic, 0) > 0, (topic, topics)
+    assert topics['/camera/image_raw'] >= 25 * SECONDS          # 30 Hz camera
+    assert topics['/avoidance/event'] == s['turns']

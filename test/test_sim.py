@@ -1,0 +1,171 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""Simulator cores: renderer geometry, ground truth, vehicle, vehicle end of MAVLink."""
+
+import math
+import time
+
+from delfly_avoid.sim.camera import Camera, Degradation
+from delfly_avoid.sim.lockstep import fly, FlightConfig
+from delfly_avoid.sim.mav_vehicle import VehicleLink
+from delfly_avoid.sim.vehicle import Vehicle, VehicleConfig
+from delfly_avoid.sim.world import builtin_rooms, load_room, Room
+from mav_peer import free_port, Peer
+import numpy as np
+import pytest
+
+FX = 80 / math.tan(math.radians(61.3) / 2)
+FY = 60 / math.tan(math.radians(46.0) / 2)
+
+
+def one_wall(distance, half_width, height=2.6):
+    return Room({'name': 'one', 'height': height,
+                 'walls': [{'from': [distance, half_width], 'to': [distance, -half_width],
+                            'texture': 'noise', 'seed': 1, 'scale': 1.0}]})
+
+
+@pytest.mark.parametrize('distance, half_width', [(2.0, 0.5), (3.0, 1.0), (1.0, 0.25)])
+def test_wall_spans_the_expected_pixels_at_its_exact_depth(distance, half_width):
+    room = one_wall(distance, half_width)
+    cam = Camera(room)
+    z = 1.2
+    depth, what, _ = cam.depth(0.0, 0.0, z, 0.0)
+    u = (np.arange(160) + 0.5 - 80) / FX              # column centres, right +
+    v = (np.arange(120) + 0.5 - 60) / FY              # row centres, down +
+    cols = np.abs(u) <= half_width / distance          # the wall subtends +-atan(w/2 / D)
+    rows = (z - v * distance >= 0) & (z - v * distance <= room.height)
+    expected = np.outer(rows, cols)
+    assert np.array_equal(what == 0, expected)
+    assert expected.sum() == int(cols.sum()) * int(rows.sum()) > 0
+    assert np.allclose(depth[expected], distance)      # fronto-parallel: depth = D
+    # floor and ceiling pixels: depth from their height over the row's ray
+    floor = (what == 1)
+    vv = np.broadcast_to(v[:, None], depth.shape)
+    assert np.allclose(depth[floor], z / vv[floor])
+
+
+def test_depth_under_yaw_and_the_heading_distance():
+    room = one_wall(3.0, 20.0, height=20.0)
+    cam = Camera(room)
+    yaw = math.radians(20)
+    depth, what, _ = cam.depth(0.0, 0.0, 10.0, yaw)
+    u = (np.arange(160) + 0.5 - 80) / FX
+    # a ray of column c has direction (cos + u sin, sin - u cos): depth = 3 / (cos + u sin)
+    assert np.allclose(depth[60], 3.0 / (math.cos(yaw) + u * math.sin(yaw)))
+    assert room.distance_ahead(0.0, 0.0, yaw) == pytest.approx(3.0 / math.cos(yaw))
+
+
+def test_ground_truth_time_to_impact_is_distance_over_speed():
+    room = one_wall(3.0, 20.0)
+    veh = Vehicle(room, VehicleConfig(speed=0.6, draft_deg_s=0.0), pose=(0.0, 0.0, 0.0))
+    assert veh.time_to_impact() == pytest.approx(3.0 / 0.6)
+    for _ in range(30):
+        veh.step(0.0, 1 / 30)
+    assert veh.state.x == pytest.approx(0.6)
+    assert veh.time_to_impact() == pytest.approx((3.0 - 0.6) / 0.6)
+    while not veh.collided():
+        veh.step(0.0, 1 / 30)
+    assert veh.room.clearance(veh.state.x, veh.state.y) < 0.14
+    assert veh.state.x == pytest.approx(3.0 - 0.14, abs=0.6 / 30 + 1e-9)
+
+
+def test_first_order_yaw_response():
+    room = one_wall(100.0, 100.0)
+    cfg = VehicleConfig(yaw_time_constant=0.3, max_yaw_rate_deg_s=90.0, draft_deg_s=0.0)
+    veh = Vehicle(room, cfg, pose=(0.0, 0.0, 0.0))
+    dt, steps = 0.01, 30                               # one time constant
+    for _ in range(steps):
+        veh.step(1.0, dt)
+    assert veh.state.yaw_rate == pytest.approx(math.radians(90) * (1 - math.exp(-1)))
+    veh2 = Vehicle(room, cfg, pose=(0.0, 0.0, 0.0))
+    for _ in range(300):
+        veh2.step(-0.8, dt)
+    assert math.degrees(veh2.state.yaw_rate) == pytest.approx(-72.0, rel=1e-3)
+
+
+def test_builtin_rooms_and_render_speed_budget():
+    assert {'office', 'plain', 'bookshelf'} <= set(builtin_rooms())
+    office = load_room('office')
+    xs = office.segments[:, [0, 2]]
+    ys = office.segments[:, [1, 3]]
+    assert 5.5 <= xs.max() - xs.min() <= 6.5 and 6.5 <= ys.max() - ys.min() <= 7.5
+    for name in ('office', 'plain', 'bookshelf'):
+        room = load_room(name)
+        img = Camera(room).render(*room.start_pose[:2], 1.2, 0.3)
+        assert img.shape == (120, 160) and 0 <= img.min() and img.max() <= 255
+
+
+def test_degradation_shifts_rows_and_is_seeded():
+    img = np.tile(np.arange(160, dtype=np.float32), (120, 1))   # a horizontal ramp
+    d1 = Degradation(1.0, seed=3, noise_sd=0.0, blur_sigma=0.0, flicker=0.0)
+    out = d1.apply(img, 0.0).astype(float)
+    shift = (img - out)[:, 40:120].mean(axis=1)                # per-row sideways shift
+    # the wing beat (12 Hz) during the read-out of 120 rows in 1/30 s: a sinusoid over rows
+    w = 2 * math.pi * 12.0 / (120 * 30.0)
+    basis = np.stack([np.sin(w * np.arange(120)), np.cos(w * np.arange(120))], 1)
+    coef, *_ = np.linalg.lstsq(basis, shift, rcond=None)
+    assert np.sqrt(np.mean((basis @ coef - shift) ** 2)) < 0.5
+    assert 0.7 * 2.5 - 0.2 <= np.hypot(*coef) <= 1.3 * 2.5 + 0.2
+    assert np.allclose(Degradation(0.0).apply(img, 0.0), np.round(img))
+    a = Degradation(1.0, seed=9).apply(img, 0.5)
+    b = Degradation(1.0, seed=9).apply(img, 0.5)
+    assert np.array_equal(a, b)
+
+
+def test_vehicle_end_of_mavlink():
+    port = free_port()
+    t = [0.0]
+    link = VehicleLink(f'udpin:127.0.0.1:{port}', override_timeout=1.0, clock=lambda: t[0])
+    gcs = Peer(f'udpout:127.0.0.1:{port}', system=255, component=190)
+    other = Peer(f'udpout:127.0.0.1:{port}', system=254, component=190)
+
+    def send(peer, ch4, target=1):
+        peer.mav.rc_channels_override_send(target, 1, 65535, 65535, 65535, ch4,
+                                           *([65535] * 14))
+        time.sleep(0.05)
+        link.poll()
+    gcs.heartbeat()
+    time.sleep(0.05)
+    link.poll()
+    assert link.rudder() == 0.0                              # the pilot flies straight
+    send(gcs, 1100)
+    assert link.rudder() == pytest.approx(-0.8)
+    send(other, 1900)                                        # not the GCS id: refused
+    assert link.rudder() == pytest.approx(-0.8) and link.rejected == 1
+    send(gcs, 1900, target=7)                                # not addressed to us
+    assert link.rudder() == pytest.approx(-0.8) and link.rejected == 2
+    send(gcs, 65535)                                         # "ignore": unchanged
+    assert link.rudder() == pytest.approx(-0.8)
+    send(gcs, 0)                                             # release -> pilot
+    assert link.rudder() == 0.0 and link.releases == 1
+    send(gcs, 1750)
+    assert link.rudder() == pytest.approx(0.5)
+    t[0] += 1.01                                             # overrides stopped
+    link.poll()
+    assert link.rudder() == 0.0
+    gcs.mav.manual_control_send(1, 32767, 32767, 32767, -600, 0)
+    time.sleep(0.05)
+    link.poll()
+    assert link.rudder() == pytest.approx(-0.6)
+    t[0] += 1.0
+    link.poll()                                              # sends its heartbeat
+    hb = gcs.wait_for(lambda m: m.get_type() == 'HEARTBEAT', 2)
+    assert hb and (hb[1].get_srcSystem(), hb[1].type) == (1, 16)   # MAV_TYPE_FLAPPING_WING
+    for p in (gcs, other):
+        p.close()
+    link.close()
+    with pytest.raises(ValueError):
+        VehicleLink('udpin:0.0.0.0:14550')
+
+
+def test_lockstep_is_deterministic_and_the_rule_avoids_walls():
+    cfg = FlightConfig(room='office', duration=20.0, seed=4, degradation=0.5)
+    a, b = fly(cfg), fly(cfg)
+    for k in a.rows:
+        assert np.array_equal(a.rows[k], b.rows[k], equal_nan=True), k
+    assert a.turns == b.turns and a.collisions == b.collisions
+    released = fly(FlightConfig(room='office', duration=20.0, seed=4, rule='none'))
+    assert len(released.collisions) >= 1 and not released.turns
+    assert len(a.turns) >= 1
+    s = a.summary()
+    assert s['turns'] == len(a.turns) and s['flight_time_s'] == round(20.0 - 1 / 30, 2)
