@@ -6,7 +6,7 @@ import math
 import time
 
 from delfly_avoid.sim.camera import Camera, Degradation
-from delfly_avoid.sim.lockstep import fly, FlightConfig
+from delfly_avoid.sim.lockstep import FlightConfig, fly
 from delfly_avoid.sim.mav_vehicle import VehicleLink
 from delfly_avoid.sim.vehicle import Vehicle, VehicleConfig
 from delfly_avoid.sim.world import builtin_rooms, load_room, Room

@@ -58,7 +58,7 @@ class Flight:
     config: FlightConfig
 
     def summary(self):
-        """Return the flight summary (flight time, collisions, turns by cue, closest wall)."""
+        """Return flight time, collisions, turns by cue and the closest approach to a wall."""
         r = self.rows
         minutes = max(r['t'][-1] - r['t'][0], 1e-9) / 60.0 if len(r['t']) else 1e-9
         by_cue = {}

@@ -21,7 +21,7 @@ import time
 import numpy as np
 
 from .plot import flight_series, plot_flight
-from ..sim.lockstep import fly, FlightConfig, RULES
+from ..sim.lockstep import FlightConfig, fly, RULES
 
 
 def _one(args):

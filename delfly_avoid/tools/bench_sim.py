@@ -13,7 +13,7 @@ import time
 import numpy as np
 
 from ..sim.camera import Camera, Degradation
-from ..sim.lockstep import fly, FlightConfig
+from ..sim.lockstep import FlightConfig, fly
 from ..sim.world import builtin_rooms, load_room
 
 
