@@ -19,7 +19,8 @@ DEFAULT_TOPICS = [
     'optic_flow/tau:std_msgs/msg/Float32', 'optic_flow/tau_sigma:std_msgs/msg/Float32',
     'optic_flow/yaw_rate:std_msgs/msg/Float32', 'rudder/command:std_msgs/msg/Float32',
     'avoidance/event:std_msgs/msg/String', 'sim/pose:geometry_msgs/msg/PoseStamped',
-    'sim/time_to_impact:std_msgs/msg/Float32', 'sim/collision:std_msgs/msg/String',
+    'sim/time_to_impact:std_msgs/msg/Float32', 'sim/distance_ahead:std_msgs/msg/Float32',
+    'sim/collision:std_msgs/msg/String',
     'sim/rudder:std_msgs/msg/Float32', '/diagnostics:diagnostic_msgs/msg/DiagnosticArray',
 ]
 

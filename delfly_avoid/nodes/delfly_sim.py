@@ -32,6 +32,7 @@ class DelflySimNode(Node):
         self.pub_img = self.create_publisher(Image, 'camera/image_raw', common.sensor_qos(5))
         self.pub_pose = self.create_publisher(PoseStamped, 'sim/pose', 10)
         self.pub_tti = self.create_publisher(Float32, 'sim/time_to_impact', 10)
+        self.pub_dist = self.create_publisher(Float32, 'sim/distance_ahead', 10)
         self.pub_collision = self.create_publisher(String, 'sim/collision', 10)
         self.pub_rudder = self.create_publisher(Float32, 'sim/rudder', 10)
         self.timer = self.create_timer(1.0 / self.params['camera_rate_hz'], self._step,
@@ -95,6 +96,7 @@ class DelflySimNode(Node):
         pose.pose.orientation.w = math.cos(s.yaw / 2)
         self.pub_pose.publish(pose)
         self.pub_tti.publish(Float32(data=veh.time_to_impact()))
+        self.pub_dist.publish(Float32(data=veh.distance_ahead()))
         self.pub_rudder.publish(Float32(data=rudder))
         self.stats.processed(time.perf_counter() - t0)
 

@@ -93,8 +93,8 @@ def fly(cfg):
         ctl = RudderController(ControlConfig.from_params(cp))
     dt = 1.0 / cfg.fps
     n = int(round(cfg.duration * cfg.fps))
-    keys = ('t', 'x', 'y', 'yaw', 'yaw_rate_true', 'tti_true', 'clearance', 'tau', 'tau_sigma',
-            'entropy', 'yaw_rate', 'command')
+    keys = ('t', 'x', 'y', 'yaw', 'yaw_rate_true', 'tti_true', 'distance_ahead', 'clearance',
+            'tau', 'tau_sigma', 'entropy', 'yaw_rate', 'command')
     rows = {k: np.full(n, np.nan) for k in keys}
     turns, collisions = [], []
     entropy = math.nan
@@ -108,6 +108,7 @@ def fly(cfg):
             entropy = tex.entropy(gray)
         rows_k = {'t': t, 'x': s.x, 'y': s.y, 'yaw': s.yaw,
                   'yaw_rate_true': vehicle.total_yaw_rate(), 'tti_true': vehicle.time_to_impact(),
+                  'distance_ahead': vehicle.distance_ahead(),
                   'clearance': room.clearance(s.x, s.y), 'tau': est.tau,
                   'tau_sigma': est.tau_sigma, 'entropy': entropy, 'yaw_rate': est.yaw_rate}
         if ctl is not None:

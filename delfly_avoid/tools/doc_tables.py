@@ -53,6 +53,7 @@ TOPICS = {
         ('pub', 'camera/image_raw', 'sensor_msgs/Image', '160 x 120 at camera_rate_hz'),
         ('pub', 'sim/pose', 'geometry_msgs/PoseStamped', 'ground-truth pose (frame map)'),
         ('pub', 'sim/time_to_impact', F32, 'true time-to-impact along the heading (s)'),
+        ('pub', 'sim/distance_ahead', F32, 'true distance to the wall ahead (m)'),
         ('pub', 'sim/collision', 'std_msgs/String', 'JSON per collision: t, x, y, count'),
         ('pub', 'sim/rudder', F32, 'rudder in effect (ground station or pilot)'),
         ('MAVLink in', 'RC_CHANNELS_OVERRIDE, MANUAL_CONTROL', 'MAVLink 2',
