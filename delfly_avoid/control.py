@@ -14,28 +14,33 @@ from dataclasses import dataclass, field
 import math
 from typing import Optional
 
+from .params import config_from, default
+
 CUES = ('tau', 'tau_sigma', 'yaw_rate', 'entropy')
+
+
+def _d(name):
+    return default('rudder_controller', name)
 
 
 @dataclass
 class ControlConfig:
-    """Thresholds and the turn (defaults: delfly_avoid.params.RUDDER_CONTROLLER)."""
+    """Thresholds and the turn (defaults from delfly_avoid.params.RUDDER_CONTROLLER)."""
 
-    tau_max: float = 2.0
-    tau_sigma_max: float = 2.0
-    entropy_threshold: float = 2.2
-    yaw_rate_gate_deg_s: float = 12.0
-    turn_commands: tuple = (-0.8,)
-    turn_durations: tuple = (1.5,)
-    use_optic_flow: bool = True
-    use_appearance: bool = True
-    input_timeout: float = 0.5
+    tau_max: float = _d('tau_max')
+    tau_sigma_max: float = _d('tau_sigma_max')
+    entropy_threshold: float = _d('entropy_threshold')
+    yaw_rate_gate_deg_s: float = _d('yaw_rate_gate_deg_s')
+    turn_commands: tuple = tuple(_d('turn_sequence')[0::2])
+    turn_durations: tuple = tuple(_d('turn_sequence')[1::2])
+    use_optic_flow: bool = _d('use_optic_flow')
+    use_appearance: bool = _d('use_appearance')
+    input_timeout: float = _d('input_timeout')
 
     @classmethod
     def from_params(cls, values):
         """Build from a node's parameter dict (unknown keys ignored)."""
-        names = cls.__dataclass_fields__
-        cfg = cls(**{k: v for k, v in values.items() if k in names})
+        cfg = config_from(cls, values)
         seq = values.get('turn_sequence')
         if seq is not None:                   # [c1, d1, c2, d2, ...]
             cfg.turn_commands = tuple(float(c) for c in seq[0::2])

@@ -17,37 +17,41 @@ from typing import Optional
 os.environ.setdefault('MAVLINK20', '1')     # before pymavlink.mavutil is imported
 from pymavlink import mavutil  # noqa: E402  (must follow MAVLINK20)
 
+from .params import config_from, default  # noqa: E402
+
 UINT16_MAX = 65535
 INT16_MAX = 32767
 RC_CHANNELS = 18
 
 
+def _d(name):
+    return default('mavlink_bridge', name)
+
+
 @dataclass
 class LinkConfig:
-    """Connection and output mapping (defaults: delfly_avoid.params.MAVLINK_BRIDGE)."""
+    """Connection and output mapping (defaults from delfly_avoid.params.MAVLINK_BRIDGE)."""
 
-    connection: str = 'udpout:127.0.0.1:14550'
-    baudrate: int = 57600
-    source_system: int = 255
-    source_component: int = 190
-    target_system: int = 1
-    target_component: int = 1
-    output: str = 'rc_override'
-    rc_channel: int = 4
-    pwm_center: int = 1500
-    pwm_half_range: int = 500
-    reverse: bool = False
-    heartbeat_timeout: float = 5.0
-    reconnect_max_interval: float = 5.0
+    connection: str = _d('connection')
+    baudrate: int = _d('baudrate')
+    source_system: int = _d('source_system')
+    source_component: int = _d('source_component')
+    target_system: int = _d('target_system')
+    target_component: int = _d('target_component')
+    output: str = _d('output')
+    rc_channel: int = _d('rc_channel')
+    pwm_center: int = _d('pwm_center')
+    pwm_half_range: int = _d('pwm_half_range')
+    reverse: bool = _d('reverse')
+    heartbeat_timeout: float = _d('heartbeat_timeout')
+    reconnect_max_interval: float = _d('reconnect_max_interval')
     signing_key: Optional[bytes] = None
 
     @classmethod
     def from_params(cls, values, signing_key=None):
         """Build from a node's parameter dict (unknown keys ignored)."""
-        names = cls.__dataclass_fields__
-        cfg = cls(**{k: v for k, v in values.items() if k in names and k != 'signing_key'})
-        cfg.signing_key = signing_key
-        return cfg
+        values = {k: v for k, v in values.items() if k != 'signing_key'}
+        return config_from(cls, values, signing_key=signing_key)
 
 
 def load_signing_key(path):

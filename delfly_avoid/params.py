@@ -250,6 +250,18 @@ NODES = {
 }
 
 
+def default(node, name):
+    """Return the default of one parameter (the one definition the cores' configs use)."""
+    value = spec(node, name).default
+    return list(value) if isinstance(value, list) else value
+
+
+def config_from(cls, values, **extra):
+    """Build a core's config dataclass from a parameter dict (unknown keys ignored)."""
+    names = cls.__dataclass_fields__
+    return cls(**{k: v for k, v in values.items() if k in names}, **extra)
+
+
 def defaults(node):
     """Return {name: default} for one node."""
     return {p.name: p.default for p in NODES[node]}
