@@ -14,8 +14,8 @@ endif
 # Every process started from here stays on loopback, in a domain of its own unless one is given.
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 RUN_DOMAIN := $(shell echo $$(( ($$$$ % 200) + 20 )))
-ENV := source $(VENV)/bin/activate && export AMENT_PREFIX_PATH="$$VIRTUAL_ENV$${AMENT_PREFIX_PATH:+:$$AMENT_PREFIX_PATH}" \
-       && source install/setup.bash && export ROS_DOMAIN_ID=$${ROS_DOMAIN_ID:-$(RUN_DOMAIN)}
+ENV := source $(VENV)/bin/activate && source install/setup.bash \
+       && export ROS_DOMAIN_ID=$${ROS_DOMAIN_ID:-$(RUN_DOMAIN)}
 SOURCES := $(shell find delfly_avoid config -type f -not -name '*.pyc') setup.py setup.cfg package.xml
 
 .PHONY: setup build test demo bench clean distclean
@@ -27,6 +27,8 @@ $(STAMP): .ci/requirements.txt .ci/requirements-ros.txt
 	touch $(VENV)/COLCON_IGNORE
 	$(VENV)/bin/python -m pip install -q --upgrade pip
 	$(VENV)/bin/python -m pip install -q -r .ci/requirements.txt $(ROS_REQS)
+	@# the ROS wheels' message packages are found through the ament index of the venv prefix
+	grep -q delfly_avoid-ament $(VENV)/bin/activate || echo 'export AMENT_PREFIX_PATH="$$VIRTUAL_ENV$${AMENT_PREFIX_PATH:+:$$AMENT_PREFIX_PATH}"  # delfly_avoid-ament' >> $(VENV)/bin/activate
 	touch $@
 
 install/.built: $(STAMP) $(SOURCES)
