@@ -139,3 +139,16 @@ def test_every_encoding_gives_the_same_entropy_and_bad_frames_are_dropped(tester
     assert max(v) - min(v) < 0.02, v             # colour round trips differ by <= 1 level
     assert 'unsupported encoding' in log
     assert not any(math.isnan(x) for x in v)
+
+
+def test_invalid_start_values_are_refused_and_the_node_runs(tester):
+    """A wrong type, an out-of-range value or a bad file at start: defaults, not a crash."""
+    node = NodeProcess('texton_entropy', params={'rate_hz': 13, 'samples': -4,
+                                                 'dictionary': '/nonexistent.json'})
+    with node:
+        assert tester.wait_for_subscribers(TOPIC), node.output()
+        got = tester.get_parameters('/texton_entropy', ['rate_hz', 'samples', 'dictionary'])
+        assert got == {'rate_hz': 13.0, 'samples': 100, 'dictionary': ''}
+        assert node.alive()
+        log = node.output()
+    assert 'invalid start value of rate_hz' in log and 'invalid start value of samples' in log

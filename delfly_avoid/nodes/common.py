@@ -10,6 +10,7 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
                                 SetParametersResult)
 import rclpy
 from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -68,7 +69,14 @@ class Parameters:
         self._apply = apply
         self.values = {}
         for s in self._specs.values():
-            value = _plain(node.declare_parameter(s.name, s.default, descriptor(s)).value)
+            try:
+                value = _plain(node.declare_parameter(s.name, s.default, descriptor(s)).value)
+            except (InvalidParameterTypeException, InvalidParameterValueException) as e:
+                # a start value of the wrong type or out of range: refuse it, keep running
+                node.get_logger().error(f'invalid start value of {s.name}, using the default '
+                                        f'{s.default!r}: {e}')
+                value = _plain(node.declare_parameter(s.name, s.default, descriptor(s),
+                                                      ignore_override=True).value)
             reason = P.validate(s, value)
             if reason:
                 node.get_logger().error(f'invalid start value, using the default '
