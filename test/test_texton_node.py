@@ -119,8 +119,9 @@ def test_every_encoding_gives_the_same_entropy_and_bad_frames_are_dropped(tester
         for enc in ('mono8', 'mono16', 'rgb8', 'bgr8', 'rgba8', 'bgra8', 'yuv422',
                     'yuv422_yuy2'):
             t += 0.1
+            count = len(out)
             tester.publish(TOPIC, image_msg(img, t, enc), qos_profile_sensor_data)
-            tester.spin(0.1)
+            assert tester.wait_for(lambda: len(out) > count, 3), enc     # answered
             # bad frames in between: unknown encoding, short data, zero size
             bad = image_msg(img, t + 0.03)
             bad.encoding = 'jpeg'
