@@ -162,7 +162,12 @@ class RosTester:
         """Return (and cache) a publisher."""
         key = (topic, msg_type)
         if key not in self._pubs:
-            self._pubs[key] = self.node.create_publisher(msg_type, topic, qos)
+            pub = self.node.create_publisher(msg_type, topic, qos)
+            # a message sent before the new publisher is matched is lost (best effort):
+            # wait until it is matched with every subscription the graph knows of
+            self.wait_for(lambda: pub.get_subscription_count() >=
+                          self.node.count_subscribers(topic), 3.0)
+            self._pubs[key] = pub
         return self._pubs[key]
 
     def publish(self, topic, msg, qos=10):
