@@ -33,6 +33,8 @@ class MavlinkBridgeNode(Node):
         self.hb_timer = self.create_timer(1.0 / self.params['heartbeat_rate_hz'],
                                           self._heartbeat, clock=steady)
         self.poll_timer = self.create_timer(0.02, self._poll, clock=steady)
+        # staleness is checked at 100 Hz, so the release follows command_timeout closely
+        self.watchdog = self.create_timer(0.01, self._watchdog, clock=steady)
         self.diagnostics = common.Diagnostics(self, self._status)
         self._heartbeat()
 
@@ -81,14 +83,20 @@ class MavlinkBridgeNode(Node):
     def _send_tick(self):
         if self._fresh():
             self._send_command()
-        elif self.overriding or self.releases_pending:
-            if self.overriding:
-                self.get_logger().warning('rudder/command stale: rudder released to the pilot')
-                self.overriding = False
-                self.releases_pending = 3          # repeat the release on a lossy radio
-            if self.link.send_release():
-                self.releases_pending -= 1
-                self.stats.count('releases_sent')
+        elif self.releases_pending:               # repeat the release on a lossy radio
+            self._release()
+
+    def _watchdog(self):
+        if self.overriding and not self._fresh():
+            self.get_logger().warning('rudder/command stale: rudder released to the pilot')
+            self.overriding = False
+            self.releases_pending = 3
+            self._release()
+
+    def _release(self):
+        if self.link.send_release():
+            self.releases_pending -= 1
+            self.stats.count('releases_sent')
 
     def _heartbeat(self):
         self.link.send_heartbeat()
