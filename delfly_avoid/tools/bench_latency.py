@@ -11,27 +11,12 @@ of its own, MAVLink on 127.0.0.1) and nodes/latency_probe.py; prints median and 
 
 import argparse
 import json
-import os
-import socket
 import subprocess
 import sys
 
 import numpy as np
 
-
-def run_env():
-    """Return the environment of every process this tool starts."""
-    env = dict(os.environ)
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    env.setdefault('ROS_DOMAIN_ID', str(100 + os.getpid() % 100))
-    env['MAVLINK20'] = '1'
-    return env
-
-
-def executable(name):
-    """Return install/delfly_avoid/lib/delfly_avoid/<name> (what `ros2 run` starts)."""
-    from ament_index_python.packages import get_package_prefix
-    return os.path.join(get_package_prefix('delfly_avoid'), 'lib', 'delfly_avoid', name)
+from .demo import executable, free_udp_port, run_env
 
 
 def main(argv=None):
@@ -39,9 +24,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument('--cycles', type=int, default=60)
     args = ap.parse_args(argv)
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(('127.0.0.1', 0))
-        port = s.getsockname()[1]
+    port = free_udp_port()
     env = run_env()
     procs = [
         subprocess.Popen([executable('rudder_controller'), '--ros-args', '-p',
