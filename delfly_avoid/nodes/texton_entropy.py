@@ -17,7 +17,7 @@ class TextonEntropyNode(Node):
     def __init__(self):
         super().__init__('texton_entropy')
         self.stats = common.Stats()
-        self._dict_cache = {}
+        self._dictionary = None          # (path, TextonDictionary) last loaded
         self.engine = None
         self.params = common.Parameters(self, 'texton_entropy', self._apply)
         self._apply(self.params.values)
@@ -26,16 +26,19 @@ class TextonEntropyNode(Node):
         self.input = common.ImageInput(self, self.stats, self._on_frame, gate=self.gate)
         self.diagnostics = common.Diagnostics(self, self._status)
         self.get_logger().info(f'texton_entropy: {self.engine.dictionary.n} textons from '
-                               f'{self._dict_path}, s={self.params["samples"]}, '
+                               f'{self._dictionary[0]}, s={self.params["samples"]}, '
                                f'{self.params["rate_hz"]} Hz')
 
     def _apply(self, v):
         """Build the entropy engine from a proposed parameter set (raises to refuse)."""
         path = v['dictionary'] or default_dictionary_path()
-        dictionary = TextonDictionary.load(path)     # DictionaryError is a ValueError
+        if self._dictionary is not None and self._dictionary[0] == path:
+            dictionary = self._dictionary[1]
+        else:        # read the file only when the path changes; DictionaryError: ValueError
+            dictionary = TextonDictionary.load(path)
         self.engine = TextonEntropy(dictionary, v['samples'], v['image_width'],
                                     v['image_height'], v['random_seed'])
-        self._dict_path = path
+        self._dictionary = (path, dictionary)
         if hasattr(self, 'gate'):
             self.gate.set_rate(v['rate_hz'])
 
@@ -61,7 +64,7 @@ class TextonEntropyNode(Node):
             'frames_processed': c.get('processed', 0),
             'frames_dropped': c.get('frames_skipped', 0) + c.get('frames_bad', 0),
             'frames_bad': c.get('frames_bad', 0),
-            'samples': self.params['samples'], 'dictionary': self._dict_path,
+            'samples': self.params['samples'], 'dictionary': self._dictionary[0],
         }
 
 
