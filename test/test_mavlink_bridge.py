@@ -232,3 +232,27 @@ def test_tcp_peer_refused_then_listening(tester):
             got = peer.wait_for(lambda m: is_override(m, 1700), timeout=0.1)
         assert got, node.output()
         peer.close()
+
+
+def test_live_parameter_changes(tester):
+    port = free_port()
+    peer = Peer(f'udpin:127.0.0.1:{port}')
+    latest = diagnostics(tester)
+    with bridge(tester, f'udpout:127.0.0.1:{port}') as node:
+        command(tester, 0.2, seconds=0.3)
+        assert peer.wait_for(lambda m: is_override(m, 1600))
+        # the repeat rate changes without reopening the radio: no release, overriding goes on
+        changed = time.monotonic()
+        assert tester.set_parameters('/mavlink_bridge', {'send_rate_hz': 5.0}) == [(True, '')]
+        command(tester, 0.2, seconds=0.4)
+        peer.pump(0.1)
+        assert not any(is_override(m, 0) for _, m in peer.of_type(RC, since=changed))
+        assert tester.wait_for(lambda: latest('overriding') == 'True', 3)
+        # the rudder channel changes: the old one is released, the new one commanded
+        assert tester.set_parameters('/mavlink_bridge', {'rc_channel': 5}) == [(True, '')]
+        assert peer.wait_for(lambda m: is_override(m, 0), 2)
+        command(tester, 0.2, seconds=0.3)
+        assert peer.wait_for(lambda m: is_override(m, 1600, ch=5), 2), node.output()
+        (ok, reason), = tester.set_parameters('/mavlink_bridge', {'connection': 'http://x'})
+        assert not ok and reason
+    peer.close()

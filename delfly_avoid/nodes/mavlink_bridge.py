@@ -44,20 +44,22 @@ class MavlinkBridgeNode(Node):
             key = load_signing_key(v['signing_key_file'])     # ValueError refuses
         cfg = LinkConfig.from_params(v, signing_key=key)
         old = self.link
-        if old is not None:
-            if self.overriding:
-                old.send_release()
-            old.close()
-        self.link = MavLink(cfg)
-        self.overriding = False
-        self.link.ensure_open()
+        if old is None or old.config != cfg:
+            # a new link only when it changes: send_rate_hz or command_timeout keep the radio
+            if old is not None:
+                if self.overriding:
+                    old.send_release()
+                old.close()
+            self.link = MavLink(cfg)
+            self.overriding = False
+            self.link.ensure_open()
+            self.get_logger().info(f'MAVLink {cfg.connection} ({cfg.output}, signing '
+                                   f'{"on" if key else "off"}), link {self.link.state}')
         for name, timer in (('send_rate_hz', 'send_timer'), ('heartbeat_rate_hz', 'hb_timer')):
             t = getattr(self, timer, None)
             if t is not None and v[name] != self.params[name]:
                 t.timer_period_ns = int(1e9 / v[name])
                 t.reset()
-        self.get_logger().info(f'MAVLink {cfg.connection} ({cfg.output}, signing '
-                               f'{"on" if key else "off"}), link {self.link.state}')
         return None
 
     def _fresh(self):
