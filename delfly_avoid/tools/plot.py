@@ -10,8 +10,6 @@ command, crosses where each variable meets its detection condition, and black cr
 y = 0 where a turn started.
 """
 
-import math
-
 import numpy as np
 
 from .. import params as P
@@ -20,7 +18,7 @@ CUE_COLOURS = {'optic_flow': 'tab:blue', 'appearance': 'tab:green',
                'optic_flow+appearance': 'tab:purple'}
 
 
-def _flight_segments(x, y, t, relaunch_times):
+def _flight_segments(t, relaunch_times):
     """Split the trajectory at relaunches so no line jumps across the room."""
     cuts = np.searchsorted(t, relaunch_times)
     return np.split(np.arange(len(t)), cuts)
@@ -43,7 +41,7 @@ def plot_flight(room, series, turns, collisions, path, title='', thresholds=None
     for x1, y1, x2, y2 in room.segments:
         ax.plot([x1, x2], [y1, y2], color='k', lw=2)
     tp, xp, yp = (np.asarray(a) for a in series['pose'])
-    for seg in _flight_segments(xp, yp, tp, [c['t'] for c in collisions]):
+    for seg in _flight_segments(tp, [c['t'] for c in collisions]):
         if len(seg):
             ax.plot(xp[seg], yp[seg], color='0.4', lw=1)
     if len(xp):
@@ -112,8 +110,3 @@ def flight_series(flight):
     return {'pose': (r['t'], r['x'], r['y']),
             **{k: (r['t'], r[k]) for k in ('tau', 'tau_sigma', 'entropy', 'yaw_rate',
                                            'command')}}
-
-
-def nan_to_none(v):
-    """Return None for NaN (JSON)."""
-    return None if v is None or (isinstance(v, float) and math.isnan(v)) else v
