@@ -26,6 +26,7 @@ import os
 import numpy as np
 
 from .images import resize_gray
+from .paths import config_path
 
 FORMAT = 'delfly_avoid/texton-dictionary'
 VERSION = 1
@@ -102,16 +103,7 @@ class TextonDictionary:
 
 def default_dictionary_path():
     """Return the path of the packaged default dictionary (install share or source tree)."""
-    name = 'textons_default.json'
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        p = os.path.join(get_package_share_directory('delfly_avoid'), 'config', name)
-        if os.path.isfile(p):
-            return p
-    except Exception:  # noqa: B902 - not installed, or no ament index: use the source tree
-        pass
-    return os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
-                        'config', name)
+    return config_path('textons_default.json')
 
 
 def entropy_bits(counts):

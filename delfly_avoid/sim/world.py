@@ -26,9 +26,7 @@ import os
 import numpy as np
 
 from . import textures
-
-ROOMS_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
-    os.path.abspath(__file__)))), 'config', 'rooms')
+from ..paths import config_path
 
 
 class Surface:
@@ -121,14 +119,7 @@ def load_room(name_or_path):
     """Load a built-in room by name, or a room JSON file by path."""
     path = name_or_path
     if not os.path.isfile(path):
-        path = os.path.join(ROOMS_DIR, f'{name_or_path}.json')
-    if not os.path.isfile(path):
-        try:
-            from ament_index_python.packages import get_package_share_directory
-            path = os.path.join(get_package_share_directory('delfly_avoid'), 'config',
-                                'rooms', f'{name_or_path}.json')
-        except Exception:  # noqa: B902 - no ament index: report the missing room below
-            pass
+        path = config_path('rooms', f'{name_or_path}.json')
     if not os.path.isfile(path):
         raise FileNotFoundError(f'no room {name_or_path!r} (built-in: {builtin_rooms()})')
     with open(path, encoding='utf-8') as f:
@@ -137,9 +128,10 @@ def load_room(name_or_path):
 
 def builtin_rooms():
     """Return the names of the rooms shipped in config/rooms."""
-    if not os.path.isdir(ROOMS_DIR):
+    rooms = config_path('rooms')
+    if not os.path.isdir(rooms):
         return []
-    return sorted(f[:-5] for f in os.listdir(ROOMS_DIR) if f.endswith('.json'))
+    return sorted(f[:-5] for f in os.listdir(rooms) if f.endswith('.json'))
 
 
 def single_wall(distance=3.0, texture='noise', seed=5, scale=2.0, width=40.0, height=6.0):
