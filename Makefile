@@ -13,12 +13,16 @@ ROS_REQS := -r .ci/requirements-ros.txt
 endif
 # Every process started from here stays on loopback, in a domain of its own unless one is given.
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
-RUN_DOMAIN := $(shell echo $$(( ($$$$ % 200) + 20 )))
+# Domain ids 1-101 only: the DDS ports of higher ids fall into Linux's ephemeral port range.
+RUN_DOMAIN := $(shell echo $$(( ($$$$ % 101) + 1 )))
 ENV := source $(VENV)/bin/activate && source install/setup.bash \
        && export ROS_DOMAIN_ID=$${ROS_DOMAIN_ID:-$(RUN_DOMAIN)}
 SOURCES := $(shell find delfly_avoid config -type f -not -name '*.pyc') setup.py setup.cfg package.xml
 
-.PHONY: setup build test demo bench clean distclean
+# `make test PYTEST_ARGS=test/test_control.py` runs that file only; options alone keep `test`.
+TEST_PATHS := $(if $(filter test test/% ./test ./test/%,$(PYTEST_ARGS)),,test)
+
+.PHONY: setup build test test-repeat demo bench clean distclean
 
 setup: $(STAMP) install/.built
 
@@ -39,8 +43,15 @@ install/.built: $(STAMP) $(SOURCES)
 
 build: setup
 
+# The suite runs in a domain of its own (DELFLY_TEST_DOMAIN_ID pins one) and says which first.
 test: setup
-	$(ENV) && python -m pytest test $(PYTEST_ARGS)
+	@id=$${DELFLY_TEST_DOMAIN_ID:-$$(( RANDOM % 101 + 1 ))}; \
+	echo "delfly_avoid tests: ROS_DOMAIN_ID=$$id, ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST"; \
+	$(ENV) && DELFLY_TEST_DOMAIN_ID=$$id python -m pytest $(TEST_PATHS) $(PYTEST_ARGS)
+
+# The full suite N times in a row; LOAD=1 keeps one core busy meanwhile.
+test-repeat: setup
+	N=$(or $(N),10) LOAD=$(or $(LOAD),0) bash .ci/test-repeat
 
 demo: setup
 	$(ENV) && python -m delfly_avoid.tools.demo $(DEMO_ARGS)

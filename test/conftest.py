@@ -6,10 +6,12 @@ import os
 import random
 
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-# A domain of this run's own (0-232 are valid); DELFLY_TEST_DOMAIN_ID pins one.
+# A domain of this run's own, 1-101: DDS ports of higher ids fall into Linux's ephemeral
+# port range (32768-60999) and can collide there. DELFLY_TEST_DOMAIN_ID pins one (the
+# Makefile draws it and prints it first); the user's ROS_DOMAIN_ID is never reused.
 _seed = os.getpid() ^ int.from_bytes(os.urandom(4), 'little')
 os.environ['ROS_DOMAIN_ID'] = os.environ.get('DELFLY_TEST_DOMAIN_ID',
-                                             str(random.Random(_seed).randint(20, 220)))
+                                             str(random.Random(_seed).randint(1, 101)))
 os.environ['MAVLINK20'] = '1'   # before any pymavlink import, in this process and children
 
 

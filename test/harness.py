@@ -158,6 +158,23 @@ class RosTester:
             self.executor.spin_once(timeout_sec=0.01)
         return predicate()
 
+    def until(self, action, predicate, timeout=20.0, period=0.2):
+        """
+        Repeat ``action()`` every ``period`` s until ``predicate()`` holds; return whether it did.
+
+        The way to reach a node over a topic that may not be matched yet: a message sent
+        before the receiving node's subscription has matched our publisher (or before its
+        publisher has matched our subscription) is lost, best effort or not, so the first
+        message is resent until the node's answer is seen, instead of assuming delivery.
+        """
+        end = time.monotonic() + timeout
+        while True:
+            action()
+            if self.wait_for(predicate, max(0.0, min(period, end - time.monotonic()))):
+                return True
+            if time.monotonic() >= end:
+                return False
+
     def publisher(self, topic, msg_type, qos=10):
         """Return (and cache) a publisher."""
         key = (topic, msg_type)
@@ -282,6 +299,64 @@ def replay_bag(tester, path, pace=None, after_each=None):
             tester.spin(pace)
         k += 1
     return k
+
+
+PROBE_DT = 0.05
+
+
+def diagnostic_values(collector, node_name, since=0.0):
+    """Yield the {key: value} of each /diagnostics status of a node received after since."""
+    for t, msg in zip(collector.times, collector.msgs):
+        if t >= since:
+            for st in msg.status:
+                if st.name.rsplit('/', 1)[-1] == node_name:
+                    yield {kv.key: kv.value for kv in st.values}
+
+
+def probe_image_nodes(tester, answers, topic='camera/image_raw', timeout=20.0):
+    """
+    Send probe frames until image nodes are ready; return each one's settled diagnostics.
+
+    ``answers`` maps node name -> a function giving how many frames the test has seen
+    answered. A node is ready when its sensor-data subscription has matched our publisher
+    *and* its output has reached our collectors, which only an answer shows, so probes are
+    resent until every node has answered one. Then the test waits for each node's
+    /diagnostics to report as many processed frames as answers arrived, in a report sent
+    after the last probe, so that no late answer to a probe can mix with the test's own.
+
+    The probes are uniform gray frames stamped 0.05, 0.10, ... s (at most ~20 s of them):
+    the optic-flow core finds no features in them (no estimate, no yaw sample), and the
+    test's own frames, stamped 10 s or later, come after a gap that restarts tracking and
+    the rate gate, as for a fresh node.
+    """
+    import numpy as np
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.qos import qos_profile_sensor_data
+    diag = tester.collect('/diagnostics', DiagnosticArray)
+    blank = np.full((120, 160), 128, np.uint8)
+    sent = []
+
+    def probe():
+        sent.append(time.monotonic())
+        tester.publish(topic, image_msg(blank, PROBE_DT * len(sent)), qos_profile_sensor_data)
+    try:
+        assert tester.until(probe, lambda: all(f() > 0 for f in answers.values()), timeout), \
+            f'no answer to {len(sent)} probe frames'
+
+        reports = {}
+
+        def settled(name):
+            for v in diagnostic_values(diag, name, since=sent[-1] + 0.2):
+                if int(v.get('frames_processed', -1)) == answers[name]():
+                    reports[name] = v
+                    return True
+            return False
+        for name in answers:
+            assert tester.wait_for(lambda: settled(name), timeout), \
+                f'{name}: /diagnostics never matched the answers'
+    finally:
+        tester.node.destroy_subscription(diag.sub)
+    return reports
 
 
 def image_msg(gray, t, encoding='mono8', frame_id='camera'):

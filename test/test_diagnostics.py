@@ -4,8 +4,9 @@
 
 from delfly_avoid.sim.sequences import wall_approach
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from harness import image_msg, NodeProcess, RosTester
+from harness import diagnostic_values, image_msg, NodeProcess, probe_image_nodes, RosTester
 from rclpy.qos import qos_profile_sensor_data
+from std_msgs.msg import Float32
 
 
 def latest_status(collector, name):
@@ -18,26 +19,46 @@ def latest_status(collector, name):
 
 def test_texton_and_flow_diagnostics():
     s = wall_approach(tau_start=3.0, tau_end=1.0)
-    with RosTester('diag_test') as tester, NodeProcess('texton_entropy') as tex, \
+    with RosTester('diag_test') as tester, NodeProcess('texton_entropy'), \
             NodeProcess('optic_flow') as flow:
         diag = tester.collect('/diagnostics', DiagnosticArray)
-        assert tester.wait_for(lambda: tester.node.count_subscribers('camera/image_raw') >= 2,
-                               15), tex.output() + flow.output()
-        tester.spin(0.5)
+        entropy = tester.collect('appearance/entropy', Float32)
+        tau = tester.collect('optic_flow/tau', Float32)
+        before = probe_image_nodes(tester, {'texton_entropy': lambda: len(entropy),
+                                            'optic_flow': lambda: len(tau)})
+        tex_before = int(before['texton_entropy']['frames_received'])
+        flow_before = int(before['optic_flow']['frames_received'])
+        tex_processed_before = int(before['texton_entropy']['frames_processed'])
         n = 0
         for f, t in zip(s['frames'], s['t']):               # 2 s of 30 Hz frames
+            want = len(tau) + 1
             tester.publish('camera/image_raw', image_msg(f, 100 + t), qos_profile_sensor_data)
-            tester.spin(1 / 30)
+            # lock-step with optic_flow, which answers every frame
+            assert tester.wait_for(lambda: len(tau) >= want, 10), (n, flow.output())
             n += 1
-        tester.spin(2.5)                                     # two more 1 Hz reports
+        done = len(tau)
+
+        def reported(name, key, value):
+            return any(int(v[key]) >= value for v in diagnostic_values(diag, name))
+        # the reports that follow the last frame
+        assert tester.wait_for(lambda: reported('optic_flow', 'frames_processed', done), 10)
+        assert tester.wait_for(lambda: reported('texton_entropy', 'frames_processed',
+                                                len(entropy)), 10)
         _, t = latest_status(diag, 'texton_entropy')
-        received = int(t['frames_received'])
+        received = int(t['frames_received']) - tex_before
         processed, dropped = int(t['frames_processed']), int(t['frames_dropped'])
-        assert n - 3 <= received <= n, t                     # best effort, depth 1
-        assert processed + dropped == received and abs(processed - n * 13 / 30) <= 2, t
+        # best effort, depth 1: the texton node sees nearly every frame (optic_flow's
+        # answers pace the test); of those, the rate gate processes 13 Hz of 30 Hz
+        assert n // 2 <= received <= n, t
+        assert processed + dropped == int(t['frames_received']), t
+        assert processed == len(entropy), (processed, len(entropy))
+        assert abs(processed - tex_processed_before - n * 13 / 30) <= 2, t
         assert float(t['target_rate_hz']) == 13.0
         st, f = latest_status(diag, 'optic_flow')
-        assert int(f['frames_processed']) == int(f['frames_received']) >= n - 3, f
+        assert int(f['frames_processed']) == int(f['frames_received']) == done, f
+        assert int(f['frames_received']) - flow_before == n, f
         assert int(f['tracked_vectors']) >= 8, f
-        assert f['frames_without_estimate'] == '1'            # the first frame only
+        # every probe (blank: no features) and the first frame of the approach (a gap
+        # restarts tracking) have no estimate; every other frame has one
+        assert int(f['frames_without_estimate']) == flow_before + 1, f
         assert st.level == DiagnosticStatus.OK and st.hardware_id == 'delfly'

@@ -46,15 +46,25 @@ def test_error_table(capsys):
     """Print the accuracy table that the README quotes (and check its floors)."""
     lines = [f'{"condition":<11}{"yaw deg/s":>10}{"tau err med":>12}{"yaw err":>9}'
              f'{"valid":>7}{"sigma med":>10}   model']
+    table = {}
     for model in ('row_corrected', 'paper'):
         for cond in CONDITIONS:
             for yaw in (0.0, 10.0, 20.0, 30.0):
-                e, ye, ok, sg = errors(cond, yaw, model=model)
+                e, ye, ok, sg = table[cond, yaw, model] = errors(cond, yaw, model=model)
                 lines.append(f'{cond:<11}{yaw:>10.0f}{100 * e:>11.1f}%{ye:>9.2f}{ok:>7.2f}'
                              f'{sg:>10.2f}   {model}')
     with capsys.disabled():
         print('\noptic flow, tau in [0.5, 3] s, median relative error of tau_OF:')
         print('\n'.join(lines))
+    # the floors of the default model in every condition and at every yaw rate ...
+    for (cond, yaw, model), (e, ye, ok, _sg) in table.items():
+        if model == 'row_corrected':
+            assert e <= (0.10 if cond == 'clean' else 0.25) and ok >= 0.8, (cond, yaw, e, ok)
+            assert ye <= (1.0 if yaw == 0.0 or cond != 'DelFly' else 2.0), (cond, yaw, ye)
+    # ... and why it is the default: on DelFly frames the paper's plain fit is far worse
+    for yaw in (0.0, 10.0, 20.0, 30.0):
+        paper, ours = table['DelFly', yaw, 'paper'][0], table['DelFly', yaw, 'row_corrected'][0]
+        assert paper > 3 * ours, (yaw, paper, ours)
 
 
 def test_clean_approach_within_10_percent():

@@ -7,7 +7,7 @@ import math
 from delfly_avoid.optic_flow import FlowConfig, OpticFlow
 from delfly_avoid.params import defaults
 from delfly_avoid.sim.sequences import wall_approach
-from harness import image_msg, NodeProcess, replay_bag, RosTester, write_bag
+from harness import image_msg, NodeProcess, probe_image_nodes, replay_bag, RosTester, write_bag
 import numpy as np
 import pytest
 from rclpy.qos import qos_profile_sensor_data
@@ -27,6 +27,16 @@ def outputs(tester):
     return {k: tester.collect(f'optic_flow/{k}', Float32) for k in names}
 
 
+def ready(tester, node, out):
+    """Probe until every output topic has answered, then forget the probes' answers."""
+    try:
+        probe_image_nodes(tester, {'optic_flow': lambda: min(len(c) for c in out.values())})
+    except AssertionError as e:
+        raise AssertionError(f'{e}\n{node.output()}') from None
+    for c in out.values():
+        c.msgs.clear()
+
+
 def lockstep(tester, out):
     """Return an after_each that waits for the node's answer to message k."""
     def wait(k):
@@ -41,9 +51,7 @@ def test_replayed_bag_gives_the_cores_numbers(tester, tmp_path):
         for f, t in zip(s['frames'], s['t'])])
     with NodeProcess('optic_flow', params={'use_sim_time': True}) as node:
         out = outputs(tester)
-        assert tester.wait_for_subscribers(TOPIC), node.output()
-        assert tester.wait_for_publishers('optic_flow/yaw_rate')
-        tester.spin(0.3)
+        ready(tester, node, out)
         n = replay_bag(tester, bag, after_each=lockstep(tester, out))
         assert node.alive()
     core = OpticFlow(FlowConfig.from_params(defaults('optic_flow')))
@@ -68,8 +76,7 @@ def test_parameters_and_bad_input(tester):
     s = wall_approach(tau_start=2.0, tau_end=1.4)
     with NodeProcess('optic_flow') as node:
         out = outputs(tester)
-        assert tester.wait_for_subscribers(TOPIC), node.output()
-        tester.spin(0.3)
+        ready(tester, node, out)
         name = '/optic_flow'
 
         def send(frames, t0):
@@ -100,7 +107,7 @@ def test_parameters_and_bad_input(tester):
         bad = image_msg(s['frames'][0], 40.0)
         bad.encoding = 'bayer_rggb8'
         tester.publish(TOPIC, bad, qos_profile_sensor_data)
-        tester.spin(0.3)
+        assert tester.wait_for(lambda: 'unsupported encoding' in node.output(), 10)
         assert np.all(np.isfinite(send(s['frames'][:4], 50.0)[1:]))
         assert node.alive()
         assert 'unsupported encoding' in node.output()

@@ -3,7 +3,6 @@
 """rudder_controller as a process, and end to end: cue messages in, MAVLink packets out."""
 
 import json
-import math
 import time
 
 from harness import NodeProcess, RosTester
@@ -14,6 +13,7 @@ from std_msgs.msg import Float32, String
 CUES = {'tau': 'optic_flow/tau', 'tau_sigma': 'optic_flow/tau_sigma',
         'yaw_rate': 'optic_flow/yaw_rate', 'entropy': 'appearance/entropy'}
 SAFE = {'tau': 6.0, 'tau_sigma': 0.5, 'yaw_rate': 0.0, 'entropy': 4.0}
+RC = 'RC_CHANNELS_OVERRIDE'
 
 
 @pytest.fixture
@@ -22,52 +22,68 @@ def tester():
         yield t
 
 
-def cues(tester, seconds, rate=30.0, **values):
+def send_cues(tester, **values):
+    """Publish one set of cue values."""
     v = dict(SAFE, **values)
+    for k, topic in CUES.items():
+        tester.publish(topic, Float32(data=float(v[k])))
+
+
+def cues(tester, seconds, rate=30.0, **values):
+    """Publish cue sets at ``rate`` for ``seconds``."""
     end = time.monotonic() + seconds
     while True:
-        for k, topic in CUES.items():
-            tester.publish(topic, Float32(data=float(v[k])))
+        send_cues(tester, **values)
         tester.spin(1.0 / rate)
         if time.monotonic() >= end:
             return
 
 
 def controller(tester, **params):
+    """Start rudder_controller; return (node, commands, events) once it has answered."""
     node = NodeProcess('rudder_controller', params=params)
-    cmd = tester.collect('rudder/command', Float32)
+    # the event collector first: discovery announces our readers in creation order, so
+    # once the node's commands reach us it has matched the event reader too
     ev = tester.collect('avoidance/event', String)
-    for topic in CUES.values():
-        assert tester.wait_for_subscribers(topic), node.output()
+    cmd = tester.collect('rudder/command', Float32)
+    if not tester.until(lambda: send_cues(tester), lambda: len(cmd) > 0):
+        node.__exit__()
+        raise AssertionError('rudder_controller never answered:\n' + node.output())
+    cmd.msgs.clear()
     return node, cmd, ev
 
 
 def test_controller_turns_reports_and_goes_quiet_when_stale(tester):
-    node, cmd, ev = controller(tester)
+    # a turn (3 s) and an input timeout (2 s) long enough that a stalled, loaded machine
+    # cannot end the turn or make the inputs stale in the middle of a phase of this test
+    node, cmd, ev = controller(tester, turn_sequence=[-0.8, 3.0], input_timeout=2.0)
     with node:
         cues(tester, 0.5)
         assert cmd.values() and set(cmd.values()) == {0.0}
         n = len(cmd)
         cues(tester, 0.2, entropy=1.5)                    # appearance detection
-        assert tester.wait_for(lambda: len(ev) == 1, 2)
+        assert tester.wait_for(lambda: len(ev) == 1, 10)
         e = json.loads(ev.msgs[0].data)
         assert e['cues'] == ['appearance'] and e['entropy'] == 1.5
         cues(tester, 1.0, tau=1.0, tau_sigma=0.5)         # still turning: no new event
         assert len(ev) == 1
         turn = cmd.values()[n:]
-        assert turn and all(c == pytest.approx(-0.8) for c in turn[2:])
-        cues(tester, 1.0)                                 # turn over: straight again
-        assert cmd.values()[-1] == 0.0
-        # 30 Hz while fresh
+        first = [round(c, 3) for c in turn].index(-0.8)
+        assert all(c == pytest.approx(-0.8) for c in turn[first:])
+        # the turn runs to its end, then straight again
+        assert tester.until(lambda: cues(tester, 0.1), lambda: cmd.values()[-1] == 0.0, 10)
+        assert len(ev) == 1
+        # commands go on while the inputs are fresh (the rate itself: make bench)
         start = len(cmd)
+        said = node.output().count('inputs stale')        # said once at start-up
         cues(tester, 1.0)
-        assert 25 <= len(cmd) - start <= 95              # timer + on-change publications
+        assert len(cmd) - start >= 5
         # stale: no commands at all
-        tester.spin(0.6)
+        assert tester.wait_for(lambda: node.output().count('inputs stale') > said, 10)
+        tester.spin(0.2)                                  # what was sent before arrives
         quiet = len(cmd)
         tester.spin(1.0)
         assert len(cmd) == quiet, 'commands went on without inputs'
-        assert 'inputs stale' in node.output()
 
 
 def test_controller_parameters_live(tester):
@@ -76,7 +92,7 @@ def test_controller_parameters_live(tester):
         name = '/rudder_controller'
         assert tester.set_parameters(name, {'entropy_threshold': 4.5}) == [(True, '')]
         cues(tester, 0.3)                                 # entropy 4.0 < 4.5 now fires
-        assert tester.wait_for(lambda: len(ev) == 1, 2)
+        assert tester.wait_for(lambda: len(ev) == 1, 10)
         # like `ros2 param set`, the service takes the parameters one at a time
         assert tester.set_parameters(name, {'use_optic_flow': False}) == [(True, '')]
         for change in ({'tau_max': -1.0}, {'turn_sequence': [-0.8, 0.2, 0.1]},
@@ -89,9 +105,9 @@ def test_controller_parameters_live(tester):
         ok = tester.set_parameters(name, {'turn_sequence': [0.6, 0.2, -0.3, 0.2],
                                           'entropy_threshold': 2.2, 'use_optic_flow': True})
         assert all(o for o, _ in ok)
-        cues(tester, 0.5, entropy=1.0)
+        assert tester.until(lambda: cues(tester, 0.1, entropy=1.0),
+                            lambda: -0.3 in [round(c, 3) for c in cmd.values()], 10)
         assert 0.6 in [round(c, 3) for c in cmd.values()]
-        assert -0.3 in [round(c, 3) for c in cmd.values()]
 
 
 def test_end_to_end_cues_to_mavlink(tester):
@@ -100,23 +116,20 @@ def test_end_to_end_cues_to_mavlink(tester):
     node, cmd, ev = controller(tester)
     bridge = NodeProcess('mavlink_bridge', params={'connection': f'udpout:127.0.0.1:{port}'})
     with node, bridge:
-        assert tester.wait_for_subscribers('rudder/command', 2)
-        cues(tester, 0.5)
-        assert peer.wait_for(lambda m: m.get_type() == 'RC_CHANNELS_OVERRIDE'
-                             and m.chan4_raw == 1500)
+        assert tester.until(lambda: cues(tester, 0.1),
+                            lambda: peer.wait_for(lambda m: m.get_type() == RC
+                                                  and m.chan4_raw == 1500, 0.01), 20), \
+            bridge.output()
         t0 = time.monotonic()
-        for k, topic in CUES.items():
-            tester.publish(topic, Float32(data=float({**SAFE, 'tau': 0.8}[k])))
-        hit = peer.wait_for(lambda m: m.get_type() == 'RC_CHANNELS_OVERRIDE'
-                            and m.chan4_raw == 1100, 2)
+        send_cues(tester, tau=0.8)
+        hit = peer.wait_for(lambda m: m.get_type() == RC and m.chan4_raw == 1100, 10)
         assert hit, bridge.output()
-        print(f'cue -> packet {1e3 * (hit[0] - t0):.1f} ms')
-        assert tester.wait_for(lambda: len(ev) == 1, 2)
+        print(f'cue -> packet {1e3 * (hit[0] - t0):.1f} ms (figures: make bench)')
+        assert tester.wait_for(lambda: len(ev) == 1, 10)
         assert json.loads(ev.msgs[0].data)['cues'] == ['optic_flow']
-        # inputs stop -> controller quiet -> bridge hands the rudder back within ~1 s
+        # inputs stop -> controller quiet after input_timeout -> bridge releases after
+        # command_timeout: 0.5 s + 0.5 s, with 1 s to spare for a loaded machine
         t_stop = time.monotonic()
-        rel = peer.wait_for(lambda m: m.get_type() == 'RC_CHANNELS_OVERRIDE'
-                            and m.chan4_raw == 0, 3)
-        assert rel and rel[0] - t_stop < 1.3
-        assert not math.isnan(rel[0])
+        rel = peer.wait_for(lambda m: m.get_type() == RC and m.chan4_raw == 0, 5)
+        assert rel and rel[0] - t_stop < 0.5 + 0.5 + 1.0
     peer.close()

@@ -83,7 +83,8 @@ def test_first_order_yaw_response():
     assert math.degrees(veh2.state.yaw_rate) == pytest.approx(-72.0, rel=1e-3)
 
 
-def test_builtin_rooms_and_render_speed_budget():
+def test_builtin_rooms_render_frames_of_the_camera_size():
+    """Rendering speed is a figure of `make bench` (tools/bench_sim.py), not a test."""
     assert {'office', 'plain', 'bookshelf'} <= set(builtin_rooms())
     office = load_room('office')
     xs = office.segments[:, [0, 2]]

@@ -8,7 +8,8 @@ import math
 from delfly_avoid import textons as T
 from delfly_avoid.sim import textures
 from delfly_avoid.sim.approach import zoom_approach
-from harness import image_msg, NodeProcess, replay_bag, RosTester, write_bag
+from delfly_avoid.timing import RateGate
+from harness import image_msg, NodeProcess, probe_image_nodes, replay_bag, RosTester, write_bag
 import numpy as np
 import pytest
 from rclpy.qos import qos_profile_sensor_data
@@ -24,17 +25,33 @@ def tester():
 
 
 def start(tester, **params):
+    """Start the node and return (node, entropy collector) once it has answered a probe."""
     node = NodeProcess('texton_entropy', params=params)
     out = tester.collect('appearance/entropy', Float32)
-    assert tester.wait_for_subscribers(TOPIC), node.output()
-    assert tester.wait_for_publishers('appearance/entropy'), node.output()
+    try:
+        probe_image_nodes(tester, {'texton_entropy': lambda: len(out)})
+    except AssertionError as e:
+        node.__exit__()
+        raise AssertionError(f'{e}\n{node.output()}') from None
+    out.msgs.clear()
     return node, out
 
 
-def send_frames(tester, frames, t0=100.0, dt=1 / 30, encoding='mono8', pace=1 / 30):
+def send_frames(tester, out, frames, t0, rate_hz, dt=1 / 30, encoding='mono8'):
+    """
+    Send frames in lock-step with the node; return the entropies published for them.
+
+    A RateGate fed the same stamps says which frames the node processes: the test waits
+    for the answer to each of those before it sends the next frame, so no frame is lost to
+    the depth-1 queue however slow the machine is, and the count is exact.
+    """
+    gate, start = RateGate(rate_hz), len(out)
     for k, f in enumerate(frames):
+        want = len(out) + 1
         tester.publish(TOPIC, image_msg(f, t0 + k * dt, encoding), qos_profile_sensor_data)
-        tester.spin(pace)
+        if gate.due(t0 + k * dt):
+            assert tester.wait_for(lambda: len(out) >= want, 10), (k, len(out))
+    return out.values()[start:]
 
 
 def test_approach_from_replayed_bag_with_sim_time(tester, tmp_path):
@@ -43,54 +60,50 @@ def test_approach_from_replayed_bag_with_sim_time(tester, tmp_path):
     bag = write_bag(str(tmp_path / 'approach'),
                     [(f'/{TOPIC}', int((50 + k / 30) * 1e9), image_msg(f, 50 + k / 30))
                      for k, f in enumerate(frames)])
-    with start(tester, use_sim_time=True, samples=0, rate_hz=13.0)[0] as node:
-        out = tester.collect('appearance/entropy', Float32)
-        tester.spin(0.5)
-        n = replay_bag(tester, bag, pace=1 / 30)
-        tester.wait_for(lambda: len(out) >= 39, timeout=3)
+    node, out = start(tester, use_sim_time=True, samples=0, rate_hz=13.0)
+    with node:
+        gate = RateGate(13.0)
+
+        def answered(k):            # lock-step: wait for the frames the rate gate processes
+            if gate.due(50 + k / 30):
+                due.append(k)
+                assert tester.wait_for(lambda: len(out) >= len(due), 10), k
+        due = []
+        n = replay_bag(tester, bag, after_each=answered)
         assert node.alive(), node.output()
     assert n == 90
     h = np.array(out.values())
     # 90 frames at 30 Hz, processed at 13 Hz: 39 frames (the rate gate runs on stamps)
-    assert 36 <= len(h) <= 40, len(h)
+    assert len(h) == len(due) == 39, len(h)
     core = T.TextonEntropy(T.TextonDictionary.load(T.default_dictionary_path()), samples=0)
-    expected = [core.entropy(f) for f in frames]
-    # every published value is the core's value of one of the frames, in order
-    idx = [int(np.argmin(np.abs(np.array(expected) - v))) for v in h]
-    assert all(abs(expected[i] - v) < 1e-5 for i, v in zip(idx, h))
-    assert idx == sorted(idx)
-    slope = np.polyfit(np.array(idx) / 30.0, h, 1)[0]
+    # every published value is the core's value of the frame the rate gate picked
+    expected = np.array([core.entropy(frames[k]) for k in due], np.float32)
+    assert np.allclose(h, expected, rtol=0, atol=1e-5)
+    slope = np.polyfit(np.array(due) / 30.0, h, 1)[0]
     print(f'node approach: {len(h)} values, slope {slope:.3f} bit/s')
     assert slope < 0
 
 
 def test_parameters_take_effect_and_invalid_ones_are_refused(tester, tmp_path):
     img = textures.make('poster', 320, seed=77)
-    with start(tester, samples=100)[0] as node:
+    node, out = start(tester, samples=100)
+    with node:
         name = '/texton_entropy'
-        out = tester.collect('appearance/entropy', Float32)
-        tester.spin(0.3)
-        send_frames(tester, [img] * 30)
-        tester.wait_for(lambda: len(out) >= 13, 2)
-        base = len(out)
-        assert 11 <= base <= 15, base                       # 13 Hz of 30 Hz frames
-        assert all(v > 1.0 for v in out.values())
+        base = send_frames(tester, out, [img] * 30, 100.0, 13.0)
+        assert len(base) == 13                               # 13 Hz of 30 Hz frames
+        assert all(v > 1.0 for v in base)
         # samples = 1: every histogram has one entry, entropy exactly 0
         assert tester.set_parameters(name, {'samples': 1}) == [(True, '')]
-        out.msgs.clear()
-        send_frames(tester, [img] * 30, t0=200.0)
-        tester.wait_for(lambda: len(out) >= 12, 2)
-        assert out.values() and all(v == 0.0 for v in out.values())
+        one = send_frames(tester, out, [img] * 30, 200.0, 13.0)
+        assert len(one) == 13 and all(v == 0.0 for v in one)
         # rate_hz = 5: 5 of 30 frames
         ok = tester.set_parameters(name, {'rate_hz': 5.0, 'samples': 0})
         assert ok == [(True, ''), (True, '')]
-        out.msgs.clear()
-        send_frames(tester, [img] * 30, t0=300.0)
-        tester.spin(0.3)
-        assert 4 <= len(out) <= 6, len(out)
+        five = send_frames(tester, out, [img] * 30, 300.0, 5.0)
+        assert len(five) == 5, five
         full = T.TextonEntropy(T.TextonDictionary.load(T.default_dictionary_path()),
                                samples=0).entropy(img)
-        assert out.values()[0] == pytest.approx(full, abs=1e-5)
+        assert five[0] == pytest.approx(full, abs=1e-5)
         # refused: out of range, wrong type, missing file, a bad dictionary file
         bad_file = tmp_path / 'bad.json'
         bad_file.write_text(json.dumps({'format': 'delfly_avoid/texton-dictionary',
@@ -112,16 +125,15 @@ def test_parameters_take_effect_and_invalid_ones_are_refused(tester, tmp_path):
 
 def test_every_encoding_gives_the_same_entropy_and_bad_frames_are_dropped(tester):
     img = textures.make('bricks', 240, seed=78)[:120, :160]
-    with start(tester, samples=0, rate_hz=100.0)[0] as node:
-        out = tester.collect('appearance/entropy', Float32)
-        tester.spin(0.3)
+    node, out = start(tester, samples=0, rate_hz=100.0)
+    with node:
         t = 10.0
         for enc in ('mono8', 'mono16', 'rgb8', 'bgr8', 'rgba8', 'bgra8', 'yuv422',
                     'yuv422_yuy2'):
             t += 0.1
             count = len(out)
             tester.publish(TOPIC, image_msg(img, t, enc), qos_profile_sensor_data)
-            assert tester.wait_for(lambda: len(out) > count, 3), enc     # answered
+            assert tester.wait_for(lambda: len(out) > count, 10), enc     # answered
             # bad frames in between: unknown encoding, short data, zero size
             bad = image_msg(img, t + 0.03)
             bad.encoding = 'jpeg'
@@ -132,7 +144,7 @@ def test_every_encoding_gives_the_same_entropy_and_bad_frames_are_dropped(tester
             for m in (bad, short, empty):
                 tester.publish(TOPIC, m, qos_profile_sensor_data)
                 tester.spin(0.03)
-        tester.wait_for(lambda: len(out) >= 8, 2)
+        assert tester.wait_for(lambda: 'unsupported encoding' in node.output(), 10)
         assert node.alive()
         log = node.output()
     v = out.values()

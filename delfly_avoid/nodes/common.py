@@ -127,10 +127,11 @@ def stamp_seconds(stamp):
 class Stats:
     """Counters and timings a node reports on /diagnostics."""
 
-    def __init__(self):
+    def __init__(self, clock=time.monotonic):
         self.counts = {}
         self._times = []
         self._window = []
+        self._clock = clock
 
     def count(self, key, n=1):
         """Increase a counter."""
@@ -139,12 +140,12 @@ class Stats:
     def processed(self, seconds):
         """Record one processed item and its processing time."""
         self._times.append(seconds)
-        self._window.append(time.monotonic())
+        self._window.append(self._clock())
         self.count('processed')
 
     def take_window(self):
         """Return (rate over the last second, mean ms, max ms) and reset the window."""
-        now = time.monotonic()
+        now = self._clock()
         recent = [t for t in self._window if now - t <= 1.0]
         times = self._times
         self._window, self._times = recent, []

@@ -32,14 +32,24 @@ class LatencyProbe(Node):
         super().__init__('latency_probe')
         self.pubs = {k: self.create_publisher(Float32, t, 10) for k, t in CUES.items()}
         self.cmd_pub = self.create_publisher(Float32, 'rudder/command', 10)
+        self.commands = []                  # monotonic receive times of rudder/command
+        self.cmd_sub = self.create_subscription(
+            Float32, 'rudder/command', lambda _m: self.commands.append(time.monotonic()), 10)
+        self.heartbeats = []                # monotonic receive times of the GCS HEARTBEAT
         self.peer = mavutil.mavlink_connection(f'udpin:127.0.0.1:{port}', source_system=1)
+
+    def _recv(self, blocking=False, timeout=None):
+        m = self.peer.recv_match(blocking=blocking, timeout=timeout)
+        if m is not None and m.get_type() == 'HEARTBEAT':
+            self.heartbeats.append(time.monotonic())
+        return m
 
     def spin_for(self, seconds):
         """Spin briefly and drain the peer."""
         end = time.monotonic() + seconds
         while time.monotonic() < end:
             rclpy.spin_once(self, timeout_sec=0.002)
-            while self.peer.recv_match(blocking=False) is not None:
+            while self._recv() is not None:
                 pass
 
     def publish_cues(self, **values):
@@ -53,7 +63,7 @@ class LatencyProbe(Node):
         """Return the receive time of the first override with chan4 == pwm, or None."""
         end = time.monotonic() + timeout
         while time.monotonic() < end:
-            m = self.peer.recv_match(blocking=True, timeout=0.01)
+            m = self._recv(blocking=True, timeout=0.01)
             if m is not None and m.get_type() == 'RC_CHANNELS_OVERRIDE' and m.chan4_raw == pwm:
                 return time.monotonic()
         return None
@@ -93,6 +103,27 @@ def main(args=None):
             t1 = probe.wait_packet(1600 if k % 2 else 1400)
             if t1 is not None:
                 results['command_to_packet'].append(1e3 * (t1 - t0))
+        # rudder/command rate while the cues are fresh (30 Hz cues for 2 s)
+        start = time.monotonic()
+        while time.monotonic() - start < 2.0:
+            probe.publish_cues()
+            probe.spin_for(1 / 30)
+        n = sum(1 for t in probe.commands if start + 0.5 <= t <= start + 2.0)
+        results['command_rate_hz'] = n / 1.5
+        # release: the last command, then the bridge's release (chan4 = 0) after the timeout
+        probe.spin_for(1.5)                               # the controller goes quiet
+        results['release_ms'] = []
+        for _ in range(max(3, opts.cycles // 10)):
+            for _k in range(10):
+                probe.cmd_pub.publish(Float32(data=0.3))
+                last = time.monotonic()
+                probe.spin_for(1 / 30)
+            t1 = probe.wait_packet(0, timeout=3.0)
+            if t1 is not None:
+                results['release_ms'].append(1e3 * (t1 - last))
+            probe.spin_for(0.3)
+        hb = probe.heartbeats
+        results['heartbeat_gap_ms'] = [1e3 * (b - a) for a, b in zip(hb, hb[1:])]
         print(json.dumps(results), flush=True)
     finally:
         probe.destroy_node()

@@ -1,12 +1,14 @@
 # Copyright 2026 delfly_avoid developers
 # SPDX-License-Identifier: Apache-2.0
 """
-End-to-end latency: cue message -> rudder_controller -> mavlink_bridge -> MAVLink packet.
+Timing of the rudder path: cue -> controller -> bridge -> MAVLink packet, and the release.
 
     python -m delfly_avoid.tools.bench_latency [--cycles 60]
 
 Starts the installed rudder_controller and mavlink_bridge (loopback discovery, a domain
-of its own, MAVLink on 127.0.0.1) and nodes/latency_probe.py; prints median and p99.
+of its own, MAVLink on 127.0.0.1) and nodes/latency_probe.py; prints median and p99 of
+the latencies, of the release after the last command and of the heartbeat interval, and
+the command rate. These figures are measured here, not asserted by the test suite.
 """
 
 import argparse
@@ -49,11 +51,15 @@ def main(argv=None):
     res = json.loads(lines[-1])
     print(f'{"path":<42}{"n":>4}{"median ms":>11}{"p99 ms":>9}{"max ms":>9}')
     for key, label in (('cue_to_packet', 'cue message -> MAVLink packet (2 nodes)'),
-                       ('command_to_packet', 'rudder/command -> MAVLink packet')):
+                       ('command_to_packet', 'rudder/command -> MAVLink packet'),
+                       ('release_ms', 'last command -> release (timeout 500 ms)'),
+                       ('heartbeat_gap_ms', 'GCS HEARTBEAT interval (1 Hz)')):
         v = np.array(res[key])
         if len(v):
             print(f'{label:<42}{len(v):>4}{np.median(v):>11.2f}{np.percentile(v, 99):>9.2f}'
                   f'{v.max():>9.2f}')
+    print(f'rudder/command rate while the cues are fresh: {res["command_rate_hz"]:.1f} Hz '
+          '(rate_hz 30)')
     return 0
 
 

@@ -37,8 +37,8 @@ def run_env():
     """Return the environment of every process of this run (loopback, own domain)."""
     env = dict(os.environ)
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    if 'ROS_DOMAIN_ID' not in env:
-        env['ROS_DOMAIN_ID'] = str(random.Random(os.getpid()).randint(20, 220))
+    if not env.get('ROS_DOMAIN_ID'):             # the user's own id when one is set
+        env['ROS_DOMAIN_ID'] = str(random.Random(os.getpid()).randint(1, 101))
     env['MAVLINK20'] = '1'
     env['PYTHONUNBUFFERED'] = '1'
     return env

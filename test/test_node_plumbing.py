@@ -1,0 +1,142 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""The shared node plumbing in-process: parameter binding, the rate gate, diagnostics stats."""
+
+import math
+
+from delfly_avoid import params as P
+from delfly_avoid.nodes import common
+from delfly_avoid.timing import RateGate
+import pytest
+import rclpy
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+
+@pytest.fixture
+def context():
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    yield ctx
+    rclpy.try_shutdown(context=ctx)
+
+
+def make_node(context, overrides=(), apply=None, node='texton_entropy'):
+    n = Node(f'plumbing_{node}', context=context,
+             parameter_overrides=[Parameter(k, value=v) for k, v in overrides])
+    return n, common.Parameters(n, node, apply)
+
+
+def test_every_parameter_is_declared_with_its_descriptor(context):
+    node, params = make_node(context)
+    try:
+        for spec in P.NODES['texton_entropy']:
+            assert node.get_parameter(spec.name).value == spec.default
+            assert params[spec.name] == spec.default
+            d = node.describe_parameter(spec.name)
+            assert spec.description in d.description
+        rate = node.describe_parameter('rate_hz').floating_point_range[0]
+        assert (rate.from_value, rate.to_value) == (0.1, 1000.0)
+        width = node.describe_parameter('image_width').integer_range[0]
+        assert (width.from_value, width.to_value) == (8, 4096)
+    finally:
+        node.destroy_node()
+
+
+def test_bad_start_values_fall_back_to_the_defaults(context):
+    # an int for a float parameter, and an out-of-range int
+    node, params = make_node(context, [('rate_hz', 13), ('samples', -4)])
+    try:
+        assert params['rate_hz'] == 13.0 and isinstance(params['rate_hz'], float)
+        assert params['samples'] == 100 and node.get_parameter('samples').value == 100
+    finally:
+        node.destroy_node()
+
+
+def test_changes_are_validated_and_a_refusal_keeps_the_old_value(context):
+    applied = []
+    node, params = make_node(context, apply=applied.append)
+    try:
+        ok, = node.set_parameters([Parameter('rate_hz', value=7.0)])
+        assert ok.successful and params['rate_hz'] == 7.0
+        assert applied[-1]['rate_hz'] == 7.0 and applied[-1]['samples'] == 100
+        for bad, words in ((('rate_hz', -1.0), 'out of range'),
+                           (('rate_hz', 'fast'), 'Wrong parameter type'),
+                           (('rate_hz', math.inf), 'out of range'),
+                           (('dictionary', '/nonexistent.json'), 'no such file')):
+            res, = node.set_parameters([Parameter(bad[0], value=bad[1])])
+            assert not res.successful and words in res.reason, (bad, res.reason)
+        assert node.get_parameter('rate_hz').value == 7.0 and params['rate_hz'] == 7.0
+        assert len(applied) == 1                   # refused changes never reach apply
+        # a value of another type is refused by rclpy itself (the declared type is fixed)
+        res, = node.set_parameters([Parameter('rate_hz', value=5)])
+        assert not res.successful and 'Wrong parameter type' in res.reason
+        # a parameter that is not the node's own (use_sim_time) passes through
+        ok, = node.set_parameters([Parameter('use_sim_time', value=True)])
+        assert ok.successful
+    finally:
+        node.destroy_node()
+
+
+def test_apply_can_refuse_with_a_reason_or_a_value_error(context):
+    def apply(values):
+        if values['samples'] == 7:
+            return 'seven is refused'
+        if values['samples'] == 8:
+            raise ValueError('eight is refused')
+        return None
+    node, params = make_node(context, apply=apply)
+    try:
+        for n, reason in ((7, 'seven is refused'), (8, 'eight is refused')):
+            res, = node.set_parameters([Parameter('samples', value=n)])
+            assert (res.successful, res.reason) == (False, reason)
+            assert params['samples'] == 100 and node.get_parameter('samples').value == 100
+        res, = node.set_parameters([Parameter('samples', value=9)])
+        assert res.successful and params['samples'] == 9
+    finally:
+        node.destroy_node()
+
+
+def stamps(rate, seconds, t0=0.0):
+    return [t0 + k / rate for k in range(int(round(rate * seconds)))]
+
+
+def test_rate_gate_processes_the_rate_on_stamps():
+    gate = RateGate(13.0)
+    picked = [t for t in stamps(30.0, 3.0) if gate.due(t)]
+    assert len(picked) == 39                             # 13 Hz of 90 frames at 30 Hz
+    gaps = [b - a for a, b in zip(picked, picked[1:])]
+    assert all(1 / 30 - 1e-9 <= g <= 3 / 30 + 1e-9 for g in gaps)
+    # frames faster than the rate: each one due
+    gate = RateGate(13.0)
+    assert all(gate.due(t) for t in stamps(10.0, 2.0))
+
+
+def test_rate_gate_restarts_on_a_jump_back_a_gap_and_a_new_rate():
+    gate = RateGate(13.0)
+    for t in stamps(30.0, 1.0, t0=100.0):
+        gate.due(t)
+    assert gate.due(5.0)                                 # jump back: due at once
+    assert not gate.due(5.0 + 1 / 30)
+    assert gate.due(50.0)                                # a long gap: due at once
+    gate.set_rate(1.0)
+    assert gate.due(50.0 + 1 / 30)                       # a new rate: the next frame is due
+    assert not any(gate.due(50.0 + k / 30) for k in range(2, 30))
+    assert gate.due(50.0 + 31 / 30)
+
+
+def test_diagnostics_stats_window():
+    now = [10.0]
+    stats = common.Stats(clock=lambda: now[0])
+    assert math.isnan(stats.take_window()[1])
+    for k in range(10):
+        now[0] = 10.0 + 0.1 * k
+        stats.processed(0.001 * (k + 1))
+    stats.count('frames_bad', 2)
+    now[0] = 10.95
+    rate, mean_ms, max_ms = stats.take_window()
+    assert rate == 10 and mean_ms == pytest.approx(5.5) and max_ms == pytest.approx(10.0)
+    assert stats.counts == {'processed': 10, 'frames_bad': 2}
+    now[0] = 11.45                                       # 0.0-0.4 are older than 1 s now
+    rate, mean_ms, _ = stats.take_window()
+    assert rate == 5 and math.isnan(mean_ms)             # nothing new since the last report
