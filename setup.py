@@ -33,6 +33,7 @@ setup(
             'delfly_sim = delfly_avoid.nodes.delfly_sim:main',
             'bag_recorder = delfly_avoid.nodes.bag_recorder:main',
             'learn_textons = delfly_avoid.tools.learn_textons:main',
+            'evaluate_cues = delfly_avoid.tools.evaluate_cues:main',
         ],
     },
 )

@@ -111,6 +111,10 @@ def _connection(value):
             'tcp:HOST:PORT or a serial device path')
 
 
+# The paper's literal detection thresholds (sec. 4): meaningful only with its dictionary
+# and camera; config/paper.yaml holds them in params-file form.
+PAPER_THRESHOLDS = {'tau_max': 2.0, 'tau_sigma_max': 2.0, 'entropy_threshold': 2.2}
+
 RATE = {'lo': 0.1, 'hi': 1000.0, 'unit': 'Hz'}
 
 TEXTON_ENTROPY = (

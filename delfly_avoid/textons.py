@@ -39,7 +39,7 @@ class DictionaryError(ValueError):
 class TextonDictionary:
     """n textons of w x h gray levels, with the record of how they were made."""
 
-    def __init__(self, textons, w=5, h=5, made_by=None, lattice=None):
+    def __init__(self, textons, w=5, h=5, made_by=None, lattice=None, calibration=None):
         textons = np.asarray(textons, dtype=np.float64)
         if textons.ndim != 2 or textons.shape[1] != w * h:
             raise DictionaryError(f'textons must be n x {w * h}, got {textons.shape}')
@@ -51,6 +51,8 @@ class TextonDictionary:
         self.w, self.h = int(w), int(h)
         self.made_by = dict(made_by or {})
         self.lattice = list(lattice) if lattice else None
+        # the thresholds calibrated for this dictionary (evaluate_cues --calibrate), if any
+        self.calibration = dict(calibration) if isinstance(calibration, dict) else None
 
     @property
     def n(self):
@@ -67,6 +69,7 @@ class TextonDictionary:
             'n': self.n, 'w': self.w, 'h': self.h,
             'lattice': self.lattice,
             'made_by': self.made_by,
+            **({'calibration': self.calibration} if self.calibration else {}),
             'textons': self.textons.astype(int).tolist(),
         }
 
@@ -98,7 +101,8 @@ class TextonDictionary:
         if textons.shape != (n, w * h):
             raise DictionaryError(f'{path!r}: textons have shape {textons.shape}, '
                                   f'header says {n} x {w * h}')
-        return cls(textons, w, h, doc.get('made_by'), doc.get('lattice'))
+        return cls(textons, w, h, doc.get('made_by'), doc.get('lattice'),
+                   doc.get('calibration'))
 
 
 def default_dictionary_path():

@@ -30,3 +30,48 @@ def zoom_approach(image, frames=90, width=160, height=120, start_fraction=2000 /
         out.append(cv2.warpAffine(img, m, (width, height), flags=cv2.INTER_CUBIC,
                                   borderMode=cv2.BORDER_REFLECT))
     return out
+
+
+def photo_approach(image, centre=None, frames=90, fps=30.0, width=160, height=120,
+                   start_fraction=2000 / 3072, zoom=12.5, native=True):
+    """
+    Zoom into a photograph as the paper's sec. 2.2 does, labelled: (frames, ttc, zoom reached).
+
+    The captured area starts at ``start_fraction`` of the image width (the paper: 2000 of
+    3072 px) around ``centre`` (x, y; default the middle) and shrinks linearly over
+    ``frames`` frames by ``zoom`` (the paper: to 160 px). With ``native`` it never shrinks
+    below the camera's own size, ``width`` x ``height`` px of the photo, where zooming on
+    only blurs (the paper's 3072 px photos end exactly there); the zoom reached is
+    returned. A constant pace makes the distance proportional to the captured width, so
+    the true time-to-contact of a frame is its width over the shrink per frame, / fps.
+    """
+    img = np.asarray(image)
+    ih, iw = img.shape[:2]
+    cx, cy = centre if centre is not None else (iw / 2.0, ih / 2.0)
+    w0 = min(iw * start_fraction, iw, ih * width / height)
+    w1 = w0 / zoom
+    if native:
+        w1 = max(w1, float(width))
+    w1 = min(w1, w0)
+    out, ttc = [], []
+    shrink = (w0 - w1) / max(frames - 1, 1)
+    for k in range(frames):
+        cw = w0 + (w1 - w0) * k / max(frames - 1, 1)
+        ch = cw * height / width
+        m = np.array([[width / cw, 0, width / 2 - cx * width / cw],
+                      [0, height / ch, height / 2 - cy * height / ch]], np.float64)
+        out.append(cv2.warpAffine(img, m, (width, height), flags=cv2.INTER_CUBIC,
+                                  borderMode=cv2.BORDER_REFLECT))
+        ttc.append(cw / shrink / fps if shrink > 0 else float('inf'))
+    return out, np.array(ttc), w0 / w1
+
+
+def fixation_points(image, points=1, seed=0, width=160, height=120):
+    """Return the centre, then ``points - 1`` seeded random points where the last view fits."""
+    ih, iw = np.asarray(image).shape[:2]
+    out = [(iw / 2.0, ih / 2.0)]
+    rng = np.random.default_rng(seed)
+    for _ in range(points - 1):
+        out.append((rng.uniform(width / 2, max(width / 2, iw - width / 2)),
+                    rng.uniform(height / 2, max(height / 2, ih - height / 2))))
+    return out

@@ -176,6 +176,27 @@ TRAINING_PROCEDURAL = [(k, s) for k in TRAINING_KINDS for s in (1, 2)]
 TRAINING_PHOTOS = ['brick', 'grass', 'gravel', 'camera', 'coffee', 'chelsea', 'rocket',
                    'coins', 'astronaut', 'moon']
 TEST_PHOTOS = ['stereo_motorcycle']
+# Photographs outside the default dictionary's training set, shipped inside PyPI packages:
+# the held-out set of `evaluate_cues --photos builtin` (sec. 2.3 approaches).
+HELDOUT_PHOTOS = ['skimage:stereo_motorcycle', 'skimage:clock', 'skimage:text',
+                  'skimage:page', 'skimage:hubble_deep_field', 'skimage:cell',
+                  'sklearn:china', 'sklearn:flower', 'matplotlib:grace_hopper']
+
+
+def bundled_photograph(name):
+    """Return a gray photo named ``skimage:X``, ``sklearn:china|flower`` or ``matplotlib:X``."""
+    kind, _, key = name.partition(':')
+    if kind == 'skimage':
+        return photograph(key)
+    if kind == 'sklearn':
+        from sklearn.datasets import load_sample_image
+        return cv2.cvtColor(load_sample_image(f'{key}.jpg'), cv2.COLOR_RGB2GRAY)
+    if kind == 'matplotlib':
+        import matplotlib.cbook
+        with matplotlib.cbook.get_sample_data(f'{key}.jpg') as f:
+            buf = np.frombuffer(f.read(), np.uint8)
+        return cv2.imdecode(buf, cv2.IMREAD_GRAYSCALE)
+    raise ValueError(f'unknown bundled photograph {name!r}')
 
 
 def training_images(size=512, photos=True):

@@ -8,11 +8,14 @@ Batch mode: many seeded lock-step flights (no ROS, faster than real time) -> a t
         [--degradation 0.5] [--jobs 2] [--output batch_output]
 
 Prints a Markdown table of collisions per minute and turns per minute (mean and range
-over the seeds) for each room and rule, and writes batch.json and one figure per room.
+over the seeds) for each room and rule, and writes batch.json, summary.csv (one row per
+flight: room, rule, seed, duration_s, collisions, collisions_per_min, turns_per_min,
+closest_m) and one figure per room.
 """
 
 import argparse
 from concurrent.futures import ProcessPoolExecutor
+import csv
 import json
 import os
 import sys
@@ -29,6 +32,21 @@ def _one(args):
     f = fly(FlightConfig(room=room, rule=rule, seed=seed, duration=duration,
                          degradation=degradation))
     return f.summary()
+
+
+SUMMARY_COLUMNS = ('room', 'rule', 'seed', 'duration_s', 'collisions', 'collisions_per_min',
+                   'turns_per_min', 'closest_m')
+
+
+def write_summary(path, results, duration):
+    """Write summary.csv: one row per flight (SUMMARY_COLUMNS), for scripts."""
+    with open(path, 'w', newline='', encoding='utf-8') as f:
+        w = csv.writer(f)
+        w.writerow(SUMMARY_COLUMNS)
+        for r in results:
+            w.writerow([r['room'], r['rule'], r['seed'], f'{duration:g}', r['collisions'],
+                        r['collisions_per_min'], r['turns_per_min'], r['closest_approach_m']])
+    return path
 
 
 def main(argv=None):
@@ -70,6 +88,7 @@ def main(argv=None):
                   f'{t.mean():.1f} ({t.min():.1f}-{t.max():.1f}) | {np.median(a):.2f} |')
     with open(os.path.join(args.output, 'batch.json'), 'w') as f:
         json.dump({'args': vars(args), 'flights': results, 'table': table}, f, indent=1)
+    write_summary(os.path.join(args.output, 'summary.csv'), results, args.duration)
     for room in args.rooms:                      # one figure per room: the paper rule, seed 1
         f = fly(FlightConfig(room=room, rule='paper', seed=1, duration=args.duration,
                              degradation=args.degradation))

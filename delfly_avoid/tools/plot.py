@@ -110,3 +110,61 @@ def flight_series(flight):
     return {'pose': (r['t'], r['x'], r['y']),
             **{k: (r['t'], r[k]) for k in ('tau', 'tau_sigma', 'entropy', 'yaw_rate',
                                            'command')}}
+
+
+def plot_slopes(table, slopes, path, max_panels=4):
+    """Fig. 4: the entropy of every sequence over time (gray) and its linear fit (red)."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    sources = list(dict.fromkeys(r['source'] for r in slopes))[:max_panels] or ['']
+    fig, axes = plt.subplots(1, len(sources), figsize=(4.5 * len(sources), 3.8),
+                             squeeze=False)
+    seqs, src = np.asarray(table['sequence']), np.asarray(table['source'])
+    t_all, h_all = np.asarray(table['t']), np.asarray(table['entropy_all'])
+    for ax, source in zip(axes[0], sources):
+        rows = [r for r in slopes if r['source'] == source]
+        for r in rows:
+            sel = (seqs == r['sequence']) & (src == source)
+            t = t_all[sel] - t_all[sel][0]
+            ax.plot(t, h_all[sel], color='0.7', lw=0.6)
+            ax.plot(t, r['intercept'] + r['slope'] * t_all[sel], color='tab:red', lw=2)
+        neg = np.mean([r['slope'] < 0 for r in rows]) if rows else np.nan
+        ax.set_title(f'{source}: {100 * neg:.0f} % of {len(rows)} slopes < 0', fontsize=9)
+        ax.set_xlabel('time (s)')
+        ax.set_ylabel('TMG entropy, all positions (bits)')
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+def plot_roc(groups, entropy, path, tau_star=4 / 3):
+    """Fig. 5: ROC curves of the five rules at tau* (one panel per data group)."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    from .. import evaluation as E
+    styles = {'tau': ('tab:blue', '-'), 'tmg': ('tab:green', '-'),
+              'tau_and_sigma': ('tab:red', '-.'), 'tau_or_tmg': ('goldenrod', '--'),
+              'tau_and_sigma_or_tmg': ('tab:purple', ':')}
+    groups = groups[:4]
+    fig, axes = plt.subplots(1, len(groups), figsize=(4.5 * len(groups), 4.5), squeeze=False)
+    for ax, (name, tab) in zip(axes[0], groups):
+        cues, y = E.cue_values(tab, entropy), E.labels(tab, tau_star)
+        if y.all() or not y.any():
+            continue
+        for rule in E.RULES:
+            fpr, tpr, a = E.roc(rule, cues, y)
+            colour, ls = styles[rule]
+            ax.plot(fpr, tpr, color=colour, ls=ls, lw=1.8 if rule != 'tmg' else 1.0,
+                    label=f'{E.RULE_LABELS[rule]} ({a:.3f})')
+        ax.plot([0, 1], [0, 1], color='0.8', lw=0.8)
+        ax.set_title(f'{name}, tau* = {tau_star:.3g} s', fontsize=9)
+        ax.set_xlabel('FP ratio')
+        ax.set_ylabel('TP ratio')
+        ax.legend(fontsize=7, loc='lower right')
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path

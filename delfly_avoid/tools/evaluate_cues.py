@@ -1,0 +1,260 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+evaluate_cues: the paper's evaluation (secs. 2.3 and 3.2) and threshold calibration.
+
+    evaluate_cues --out DIR [sources ...] [--calibrate]
+
+Sources (any mix; every result is given pooled and per source):
+  --images DIR --fps F --contact-frame N   image folder, natural name order; frame i has
+                                           a true time-to-contact of (N - i) / F
+  --images DIR --labels CSV                per-frame t and ttc (columns t, ttc[, file])
+  --bag BAG [--topic T] [--ttc-topic T]    images and true ttc from a rosbag2 bag
+  --photos DIR|builtin [--points K]        sec. 2.2 zoom approaches into photographs
+                                           (never past native resolution unless
+                                           --past-native; builtin = bundled held-out photos)
+  --sim ROOM ... --seeds S ... [--degradation D ...]   straight flights at the walls
+  --frames CSV                             a frames.csv written before (no recomputation)
+
+Writes into DIR: frames.csv, slopes.csv, slopes.png (fig. 4), auc.csv, roc.png (fig. 5)
+and prints tables like the paper's tables 1-2. With --calibrate it also picks
+tau_max, tau_sigma_max and entropy_threshold of (tau_OF and sigma_OF) or TMG: the most
+true positives at a false-positive rate <= --max-fpr, at tau* = --tau-star; it writes
+calibrated_params.yaml (for --params-file) and a copy of the dictionary carrying the
+calibration record (or, with --in-place, records it in --dictionary itself).
+"""
+
+import argparse
+import csv
+import datetime
+import json
+import os
+import sys
+
+import numpy as np
+
+from .. import evaluation as E
+from ..images import ImageError
+from ..optic_flow import FlowConfig
+from ..params import defaults, PAPER_THRESHOLDS
+from ..textons import default_dictionary_path, DictionaryError, TextonDictionary
+
+
+def _fraction(text):
+    if '/' in text:
+        a, b = text.split('/')
+        return float(a) / float(b)
+    return float(text)
+
+
+def parser():
+    """Return the argument parser."""
+    ap = argparse.ArgumentParser(prog='evaluate_cues', description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument('--out', required=True, help='output folder')
+    ap.add_argument('--images', nargs='+', default=[], metavar='DIR')
+    ap.add_argument('--fps', type=float, help='frame rate of --images')
+    ap.add_argument('--contact-frame', type=float, help='frame number of contact')
+    ap.add_argument('--labels', help='CSV of t, ttc per frame of --images (one folder)')
+    ap.add_argument('--bag', nargs='+', default=[])
+    ap.add_argument('--topic', default='camera/image_raw')
+    ap.add_argument('--ttc-topic', default='sim/time_to_impact')
+    ap.add_argument('--photos', nargs='+', default=[], metavar='DIR|builtin')
+    ap.add_argument('--points', type=int, default=1, help='fixation points per photo')
+    ap.add_argument('--past-native', action='store_true',
+                    help="zoom 12.5x even past the photo's native resolution")
+    ap.add_argument('--sim', nargs='+', default=[], metavar='ROOM')
+    ap.add_argument('--seeds', nargs='+', type=int, default=[1])
+    ap.add_argument('--degradation', nargs='+', type=float, default=[0.5])
+    ap.add_argument('--approaches', type=int, default=4, help='sim flights per seed')
+    ap.add_argument('--frames', nargs='+', default=[], metavar='CSV',
+                    help='frames.csv files to evaluate instead of computing cues')
+    ap.add_argument('--dictionary', default='', help='texton dictionary (default: packaged)')
+    ap.add_argument('--samples', type=int, default=100, help='s of entropy_s100')
+    ap.add_argument('--entropy', choices=('entropy_s100', 'entropy_all'),
+                    default='entropy_s100', help='the TMG value the rules use')
+    ap.add_argument('--calibrate', action='store_true')
+    ap.add_argument('--tau-star', type=_fraction, default=4 / 3)
+    ap.add_argument('--max-fpr', type=float, default=0.05)
+    ap.add_argument('--in-place', action='store_true',
+                    help='write the calibration record into --dictionary itself')
+    ap.add_argument('--quiet', action='store_true', help='no progress bar')
+    return ap
+
+
+def sequences(opts):
+    """Yield labelled sequences from every source named on the command line."""
+    from ..sim import textures
+    from ..sim.approach import fixation_points, photo_approach
+    from ..sim.sequences import room_approaches
+    if opts.images:
+        if opts.labels:
+            if len(opts.images) != 1:
+                raise SystemExit('--labels goes with one --images folder')
+            yield E.labelled_folder(opts.images[0], opts.labels)
+        elif opts.fps is None or opts.contact_frame is None:
+            raise SystemExit('--images needs --fps and --contact-frame, or --labels')
+        else:
+            for d in opts.images:
+                yield E.images_folder(d, opts.fps, opts.contact_frame)
+    for bag in opts.bag:
+        yield from E.bag_sequences(bag, opts.topic, opts.ttc_topic)
+    for src in opts.photos:
+        if src == 'builtin':
+            photos = [(n, textures.bundled_photograph(n)) for n in textures.HELDOUT_PHOTOS]
+            label = 'photos:builtin'
+        else:
+            photos = [(n, E._read_gray(os.path.join(src, n))) for n in E._image_files(src)]
+            label = f'photos:{os.path.basename(os.path.normpath(src))}'
+        for name, img in photos:
+            for k, c in enumerate(fixation_points(img, opts.points, seed=k_seed(name))):
+                frames, ttc, zoom = photo_approach(img, c, native=not opts.past_native)
+                yield E.Sequence(label, f'{name}#{k}', frames, np.arange(len(frames)) / 30.0,
+                                 ttc, {'zoom': round(float(zoom), 2),
+                                       'photo_px': list(img.shape[::-1])})
+    for room in opts.sim:
+        for deg in opts.degradation:
+            for seed in opts.seeds:
+                yield from room_approaches(room, seed, opts.approaches, degradation=deg)
+
+
+def k_seed(name):
+    """Return a stable seed from a name (fixation points do not change between runs)."""
+    return sum(ord(c) * (i + 1) for i, c in enumerate(name)) % (2 ** 31)
+
+
+def compute(opts, dictionary):
+    """Run the cores over every sequence; return the frame table and per-sequence info."""
+    from tqdm import tqdm
+    flow_cfg = FlowConfig.from_params(defaults('optic_flow'))
+    tables, info = [], []
+    bar = tqdm(desc='sequences', unit='seq', disable=opts.quiet, file=sys.stderr)
+    for seq in sequences(opts):
+        tables.append(E.compute_cues(seq, dictionary, flow_cfg, opts.samples))
+        info.append({'source': seq.source, 'sequence': seq.name, 'frames': len(seq.frames),
+                     **seq.info})
+        bar.update(1)
+        bar.set_postfix(frames=sum(len(t['t']) for t in tables))
+    bar.close()
+    return E.concat(tables), info
+
+
+def select(table, source):
+    """Return the rows of one source."""
+    sel = np.asarray(table['source']) == source
+    return {k: np.asarray(v)[sel] for k, v in table.items()}
+
+
+def write_csv(path, rows, columns):
+    """Write dict rows."""
+    with open(path, 'w', newline='', encoding='utf-8') as f:
+        w = csv.DictWriter(f, columns, extrasaction='ignore')
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (f'{v:.6g}' if isinstance(v, float) else v) for k, v in r.items()})
+
+
+def main(argv=None):
+    """Command-line entry point."""
+    opts = parser().parse_args(argv)
+    os.makedirs(opts.out, exist_ok=True)
+    dict_path = opts.dictionary or default_dictionary_path()
+    try:
+        dictionary = TextonDictionary.load(dict_path)
+    except DictionaryError as e:
+        raise SystemExit(str(e))
+    if opts.frames:
+        table = E.concat([E.read_frames_csv(p) for p in opts.frames])
+        info = []
+    else:
+        try:
+            table, info = compute(opts, dictionary)
+        except (OSError, ValueError, ImageError) as e:
+            raise SystemExit(f'evaluate_cues: {e}')
+        E.write_frames_csv(os.path.join(opts.out, 'frames.csv'), table)
+    if not len(table['t']):
+        raise SystemExit('evaluate_cues: no sequences: name at least one source')
+    sources = list(dict.fromkeys(np.asarray(table['source']).tolist()))
+    groups = [('all', table)] + ([(s, select(table, s)) for s in sources]
+                                 if len(sources) > 1 else [])
+    print(f'{len(table["t"])} frames in {len(set(table["sequence"]))} sequences from '
+          f'{len(sources)} source(s); dictionary {dict_path}')
+    # sec. 2.3
+    slopes = []
+    for name, tab in groups[1:] if len(groups) > 1 else groups:
+        slopes += E.entropy_slopes(tab)
+    for r in slopes:
+        r.update(next((i for i in info if i['sequence'] == r['sequence']), {}))
+    write_csv(os.path.join(opts.out, 'slopes.csv'), slopes,
+              ['source', 'sequence', 'frames', 'slope', 'intercept', 'zoom', 'photo_px'])
+    print('\nsec. 2.3, entropy (all positions) over time, one line per sequence:')
+    for name, tab in groups:
+        rows = E.entropy_slopes(tab)
+        print(f'  {name:<28} {len(rows):>4} sequences, {100 * E.negative_share(rows):5.1f} % '
+              'negative slopes (paper: 80 % phone videos, 90 % zoomed photos)')
+    zooms = [r['zoom'] for r in slopes if 'zoom' in r]
+    if zooms:
+        print(f'  zoom reached in the photo approaches: {min(zooms):.1f}x-{max(zooms):.1f}x '
+              '(the paper: 12.5x, at native resolution)')
+    # sec. 3.2
+    auc_rows = []
+    for name, tab in groups:
+        for r in E.auc_table(tab, entropy=opts.entropy):
+            auc_rows.append({'source': name, **r})
+    write_csv(os.path.join(opts.out, 'auc.csv'), auc_rows,
+              ['source', 'rule', 'tau_star', 'auc', 'auc_envelope', 'n_pos', 'n_neg'])
+    for name, _tab in groups:
+        rows = [r for r in auc_rows if r['source'] == name]
+        print(f'\nsec. 3.2, AUC ({name}; TMG = {opts.entropy}; equal-quantile sweep):')
+        print(E.format_auc_table(rows))
+        print(f'AUC envelope over a threshold grid ({name}):')
+        print(E.format_auc_table(rows, key='auc_envelope'))
+    figures(opts, table, groups, slopes)
+    if opts.calibrate:
+        calibrate(opts, table, dictionary, dict_path, sources)
+    return 0
+
+
+def figures(opts, table, groups, slopes):
+    """fig. 4 (entropy over time with linear fits) and fig. 5 (ROC curves at tau* 4/3)."""
+    from .plot import plot_roc, plot_slopes
+    p = plot_slopes(table, slopes, os.path.join(opts.out, 'slopes.png'))
+    q = plot_roc(groups, opts.entropy, os.path.join(opts.out, 'roc.png'))
+    print(f'\nfigures: {p}, {q}')
+
+
+def calibrate(opts, table, dictionary, dict_path, sources):
+    """Pick the thresholds, write the params file and the dictionary's record."""
+    cal = E.calibrate(table, opts.tau_star, opts.max_fpr, opts.entropy)
+    aucs = {r['rule']: round(r['auc'], 4) for r in E.auc_table(
+        table, tau_stars=[opts.tau_star], entropy=opts.entropy)}
+    record = {
+        'date': datetime.date.today().isoformat(),
+        'data': sources, 'frames': int(len(table['t'])),
+        'sequences': int(len(set(table['sequence']))),
+        'rule': '(tau_OF and sigma_OF) or TMG', 'tmg': opts.entropy,
+        'tau_star': opts.tau_star,
+        'operating_point': {'max_fpr': opts.max_fpr, 'tpr': round(cal.tpr, 4),
+                            'fpr': round(cal.fpr, 4), 'n_pos': cal.n_pos,
+                            'n_neg': cal.n_neg},
+        'thresholds': cal.params(), 'paper_thresholds': dict(PAPER_THRESHOLDS),
+        'auc': aucs,
+    }
+    comment = (f'evaluate_cues --calibrate, {record["date"]}: tau* = {opts.tau_star:.4g} s, '
+               f'the most true positives at FPR <= {opts.max_fpr}\n'
+               f'(TPR {cal.tpr:.3f}, FPR {cal.fpr:.3f}) on {record["frames"]} frames of '
+               f'{", ".join(sources)}\ndictionary: {dict_path}; the paper\'s values: '
+               f'{PAPER_THRESHOLDS}')
+    params = os.path.join(opts.out, 'calibrated_params.yaml')
+    with open(params, 'w', encoding='utf-8') as f:
+        f.write(E.params_yaml(cal, comment))
+    dictionary.calibration = record
+    out = dict_path if opts.in_place else os.path.join(opts.out, 'textons_calibrated.json')
+    dictionary.save(out)
+    print(f'\ncalibrated at tau* = {opts.tau_star:.4g} s, FPR <= {opts.max_fpr}: '
+          f'{json.dumps(cal.params())} (TPR {cal.tpr:.3f}, FPR {cal.fpr:.3f})')
+    print(f'  params file: {params}\n  dictionary with its calibration record: {out}')
+
+
+if __name__ == '__main__':
+    sys.exit(main())

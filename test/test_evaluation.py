@@ -1,0 +1,216 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""The evaluation core against known answers: labels, slopes, ROC/AUC, calibration."""
+
+import itertools
+import math
+
+import cv2
+from delfly_avoid import evaluation as E
+import numpy as np
+import pytest
+
+
+def table(ttc, tau=None, sigma=None, tmg=None, seq=None):
+    n = len(ttc)
+    nan = np.full(n, np.nan)
+    return {'source': np.array(['s'] * n), 'sequence': np.array(seq if seq is not None
+                                                                else ['a'] * n),
+            'frame': np.arange(n), 't': np.arange(n) / 30.0, 'ttc_true': np.asarray(ttc),
+            'tau': nan if tau is None else np.asarray(tau, float),
+            'tau_sigma': nan if sigma is None else np.asarray(sigma, float),
+            'yaw_rate': nan, 'entropy_all': nan if tmg is None else np.asarray(tmg, float),
+            'entropy_s100': nan if tmg is None else np.asarray(tmg, float)}
+
+
+def test_images_folder_labels(tmp_path):
+    img = np.zeros((120, 160), np.uint8)
+    for k in range(1, 100):                   # image_1 .. image_99, written out of order
+        cv2.imwrite(str(tmp_path / f'image_{(k * 37) % 99 + 1}.png'), img + k % 7)
+    seq = E.images_folder(str(tmp_path), fps=30.0, contact_frame=100)
+    assert len(seq.frames) == 99
+    k = np.arange(1, 100)
+    assert np.allclose(seq.ttc, (100 - k) / 30.0) and np.allclose(seq.t, k / 30.0)
+    assert seq.ttc[0] == pytest.approx(99 / 30) and seq.ttc[-1] == pytest.approx(1 / 30)
+    # natural order: image_2 before image_10
+    assert E.natural_key('image_2.png') < E.natural_key('image_10.png')
+    assert E.frame_numbers(['a.png', 'b.png']) == [0, 1]          # no numbers: positions
+
+
+def test_labelled_folder(tmp_path):
+    img = np.zeros((12, 16), np.uint8)
+    for name in ('b.png', 'a.png', 'c.png'):
+        cv2.imwrite(str(tmp_path / name), img)
+    (tmp_path / 'labels.csv').write_text('file,t,ttc\nc.png,0.0,3.0\na.png,0.5,2.5\n')
+    seq = E.labelled_folder(str(tmp_path), str(tmp_path / 'labels.csv'))
+    assert list(seq.ttc) == [3.0, 2.5] and list(seq.t) == [0.0, 0.5]
+    (tmp_path / 'plain.csv').write_text('t,ttc\n0,3\n1,2\n2,1\n')
+    seq = E.labelled_folder(str(tmp_path), str(tmp_path / 'plain.csv'))
+    assert list(seq.ttc) == [3.0, 2.0, 1.0]
+    (tmp_path / 'bad.csv').write_text('time,contact\n0,3\n')
+    with pytest.raises(ValueError):
+        E.labelled_folder(str(tmp_path), str(tmp_path / 'bad.csv'))
+
+
+def test_slopes_are_least_squares_lines():
+    t = np.arange(90) / 30.0
+    tab = table(np.zeros(180), tmg=np.concatenate([4.0 - 0.5 * t, 2.0 + 0.25 * t]),
+                seq=['a'] * 90 + ['b'] * 90)
+    tab['t'] = np.concatenate([t, t])
+    rows = E.entropy_slopes(tab)
+    assert [r['sequence'] for r in rows] == ['a', 'b']
+    assert rows[0]['slope'] == pytest.approx(-0.5) and rows[1]['slope'] == pytest.approx(0.25)
+    assert rows[0]['intercept'] == pytest.approx(4.0)
+    assert E.negative_share(rows) == 0.5
+
+
+@pytest.mark.parametrize('tau_star', E.TAU_STARS)
+def test_a_cue_falling_with_the_true_ttc_gives_auc_1(tau_star):
+    ttc = np.linspace(3.0, 0.0, 91)
+    tab = table(ttc, tau=ttc * 1.1 + 0.05, sigma=np.full(91, 0.5), tmg=2.0 + ttc)
+    for row in E.auc_table(tab, tau_stars=[tau_star]):
+        assert row['auc'] == pytest.approx(1.0), row
+        # the envelope is over a grid of 24 quantiles: near, not at, the exact threshold
+        assert 0.98 <= row['auc_envelope'] <= 1.0, row
+
+
+def test_a_random_cue_gives_auc_one_half():
+    rng = np.random.default_rng(7)
+    ttc = rng.uniform(0, 3, 20000)
+    tab = table(ttc, tau=rng.uniform(0, 5, 20000), sigma=rng.uniform(0, 3, 20000),
+                tmg=rng.uniform(1, 4, 20000))
+    rows = E.auc_table(tab, tau_stars=[4 / 3])
+    for row in rows:
+        assert abs(row['auc'] - 0.5) <= 0.05, row
+        assert abs(row['auc_envelope'] - 0.5) <= 0.05, row
+
+
+def test_the_roc_is_scikit_learns_and_the_rules_combine_ranks():
+    from sklearn.metrics import roc_auc_score
+    rng = np.random.default_rng(3)
+    ttc = rng.uniform(0, 3, 500)
+    tmg = ttc + rng.normal(0, 1, 500)
+    tab = table(ttc, tau=rng.uniform(0, 5, 500), sigma=rng.uniform(0, 3, 500), tmg=tmg)
+    cues, y = E.cue_values(tab), E.labels(tab, 1.0)
+    assert E.roc('tmg', cues, y)[2] == pytest.approx(roc_auc_score(y, -tmg))
+    r = {k: E.ranks(cues[k]) for k in ('tau', 'sigma', 'tmg')}
+    assert np.array_equal(E.rule_score('tau_and_sigma_or_tmg', cues),
+                          np.minimum(np.maximum(r['tau'], r['sigma']), r['tmg']))
+
+
+def test_negative_and_nan_tau_never_fire():
+    tab = table([0.5, 0.5, 2.5, 2.5], tau=[-0.3, np.nan, 1.0, 1.5])
+    cues = E.cue_values(tab)
+    assert np.isnan(cues['tau'][:2]).all()
+    assert np.isinf(E.rule_score('tau', cues)[:2]).all()
+    # the two positives can never fire: ranked below both negatives -> AUC 0
+    assert E.roc('tau', cues, E.labels(tab, 1.0))[2] == pytest.approx(0.0)
+
+
+def brute_force(tab, tau_star, max_fpr, grids):
+    """Plain loops over every combination: the most TPs at FPR <= max_fpr, ties as documented."""
+    tau, sigma, tmg = (np.asarray(tab[k], float) for k in ('tau', 'tau_sigma', 'entropy_s100'))
+    ttc = np.asarray(tab['ttc_true'])
+    pos = [(0 <= c < tau_star) for c in ttc]
+    n_pos, n_neg = sum(pos), len(pos) - sum(pos)
+    best = None
+    for a, b, c in itertools.product(grids['tau'], grids['sigma'], grids['tmg']):
+        tp = fp = 0
+        for k in range(len(ttc)):
+            fire = (0 <= tau[k] < a and sigma[k] < b) or tmg[k] < c
+            tp += fire and pos[k]
+            fp += fire and not pos[k]
+        if fp <= max_fpr * n_neg and (best is None or (tp, -fp) > best[0]):
+            best = ((tp, -fp), (a, b, c))
+    return best[1], best[0][0] / n_pos
+
+
+def test_calibration_picks_what_a_brute_force_search_picks():
+    rng = np.random.default_rng(11)
+    n = 300
+    ttc = rng.uniform(0, 3, n)
+    tau = np.where(rng.random(n) < 0.1, np.nan, ttc + rng.normal(0, 0.6, n))
+    sigma = np.abs(rng.normal(1.0, 0.7, n))
+    tmg = 2.0 + 0.5 * ttc + rng.normal(0, 0.4, n)
+    tab = table(ttc, tau=tau, sigma=sigma, tmg=tmg)
+    cues = E.cue_values(tab)
+    grids = E.default_grids(cues, levels=8)
+    for max_fpr in (0.02, 0.1, 0.3):
+        cal = E.calibrate(tab, tau_star=4 / 3, max_fpr=max_fpr, grids=grids)
+        want, tpr = brute_force(tab, 4 / 3, max_fpr, grids)
+        assert (cal.tau_max, cal.tau_sigma_max, cal.entropy_threshold) == want, max_fpr
+        assert cal.tpr == pytest.approx(tpr) and cal.fpr <= max_fpr
+    assert 'entropy_threshold: ' in E.params_yaml(cal)
+
+
+def test_frames_csv_round_trip(tmp_path):
+    tab = table(np.linspace(3, 0, 5), tau=[np.nan, 1, 2, 3, 4], sigma=np.ones(5),
+                tmg=np.arange(5.0))
+    E.write_frames_csv(str(tmp_path / 'frames.csv'), tab)
+    back = E.read_frames_csv(str(tmp_path / 'frames.csv'))
+    assert math.isnan(back['tau'][0]) and list(back['tau'][1:]) == [1, 2, 3, 4]
+    assert np.allclose(back['ttc_true'], tab['ttc_true'])
+
+
+def test_photo_approach_stops_at_native_resolution_and_labels_a_constant_pace():
+    from delfly_avoid.sim.approach import photo_approach
+    rng = np.random.default_rng(0)
+    big = (rng.random((2304, 3072)) * 255).astype(np.uint8)       # the paper's photo size
+    frames, ttc, zoom = photo_approach(big)
+    assert len(frames) == 90 and frames[0].shape == (120, 160)
+    assert zoom == pytest.approx(12.5)                              # 2000 px -> 160 px
+    assert np.allclose(np.diff(ttc), -1 / 30.0)                     # one frame per 1/30 s
+    small = big[:480, :640]
+    _, ttc_s, zoom_s = photo_approach(small)
+    assert zoom_s == pytest.approx(min(640 * 2000 / 3072, 640) / 160)   # stops at 160 px
+    _, _, past = photo_approach(small, native=False)
+    assert past == pytest.approx(12.5)
+    assert np.allclose(np.diff(ttc_s), -1 / 30.0) and ttc_s[-1] > ttc[-1]
+
+
+def test_evaluate_cues_cli_writes_every_output_and_calibrates(tmp_path, capsys):
+    import json
+    from delfly_avoid.sim import textures
+    from delfly_avoid.textons import TextonDictionary
+    from delfly_avoid.tools import evaluate_cues
+    import yaml
+    photos = tmp_path / 'photos'
+    photos.mkdir()
+    cv2.imwrite(str(photos / 'scene_1.png'), textures.collage(1200, 900, seed=3))
+    cv2.imwrite(str(photos / 'scene_2.png'), textures.collage(1200, 900, seed=4))
+    out = tmp_path / 'out'
+    assert evaluate_cues.main(['--out', str(out), '--photos', str(photos), '--past-native',
+                               '--calibrate', '--max-fpr', '0.2', '--quiet']) == 0
+    text = capsys.readouterr().out
+    for name in ('frames.csv', 'slopes.csv', 'slopes.png', 'auc.csv', 'roc.png',
+                 'calibrated_params.yaml', 'textons_calibrated.json'):
+        assert (out / name).stat().st_size > 0, name
+    frames = E.read_frames_csv(str(out / 'frames.csv'))
+    assert len(frames['t']) == 180 and set(frames['sequence']) == {'scene_1.png#0',
+                                                                   'scene_2.png#0'}
+    assert 'negative slopes' in text and '(tau&sigma)|TMG' in text
+    params = yaml.safe_load((out / 'calibrated_params.yaml').read_text())
+    got = params['/**/rudder_controller']['ros__parameters']
+    record = TextonDictionary.load(str(out / 'textons_calibrated.json')).calibration
+    assert record['thresholds'] == got and record['tau_star'] == pytest.approx(4 / 3)
+    assert record['operating_point']['fpr'] <= 0.2
+    assert set(record['auc']) == set(E.RULES)
+    # what the file says is what the core picks from the same frames (frames.csv keeps
+    # 6 significant digits)
+    cal = E.calibrate(frames, 4 / 3, 0.2)
+    assert cal.params() == pytest.approx(got, rel=1e-5)
+    json.dumps(record)
+
+
+def test_batch_writes_a_summary_csv(tmp_path):
+    import csv
+    from delfly_avoid.tools import batch
+    out = tmp_path / 'batch'
+    assert batch.main(['--rooms', 'plain', '--rules', 'paper', 'none', '--seeds', '2',
+                       '--duration', '2', '--jobs', '1', '--output', str(out)]) == 0
+    rows = list(csv.DictReader(open(out / 'summary.csv')))
+    assert [(r['room'], r['rule'], r['seed']) for r in rows] == [
+        ('plain', 'paper', '1'), ('plain', 'paper', '2'), ('plain', 'none', '1'),
+        ('plain', 'none', '2')]
+    assert list(rows[0]) == list(batch.SUMMARY_COLUMNS)
+    assert all(float(r['duration_s']) == 2.0 and float(r['closest_m']) > 0 for r in rows)
