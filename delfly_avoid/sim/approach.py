@@ -17,13 +17,22 @@ def zoom_approach(image, frames=90, width=160, height=120, start_fraction=2000 /
     """
     img = np.asarray(image)
     ih, iw = img.shape[:2]
-    cx, cy = iw / 2.0, ih / 2.0
     w0 = min(iw * start_fraction, ih * start_fraction * width / height * iw / iw)
     w0 = min(w0, iw, ih * width / height)
     w1 = end_size if end_size else min(width, w0 / 12.5)
+    return _zoom(img, (iw / 2.0, ih / 2.0), _widths(w0, w1, frames), width, height)
+
+
+def _widths(w0, w1, frames):
+    """Return the captured widths shrinking linearly from w0 to w1 over the frames."""
+    return [w0 + (w1 - w0) * k / max(frames - 1, 1) for k in range(frames)]
+
+
+def _zoom(img, centre, widths, width, height):
+    """Return the camera frames (bicubic) of areas of the given widths around ``centre``."""
+    cx, cy = centre
     out = []
-    for k in range(frames):
-        cw = w0 + (w1 - w0) * k / max(frames - 1, 1)
+    for cw in widths:
         ch = cw * height / width
         m = np.array([[width / cw, 0, width / 2 - cx * width / cw],
                       [0, height / ch, height / 2 - cy * height / ch]], np.float64)
@@ -47,23 +56,16 @@ def photo_approach(image, centre=None, frames=90, fps=30.0, width=160, height=12
     """
     img = np.asarray(image)
     ih, iw = img.shape[:2]
-    cx, cy = centre if centre is not None else (iw / 2.0, ih / 2.0)
+    centre = centre if centre is not None else (iw / 2.0, ih / 2.0)
     w0 = min(iw * start_fraction, iw, ih * width / height)
     w1 = w0 / zoom
     if native:
         w1 = max(w1, float(width))
     w1 = min(w1, w0)
-    out, ttc = [], []
+    widths = _widths(w0, w1, frames)
     shrink = (w0 - w1) / max(frames - 1, 1)
-    for k in range(frames):
-        cw = w0 + (w1 - w0) * k / max(frames - 1, 1)
-        ch = cw * height / width
-        m = np.array([[width / cw, 0, width / 2 - cx * width / cw],
-                      [0, height / ch, height / 2 - cy * height / ch]], np.float64)
-        out.append(cv2.warpAffine(img, m, (width, height), flags=cv2.INTER_CUBIC,
-                                  borderMode=cv2.BORDER_REFLECT))
-        ttc.append(cw / shrink / fps if shrink > 0 else float('inf'))
-    return out, np.array(ttc), w0 / w1
+    ttc = np.array(widths) / shrink / fps if shrink > 0 else np.full(frames, np.inf)
+    return _zoom(img, centre, widths, width, height), ttc, w0 / w1
 
 
 def fixation_points(image, points=1, seed=0, width=160, height=120):
