@@ -4,6 +4,7 @@
 
 from delfly_avoid.sim.sequences import wall_approach
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from delfly_avoid.timing import RateGate
 from harness import diagnostic_values, image_msg, NodeProcess, probe_image_nodes, RosTester
 from rclpy.qos import qos_profile_sensor_data
 from std_msgs.msg import Float32
@@ -29,12 +30,16 @@ def test_texton_and_flow_diagnostics():
         tex_before = int(before['texton_entropy']['frames_received'])
         flow_before = int(before['optic_flow']['frames_received'])
         tex_processed_before = int(before['texton_entropy']['frames_processed'])
-        n = 0
+        n, gate, due = 0, RateGate(13.0), 0
         for f, t in zip(s['frames'], s['t']):               # 2 s of 30 Hz frames
-            want = len(tau) + 1
+            want, want_h = len(tau) + 1, len(entropy) + 1
             tester.publish('camera/image_raw', image_msg(f, 100 + t), qos_profile_sensor_data)
-            # lock-step with optic_flow, which answers every frame
+            # lock-step with optic_flow, which answers every frame, and with texton_entropy
+            # on the frames its rate gate processes (a model fed the same stamps says which)
             assert tester.wait_for(lambda: len(tau) >= want, 10), (n, flow.output())
+            if gate.due(100 + t):
+                due += 1
+                assert tester.wait_for(lambda: len(entropy) >= want_h, 10), n
             n += 1
         done = len(tau)
 
@@ -47,12 +52,13 @@ def test_texton_and_flow_diagnostics():
         _, t = latest_status(diag, 'texton_entropy')
         received = int(t['frames_received']) - tex_before
         processed, dropped = int(t['frames_processed']), int(t['frames_dropped'])
-        # best effort, depth 1: the texton node sees nearly every frame (optic_flow's
-        # answers pace the test); of those, the rate gate processes 13 Hz of 30 Hz
-        assert n // 2 <= received <= n, t
-        assert processed + dropped == int(t['frames_received']), t
+        # the rate gate processes 13 Hz of the 30 Hz frames, exactly the model's; a frame it
+        # skips may be overwritten in the depth-1 queue before the node takes it, so the
+        # count received is only bounded
+        assert processed - tex_processed_before == due == 27, (due, t)
         assert processed == len(entropy), (processed, len(entropy))
-        assert abs(processed - tex_processed_before - n * 13 / 30) <= 2, t
+        assert due <= received <= n, t
+        assert processed + dropped == int(t['frames_received']), t
         assert float(t['target_rate_hz']) == 13.0
         st, f = latest_status(diag, 'optic_flow')
         assert int(f['frames_processed']) == int(f['frames_received']) == done, f
