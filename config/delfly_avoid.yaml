@@ -54,8 +54,8 @@ rudder_controller:
     tau_max: 2.0
     # ... and sigma_OF < tau_sigma_max (paper: 2 s). [s]
     tau_sigma_max: 2.0
-    # Detection when TMG entropy < entropy_threshold (paper: 2.2 bits). [bit]
-    entropy_threshold: 2.2
+    # Detection when TMG entropy < entropy_threshold. The default is calibrated for the packaged dictionary (its calibration record: tau* = 2 s, FPR <= 0.25 on simulated approaches); the paper's 2.2 bits holds for its own dictionary only (config/paper.yaml). [bit]
+    entropy_threshold: 1.023
     # A detection starts a turn only when |yaw rate| is below this (paper: 12 deg/s). [deg/s]
     yaw_rate_gate_deg_s: 12.0
     # Open-loop turn as (command, duration) pairs: [c1, d1, c2, d2, ...], commands in [-1, 1], durations in s (paper: -0.8 for ~1.5 s). One parameter, so `ros2 param set` changes it in one step.

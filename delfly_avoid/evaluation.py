@@ -461,6 +461,10 @@ def format_auc_table(rows, key='auc'):
 
 
 # --------------------------------------------------------------------------- calibration
+# the rudder_controller parameter each cue's threshold is
+CALIBRATED = {'tau_max': 'tau', 'tau_sigma_max': 'sigma', 'entropy_threshold': 'tmg'}
+
+
 @dataclass
 class Calibration:
     """Thresholds of the flight rule at an operating point, and how they were found."""

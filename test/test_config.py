@@ -42,9 +42,28 @@ def test_paper_defaults():
     assert P.defaults('texton_entropy')['samples'] == 100
     assert P.defaults('optic_flow')['fov_horizontal_deg'] == 61.3
     c = P.defaults('rudder_controller')
-    assert (c['tau_max'], c['tau_sigma_max'], c['entropy_threshold'],
-            c['yaw_rate_gate_deg_s']) == (2.0, 2.0, 2.2, 12.0)
+    assert (c['tau_max'], c['tau_sigma_max'], c['yaw_rate_gate_deg_s']) == (2.0, 2.0, 12.0)
     assert c['turn_sequence'] == [-0.8, 1.5]
+    assert P.PAPER_THRESHOLDS == {'tau_max': 2.0, 'tau_sigma_max': 2.0,
+                                  'entropy_threshold': 2.2}
+
+
+def test_paper_yaml_holds_the_papers_literal_thresholds():
+    doc = yaml.safe_load(open(os.path.join(ROOT, 'config', 'paper.yaml')))
+    assert doc['/**/rudder_controller']['ros__parameters'] == P.PAPER_THRESHOLDS
+
+
+def test_the_entropy_threshold_default_is_the_default_dictionarys_calibration():
+    """A dictionary and its threshold travel together: the default is the record's value."""
+    from delfly_avoid.textons import default_dictionary_path, TextonDictionary
+    record = TextonDictionary.load(default_dictionary_path()).calibration
+    assert record is not None, 'run evaluate_cues --calibrate --in-place on the default'
+    c = P.defaults('rudder_controller')
+    for name in ('tau_max', 'tau_sigma_max', 'entropy_threshold'):
+        assert c[name] == pytest.approx(record['thresholds'][name], abs=5e-4), name
+    assert record['paper_thresholds'] == P.PAPER_THRESHOLDS
+    assert record['dictionary_sources'] == \
+        TextonDictionary.load(default_dictionary_path()).made_by['sources']
 
 
 def test_validation_reasons():

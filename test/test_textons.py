@@ -31,6 +31,24 @@ def test_packaged_dictionary_is_the_papers_shape(dictionary):
     assert 'learn_textons' in dictionary.made_by['command']
 
 
+def test_packaged_dictionary_is_learned_from_photographs_the_evaluation_never_sees(
+        dictionary):
+    """No room texture, generator or held-out photo is in the default training set."""
+    from delfly_avoid.sim.world import builtin_rooms, load_room
+    sources = dictionary.made_by['sources']
+    assert sources == textures.TRAINING_PHOTOS
+    assert all(s.partition(':')[0] in textures.PHOTO_PACKAGES for s in sources)
+    assert not set(sources) & (set(textures.WALL_PHOTOS) | set(textures.HELDOUT_PHOTOS))
+    used = set()
+    for name in builtin_rooms():
+        doc = load_room(name).doc
+        for spec in [doc['floor'], doc['ceiling'], *doc['walls'], *doc.get('boxes', [])]:
+            used.add(spec['texture'])
+    photos = {u for u in used if u.partition(':')[0] in textures.PHOTO_PACKAGES}
+    assert photos and photos <= set(textures.WALL_PHOTOS), used
+    assert not used & set(sources)
+
+
 @pytest.mark.parametrize('level', [0, 77, 255])
 @pytest.mark.parametrize('samples', [0, 100])
 def test_uniform_image_has_zero_entropy(dictionary, level, samples):

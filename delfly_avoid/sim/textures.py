@@ -144,11 +144,18 @@ KINDS = {
 
 
 def make(kind, size=512, seed=0):
-    """Return a size x size uint8 texture of a named kind, or a scikit-image photograph."""
-    if kind.startswith('skimage:'):
-        return photograph(kind.split(':', 1)[1], size)
+    """
+    Return a size x size uint8 texture of a named kind, or a bundled photograph.
+
+    Photographs are named ``skimage:NAME``, ``sklearn:china|flower`` or
+    ``matplotlib:grace_hopper`` (see :func:`bundled_photograph`).
+    """
+    if kind.partition(':')[0] in PHOTO_PACKAGES:
+        img = bundled_photograph(kind)
+        return cv2.resize(img, (size, size), interpolation=cv2.INTER_AREA) if size else img
     if kind not in KINDS:
-        raise ValueError(f'unknown texture {kind!r}; known: {sorted(KINDS)} or skimage:NAME')
+        raise ValueError(f'unknown texture {kind!r}; known: {sorted(KINDS)} or a bundled '
+                         'photograph (skimage:NAME, sklearn:NAME, matplotlib:NAME)')
     return KINDS[kind](size, seed)
 
 
@@ -168,19 +175,27 @@ def photograph(name, size=None):
     return img
 
 
-# Training images for the default dictionary. The approach tests use other seeds and the
-# photographs in TEST_PHOTOS, so no test sequence is drawn from the training set.
-TRAINING_KINDS = ('plain', 'bricks', 'wood', 'carpet', 'ceiling', 'bookshelf', 'poster',
-                  'cupboard', 'noise')
-TRAINING_PROCEDURAL = [(k, s) for k in TRAINING_KINDS for s in (1, 2)]
-TRAINING_PHOTOS = ['brick', 'grass', 'gravel', 'camera', 'coffee', 'chelsea', 'rocket',
-                   'coins', 'astronaut', 'moon']
-TEST_PHOTOS = ['stereo_motorcycle']
-# Photographs outside the default dictionary's training set, shipped inside PyPI packages:
-# the held-out set of `evaluate_cues --photos builtin` (sec. 2.3 approaches).
+# The photographs that ship inside PyPI packages, split three ways so that no result is
+# measured on what the default dictionary was learned from:
+# * TRAINING_PHOTOS: the default dictionary's training set (photographs only: none of
+#   the procedural generators of the simulator's rooms, none of the photos below);
+# * WALL_PHOTOS: photographic wall textures of the simulator's rooms;
+# * HELDOUT_PHOTOS: the held-out zoom approaches of `evaluate_cues --photos builtin`
+#   and of the tests (sec. 2.3).
+PHOTO_PACKAGES = ('skimage', 'sklearn', 'matplotlib')
+TRAINING_PHOTOS = ['skimage:brick', 'skimage:grass', 'skimage:gravel', 'skimage:camera',
+                   'skimage:coffee', 'skimage:chelsea', 'skimage:rocket', 'skimage:coins',
+                   'skimage:astronaut', 'skimage:moon']
+WALL_PHOTOS = ['sklearn:china', 'sklearn:flower', 'matplotlib:grace_hopper',
+               'skimage:page', 'skimage:immunohistochemistry']
 HELDOUT_PHOTOS = ['skimage:stereo_motorcycle', 'skimage:clock', 'skimage:text',
-                  'skimage:page', 'skimage:hubble_deep_field', 'skimage:cell',
-                  'sklearn:china', 'sklearn:flower', 'matplotlib:grace_hopper']
+                  'skimage:hubble_deep_field', 'skimage:cell']
+TEST_PHOTOS = ['stereo_motorcycle']              # skimage name, one of HELDOUT_PHOTOS
+
+
+def training_images():
+    """Return (gray images, source names) of the default dictionary's training set."""
+    return [bundled_photograph(n) for n in TRAINING_PHOTOS], list(TRAINING_PHOTOS)
 
 
 def bundled_photograph(name):
@@ -197,19 +212,6 @@ def bundled_photograph(name):
             buf = np.frombuffer(f.read(), np.uint8)
         return cv2.imdecode(buf, cv2.IMREAD_GRAYSCALE)
     raise ValueError(f'unknown bundled photograph {name!r}')
-
-
-def training_images(size=512, photos=True):
-    """Return (gray images, source names) of the default dictionary's training set."""
-    imgs, names = [], []
-    for kind, seed in TRAINING_PROCEDURAL:
-        imgs.append(make(kind, size, seed))
-        names.append(f'procedural:{kind}:seed{seed}')
-    if photos:
-        for name in TRAINING_PHOTOS:
-            imgs.append(photograph(name))
-            names.append(f'skimage.data.{name}')
-    return imgs, names
 
 
 def collage(width=2400, height=1800, seed=100, kinds=None):

@@ -24,13 +24,14 @@ import time
 import numpy as np
 
 from .plot import flight_series, plot_flight
+from .. import params as P
 from ..sim.lockstep import FlightConfig, fly, RULES
 
 
 def _one(args):
-    room, rule, seed, duration, degradation = args
+    room, rule, seed, duration, degradation, control = args
     f = fly(FlightConfig(room=room, rule=rule, seed=seed, duration=duration,
-                         degradation=degradation))
+                         degradation=degradation, control=control))
     return f.summary()
 
 
@@ -61,10 +62,24 @@ def main(argv=None):
     ap.add_argument('--degradation', type=float, default=0.5)
     ap.add_argument('--jobs', type=int, default=2)
     ap.add_argument('--output', default='batch_output')
+    ap.add_argument('--set', nargs='+', default=[], metavar='NAME=VALUE',
+                    help='rudder_controller parameters for every flight, e.g. '
+                         'entropy_threshold=1.5 (default: the package defaults)')
     args = ap.parse_args(argv)
     os.makedirs(args.output, exist_ok=True)
-    work = [(room, rule, seed, args.duration, args.degradation)
+    control = {}
+    for item in args.set:
+        name, _, value = item.partition('=')
+        spec = P.spec('rudder_controller', name)
+        control[name] = spec.kind(value) if spec.kind is not list else json.loads(value)
+        reason = P.validate(spec, control[name])
+        if reason:
+            raise SystemExit(f'--set: {reason}')
+    work = [(room, rule, seed, args.duration, args.degradation, control)
             for room in args.rooms for rule in args.rules for seed in range(1, args.seeds + 1)]
+    th = {k: v for k, v in {**P.defaults('rudder_controller'), **control}.items()
+          if k in ('tau_max', 'tau_sigma_max', 'entropy_threshold')}
+    print(f'thresholds: {th}', flush=True)
     t0 = time.perf_counter()
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
         results = list(pool.map(_one, work))
@@ -91,7 +106,7 @@ def main(argv=None):
     write_summary(os.path.join(args.output, 'summary.csv'), results, args.duration)
     for room in args.rooms:                      # one figure per room: the paper rule, seed 1
         f = fly(FlightConfig(room=room, rule='paper', seed=1, duration=args.duration,
-                             degradation=args.degradation))
+                             degradation=args.degradation, control=control))
         s = f.summary()
         path = os.path.join(args.output, f'lockstep_{room}.png')
         plot_flight(f.room, flight_series(f), f.turns, f.collisions, path,

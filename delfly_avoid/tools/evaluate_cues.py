@@ -76,6 +76,9 @@ def parser():
     ap.add_argument('--calibrate', action='store_true')
     ap.add_argument('--tau-star', type=_fraction, default=4 / 3)
     ap.add_argument('--max-fpr', type=float, default=0.05)
+    ap.add_argument('--fix', nargs='+', default=[], metavar='NAME=VALUE',
+                    help='keep thresholds fixed while calibrating the others, e.g. '
+                         'tau_max=2.0 tau_sigma_max=2.0')
     ap.add_argument('--in-place', action='store_true',
                     help='write the calibration record into --dictionary itself')
     ap.add_argument('--quiet', action='store_true', help='no progress bar')
@@ -157,6 +160,7 @@ def write_csv(path, rows, columns):
 def main(argv=None):
     """Command-line entry point."""
     opts = parser().parse_args(argv)
+    opts.argv = list(argv if argv is not None else sys.argv[1:])
     os.makedirs(opts.out, exist_ok=True)
     dict_path = opts.dictionary or default_dictionary_path()
     try:
@@ -225,11 +229,21 @@ def figures(opts, table, groups, slopes):
 
 def calibrate(opts, table, dictionary, dict_path, sources):
     """Pick the thresholds, write the params file and the dictionary's record."""
-    cal = E.calibrate(table, opts.tau_star, opts.max_fpr, opts.entropy)
+    grids = E.default_grids(E.cue_values(table, opts.entropy))
+    fixed = {}
+    for item in opts.fix:
+        name, _, value = item.partition('=')
+        if name not in E.CALIBRATED:
+            raise SystemExit(f'--fix: {name!r} is not one of {sorted(E.CALIBRATED)}')
+        fixed[name] = float(value)
+        grids[E.CALIBRATED[name]] = np.array([float(value)])
+    cal = E.calibrate(table, opts.tau_star, opts.max_fpr, opts.entropy, grids=grids)
     aucs = {r['rule']: round(r['auc'], 4) for r in E.auc_table(
         table, tau_stars=[opts.tau_star], entropy=opts.entropy)}
     record = {
         'date': datetime.date.today().isoformat(),
+        'command': 'evaluate_cues ' + ' '.join(opts.argv),
+        'dictionary_sources': dictionary.made_by.get('sources', []),
         'data': sources, 'frames': int(len(table['t'])),
         'sequences': int(len(set(table['sequence']))),
         'rule': '(tau_OF and sigma_OF) or TMG', 'tmg': opts.entropy,
@@ -237,7 +251,8 @@ def calibrate(opts, table, dictionary, dict_path, sources):
         'operating_point': {'max_fpr': opts.max_fpr, 'tpr': round(cal.tpr, 4),
                             'fpr': round(cal.fpr, 4), 'n_pos': cal.n_pos,
                             'n_neg': cal.n_neg},
-        'thresholds': cal.params(), 'paper_thresholds': dict(PAPER_THRESHOLDS),
+        'thresholds': cal.params(), 'fixed': fixed,
+        'paper_thresholds': dict(PAPER_THRESHOLDS),
         'auc': aucs,
     }
     comment = (f'evaluate_cues --calibrate, {record["date"]}: tau* = {opts.tau_star:.4g} s, '

@@ -66,7 +66,8 @@ def main(argv=None):
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     src = ap.add_mutually_exclusive_group(required=True)
     src.add_argument('--builtin', action='store_true',
-                     help='procedural textures + photographs shipped in scikit-image')
+                     help='the default training set: photographs shipped in PyPI packages '
+                     '(sim.textures.TRAINING_PHOTOS)')
     src.add_argument('--images', metavar='DIR')
     src.add_argument('--video', metavar='FILE')
     src.add_argument('--bag', metavar='BAG')
