@@ -173,7 +173,7 @@ RUDDER_CONTROLLER = (
           hi=100.0, unit='s'),
     Param('entropy_threshold', 1.023, 'Detection when TMG entropy < entropy_threshold. '
           'The default is calibrated for the packaged dictionary (its calibration record: '
-          'tau* = 2 s, FPR <= 0.25 on simulated approaches); the paper\'s 2.2 bits holds for '
+          "tau* = 2 s, FPR <= 0.25 on simulated approaches); the paper's 2.2 bits holds for "
           'its own dictionary only (config/paper.yaml).', lo=0.0, hi=32.0, unit='bit'),
     Param('yaw_rate_gate_deg_s', 12.0, 'A detection starts a turn only when |yaw rate| is '
           'below this (paper: 12 deg/s).', lo=0.0, hi=1000.0, unit='deg/s'),

@@ -3,8 +3,8 @@
 """/diagnostics of the image nodes: achieved rate, processing time, drops, vectors."""
 
 from delfly_avoid.sim.sequences import wall_approach
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from delfly_avoid.timing import RateGate
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from harness import diagnostic_values, image_msg, NodeProcess, probe_image_nodes, RosTester
 from rclpy.qos import qos_profile_sensor_data
 from std_msgs.msg import Float32

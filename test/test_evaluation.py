@@ -214,3 +214,34 @@ def test_batch_writes_a_summary_csv(tmp_path):
         ('plain', 'none', '2')]
     assert list(rows[0]) == list(batch.SUMMARY_COLUMNS)
     assert all(float(r['duration_s']) == 2.0 and float(r['closest_m']) > 0 for r in rows)
+
+
+def test_bag_sequences_label_each_image_with_the_newest_ttc_and_split_at_jumps(tmp_path):
+    from harness import image_msg, write_bag
+    from std_msgs.msg import Float32
+    img = np.zeros((120, 160), np.uint8)
+    msgs, t = [], 10.0
+    for ttc in list(np.arange(3.0, 0.0, -0.5)) + list(np.arange(4.0, 2.9, -0.5)):
+        msgs.append(('/sim/time_to_impact', int(t * 1e9), Float32(data=float(ttc))))
+        msgs.append(('/camera/image_raw', int((t + 0.01) * 1e9), image_msg(img, t + 0.01)))
+        t += 0.5
+    bag = write_bag(str(tmp_path / 'flight'), msgs)
+    seqs = E.bag_sequences(bag)
+    assert [len(s.frames) for s in seqs] == [6, 3]            # a jump up of 3.5 s splits
+    assert np.allclose(seqs[0].ttc, [3.0, 2.5, 2.0, 1.5, 1.0, 0.5])
+    assert np.allclose(seqs[1].ttc, [4.0, 3.5, 3.0])
+    assert seqs[0].t[0] == pytest.approx(10.01) and seqs[0].frames[0].shape == (120, 160)
+    with pytest.raises(ValueError):
+        E.bag_sequences(bag, topic='other/image')
+
+
+def test_room_approaches_fly_straight_at_a_wall_with_true_ttc():
+    from delfly_avoid.sim.sequences import room_approaches
+    a, b = room_approaches('plain', seed=5, count=2, degradation=0.0)
+    again = room_approaches('plain', seed=5, count=1, degradation=0.0)[0]
+    assert np.array_equal(a.frames[10], again.frames[10])              # seeded
+    for s in (a, b):
+        assert s.ttc[0] == pytest.approx(3.5 / 0.6)                     # 3.5 m at 0.6 m/s
+        assert np.allclose(np.diff(s.ttc), -1 / 30.0, atol=1e-9)        # straight, no yaw
+        assert 0 < s.ttc[-1] < s.ttc[0] and len(s.frames) > 100
+        assert s.frames[0].shape == (120, 160)
