@@ -5,10 +5,13 @@
 import math
 
 from delfly_avoid.control import ControlConfig, detect, RudderController
+from delfly_avoid.params import PAPER_THRESHOLDS
 import pytest
 
 NAN = math.nan
 SAFE = {'tau': 5.0, 'tau_sigma': 0.5, 'yaw_rate': 0.0, 'entropy': 4.0}
+# the rule with the paper's literal thresholds (the shipped entropy default is calibrated)
+PAPER = dict(PAPER_THRESHOLDS)
 
 
 def feed(ctl, t, **values):
@@ -32,11 +35,11 @@ def feed(ctl, t, **values):
     (NAN, NAN, 4.0, []), (NAN, 1.0, 4.0, []), (1.0, NAN, 4.0, []), (5.0, 1.0, NAN, []),
 ])
 def test_detection_rule(tau, sigma, entropy, fired):
-    assert detect(ControlConfig(), tau, sigma, entropy) == fired
+    assert detect(ControlConfig(**PAPER), tau, sigma, entropy) == fired
 
 
 def test_full_turn_runs_to_the_end_without_retrigger():
-    ctl = RudderController()
+    ctl = RudderController(ControlConfig(**PAPER))
     assert feed(ctl, 0.0).command == 0.0
     d = feed(ctl, 1.0, entropy=1.0)
     assert d.command == -0.8 and d.state == 'turning' and d.event.cues == ['appearance']
@@ -53,7 +56,7 @@ def test_full_turn_runs_to_the_end_without_retrigger():
 
 
 def test_turn_ends_exactly_after_its_duration():
-    ctl = RudderController(ControlConfig(input_timeout=10.0))
+    ctl = RudderController(ControlConfig(**PAPER, input_timeout=10.0))
     feed(ctl, 10.0, tau=1.0, tau_sigma=0.5)
     assert ctl.step(11.499).command == -0.8
     d = ctl.step(11.5)           # the cue still fires after the turn: a new turn at once
@@ -63,7 +66,7 @@ def test_turn_ends_exactly_after_its_duration():
 
 
 def test_yaw_gate_blocks_and_then_allows():
-    ctl = RudderController()
+    ctl = RudderController(ControlConfig(**PAPER))
     d = feed(ctl, 0.0, entropy=1.0, yaw_rate=math.radians(15.0))
     assert d.command == 0.0 and d.blocked_by_gate and d.event is None
     d = feed(ctl, 0.1, entropy=1.0, yaw_rate=math.radians(-12.0))     # |yaw| >= gate
@@ -74,7 +77,7 @@ def test_yaw_gate_blocks_and_then_allows():
 
 
 def test_unknown_yaw_does_not_block():
-    ctl = RudderController()
+    ctl = RudderController(ControlConfig(**PAPER))
     assert feed(ctl, 0.0, entropy=1.0, yaw_rate=NAN).event is not None
 
 
@@ -85,26 +88,27 @@ def test_unknown_yaw_does_not_block():
     (False, True, {'entropy': 1.0}, True),
 ])
 def test_single_cue_modes(use_of, use_app, values, turns):
-    ctl = RudderController(ControlConfig(use_optic_flow=use_of, use_appearance=use_app))
+    ctl = RudderController(ControlConfig(**PAPER, use_optic_flow=use_of,
+                                         use_appearance=use_app))
     assert (feed(ctl, 0.0, **values).event is not None) == turns
 
 
 def test_appearance_only_needs_no_optic_flow_topics():
-    ctl = RudderController(ControlConfig(use_optic_flow=False))
+    ctl = RudderController(ControlConfig(**PAPER, use_optic_flow=False))
     ctl.update_cue('entropy', 1.0, 0.0)
     d = ctl.step(0.0)
     assert d.command == -0.8 and d.event.values['tau'] is not None
 
 
 def test_nan_cues_never_trigger():
-    ctl = RudderController()
+    ctl = RudderController(ControlConfig(**PAPER))
     for k in range(100):
         d = feed(ctl, k / 30, tau=NAN, tau_sigma=NAN, entropy=NAN, yaw_rate=NAN)
         assert d.command == 0.0 and d.event is None
 
 
 def test_stale_inputs_stop_commands_and_abort_the_turn():
-    ctl = RudderController()
+    ctl = RudderController(ControlConfig(**PAPER))
     assert ctl.step(0.0).command is None                 # nothing received yet
     feed(ctl, 0.0, entropy=1.0)                          # turn starts at 0
     assert ctl.step(0.5).command == -0.8                 # 0.5 s: still fresh
@@ -115,7 +119,7 @@ def test_stale_inputs_stop_commands_and_abort_the_turn():
     assert ctl.step(0.6).command is None
     d = feed(ctl, 0.7)
     assert d.command == 0.0 and d.state == 'straight'    # the aborted turn is not resumed
-    ctl2 = RudderController(ControlConfig(use_optic_flow=False))
+    ctl2 = RudderController(ControlConfig(**PAPER, use_optic_flow=False))
     ctl2.update_cue('entropy', 4.0, 0.0)
     ctl2.update_cue('tau', 1.0, -10.0)                   # stale but not required
     assert ctl2.step(0.1).command == 0.0
@@ -137,7 +141,7 @@ def test_sequence_parameter_and_validation():
 
 
 def test_event_names_cues_and_values():
-    ctl = RudderController()
+    ctl = RudderController(ControlConfig(**PAPER))
     d = feed(ctl, 3.0, tau=1.25, tau_sigma=0.5, entropy=2.0, yaw_rate=0.1)
     e = d.event.as_dict()
     assert e['cues'] == ['optic_flow', 'appearance']

@@ -56,7 +56,9 @@ def controller(tester, **params):
 def test_controller_turns_reports_and_goes_quiet_when_stale(tester):
     # a turn (3 s) and an input timeout (2 s) long enough that a stalled, loaded machine
     # cannot end the turn or make the inputs stale in the middle of a phase of this test
-    node, cmd, ev = controller(tester, turn_sequence=[-0.8, 3.0], input_timeout=2.0)
+    # the paper's entropy threshold, so that entropy 1.5 fires (the default is calibrated)
+    node, cmd, ev = controller(tester, turn_sequence=[-0.8, 3.0], input_timeout=2.0,
+                               entropy_threshold=2.2)
     with node:
         cues(tester, 0.5)
         assert cmd.values() and set(cmd.values()) == {0.0}
