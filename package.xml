@@ -24,7 +24,15 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>python3-pymavlink</exec_depend>
+  <!-- rosdep keys of rosdistro's rosdep/python.yaml: pymavlink and rosbags come from pip -->
+  <exec_depend>python3-pymavlink-pip</exec_depend>
+  <!-- pymavlink opens a serial radio (/dev/ttyUSB0) with pyserial -->
+  <exec_depend>python3-serial</exec_depend>
+  <!-- bag_recorder and evaluate_cues read and write rosbag2 bags with rosbags -->
+  <exec_depend>python3-rosbags-pip</exec_depend>
+  <!-- the demo's and evaluate_cues' figures; the simulator's bundled photographs -->
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-skimage</exec_depend>
   <!-- evaluate_cues: ROC / AUC (scikit-learn), ranks (scipy), progress bars -->
   <exec_depend>python3-sklearn</exec_depend>
   <exec_depend>python3-scipy</exec_depend>

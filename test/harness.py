@@ -58,10 +58,15 @@ def _param_arg(name, value):
 class NodeProcess:
     """One node executable as a real process."""
 
-    def __init__(self, exe, params=None, remaps=None, args=(), name=None, env=None):
+    def __init__(self, exe, params=None, remaps=None, args=(), name=None, env=None,
+                 namespace=None, params_file=None):
         cmd = [exe_path(exe), *args, '--ros-args']
         if name:
             cmd += ['-r', f'__node:={name}']
+        if namespace:
+            cmd += ['-r', f'__ns:={namespace}']
+        if params_file:
+            cmd += ['--params-file', params_file]
         for k, v in (remaps or {}).items():
             cmd += ['-r', f'{k}:={v}']
         for k, v in (params or {}).items():

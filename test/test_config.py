@@ -15,9 +15,9 @@ CONFIG = os.path.join(ROOT, 'config', 'delfly_avoid.yaml')
 
 def test_yaml_holds_every_default_with_its_type():
     doc = yaml.safe_load(open(CONFIG, encoding='utf-8'))
-    assert set(doc) == set(P.NODES)
+    assert set(doc) == {f'/**/{n}' for n in P.NODES}             # any namespace
     for node, specs in P.NODES.items():
-        values = doc[node]['ros__parameters']
+        values = doc[f'/**/{node}']['ros__parameters']
         assert set(values) == {s.name for s in specs}, node
         for s in specs:
             assert values[s.name] == s.default and type(values[s.name]) is type(s.default), \
@@ -74,3 +74,22 @@ def test_validation_reasons():
     assert 'odd' in P.validate(P.spec('optic_flow', 'window_size'), 20)
     assert P.validate(P.spec('mavlink_bridge', 'connection'), 'udpout:127.0.0.1:14550') is None
     assert P.validate(P.spec('mavlink_bridge', 'connection'), 'http://x') is not None
+
+
+def test_the_params_file_applies_in_a_namespace(tmp_path):
+    """`-r __ns:=/delfly --params-file config/delfly_avoid.yaml`: the file's values hold."""
+    from harness import NodeProcess, RosTester
+    changed = tmp_path / 'params.yaml'
+    text = open(CONFIG, encoding='utf-8').read()
+    assert text.count('    rate_hz: 13.0\n') == 1
+    changed.write_text(text.replace('    rate_hz: 13.0\n', '    rate_hz: 7.0\n')
+                       .replace('    entropy_threshold: 1.023\n',
+                                '    entropy_threshold: 1.5\n'))
+    with RosTester('ns_test') as tester, \
+            NodeProcess('texton_entropy', namespace='/delfly', params_file=str(changed)), \
+            NodeProcess('rudder_controller', namespace='/delfly', params_file=str(changed)):
+        got = tester.get_parameters('/delfly/texton_entropy', ['rate_hz', 'samples'])
+        assert got == {'rate_hz': 7.0, 'samples': 100}
+        got = tester.get_parameters('/delfly/rudder_controller',
+                                    ['entropy_threshold', 'rate_hz'])
+        assert got == {'entropy_threshold': 1.5, 'rate_hz': 30.0}
