@@ -99,6 +99,7 @@ class Decision:
     detections: list = field(default_factory=list)
     blocked_by_gate: bool = False
     stale: list = field(default_factory=list)
+    note: str = ''                     # e.g. why a turn ended early (a jump back in time)
 
 
 def detect(cfg, tau, tau_sigma, entropy):
@@ -125,8 +126,11 @@ class RudderController:
         self.stamps = dict.fromkeys(CUES)
         self.state = self.STALE
         self.turn_start = None
+        self.turn_steps = None         # the running turn's (commands, durations)
         self.turns = 0
         self.gate_blocks = 0
+        self.time_jumps = 0
+        self._last_t = None
 
     def update_cue(self, name, value, t):
         """Record a cue value received at time t (NaN = the cue has no estimate)."""
@@ -141,32 +145,56 @@ class RudderController:
         return [k for k in self.config.required
                 if self.stamps[k] is None or t - self.stamps[k] > timeout]
 
-    def turn_command(self, elapsed):
-        """Return the turn's command after ``elapsed`` seconds, or None when it is over."""
+    def turn_command(self, elapsed, steps=None):
+        """
+        Return the turn's command after ``elapsed`` seconds, or None when it is over.
+
+        ``steps`` is the running turn's (commands, durations); by default the config's.
+        """
+        commands, durations = steps or (self.config.turn_commands, self.config.turn_durations)
         end = 0.0
-        for c, d in zip(self.config.turn_commands, self.config.turn_durations):
+        for c, d in zip(commands, durations):
             end += d
             if elapsed < end:
                 return c
         return None
 
+    def _jumped_back(self, t):
+        """Handle time that runs backwards (a bag replayed in a loop): return a note."""
+        back = self._last_t - t
+        self.time_jumps += 1
+        # cue times from before the jump lie in the future now: forget them
+        for k, st in self.stamps.items():
+            if st is not None and st > t:
+                self.stamps[k] = None
+        note = f'time jumped back {back:.3f} s'
+        if self.state == self.TURNING:
+            self.state, self.turn_start, self.turn_steps = self.STRAIGHT, None, None
+            note += ': the running turn ended'
+        return note
+
     def step(self, t):
         """Advance to time t and return the Decision."""
         cfg = self.config
+        note = ''
+        if self._last_t is not None and t < self._last_t:
+            note = self._jumped_back(t)
+        self._last_t = t
         stale = self.stale_cues(t)
         if stale:
-            self.state, self.turn_start = self.STALE, None
-            return Decision(None, self.STALE, stale=stale)
+            self.state, self.turn_start, self.turn_steps = self.STALE, None, None
+            return Decision(None, self.STALE, stale=stale, note=note)
         if self.state == self.TURNING:
-            c = self.turn_command(t - self.turn_start)
+            # the running turn keeps the sequence it started with
+            c = self.turn_command(t - self.turn_start, self.turn_steps)
             if c is not None:
                 return Decision(c, self.TURNING)
-            self.state, self.turn_start = self.STRAIGHT, None
+            self.state, self.turn_start, self.turn_steps = self.STRAIGHT, None, None
         self.state = self.STRAIGHT
         v = self.values
         fired = detect(cfg, v['tau'], v['tau_sigma'], v['entropy'])
         if not fired:
-            return Decision(0.0, self.STRAIGHT)
+            return Decision(0.0, self.STRAIGHT, note=note)
         yaw = v['yaw_rate']
         yaw_fresh = self.stamps['yaw_rate'] is not None and \
             t - self.stamps['yaw_rate'] <= cfg.input_timeout
@@ -174,8 +202,11 @@ class RudderController:
         if yaw_fresh and math.isfinite(yaw) and \
                 abs(math.degrees(yaw)) >= cfg.yaw_rate_gate_deg_s:
             self.gate_blocks += 1
-            return Decision(0.0, self.STRAIGHT, detections=fired, blocked_by_gate=True)
+            return Decision(0.0, self.STRAIGHT, detections=fired, blocked_by_gate=True,
+                            note=note)
         self.state, self.turn_start = self.TURNING, t
+        self.turn_steps = (tuple(cfg.turn_commands), tuple(cfg.turn_durations))
         self.turns += 1
         event = Event(t, fired, dict(v))
-        return Decision(self.turn_command(0.0), self.TURNING, event=event, detections=fired)
+        return Decision(self.turn_command(0.0, self.turn_steps), self.TURNING, event=event,
+                        detections=fired, note=note)

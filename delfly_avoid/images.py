@@ -11,6 +11,8 @@ object with ``height``, ``width``, ``encoding``, ``is_bigendian``, ``step``,
 import cv2
 import numpy as np
 
+from .params import quote
+
 
 class ImageError(ValueError):
     """A message that cannot be turned into an image."""
@@ -32,7 +34,7 @@ def _pixels(msg):
     """Return the message's pixels as an (H, W[, C]) array view, validated."""
     enc = str(msg.encoding).lower()
     if enc not in _LAYOUT:
-        raise ImageError(f'unsupported encoding {msg.encoding!r} (supported: '
+        raise ImageError(f'unsupported encoding {quote(str(msg.encoding))} (supported: '
                          f'{", ".join(ENCODINGS)})')
     bpp, channels, dtype = _LAYOUT[enc]
     height, width, step = int(msg.height), int(msg.width), int(msg.step)

@@ -54,6 +54,9 @@ class LinkConfig:
         return config_from(cls, values, signing_key=signing_key)
 
 
+MAX_KEY_FILE_BYTES = 4096
+
+
 def load_signing_key(path):
     """
     Return the 32-byte signing key in a file.
@@ -63,8 +66,12 @@ def load_signing_key(path):
     showing the key.
     """
     try:
-        with open(os.path.expanduser(path), 'rb') as f:
-            raw = f.read()
+        full = os.path.expanduser(path)
+        if os.path.getsize(full) > MAX_KEY_FILE_BYTES:
+            raise ValueError(f'the signing key file is larger than {MAX_KEY_FILE_BYTES} bytes '
+                             '(a key is 32 bytes, 64 hex digits or a passphrase)')
+        with open(full, 'rb') as f:
+            raw = f.read(MAX_KEY_FILE_BYTES + 1)
     except OSError as e:
         raise ValueError(f'cannot read the signing key file: {e.strerror}') from None
     if len(raw) == 32:

@@ -29,6 +29,7 @@ class Param:
     check: Optional[Callable[[object], Optional[str]]] = None
     read_only: bool = False
     unit: str = ''
+    max_len: Optional[int] = None      # strings / lists; default MAX_STRING / MAX_LIST
 
     @property
     def kind(self):
@@ -51,11 +52,26 @@ def _type_ok(spec, value):
     return False
 
 
+MAX_STRING = 4096          # characters of any string parameter (paths, connections)
+MAX_LIST = 64              # elements of any list parameter
+QUOTE = 100                # characters of an input quoted in a reason or a log line
+
+
+def quote(value, limit=QUOTE):
+    """Return repr(value), cut to ``limit`` characters (inputs in logs and reasons)."""
+    text = repr(value)
+    return text if len(text) <= limit else f'{text[:limit]}... ({len(text)} characters)'
+
+
 def validate(spec, value):
     """Return None when ``value`` is acceptable for ``spec``, else the reason."""
     if not _type_ok(spec, value):
         return (f'{spec.name}: expected {spec.kind.__name__}, '
-                f'got {type(value).__name__} {value!r}')
+                f'got {type(value).__name__} {quote(value)}')
+    limit = spec.max_len or (MAX_STRING if spec.kind is str else MAX_LIST)
+    if isinstance(value, (str, list, tuple)) and len(value) > limit:
+        what = 'characters' if isinstance(value, str) else 'elements'
+        return f'{spec.name}: {len(value)} {what}, more than the {limit} allowed'
     values = list(value) if isinstance(value, (list, tuple)) else [value]
     for v in values:
         if isinstance(v, float) and not math.isfinite(v):
@@ -65,7 +81,7 @@ def validate(spec, value):
         if spec.hi is not None and isinstance(v, (int, float)) and v > spec.hi:
             return f'{spec.name}: {v!r} is above the maximum {spec.hi}'
     if spec.choices is not None and value not in spec.choices:
-        return f'{spec.name}: {value!r} is not one of {list(spec.choices)}'
+        return f'{spec.name}: {quote(value)} is not one of {list(spec.choices)}'
     if spec.check is not None:
         return spec.check(value)
     return None
@@ -79,21 +95,29 @@ def _nonempty_list(value):
     return None if len(value) > 0 else 'the list must not be empty'
 
 
+TURN_MAX_STEPS = 16        # a turn is at most 16 (command, duration) steps ...
+TURN_MAX_STEP_S = 10.0     # ... of at most 10 s each: no turn can run away
+
+
 def _turn_sequence(value):
     if len(value) == 0 or len(value) % 2:
         return 'turn_sequence needs (command, duration) pairs: an even, non-zero length'
+    if len(value) > 2 * TURN_MAX_STEPS:
+        return f'turn_sequence has {len(value) // 2} steps; at most {TURN_MAX_STEPS}'
     commands, durations = value[0::2], value[1::2]
     if any(abs(c) > 1 for c in commands):
         return 'turn_sequence commands must lie in [-1, 1]'
     if any(d < 0 for d in durations) or sum(durations) <= 0:
         return 'turn_sequence durations must be >= 0 s with a positive total'
+    if any(d > TURN_MAX_STEP_S for d in durations):
+        return f'turn_sequence: a step lasts at most {TURN_MAX_STEP_S} s'
     return None
 
 
 def _path_exists_or_empty(value):
     if value == '' or os.path.isfile(os.path.expanduser(value)):
         return None
-    return f'no such file: {value!r}'
+    return f'no such file: {quote(value)}'
 
 
 def _connection(value):
@@ -103,11 +127,11 @@ def _connection(value):
     if value.startswith(('udpout:', 'udpin:', 'udp:', 'tcp:', 'tcpin:')):
         parts = value.split(':')
         if len(parts) != 3 or not parts[2].isdigit() or not 0 < int(parts[2]) < 65536:
-            return f'connection {value!r} is not PROTOCOL:HOST:PORT'
+            return f'connection {quote(value)} is not PROTOCOL:HOST:PORT'
         return None
     if value.startswith('/') or value.upper().startswith('COM'):
         return None
-    return (f'connection {value!r}: use udpout:HOST:PORT, udpin:HOST:PORT, '
+    return (f'connection {quote(value)}: use udpout:HOST:PORT, udpin:HOST:PORT, '
             'tcp:HOST:PORT or a serial device path')
 
 
@@ -191,7 +215,7 @@ RUDDER_CONTROLLER = (
 MAVLINK_BRIDGE = (
     Param('connection', 'udpout:127.0.0.1:14550', 'pymavlink connection: udpout:HOST:PORT, '
           'udpin:HOST:PORT, tcp:HOST:PORT or a serial device such as /dev/ttyUSB0.',
-          check=_connection),
+          check=_connection, max_len=256),
     Param('baudrate', 57600, 'Serial baud rate (57600 = the usual telemetry radio).',
           lo=1200, hi=4000000),
     Param('source_system', 255, 'Our MAVLink system id (255 = GCS; ArduPilot takes RC '
@@ -234,7 +258,7 @@ DELFLY_SIM = (
     Param('draft_deg_s', 4.0, 'Standard deviation of the random draft yaw disturbance.',
           lo=0.0, hi=200.0, unit='deg/s'),
     Param('mavlink_connection', 'udpin:127.0.0.1:14550', 'Vehicle end of the MAVLink link '
-          '(udpin on 127.0.0.1 only: the bridge connects with udpout).',
+          '(udpin on 127.0.0.1 only: the bridge connects with udpout).', max_len=256,
           check=lambda v: None if v.startswith(('udpin:127.0.0.1:', 'udpin:localhost:'))
           else 'the simulated vehicle listens on udpin:127.0.0.1:PORT only'),
     Param('override_timeout', 1.0, 'Pilot takes the rudder back after this long without '

@@ -26,10 +26,13 @@ import os
 import numpy as np
 
 from .images import resize_gray
+from .params import quote
 from .paths import config_path
 
 FORMAT = 'delfly_avoid/texton-dictionary'
 VERSION = 1
+MAX_FILE_BYTES = 4 * 1024 * 1024     # a 30-texton file is ~20 kB; larger is refused unread
+MAX_TEXTONS, MAX_SIDE = 4096, 64
 
 
 class DictionaryError(ValueError):
@@ -83,26 +86,69 @@ class TextonDictionary:
 
     @classmethod
     def load(cls, path):
-        """Read and validate a dictionary file; raise DictionaryError when unusable."""
+        """
+        Read and validate a dictionary file; raise DictionaryError when unusable.
+
+        The file is size-capped before it is read (MAX_FILE_BYTES), parsed defensively
+        (deep nesting, huge numbers and NaN are refused) and checked against the schema
+        (types, ranges, shapes) before anything is built from it.
+        """
+        name = quote(str(path))
         try:
-            with open(os.path.expanduser(path), encoding='utf-8') as f:
-                doc = json.load(f)
-        except (OSError, ValueError) as e:
-            raise DictionaryError(f'cannot read dictionary {path!r}: {e}') from e
-        if not isinstance(doc, dict) or doc.get('format') != FORMAT:
-            raise DictionaryError(f'{path!r} is not a {FORMAT} file')
-        if doc.get('version') != VERSION:
-            raise DictionaryError(f'{path!r}: unsupported version {doc.get("version")!r}')
-        try:
-            n, w, h = int(doc['n']), int(doc['w']), int(doc['h'])
-            textons = np.asarray(doc['textons'], dtype=np.float64)
-        except (KeyError, TypeError, ValueError) as e:
-            raise DictionaryError(f'{path!r}: malformed dictionary: {e}') from e
-        if textons.shape != (n, w * h):
-            raise DictionaryError(f'{path!r}: textons have shape {textons.shape}, '
-                                  f'header says {n} x {w * h}')
-        return cls(textons, w, h, doc.get('made_by'), doc.get('lattice'),
+            full = os.path.expanduser(path)
+            size = os.path.getsize(full)
+            if size > MAX_FILE_BYTES:
+                raise DictionaryError(f'{name}: {size} bytes, more than the '
+                                      f'{MAX_FILE_BYTES} a dictionary file may have')
+            with open(full, encoding='utf-8') as f:
+                doc = json.loads(f.read(MAX_FILE_BYTES + 1), parse_constant=_no_constant)
+        except DictionaryError:
+            raise
+        except (OSError, ValueError, RecursionError, MemoryError) as e:
+            raise DictionaryError(f'cannot read dictionary {name}: '
+                                  f'{quote(str(e))}') from None
+        _check_schema(doc, name)
+        textons = np.asarray(doc['textons'], dtype=np.float64)
+        if textons.shape != (doc['n'], doc['w'] * doc['h']):
+            raise DictionaryError(f'{name}: textons have shape {textons.shape}, '
+                                  f'header says {doc["n"]} x {doc["w"] * doc["h"]}')
+        return cls(textons, doc['w'], doc['h'], doc.get('made_by'), doc.get('lattice'),
                    doc.get('calibration'))
+
+
+def _no_constant(name):
+    raise ValueError(f'{name} is not a number a dictionary file may hold')
+
+
+def _int_in(doc, key, lo, hi):
+    v = doc.get(key)
+    return isinstance(v, int) and not isinstance(v, bool) and lo <= v <= hi
+
+
+def _check_schema(doc, name):
+    """Refuse anything but the documented layout (no value is trusted before this)."""
+    if not isinstance(doc, dict) or doc.get('format') != FORMAT:
+        raise DictionaryError(f'{name} is not a {FORMAT} file')
+    if doc.get('version') != VERSION:
+        raise DictionaryError(f'{name}: unsupported version {quote(doc.get("version"))}')
+    for key, lo, hi in (('n', 2, MAX_TEXTONS), ('w', 1, MAX_SIDE), ('h', 1, MAX_SIDE)):
+        if not _int_in(doc, key, lo, hi):
+            raise DictionaryError(f'{name}: {key} must be an integer in {lo}..{hi}, got '
+                                  f'{quote(doc.get(key))}')
+    rows = doc.get('textons')
+    if not isinstance(rows, list) or len(rows) != doc['n'] or not all(
+            isinstance(r, list) and len(r) == doc['w'] * doc['h'] and all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) for v in r)
+            for r in rows):
+        raise DictionaryError(f'{name}: textons must be {doc["n"]} lists of '
+                              f'{doc["w"] * doc["h"]} numbers')
+    for key in ('made_by', 'calibration'):
+        if doc.get(key) is not None and not isinstance(doc[key], dict):
+            raise DictionaryError(f'{name}: {key} must be an object')
+    lattice = doc.get('lattice')
+    if lattice is not None and not (isinstance(lattice, list) and len(lattice) == 2 and all(
+            isinstance(v, int) and not isinstance(v, bool) and v > 0 for v in lattice)):
+        raise DictionaryError(f'{name}: lattice must be [rows, cols]')
 
 
 def default_dictionary_path():

@@ -93,3 +93,15 @@ def test_the_params_file_applies_in_a_namespace(tmp_path):
         got = tester.get_parameters('/delfly/rudder_controller',
                                     ['entropy_threshold', 'rate_hz'])
         assert got == {'entropy_threshold': 1.5, 'rate_hz': 30.0}
+
+
+def test_inputs_are_bounded_and_quoted_briefly():
+    conn = P.spec('mavlink_bridge', 'connection')
+    reason = P.validate(conn, '/dev/' + 'x' * 1000000)           # a 1 MB serial path
+    assert 'more than the 256' in reason and len(reason) < 200
+    reason = P.validate(conn, 'http://' + 'y' * 5000)
+    assert reason is not None
+    path = P.spec('texton_entropy', 'dictionary')
+    assert 'more than the 4096' in P.validate(path, 'z' * 5000)
+    assert len(P.validate(path, '/no/such/' + 'q' * 3000)) < 200
+    assert len(P.quote('e' * 5000)) < 150

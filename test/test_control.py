@@ -147,3 +147,39 @@ def test_event_names_cues_and_values():
     assert e['cues'] == ['optic_flow', 'appearance']
     assert (e['t'], e['tau'], e['tau_sigma'], e['entropy'], e['yaw_rate']) == (
         3.0, 1.25, 0.5, 2.0, 0.1)
+
+
+def test_a_running_turn_keeps_the_sequence_it_started_with():
+    ctl = RudderController(ControlConfig(**PAPER))
+    assert feed(ctl, 0.0, entropy=1.0).event is not None          # -0.8 for 1.5 s
+    ctl.config = ControlConfig(**PAPER, turn_commands=(0.6,), turn_durations=(0.2,))
+    for t in (0.3, 1.0, 1.49):
+        d = feed(ctl, t, entropy=1.0)
+        assert (d.state, d.command) == ('turning', -0.8), t
+    assert feed(ctl, 1.5, entropy=4.0).command == 0.0              # over after 1.5 s
+    d = feed(ctl, 2.0, entropy=1.0)                                # the next turn: new one
+    assert d.event is not None and d.command == 0.6
+    assert feed(ctl, 2.2, entropy=4.0).command == 0.0
+
+
+def test_a_jump_back_in_time_ends_the_turn_and_says_so():
+    ctl = RudderController(ControlConfig(**PAPER))
+    assert feed(ctl, 100.0, entropy=1.0).event is not None
+    assert feed(ctl, 100.3, entropy=1.0).command == -0.8
+    # ros2 bag play --loop: time jumps back by 100 s in the middle of the turn
+    d = ctl.step(0.5)
+    assert d.command is None and d.state == 'stale'                # old cues are "future"
+    assert 'time jumped back 99.8' in d.note and 'turn ended' in d.note
+    assert ctl.time_jumps == 1
+    d = feed(ctl, 0.6)                                             # fresh cues: straight
+    assert (d.state, d.command) == ('straight', 0.0)
+
+
+def test_turn_sequences_are_bounded():
+    from delfly_avoid import params as P
+    spec = P.spec('rudder_controller', 'turn_sequence')
+    assert P.validate(spec, [-0.8, 1e300]) is not None
+    assert P.validate(spec, [-0.8, 10.0]) is None and P.validate(spec, [-0.8, 10.1])
+    assert P.validate(spec, [-0.8, 0.1] * 16) is None
+    assert 'at most 16' in P.validate(spec, [-0.8, 0.1] * 17)
+    assert 'more than the 64' in P.validate(spec, [0.0] * 1000000)

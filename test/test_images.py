@@ -92,3 +92,13 @@ def test_resize_any_size():
     assert images.resize_gray(big, 160, 120).shape == (120, 160)
     small = big[:60, :80]
     assert images.resize_gray(small, 160, 120).shape == (120, 160)
+
+
+def test_a_huge_unknown_encoding_is_quoted_briefly():
+    from sensor_msgs.msg import Image
+    from delfly_avoid.images import fill_image_msg, ImageError, to_gray
+    msg = fill_image_msg(Image(), np.zeros((4, 4), np.uint8), 'mono8')
+    msg.encoding = 'z' * 5000
+    with pytest.raises(ImageError) as e:
+        to_gray(msg)
+    assert 'unsupported encoding' in str(e.value) and len(str(e.value)) < 400

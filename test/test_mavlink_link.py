@@ -62,3 +62,15 @@ def test_link_faults_never_raise_and_back_off():
             last = t[0]
     assert link.opens == tries == 0
     assert max(intervals) <= 2.05 and intervals[-1] >= 1.95     # capped exponential backoff
+
+
+def test_a_huge_signing_key_file_is_refused_unread(tmp_path):
+    import time
+    from delfly_avoid.mavlink_link import load_signing_key
+    big = tmp_path / 'key'
+    with open(big, 'wb') as f:
+        f.truncate(1 << 30)                                    # 1 GB, sparse
+    t0 = time.perf_counter()
+    with pytest.raises(ValueError, match='larger than'):
+        load_signing_key(str(big))
+    assert time.perf_counter() - t0 < 1.0

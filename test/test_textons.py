@@ -157,3 +157,39 @@ def test_simulated_approach_entropy_decreases(dictionary, scene, samples):
           f'H {h[0]:.2f} -> {h[-1]:.2f}')
     assert slope < 0
     assert h[-10:].mean() < h[:10].mean()
+
+
+def test_hostile_dictionary_files_are_refused_with_a_reason(tmp_path, dictionary):
+    """Issue 12, row 1 and 7: every bad file is a DictionaryError, fast, never a crash."""
+    import json
+    import time
+    good = dictionary.to_json()
+
+    def variant(**changes):
+        return json.dumps({**good, **changes})
+    cases = {
+        'made_by_number': variant(made_by=5), 'lattice_number': variant(lattice=5),
+        'nested': '[' * 200000, 'huge_n': variant().replace('"n": 30', '"n": 1e400'),
+        'negative_side': variant(w=-5, h=-5), 'odd_side': variant(w=-1, h=-25),
+        'bool_n': variant(n=True), 'nan': variant().replace('"w": 5', '"w": NaN'),
+        'text_texton': variant(textons=[['a'] * 25] * 30), 'not_json': 'textons!',
+        'wrong_rows': variant(textons=good['textons'][:5]), 'list': '[1, 2, 3]',
+    }
+    for name, text in cases.items():
+        path = tmp_path / f'{name}.json'
+        path.write_text(text)
+        with pytest.raises(T.DictionaryError) as e:
+            T.TextonDictionary.load(str(path))
+        assert len(str(e.value)) < 400, name                   # inputs quoted, not echoed
+    big = tmp_path / 'big.json'                                  # 1 GB, sparse
+    with open(big, 'wb') as f:
+        f.truncate(1 << 30)
+    t0 = time.perf_counter()
+    with pytest.raises(T.DictionaryError, match='bytes'):
+        T.TextonDictionary.load(str(big))
+    assert time.perf_counter() - t0 < 1.0                        # refused unread
+    # a good file with a calibration record still loads, and keeps it
+    path = tmp_path / 'ok.json'
+    path.write_text(variant(calibration={'thresholds': {'entropy_threshold': 1.0}}))
+    assert T.TextonDictionary.load(str(path)).calibration['thresholds'] == {
+        'entropy_threshold': 1.0}

@@ -74,7 +74,7 @@ class Parameters:
             except (InvalidParameterTypeException, InvalidParameterValueException) as e:
                 # a start value of the wrong type or out of range: refuse it, keep running
                 node.get_logger().error(f'invalid start value of {s.name}, using the default '
-                                        f'{s.default!r}: {e}')
+                                        f'{s.default!r}: {str(e)[:P.QUOTE * 2]}')
                 value = _plain(node.declare_parameter(s.name, s.default, descriptor(s),
                                                       ignore_override=True).value)
             reason = P.validate(s, value)

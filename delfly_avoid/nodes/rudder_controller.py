@@ -23,6 +23,7 @@ class RudderControllerNode(Node):
         self.controller = None
         self.last = None
         self._published = None
+        self._last_report_time = None
         self.params = common.Parameters(self, 'rudder_controller', self._apply)
         self._apply(self.params.values)
         self.pub_cmd = self.create_publisher(Float32, 'rudder/command', 10)
@@ -62,6 +63,8 @@ class RudderControllerNode(Node):
 
     def _decide(self, immediate):
         d = self.controller.step(self._now())
+        if d.note:
+            self.get_logger().warning(f'{d.note} (a bag replayed in a loop?)')
         if d.event is not None:
             self.pub_event.publish(String(data=json.dumps(d.event.as_dict())))
             self.get_logger().info(f'turn started by {"+".join(d.event.cues)}: '
@@ -80,16 +83,28 @@ class RudderControllerNode(Node):
             self._published = None
         self.last = d
 
+    def _clock_still(self):
+        """Return True when the node's (sim) clock has not moved since the last report."""
+        now = self._now()
+        still = self._last_report_time is not None and now == self._last_report_time
+        self._last_report_time = now
+        return still
+
     def _status(self):
         d = self.last
         c = self.stats.counts
+        still = self._clock_still()
         if d is None or d.command is None:
             level = common.Diagnostics.WARN
             text = 'inputs stale: not commanding the rudder' + (
                 f' ({", ".join(d.stale)})' if d else '')
         else:
             level, text = common.Diagnostics.OK, f'{d.state}, command {d.command:+.2f}'
-        values = {'state': d.state if d else 'starting',
+        if still:              # the 1 Hz report runs on the steady clock: time stands still
+            level = common.Diagnostics.WARN
+            text = ('the node clock stands still (use_sim_time without /clock?): ' + text)
+        values = {'state': d.state if d else 'starting', 'clock_stands_still': still,
+                  'time_jumps_back': self.controller.time_jumps,
                   'turns': self.controller.turns,
                   'detections_blocked_by_yaw_gate': self.controller.gate_blocks}
         values.update({f'{k}_received': c.get(f'{k}_received', 0) for k in TOPICS})
