@@ -70,6 +70,6 @@ def test_no_made_up_rosdep_keys():
     """`python3-pymavlink` is not a rosdep key (rosdistro has python3-pymavlink-pip)."""
     exec_deps, test_deps = declared()
     assert 'python3-pymavlink' not in exec_deps | test_deps
-    known = set(KEYS.values()) | ROS
+    known = set(KEYS.values()) | ROS | {'launch', 'launch_ros'}      # the launch files
     assert exec_deps <= known, exec_deps - known
     assert {'python3-pytest', 'ament_flake8', 'ament_pep257'} <= test_deps

@@ -17,6 +17,7 @@ def test_flake8():
     main_with_errors = pytest.importorskip('ament_flake8.main').main_with_errors
     rc, errors = main_with_errors(argv=[os.path.join(ROOT, 'delfly_avoid'),
                                         os.path.join(ROOT, 'test'),
+                                        os.path.join(ROOT, 'launch'),
                                         os.path.join(ROOT, 'setup.py')])
     assert rc == 0, f'Found {len(errors)} code style errors / warnings:\n' + '\n'.join(errors)
 
@@ -25,7 +26,8 @@ def test_flake8():
 @pytest.mark.pep257
 def test_pep257():
     main = pytest.importorskip('ament_pep257.main').main
-    rc = main(argv=[os.path.join(ROOT, 'delfly_avoid'), os.path.join(ROOT, 'test')])
+    rc = main(argv=[os.path.join(ROOT, 'delfly_avoid'), os.path.join(ROOT, 'test'),
+                    os.path.join(ROOT, 'launch')])
     assert rc == 0, 'Found code style errors / warnings'
 
 
@@ -69,7 +71,7 @@ def test_copyright():
 def test_every_source_file_has_the_license_header():
     """Stands in for ament_copyright where it cannot be installed."""
     missing = []
-    for folder in ('delfly_avoid', 'test'):
+    for folder in ('delfly_avoid', 'test', 'launch'):
         for dirpath, _dirs, files in os.walk(os.path.join(ROOT, folder)):
             for f in files:
                 if f.endswith('.py'):

@@ -20,15 +20,9 @@ from .world import load_room
 from .. import params as P
 from ..control import ControlConfig, RudderController
 from ..optic_flow import FlowConfig, OpticFlow
+from ..system import RULES
 from ..textons import default_dictionary_path, TextonDictionary, TextonEntropy
 from ..timing import RateGate
-
-RULES = {
-    'paper': {'use_optic_flow': True, 'use_appearance': True},
-    'optic_flow': {'use_optic_flow': True, 'use_appearance': False},
-    'appearance': {'use_optic_flow': False, 'use_appearance': True},
-    'none': None,                                    # rudder released: the pilot flies straight
-}
 
 
 @dataclass

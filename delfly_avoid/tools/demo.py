@@ -29,7 +29,7 @@ import time
 import numpy as np
 
 from .plot import plot_flight
-from ..sim.lockstep import RULES
+from .. import system
 from ..sim.world import load_room
 
 
@@ -65,22 +65,21 @@ def _param_args(params):
     return out
 
 
+def plan(opts, out_dir, port):
+    """Return [(executable, parameters)] of the flight: system.simulation() for opts."""
+    arguments = {'output': os.path.join(out_dir, 'bag'), 'room': opts.room,
+                 'seed': opts.seed, 'degradation': float(opts.degradation),
+                 **system.udp_connections(port)}
+    return [(spec.executable, system.resolve(spec, arguments, opts.rule))
+            for spec in system.simulation() if system.runs(spec, opts.rule)]
+
+
 def start_nodes(opts, out_dir, env):
     """Start every process of the flight; return [(name, Popen)] in start order."""
-    port = free_udp_port()
     logs = os.path.join(out_dir, 'logs')
     os.makedirs(logs, exist_ok=True)
-    rule = RULES[opts.rule]
-    plan = [('bag_recorder', {'output': os.path.join(out_dir, 'bag')}),
-            ('texton_entropy', {}), ('optic_flow', {})]
-    if rule is not None:
-        plan += [('rudder_controller', rule),
-                 ('mavlink_bridge', {'connection': f'udpout:127.0.0.1:{port}'})]
-    plan.append(('delfly_sim', {'room': opts.room, 'seed': opts.seed, 'start_delay': 2.0,
-                                'degradation': float(opts.degradation),
-                                'mavlink_connection': f'udpin:127.0.0.1:{port}'}))
     procs = []
-    for name, params in plan:
+    for name, params in plan(opts, out_dir, free_udp_port()):
         log = open(os.path.join(logs, f'{name}.log'), 'w')
         cmd = [executable(name), '--ros-args', *_param_args(params)]
         procs.append((name, subprocess.Popen(cmd, env=env, stdout=log,
@@ -231,7 +230,7 @@ def parser():
     ap.add_argument('--seed', type=int, default=1)
     ap.add_argument('--degradation', type=float, default=0.5,
                     help='DelFly image degradation strength (0 = clean)')
-    ap.add_argument('--rule', default='paper', choices=sorted(RULES))
+    ap.add_argument('--rule', default='paper', choices=sorted(system.RULES))
     ap.add_argument('--output', default='demo_output')
     return ap
 

@@ -1,0 +1,132 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The system's composition, once: the ground station and the simulation.
+
+Which executables make each, with their parameters, the launch arguments they take and
+their remappings.
+
+``launch/ground_station.launch.py`` and ``launch/sim.launch.py`` are thin loops over
+:func:`ground_station` and :func:`simulation`; the demo runner (``tools/demo.py``) and the
+closed-loop tests start the same list as processes. No rclpy, no launch.
+"""
+
+from dataclasses import dataclass, field
+
+PACKAGE = 'delfly_avoid'
+CAMERA = 'camera/image_raw'
+
+# the rudder_controller parameters of each rule; None = no controller and no bridge: the
+# rudder stays with the pilot, who flies straight
+RULES = {
+    'paper': {'use_optic_flow': True, 'use_appearance': True},
+    'optic_flow': {'use_optic_flow': True, 'use_appearance': False},
+    'appearance': {'use_optic_flow': False, 'use_appearance': True},
+    'none': None,
+}
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    """One executable of the system."""
+
+    executable: str
+    parameters: dict = field(default_factory=dict)          # fixed values
+    launch_parameters: dict = field(default_factory=dict)   # parameter -> launch argument
+    remappings: tuple = ()                                  # (from, to)
+    launch_remappings: tuple = ()                           # (from, launch argument)
+    rules: tuple = ()           # the rules under which it runs (empty: always)
+
+    @property
+    def name(self):
+        """Return the node's name, which is its executable's."""
+        return self.executable
+
+
+# launch argument -> (default, description); a default of None is filled in by the launch
+# file (the installed params file)
+GROUND_STATION_ARGUMENTS = {
+    'namespace': ('', 'Namespace of the vehicle, e.g. delfly: moves every topic and node.'),
+    'params_file': (None, 'Params file with every node section (default: the installed '
+                    'config/delfly_avoid.yaml).'),
+    'connection': ('udpout:127.0.0.1:14550', 'MAVLink connection of the ground-station '
+                   'radio, e.g. /dev/ttyUSB0.'),
+    'baudrate': ('57600', 'Serial baud rate of the radio.'),
+    'use_sim_time': ('false', 'Run on /clock (bag replay with --clock).'),
+    'camera_topic': (CAMERA, 'The camera image topic the cues subscribe to.'),
+}
+
+SIM_ARGUMENTS = {
+    'namespace': ('', 'Namespace of the vehicle.'),
+    'params_file': (None, 'Params file (default: the installed config/delfly_avoid.yaml).'),
+    'room': ('office', 'Built-in room (office, plain, bookshelf) or a room JSON file.'),
+    'seed': ('1', 'Random seed of the flight.'),
+    'duration': ('60.0', 'Seconds after which the launch shuts down.'),
+    'degradation': ('0.5', 'DelFly image degradation (0 = clean).'),
+    'rule': ('paper', 'paper, optic_flow, appearance or none (rudder released).'),
+    'output': ('demo_output/bag', 'The recorded rosbag2 bag (a new folder).'),
+    'bridge_connection': ('udpout:127.0.0.1:14550', 'MAVLink: the bridge end (loopback).'),
+    'vehicle_connection': ('udpin:127.0.0.1:14550', 'MAVLink: the simulated vehicle end.'),
+}
+
+
+def ground_station():
+    """Return the four pipeline nodes of the ground station."""
+    sim_time = {'use_sim_time': 'use_sim_time'}
+    camera = ((CAMERA, 'camera_topic'),)
+    return [
+        NodeSpec('texton_entropy', launch_parameters=sim_time, launch_remappings=camera),
+        NodeSpec('optic_flow', launch_parameters=sim_time, launch_remappings=camera),
+        NodeSpec('rudder_controller', launch_parameters=sim_time),
+        NodeSpec('mavlink_bridge', launch_parameters={**sim_time, 'connection': 'connection',
+                                                      'baudrate': 'baudrate'}),
+    ]
+
+
+def simulation():
+    """
+    Return the simulation: the recorder, the pipeline and the simulated DelFly.
+
+    The controller and the bridge run under every rule but ``none``; the controller's
+    rule parameters come from :data:`RULES` (the launch file passes them through
+    ``config/rules/<rule>.yaml``).
+    """
+    controlled = tuple(r for r, p in RULES.items() if p is not None)
+    return [
+        NodeSpec('bag_recorder', launch_parameters={'output': 'output'}),
+        NodeSpec('texton_entropy'),
+        NodeSpec('optic_flow'),
+        NodeSpec('rudder_controller', rules=controlled),
+        NodeSpec('mavlink_bridge', launch_parameters={'connection': 'bridge_connection'},
+                 rules=controlled),
+        NodeSpec('delfly_sim', parameters={'start_delay': 2.0},
+                 launch_parameters={'room': 'room', 'seed': 'seed',
+                                    'degradation': 'degradation',
+                                    'mavlink_connection': 'vehicle_connection'}),
+    ]
+
+
+def runs(spec, rule):
+    """Return whether a node of the simulation runs under a rule."""
+    return not spec.rules or rule in spec.rules
+
+
+def udp_connections(port):
+    """Return the launch arguments of a MAVLink link on 127.0.0.1:port (bridge, vehicle)."""
+    return {'bridge_connection': f'udpout:127.0.0.1:{port}',
+            'vehicle_connection': f'udpin:127.0.0.1:{port}'}
+
+
+def resolve(spec, arguments, rule=None):
+    """
+    Return the parameters of a node for concrete launch-argument values (the demo, tests).
+
+    ``arguments`` maps launch argument -> value; the rule adds the controller's rule
+    parameters.
+    """
+    params = dict(spec.parameters)
+    params.update({p: arguments[a] for p, a in spec.launch_parameters.items()
+                   if a in arguments})
+    if spec.executable == 'rudder_controller' and rule is not None and RULES.get(rule):
+        params.update(RULES[rule])
+    return params

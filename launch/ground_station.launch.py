@@ -1,0 +1,50 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The ground station: texton_entropy, optic_flow, rudder_controller and mavlink_bridge.
+
+    ros2 launch delfly_avoid ground_station.launch.py namespace:=delfly \
+        connection:=/dev/ttyUSB0 [baudrate:=57600] [camera_topic:=/camera/image_raw] \
+        [params_file:=my.yaml] [use_sim_time:=true]
+
+A thin loop over delfly_avoid.system.ground_station(), which says which nodes run with
+which launch arguments and remappings.
+"""
+
+import os
+
+from ament_index_python.packages import get_package_share_directory
+from delfly_avoid import system
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument
+from launch.substitutions import LaunchConfiguration
+from launch_ros.actions import Node
+
+
+def generate_launch_description():
+    """Declare the launch arguments and the four nodes."""
+    share = get_package_share_directory(system.PACKAGE)
+    defaults = {'params_file': os.path.join(share, 'config', 'delfly_avoid.yaml')}
+    arguments = [
+        DeclareLaunchArgument(name, default_value=defaults.get(name, default),
+                              description=description)
+        for name, (default, description) in system.GROUND_STATION_ARGUMENTS.items()
+    ]
+    nodes = [
+        Node(
+            package=system.PACKAGE,
+            executable=spec.executable,
+            name=spec.name,
+            namespace=LaunchConfiguration('namespace'),
+            parameters=[
+                LaunchConfiguration('params_file'),
+                spec.parameters,
+                {p: LaunchConfiguration(a) for p, a in spec.launch_parameters.items()},
+            ],
+            remappings=list(spec.remappings) + [
+                (source, LaunchConfiguration(a)) for source, a in spec.launch_remappings],
+            output='screen',
+        )
+        for spec in system.ground_station()
+    ]
+    return LaunchDescription(arguments + nodes)

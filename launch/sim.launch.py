@@ -1,0 +1,60 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The simulation: delfly_sim, the four pipeline nodes and bag_recorder.
+
+They talk over MAVLink on 127.0.0.1; the launch shuts down after ``duration`` seconds.
+
+    ros2 launch delfly_avoid sim.launch.py [room:=office] [seed:=1] [duration:=60.0] \
+        [degradation:=0.5] [rule:=paper|optic_flow|appearance|none] \
+        [output:=demo_output/bag]
+
+A thin loop over delfly_avoid.system.simulation(). Under rule ``none`` the controller and
+the bridge do not run (the pilot flies straight); the other rules set the controller's
+cues through config/rules/<rule>.yaml.
+"""
+
+import os
+
+from ament_index_python.packages import get_package_share_directory
+from delfly_avoid import system
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument, Shutdown, TimerAction
+from launch.conditions import UnlessCondition
+from launch.substitutions import EqualsSubstitution, LaunchConfiguration, PathJoinSubstitution
+from launch_ros.actions import Node
+
+
+def generate_launch_description():
+    """Declare the launch arguments, the nodes and the end of the flight."""
+    share = get_package_share_directory(system.PACKAGE)
+    defaults = {'params_file': os.path.join(share, 'config', 'delfly_avoid.yaml')}
+    arguments = [
+        DeclareLaunchArgument(name, default_value=defaults.get(name, default),
+                              description=description)
+        for name, (default, description) in system.SIM_ARGUMENTS.items()
+    ]
+    rule = LaunchConfiguration('rule')
+    rule_file = PathJoinSubstitution([share, 'config', 'rules', [rule, '.yaml']])
+    nodes = [
+        Node(
+            package=system.PACKAGE,
+            executable=spec.executable,
+            name=spec.name,
+            namespace=LaunchConfiguration('namespace'),
+            parameters=[
+                LaunchConfiguration('params_file'),
+                rule_file,
+                spec.parameters,
+                {p: LaunchConfiguration(a) for p, a in spec.launch_parameters.items()},
+            ],
+            remappings=list(spec.remappings),
+            condition=UnlessCondition(EqualsSubstitution(rule, 'none')) if spec.rules
+            else None,
+            output='screen',
+        )
+        for spec in system.simulation()
+    ]
+    end = TimerAction(period=LaunchConfiguration('duration'),
+                      actions=[Shutdown(reason='the flight lasted its duration')])
+    return LaunchDescription(arguments + nodes + [end])

@@ -1,0 +1,176 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The launch files against the system description, parsed and evaluated, not run.
+
+ROS 2 launch cannot be installed here, so the public Jazzy API the launch files use is
+stood in for by recording stubs: exactly the names the files may use (LaunchDescription,
+DeclareLaunchArgument, LaunchConfiguration, PathJoinSubstitution, EqualsSubstitution,
+UnlessCondition, TimerAction, Shutdown, launch_ros.actions.Node). A name outside that list
+fails the import. On a real Jazzy install the real modules are used.
+"""
+
+import ast
+import importlib.util
+import os
+import sys
+import types
+
+from delfly_avoid import system
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+# launch_ros, not launch: the repository's own launch/ folder would pass for a package
+REAL_LAUNCH = importlib.util.find_spec('launch_ros') is not None
+PUBLIC = {
+    'launch': {'LaunchDescription'},
+    'launch.actions': {'DeclareLaunchArgument', 'TimerAction', 'Shutdown'},
+    'launch.substitutions': {'LaunchConfiguration', 'PathJoinSubstitution',
+                             'EqualsSubstitution'},
+    'launch.conditions': {'UnlessCondition'},
+    'launch_ros.actions': {'Node'},
+    'ament_index_python.packages': {'get_package_share_directory'},
+    'delfly_avoid': {'system'},
+    'os': None,
+}
+
+
+class Recorded:
+    """A stub action or substitution that keeps its arguments."""
+
+    def __init__(self, *args, **kwargs):
+        self.args, self.kwargs = args, kwargs
+
+    def __eq__(self, other):
+        return (type(self) is type(other) and self.args == other.args
+                and self.kwargs == other.kwargs)
+
+    def __repr__(self):
+        return f'{type(self).__name__}{self.args}'
+
+
+def stub_modules():
+    mods = {}
+    for mod, names in PUBLIC.items():
+        if names is None or mod.startswith(('ament_index', 'delfly_avoid')):
+            continue
+        m = types.ModuleType(mod)
+        for n in names:
+            setattr(m, n, type(n, (Recorded,), {}))
+        mods[mod] = m
+    mods['launch_ros'] = types.ModuleType('launch_ros')
+    return mods
+
+
+def load(name, monkeypatch):
+    if not REAL_LAUNCH:                                       # no ROS launch here: stubs
+        for mod, m in stub_modules().items():
+            monkeypatch.setitem(sys.modules, mod, m)
+    path = os.path.join(ROOT, 'launch', name)
+    spec = importlib.util.spec_from_file_location(name.replace('.', '_'), path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.generate_launch_description()
+
+
+@pytest.mark.parametrize('name', ['ground_station.launch.py', 'sim.launch.py'])
+def test_launch_files_import_only_the_public_jazzy_api(name):
+    tree = ast.parse(open(os.path.join(ROOT, 'launch', name), encoding='utf-8').read())
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            allowed = PUBLIC.get(node.module)
+            assert allowed is not None, node.module
+            assert {a.name for a in node.names} <= allowed, (node.module, node.names)
+        elif isinstance(node, ast.Import):
+            assert all(a.name in PUBLIC for a in node.names)
+
+
+def entities(ld):
+    actions = ld.args[0]
+    declared = {a.args[0]: a.kwargs['default_value'] for a in actions
+                if type(a).__name__ == 'DeclareLaunchArgument'}
+    nodes = [a for a in actions if type(a).__name__ == 'Node']
+    return actions, declared, nodes
+
+
+def used_arguments(obj):
+    """Every LaunchConfiguration name inside a structure of stubs, dicts and lists."""
+    if type(obj).__name__ == 'LaunchConfiguration':
+        return {obj.args[0]}
+    if isinstance(obj, dict):
+        return set().union(*(used_arguments(v) for v in obj.values())) if obj else set()
+    if isinstance(obj, (list, tuple)):
+        return set().union(*(used_arguments(v) for v in obj)) if obj else set()
+    if isinstance(obj, Recorded):
+        return used_arguments(list(obj.args) + list(obj.kwargs.values()))
+    return set()
+
+
+@pytest.mark.skipif(REAL_LAUNCH, reason='the stubs stand in only where launch is absent')
+def test_ground_station_launch_is_the_system_description(monkeypatch):
+    ld = load('ground_station.launch.py', monkeypatch)
+    _, declared, nodes = entities(ld)
+    specs = system.ground_station()
+    assert [n.kwargs['executable'] for n in nodes] == [s.executable for s in specs]
+    assert set(declared) == set(system.GROUND_STATION_ARGUMENTS)
+    assert declared['params_file'].endswith(os.path.join('config', 'delfly_avoid.yaml'))
+    assert declared['connection'] == 'udpout:127.0.0.1:14550'
+    for node, spec in zip(nodes, specs):
+        k = node.kwargs
+        assert (k['package'], k['name']) == ('delfly_avoid', spec.name)
+        assert k['namespace'].args == ('namespace',)
+        params = k['parameters']
+        assert params[0].args == ('params_file',) and params[1] == spec.parameters
+        assert {p: c.args[0] for p, c in params[2].items()} == spec.launch_parameters
+        remaps = {src: (dst.args[0] if isinstance(dst, Recorded) else dst)
+                  for src, dst in k['remappings']}
+        assert remaps == dict(spec.remappings) | dict(spec.launch_remappings)
+        assert used_arguments(k) <= set(declared), used_arguments(k) - set(declared)
+    bridge = nodes[-1].kwargs['parameters'][2]
+    assert {p: c.args[0] for p, c in bridge.items()} == {
+        'use_sim_time': 'use_sim_time', 'connection': 'connection', 'baudrate': 'baudrate'}
+    assert dict(nodes[0].kwargs['remappings'])['camera/image_raw'].args == ('camera_topic',)
+
+
+@pytest.mark.skipif(REAL_LAUNCH, reason='the stubs stand in only where launch is absent')
+def test_sim_launch_is_the_system_description(monkeypatch):
+    ld = load('sim.launch.py', monkeypatch)
+    actions, declared, nodes = entities(ld)
+    specs = system.simulation()
+    assert [n.kwargs['executable'] for n in nodes] == [s.executable for s in specs]
+    assert set(declared) == set(system.SIM_ARGUMENTS)
+    for node, spec in zip(nodes, specs):
+        k = node.kwargs
+        assert {p: c.args[0] for p, c in k['parameters'][3].items()} == \
+            spec.launch_parameters
+        assert used_arguments(k) <= set(declared)
+        # controller and bridge only under a rule that has them
+        assert (k['condition'] is not None) == bool(spec.rules), spec.executable
+    cond = nodes[3].kwargs['condition']
+    assert type(cond).__name__ == 'UnlessCondition'
+    assert cond.args[0].args[0].args == ('rule',) and cond.args[0].args[1] == 'none'
+    timer = [a for a in actions if type(a).__name__ == 'TimerAction']
+    assert len(timer) == 1 and timer[0].kwargs['period'].args == ('duration',)
+
+
+def test_every_rule_has_its_params_file():
+    import yaml
+    for rule, params in system.RULES.items():
+        doc = yaml.safe_load(open(os.path.join(ROOT, 'config', 'rules', f'{rule}.yaml')))
+        assert doc['/**/rudder_controller']['ros__parameters'] == (params or {}), rule
+
+
+def test_the_demo_starts_the_system_description():
+    from delfly_avoid.tools import demo
+    opts = demo.parser().parse_args(['--room', 'plain', '--seed', '3', '--rule', 'paper'])
+    plan = dict(demo.plan(opts, '/tmp/out', 14999))
+    assert list(plan) == [s.executable for s in system.simulation()]
+    assert plan['rudder_controller'] == system.RULES['paper']
+    assert plan['mavlink_bridge'] == {'connection': 'udpout:127.0.0.1:14999'}
+    assert plan['delfly_sim'] == {'start_delay': 2.0, 'room': 'plain', 'seed': 3,
+                                  'degradation': 0.5,
+                                  'mavlink_connection': 'udpin:127.0.0.1:14999'}
+    assert plan['bag_recorder'] == {'output': '/tmp/out/bag'}
+    opts = demo.parser().parse_args(['--rule', 'none'])
+    assert [e for e, _ in demo.plan(opts, '/tmp/out', 1)] == [
+        'bag_recorder', 'texton_entropy', 'optic_flow', 'delfly_sim']
