@@ -310,11 +310,17 @@ PROBE_DT = 0.05
 
 
 def diagnostic_values(collector, node_name, since=0.0):
-    """Yield the {key: value} of each /diagnostics status of a node received after since."""
+    """
+    Yield the {key: value} of each /diagnostics status of a node received after since.
+
+    ``node_name`` is a node's name (in any namespace) or, with a leading /, its fully
+    qualified name.
+    """
     for t, msg in zip(collector.times, collector.msgs):
         if t >= since:
             for st in msg.status:
-                if st.name.rsplit('/', 1)[-1] == node_name:
+                name = st.name if node_name.startswith('/') else st.name.rsplit('/', 1)[-1]
+                if name == node_name:
                     yield {kv.key: kv.value for kv in st.values}
 
 

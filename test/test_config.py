@@ -105,3 +105,39 @@ def test_inputs_are_bounded_and_quoted_briefly():
     assert 'more than the 4096' in P.validate(path, 'z' * 5000)
     assert len(P.validate(path, '/no/such/' + 'q' * 3000)) < 200
     assert len(P.quote('e' * 5000)) < 150
+
+
+def test_two_vehicles_side_by_side_follow_only_their_own_camera():
+    """Two namespaced pipelines in one domain: each rudder follows its own camera only."""
+    import numpy as np
+    from harness import image_msg, NodeProcess, RosTester
+    from rclpy.qos import qos_profile_sensor_data
+    from std_msgs.msg import Float32
+    uniform = np.full((120, 160), 90, np.uint8)                  # TMG 0 bits: turn
+    textured = (np.random.default_rng(1).random((120, 160)) * 255).astype(np.uint8)
+    only_appearance = {'use_optic_flow': False}
+    with RosTester('two_vehicles') as tester:
+        cmd = {v: tester.collect(f'/{v}/rudder/command', Float32) for v in ('v1', 'v2')}
+        procs = [NodeProcess(exe, namespace=f'/{v}', params=params)
+                 for v in ('v1', 'v2') for exe, params in
+                 (('texton_entropy', {}), ('rudder_controller', only_appearance))]
+        try:
+            t = [10.0]
+
+            def frame(vehicle, img):
+                t[0] += 0.1
+                tester.publish(f'/{vehicle}/camera/image_raw', image_msg(img, t[0]),
+                               qos_profile_sensor_data)
+            # v1 sees a uniform view: its rudder turns; v2 has no camera: it sends nothing
+            assert tester.until(lambda: frame('v1', uniform),
+                                lambda: -0.8 in [round(c, 3) for c in cmd['v1'].values()],
+                                30), [p.output() for p in procs]
+            assert len(cmd['v2']) == 0
+            # v2 sees texture: it flies straight; v1's camera stops: it goes quiet
+            assert tester.until(lambda: frame('v2', textured),
+                                lambda: 0.0 in cmd['v2'].values(), 30)
+            assert set(cmd['v2'].values()) == {0.0}
+            assert all(p.alive() for p in procs)
+        finally:
+            for p in procs:
+                p.__exit__()
