@@ -130,7 +130,6 @@ class MavLink:
         self.vehicle_seen_ever = False
         self._backoff = 0.25
         self._next_open = 0.0
-        self._opened_at = None
 
     # ------------------------------------------------------------------ connection
     def _open(self, now):
@@ -154,7 +153,6 @@ class MavLink:
         self.state = 'open'
         self.opens += 1
         self._backoff = 0.25
-        self._opened_at = now
         return True
 
     def _down(self, now, error):

@@ -47,7 +47,6 @@ class TextonEntropyNode(Node):
         h = self.engine.entropy(gray)
         self.pub.publish(Float32(data=h))
         self.stats.processed(time.perf_counter() - t0)
-        self.last_entropy = h
 
     def _status(self):
         rate, mean_ms, max_ms = self.stats.take_window()

@@ -17,8 +17,8 @@ def zoom_approach(image, frames=90, width=160, height=120, start_fraction=2000 /
     """
     img = np.asarray(image)
     ih, iw = img.shape[:2]
-    w0 = min(iw * start_fraction, ih * start_fraction * width / height * iw / iw)
-    w0 = min(w0, iw, ih * width / height)
+    w0 = min(iw * start_fraction, ih * start_fraction * width / height, iw,
+             ih * width / height)
     w1 = end_size if end_size else min(width, w0 / 12.5)
     return _zoom(img, (iw / 2.0, ih / 2.0), _widths(w0, w1, frames), width, height)
 
