@@ -181,10 +181,17 @@ class RosTester:
                 return False
 
     def publisher(self, topic, msg_type, qos=10):
-        """Return (and cache) a publisher."""
-        key = (topic, msg_type)
+        """
+        Return (and cache) a publisher.
+
+        The cache key is the resolved name (the tester is in the root namespace), so
+        ``camera/image_raw`` and ``/camera/image_raw`` (a bag's topic) are one publisher:
+        the one a probe has shown to be matched. A second publisher on the same topic
+        would have to be matched anew, and its first message could be lost.
+        """
+        key = (topic if topic.startswith('/') else '/' + topic, msg_type)
         if key not in self._pubs:
-            pub = self.node.create_publisher(msg_type, topic, qos)
+            pub = self.node.create_publisher(msg_type, key[0], qos)
             # a message sent before the new publisher is matched is lost (best effort):
             # wait until it is matched with every subscription the graph knows of
             self.wait_for(lambda: pub.get_subscription_count() >=
