@@ -206,6 +206,12 @@ def run(node_factory, args=None):
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        # SIGINT shuts the context down; a take that it interrupts can surface as a
+        # RuntimeError from rclpy instead of ExternalShutdownException. That is the
+        # shutdown, not a fault; while the context is still up, it is a real error.
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             hook = getattr(node, 'on_shutdown', None)
