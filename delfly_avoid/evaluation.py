@@ -80,7 +80,8 @@ def natural_key(name):
     return [int(p) if p.isdigit() else p.lower() for p in re.split(r'(\d+)', name)]
 
 
-def _image_files(folder):
+def image_files(folder):
+    """Return the image files of a folder in natural name order."""
     names = [n for n in os.listdir(folder) if n.lower().endswith(IMAGE_EXTENSIONS)]
     if not names:
         raise ValueError(f'no images in {folder!r}')
@@ -103,7 +104,8 @@ def frame_numbers(names):
     return list(range(len(names)))
 
 
-def _read_gray(path):
+def read_gray(path):
+    """Read an image file as uint8 gray; raise ValueError when it cannot be read."""
     import cv2
     img = cv2.imread(path, cv2.IMREAD_GRAYSCALE)
     if img is None:
@@ -119,9 +121,9 @@ def images_folder(folder, fps, contact_frame, source=None):
     """
     if fps <= 0:
         raise ValueError('fps must be positive')
-    names = _image_files(folder)
+    names = image_files(folder)
     nums = np.array(frame_numbers(names), np.float64)
-    frames = [_read_gray(os.path.join(folder, n)) for n in names]
+    frames = [read_gray(os.path.join(folder, n)) for n in names]
     return Sequence(source or os.path.basename(os.path.normpath(folder)),
                     os.path.basename(os.path.normpath(folder)), frames, nums / fps,
                     (contact_frame - nums) / fps, {'files': len(names)})
@@ -141,10 +143,10 @@ def labelled_folder(folder, labels_csv, source=None):
     if 'file' in rows[0]:
         names = [r['file'] for r in rows]
     else:
-        names = _image_files(folder)
+        names = image_files(folder)
         if len(names) != len(rows):
             raise ValueError(f'{len(names)} images but {len(rows)} label rows')
-    frames = [_read_gray(os.path.join(folder, n)) for n in names]
+    frames = [read_gray(os.path.join(folder, n)) for n in names]
     name = os.path.basename(os.path.normpath(folder))
     return Sequence(source or name, name, frames, [float(r['t']) for r in rows],
                     [float(r['ttc']) for r in rows], {'files': len(names)})

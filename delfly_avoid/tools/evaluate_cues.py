@@ -107,7 +107,7 @@ def sequences(opts):
             photos = [(n, textures.bundled_photograph(n)) for n in textures.HELDOUT_PHOTOS]
             label = 'photos:builtin'
         else:
-            photos = [(n, E._read_gray(os.path.join(src, n))) for n in E._image_files(src)]
+            photos = [(n, E.read_gray(os.path.join(src, n))) for n in E.image_files(src)]
             label = f'photos:{os.path.basename(os.path.normpath(src))}'
         for name, img in photos:
             for k, c in enumerate(fixation_points(img, opts.points, seed=k_seed(name))):
