@@ -49,6 +49,8 @@
     yaw_window: 5
     # Frame rate assumed when header stamps are missing or equal. [Hz]
     nominal_rate_hz: 30.0
+    # Match each frame's mean brightness to the previous frame's before tracking: a flickering gain otherwise reads as an expansion on low-texture walls (false: the plain Lucas-Kanade of the paper).
+    brightness_compensation: true
 
 /**/rudder_controller:
   ros__parameters:

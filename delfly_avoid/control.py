@@ -7,7 +7,9 @@ While flying straight (command 0) a collision is detected when
 (0 <= tau_OF < tau_max and sigma_OF < tau_sigma_max) or TMG < entropy_threshold.
 A detection starts a turn only when |yaw rate| < the gate, so the MAV does not spiral
 down. A turn is an open-loop sequence of (command, duration) steps that always runs to
-its end before anything new is accepted. Time is always given by the caller. No rclpy.
+its end before anything new is accepted. Every decision uses the cues of one image (by
+their capture stamps), never tau_OF of one image with sigma_OF of another. Time is
+always given by the caller. No rclpy.
 """
 
 from dataclasses import dataclass, field
@@ -63,30 +65,22 @@ class ControlConfig:
                     'stop the node to hand the rudder back to the pilot')
         return None
 
-    @property
-    def required(self):
-        """Return the cues whose freshness the rule needs."""
-        need = []
-        if self.use_optic_flow:
-            need += ['tau', 'tau_sigma']
-        if self.use_appearance:
-            need += ['entropy']
-        return need
-
 
 @dataclass
 class Event:
-    """A started turn: the time, which cue(s) fired, and every cue's value."""
+    """A started turn: when, the stamp of the image that fired, which cue(s), the values."""
 
     t: float
     cues: list
     values: dict
+    stamp: float = math.nan        # capture stamp of the image that triggered the turn
 
     def as_dict(self):
         """Return a JSON-friendly dict (NaN -> None)."""
         vals = {k: (None if v is None or not math.isfinite(v) else round(v, 4))
                 for k, v in self.values.items()}
-        return {'t': round(self.t, 4), 'cues': list(self.cues), **vals}
+        stamp = round(self.stamp, 6) if math.isfinite(self.stamp) else None
+        return {'t': round(self.t, 4), 'stamp': stamp, 'cues': list(self.cues), **vals}
 
 
 @dataclass
@@ -100,6 +94,7 @@ class Decision:
     blocked_by_gate: bool = False
     stale: list = field(default_factory=list)
     note: str = ''                     # e.g. why a turn ended early (a jump back in time)
+    stamp: Optional[float] = None      # capture stamp of the newest image decided
 
 
 def detect(cfg, tau, tau_sigma, entropy):
@@ -113,37 +108,82 @@ def detect(cfg, tau, tau_sigma, entropy):
 
 
 class RudderController:
-    """The fig. 6 state machine: STRAIGHT -> TURNING -> STRAIGHT, and STALE without inputs."""
+    """
+    The fig. 6 state machine: STRAIGHT -> TURNING -> STRAIGHT, and STALE without inputs.
+
+    Cues come in per image, each with its image's capture stamp: :meth:`update_flow`
+    takes tau_OF, sigma_OF and the yaw rate of one image together, :meth:`update_entropy`
+    the TMG of one image. :meth:`step` decides at most once per image (the newest optic-flow
+    image; with the appearance rule alone, the newest entropy image): the optic-flow rule
+    and the yaw gate use that image's values, and the entropy is the newest one whose
+    stamp lies within ``input_timeout`` before that image's. An image older than one
+    already decided (reordered delivery) is not decided. Staleness is judged by stamps
+    against the time given to :meth:`step`, on one clock.
+    """
 
     STRAIGHT, TURNING, STALE = 'straight', 'turning', 'stale'
+    ENTROPY_HISTORY = 64           # recent entropy samples kept for reordered delivery
 
     def __init__(self, config=None):
         self.config = config or ControlConfig()
         reason = self.config.check()
         if reason:
             raise ValueError(reason)
-        self.values = dict.fromkeys(CUES, math.nan)
-        self.stamps = dict.fromkeys(CUES)
+        self.flow = None               # (stamp, tau, tau_sigma, yaw_rate) of the newest image
+        self.entropies = []            # [(stamp, entropy)], in stamp order
+        self.decided = None            # stamp of the last image decided
         self.state = self.STALE
         self.turn_start = None
         self.turn_steps = None         # the running turn's (commands, durations)
         self.turns = 0
         self.gate_blocks = 0
         self.time_jumps = 0
+        self.late_images = 0           # optic-flow images older than one decided
         self._last_t = None
 
-    def update_cue(self, name, value, t):
-        """Record a cue value received at time t (NaN = the cue has no estimate)."""
-        if name not in self.values:
-            raise KeyError(name)
-        self.values[name] = float(value)
-        self.stamps[name] = float(t)
+    @property
+    def values(self):
+        """Return the newest value of every cue (NaN when none)."""
+        tau, sigma, yaw = self.flow[1:] if self.flow else (math.nan,) * 3
+        entropy = self.entropies[-1][1] if self.entropies else math.nan
+        return {'tau': tau, 'tau_sigma': sigma, 'yaw_rate': yaw, 'entropy': entropy}
+
+    def update_flow(self, stamp, tau, tau_sigma, yaw_rate):
+        """Record one image's optic-flow cues (NaN = no estimate); stamp in s."""
+        stamp = float(stamp)
+        if self.flow is not None and stamp <= self.flow[0]:
+            self.late_images += 1
+            return
+        self.flow = (stamp, float(tau), float(tau_sigma), float(yaw_rate))
+
+    def update_entropy(self, stamp, entropy):
+        """Record one image's TMG entropy (bits, NaN = none); stamp in s."""
+        stamp, hist = float(stamp), self.entropies
+        if hist and stamp <= hist[-1][0]:
+            if any(s == stamp for s, _ in hist):
+                return
+            hist.append((stamp, float(entropy)))
+            hist.sort(key=lambda item: item[0])
+        else:
+            hist.append((stamp, float(entropy)))
+        del hist[:-self.ENTROPY_HISTORY]
+
+    def entropy_for(self, stamp):
+        """Return the newest entropy with a stamp in [stamp - input_timeout, stamp]."""
+        for s, h in reversed(self.entropies):
+            if s <= stamp:
+                return h if stamp - s <= self.config.input_timeout else math.nan
+        return math.nan
 
     def stale_cues(self, t):
-        """Return the required cues older than input_timeout (or never received)."""
-        timeout = self.config.input_timeout
-        return [k for k in self.config.required
-                if self.stamps[k] is None or t - self.stamps[k] > timeout]
+        """Return the required cue sources whose newest image is older than input_timeout."""
+        timeout, stale = self.config.input_timeout, []
+        if self.config.use_optic_flow and (self.flow is None or t - self.flow[0] > timeout):
+            stale.append('optic_flow')
+        if self.config.use_appearance and (
+                not self.entropies or t - self.entropies[-1][0] > timeout):
+            stale.append('appearance')
+        return stale
 
     def turn_command(self, elapsed, steps=None):
         """
@@ -163,18 +203,39 @@ class RudderController:
         """Handle time that runs backwards (a bag replayed in a loop): return a note."""
         back = self._last_t - t
         self.time_jumps += 1
-        # cue times from before the jump lie in the future now: forget them
-        for k, st in self.stamps.items():
-            if st is not None and st > t:
-                self.stamps[k] = None
+        # cues stamped after t lie in the future now: forget them
+        if self.flow is not None and self.flow[0] > t:
+            self.flow = None
+        self.entropies = [(s, h) for s, h in self.entropies if s <= t]
+        if self.decided is not None and self.decided > t:
+            self.decided = None
         note = f'time jumped back {back:.3f} s'
         if self.state == self.TURNING:
             self.state, self.turn_start, self.turn_steps = self.STRAIGHT, None, None
             note += ': the running turn ended'
         return note
 
+    def _image(self):
+        """Return (stamp, tau, tau_sigma, yaw_rate, entropy) of the image to decide, or None."""
+        cfg = self.config
+        if cfg.use_optic_flow:
+            if self.flow is None:
+                return None
+            stamp, tau, sigma, yaw = self.flow
+        else:
+            if not self.entropies:
+                return None
+            stamp = self.entropies[-1][0]
+            tau = sigma = math.nan
+            # the yaw gate still uses optic flow when it runs: its newest image in time
+            yaw = self.flow[3] if self.flow is not None and \
+                abs(stamp - self.flow[0]) <= cfg.input_timeout else math.nan
+        if self.decided is not None and stamp <= self.decided:
+            return None
+        return stamp, tau, sigma, yaw, self.entropy_for(stamp)
+
     def step(self, t):
-        """Advance to time t and return the Decision."""
+        """Advance to time t and return the Decision (a new detection only on a new image)."""
         cfg = self.config
         note = ''
         if self._last_t is not None and t < self._last_t:
@@ -183,30 +244,33 @@ class RudderController:
         stale = self.stale_cues(t)
         if stale:
             self.state, self.turn_start, self.turn_steps = self.STALE, None, None
-            return Decision(None, self.STALE, stale=stale, note=note)
+            return Decision(None, self.STALE, stale=stale, note=note, stamp=self.decided)
+        image = self._image()
+        if image is not None:
+            self.decided = image[0]
         if self.state == self.TURNING:
-            # the running turn keeps the sequence it started with
+            # the running turn keeps the sequence it started with; an image that arrives
+            # while it runs is not decided
             c = self.turn_command(t - self.turn_start, self.turn_steps)
             if c is not None:
-                return Decision(c, self.TURNING)
+                return Decision(c, self.TURNING, stamp=self.decided)
             self.state, self.turn_start, self.turn_steps = self.STRAIGHT, None, None
         self.state = self.STRAIGHT
-        v = self.values
-        fired = detect(cfg, v['tau'], v['tau_sigma'], v['entropy'])
+        if image is None:
+            return Decision(0.0, self.STRAIGHT, note=note, stamp=self.decided)
+        stamp, tau, sigma, yaw, entropy = image
+        fired = detect(cfg, tau, sigma, entropy)
         if not fired:
-            return Decision(0.0, self.STRAIGHT, note=note)
-        yaw = v['yaw_rate']
-        yaw_fresh = self.stamps['yaw_rate'] is not None and \
-            t - self.stamps['yaw_rate'] <= cfg.input_timeout
+            return Decision(0.0, self.STRAIGHT, note=note, stamp=stamp)
         # an unknown yaw rate (NaN, or no optic flow running) does not block a turn
-        if yaw_fresh and math.isfinite(yaw) and \
-                abs(math.degrees(yaw)) >= cfg.yaw_rate_gate_deg_s:
+        if math.isfinite(yaw) and abs(math.degrees(yaw)) >= cfg.yaw_rate_gate_deg_s:
             self.gate_blocks += 1
             return Decision(0.0, self.STRAIGHT, detections=fired, blocked_by_gate=True,
-                            note=note)
+                            note=note, stamp=stamp)
         self.state, self.turn_start = self.TURNING, t
         self.turn_steps = (tuple(cfg.turn_commands), tuple(cfg.turn_durations))
         self.turns += 1
-        event = Event(t, fired, dict(v))
+        values = {'tau': tau, 'tau_sigma': sigma, 'yaw_rate': yaw, 'entropy': entropy}
+        event = Event(t, fired, values, stamp)
         return Decision(self.turn_command(0.0, self.turn_steps), self.TURNING, event=event,
-                        detections=fired, note=note)
+                        detections=fired, note=note, stamp=stamp)

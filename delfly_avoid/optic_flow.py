@@ -16,7 +16,9 @@ tau_hat = d_e,t / delta d_e,t frames; tau_OF is the median, sigma_OF the standar
 deviation, in seconds from the real frame interval. The published yaw rate is the mean
 over the last ``yaw_window`` frames (default 5): the wing-beat wobble of the read-out
 (about 12 Hz against 30 Hz frames) adds a per-frame apparent yaw that this averages out;
-``yaw_window = 1`` gives the paper's per-frame value. No rclpy in this module.
+``yaw_window = 1`` gives the paper's per-frame value. Before tracking, each frame's gain
+is matched to the previous frame's (``brightness_compensation``, see
+:func:`match_brightness`). No rclpy in this module.
 """
 
 from collections import deque
@@ -54,6 +56,7 @@ class FlowConfig:
     flow_model: str = _d('flow_model')
     yaw_window: int = _d('yaw_window')
     nominal_rate_hz: float = _d('nominal_rate_hz')
+    brightness_compensation: bool = _d('brightness_compensation')
     max_gap: float = 1.0          # s; a longer gap between frames restarts tracking
 
     @classmethod
@@ -79,6 +82,22 @@ class FlowEstimate:
     def valid(self):
         """Return True when tau_OF is a number."""
         return math.isfinite(self.tau)
+
+
+def match_brightness(cur, prev):
+    """
+    Scale frame ``cur`` so that its mean brightness equals that of ``prev`` (uint8).
+
+    The DelFly's analog camera and radio make the brightness of whole frames flicker.
+    Lucas-Kanade assumes constant brightness, so on a low-texture wall with smooth shading
+    a global gain change looks like motion along the shading gradient: an expansion or a
+    contraction of the whole frame, with a small and consistent tau_hat. Matching the
+    gain first removes that false time-to-impact.
+    """
+    m_cur = float(cur.mean())
+    if m_cur < 1.0:
+        return cur
+    return cv2.convertScaleAbs(cur, alpha=float(prev.mean()) / m_cur)
 
 
 def fit_foe(p0, p1):
@@ -162,7 +181,8 @@ class OpticFlow:
         if pts is None or len(pts) == 0:
             self._store(cur, t, None)
             return FlowEstimate(dt=dt, reason='no features')
-        p0, p1 = self._track(prev, cur, pts)
+        p0, p1 = self._track(prev, match_brightness(cur, prev) if c.brightness_compensation
+                             else cur, pts)
         self._store(cur, t, p1.astype(np.float32))
         est = self.estimate(p0, p1, dt)
         if math.isfinite(est.yaw_rate):

@@ -188,6 +188,9 @@ OPTIC_FLOW = (
           lo=1, hi=100),
     Param('nominal_rate_hz', 30.0, 'Frame rate assumed when header stamps are missing or '
           'equal.', **RATE),
+    Param('brightness_compensation', True, "Match each frame's mean brightness to the "
+          "previous frame's before tracking: a flickering gain otherwise reads as an "
+          'expansion on low-texture walls (false: the plain Lucas-Kanade of the paper).'),
 )
 
 RUDDER_CONTROLLER = (

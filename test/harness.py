@@ -115,8 +115,16 @@ class Collector:
         self.msgs, self.times = [], []
 
     def values(self):
-        """Return the ``data`` field of every message."""
-        return [m.data for m in self.msgs]
+        """Return the ``data`` field of every message (``vector.x`` of a cue message)."""
+        return [m.vector.x if hasattr(m, 'vector') else m.data for m in self.msgs]
+
+    def vectors(self):
+        """Return (x, y, z) of every cue message (geometry_msgs/Vector3Stamped)."""
+        return [(m.vector.x, m.vector.y, m.vector.z) for m in self.msgs]
+
+    def stamps(self):
+        """Return the header stamp (s) of every message."""
+        return [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in self.msgs]
 
     def __len__(self):
         return len(self.msgs)
@@ -147,6 +155,10 @@ class RosTester:
 
     def __exit__(self, *exc):
         self.close()
+
+    def now(self):
+        """Return the tester node's clock (s)."""
+        return self.node.get_clock().now().nanoseconds * 1e-9
 
     def spin(self, seconds):
         """Process callbacks for a while."""
@@ -384,3 +396,13 @@ def image_msg(gray, t, encoding='mono8', frame_id='camera'):
     from delfly_avoid.images import fill_image_msg
     sec, nsec = divmod(int(round(t * 1e9)), 10 ** 9)
     return fill_image_msg(Image(), gray, encoding, Time(sec=sec, nanosec=nsec), frame_id)
+
+
+def cue_msg(t, x, y=0.0, z=0.0):
+    """Build a cue message (geometry_msgs/Vector3Stamped) stamped t (s)."""
+    from builtin_interfaces.msg import Time
+    from geometry_msgs.msg import Vector3, Vector3Stamped
+    from std_msgs.msg import Header
+    sec, nsec = divmod(int(round(t * 1e9)), 10 ** 9)
+    return Vector3Stamped(header=Header(stamp=Time(sec=sec, nanosec=nsec)),
+                          vector=Vector3(x=float(x), y=float(y), z=float(z)))

@@ -46,7 +46,7 @@ def test_output_folder_bag_and_figure(flights):
     topics = {}
     for topic, _t, msg in read_bag(os.path.join(out, 'bag')):  # rclpy reads the rosbags bag
         topics[topic] = topics.get(topic, 0) + 1
-    for topic in ('/camera/image_raw', '/appearance/entropy', '/optic_flow/tau',
+    for topic in ('/camera/image_raw', '/appearance/cues', '/optic_flow/cues',
                   '/rudder/command', '/avoidance/event', '/sim/pose', '/diagnostics'):
         assert topics.get(topic, 0) > 0, (topic, topics)
     # a 30 Hz camera; half of it is a bound that a loaded machine cannot break

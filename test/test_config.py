@@ -122,11 +122,9 @@ def test_two_vehicles_side_by_side_follow_only_their_own_camera():
                  for v in ('v1', 'v2') for exe, params in
                  (('texton_entropy', {}), ('rudder_controller', only_appearance))]
         try:
-            t = [10.0]
-
             def frame(vehicle, img):
-                t[0] += 0.1
-                tester.publish(f'/{vehicle}/camera/image_raw', image_msg(img, t[0]),
+                # stamped now: the controller judges staleness by the images' stamps
+                tester.publish(f'/{vehicle}/camera/image_raw', image_msg(img, tester.now()),
                                qos_profile_sensor_data)
             # v1 sees a uniform view: its rudder turns; v2 has no camera: it sends nothing
             assert tester.until(lambda: frame('v1', uniform),

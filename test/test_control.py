@@ -15,9 +15,10 @@ PAPER = dict(PAPER_THRESHOLDS)
 
 
 def feed(ctl, t, **values):
+    """Deliver one image taken at t (all its cues), then decide at t."""
     v = dict(SAFE, **values)
-    for k, x in v.items():
-        ctl.update_cue(k, x, t)
+    ctl.update_flow(t, v['tau'], v['tau_sigma'], v['yaw_rate'])
+    ctl.update_entropy(t, v['entropy'])
     return ctl.step(t)
 
 
@@ -59,10 +60,16 @@ def test_turn_ends_exactly_after_its_duration():
     ctl = RudderController(ControlConfig(**PAPER, input_timeout=10.0))
     feed(ctl, 10.0, tau=1.0, tau_sigma=0.5)
     assert ctl.step(11.499).command == -0.8
-    d = ctl.step(11.5)           # the cue still fires after the turn: a new turn at once
+    d = ctl.step(11.5)           # over; the image of 10.0 s is not decided twice
+    assert (d.command, d.state, d.event) == (0.0, 'straight', None)
+    d = feed(ctl, 11.52, tau=1.0, tau_sigma=0.5)      # the next image still fires: a turn
     assert d.event is not None and d.command == -0.8 and ctl.turns == 2
-    ctl.update_cue('tau', 5.0, 13.0)
-    assert ctl.step(13.0).command == 0.0 and ctl.state == 'straight'
+    ctl.update_flow(13.02, 1.0, 0.5, 0.0)     # an image in the turn's last instant ...
+    assert ctl.step(13.0).command == -0.8
+    d = ctl.step(13.03)                       # ... is not decided once the turn is over
+    assert (d.command, d.event, ctl.turns) == (0.0, None, 2)
+    d = feed(ctl, 13.05, tau=5.0)
+    assert (d.command, d.state, d.stamp) == (0.0, 'straight', 13.05)
 
 
 def test_yaw_gate_blocks_and_then_allows():
@@ -95,9 +102,10 @@ def test_single_cue_modes(use_of, use_app, values, turns):
 
 def test_appearance_only_needs_no_optic_flow_topics():
     ctl = RudderController(ControlConfig(**PAPER, use_optic_flow=False))
-    ctl.update_cue('entropy', 1.0, 0.0)
+    ctl.update_entropy(0.0, 1.0)
     d = ctl.step(0.0)
-    assert d.command == -0.8 and d.event.values['tau'] is not None
+    assert d.command == -0.8 and math.isnan(d.event.values['tau'])
+    assert d.event.stamp == 0.0
 
 
 def test_nan_cues_never_trigger():
@@ -114,14 +122,14 @@ def test_stale_inputs_stop_commands_and_abort_the_turn():
     assert ctl.step(0.5).command == -0.8                 # 0.5 s: still fresh
     d = ctl.step(0.51)
     assert d.command is None and d.state == 'stale' and set(d.stale) == {
-        'tau', 'tau_sigma', 'entropy'}
-    ctl.update_cue('entropy', 4.0, 0.6)                  # one cue back is not enough
+        'optic_flow', 'appearance'}
+    ctl.update_entropy(0.6, 4.0)                         # one cue back is not enough
     assert ctl.step(0.6).command is None
     d = feed(ctl, 0.7)
     assert d.command == 0.0 and d.state == 'straight'    # the aborted turn is not resumed
     ctl2 = RudderController(ControlConfig(**PAPER, use_optic_flow=False))
-    ctl2.update_cue('entropy', 4.0, 0.0)
-    ctl2.update_cue('tau', 1.0, -10.0)                   # stale but not required
+    ctl2.update_entropy(0.0, 4.0)
+    ctl2.update_flow(-10.0, 1.0, 0.5, 0.0)               # stale but not required
     assert ctl2.step(0.1).command == 0.0
 
 
@@ -130,7 +138,7 @@ def test_sequence_parameter_and_validation():
                         input_timeout=10.0)
     ctl = RudderController(cfg)
     feed(ctl, 0.0, tau=1.0, tau_sigma=0.1)
-    ctl.update_cue('tau', 5.0, 0.05)
+    ctl.update_flow(0.05, 5.0, 0.5, 0.0)
     assert [ctl.step(t).command for t in (0.1, 0.6, 0.8, 1.01)] == [-1.0, 0.5, 0.0, 0.0]
     assert ctl.state == 'straight'
     for bad in ({'turn_commands': (-0.8,), 'turn_durations': (1.0, 1.0)},
@@ -145,8 +153,8 @@ def test_event_names_cues_and_values():
     d = feed(ctl, 3.0, tau=1.25, tau_sigma=0.5, entropy=2.0, yaw_rate=0.1)
     e = d.event.as_dict()
     assert e['cues'] == ['optic_flow', 'appearance']
-    assert (e['t'], e['tau'], e['tau_sigma'], e['entropy'], e['yaw_rate']) == (
-        3.0, 1.25, 0.5, 2.0, 0.1)
+    assert (e['t'], e['stamp'], e['tau'], e['tau_sigma'], e['entropy'], e['yaw_rate']) == (
+        3.0, 3.0, 1.25, 0.5, 2.0, 0.1)
 
 
 def test_a_running_turn_keeps_the_sequence_it_started_with():
@@ -183,3 +191,82 @@ def test_turn_sequences_are_bounded():
     assert P.validate(spec, [-0.8, 0.1] * 16) is None
     assert 'at most 16' in P.validate(spec, [-0.8, 0.1] * 17)
     assert 'more than the 64' in P.validate(spec, [0.0] * 1000000)
+
+
+def test_one_decision_per_image():
+    ctl = RudderController(ControlConfig(**PAPER))
+    feed(ctl, 0.0)
+    ctl.update_flow(0.1, 1.0, 0.5, math.radians(20.0))      # fires, but the MAV yaws
+    d = ctl.step(0.1)
+    assert d.blocked_by_gate and d.stamp == 0.1
+    for t in (0.11, 0.12, 0.13):          # no new image: no new decision, no new block
+        d = ctl.step(t)
+        assert (d.command, d.detections, d.blocked_by_gate) == (0.0, [], False)
+    assert ctl.gate_blocks == 1
+    ctl.update_flow(0.05, 1.0, 0.5, 0.0)                    # older than one decided: late
+    assert ctl.step(0.14).event is None and ctl.late_images == 1
+    ctl.update_flow(0.15, 1.0, 0.5, 0.0)
+    d = ctl.step(0.15)
+    assert d.event is not None and d.event.stamp == 0.15 and d.stamp == 0.15
+
+
+def test_the_entropy_of_a_later_image_is_not_used():
+    ctl = RudderController(ControlConfig(**PAPER))
+    ctl.update_entropy(1.0, 4.0)
+    ctl.update_entropy(1.2, 1.0)          # a later image shows a wall ...
+    ctl.update_flow(1.1, 5.0, 0.5, 0.0)   # ... but this image's newest entropy is 4.0
+    d = ctl.step(1.2)
+    assert d.event is None and d.stamp == 1.1
+    ctl.update_flow(1.2, 5.0, 0.5, 0.0)
+    d = ctl.step(1.2)
+    assert d.event is not None and d.event.values['entropy'] == 1.0
+    ctl2 = RudderController(ControlConfig(**PAPER))
+    ctl2.update_entropy(0.0, 1.0)         # too old for the image of 0.6 s
+    ctl2.update_entropy(0.7, 4.0)
+    ctl2.update_flow(0.6, 5.0, 0.5, 0.0)
+    assert ctl2.step(0.7).event is None
+    assert math.isnan(ctl2.entropy_for(0.6)) and ctl2.entropy_for(0.7) == 4.0
+
+
+def test_reordered_and_dropped_cues_never_mix_images():
+    """Deliver 2000 images' cues shuffled and thinned; every decision is one image's."""
+    import random
+    rng = random.Random(7)
+    images = {}
+    for k in range(2000):
+        t = k / 30
+        images[t] = {'tau': rng.choice([0.5, 1.5, 3.0]), 'tau_sigma': rng.choice([1.0, 3.0]),
+                     'yaw_rate': math.radians(rng.choice([0.0, 20.0])),
+                     'entropy': rng.choice([1.0, 3.0])}
+    deliveries = []
+    for t, v in images.items():
+        if rng.random() < 0.8:
+            deliveries.append((t + rng.uniform(0, 0.1), 'flow', t))
+        if rng.random() < 0.5:
+            deliveries.append((t + rng.uniform(0, 0.1), 'entropy', t))
+    deliveries.sort()
+    ctl = RudderController(ControlConfig(**PAPER, turn_durations=(0.2,)))
+    seen_entropy, decisions = [], 0
+    for now, kind, t in deliveries:
+        v = images[t]
+        if kind == 'flow':
+            ctl.update_flow(t, v['tau'], v['tau_sigma'], v['yaw_rate'])
+        else:
+            ctl.update_entropy(t, v['entropy'])
+            seen_entropy.append(t)
+        d = ctl.step(now)
+        if not d.detections:
+            continue
+        decisions += 1
+        img = images[d.stamp]
+        # the optic-flow rule and the gate: that image's own values only
+        own = detect(ctl.config, img['tau'], img['tau_sigma'], math.inf)
+        used = [s for s in seen_entropy if s <= d.stamp and d.stamp - s <= 0.5]
+        entropy = images[max(used)]['entropy'] if used else math.nan
+        assert d.detections == detect(ctl.config, img['tau'], img['tau_sigma'], entropy)
+        assert ('optic_flow' in d.detections) == bool(own)
+        gate = abs(math.degrees(img['yaw_rate'])) >= 12.0
+        assert d.blocked_by_gate == gate and (d.event is not None) == (not gate)
+        if d.event is not None:
+            assert d.event.values == {**img, 'entropy': entropy} or math.isnan(entropy)
+    assert decisions > 300 and ctl.late_images > 50 and ctl.turns > 100

@@ -2,12 +2,13 @@
 # SPDX-License-Identifier: Apache-2.0
 """/diagnostics of the image nodes: achieved rate, processing time, drops, vectors."""
 
+from delfly_avoid import topics as T
 from delfly_avoid.sim.sequences import wall_approach
 from delfly_avoid.timing import RateGate
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import Vector3Stamped
 from harness import diagnostic_values, image_msg, NodeProcess, probe_image_nodes, RosTester
 from rclpy.qos import qos_profile_sensor_data
-from std_msgs.msg import Float32
 
 
 def latest_status(collector, name):
@@ -22,9 +23,9 @@ def test_texton_and_flow_diagnostics():
     s = wall_approach(tau_start=3.0, tau_end=1.0)
     with RosTester('diag_test') as tester, NodeProcess('texton_entropy'), \
             NodeProcess('optic_flow') as flow:
-        diag = tester.collect('/diagnostics', DiagnosticArray)
-        entropy = tester.collect('appearance/entropy', Float32)
-        tau = tester.collect('optic_flow/tau', Float32)
+        diag = tester.collect(T.DIAGNOSTICS, DiagnosticArray)
+        entropy = tester.collect(T.APPEARANCE, Vector3Stamped)
+        tau = tester.collect(T.FLOW, Vector3Stamped)
         before = probe_image_nodes(tester, {'texton_entropy': lambda: len(entropy),
                                             'optic_flow': lambda: len(tau)})
         tex_before = int(before['texton_entropy']['frames_received'])
@@ -33,7 +34,7 @@ def test_texton_and_flow_diagnostics():
         n, gate, due = 0, RateGate(13.0), 0
         for f, t in zip(s['frames'], s['t']):               # 2 s of 30 Hz frames
             want, want_h = len(tau) + 1, len(entropy) + 1
-            tester.publish('camera/image_raw', image_msg(f, 100 + t), qos_profile_sensor_data)
+            tester.publish(T.CAMERA, image_msg(f, 100 + t), qos_profile_sensor_data)
             # lock-step with optic_flow, which answers every frame, and with texton_entropy
             # on the frames its rate gate processes (a model fed the same stamps says which)
             assert tester.wait_for(lambda: len(tau) >= want, 10), (n, flow.output())

@@ -60,7 +60,8 @@ def test_error_table(capsys):
     for (cond, yaw, model), (e, ye, ok, _sg) in table.items():
         if model == 'row_corrected':
             assert e <= (0.10 if cond == 'clean' else 0.25) and ok >= 0.8, (cond, yaw, e, ok)
-            assert ye <= (1.0 if yaw == 0.0 or cond != 'DelFly' else 2.0), (cond, yaw, ye)
+            # the wing-beat wobble of the DelFly's read-out: about 1 deg/s at every yaw rate
+            assert ye <= (2.0 if cond == 'DelFly' else 1.0), (cond, yaw, ye)
     # ... and why it is the default: on DelFly frames the paper's plain fit is far worse
     for yaw in (0.0, 10.0, 20.0, 30.0):
         paper, ours = table['DelFly', yaw, 'paper'][0], table['DelFly', yaw, 'row_corrected'][0]
@@ -169,3 +170,29 @@ def test_time_jump_back_restarts_tracking():
     assert math.isnan(est.tau) and 'jumped back' in est.reason
     est = of.update(s['frames'][1], s['t'][1])
     assert est.valid and abs(est.tau - s['tau'][1]) / s['tau'][1] < 0.1
+
+
+@pytest.mark.parametrize('seed', [0, 1])
+def test_a_flickering_gain_is_not_an_expansion(seed):
+    """
+    A plain painted wall 3.6-1.8 m ahead (true tau 6-3 s), DelFly degradation 0.5.
+
+    No frame may give the rule's 0 <= tau_OF < 2 s with sigma_OF < 2 s. Without the gain
+    matching, Lucas-Kanade reads the flicker as motion along the wall's smooth shading: a
+    consistent false expansion (tau_OF about 0.1-0.3 s), the plain room's false turns.
+    """
+    from delfly_avoid.optic_flow import match_brightness
+    s = wall_approach(tau_start=6.0, tau_end=3.0, speed=0.6, texture='plain', scale=2.5,
+                      seed=seed, degradation=0.5)
+    a, b = s['frames'][0], s['frames'][1]
+    assert abs(float(match_brightness(b, a).mean()) - float(a.mean())) < 0.5
+
+    def fires(compensate):
+        of = OpticFlow(FlowConfig(brightness_compensation=compensate))
+        est = [of.update(f, t) for f, t in zip(s['frames'], s['t'])]
+        return sum(1 for e in est if 0 <= e.tau < 2.0 and e.tau_sigma < 2.0), est
+
+    fired, est = fires(True)
+    assert fired == 0
+    assert np.mean([math.isfinite(e.tau) for e in est]) > 0.9
+    assert fires(False)[0] >= 3

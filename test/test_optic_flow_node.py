@@ -4,16 +4,18 @@
 
 import math
 
+from delfly_avoid import topics as T
 from delfly_avoid.optic_flow import FlowConfig, OpticFlow
 from delfly_avoid.params import defaults
 from delfly_avoid.sim.sequences import wall_approach
+from geometry_msgs.msg import Vector3Stamped
 from harness import image_msg, NodeProcess, probe_image_nodes, replay_bag, RosTester, write_bag
 import numpy as np
 import pytest
 from rclpy.qos import qos_profile_sensor_data
-from std_msgs.msg import Float32
 
-TOPIC = 'camera/image_raw'
+TOPIC = T.CAMERA
+KEYS = ('tau', 'tau_sigma', 'yaw_rate')       # vector.x, .y, .z of optic_flow/cues
 
 
 @pytest.fixture
@@ -23,24 +25,27 @@ def tester():
 
 
 def outputs(tester):
-    names = ('tau', 'tau_sigma', 'yaw_rate')
-    return {k: tester.collect(f'optic_flow/{k}', Float32) for k in names}
+    return tester.collect(T.FLOW, Vector3Stamped)
+
+
+def column(out, key, start=0):
+    """Return one cue of every answer from ``start`` on (tau, tau_sigma or yaw_rate)."""
+    return np.array([v[KEYS.index(key)] for v in out.vectors()[start:]])
 
 
 def ready(tester, node, out):
-    """Probe until every output topic has answered, then forget the probes' answers."""
+    """Probe until the node has answered, then forget the probes' answers."""
     try:
-        probe_image_nodes(tester, {'optic_flow': lambda: min(len(c) for c in out.values())})
+        probe_image_nodes(tester, {'optic_flow': lambda: len(out)})
     except AssertionError as e:
         raise AssertionError(f'{e}\n{node.output()}') from None
-    for c in out.values():
-        c.msgs.clear()
+    out.msgs.clear()
 
 
 def lockstep(tester, out):
     """Return an after_each that waits for the node's answer to message k."""
     def wait(k):
-        assert tester.wait_for(lambda: len(out['yaw_rate']) >= k + 1, 5), k
+        assert tester.wait_for(lambda: len(out) >= k + 1, 5), k
     return wait
 
 
@@ -57,14 +62,18 @@ def test_replayed_bag_gives_the_cores_numbers(tester, tmp_path):
     core = OpticFlow(FlowConfig.from_params(defaults('optic_flow')))
     stamps = [image_msg(f, 20 + t).header.stamp for f, t in zip(s['frames'], s['t'])]
     est = [core.update(f, st.sec + st.nanosec * 1e-9) for f, st in zip(s['frames'], stamps)]
-    assert n == len(est) == len(out['tau'])
-    for key in ('tau', 'tau_sigma', 'yaw_rate'):
-        got = np.array(out[key].values(), np.float32)
-        want = np.array([getattr(e, key) for e in est], np.float32)
+    assert n == len(est) == len(out)
+    # every answer carries the capture stamp of the image it comes from
+    assert [(m.header.stamp.sec, m.header.stamp.nanosec) for m in out.msgs] == [
+        (st.sec, st.nanosec) for st in stamps]
+    assert {m.header.frame_id for m in out.msgs} == {'camera'}
+    for key in KEYS:
+        got = column(out, key)
+        want = np.array([getattr(e, key) for e in est])
         assert np.array_equal(np.isnan(got), np.isnan(want)), key
         ok = ~np.isnan(want)
         assert np.array_equal(got[ok], want[ok]), key
-    tau = np.array(out['tau'].values())
+    tau = column(out, 'tau')
     assert math.isnan(tau[0])                                   # first frame: no estimate
     true = np.array(s['tau'])
     sel = (true >= 0.5) & (true <= 3.0)
@@ -80,11 +89,11 @@ def test_parameters_and_bad_input(tester):
         name = '/optic_flow'
 
         def send(frames, t0):
-            start = len(out['tau'])
+            start = len(out)
             for k, f in enumerate(frames):
                 tester.publish(TOPIC, image_msg(f, t0 + k / 30), qos_profile_sensor_data)
-                assert tester.wait_for(lambda: len(out['tau']) > start + k, 5)
-            return np.array(out['tau'].values()[start:])
+                assert tester.wait_for(lambda: len(out) > start + k, 5)
+            return column(out, 'tau', start)
 
         base = send(s['frames'][:8], 10.0)
         assert np.all(np.isfinite(base[1:]))

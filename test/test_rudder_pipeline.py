@@ -3,15 +3,16 @@
 """rudder_controller as a process, and end to end: cue messages in, MAVLink packets out."""
 
 import json
+import math
 import time
 
-from harness import NodeProcess, RosTester
+from delfly_avoid import topics as T
+from diagnostic_msgs.msg import DiagnosticArray
+from harness import cue_msg, diagnostic_values, NodeProcess, RosTester
 from mav_peer import free_port, Peer
 import pytest
 from std_msgs.msg import Float32, String
 
-CUES = {'tau': 'optic_flow/tau', 'tau_sigma': 'optic_flow/tau_sigma',
-        'yaw_rate': 'optic_flow/yaw_rate', 'entropy': 'appearance/entropy'}
 SAFE = {'tau': 6.0, 'tau_sigma': 0.5, 'yaw_rate': 0.0, 'entropy': 4.0}
 RC = 'RC_CHANNELS_OVERRIDE'
 
@@ -22,11 +23,20 @@ def tester():
         yield t
 
 
-def send_cues(tester, **values):
-    """Publish one set of cue values."""
+def send_flow(tester, t, tau, tau_sigma, yaw_rate):
+    tester.publish(T.FLOW, cue_msg(t, tau, tau_sigma, yaw_rate))
+
+
+def send_entropy(tester, t, entropy):
+    tester.publish(T.APPEARANCE, cue_msg(t, entropy, 100, math.log2(30)))
+
+
+def send_cues(tester, stamp=None, **values):
+    """Publish the cues of one image, stamped now (or ``stamp``)."""
     v = dict(SAFE, **values)
-    for k, topic in CUES.items():
-        tester.publish(topic, Float32(data=float(v[k])))
+    t = tester.now() if stamp is None else stamp
+    send_flow(tester, t, v['tau'], v['tau_sigma'], v['yaw_rate'])
+    send_entropy(tester, t, v['entropy'])
 
 
 def cues(tester, seconds, rate=30.0, **values):
@@ -44,8 +54,8 @@ def controller(tester, **params):
     node = NodeProcess('rudder_controller', params=params)
     # the event collector first: discovery announces our readers in creation order, so
     # once the node's commands reach us it has matched the event reader too
-    ev = tester.collect('avoidance/event', String)
-    cmd = tester.collect('rudder/command', Float32)
+    ev = tester.collect(T.EVENT, String)
+    cmd = tester.collect(T.RUDDER, Float32)
     if not tester.until(lambda: send_cues(tester), lambda: len(cmd) > 0):
         node.__exit__()
         raise AssertionError('rudder_controller never answered:\n' + node.output())
@@ -135,3 +145,76 @@ def test_end_to_end_cues_to_mavlink(tester):
         rel = peer.wait_for(lambda m: m.get_type() == RC and m.chan4_raw == 0, 5)
         assert rel and rel[0] - t_stop < 0.5 + 0.5 + 1.0
     peer.close()
+
+
+def test_no_decision_mixes_images_reordered_or_dropped(tester):
+    """
+    Cues of interleaved images, reordered and thinned: each decision is one image's.
+
+    Odd images fire the optic-flow rule while the MAV yaws at 20 deg/s (the gate blocks
+    them); even images see nothing while it flies straight. Deciding tau_OF of an odd
+    image with the yaw rate of an even one, as three separate topics allowed, turns; one
+    image at a time, no turn may start. Nor may the entropy of a later image decide an
+    earlier one. A turn's event carries the stamp of the image that started it.
+    """
+    node, cmd, ev = controller(tester, input_timeout=5.0, entropy_threshold=2.2)
+    with node:
+        diag = tester.collect(T.DIAGNOSTICS, DiagnosticArray)
+
+        def report(since=0.0):
+            got = list(diagnostic_values(diag, 'rudder_controller', since))
+            return {k: int(v) for k, v in got[-1].items() if v.isdigit()} if got else None
+        tester.spin(0.2)                        # the probes' cues are in
+        since = time.monotonic()
+        assert tester.wait_for(lambda: report(since), 15)
+        base = report(since)
+        t0 = tester.now()
+        stamps = [t0 + 0.01 * k for k in range(1, 121)]
+        order = list(range(120))
+        for k in range(0, 120, 10):            # every tenth pair swapped: a late image
+            order[k], order[k + 1] = order[k + 1], order[k]
+        sent = sent_odd = late = 0
+        newest = -1.0
+        for k in order:
+            if k % 7 == 3:                      # dropped
+                continue
+            late += stamps[k] < newest
+            newest = max(newest, stamps[k])
+            blocked = k % 2 == 1
+            send_entropy(tester, stamps[k], 4.0)
+            send_flow(tester, stamps[k], 1.0 if blocked else 6.0, 0.5,
+                      math.radians(20.0) if blocked else 0.0)
+            sent, sent_odd = sent + 1, sent_odd + blocked
+            tester.spin(0.01)
+
+        def settled():                          # two reports in a row with the same count
+            got = [int(v['flow_received'])
+                   for v in diagnostic_values(diag, 'rudder_controller', since)]
+            return len(got) >= 2 and got[-1] == got[-2] and got[-1] > base['flow_received']
+        tester.spin(0.3)
+        assert tester.wait_for(settled, 20), node.output()
+        r = report(since)
+        keys = ('flow_received', 'late_images', 'detections_blocked_by_yaw_gate', 'turns')
+        got = {k: r[k] - base[k] for k in keys}
+        assert got['turns'] == 0 and len(ev) == 0, [m.data for m in ev.msgs]
+        assert set(cmd.values()) == {0.0}
+        assert late >= 5 and got['late_images'] >= 1, (got, late)
+        if got['flow_received'] == sent:        # nothing lost on the way: exact
+            assert got['late_images'] == late, (got, late)
+            assert got['detections_blocked_by_yaw_gate'] == sent_odd, (got, sent_odd)
+        else:                                   # a loaded machine may drop a few (depth 10)
+            assert got['flow_received'] >= sent // 2, (got, sent)
+            assert got['detections_blocked_by_yaw_gate'] >= sent_odd // 3, (got, sent_odd)
+        # the entropy of a later image (a wall) is there before an earlier image's flow
+        t1 = max(tester.now(), stamps[-1] + 0.1)
+        have = r['appearance_received']
+        send_entropy(tester, t1, 4.0)
+        send_entropy(tester, t1 + 0.02, 1.0)
+        assert tester.wait_for(lambda: report()['appearance_received'] >= have + 2, 15)
+        send_flow(tester, t1, 6.0, 0.5, 0.0)          # decided with its own 4.0: no turn
+        send_flow(tester, t1 + 0.02, 6.0, 0.5, 0.0)   # its own 1.0 bits: a turn
+        assert tester.wait_for(lambda: len(ev) >= 1, 10), node.output()
+        tester.spin(0.3)
+        assert len(ev) == 1
+        e = json.loads(ev.msgs[0].data)
+        assert e['cues'] == ['appearance'] and e['stamp'] == pytest.approx(t1 + 0.02, abs=1e-6)

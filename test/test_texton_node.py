@@ -6,16 +6,17 @@ import json
 import math
 
 from delfly_avoid import textons as T
+from delfly_avoid import topics
 from delfly_avoid.sim import textures
 from delfly_avoid.sim.approach import zoom_approach
 from delfly_avoid.timing import RateGate
+from geometry_msgs.msg import Vector3Stamped
 from harness import image_msg, NodeProcess, probe_image_nodes, replay_bag, RosTester, write_bag
 import numpy as np
 import pytest
 from rclpy.qos import qos_profile_sensor_data
-from std_msgs.msg import Float32
 
-TOPIC = 'camera/image_raw'
+TOPIC = topics.CAMERA
 
 
 @pytest.fixture
@@ -27,7 +28,7 @@ def tester():
 def start(tester, **params):
     """Start the node and return (node, entropy collector) once it has answered a probe."""
     node = NodeProcess('texton_entropy', params=params)
-    out = tester.collect('appearance/entropy', Float32)
+    out = tester.collect(topics.APPEARANCE, Vector3Stamped)
     try:
         probe_image_nodes(tester, {'texton_entropy': lambda: len(out)})
     except AssertionError as e:
@@ -77,8 +78,13 @@ def test_approach_from_replayed_bag_with_sim_time(tester, tmp_path):
     assert len(h) == len(due) == 39, len(h)
     core = T.TextonEntropy(T.TextonDictionary.load(T.default_dictionary_path()), samples=0)
     # every published value is the core's value of the frame the rate gate picked
-    expected = np.array([core.entropy(frames[k]) for k in due], np.float32)
-    assert np.allclose(h, expected, rtol=0, atol=1e-5)
+    expected = np.array([core.entropy(frames[k]) for k in due])
+    assert np.allclose(h, expected, rtol=0, atol=1e-9)
+    # each value carries the stamp of its frame, the samples and the largest entropy
+    want = [image_msg(frames[k], 50 + k / 30).header.stamp for k in due]
+    assert [(m.header.stamp.sec, m.header.stamp.nanosec) for m in out.msgs] == [
+        (st.sec, st.nanosec) for st in want]
+    assert {(y, z) for _x, y, z in out.vectors()} == {(0.0, math.log2(core.dictionary.n))}
     slope = np.polyfit(np.array(due) / 30.0, h, 1)[0]
     print(f'node approach: {len(h)} values, slope {slope:.3f} bit/s')
     assert slope < 0

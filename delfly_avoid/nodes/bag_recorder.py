@@ -13,16 +13,10 @@ import importlib
 from rclpy.node import Node
 
 from . import common
+from .. import topics as T
 
-DEFAULT_TOPICS = [
-    'camera/image_raw:sensor_msgs/msg/Image', 'appearance/entropy:std_msgs/msg/Float32',
-    'optic_flow/tau:std_msgs/msg/Float32', 'optic_flow/tau_sigma:std_msgs/msg/Float32',
-    'optic_flow/yaw_rate:std_msgs/msg/Float32', 'rudder/command:std_msgs/msg/Float32',
-    'avoidance/event:std_msgs/msg/String', 'sim/pose:geometry_msgs/msg/PoseStamped',
-    'sim/time_to_impact:std_msgs/msg/Float32', 'sim/distance_ahead:std_msgs/msg/Float32',
-    'sim/collision:std_msgs/msg/String',
-    'sim/rudder:std_msgs/msg/Float32', '/diagnostics:diagnostic_msgs/msg/DiagnosticArray',
-]
+DEFAULT_TOPICS = [f'{name}:{kind}' for name, kind in T.TYPES.items()] + [
+    f'{T.DIAGNOSTICS}:diagnostic_msgs/msg/DiagnosticArray']
 
 
 class BagRecorderNode(Node):

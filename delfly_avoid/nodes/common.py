@@ -15,6 +15,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from .. import params as P
+from .. import topics as T
 from ..timing import RateGate  # noqa: F401  (re-exported for the nodes)
 
 STEADY = ClockType.STEADY_TIME
@@ -124,6 +125,28 @@ def stamp_seconds(stamp):
     return stamp.sec + stamp.nanosec * 1e-9
 
 
+def image_header(msg, t):
+    """
+    Return the std_msgs/Header for the cues of image ``msg`` taken at ``t`` (s).
+
+    Its stamp is the image's own when set (exact), else ``t`` (the node clock at arrival,
+    as ImageInput uses), so every cue carries the time of the image it comes from.
+    """
+    from builtin_interfaces.msg import Time
+    from std_msgs.msg import Header
+    stamp = msg.header.stamp
+    if stamp.sec == 0 and stamp.nanosec == 0:
+        ns = int(round(t * 1e9))
+        stamp = Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+    return Header(stamp=stamp, frame_id=msg.header.frame_id)
+
+
+def cue_message(header, x, y, z):
+    """Return a geometry_msgs/Vector3Stamped cue message (see delfly_avoid.topics)."""
+    from geometry_msgs.msg import Vector3, Vector3Stamped
+    return Vector3Stamped(header=header, vector=Vector3(x=float(x), y=float(y), z=float(z)))
+
+
 class Stats:
     """Counters and timings a node reports on /diagnostics."""
 
@@ -231,7 +254,7 @@ class ImageInput:
     (throttled) and dropped; the node keeps running.
     """
 
-    def __init__(self, node, stats, on_frame, gate=None, topic='camera/image_raw'):
+    def __init__(self, node, stats, on_frame, gate=None, topic=T.CAMERA):
         from sensor_msgs.msg import Image
         self._node, self._stats, self._on_frame, self.gate = node, stats, on_frame, gate
         self.sub = node.create_subscription(Image, topic, self._callback, sensor_qos())

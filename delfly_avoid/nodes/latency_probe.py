@@ -14,14 +14,15 @@ import json
 import sys
 import time
 
+from geometry_msgs.msg import Vector3Stamped
 import rclpy
 from rclpy.node import Node
 from std_msgs.msg import Float32
 
+from .common import cue_message
+from .. import topics as T
 from ..mavlink_link import mavutil          # sets MAVLINK20 before importing mavutil
 
-CUES = {'tau': 'optic_flow/tau', 'tau_sigma': 'optic_flow/tau_sigma',
-        'yaw_rate': 'optic_flow/yaw_rate', 'entropy': 'appearance/entropy'}
 SAFE = {'tau': 6.0, 'tau_sigma': 0.5, 'yaw_rate': 0.0, 'entropy': 4.0}
 
 
@@ -30,11 +31,12 @@ class LatencyProbe(Node):
 
     def __init__(self, port):
         super().__init__('latency_probe')
-        self.pubs = {k: self.create_publisher(Float32, t, 10) for k, t in CUES.items()}
-        self.cmd_pub = self.create_publisher(Float32, 'rudder/command', 10)
+        self.flow_pub = self.create_publisher(Vector3Stamped, T.FLOW, 10)
+        self.appearance_pub = self.create_publisher(Vector3Stamped, T.APPEARANCE, 10)
+        self.cmd_pub = self.create_publisher(Float32, T.RUDDER, 10)
         self.commands = []                  # monotonic receive times of rudder/command
         self.cmd_sub = self.create_subscription(
-            Float32, 'rudder/command', lambda _m: self.commands.append(time.monotonic()), 10)
+            Float32, T.RUDDER, lambda _m: self.commands.append(time.monotonic()), 10)
         self.heartbeats = []                # monotonic receive times of the GCS HEARTBEAT
         self.peer = mavutil.mavlink_connection(f'udpin:127.0.0.1:{port}', source_system=1)
 
@@ -53,10 +55,12 @@ class LatencyProbe(Node):
                 pass
 
     def publish_cues(self, **values):
-        """Publish one set of cues; return the monotonic time of the last publish."""
+        """Publish the cues of one image (stamped now); return the time of the flow's."""
+        from std_msgs.msg import Header
         v = dict(SAFE, **values)
-        for k in ('tau_sigma', 'yaw_rate', 'entropy', 'tau'):
-            self.pubs[k].publish(Float32(data=float(v[k])))
+        header = Header(stamp=self.get_clock().now().to_msg())
+        self.appearance_pub.publish(cue_message(header, v['entropy'], 100, 0.0))
+        self.flow_pub.publish(cue_message(header, v['tau'], v['tau_sigma'], v['yaw_rate']))
         return time.monotonic()
 
     def wait_packet(self, pwm, timeout=1.0):
@@ -80,8 +84,8 @@ def main(args=None):
     probe = LatencyProbe(opts.port)
     try:
         end = time.monotonic() + 10
-        while probe.count_subscribers('optic_flow/tau') == 0 or \
-                probe.count_subscribers('rudder/command') < 1:
+        while probe.count_subscribers(T.FLOW) == 0 or \
+                probe.count_subscribers(T.RUDDER) < 1:
             probe.spin_for(0.05)
             if time.monotonic() > end:
                 raise RuntimeError('controller and bridge not found')

@@ -5,15 +5,16 @@
 import math
 import time
 
+from geometry_msgs.msg import Vector3Stamped
 from rclpy.node import Node
-from std_msgs.msg import Float32
 
 from . import common
+from .. import topics as T
 from ..optic_flow import FlowConfig, OpticFlow
 
 
 class OpticFlowNode(Node):
-    """Publish optic_flow/tau, optic_flow/tau_sigma (s) and optic_flow/yaw_rate (rad/s)."""
+    """Publish tau_OF, sigma_OF (s) and the yaw rate (rad/s) of every frame, as one message."""
 
     def __init__(self):
         super().__init__('optic_flow')
@@ -22,9 +23,7 @@ class OpticFlowNode(Node):
         self.last = None
         self.params = common.Parameters(self, 'optic_flow', self._apply)
         self._apply(self.params.values)
-        self.pub_tau = self.create_publisher(Float32, 'optic_flow/tau', 10)
-        self.pub_sigma = self.create_publisher(Float32, 'optic_flow/tau_sigma', 10)
-        self.pub_yaw = self.create_publisher(Float32, 'optic_flow/yaw_rate', 10)
+        self.pub = self.create_publisher(Vector3Stamped, T.FLOW, 10)
         self.input = common.ImageInput(self, self.stats, self._on_frame)
         self.diagnostics = common.Diagnostics(self, self._status)
 
@@ -36,9 +35,8 @@ class OpticFlowNode(Node):
     def _on_frame(self, gray, t, msg):
         t0 = time.perf_counter()
         est = self.flow.update(gray, t)
-        self.pub_tau.publish(Float32(data=est.tau))
-        self.pub_sigma.publish(Float32(data=est.tau_sigma))
-        self.pub_yaw.publish(Float32(data=est.yaw_rate))
+        self.pub.publish(common.cue_message(common.image_header(msg, t), est.tau,
+                                            est.tau_sigma, est.yaw_rate))
         self.stats.processed(time.perf_counter() - t0)
         if est.reason.startswith('time jumped back'):
             self.stats.count('tracking_restarts')

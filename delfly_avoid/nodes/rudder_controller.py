@@ -4,14 +4,13 @@
 
 import json
 
+from geometry_msgs.msg import Vector3Stamped
 from rclpy.node import Node
 from std_msgs.msg import Float32, String
 
 from . import common
+from .. import topics as T
 from ..control import ControlConfig, RudderController
-
-TOPICS = {'tau': 'optic_flow/tau', 'tau_sigma': 'optic_flow/tau_sigma',
-          'yaw_rate': 'optic_flow/yaw_rate', 'entropy': 'appearance/entropy'}
 
 
 class RudderControllerNode(Node):
@@ -26,10 +25,11 @@ class RudderControllerNode(Node):
         self._last_report_time = None
         self.params = common.Parameters(self, 'rudder_controller', self._apply)
         self._apply(self.params.values)
-        self.pub_cmd = self.create_publisher(Float32, 'rudder/command', 10)
-        self.pub_event = self.create_publisher(String, 'avoidance/event', 10)
-        self.subs = [self.create_subscription(Float32, topic, self._cue_callback(name), 10)
-                     for name, topic in TOPICS.items()]
+        self.pub_cmd = self.create_publisher(Float32, T.RUDDER, 10)
+        self.pub_event = self.create_publisher(String, T.EVENT, 10)
+        self.subs = [self.create_subscription(Vector3Stamped, T.FLOW, self._on_flow, 10),
+                     self.create_subscription(Vector3Stamped, T.APPEARANCE,
+                                              self._on_appearance, 10)]
         self.timer = self.create_timer(1.0 / self.params['rate_hz'], self._tick)
         self.diagnostics = common.Diagnostics(self, self._status)
 
@@ -51,12 +51,21 @@ class RudderControllerNode(Node):
     def _now(self):
         return self.get_clock().now().nanoseconds * 1e-9
 
-    def _cue_callback(self, name):
-        def callback(msg):
-            self.stats.count(f'{name}_received')
-            self.controller.update_cue(name, msg.data, self._now())
-            self._decide(immediate=True)
-        return callback
+    def _stamp(self, msg):
+        """Return the cue's image stamp (s); an unset stamp counts as arriving now."""
+        t = common.stamp_seconds(msg.header.stamp)
+        return t if t != 0.0 else self._now()
+
+    def _on_flow(self, msg):
+        self.stats.count('flow_received')
+        v = msg.vector
+        self.controller.update_flow(self._stamp(msg), v.x, v.y, v.z)
+        self._decide(immediate=True)
+
+    def _on_appearance(self, msg):
+        self.stats.count('appearance_received')
+        self.controller.update_entropy(self._stamp(msg), msg.vector.x)
+        self._decide(immediate=True)
 
     def _tick(self):
         self._decide(immediate=False)
@@ -106,8 +115,10 @@ class RudderControllerNode(Node):
         values = {'state': d.state if d else 'starting', 'clock_stands_still': still,
                   'time_jumps_back': self.controller.time_jumps,
                   'turns': self.controller.turns,
-                  'detections_blocked_by_yaw_gate': self.controller.gate_blocks}
-        values.update({f'{k}_received': c.get(f'{k}_received', 0) for k in TOPICS})
+                  'detections_blocked_by_yaw_gate': self.controller.gate_blocks,
+                  'late_images': self.controller.late_images,
+                  'flow_received': c.get('flow_received', 0),
+                  'appearance_received': c.get('appearance_received', 0)}
         values.update(self.controller.values)
         return level, text, values
 

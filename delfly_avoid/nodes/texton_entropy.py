@@ -2,17 +2,19 @@
 # SPDX-License-Identifier: Apache-2.0
 """Node texton_entropy: the appearance variation cue (TMG) on camera/image_raw."""
 
+import math
 import time
 
+from geometry_msgs.msg import Vector3Stamped
 from rclpy.node import Node
-from std_msgs.msg import Float32
 
 from . import common
+from .. import topics as T
 from ..textons import default_dictionary_path, TextonDictionary, TextonEntropy
 
 
 class TextonEntropyNode(Node):
-    """Publish appearance/entropy (bits) for the newest frame at rate_hz."""
+    """Publish the TMG entropy (bits) of the newest frame at rate_hz, with its stamp."""
 
     def __init__(self):
         super().__init__('texton_entropy')
@@ -22,7 +24,7 @@ class TextonEntropyNode(Node):
         self.params = common.Parameters(self, 'texton_entropy', self._apply)
         self._apply(self.params.values)
         self.gate = common.RateGate(self.params['rate_hz'])
-        self.pub = self.create_publisher(Float32, 'appearance/entropy', 10)
+        self.pub = self.create_publisher(Vector3Stamped, T.APPEARANCE, 10)
         self.input = common.ImageInput(self, self.stats, self._on_frame, gate=self.gate)
         self.diagnostics = common.Diagnostics(self, self._status)
         self.get_logger().info(f'texton_entropy: {self.engine.dictionary.n} textons from '
@@ -45,7 +47,9 @@ class TextonEntropyNode(Node):
     def _on_frame(self, gray, t, msg):
         t0 = time.perf_counter()
         h = self.engine.entropy(gray)
-        self.pub.publish(Float32(data=h))
+        self.pub.publish(common.cue_message(common.image_header(msg, t), h,
+                                            self.params['samples'],
+                                            math.log2(self.engine.dictionary.n)))
         self.stats.processed(time.perf_counter() - t0)
 
     def _status(self):

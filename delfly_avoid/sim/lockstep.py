@@ -98,7 +98,8 @@ def fly(cfg):
         s = vehicle.state
         gray = deg.apply(cam.render(s.x, s.y, s.z, s.yaw), t)
         est = flow.update(gray, t)
-        if gate.due(t):
+        fresh_entropy = gate.due(t)
+        if fresh_entropy:
             entropy = tex.entropy(gray)
         rows_k = {'t': t, 'x': s.x, 'y': s.y, 'yaw': s.yaw,
                   'yaw_rate_true': vehicle.total_yaw_rate(), 'tti_true': vehicle.time_to_impact(),
@@ -106,9 +107,9 @@ def fly(cfg):
                   'clearance': room.clearance(s.x, s.y), 'tau': est.tau,
                   'tau_sigma': est.tau_sigma, 'entropy': entropy, 'yaw_rate': est.yaw_rate}
         if ctl is not None:
-            for name, value in (('tau', est.tau), ('tau_sigma', est.tau_sigma),
-                                ('yaw_rate', est.yaw_rate), ('entropy', entropy)):
-                ctl.update_cue(name, value, t)
+            ctl.update_flow(t, est.tau, est.tau_sigma, est.yaw_rate)
+            if fresh_entropy:
+                ctl.update_entropy(t, entropy)
             d = ctl.step(t)
             command = 0.0 if d.command is None else d.command
             if d.event is not None:

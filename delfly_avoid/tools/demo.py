@@ -30,6 +30,7 @@ import numpy as np
 
 from .plot import plot_flight
 from .. import system
+from .. import topics as T
 from ..sim.world import load_room
 
 
@@ -119,17 +120,29 @@ def read_flight(bag_path):
                 continue
             msg = ts.deserialize_cdr(raw, conn.msgtype)
             t = t_ns * 1e-9
-            if conn.topic == '/sim/pose':
+            if conn.topic == '/' + T.SIM_POSE:
                 p = msg.pose.position
                 q = msg.pose.orientation
-                data.setdefault('pose', []).append((t, p.x, p.y, 2 * np.arctan2(q.z, q.w)))
-            elif conn.topic == '/avoidance/event':
+                s = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+                data.setdefault('pose', []).append((s, p.x, p.y, 2 * np.arctan2(q.z, q.w)))
+            elif conn.topic == '/' + T.EVENT:
                 ev = json.loads(msg.data)
-                ev['t'] = t
+                # a turn is placed at the capture stamp of the image that started it
+                if ev.get('stamp') is not None:
+                    ev['t'] = ev['stamp']
                 turns.append(ev)
-            elif conn.topic == '/sim/collision':
+            elif conn.topic == '/' + T.SIM_COLLISION:
                 c = json.loads(msg.data)
                 collisions.append({**c, 't': t})
+            elif conn.topic in ('/' + T.FLOW, '/' + T.APPEARANCE):
+                # the cues at their image's capture stamp, not at the recording time
+                s = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+                v = msg.vector
+                if conn.topic == '/' + T.FLOW:
+                    for key, value in (('tau', v.x), ('tau_sigma', v.y), ('yaw_rate', v.z)):
+                        data.setdefault(key, []).append((s, value))
+                else:
+                    data.setdefault('entropy', []).append((s, v.x))
             elif conn.msgtype == 'std_msgs/msg/Float32':
                 data.setdefault(conn.topic.strip('/'), []).append((t, msg.data))
     return data, turns, collisions, counts
@@ -139,9 +152,8 @@ def summarise(room, data, turns, collisions, counts, opts):
     """Build the summary dict and the plotting series."""
     pose = np.array(data.get('pose', []), float).reshape(-1, 4)
     series = {'pose': (pose[:, 0], pose[:, 1], pose[:, 2])}
-    for key, topic in (('tau', 'optic_flow/tau'), ('tau_sigma', 'optic_flow/tau_sigma'),
-                       ('entropy', 'appearance/entropy'), ('yaw_rate', 'optic_flow/yaw_rate'),
-                       ('command', 'sim/rudder')):
+    for key, topic in (('tau', 'tau'), ('tau_sigma', 'tau_sigma'), ('entropy', 'entropy'),
+                       ('yaw_rate', 'yaw_rate'), ('command', T.SIM_RUDDER)):
         arr = np.array(data.get(topic, []), float).reshape(-1, 2)
         series[key] = (arr[:, 0], arr[:, 1])
     # place each turn at the vehicle's pose at that moment
@@ -213,7 +225,8 @@ def run(opts):
     print_summary(summary, turns, t0)
     fig = plot_flight(room, series, turns, collisions, os.path.join(out_dir, 'flight.png'),
                       title=f'{room.name} room, {opts.rule} rule, seed {opts.seed}: '
-                            f'{summary["turns"]} turns, {summary["collisions"]} collisions')
+                            f'{summary["turns"]} turns, {summary["collisions"]} collisions',
+                      t0=t0)
     with open(os.path.join(out_dir, 'summary.json'), 'w') as f:
         json.dump(summary, f, indent=1)
     print(f'  output             {out_dir}: bag/, flight.png, summary.json, logs/')

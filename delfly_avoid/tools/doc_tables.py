@@ -12,32 +12,38 @@ import json
 import sys
 
 from .. import params as P
+from .. import topics as T
 
 F32 = 'std_msgs/Float32'
+V3S = 'geometry_msgs/Vector3Stamped'
 TOPICS = {
     'texton_entropy': [
         ('sub', 'camera/image_raw', 'sensor_msgs/Image', 'camera frames, sensor-data QoS; '
          'mono8, mono16, rgb8, bgr8, rgba8, bgra8, yuv422 (UYVY), yuv422_yuy2 (YUYV)'),
-        ('pub', 'appearance/entropy', F32, 'TMG: texton-histogram entropy (bits)'),
+        ('pub', T.APPEARANCE, V3S, "one per processed frame, header = the frame's (stamp, "
+         'frame_id): vector.x = TMG, the texton-histogram entropy (bit); vector.y = samples '
+         '(0 = all positions); vector.z = log2(textons), the largest possible entropy'),
         ('pub', '/diagnostics', 'diagnostic_msgs/DiagnosticArray',
          '1 Hz: rate, processing time, dropped frames'),
     ],
     'optic_flow': [
         ('sub', 'camera/image_raw', 'sensor_msgs/Image', 'as texton_entropy; every frame'),
-        ('pub', 'optic_flow/tau', F32, 'tau_OF, median time-to-impact (s); negative = '
-         'receding; NaN = no estimate'),
-        ('pub', 'optic_flow/tau_sigma', F32, 'sigma_OF, standard deviation of tau_hat (s)'),
-        ('pub', 'optic_flow/yaw_rate', F32, 'yaw rate (rad/s, REP 103: + = left)'),
+        ('pub', T.FLOW, V3S, "one per frame, header = the frame's (stamp, frame_id): "
+         'vector.x = tau_OF, median time-to-impact (s; negative = receding); vector.y = '
+         'sigma_OF, standard deviation of tau_hat (s); vector.z = yaw rate (rad/s, REP 103: '
+         '+ = left); NaN = no estimate'),
         ('pub', '/diagnostics', 'diagnostic_msgs/DiagnosticArray',
          '1 Hz: rate, processing time, tracked vectors'),
     ],
     'rudder_controller': [
-        ('sub', 'optic_flow/tau, optic_flow/tau_sigma, optic_flow/yaw_rate', F32, 'the cues'),
-        ('sub', 'appearance/entropy', F32, 'the appearance cue'),
+        ('sub', T.FLOW, V3S, 'the optic-flow cues of one image: one decision per image'),
+        ('sub', T.APPEARANCE, V3S, 'the appearance cue: the newest one stamped at most '
+         'input_timeout before the image decided'),
         ('pub', 'rudder/command', F32, 'rudder command in [-1, 1] at rate_hz, and at once on '
          'a change; nothing while the inputs are stale'),
-        ('pub', 'avoidance/event', 'std_msgs/String', 'JSON, once per started turn: t, cues '
-         'that fired, tau, tau_sigma, yaw_rate, entropy'),
+        ('pub', 'avoidance/event', 'std_msgs/String', 'JSON, once per started turn: t (node '
+         'clock), stamp (of the image that started it), cues that fired, tau, tau_sigma, '
+         'yaw_rate, entropy'),
         ('pub', '/diagnostics', 'diagnostic_msgs/DiagnosticArray', '1 Hz: state, turns, '
          'gate blocks, staleness'),
     ],

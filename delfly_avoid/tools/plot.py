@@ -24,13 +24,14 @@ def _flight_segments(t, relaunch_times):
     return np.split(np.arange(len(t)), cuts)
 
 
-def plot_flight(room, series, turns, collisions, path, title='', thresholds=None):
+def plot_flight(room, series, turns, collisions, path, title='', thresholds=None, t0=None):
     """
     Write the figure to ``path`` (PNG).
 
     ``series`` maps 'pose' -> (t, x, y) and 'tau', 'tau_sigma', 'entropy', 'yaw_rate',
     'command' -> (t, values); ``turns`` and ``collisions`` are dicts with t, x, y (and
-    'cues' for turns).
+    'cues' for turns). The time axis starts at ``t0`` (default: the first cue or
+    command), so that times printed with the same ``t0`` match the figure.
     """
     import matplotlib
     matplotlib.use('Agg')
@@ -59,12 +60,13 @@ def plot_flight(room, series, turns, collisions, path, title='', thresholds=None
     ax.set_xlabel('x (m)')
     ax.set_ylabel('y (m)')
     ax.set_title(title or f'DelFly flight in the {room.name} room')
-    ax.legend(loc='upper right', fontsize=8, framealpha=0.85)
+    ax.legend(loc='upper left', bbox_to_anchor=(1.02, 1.0), fontsize=8)   # off the room
 
     bx = fig.add_axes([0.08, 0.05, 0.84, 0.34])
     t_all = np.concatenate([np.asarray(series[k][0]) for k in ('tau', 'entropy', 'command')
                             if len(series[k][0])] or [np.zeros(1)])
-    t0 = float(np.min(t_all)) if len(t_all) else 0.0
+    if t0 is None:
+        t0 = float(np.min(t_all)) if len(t_all) else 0.0
 
     def curve(key, **kw):
         t, v = (np.asarray(a, float) for a in series[key])

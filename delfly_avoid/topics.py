@@ -1,0 +1,39 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The topics of the pipeline and the simulator, once: names and message types.
+
+Names are relative, so they follow the node's namespace. Nodes, tools and tests import
+them from here.
+"""
+
+CAMERA = 'camera/image_raw'
+# geometry_msgs/Vector3Stamped, one per camera frame, stamped with that frame's capture
+# stamp: x = tau_OF (s, negative = receding), y = sigma_OF (s), z = yaw rate (rad/s,
+# REP 103); NaN = no estimate. One message, so the three values of a frame stay together.
+FLOW = 'optic_flow/cues'
+# geometry_msgs/Vector3Stamped, one per processed frame (rate_hz), stamped with that
+# frame's capture stamp: x = TMG entropy (bit), y = samples (0 = all positions),
+# z = log2(textons), the largest entropy the dictionary allows.
+APPEARANCE = 'appearance/cues'
+RUDDER = 'rudder/command'            # std_msgs/Float32 in [-1, 1]
+EVENT = 'avoidance/event'            # std_msgs/String, JSON of a started turn
+DIAGNOSTICS = '/diagnostics'
+SIM_POSE = 'sim/pose'
+SIM_TIME_TO_IMPACT = 'sim/time_to_impact'
+SIM_DISTANCE_AHEAD = 'sim/distance_ahead'
+SIM_COLLISION = 'sim/collision'
+SIM_RUDDER = 'sim/rudder'
+
+TYPES = {
+    CAMERA: 'sensor_msgs/msg/Image',
+    FLOW: 'geometry_msgs/msg/Vector3Stamped',
+    APPEARANCE: 'geometry_msgs/msg/Vector3Stamped',
+    RUDDER: 'std_msgs/msg/Float32',
+    EVENT: 'std_msgs/msg/String',
+    SIM_POSE: 'geometry_msgs/msg/PoseStamped',
+    SIM_TIME_TO_IMPACT: 'std_msgs/msg/Float32',
+    SIM_DISTANCE_AHEAD: 'std_msgs/msg/Float32',
+    SIM_COLLISION: 'std_msgs/msg/String',
+    SIM_RUDDER: 'std_msgs/msg/Float32',
+}
