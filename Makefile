@@ -58,7 +58,8 @@ demo: setup
 
 bench: setup
 	$(ENV) && python -m delfly_avoid.tools.bench_textons && python -m delfly_avoid.tools.bench_optic_flow \
-	  && python -m delfly_avoid.tools.bench_latency && python -m delfly_avoid.tools.bench_sim
+	  && python -m delfly_avoid.tools.bench_latency && python -m delfly_avoid.tools.bench_pipeline \
+	  && python -m delfly_avoid.tools.bench_sim
 
 clean:
 	rm -rf build install log build-log.txt

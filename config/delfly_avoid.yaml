@@ -68,7 +68,7 @@
     use_optic_flow: true
     # Use the appearance-variation rule (TMG entropy).
     use_appearance: true
-    # Rate at which rudder/command is published. [Hz]
+    # Least rate of rudder/command while the inputs are fresh: a command also goes out at once for every image decided and on every change. [Hz]
     rate_hz: 30.0
     # Inputs older than this are stale: commands stop so the bridge hands the rudder back to the pilot. [s]
     input_timeout: 0.5

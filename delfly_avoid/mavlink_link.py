@@ -14,10 +14,7 @@ import os
 import time
 from typing import Optional
 
-os.environ.setdefault('MAVLINK20', '1')     # before pymavlink.mavutil is imported
-from pymavlink import mavutil  # noqa: E402  (must follow MAVLINK20)
-
-from .params import config_from, default  # noqa: E402
+from .params import config_from, default
 
 UINT16_MAX = 65535
 INT16_MAX = 32767
@@ -26,6 +23,22 @@ RC_CHANNELS = 18
 
 def _d(name):
     return default('mavlink_bridge', name)
+
+
+def mavutil_v2():
+    """
+    Return pymavlink's ``mavutil``, speaking MAVLink 2.
+
+    pymavlink picks its wire protocol from the MAVLINK20 environment variable when mavutil
+    is first imported, so it is set here, when a link is made, not as a side effect of
+    importing this module. If mavutil was already imported for MAVLink 1, that is an error
+    (signing and the 18 override channels need MAVLink 2).
+    """
+    os.environ.setdefault('MAVLINK20', '1')
+    from pymavlink import mavutil
+    if mavutil.mavlink.WIRE_PROTOCOL_VERSION != '2.0':
+        raise RuntimeError('pymavlink was imported for MAVLink 1 before MAVLINK20=1 was set')
+    return mavutil
 
 
 @dataclass
@@ -142,7 +155,7 @@ class MavLink:
                 kwargs['retries'] = 0               # one attempt; we do the backoff
             else:
                 kwargs['baud'] = cfg.baudrate
-            conn = mavutil.mavlink_connection(cfg.connection, **kwargs)
+            conn = mavutil_v2().mavlink_connection(cfg.connection, **kwargs)
             if cfg.signing_key is not None:
                 conn.setup_signing(cfg.signing_key, sign_outgoing=True,
                                    allow_unsigned_callback=None)
@@ -211,9 +224,10 @@ class MavLink:
 
     def send_heartbeat(self):
         """Send a GCS HEARTBEAT."""
+        mavlink = mavutil_v2().mavlink
         return self._send(lambda m: m.heartbeat_send(
-            mavutil.mavlink.MAV_TYPE_GCS, mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
-            mavutil.mavlink.MAV_STATE_ACTIVE))
+            mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
+            mavlink.MAV_STATE_ACTIVE))
 
     def send_command(self, command):
         """Send one rudder command in the configured output form."""

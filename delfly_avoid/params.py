@@ -210,7 +210,9 @@ RUDDER_CONTROLLER = (
           check=_turn_sequence),
     Param('use_optic_flow', True, 'Use the optic-flow rule (tau_OF and sigma_OF).'),
     Param('use_appearance', True, 'Use the appearance-variation rule (TMG entropy).'),
-    Param('rate_hz', 30.0, 'Rate at which rudder/command is published.', **RATE),
+    Param('rate_hz', 30.0, 'Least rate of rudder/command while the inputs are fresh: a '
+          'command also goes out at once for every image decided and on every change.',
+          **RATE),
     Param('input_timeout', 0.5, 'Inputs older than this are stale: commands stop so the '
           'bridge hands the rudder back to the pilot.', lo=0.01, hi=60.0, unit='s'),
 )

@@ -16,7 +16,9 @@ FLOW = 'optic_flow/cues'
 # frame's capture stamp: x = TMG entropy (bit), y = samples (0 = all positions),
 # z = log2(textons), the largest entropy the dictionary allows.
 APPEARANCE = 'appearance/cues'
-RUDDER = 'rudder/command'            # std_msgs/Float32 in [-1, 1]
+# geometry_msgs/Vector3Stamped: x = rudder command in [-1, 1] (y, z unused), stamped with
+# the capture stamp of the image whose decision it carries
+RUDDER = 'rudder/command'
 EVENT = 'avoidance/event'            # std_msgs/String, JSON of a started turn
 DIAGNOSTICS = '/diagnostics'
 SIM_POSE = 'sim/pose'
@@ -29,7 +31,7 @@ TYPES = {
     CAMERA: 'sensor_msgs/msg/Image',
     FLOW: 'geometry_msgs/msg/Vector3Stamped',
     APPEARANCE: 'geometry_msgs/msg/Vector3Stamped',
-    RUDDER: 'std_msgs/msg/Float32',
+    RUDDER: 'geometry_msgs/msg/Vector3Stamped',
     EVENT: 'std_msgs/msg/String',
     SIM_POSE: 'geometry_msgs/msg/PoseStamped',
     SIM_TIME_TO_IMPACT: 'std_msgs/msg/Float32',

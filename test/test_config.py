@@ -112,12 +112,12 @@ def test_two_vehicles_side_by_side_follow_only_their_own_camera():
     import numpy as np
     from harness import image_msg, NodeProcess, RosTester
     from rclpy.qos import qos_profile_sensor_data
-    from std_msgs.msg import Float32
+    from geometry_msgs.msg import Vector3Stamped
     uniform = np.full((120, 160), 90, np.uint8)                  # TMG 0 bits: turn
     textured = (np.random.default_rng(1).random((120, 160)) * 255).astype(np.uint8)
     only_appearance = {'use_optic_flow': False}
     with RosTester('two_vehicles') as tester:
-        cmd = {v: tester.collect(f'/{v}/rudder/command', Float32) for v in ('v1', 'v2')}
+        cmd = {v: tester.collect(f'/{v}/rudder/command', Vector3Stamped) for v in ('v1', 'v2')}
         procs = [NodeProcess(exe, namespace=f'/{v}', params=params)
                  for v in ('v1', 'v2') for exe, params in
                  (('texton_entropy', {}), ('rudder_controller', only_appearance))]

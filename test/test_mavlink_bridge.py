@@ -7,11 +7,11 @@ import signal
 import time
 import tty
 
+from delfly_avoid import topics as T
 from diagnostic_msgs.msg import DiagnosticArray
-from harness import NodeProcess, RosTester
+from harness import cue_msg, NodeProcess, RosTester
 from mav_peer import free_port, Peer
 import pytest
-from std_msgs.msg import Float32
 
 RC = 'RC_CHANNELS_OVERRIDE'
 
@@ -28,7 +28,7 @@ def chan(m, k):
 
 def bridge(tester, connection, **params):
     node = NodeProcess('mavlink_bridge', params={'connection': connection, **params})
-    assert tester.wait_for_subscribers('rudder/command'), node.output()
+    assert tester.wait_for_subscribers(T.RUDDER), node.output()
     return node
 
 
@@ -36,7 +36,7 @@ def command(tester, value, seconds=0.0, rate=30.0):
     """Publish one rudder command value, repeated for ``seconds``."""
     end = time.monotonic() + seconds
     while True:
-        tester.publish('rudder/command', Float32(data=value))
+        tester.publish(T.RUDDER, cue_msg(tester.now(), value))
         if time.monotonic() >= end:
             return
         tester.spin(1.0 / rate)

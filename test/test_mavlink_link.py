@@ -3,6 +3,7 @@
 """Command encoding and key handling of the MAVLink core, without ROS."""
 
 import hashlib
+import os
 
 from delfly_avoid import mavlink_link as ml
 import pytest
@@ -74,3 +75,20 @@ def test_a_huge_signing_key_file_is_refused_unread(tmp_path):
     with pytest.raises(ValueError, match='larger than'):
         load_signing_key(str(big))
     assert time.perf_counter() - t0 < 1.0
+
+
+def test_importing_the_link_module_changes_no_environment():
+    """MAVLINK20 is set when a link is made (mavutil_v2), not on import."""
+    import subprocess
+    import sys
+    env = {k: v for k, v in os.environ.items() if k != 'MAVLINK20'}
+    code = ('import os, delfly_avoid.mavlink_link as m; a = "MAVLINK20" in os.environ; '
+            'v = m.mavutil_v2().mavlink.WIRE_PROTOCOL_VERSION; print(a, v)')
+    out = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True,
+                         text=True, timeout=60)
+    assert out.stdout.split() == ['False', '2.0'], out.stderr
+    code = ('from pymavlink import mavutil; import delfly_avoid.mavlink_link as m; '
+            'm.mavutil_v2()')
+    out = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True,
+                         text=True, timeout=60)
+    assert out.returncode != 0 and 'MAVLink 1' in out.stderr

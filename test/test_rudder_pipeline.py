@@ -8,10 +8,11 @@ import time
 
 from delfly_avoid import topics as T
 from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Vector3Stamped
 from harness import cue_msg, diagnostic_values, NodeProcess, RosTester
 from mav_peer import free_port, Peer
 import pytest
-from std_msgs.msg import Float32, String
+from std_msgs.msg import String
 
 SAFE = {'tau': 6.0, 'tau_sigma': 0.5, 'yaw_rate': 0.0, 'entropy': 4.0}
 RC = 'RC_CHANNELS_OVERRIDE'
@@ -55,7 +56,7 @@ def controller(tester, **params):
     # the event collector first: discovery announces our readers in creation order, so
     # once the node's commands reach us it has matched the event reader too
     ev = tester.collect(T.EVENT, String)
-    cmd = tester.collect(T.RUDDER, Float32)
+    cmd = tester.collect(T.RUDDER, Vector3Stamped)
     if not tester.until(lambda: send_cues(tester), lambda: len(cmd) > 0):
         node.__exit__()
         raise AssertionError('rudder_controller never answered:\n' + node.output())
@@ -218,3 +219,8 @@ def test_no_decision_mixes_images_reordered_or_dropped(tester):
         assert len(ev) == 1
         e = json.loads(ev.msgs[0].data)
         assert e['cues'] == ['appearance'] and e['stamp'] == pytest.approx(t1 + 0.02, abs=1e-6)
+        # the turn's first command answers that image, and carries its stamp exactly
+        assert tester.wait_for(lambda: -0.8 in [round(c, 3) for c in cmd.values()], 10)
+        first = next(m for m in cmd.msgs if round(m.vector.x, 3) == -0.8)
+        sent = cue_msg(t1 + 0.02, 0.0).header.stamp
+        assert (first.header.stamp.sec, first.header.stamp.nanosec) == (sent.sec, sent.nanosec)

@@ -125,6 +125,13 @@ def stamp_seconds(stamp):
     return stamp.sec + stamp.nanosec * 1e-9
 
 
+def time_msg(t):
+    """Return float seconds as a builtin_interfaces/Time."""
+    from builtin_interfaces.msg import Time
+    ns = int(round(t * 1e9))
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
 def image_header(msg, t):
     """
     Return the std_msgs/Header for the cues of image ``msg`` taken at ``t`` (s).
@@ -132,12 +139,10 @@ def image_header(msg, t):
     Its stamp is the image's own when set (exact), else ``t`` (the node clock at arrival,
     as ImageInput uses), so every cue carries the time of the image it comes from.
     """
-    from builtin_interfaces.msg import Time
     from std_msgs.msg import Header
     stamp = msg.header.stamp
     if stamp.sec == 0 and stamp.nanosec == 0:
-        ns = int(round(t * 1e9))
-        stamp = Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+        stamp = time_msg(t)
     return Header(stamp=stamp, frame_id=msg.header.frame_id)
 
 

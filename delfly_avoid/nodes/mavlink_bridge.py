@@ -2,14 +2,17 @@
 # SPDX-License-Identifier: Apache-2.0
 """Node mavlink_bridge: rudder/command -> MAVLink 2 to the ground-station radio."""
 
+from collections import deque
 import math
 import time
 
+from geometry_msgs.msg import Vector3Stamped
+import numpy as np
 from rclpy.clock import Clock
 from rclpy.node import Node
-from std_msgs.msg import Float32
 
 from . import common
+from .. import topics as T
 from ..mavlink_link import LinkConfig, load_signing_key, MavLink
 
 
@@ -24,17 +27,22 @@ class MavlinkBridgeNode(Node):
         self.command_time = None        # steady clock, never sim time
         self.overriding = False
         self.releases_pending = 0
+        self.latencies = deque(maxlen=10000)   # ms from the image's stamp to its packet
+        self._stamp = None                     # stamp (s) of the command not yet sent
         self.params = common.Parameters(self, 'mavlink_bridge', self._apply)
         self._apply(self.params.values)
-        self.sub = self.create_subscription(Float32, 'rudder/command', self._on_command, 10)
+        self.sub = self.create_subscription(Vector3Stamped, T.RUDDER, self._on_command, 10)
         steady = Clock(clock_type=common.STEADY)
         self.send_timer = self.create_timer(1.0 / self.params['send_rate_hz'], self._send_tick,
                                             clock=steady)
         self.hb_timer = self.create_timer(1.0 / self.params['heartbeat_rate_hz'],
                                           self._heartbeat, clock=steady)
-        self.poll_timer = self.create_timer(0.02, self._poll, clock=steady)
-        # staleness is checked at 100 Hz, so the release follows command_timeout closely
-        self.watchdog = self.create_timer(0.01, self._watchdog, clock=steady)
+        self.poll_timer = self.create_timer(0.1, self._poll, clock=steady)
+        # a deadline, not a poll: every command restarts it, so it fires command_timeout
+        # after the last command (steady clock); it sleeps while no command is fresh
+        self.watchdog = self.create_timer(self.params['command_timeout'], self._watchdog,
+                                          clock=steady)
+        self.watchdog.cancel()
         self.diagnostics = common.Diagnostics(self, self._status)
         self._heartbeat()
 
@@ -55,11 +63,14 @@ class MavlinkBridgeNode(Node):
             self.link.ensure_open()
             self.get_logger().info(f'MAVLink {cfg.connection} ({cfg.output}, signing '
                                    f'{"on" if key else "off"}), link {self.link.state}')
-        for name, timer in (('send_rate_hz', 'send_timer'), ('heartbeat_rate_hz', 'hb_timer')):
+        for name, timer in (('send_rate_hz', 'send_timer'), ('heartbeat_rate_hz', 'hb_timer'),
+                            ('command_timeout', 'watchdog')):
             t = getattr(self, timer, None)
             if t is not None and v[name] != self.params[name]:
-                t.timer_period_ns = int(1e9 / v[name])
-                t.reset()
+                period = v[name] if name == 'command_timeout' else 1.0 / v[name]
+                t.timer_period_ns = int(1e9 * period)
+                if name != 'command_timeout' or self.command_time is not None:
+                    t.reset()
         return None
 
     def _fresh(self):
@@ -67,13 +78,17 @@ class MavlinkBridgeNode(Node):
                 time.monotonic() - self.command_time <= self.params['command_timeout'])
 
     def _on_command(self, msg):
-        if not math.isfinite(msg.data):
+        value = msg.vector.x
+        if not math.isfinite(value):
             self.stats.count('commands_invalid')
-            common.throttled_error(self, f'ignoring a non-finite rudder command {msg.data}')
+            common.throttled_error(self, f'ignoring a non-finite rudder command {value}')
             return
         self.stats.count('commands_received')
-        self.command = max(-1.0, min(1.0, float(msg.data)))
+        self.command = max(-1.0, min(1.0, float(value)))
         self.command_time = time.monotonic()
+        stamp = common.stamp_seconds(msg.header.stamp)
+        self._stamp = stamp if stamp != 0.0 else None
+        self.watchdog.reset()
         self._send_command()                    # at once, not on the next tick
 
     def _send_command(self):
@@ -81,6 +96,10 @@ class MavlinkBridgeNode(Node):
             self.overriding = True
             self.releases_pending = 0
             self.stats.count('commands_sent')
+            if self._stamp is not None:         # the first packet of a command: its age
+                now = self.get_clock().now().nanoseconds * 1e-9
+                self.latencies.append(1e3 * (now - self._stamp))
+                self._stamp = None
 
     def _send_tick(self):
         if self._fresh():
@@ -89,7 +108,13 @@ class MavlinkBridgeNode(Node):
             self._release()
 
     def _watchdog(self):
-        if self.overriding and not self._fresh():
+        # command_timeout after the last command (2 ms of timer jitter allowed)
+        if self.command_time is not None and time.monotonic() - self.command_time < \
+                self.params['command_timeout'] - 0.002:
+            return
+        self.watchdog.cancel()                  # until the next command
+        self.command_time = None                # spent: never repeated after the release
+        if self.overriding:
             self.get_logger().warning('rudder/command stale: rudder released to the pilot')
             self.overriding = False
             self.releases_pending = 3
@@ -127,6 +152,7 @@ class MavlinkBridgeNode(Node):
             level, text = common.Diagnostics.OK, 'overriding rudder' if self.overriding \
                 else 'rudder with the pilot'
         c = self.stats.counts
+        lat = np.array(self.latencies) if self.latencies else np.array([math.nan])
         return level, text, {
             'connection': link.config.connection, 'link_state': link.state,
             'vehicle_heartbeat_seen': link.vehicle_alive(), 'packets_sent': link.packets_sent,
@@ -137,6 +163,11 @@ class MavlinkBridgeNode(Node):
             'last_command': self.command if self.command is not None else math.nan,
             'commands_received': c.get('commands_received', 0),
             'releases_sent': c.get('releases_sent', 0),
+            # since start: from the capture stamp of the image a command answers to the
+            # moment its first packet was written to the link (node clock)
+            'image_to_packet_ms_median': float(np.median(lat)),
+            'image_to_packet_ms_p99': float(np.percentile(lat, 99)),
+            'image_to_packet_samples': len(self.latencies),
         }
 
 

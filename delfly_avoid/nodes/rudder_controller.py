@@ -2,11 +2,13 @@
 # SPDX-License-Identifier: Apache-2.0
 """Node rudder_controller: the paper's fig. 6 rule from the cue topics to rudder/command."""
 
+from collections import OrderedDict
 import json
+import time
 
 from geometry_msgs.msg import Vector3Stamped
 from rclpy.node import Node
-from std_msgs.msg import Float32, String
+from std_msgs.msg import Header, String
 
 from . import common
 from .. import topics as T
@@ -14,7 +16,13 @@ from ..control import ControlConfig, RudderController
 
 
 class RudderControllerNode(Node):
-    """Publish rudder/command at rate_hz while the inputs are fresh, and avoidance/event."""
+    """
+    Decide once per image and publish rudder/command, and avoidance/event on a turn.
+
+    A command goes out at once for every image decided and on every change (a turn's
+    steps), stamped with the image; the rate_hz timer repeats it when images come slower.
+    Nothing goes out while the inputs are stale.
+    """
 
     def __init__(self):
         super().__init__('rudder_controller')
@@ -25,7 +33,8 @@ class RudderControllerNode(Node):
         self._last_report_time = None
         self.params = common.Parameters(self, 'rudder_controller', self._apply)
         self._apply(self.params.values)
-        self.pub_cmd = self.create_publisher(Float32, T.RUDDER, 10)
+        self._image_stamps = OrderedDict()   # float stamp -> the image's own Time message
+        self.pub_cmd = self.create_publisher(Vector3Stamped, T.RUDDER, 10)
         self.pub_event = self.create_publisher(String, T.EVENT, 10)
         self.subs = [self.create_subscription(Vector3Stamped, T.FLOW, self._on_flow, 10),
                      self.create_subscription(Vector3Stamped, T.APPEARANCE,
@@ -54,7 +63,19 @@ class RudderControllerNode(Node):
     def _stamp(self, msg):
         """Return the cue's image stamp (s); an unset stamp counts as arriving now."""
         t = common.stamp_seconds(msg.header.stamp)
-        return t if t != 0.0 else self._now()
+        if t == 0.0:
+            return self._now()
+        self._image_stamps[t] = msg.header.stamp      # to stamp the commands exactly
+        while len(self._image_stamps) > 64:
+            self._image_stamps.popitem(last=False)
+        return t
+
+    def _command_msg(self, d):
+        """Return rudder/command for a Decision, stamped with the image it answers."""
+        stamp = self._image_stamps.get(d.stamp) if d.stamp is not None else None
+        if stamp is None:
+            stamp = common.time_msg(d.stamp if d.stamp is not None else self._now())
+        return common.cue_message(Header(stamp=stamp), d.command, 0.0, 0.0)
 
     def _on_flow(self, msg):
         self.stats.count('flow_received')
@@ -84,10 +105,15 @@ class RudderControllerNode(Node):
             if self.last is None or self.last.command is not None:
                 self.get_logger().warning(f'inputs stale ({", ".join(d.stale)}): '
                                           'no rudder commands, the pilot has the rudder')
-        elif not immediate or d.command != self._published:
-            # on a cue message only a changed command goes out at once; the timer repeats
-            self.pub_cmd.publish(Float32(data=d.command))
-            self._published = d.command
+        else:
+            # every newly decided image and every change go out at once, stamped with the
+            # image; the timer only keeps commands coming when images are slower than it
+            last = self._published
+            now = time.monotonic()
+            if last is None or d.command != last[0] or (immediate and d.stamp != last[1]) or \
+                    (not immediate and now - last[2] >= 0.9 / self.params['rate_hz']):
+                self.pub_cmd.publish(self._command_msg(d))
+                self._published = (d.command, d.stamp, now)
         if d.command is None:
             self._published = None
         self.last = d

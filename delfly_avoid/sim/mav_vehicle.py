@@ -10,7 +10,7 @@ value, and falls back to the pilot (rudder 0: flying straight) when overrides st
 
 import time
 
-from ..mavlink_link import mavutil
+from ..mavlink_link import mavutil_v2
 
 UINT16_MAX = 65535
 
@@ -24,6 +24,7 @@ class VehicleLink:
         host = connection.split(':')[1] if ':' in connection else ''
         if host not in ('127.0.0.1', 'localhost'):
             raise ValueError('the simulated vehicle listens on 127.0.0.1 only')
+        mavutil = mavutil_v2()
         self.conn = mavutil.mavlink_connection(connection, source_system=system,
                                                source_component=component)
         self.system, self.gcs = system, gcs_system
@@ -75,9 +76,10 @@ class VehicleLink:
     def _heartbeat(self, now):
         self._last_hb = now
         try:
-            self.conn.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_FLAPPING_WING,
-                                         mavutil.mavlink.MAV_AUTOPILOT_GENERIC, 0, 0,
-                                         mavutil.mavlink.MAV_STATE_ACTIVE)
+            mavlink = mavutil_v2().mavlink
+            self.conn.mav.heartbeat_send(mavlink.MAV_TYPE_FLAPPING_WING,
+                                         mavlink.MAV_AUTOPILOT_GENERIC, 0, 0,
+                                         mavlink.MAV_STATE_ACTIVE)
         except OSError:
             pass
 

@@ -6,7 +6,7 @@ Timing of the rudder path: cue -> controller -> bridge -> MAVLink packet, and th
     python -m delfly_avoid.tools.bench_latency [--cycles 60]
 
 Starts the installed rudder_controller and mavlink_bridge (loopback discovery, a domain
-of its own, MAVLink on 127.0.0.1) and nodes/latency_probe.py; prints median and p99 of
+of its own, MAVLink on 127.0.0.1) and tools/latency_probe.py; prints median and p99 of
 the latencies, of the release after the last command and of the heartbeat interval, and
 the command rate. These figures are measured here, not asserted by the test suite.
 """
@@ -37,7 +37,7 @@ def main(argv=None):
                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL),
     ]
     try:
-        out = subprocess.run([sys.executable, '-m', 'delfly_avoid.nodes.latency_probe',
+        out = subprocess.run([sys.executable, '-m', 'delfly_avoid.tools.latency_probe',
                               '--port', str(port), '--cycles', str(args.cycles)],
                              env=env, capture_output=True, text=True, timeout=600)
     finally:

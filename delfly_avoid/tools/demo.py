@@ -193,6 +193,19 @@ def print_summary(s, turns, t0):
               f'TMG {tr.get("entropy")}')
 
 
+def progress(out_dir, seconds):
+    """Return a progress line: seconds flown, turns and collisions so far (from the logs)."""
+    def count(name, text):
+        try:
+            with open(os.path.join(out_dir, 'logs', f'{name}.log'), errors='replace') as f:
+                return f.read().count(text)
+        except OSError:
+            return 0
+    return (f'  {max(0.0, seconds - 2.0):5.1f} s flown: '
+            f'{count("rudder_controller", "turn started by")} turns, '
+            f'{count("delfly_sim", ": collision ")} collisions')
+
+
 def run(opts):
     """Fly once; return the summary dict."""
     out_dir = os.path.abspath(opts.output)
@@ -205,14 +218,19 @@ def run(opts):
     print(f'ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}, discovery on localhost; flying '
           f'{opts.duration:.0f} s in the {room.name} room ({opts.rule} rule) ...', flush=True)
     procs = start_nodes(opts, out_dir, env)
-    end = time.monotonic() + opts.duration + 2.0        # + the 2 s held at launch
+    start = time.monotonic()
+    end = start + opts.duration + 2.0                   # + the 2 s held at launch
     died = None
+    shown = start
     try:
         while time.monotonic() < end:
             time.sleep(0.25)
             died = next((n for n, p in procs if p.poll() is not None), None)
             if died:
                 break
+            if time.monotonic() - shown >= 5.0:
+                shown = time.monotonic()
+                print(progress(out_dir, shown - start), flush=True)
     finally:
         codes = stop_nodes(procs)
     if died:

@@ -39,8 +39,9 @@ TOPICS = {
         ('sub', T.FLOW, V3S, 'the optic-flow cues of one image: one decision per image'),
         ('sub', T.APPEARANCE, V3S, 'the appearance cue: the newest one stamped at most '
          'input_timeout before the image decided'),
-        ('pub', 'rudder/command', F32, 'rudder command in [-1, 1] at rate_hz, and at once on '
-         'a change; nothing while the inputs are stale'),
+        ('pub', T.RUDDER, V3S, 'vector.x = rudder command in [-1, 1], at once for every '
+         'image decided and on every change, at least at rate_hz; header.stamp = the capture '
+         'stamp of the image whose decision it carries; nothing while the inputs are stale'),
         ('pub', 'avoidance/event', 'std_msgs/String', 'JSON, once per started turn: t (node '
          'clock), stamp (of the image that started it), cues that fired, tau, tau_sigma, '
          'yaw_rate, entropy'),
@@ -48,8 +49,8 @@ TOPICS = {
          'gate blocks, staleness'),
     ],
     'mavlink_bridge': [
-        ('sub', 'rudder/command', F32, 'forwarded at once, repeated at send_rate_hz while '
-         'fresh'),
+        ('sub', T.RUDDER, V3S, 'vector.x forwarded at once, repeated at send_rate_hz while '
+         'fresh; its stamp gives the image-to-packet latency in the diagnostics'),
         ('MAVLink out', 'HEARTBEAT, RC_CHANNELS_OVERRIDE or MANUAL_CONTROL', 'MAVLink 2',
          'to connection; release on timeout and on shutdown'),
         ('pub', '/diagnostics', 'diagnostic_msgs/DiagnosticArray', '1 Hz: link state, '

@@ -17,11 +17,11 @@ import time
 from geometry_msgs.msg import Vector3Stamped
 import rclpy
 from rclpy.node import Node
-from std_msgs.msg import Float32
+from std_msgs.msg import Header
 
-from .common import cue_message
 from .. import topics as T
-from ..mavlink_link import mavutil          # sets MAVLINK20 before importing mavutil
+from ..mavlink_link import mavutil_v2
+from ..nodes.common import cue_message
 
 SAFE = {'tau': 6.0, 'tau_sigma': 0.5, 'yaw_rate': 0.0, 'entropy': 4.0}
 
@@ -33,12 +33,13 @@ class LatencyProbe(Node):
         super().__init__('latency_probe')
         self.flow_pub = self.create_publisher(Vector3Stamped, T.FLOW, 10)
         self.appearance_pub = self.create_publisher(Vector3Stamped, T.APPEARANCE, 10)
-        self.cmd_pub = self.create_publisher(Float32, T.RUDDER, 10)
+        self.cmd_pub = self.create_publisher(Vector3Stamped, T.RUDDER, 10)
         self.commands = []                  # monotonic receive times of rudder/command
         self.cmd_sub = self.create_subscription(
-            Float32, T.RUDDER, lambda _m: self.commands.append(time.monotonic()), 10)
+            Vector3Stamped, T.RUDDER, lambda _m: self.commands.append(time.monotonic()), 10)
         self.heartbeats = []                # monotonic receive times of the GCS HEARTBEAT
-        self.peer = mavutil.mavlink_connection(f'udpin:127.0.0.1:{port}', source_system=1)
+        self.peer = mavutil_v2().mavlink_connection(f'udpin:127.0.0.1:{port}',
+                                                    source_system=1)
 
     def _recv(self, blocking=False, timeout=None):
         m = self.peer.recv_match(blocking=blocking, timeout=timeout)
@@ -56,12 +57,16 @@ class LatencyProbe(Node):
 
     def publish_cues(self, **values):
         """Publish the cues of one image (stamped now); return the time of the flow's."""
-        from std_msgs.msg import Header
         v = dict(SAFE, **values)
         header = Header(stamp=self.get_clock().now().to_msg())
         self.appearance_pub.publish(cue_message(header, v['entropy'], 100, 0.0))
         self.flow_pub.publish(cue_message(header, v['tau'], v['tau_sigma'], v['yaw_rate']))
         return time.monotonic()
+
+    def publish_command(self, value):
+        """Publish one rudder command, stamped now."""
+        header = Header(stamp=self.get_clock().now().to_msg())
+        self.cmd_pub.publish(cue_message(header, value, 0.0, 0.0))
 
     def wait_packet(self, pwm, timeout=1.0):
         """Return the receive time of the first override with chan4 == pwm, or None."""
@@ -103,7 +108,7 @@ def main(args=None):
             value = 0.2 if k % 2 else -0.2
             probe.spin_for(0.03)
             t0 = time.monotonic()
-            probe.cmd_pub.publish(Float32(data=value))
+            probe.publish_command(value)
             t1 = probe.wait_packet(1600 if k % 2 else 1400)
             if t1 is not None:
                 results['command_to_packet'].append(1e3 * (t1 - t0))
@@ -119,7 +124,7 @@ def main(args=None):
         results['release_ms'] = []
         for _ in range(max(3, opts.cycles // 10)):
             for _k in range(10):
-                probe.cmd_pub.publish(Float32(data=0.3))
+                probe.publish_command(0.3)
                 last = time.monotonic()
                 probe.spin_for(1 / 30)
             t1 = probe.wait_packet(0, timeout=3.0)

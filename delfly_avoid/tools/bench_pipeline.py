@@ -1,0 +1,153 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The pipeline in real time: image -> rudder command -> MAVLink packet latency, and CPU.
+
+    python -m delfly_avoid.tools.bench_pipeline [--duration 60] [--window 30] [--room office]
+
+Flies the simulator (30 Hz camera) through the four pipeline nodes and MAVLink on
+127.0.0.1, as ``make demo`` does but without the recorder, and prints:
+
+* image -> rudder/command: the receive time of every command here minus the capture stamp
+  of the image it answers (its header stamp), median and p99;
+* image -> MAVLink packet: the same to the moment the bridge wrote the command's first
+  packet to the link, from the bridge's own count (``image_to_packet_ms_*`` on
+  /diagnostics, all commands since it started);
+* the CPU of texton_entropy, optic_flow, rudder_controller and mavlink_bridge, as % of
+  one core, from /proc/<pid>/stat (user + system time over the wall time).
+
+With ``--window S`` it also prints the figures of every S-second window (a soak). The
+figures are measured here, never asserted by the test suite. No figure counts the first
+5 s (start-up).
+"""
+
+import argparse
+import os
+import sys
+import time
+
+import numpy as np
+
+from . import demo
+from .. import system
+from .. import topics as T
+
+PIPELINE = ('texton_entropy', 'optic_flow', 'rudder_controller', 'mavlink_bridge')
+WARM_UP = 5.0
+
+
+def cpu_seconds(pid):
+    """Return the user + system CPU time (s) of a process, from /proc/<pid>/stat."""
+    with open(f'/proc/{pid}/stat', encoding='ascii') as f:
+        fields = f.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def start(room, seed, out_dir, env):
+    """Start the simulator and the pipeline (no recorder); return [(name, Popen)]."""
+    import subprocess
+    arguments = {'room': room, 'seed': seed, 'degradation': 0.5,
+                 **system.udp_connections(demo.free_udp_port())}
+    os.makedirs(out_dir, exist_ok=True)
+    procs = []
+    for spec in system.simulation():
+        if spec.executable == 'bag_recorder':
+            continue
+        params = system.resolve(spec, arguments, 'paper')
+        log = open(os.path.join(out_dir, f'{spec.executable}.log'), 'w')
+        cmd = [demo.executable(spec.executable), '--ros-args', *demo._param_args(params)]
+        procs.append((spec.executable, subprocess.Popen(cmd, env=env, stdout=log,
+                                                        stderr=subprocess.STDOUT)))
+    return procs
+
+
+def figures(lat, cpu_start, cpu_end, wall):
+    """Return a dict of the latency quantiles and the CPU % of one core per node."""
+    lat = np.asarray(lat, float)
+    out = {'n': len(lat), 'median_ms': float(np.median(lat)) if len(lat) else np.nan,
+           'p99_ms': float(np.percentile(lat, 99)) if len(lat) else np.nan}
+    out['cpu'] = {k: 100.0 * (cpu_end[k] - cpu_start[k]) / wall for k in cpu_start}
+    out['cpu_total'] = sum(out['cpu'].values())
+    return out
+
+
+def main(argv=None):
+    """Command-line entry point."""
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument('--duration', type=float, default=60.0, help='seconds measured')
+    ap.add_argument('--window', type=float, default=0.0, help='report every S seconds')
+    ap.add_argument('--room', default='office')
+    ap.add_argument('--seed', type=int, default=1)
+    ap.add_argument('--output', default='/tmp/delfly_bench_pipeline', help='node logs')
+    opts = ap.parse_args(argv)
+    env = demo.run_env()
+    os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import Vector3Stamped
+    rclpy.init()
+    node = rclpy.create_node('bench_pipeline')
+    commands, bridge = [], {}
+
+    def on_command(msg):
+        now = time.time()
+        s = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        commands.append((time.monotonic(), 1e3 * (now - s)))
+
+    def on_diagnostics(msg):
+        for st in msg.status:
+            if st.name.rsplit('/', 1)[-1] == 'mavlink_bridge':
+                bridge.update({kv.key: kv.value for kv in st.values})
+    node.create_subscription(Vector3Stamped, T.RUDDER, on_command, 100)
+    node.create_subscription(DiagnosticArray, T.DIAGNOSTICS, on_diagnostics, 10)
+    procs = start(opts.room, opts.seed, opts.output, env)
+    pids = {name: p.pid for name, p in procs if name in PIPELINE}
+    print(f'ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}: the simulator ({opts.room}, 30 Hz) and '
+          f'{", ".join(PIPELINE)}; {WARM_UP:.0f} s start-up, then {opts.duration:.0f} s '
+          'measured', flush=True)
+    try:
+        t_end = time.monotonic() + WARM_UP
+        while time.monotonic() < t_end:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        t0 = time.monotonic()
+        cpu0 = {k: cpu_seconds(pid) for k, pid in pids.items()}
+        win_t, win_cpu = t0, dict(cpu0)
+        while time.monotonic() < t0 + opts.duration:
+            rclpy.spin_once(node, timeout_sec=0.05)
+            died = [n for n, p in procs if p.poll() is not None]
+            if died:
+                raise RuntimeError(f'{died} exited early; logs in {opts.output}')
+            now = time.monotonic()
+            if opts.window and now - win_t >= opts.window:
+                cpu = {k: cpu_seconds(pid) for k, pid in pids.items()}
+                f = figures([v for t, v in commands if win_t <= t < now], win_cpu, cpu,
+                            now - win_t)
+                print(f'  window {win_t - t0:5.0f}-{now - t0:4.0f} s: image -> command median '
+                      f'{f["median_ms"]:.2f} ms, p99 {f["p99_ms"]:.2f} ms (n {f["n"]}); CPU '
+                      f'{f["cpu_total"]:.1f} % of one core', flush=True)
+                win_t, win_cpu = now, cpu
+        wall = time.monotonic() - t0
+        cpu1 = {k: cpu_seconds(pid) for k, pid in pids.items()}
+    finally:
+        demo.stop_nodes(procs)
+        node.destroy_node()
+        rclpy.try_shutdown()
+    f = figures([v for t, v in commands if t >= t0], cpu0, cpu1, wall)
+    print(f'\n{"path":<44}{"n":>6}{"median ms":>11}{"p99 ms":>9}')
+    print(f'{"image -> rudder/command":<44}{f["n"]:>6}{f["median_ms"]:>11.2f}'
+          f'{f["p99_ms"]:>9.2f}')
+    if bridge:
+        print(f'{"image -> MAVLink packet (bridge, whole run)":<44}'
+              f'{bridge.get("image_to_packet_samples", "?"):>6}'
+              f'{float(bridge.get("image_to_packet_ms_median", "nan")):>11.2f}'
+              f'{float(bridge.get("image_to_packet_ms_p99", "nan")):>9.2f}')
+    print('\nCPU, % of one core:')
+    for k in PIPELINE:
+        print(f'  {k:<20}{f["cpu"][k]:6.1f}')
+    print(f'  {"together":<20}{f["cpu_total"]:6.1f}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
