@@ -353,6 +353,9 @@ def probe_image_nodes(tester, answers, topic='camera/image_raw', timeout=20.0):
     resent until every node has answered one. Then the test waits for each node's
     /diagnostics to report as many processed frames as answers arrived, in a report sent
     after the last probe, so that no late answer to a probe can mix with the test's own.
+    An answer published before our reader had matched the node's writer never arrives; then
+    the node counts more frames than arrived, and the count is taken as settled once two
+    reports agree and no answer has come for a second.
 
     The probes are uniform gray frames stamped 0.05, 0.10, ... s (at most ~20 s of them):
     the optic-flow core finds no features in them (no estimate, no yaw sample), and the
@@ -374,16 +377,31 @@ def probe_image_nodes(tester, answers, topic='camera/image_raw', timeout=20.0):
             f'no answer to {len(sent)} probe frames'
 
         reports = {}
+        seen = {}                       # name -> (answers, since when unchanged)
 
         def settled(name):
-            for v in diagnostic_values(diag, name, since=sent[-1] + 0.2):
-                if int(v.get('frames_processed', -1)) == answers[name]():
+            got = list(diagnostic_values(diag, name, since=sent[-1] + 0.2))
+            n = answers[name]()
+            for v in got:
+                if int(v.get('frames_processed', -1)) == n:
                     reports[name] = v
                     return True
+            # an answer sent before our reader had matched the node's writer is lost for
+            # good: then the count processed stops moving and stays above the answers
+            if seen.get(name, (None,))[0] != n:
+                seen[name] = (n, time.monotonic())
+            counts = [int(v.get('frames_processed', -1)) for v in got]
+            if len(counts) >= 2 and counts[-1] == counts[-2] > n and \
+                    time.monotonic() - seen[name][1] >= 1.0:
+                reports[name] = got[-1]
+                return True
             return False
         for name in answers:
-            assert tester.wait_for(lambda: settled(name), timeout), \
-                f'{name}: /diagnostics never matched the answers'
+            assert tester.wait_for(lambda: settled(name), timeout), (
+                f'{name}: /diagnostics never matched the answers: {answers[name]()} '
+                f'answers, {len(sent)} probes, frames_processed in the reports since: ' +
+                str([v.get('frames_processed') for v in
+                     diagnostic_values(diag, name, since=sent[-1] + 0.2)]))
     finally:
         tester.node.destroy_subscription(diag.sub)
     return reports

@@ -31,6 +31,9 @@ def test_texton_and_flow_diagnostics():
         tex_before = int(before['texton_entropy']['frames_received'])
         flow_before = int(before['optic_flow']['frames_received'])
         tex_processed_before = int(before['texton_entropy']['frames_processed'])
+        # probe answers published before our readers had matched never arrive
+        tex_lost = tex_processed_before - len(entropy)
+        flow_lost = int(before['optic_flow']['frames_processed']) - len(tau)
         n, gate, due = 0, RateGate(13.0), 0
         for f, t in zip(s['frames'], s['t']):               # 2 s of 30 Hz frames
             want, want_h = len(tau) + 1, len(entropy) + 1
@@ -47,9 +50,10 @@ def test_texton_and_flow_diagnostics():
         def reported(name, key, value):
             return any(int(v[key]) >= value for v in diagnostic_values(diag, name))
         # the reports that follow the last frame
-        assert tester.wait_for(lambda: reported('optic_flow', 'frames_processed', done), 10)
+        assert tester.wait_for(lambda: reported('optic_flow', 'frames_processed',
+                                                done + flow_lost), 10)
         assert tester.wait_for(lambda: reported('texton_entropy', 'frames_processed',
-                                                len(entropy)), 10)
+                                                len(entropy) + tex_lost), 10)
         _, t = latest_status(diag, 'texton_entropy')
         received = int(t['frames_received']) - tex_before
         processed, dropped = int(t['frames_processed']), int(t['frames_dropped'])
@@ -57,12 +61,12 @@ def test_texton_and_flow_diagnostics():
         # skips may be overwritten in the depth-1 queue before the node takes it, so the
         # count received is only bounded
         assert processed - tex_processed_before == due == 27, (due, t)
-        assert processed == len(entropy), (processed, len(entropy))
+        assert processed == len(entropy) + tex_lost, (processed, len(entropy), tex_lost)
         assert due <= received <= n, t
         assert processed + dropped == int(t['frames_received']), t
         assert float(t['target_rate_hz']) == 13.0
         st, f = latest_status(diag, 'optic_flow')
-        assert int(f['frames_processed']) == int(f['frames_received']) == done, f
+        assert int(f['frames_processed']) == int(f['frames_received']) == done + flow_lost, f
         assert int(f['frames_received']) - flow_before == n, f
         assert int(f['tracked_vectors']) >= 8, f
         # every probe (blank: no features) and the first frame of the approach (a gap
