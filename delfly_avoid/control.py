@@ -146,7 +146,7 @@ class RudderController:
         """Return the newest value of every cue (NaN when none)."""
         tau, sigma, yaw = self.flow[1:] if self.flow else (math.nan,) * 3
         entropy = self.entropies[-1][1] if self.entropies else math.nan
-        return {'tau': tau, 'tau_sigma': sigma, 'yaw_rate': yaw, 'entropy': entropy}
+        return dict(zip(CUES, (tau, sigma, yaw, entropy)))
 
     def update_flow(self, stamp, tau, tau_sigma, yaw_rate):
         """Record one image's optic-flow cues (NaN = no estimate); stamp in s."""
@@ -270,7 +270,6 @@ class RudderController:
         self.state, self.turn_start = self.TURNING, t
         self.turn_steps = (tuple(cfg.turn_commands), tuple(cfg.turn_durations))
         self.turns += 1
-        values = {'tau': tau, 'tau_sigma': sigma, 'yaw_rate': yaw, 'entropy': entropy}
-        event = Event(t, fired, values, stamp)
+        event = Event(t, fired, dict(zip(CUES, (tau, sigma, yaw, entropy))), stamp)
         return Decision(self.turn_command(0.0, self.turn_steps), self.TURNING, event=event,
                         detections=fired, note=note, stamp=stamp)

@@ -122,10 +122,6 @@ class Collector:
         """Return (x, y, z) of every cue message (geometry_msgs/Vector3Stamped)."""
         return [(m.vector.x, m.vector.y, m.vector.z) for m in self.msgs]
 
-    def stamps(self):
-        """Return the header stamp (s) of every message."""
-        return [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in self.msgs]
-
     def __len__(self):
         return len(self.msgs)
 
@@ -409,18 +405,14 @@ def probe_image_nodes(tester, answers, topic='camera/image_raw', timeout=20.0):
 
 def image_msg(gray, t, encoding='mono8', frame_id='camera'):
     """Build a sensor_msgs/Image from a gray array at time t (s)."""
-    from builtin_interfaces.msg import Time
     from sensor_msgs.msg import Image
     from delfly_avoid.images import fill_image_msg
-    sec, nsec = divmod(int(round(t * 1e9)), 10 ** 9)
-    return fill_image_msg(Image(), gray, encoding, Time(sec=sec, nanosec=nsec), frame_id)
+    from delfly_avoid.nodes.common import time_msg
+    return fill_image_msg(Image(), gray, encoding, time_msg(t), frame_id)
 
 
 def cue_msg(t, x, y=0.0, z=0.0):
     """Build a cue message (geometry_msgs/Vector3Stamped) stamped t (s)."""
-    from builtin_interfaces.msg import Time
-    from geometry_msgs.msg import Vector3, Vector3Stamped
     from std_msgs.msg import Header
-    sec, nsec = divmod(int(round(t * 1e9)), 10 ** 9)
-    return Vector3Stamped(header=Header(stamp=Time(sec=sec, nanosec=nsec)),
-                          vector=Vector3(x=float(x), y=float(y), z=float(z)))
+    from delfly_avoid.nodes.common import cue_message, time_msg
+    return cue_message(Header(stamp=time_msg(t)), x, y, z)

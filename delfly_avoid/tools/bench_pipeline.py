@@ -86,14 +86,14 @@ def main(argv=None):
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import Vector3Stamped
+    from ..nodes.common import stamp_seconds
     rclpy.init()
     node = rclpy.create_node('bench_pipeline')
     commands, bridge = [], {}
 
     def on_command(msg):
         now = time.time()
-        s = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-        commands.append((time.monotonic(), 1e3 * (now - s)))
+        commands.append((time.monotonic(), 1e3 * (now - stamp_seconds(msg.header.stamp))))
 
     def on_diagnostics(msg):
         for st in msg.status:

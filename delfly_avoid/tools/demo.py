@@ -109,6 +109,7 @@ def read_flight(bag_path):
     """Read the recorded topics into series, turns and collisions (with rosbags)."""
     from rosbags.rosbag2 import Reader
     from rosbags.typesys import get_typestore, Stores
+    from ..nodes.common import stamp_seconds
     ts = get_typestore(Stores.ROS2_JAZZY)
     data = {}
     turns, collisions = [], []
@@ -123,7 +124,7 @@ def read_flight(bag_path):
             if conn.topic == '/' + T.SIM_POSE:
                 p = msg.pose.position
                 q = msg.pose.orientation
-                s = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+                s = stamp_seconds(msg.header.stamp)
                 data.setdefault('pose', []).append((s, p.x, p.y, 2 * np.arctan2(q.z, q.w)))
             elif conn.topic == '/' + T.EVENT:
                 ev = json.loads(msg.data)
@@ -136,7 +137,7 @@ def read_flight(bag_path):
                 collisions.append({**c, 't': t})
             elif conn.topic in ('/' + T.FLOW, '/' + T.APPEARANCE):
                 # the cues at their image's capture stamp, not at the recording time
-                s = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+                s = stamp_seconds(msg.header.stamp)
                 v = msg.vector
                 if conn.topic == '/' + T.FLOW:
                     for key, value in (('tau', v.x), ('tau_sigma', v.y), ('yaw_rate', v.z)):
