@@ -16,28 +16,54 @@ from dataclasses import dataclass, field
 import math
 from typing import Optional
 
-from .params import config_from, default
+from .configs import config_from
 
 CUES = ('tau', 'tau_sigma', 'yaw_rate', 'entropy')
 
+TURN_MAX_STEPS = 16        # a turn is at most 16 (command, duration) steps ...
+TURN_MAX_STEP_S = 10.0     # ... of at most 10 s each: no turn can run away
 
-def _d(name):
-    return default('rudder_controller', name)
+
+def check_turn_sequence(value):
+    """Return None when ``value`` is a valid [c1, d1, c2, d2, ...] turn, else the reason."""
+    if len(value) == 0 or len(value) % 2:
+        return 'turn_sequence needs (command, duration) pairs: an even, non-zero length'
+    if len(value) > 2 * TURN_MAX_STEPS:
+        return f'turn_sequence has {len(value) // 2} steps; at most {TURN_MAX_STEPS}'
+    commands, durations = value[0::2], value[1::2]
+    if any(abs(c) > 1 for c in commands):
+        return 'turn_sequence commands must lie in [-1, 1]'
+    if any(d < 0 for d in durations) or sum(durations) <= 0:
+        return 'turn_sequence durations must be >= 0 s with a positive total'
+    if any(d > TURN_MAX_STEP_S for d in durations):
+        return f'turn_sequence: a step lasts at most {TURN_MAX_STEP_S} s'
+    return None
 
 
 @dataclass
 class ControlConfig:
-    """Thresholds and the turn (defaults from delfly_avoid.params.RUDDER_CONTROLLER)."""
+    """
+    Thresholds and the turn.
 
-    tau_max: float = _d('tau_max')
-    tau_sigma_max: float = _d('tau_sigma_max')
-    entropy_threshold: float = _d('entropy_threshold')
-    yaw_rate_gate_deg_s: float = _d('yaw_rate_gate_deg_s')
-    turn_commands: tuple = tuple(_d('turn_sequence')[0::2])
-    turn_durations: tuple = tuple(_d('turn_sequence')[1::2])
-    use_optic_flow: bool = _d('use_optic_flow')
-    use_appearance: bool = _d('use_appearance')
-    input_timeout: float = _d('input_timeout')
+    The defaults are the paper's (sec. 4), apart from ``entropy_threshold``: 1.023 bits
+    is calibrated for the packaged dictionary (its calibration record); the paper's
+    2.2 bits holds for its own dictionary only.
+    """
+
+    tau_max: float = 2.0
+    tau_sigma_max: float = 2.0
+    entropy_threshold: float = 1.023
+    yaw_rate_gate_deg_s: float = 12.0
+    turn_commands: tuple = (-0.8,)
+    turn_durations: tuple = (1.5,)
+    use_optic_flow: bool = True
+    use_appearance: bool = True
+    input_timeout: float = 0.5
+
+    @property
+    def turn_sequence(self):
+        """Return the turn as the parameter holds it: [c1, d1, c2, d2, ...]."""
+        return [v for pair in zip(self.turn_commands, self.turn_durations) for v in pair]
 
     @classmethod
     def from_params(cls, values):

@@ -39,6 +39,8 @@ import re
 
 import numpy as np
 
+from . import topics as T
+
 TAU_STARS = (1 / 3, 2 / 3, 1.0, 4 / 3, 5 / 3, 2.0)
 TAU_STAR_NAMES = {1 / 3: '1/3', 2 / 3: '2/3', 1.0: '1', 4 / 3: '4/3', 5 / 3: '5/3', 2.0: '2'}
 # the paper's five rules, in the order of its tables
@@ -152,7 +154,7 @@ def labelled_folder(folder, labels_csv, source=None):
                     [float(r['ttc']) for r in rows], {'files': len(names)})
 
 
-def bag_sequences(bag, topic='camera/image_raw', ttc_topic='sim/time_to_impact',
+def bag_sequences(bag, topic=T.CAMERA, ttc_topic=T.SIM_TIME_TO_IMPACT,
                   split_jump=1.0, source=None):
     """
     Labelled sequences from a rosbag2 bag: images on ``topic``, true ttc on ``ttc_topic``.

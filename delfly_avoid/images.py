@@ -11,7 +11,7 @@ object with ``height``, ``width``, ``encoding``, ``is_bigendian``, ``step``,
 import cv2
 import numpy as np
 
-from .params import quote
+from .configs import quote
 
 
 class ImageError(ValueError):

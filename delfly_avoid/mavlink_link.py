@@ -14,15 +14,27 @@ import os
 import time
 from typing import Optional
 
-from .params import config_from, default
+from .configs import config_from, quote
 
 UINT16_MAX = 65535
 INT16_MAX = 32767
 RC_CHANNELS = 18
 
 
-def _d(name):
-    return default('mavlink_bridge', name)
+def check_connection(value):
+    """Return None when ``value`` is a connection string we open, else the reason."""
+    value = value.strip()
+    if not value:
+        return 'connection must not be empty'
+    if value.startswith(('udpout:', 'udpin:', 'udp:', 'tcp:', 'tcpin:')):
+        parts = value.split(':')
+        if len(parts) != 3 or not parts[2].isdigit() or not 0 < int(parts[2]) < 65536:
+            return f'connection {quote(value)} is not PROTOCOL:HOST:PORT'
+        return None
+    if value.startswith('/') or value.upper().startswith('COM'):
+        return None
+    return (f'connection {quote(value)}: use udpout:HOST:PORT, udpin:HOST:PORT, '
+            'tcp:HOST:PORT or a serial device path')
 
 
 def mavutil_v2():
@@ -43,21 +55,21 @@ def mavutil_v2():
 
 @dataclass
 class LinkConfig:
-    """Connection and output mapping (defaults from delfly_avoid.params.MAVLINK_BRIDGE)."""
+    """Connection and output mapping (the defaults; the node parameters take them)."""
 
-    connection: str = _d('connection')
-    baudrate: int = _d('baudrate')
-    source_system: int = _d('source_system')
-    source_component: int = _d('source_component')
-    target_system: int = _d('target_system')
-    target_component: int = _d('target_component')
-    output: str = _d('output')
-    rc_channel: int = _d('rc_channel')
-    pwm_center: int = _d('pwm_center')
-    pwm_half_range: int = _d('pwm_half_range')
-    reverse: bool = _d('reverse')
-    heartbeat_timeout: float = _d('heartbeat_timeout')
-    reconnect_max_interval: float = _d('reconnect_max_interval')
+    connection: str = 'udpout:127.0.0.1:14550'
+    baudrate: int = 57600
+    source_system: int = 255
+    source_component: int = 190
+    target_system: int = 1
+    target_component: int = 1
+    output: str = 'rc_override'
+    rc_channel: int = 4
+    pwm_center: int = 1500
+    pwm_half_range: int = 500
+    reverse: bool = False
+    heartbeat_timeout: float = 5.0
+    reconnect_max_interval: float = 5.0
     signing_key: Optional[bytes] = None
 
     @classmethod

@@ -28,35 +28,31 @@ import math
 import cv2
 import numpy as np
 
+from .configs import config_from
 from .images import resize_gray
-from .params import config_from, default
 
 NAN = float('nan')
 
 
-def _d(name):
-    return default('optic_flow', name)
-
-
 @dataclass
 class FlowConfig:
-    """Tuning of the optic-flow estimator (defaults from delfly_avoid.params.OPTIC_FLOW)."""
+    """Tuning of the optic-flow estimator (the defaults; the node parameters take them)."""
 
-    max_features: int = _d('max_features')
-    min_features: int = _d('min_features')
-    quality_level: float = _d('quality_level')
-    min_distance: float = _d('min_distance')
-    window_size: int = _d('window_size')
-    pyramid_levels: int = _d('pyramid_levels')
-    fb_threshold: float = _d('fb_threshold')
-    min_vectors: int = _d('min_vectors')
-    fov_horizontal_deg: float = _d('fov_horizontal_deg')
-    image_width: int = _d('image_width')
-    image_height: int = _d('image_height')
-    flow_model: str = _d('flow_model')
-    yaw_window: int = _d('yaw_window')
-    nominal_rate_hz: float = _d('nominal_rate_hz')
-    brightness_compensation: bool = _d('brightness_compensation')
+    max_features: int = 100
+    min_features: int = 40
+    quality_level: float = 0.01
+    min_distance: float = 5.0
+    window_size: int = 21
+    pyramid_levels: int = 3
+    fb_threshold: float = 1.0
+    min_vectors: int = 8
+    fov_horizontal_deg: float = 61.3
+    image_width: int = 160
+    image_height: int = 120
+    flow_model: str = 'row_corrected'
+    yaw_window: int = 5
+    nominal_rate_hz: float = 30.0
+    brightness_compensation: bool = True
     max_gap: float = 1.0          # s; a longer gap between frames restarts tracking
 
     @classmethod

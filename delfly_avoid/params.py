@@ -3,17 +3,28 @@
 """
 Every node's parameters: names, typed defaults, descriptions, ranges, checks.
 
-This is the one place where the paper's defaults live. The ROS shell
-(``nodes/common.py``) turns each :class:`Param` into a declared parameter with
-a ``ParameterDescriptor``; ``config/delfly_avoid.yaml`` is generated from here
-(``python -m delfly_avoid.tools.write_config``) and a test checks that the two
-agree. No rclpy in this module.
+A parameter that configures a core takes its default from that core's config dataclass
+(``ControlConfig``, ``FlowConfig``, ``LinkConfig``, ``VehicleConfig``), and its check from
+the core; this module adds the descriptions and ranges, and the parameters that belong to
+a node only (rates, paths, the simulator's room). The ROS shell
+(``nodes/parameters.py``) turns each :class:`Param` into a declared parameter with a
+``ParameterDescriptor``; ``config/delfly_avoid.yaml`` is generated from here
+(``python -m delfly_avoid.tools.write_config``) and a test checks that the two agree.
+No rclpy in this module.
 """
 
 from dataclasses import dataclass
+from functools import partial
 import math
 import os
 from typing import Callable, Optional
+
+from .configs import field_default, quote
+from .control import check_turn_sequence, ControlConfig
+from .mavlink_link import check_connection, LinkConfig
+from .optic_flow import FlowConfig
+from .sim import mav_vehicle
+from .sim.vehicle import VehicleConfig
 
 
 @dataclass(frozen=True)
@@ -54,13 +65,6 @@ def _type_ok(spec, value):
 
 MAX_STRING = 4096          # characters of any string parameter (paths, connections)
 MAX_LIST = 64              # elements of any list parameter
-QUOTE = 100                # characters of an input quoted in a reason or a log line
-
-
-def quote(value, limit=QUOTE):
-    """Return repr(value), cut to ``limit`` characters (inputs in logs and reasons)."""
-    text = repr(value)
-    return text if len(text) <= limit else f'{text[:limit]}... ({len(text)} characters)'
 
 
 def validate(spec, value):
@@ -95,44 +99,10 @@ def _nonempty_list(value):
     return None if len(value) > 0 else 'the list must not be empty'
 
 
-TURN_MAX_STEPS = 16        # a turn is at most 16 (command, duration) steps ...
-TURN_MAX_STEP_S = 10.0     # ... of at most 10 s each: no turn can run away
-
-
-def _turn_sequence(value):
-    if len(value) == 0 or len(value) % 2:
-        return 'turn_sequence needs (command, duration) pairs: an even, non-zero length'
-    if len(value) > 2 * TURN_MAX_STEPS:
-        return f'turn_sequence has {len(value) // 2} steps; at most {TURN_MAX_STEPS}'
-    commands, durations = value[0::2], value[1::2]
-    if any(abs(c) > 1 for c in commands):
-        return 'turn_sequence commands must lie in [-1, 1]'
-    if any(d < 0 for d in durations) or sum(durations) <= 0:
-        return 'turn_sequence durations must be >= 0 s with a positive total'
-    if any(d > TURN_MAX_STEP_S for d in durations):
-        return f'turn_sequence: a step lasts at most {TURN_MAX_STEP_S} s'
-    return None
-
-
 def _path_exists_or_empty(value):
     if value == '' or os.path.isfile(os.path.expanduser(value)):
         return None
     return f'no such file: {quote(value)}'
-
-
-def _connection(value):
-    value = value.strip()
-    if not value:
-        return 'connection must not be empty'
-    if value.startswith(('udpout:', 'udpin:', 'udp:', 'tcp:', 'tcpin:')):
-        parts = value.split(':')
-        if len(parts) != 3 or not parts[2].isdigit() or not 0 < int(parts[2]) < 65536:
-            return f'connection {quote(value)} is not PROTOCOL:HOST:PORT'
-        return None
-    if value.startswith('/') or value.upper().startswith('COM'):
-        return None
-    return (f'connection {quote(value)}: use udpout:HOST:PORT, udpin:HOST:PORT, '
-            'tcp:HOST:PORT or a serial device path')
 
 
 # The paper's literal detection thresholds (sec. 4): meaningful only with its dictionary
@@ -140,6 +110,12 @@ def _connection(value):
 PAPER_THRESHOLDS = {'tau_max': 2.0, 'tau_sigma_max': 2.0, 'entropy_threshold': 2.2}
 
 RATE = {'lo': 0.1, 'hi': 1000.0, 'unit': 'Hz'}
+
+# defaults owned by the cores
+_flow = partial(field_default, FlowConfig)
+_control = partial(field_default, ControlConfig)
+_link = partial(field_default, LinkConfig)
+_vehicle = partial(field_default, VehicleConfig)
 
 TEXTON_ENTROPY = (
     Param('rate_hz', 13.0, 'Processing rate of the appearance cue (paper: 13 Hz); the newest '
@@ -158,90 +134,126 @@ TEXTON_ENTROPY = (
 )
 
 OPTIC_FLOW = (
-    Param('max_features', 100, 'Shi-Tomasi corners detected when tracking is (re)started.',
+    Param('max_features', _flow('max_features'),
+          'Shi-Tomasi corners detected when tracking is (re)started.',
           lo=4, hi=5000),
-    Param('min_features', 40, 'Re-detect corners when fewer tracked points survive.',
+    Param('min_features', _flow('min_features'),
+          'Re-detect corners when fewer tracked points survive.',
           lo=3, hi=5000),
-    Param('quality_level', 0.01, 'Shi-Tomasi quality level (relative to the best corner).',
+    Param('quality_level', _flow('quality_level'),
+          'Shi-Tomasi quality level (relative to the best corner).',
           lo=1e-6, hi=1.0),
-    Param('min_distance', 5.0, 'Minimum distance between detected corners.', lo=0.0,
+    Param('min_distance', _flow('min_distance'),
+          'Minimum distance between detected corners.', lo=0.0,
           hi=100.0, unit='px'),
-    Param('window_size', 21, 'Lucas-Kanade search window (odd).', lo=3, hi=101, check=_odd,
+    Param('window_size', _flow('window_size'),
+          'Lucas-Kanade search window (odd).', lo=3, hi=101, check=_odd,
           unit='px'),
-    Param('pyramid_levels', 3, 'Lucas-Kanade pyramid levels above the base image.', lo=0,
+    Param('pyramid_levels', _flow('pyramid_levels'),
+          'Lucas-Kanade pyramid levels above the base image.', lo=0,
           hi=8),
-    Param('fb_threshold', 1.0, 'Forward-backward tracking error above which a vector is '
+    Param('fb_threshold', _flow('fb_threshold'),
+          'Forward-backward tracking error above which a vector is '
           'rejected.', lo=0.01, hi=100.0, unit='px'),
-    Param('min_vectors', 8, 'Fewest valid flow vectors for an estimate (else NaN).', lo=3,
+    Param('min_vectors', _flow('min_vectors'),
+          'Fewest valid flow vectors for an estimate (else NaN).', lo=3,
           hi=5000),
-    Param('fov_horizontal_deg', 61.3, 'Horizontal field of view of the camera (MO-S588: '
+    Param('fov_horizontal_deg', _flow('fov_horizontal_deg'),
+          'Horizontal field of view of the camera (MO-S588: '
           '61.3 deg).', lo=1.0, hi=179.0, unit='deg'),
-    Param('image_width', 160, 'Width W the frame is resized to (paper: 160).', lo=16,
+    Param('image_width', _flow('image_width'),
+          'Width W the frame is resized to (paper: 160).', lo=16,
           hi=4096, unit='px'),
-    Param('image_height', 120, 'Height H the frame is resized to (paper: 120).', lo=16,
+    Param('image_height', _flow('image_height'),
+          'Height H the frame is resized to (paper: 120).', lo=16,
           hi=4096, unit='px'),
-    Param('flow_model', 'row_corrected', 'row_corrected: remove yaw and the row shifts of '
+    Param('flow_model', _flow('flow_model'),
+          'row_corrected: remove yaw and the row shifts of '
           'the line-by-line read-out (a smooth fit per row) before the FoE fit; paper: '
           "the paper's plain FoE fit on the raw vectors.", choices=('row_corrected', 'paper')),
-    Param('yaw_window', 5, 'Frames averaged into the published yaw rate: the wing-beat '
+    Param('yaw_window', _flow('yaw_window'),
+          'Frames averaged into the published yaw rate: the wing-beat '
           'wobble of the read-out adds per-frame apparent yaw (1 = the paper, per frame).',
           lo=1, hi=100),
-    Param('nominal_rate_hz', 30.0, 'Frame rate assumed when header stamps are missing or '
+    Param('nominal_rate_hz', _flow('nominal_rate_hz'),
+          'Frame rate assumed when header stamps are missing or '
           'equal.', **RATE),
-    Param('brightness_compensation', True, "Match each frame's mean brightness to the "
+    Param('brightness_compensation', _flow('brightness_compensation'),
+          "Match each frame's mean brightness to the "
           "previous frame's before tracking: a flickering gain otherwise reads as an "
           'expansion on low-texture walls (false: the plain Lucas-Kanade of the paper).'),
 )
 
 RUDDER_CONTROLLER = (
-    Param('tau_max', 2.0, 'Detection when 0 <= tau_OF < tau_max ... (paper: 2 s).', lo=0.0,
+    Param('tau_max', _control('tau_max'),
+          'Detection when 0 <= tau_OF < tau_max ... (paper: 2 s).', lo=0.0,
           hi=100.0, unit='s'),
-    Param('tau_sigma_max', 2.0, '... and sigma_OF < tau_sigma_max (paper: 2 s).', lo=0.0,
+    Param('tau_sigma_max', _control('tau_sigma_max'),
+          '... and sigma_OF < tau_sigma_max (paper: 2 s).', lo=0.0,
           hi=100.0, unit='s'),
-    Param('entropy_threshold', 1.023, 'Detection when TMG entropy < entropy_threshold. '
+    Param('entropy_threshold', _control('entropy_threshold'),
+          'Detection when TMG entropy < entropy_threshold. '
           'The default is calibrated for the packaged dictionary (its calibration record: '
           "tau* = 2 s, FPR <= 0.25 on simulated approaches); the paper's 2.2 bits holds for "
           'its own dictionary only (config/paper.yaml).', lo=0.0, hi=32.0, unit='bit'),
-    Param('yaw_rate_gate_deg_s', 12.0, 'A detection starts a turn only when |yaw rate| is '
+    Param('yaw_rate_gate_deg_s', _control('yaw_rate_gate_deg_s'),
+          'A detection starts a turn only when |yaw rate| is '
           'below this (paper: 12 deg/s).', lo=0.0, hi=1000.0, unit='deg/s'),
-    Param('turn_sequence', [-0.8, 1.5], 'Open-loop turn as (command, duration) pairs: '
+    Param('turn_sequence', ControlConfig().turn_sequence,
+          'Open-loop turn as (command, duration) pairs: '
           '[c1, d1, c2, d2, ...], commands in [-1, 1], durations in s (paper: -0.8 for '
           '~1.5 s). One parameter, so `ros2 param set` changes it in one step.',
-          check=_turn_sequence),
-    Param('use_optic_flow', True, 'Use the optic-flow rule (tau_OF and sigma_OF).'),
-    Param('use_appearance', True, 'Use the appearance-variation rule (TMG entropy).'),
+          check=check_turn_sequence),
+    Param('use_optic_flow', _control('use_optic_flow'),
+          'Use the optic-flow rule (tau_OF and sigma_OF).'),
+    Param('use_appearance', _control('use_appearance'),
+          'Use the appearance-variation rule (TMG entropy).'),
     Param('rate_hz', 30.0, 'Least rate of rudder/command while the inputs are fresh: a '
           'command also goes out at once for every image decided and on every change.',
           **RATE),
-    Param('input_timeout', 0.5, 'Inputs older than this are stale: commands stop so the '
+    Param('input_timeout', _control('input_timeout'),
+          'Inputs older than this are stale: commands stop so the '
           'bridge hands the rudder back to the pilot.', lo=0.01, hi=60.0, unit='s'),
 )
 
 MAVLINK_BRIDGE = (
-    Param('connection', 'udpout:127.0.0.1:14550', 'pymavlink connection: udpout:HOST:PORT, '
+    Param('connection', _link('connection'),
+          'pymavlink connection: udpout:HOST:PORT, '
           'udpin:HOST:PORT, tcp:HOST:PORT or a serial device such as /dev/ttyUSB0.',
-          check=_connection, max_len=256),
-    Param('baudrate', 57600, 'Serial baud rate (57600 = the usual telemetry radio).',
+          check=check_connection, max_len=256),
+    Param('baudrate', _link('baudrate'),
+          'Serial baud rate (57600 = the usual telemetry radio).',
           lo=1200, hi=4000000),
-    Param('source_system', 255, 'Our MAVLink system id (255 = GCS; ArduPilot takes RC '
+    Param('source_system', _link('source_system'),
+          'Our MAVLink system id (255 = GCS; ArduPilot takes RC '
           'overrides only from its GCS id).', lo=1, hi=255),
-    Param('source_component', 190, 'Our MAVLink component id (190 = MISSIONPLANNER/GCS).',
+    Param('source_component', _link('source_component'),
+          'Our MAVLink component id (190 = MISSIONPLANNER/GCS).',
           lo=0, hi=255),
-    Param('target_system', 1, 'System id of the vehicle.', lo=0, hi=255),
-    Param('target_component', 1, 'Component id of the autopilot.', lo=0, hi=255),
-    Param('output', 'rc_override', 'rc_override (RC_CHANNELS_OVERRIDE) or manual_control '
+    Param('target_system', _link('target_system'),
+          'System id of the vehicle.', lo=0, hi=255),
+    Param('target_component', _link('target_component'),
+          'Component id of the autopilot.', lo=0, hi=255),
+    Param('output', _link('output'),
+          'rc_override (RC_CHANNELS_OVERRIDE) or manual_control '
           '(MANUAL_CONTROL, r axis).', choices=('rc_override', 'manual_control')),
-    Param('rc_channel', 4, 'RC channel of the rudder (1-18).', lo=1, hi=18),
-    Param('pwm_center', 1500, 'PWM for command 0.', lo=800, hi=2200, unit='us'),
-    Param('pwm_half_range', 500, 'PWM change for command +-1.', lo=0, hi=1000, unit='us'),
-    Param('reverse', False, 'Reverse the rudder direction.'),
+    Param('rc_channel', _link('rc_channel'),
+          'RC channel of the rudder (1-18).', lo=1, hi=18),
+    Param('pwm_center', _link('pwm_center'),
+          'PWM for command 0.', lo=800, hi=2200, unit='us'),
+    Param('pwm_half_range', _link('pwm_half_range'),
+          'PWM change for command +-1.', lo=0, hi=1000, unit='us'),
+    Param('reverse', _link('reverse'),
+          'Reverse the rudder direction.'),
     Param('send_rate_hz', 20.0, 'Rate at which the last fresh command is repeated.', **RATE),
     Param('heartbeat_rate_hz', 1.0, 'GCS HEARTBEAT rate.', lo=0.1, hi=50.0, unit='Hz'),
     Param('command_timeout', 0.5, 'rudder/command older than this (steady clock) releases '
           'the rudder to the pilot.', lo=0.01, hi=60.0, unit='s'),
-    Param('heartbeat_timeout', 5.0, 'Vehicle counted as lost after this long without its '
+    Param('heartbeat_timeout', _link('heartbeat_timeout'),
+          'Vehicle counted as lost after this long without its '
           'HEARTBEAT.', lo=0.5, hi=600.0, unit='s'),
-    Param('reconnect_max_interval', 5.0, 'Upper bound of the reconnect backoff.', lo=0.1,
+    Param('reconnect_max_interval', _link('reconnect_max_interval'),
+          'Upper bound of the reconnect backoff.', lo=0.1,
           hi=600.0, unit='s'),
     Param('signing_key_file', '', 'File with a 32-byte MAVLink 2 signing key or a passphrase '
           '(SHA-256 of it); empty = no signing. The key is never logged.',
@@ -250,28 +262,32 @@ MAVLINK_BRIDGE = (
 
 DELFLY_SIM = (
     Param('room', 'office', 'Built-in room name or path of a room JSON file.'),
-    Param('speed', 0.6, 'Forward speed of the DelFly (indoor cruise ~0.5-1 m/s).', lo=0.0,
+    Param('speed', _vehicle('speed'),
+          'Forward speed of the DelFly (indoor cruise ~0.5-1 m/s).', lo=0.0,
           hi=10.0, unit='m/s'),
     Param('camera_rate_hz', 30.0, 'Camera frame rate.', **RATE),
     Param('degradation', 0.5, 'Strength of the DelFly image degradations (0 = clean).',
           lo=0.0, hi=3.0),
     Param('seed', 1, 'Random seed of drafts, noise and start pose.', lo=0, hi=2 ** 31 - 1),
-    Param('yaw_time_constant', 0.3, 'First-order time constant of the yaw response.',
+    Param('yaw_time_constant', _vehicle('yaw_time_constant'),
+          'First-order time constant of the yaw response.',
           lo=0.01, hi=10.0, unit='s'),
-    Param('max_yaw_rate_deg_s', 90.0, 'Yaw rate for a full rudder command.', lo=0.0,
+    Param('max_yaw_rate_deg_s', _vehicle('max_yaw_rate_deg_s'),
+          'Yaw rate for a full rudder command.', lo=0.0,
           hi=1000.0, unit='deg/s'),
-    Param('draft_deg_s', 4.0, 'Standard deviation of the random draft yaw disturbance.',
+    Param('draft_deg_s', _vehicle('draft_deg_s'),
+          'Standard deviation of the random draft yaw disturbance.',
           lo=0.0, hi=200.0, unit='deg/s'),
     Param('mavlink_connection', 'udpin:127.0.0.1:14550', 'Vehicle end of the MAVLink link '
           '(udpin on 127.0.0.1 only: the bridge connects with udpout).', max_len=256,
-          check=lambda v: None if v.startswith(('udpin:127.0.0.1:', 'udpin:localhost:'))
-          else 'the simulated vehicle listens on udpin:127.0.0.1:PORT only'),
+          check=mav_vehicle.check_connection),
     Param('override_timeout', 1.0, 'Pilot takes the rudder back after this long without '
           'overrides.', lo=0.05, hi=60.0, unit='s'),
     Param('start_delay', 0.0, 'The pilot holds the DelFly at its launch pose this long '
           'before it flies (camera frames are published meanwhile).', lo=0.0, hi=60.0,
           unit='s'),
-    Param('height', 1.2, 'Flight height held by the pilot.', lo=0.2, hi=2.4, unit='m'),
+    Param('height', _vehicle('height'),
+          'Flight height held by the pilot.', lo=0.2, hi=2.4, unit='m'),
     Param('encoding', 'mono8', 'Encoding of camera/image_raw.',
           choices=('mono8', 'rgb8', 'bgr8', 'yuv422', 'yuv422_yuy2')),
 )
@@ -283,18 +299,6 @@ NODES = {
     'mavlink_bridge': MAVLINK_BRIDGE,
     'delfly_sim': DELFLY_SIM,
 }
-
-
-def default(node, name):
-    """Return the default of one parameter (the one definition the cores' configs use)."""
-    value = spec(node, name).default
-    return list(value) if isinstance(value, list) else value
-
-
-def config_from(cls, values, **extra):
-    """Build a core's config dataclass from a parameter dict (unknown keys ignored)."""
-    names = cls.__dataclass_fields__
-    return cls(**{k: v for k, v in values.items() if k in names}, **extra)
 
 
 def defaults(node):

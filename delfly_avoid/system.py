@@ -13,8 +13,9 @@ closed-loop tests start the same list as processes. No rclpy, no launch.
 
 from dataclasses import dataclass, field
 
+from .topics import CAMERA
+
 PACKAGE = 'delfly_avoid'
-CAMERA = 'camera/image_raw'
 
 # the rudder_controller parameters of each rule; None = no controller and no bridge: the
 # rudder stays with the pilot, who flies straight

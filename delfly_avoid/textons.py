@@ -25,8 +25,8 @@ import os
 
 import numpy as np
 
+from .configs import quote
 from .images import resize_gray
-from .params import quote
 from .paths import config_path
 
 FORMAT = 'delfly_avoid/texton-dictionary'

@@ -407,12 +407,12 @@ def image_msg(gray, t, encoding='mono8', frame_id='camera'):
     """Build a sensor_msgs/Image from a gray array at time t (s)."""
     from sensor_msgs.msg import Image
     from delfly_avoid.images import fill_image_msg
-    from delfly_avoid.nodes.common import time_msg
+    from delfly_avoid.nodes.messages import time_msg
     return fill_image_msg(Image(), gray, encoding, time_msg(t), frame_id)
 
 
 def cue_msg(t, x, y=0.0, z=0.0):
     """Build a cue message (geometry_msgs/Vector3Stamped) stamped t (s)."""
     from std_msgs.msg import Header
-    from delfly_avoid.nodes.common import cue_message, time_msg
+    from delfly_avoid.nodes.messages import cue_message, time_msg
     return cue_message(Header(stamp=time_msg(t)), x, y, z)

@@ -6,7 +6,9 @@ import json
 import os
 
 from delfly_avoid.tools import demo
+from delfly_avoid.tools.plot import flight_segments
 from harness import read_bag
+import numpy as np
 import pytest
 
 ROOM, SEED, SECONDS = 'plain', 2, 20.0
@@ -52,3 +54,21 @@ def test_output_folder_bag_and_figure(flights):
     # a 30 Hz camera; half of it is a bound that a loaded machine cannot break
     assert topics['/camera/image_raw'] >= 15 * SECONDS
     assert topics['/avoidance/event'] == s['turns']
+
+
+def test_a_relaunch_is_not_drawn_as_flight(flights):
+    # the released rudder hits walls; each hit relaunches the DelFly at the room's start
+    s = flights['none']
+    data, _turns, collisions, _counts = demo.read_flight(
+        os.path.join(os.path.dirname(s['figure']), 'bag'))
+    pose = np.array(data['pose'])
+    t, xy = pose[:, 0], pose[:, 1:3]
+    steps = np.hypot(*np.diff(xy, axis=0).T)
+    assert len(collisions) >= 1 and steps.max() > 1.0     # the track does jump somewhere
+    segments = flight_segments(t, [c['t'] for c in collisions])
+    assert len(segments) == len(collisions) + 1
+    # 0.6 m/s at 30 Hz is 0.02 m a frame: within a segment nothing jumps, even with frames
+    # lost on a loaded machine
+    for seg in segments:
+        if len(seg) > 1:
+            assert np.hypot(*np.diff(xy[seg], axis=0).T).max() < 0.2

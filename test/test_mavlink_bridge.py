@@ -140,7 +140,7 @@ def test_manual_control_reverse_and_other_channel(tester):
 
 
 def diagnostics(tester):
-    out = tester.collect('/diagnostics', DiagnosticArray)
+    out = tester.collect(T.DIAGNOSTICS, DiagnosticArray)
 
     def latest(key):
         for msg in reversed(out.msgs):

@@ -5,7 +5,8 @@
 import math
 
 from delfly_avoid import params as P
-from delfly_avoid.nodes import common
+from delfly_avoid.nodes.diagnostics import Stats
+from delfly_avoid.nodes.parameters import Parameters
 from delfly_avoid.timing import RateGate
 import pytest
 import rclpy
@@ -21,10 +22,10 @@ def context():
     rclpy.try_shutdown(context=ctx)
 
 
-def make_node(context, overrides=(), apply=None, node='texton_entropy'):
+def make_node(context, overrides=(), prepare=None, apply=None, node='texton_entropy'):
     n = Node(f'plumbing_{node}', context=context,
              parameter_overrides=[Parameter(k, value=v) for k, v in overrides])
-    return n, common.Parameters(n, node, apply)
+    return n, Parameters(n, node, prepare, apply)
 
 
 def test_every_parameter_is_declared_with_its_descriptor(context):
@@ -55,11 +56,14 @@ def test_bad_start_values_fall_back_to_the_defaults(context):
 
 def test_changes_are_validated_and_a_refusal_keeps_the_old_value(context):
     applied = []
-    node, params = make_node(context, apply=applied.append)
+    node, params = make_node(context, prepare=dict,
+                             apply=lambda prepared, changed: applied.append((prepared, changed)))
     try:
         ok, = node.set_parameters([Parameter('rate_hz', value=7.0)])
         assert ok.successful and params['rate_hz'] == 7.0
-        assert applied[-1]['rate_hz'] == 7.0 and applied[-1]['samples'] == 100
+        prepared, changed = applied[-1]
+        assert prepared['rate_hz'] == 7.0 and prepared['samples'] == 100
+        assert changed == {'rate_hz'} and params.prepared is prepared
         for bad, words in ((('rate_hz', -1.0), 'out of range'),
                            (('rate_hz', 'fast'), 'Wrong parameter type'),
                            (('rate_hz', math.inf), 'out of range'),
@@ -78,21 +82,50 @@ def test_changes_are_validated_and_a_refusal_keeps_the_old_value(context):
         node.destroy_node()
 
 
-def test_apply_can_refuse_with_a_reason_or_a_value_error(context):
-    def apply(values):
-        if values['samples'] == 7:
-            return 'seven is refused'
-        if values['samples'] == 8:
-            raise ValueError('eight is refused')
-        return None
-    node, params = make_node(context, apply=apply)
+def test_validation_happens_before_the_set_and_applying_after_it(context):
+    seen = []
+
+    def prepare(values):
+        # on-set: the node's parameter still holds the old value, nothing is applied yet
+        seen.append(('prepare', values['samples'], node.get_parameter('samples').value))
+        if values['samples'] in (7, 8):
+            raise ValueError(f'{values["samples"]} is refused')
+        return values['samples']
+
+    def apply(prepared, changed):
+        # post-set: rclpy has taken the value
+        seen.append(('apply', prepared, node.get_parameter('samples').value, changed))
+
+    node = Node('plumbing_order', context=context)
+    params = Parameters(node, 'texton_entropy', prepare, apply)
     try:
-        for n, reason in ((7, 'seven is refused'), (8, 'eight is refused')):
+        assert params.prepared == 100 and seen == [('prepare', 100, 100)]
+        for n in (7, 8):
             res, = node.set_parameters([Parameter('samples', value=n)])
-            assert (res.successful, res.reason) == (False, reason)
+            assert (res.successful, res.reason) == (False, f'{n} is refused')
             assert params['samples'] == 100 and node.get_parameter('samples').value == 100
+        assert [s[0] for s in seen] == ['prepare'] * 3            # a refusal applies nothing
         res, = node.set_parameters([Parameter('samples', value=9)])
-        assert res.successful and params['samples'] == 9
+        assert res.successful and params['samples'] == 9 and params.prepared == 9
+        assert seen[-2:] == [('prepare', 9, 100), ('apply', 9, 9, {'samples'})]
+        # the same value again changes nothing, and nothing is applied
+        res, = node.set_parameters([Parameter('samples', value=9)])
+        assert res.successful and len(seen) == 5
+    finally:
+        node.destroy_node()
+
+
+def test_start_values_that_do_not_go_together_fall_back_to_the_defaults(context):
+    def prepare(values):
+        if values['image_width'] < values['image_height']:
+            raise ValueError('portrait frames are refused')
+        return (values['image_width'], values['image_height'])
+
+    node, params = make_node(context, [('image_width', 60), ('image_height', 90)],
+                             prepare=prepare)
+    try:
+        assert params.prepared == (160, 120)
+        assert node.get_parameter('image_width').value == 160
     finally:
         node.destroy_node()
 
@@ -127,7 +160,7 @@ def test_rate_gate_restarts_on_a_jump_back_a_gap_and_a_new_rate():
 
 def test_diagnostics_stats_window():
     now = [10.0]
-    stats = common.Stats(clock=lambda: now[0])
+    stats = Stats(clock=lambda: now[0])
     assert math.isnan(stats.take_window()[1])
     for k in range(10):
         now[0] = 10.0 + 0.1 * k

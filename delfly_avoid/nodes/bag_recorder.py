@@ -12,7 +12,8 @@ import importlib
 
 from rclpy.node import Node
 
-from . import common
+from .common import run
+from .messages import sensor_qos
 from .. import topics as T
 
 DEFAULT_TOPICS = [f'{name}:{kind}' for name, kind in T.TYPES.items()] + [
@@ -43,7 +44,7 @@ class BagRecorderNode(Node):
             msg_type = getattr(importlib.import_module(f'{pkg}.msg'), name)
             topic_name = self.resolve_topic_name(topic)
             conn = self.writer.add_connection(topic_name, typename, typestore=self.typestore)
-            qos = common.sensor_qos(50) if typename.endswith('/Image') else 50
+            qos = sensor_qos(50) if typename.endswith('/Image') else 50
             self.subs.append(self.create_subscription(
                 msg_type, topic, self._writer_for(conn), qos, raw=True))
         self.get_logger().info(f'recording {len(self.subs)} topics into {path}')
@@ -62,7 +63,7 @@ class BagRecorderNode(Node):
 
 def main(args=None):
     """Run the bag_recorder node."""
-    common.run(BagRecorderNode, args)
+    run(BagRecorderNode, args)
 
 
 if __name__ == '__main__':

@@ -11,7 +11,10 @@ import numpy as np
 from rclpy.clock import Clock
 from rclpy.node import Node
 
-from . import common
+from .common import run
+from .diagnostics import Diagnostics, Stats, STEADY, throttled_error
+from .messages import stamp_seconds
+from .parameters import Parameters
 from .. import topics as T
 from ..mavlink_link import LinkConfig, load_signing_key, MavLink
 
@@ -21,18 +24,18 @@ class MavlinkBridgeNode(Node):
 
     def __init__(self):
         super().__init__('mavlink_bridge')
-        self.stats = common.Stats()
-        self.link = None
+        self.stats = Stats()
         self.command = None
         self.command_time = None        # steady clock, never sim time
         self.overriding = False
         self.releases_pending = 0
         self.latencies = deque(maxlen=10000)   # ms from the image's stamp to its packet
         self._stamp = None                     # stamp (s) of the command not yet sent
-        self.params = common.Parameters(self, 'mavlink_bridge', self._apply)
-        self._apply(self.params.values)
+        self.params = Parameters(self, 'mavlink_bridge', self._prepare, self._apply)
+        self.link = None
+        self._open_link(self.params.prepared)
         self.sub = self.create_subscription(Vector3Stamped, T.RUDDER, self._on_command, 10)
-        steady = Clock(clock_type=common.STEADY)
+        steady = Clock(clock_type=STEADY)
         self.send_timer = self.create_timer(1.0 / self.params['send_rate_hz'], self._send_tick,
                                             clock=steady)
         self.hb_timer = self.create_timer(1.0 / self.params['heartbeat_rate_hz'],
@@ -43,35 +46,43 @@ class MavlinkBridgeNode(Node):
         self.watchdog = self.create_timer(self.params['command_timeout'], self._watchdog,
                                           clock=steady)
         self.watchdog.cancel()
-        self.diagnostics = common.Diagnostics(self, self._status)
+        self.diagnostics = Diagnostics(self, self._status)
         self._heartbeat()
 
-    def _apply(self, v):
-        key = None
-        if v['signing_key_file']:
-            key = load_signing_key(v['signing_key_file'])     # ValueError refuses
-        cfg = LinkConfig.from_params(v, signing_key=key)
+    @staticmethod
+    def _prepare(v):
+        """Read the signing key and build the LinkConfig of a proposed set (ValueError)."""
+        key = load_signing_key(v['signing_key_file']) if v['signing_key_file'] else None
+        return LinkConfig.from_params(v, signing_key=key)
+
+    def _open_link(self, cfg):
+        """Open a link with ``cfg`` in place of the old one (released first if ours)."""
         old = self.link
-        if old is None or old.config != cfg:
-            # a new link only when it changes: send_rate_hz or command_timeout keep the radio
-            if old is not None:
-                if self.overriding:
-                    old.send_release()
-                old.close()
-            self.link = MavLink(cfg)
-            self.overriding = False
-            self.link.ensure_open()
-            self.get_logger().info(f'MAVLink {cfg.connection} ({cfg.output}, signing '
-                                   f'{"on" if key else "off"}), link {self.link.state}')
-        for name, timer in (('send_rate_hz', 'send_timer'), ('heartbeat_rate_hz', 'hb_timer'),
-                            ('command_timeout', 'watchdog')):
-            t = getattr(self, timer, None)
-            if t is not None and v[name] != self.params[name]:
-                period = v[name] if name == 'command_timeout' else 1.0 / v[name]
-                t.timer_period_ns = int(1e9 * period)
-                if name != 'command_timeout' or self.command_time is not None:
-                    t.reset()
-        return None
+        if old is not None:
+            if self.overriding:
+                old.send_release()
+            old.close()
+        self.link = MavLink(cfg)
+        self.overriding = False
+        self.link.ensure_open()
+        self.get_logger().info(f'MAVLink {cfg.connection} ({cfg.output}, signing '
+                               f'{"on" if cfg.signing_key else "off"}), link {self.link.state}')
+
+    def _apply(self, cfg, changed):
+        # a new link only when it changes: send_rate_hz or command_timeout keep the radio
+        if cfg != self.link.config:
+            self._open_link(cfg)
+        v = self.params.values
+        if 'send_rate_hz' in changed:
+            self.send_timer.timer_period_ns = int(1e9 / v['send_rate_hz'])
+            self.send_timer.reset()
+        if 'heartbeat_rate_hz' in changed:
+            self.hb_timer.timer_period_ns = int(1e9 / v['heartbeat_rate_hz'])
+            self.hb_timer.reset()
+        if 'command_timeout' in changed:
+            self.watchdog.timer_period_ns = int(1e9 * v['command_timeout'])
+            if self.command_time is not None:
+                self.watchdog.reset()
 
     def _fresh(self):
         return (self.command_time is not None and
@@ -81,12 +92,12 @@ class MavlinkBridgeNode(Node):
         value = msg.vector.x
         if not math.isfinite(value):
             self.stats.count('commands_invalid')
-            common.throttled_error(self, f'ignoring a non-finite rudder command {value}')
+            throttled_error(self, f'ignoring a non-finite rudder command {value}')
             return
         self.stats.count('commands_received')
         self.command = max(-1.0, min(1.0, float(value)))
         self.command_time = time.monotonic()
-        stamp = common.stamp_seconds(msg.header.stamp)
+        stamp = stamp_seconds(msg.header.stamp)
         self._stamp = stamp if stamp != 0.0 else None
         self.watchdog.reset()
         self._send_command()                    # at once, not on the next tick
@@ -132,8 +143,8 @@ class MavlinkBridgeNode(Node):
         was = self.link.state
         self.link.poll()
         if self.link.state != was and self.link.state == 'down':
-            common.throttled_error(self, f'MAVLink link down ({self.link.last_error}); '
-                                   'retrying with backoff')
+            throttled_error(self, f'MAVLink link down ({self.link.last_error}); '
+                            'retrying with backoff')
 
     def on_shutdown(self):
         """Hand the rudder back to the pilot before exiting (also on SIGINT)."""
@@ -145,11 +156,11 @@ class MavlinkBridgeNode(Node):
     def _status(self):
         link = self.link
         if link.conn is None:
-            level, text = common.Diagnostics.ERROR, f'link down: {link.last_error}'
+            level, text = Diagnostics.ERROR, f'link down: {link.last_error}'
         elif not link.vehicle_alive():
-            level, text = common.Diagnostics.WARN, 'no vehicle heartbeat'
+            level, text = Diagnostics.WARN, 'no vehicle heartbeat'
         else:
-            level, text = common.Diagnostics.OK, 'overriding rudder' if self.overriding \
+            level, text = Diagnostics.OK, 'overriding rudder' if self.overriding \
                 else 'rudder with the pilot'
         c = self.stats.counts
         lat = np.array(self.latencies) if self.latencies else np.array([math.nan])
@@ -173,7 +184,7 @@ class MavlinkBridgeNode(Node):
 
 def main(args=None):
     """Run the mavlink_bridge node."""
-    common.run(MavlinkBridgeNode, args)
+    run(MavlinkBridgeNode, args)
 
 
 if __name__ == '__main__':

@@ -8,7 +8,10 @@ import time
 from geometry_msgs.msg import Vector3Stamped
 from rclpy.node import Node
 
-from . import common
+from .common import run
+from .diagnostics import Diagnostics, Stats
+from .messages import cue_message, image_header, ImageInput
+from .parameters import Parameters
 from .. import topics as T
 from ..optic_flow import FlowConfig, OpticFlow
 
@@ -18,25 +21,28 @@ class OpticFlowNode(Node):
 
     def __init__(self):
         super().__init__('optic_flow')
-        self.stats = common.Stats()
-        self.flow = None
+        self.stats = Stats()
         self.last = None
-        self.params = common.Parameters(self, 'optic_flow', self._apply)
-        self._apply(self.params.values)
+        self.params = Parameters(self, 'optic_flow', self._prepare, self._apply)
+        self.flow = self.params.prepared
         self.pub = self.create_publisher(Vector3Stamped, T.FLOW, 10)
-        self.input = common.ImageInput(self, self.stats, self._on_frame)
-        self.diagnostics = common.Diagnostics(self, self._status)
+        self.input = ImageInput(self, self.stats, self._on_frame)
+        self.diagnostics = Diagnostics(self, self._status)
 
-    def _apply(self, v):
+    @staticmethod
+    def _prepare(v):
         if v['min_features'] > v['max_features']:
-            return 'min_features must not exceed max_features'
-        self.flow = OpticFlow(FlowConfig.from_params(v))     # a new config restarts tracking
+            raise ValueError('min_features must not exceed max_features')
+        return OpticFlow(FlowConfig.from_params(v))
+
+    def _apply(self, flow, changed):
+        self.flow = flow                    # a new config restarts tracking
 
     def _on_frame(self, gray, t, msg):
         t0 = time.perf_counter()
         est = self.flow.update(gray, t)
-        self.pub.publish(common.cue_message(common.image_header(msg, t), est.tau,
-                                            est.tau_sigma, est.yaw_rate))
+        self.pub.publish(cue_message(image_header(msg, t), est.tau, est.tau_sigma,
+                                     est.yaw_rate))
         self.stats.processed(time.perf_counter() - t0)
         if est.reason.startswith('time jumped back'):
             self.stats.count('tracking_restarts')
@@ -49,11 +55,11 @@ class OpticFlowNode(Node):
         rate, mean_ms, max_ms = self.stats.take_window()
         c = self.stats.counts
         est = self.last
-        level, text = common.Diagnostics.OK, 'ok'
+        level, text = Diagnostics.OK, 'ok'
         if c.get('frames_received', 0) == 0:
-            level, text = common.Diagnostics.WARN, 'no images received'
+            level, text = Diagnostics.WARN, 'no images received'
         elif est is not None and not est.valid:
-            level, text = common.Diagnostics.WARN, f'no estimate: {est.reason}'
+            level, text = Diagnostics.WARN, f'no estimate: {est.reason}'
         return level, text, {
             'rate_hz': float(rate), 'processing_ms_mean': mean_ms,
             'processing_ms_max': max_ms,
@@ -69,7 +75,7 @@ class OpticFlowNode(Node):
 
 def main(args=None):
     """Run the optic_flow node."""
-    common.run(OpticFlowNode, args)
+    run(OpticFlowNode, args)
 
 
 if __name__ == '__main__':

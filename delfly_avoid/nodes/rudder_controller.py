@@ -10,7 +10,10 @@ from geometry_msgs.msg import Vector3Stamped
 from rclpy.node import Node
 from std_msgs.msg import Header, String
 
-from . import common
+from .common import run
+from .diagnostics import Diagnostics, Stats
+from .messages import cue_message, stamp_seconds, time_msg
+from .parameters import Parameters
 from .. import topics as T
 from ..control import ControlConfig, RudderController
 
@@ -26,13 +29,12 @@ class RudderControllerNode(Node):
 
     def __init__(self):
         super().__init__('rudder_controller')
-        self.stats = common.Stats()
-        self.controller = None
+        self.stats = Stats()
         self.last = None
         self._published = None
         self._last_report_time = None
-        self.params = common.Parameters(self, 'rudder_controller', self._apply)
-        self._apply(self.params.values)
+        self.params = Parameters(self, 'rudder_controller', self._prepare, self._apply)
+        self.controller = RudderController(self.params.prepared)
         self._image_stamps = OrderedDict()   # float stamp -> the image's own Time message
         self.pub_cmd = self.create_publisher(Vector3Stamped, T.RUDDER, 10)
         self.pub_event = self.create_publisher(String, T.EVENT, 10)
@@ -40,29 +42,29 @@ class RudderControllerNode(Node):
                      self.create_subscription(Vector3Stamped, T.APPEARANCE,
                                               self._on_appearance, 10)]
         self.timer = self.create_timer(1.0 / self.params['rate_hz'], self._tick)
-        self.diagnostics = common.Diagnostics(self, self._status)
+        self.diagnostics = Diagnostics(self, self._status)
 
-    def _apply(self, v):
+    @staticmethod
+    def _prepare(v):
         cfg = ControlConfig.from_params(v)
         reason = cfg.check()
         if reason:
-            return reason
-        if self.controller is None:
-            self.controller = RudderController(cfg)
-        else:                          # thresholds change in flight; a running turn goes on
-            self.controller.config = cfg
-        if getattr(self, 'timer', None) is not None and v['rate_hz'] != self.params['rate_hz']:
+            raise ValueError(reason)
+        return cfg
+
+    def _apply(self, cfg, changed):
+        self.controller.config = cfg   # thresholds change in flight; a running turn goes on
+        if 'rate_hz' in changed:
             self.timer.cancel()
             self.destroy_timer(self.timer)
-            self.timer = self.create_timer(1.0 / v['rate_hz'], self._tick)
-        return None
+            self.timer = self.create_timer(1.0 / self.params['rate_hz'], self._tick)
 
     def _now(self):
         return self.get_clock().now().nanoseconds * 1e-9
 
     def _stamp(self, msg):
         """Return the cue's image stamp (s); an unset stamp counts as arriving now."""
-        t = common.stamp_seconds(msg.header.stamp)
+        t = stamp_seconds(msg.header.stamp)
         if t == 0.0:
             return self._now()
         self._image_stamps[t] = msg.header.stamp      # to stamp the commands exactly
@@ -74,8 +76,8 @@ class RudderControllerNode(Node):
         """Return rudder/command for a Decision, stamped with the image it answers."""
         stamp = self._image_stamps.get(d.stamp) if d.stamp is not None else None
         if stamp is None:
-            stamp = common.time_msg(d.stamp if d.stamp is not None else self._now())
-        return common.cue_message(Header(stamp=stamp), d.command, 0.0, 0.0)
+            stamp = time_msg(d.stamp if d.stamp is not None else self._now())
+        return cue_message(Header(stamp=stamp), d.command, 0.0, 0.0)
 
     def _on_flow(self, msg):
         self.stats.count('flow_received')
@@ -130,13 +132,13 @@ class RudderControllerNode(Node):
         c = self.stats.counts
         still = self._clock_still()
         if d is None or d.command is None:
-            level = common.Diagnostics.WARN
+            level = Diagnostics.WARN
             text = 'inputs stale: not commanding the rudder' + (
                 f' ({", ".join(d.stale)})' if d else '')
         else:
-            level, text = common.Diagnostics.OK, f'{d.state}, command {d.command:+.2f}'
+            level, text = Diagnostics.OK, f'{d.state}, command {d.command:+.2f}'
         if still:              # the 1 Hz report runs on the steady clock: time stands still
-            level = common.Diagnostics.WARN
+            level = Diagnostics.WARN
             text = ('the node clock stands still (use_sim_time without /clock?): ' + text)
         values = {'state': d.state if d else 'starting', 'clock_stands_still': still,
                   'time_jumps_back': self.controller.time_jumps,
@@ -151,7 +153,7 @@ class RudderControllerNode(Node):
 
 def main(args=None):
     """Run the rudder_controller node."""
-    common.run(RudderControllerNode, args)
+    run(RudderControllerNode, args)
 
 
 if __name__ == '__main__':

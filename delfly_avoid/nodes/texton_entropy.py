@@ -8,9 +8,13 @@ import time
 from geometry_msgs.msg import Vector3Stamped
 from rclpy.node import Node
 
-from . import common
+from .common import run
+from .diagnostics import Diagnostics, Stats
+from .messages import cue_message, image_header, ImageInput
+from .parameters import Parameters
 from .. import topics as T
 from ..textons import default_dictionary_path, TextonDictionary, TextonEntropy
+from ..timing import RateGate
 
 
 class TextonEntropyNode(Node):
@@ -18,48 +22,49 @@ class TextonEntropyNode(Node):
 
     def __init__(self):
         super().__init__('texton_entropy')
-        self.stats = common.Stats()
-        self._dictionary = None          # (path, TextonDictionary) last loaded
-        self.engine = None
-        self.params = common.Parameters(self, 'texton_entropy', self._apply)
-        self._apply(self.params.values)
-        self.gate = common.RateGate(self.params['rate_hz'])
+        self.stats = Stats()
+        self._dictionary = None          # (path, TextonDictionary) in use
+        self.params = Parameters(self, 'texton_entropy', self._prepare, self._apply)
+        self._dictionary, self.engine = self.params.prepared
+        self.gate = RateGate(self.params['rate_hz'])
         self.pub = self.create_publisher(Vector3Stamped, T.APPEARANCE, 10)
-        self.input = common.ImageInput(self, self.stats, self._on_frame, gate=self.gate)
-        self.diagnostics = common.Diagnostics(self, self._status)
+        self.input = ImageInput(self, self.stats, self._on_frame, gate=self.gate)
+        self.diagnostics = Diagnostics(self, self._status)
         self.get_logger().info(f'texton_entropy: {self.engine.dictionary.n} textons from '
                                f'{self._dictionary[0]}, s={self.params["samples"]}, '
                                f'{self.params["rate_hz"]} Hz')
 
-    def _apply(self, v):
-        """Build the entropy engine from a proposed parameter set (raises to refuse)."""
+    def _prepare(self, v):
+        """Load the dictionary and build the engine of a proposed set (ValueError refuses)."""
         path = v['dictionary'] or default_dictionary_path()
         if self._dictionary is not None and self._dictionary[0] == path:
             dictionary = self._dictionary[1]
         else:        # read the file only when the path changes; DictionaryError: ValueError
             dictionary = TextonDictionary.load(path)
-        self.engine = TextonEntropy(dictionary, v['samples'], v['image_width'],
-                                    v['image_height'], v['random_seed'])
-        self._dictionary = (path, dictionary)
-        if hasattr(self, 'gate'):
-            self.gate.set_rate(v['rate_hz'])
+        engine = TextonEntropy(dictionary, v['samples'], v['image_width'],
+                               v['image_height'], v['random_seed'])
+        return (path, dictionary), engine
+
+    def _apply(self, prepared, changed):
+        self._dictionary, self.engine = prepared
+        if 'rate_hz' in changed:
+            self.gate.set_rate(self.params['rate_hz'])
 
     def _on_frame(self, gray, t, msg):
         t0 = time.perf_counter()
         h = self.engine.entropy(gray)
-        self.pub.publish(common.cue_message(common.image_header(msg, t), h,
-                                            self.params['samples'],
-                                            math.log2(self.engine.dictionary.n)))
+        self.pub.publish(cue_message(image_header(msg, t), h, self.params['samples'],
+                                     math.log2(self.engine.dictionary.n)))
         self.stats.processed(time.perf_counter() - t0)
 
     def _status(self):
         rate, mean_ms, max_ms = self.stats.take_window()
         c = self.stats.counts
-        level, text = common.Diagnostics.OK, 'ok'
+        level, text = Diagnostics.OK, 'ok'
         if c.get('frames_received', 0) == 0:
-            level, text = common.Diagnostics.WARN, 'no images received'
+            level, text = Diagnostics.WARN, 'no images received'
         elif rate == 0:
-            level, text = common.Diagnostics.WARN, 'no frame processed in the last second'
+            level, text = Diagnostics.WARN, 'no frame processed in the last second'
         return level, text, {
             'rate_hz': float(rate), 'target_rate_hz': self.params['rate_hz'],
             'processing_ms_mean': mean_ms, 'processing_ms_max': max_ms,
@@ -73,7 +78,7 @@ class TextonEntropyNode(Node):
 
 def main(args=None):
     """Run the texton_entropy node."""
-    common.run(TextonEntropyNode, args)
+    run(TextonEntropyNode, args)
 
 
 if __name__ == '__main__':

@@ -14,9 +14,8 @@ import math
 
 import numpy as np
 
-from .camera import Camera, Degradation
-from .vehicle import Vehicle, VehicleConfig
-from .world import load_room
+from .vehicle import VehicleConfig
+from .world import load_room, World
 from .. import params as P
 from ..control import ControlConfig, RudderController
 from ..optic_flow import FlowConfig, OpticFlow
@@ -73,9 +72,8 @@ class Flight:
 def fly(cfg):
     """Fly one seeded flight in lock-step; return a Flight."""
     room = load_room(cfg.room)
-    cam = Camera(room)
-    deg = Degradation(cfg.degradation, seed=cfg.seed, frame_rate=cfg.fps)
-    vehicle = Vehicle(room, cfg.vehicle, seed=cfg.seed)
+    world = World(room, cfg.vehicle, seed=cfg.seed, degradation=cfg.degradation, fps=cfg.fps)
+    vehicle = world.vehicle
     flow = OpticFlow(FlowConfig.from_params({**P.defaults('optic_flow'), **cfg.flow}))
     tex_p = P.defaults('texton_entropy')
     tex = TextonEntropy(TextonDictionary.load(default_dictionary_path()), cfg.samples,
@@ -96,7 +94,7 @@ def fly(cfg):
     for k in range(n):
         t = k * dt
         s = vehicle.state
-        gray = deg.apply(cam.render(s.x, s.y, s.z, s.yaw), t)
+        gray = world.frame
         est = flow.update(gray, t)
         fresh_entropy = gate.due(t)
         if fresh_entropy:
@@ -117,9 +115,8 @@ def fly(cfg):
         rows_k['command'] = command
         for key, v in rows_k.items():
             rows[key][k] = v
-        vehicle.step(command, dt)                        # applied from the next frame on
-        if vehicle.collided():
-            collisions.append({'t': t + dt, 'x': vehicle.state.x, 'y': vehicle.state.y})
-            vehicle.state = vehicle.launch()             # caught and launched again
+        collision = world.step(command)                  # applied from the next frame on
+        if collision is not None:                        # caught and launched again
+            collisions.append({'t': t + dt, 'x': collision['x'], 'y': collision['y']})
             flow.reset()
     return Flight(room, rows, turns, collisions, cfg)

@@ -15,6 +15,13 @@ from ..mavlink_link import mavutil_v2
 UINT16_MAX = 65535
 
 
+def check_connection(value):
+    """Return None when ``value`` is a vehicle end we open (udpin on loopback), else why."""
+    if value.startswith(('udpin:127.0.0.1:', 'udpin:localhost:')):
+        return None
+    return 'the simulated vehicle listens on udpin:127.0.0.1:PORT only'
+
+
 class VehicleLink:
     """Poll it every step; ``rudder()`` is what the autopilot puts on the rudder."""
 

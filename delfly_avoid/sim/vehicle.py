@@ -19,25 +19,19 @@ import math
 
 import numpy as np
 
-from ..params import default
-
 HALF_SPAN = 0.14
-
-
-def _d(name):
-    return default('delfly_sim', name)
 
 
 @dataclass
 class VehicleConfig:
-    """Vehicle parameters (defaults from delfly_avoid.params.DELFLY_SIM)."""
+    """Vehicle parameters (the defaults; the delfly_sim parameters take them)."""
 
-    speed: float = _d('speed')
-    yaw_time_constant: float = _d('yaw_time_constant')
-    max_yaw_rate_deg_s: float = _d('max_yaw_rate_deg_s')
-    draft_deg_s: float = _d('draft_deg_s')
+    speed: float = 0.6
+    yaw_time_constant: float = 0.3
+    max_yaw_rate_deg_s: float = 90.0
+    draft_deg_s: float = 4.0
     draft_time_constant: float = 1.5
-    height: float = _d('height')
+    height: float = 1.2
     half_span: float = HALF_SPAN
 
 

@@ -14,6 +14,10 @@ A room file (JSON) looks like::
                 "texture": "wood", "seed": 6, "scale": 1.0}],
      "start": {"pose": [3.0, 1.0, 90.0], "spread": [0.5, 0.5, 30.0]}}
 
+:class:`World` is one simulated flight in a room: the vehicle, its camera and the image
+degradation, stepped one camera frame at a time (the node ``delfly_sim`` and the lock-step
+runner both step it).
+
 Coordinates follow REP 103: x, y on the floor in metres, z up, yaw counter-clockwise
 from the x axis. ``scale`` is the size in metres that one texture image covers.
 Boxes (desks, cupboards) become four walls each.
@@ -26,6 +30,8 @@ import os
 import numpy as np
 
 from . import textures
+from .camera import Camera, Degradation
+from .vehicle import Vehicle
 from ..paths import config_path
 
 
@@ -141,3 +147,52 @@ def single_wall(distance=3.0, texture='noise', seed=5, scale=2.0, width=40.0, he
                  'ceiling': {'texture': 'ceiling', 'seed': 2, 'scale': 2.0},
                  'walls': [{'from': [distance, width / 2], 'to': [distance, -width / 2],
                             'texture': texture, 'seed': seed, 'scale': scale}]})
+
+
+class World:
+    """
+    One flight: a room, the vehicle, its camera and the degradation, on the sim clock.
+
+    :meth:`step` flies one camera frame with a rudder command: the vehicle moves (after
+    ``start_delay``: the pilot holds it at its launch pose until then), a collision
+    relaunches it at the room's start, and the frame of the new pose is rendered and
+    degraded. :attr:`frame` is the newest frame (the first is rendered at t = 0).
+    """
+
+    def __init__(self, room, vehicle_config=None, seed=0, degradation=0.5, fps=30.0,
+                 start_delay=0.0):
+        self.room = room
+        self.camera = Camera(room)
+        self.degradation = Degradation(degradation, seed=seed, frame_rate=fps)
+        self.vehicle = Vehicle(room, vehicle_config, seed=seed)
+        self.dt = 1.0 / fps
+        self.start_delay = float(start_delay)
+        self.frames = 0                # frames flown; t = frames * dt, never summed up
+        self.t = 0.0
+        self.frame = self.render()
+
+    def render(self):
+        """Return the degraded gray camera frame of the vehicle's pose at time t."""
+        s = self.vehicle.state
+        return self.degradation.apply(self.camera.render(s.x, s.y, s.z, s.yaw), self.t)
+
+    def step(self, command):
+        """
+        Fly one frame with ``command``; return the collision (t, x, y) or None.
+
+        After a collision the vehicle is launched again (caught by the pilot), and the
+        new frame shows the launch pose.
+        """
+        v = self.vehicle
+        if self.t >= self.start_delay:
+            v.step(command, self.dt)
+        self.frames += 1
+        self.t = self.frames * self.dt
+        collision = None
+        if v.collided():
+            v.collisions += 1
+            collision = {'t': self.t, 'x': v.state.x, 'y': v.state.y,
+                         'count': v.collisions}
+            v.state = v.launch()
+        self.frame = self.render()
+        return collision

@@ -86,7 +86,7 @@ def main(argv=None):
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import Vector3Stamped
-    from ..nodes.common import stamp_seconds
+    from ..nodes.messages import stamp_seconds
     rclpy.init()
     node = rclpy.create_node('bench_pipeline')
     commands, bridge = [], {}

@@ -109,7 +109,7 @@ def read_flight(bag_path):
     """Read the recorded topics into series, turns and collisions (with rosbags)."""
     from rosbags.rosbag2 import Reader
     from rosbags.typesys import get_typestore, Stores
-    from ..nodes.common import stamp_seconds
+    from ..nodes.messages import stamp_seconds
     ts = get_typestore(Stores.ROS2_JAZZY)
     data = {}
     turns, collisions = [], []
@@ -117,7 +117,7 @@ def read_flight(bag_path):
     with Reader(bag_path) as reader:
         for conn, t_ns, raw in reader.messages():
             counts[conn.topic] = counts.get(conn.topic, 0) + 1
-            if conn.msgtype == 'sensor_msgs/msg/Image' or conn.topic == '/diagnostics':
+            if conn.msgtype == 'sensor_msgs/msg/Image' or conn.topic == T.DIAGNOSTICS:
                 continue
             msg = ts.deserialize_cdr(raw, conn.msgtype)
             t = t_ns * 1e-9
@@ -134,7 +134,8 @@ def read_flight(bag_path):
                 turns.append(ev)
             elif conn.topic == '/' + T.SIM_COLLISION:
                 c = json.loads(msg.data)
-                collisions.append({**c, 't': t})
+                # at the stamp of the relaunch frame: the figure cuts the track there
+                collisions.append({**c, 't': c.get('stamp', t)})
             elif conn.topic in ('/' + T.FLOW, '/' + T.APPEARANCE):
                 # the cues at their image's capture stamp, not at the recording time
                 s = stamp_seconds(msg.header.stamp)

@@ -18,21 +18,21 @@ F32 = 'std_msgs/Float32'
 V3S = 'geometry_msgs/Vector3Stamped'
 TOPICS = {
     'texton_entropy': [
-        ('sub', 'camera/image_raw', 'sensor_msgs/Image', 'camera frames, sensor-data QoS; '
+        ('sub', T.CAMERA, 'sensor_msgs/Image', 'camera frames, sensor-data QoS; '
          'mono8, mono16, rgb8, bgr8, rgba8, bgra8, yuv422 (UYVY), yuv422_yuy2 (YUYV)'),
         ('pub', T.APPEARANCE, V3S, "one per processed frame, header = the frame's (stamp, "
          'frame_id): vector.x = TMG, the texton-histogram entropy (bit); vector.y = samples '
          '(0 = all positions); vector.z = log2(textons), the largest possible entropy'),
-        ('pub', '/diagnostics', 'diagnostic_msgs/DiagnosticArray',
+        ('pub', T.DIAGNOSTICS, 'diagnostic_msgs/DiagnosticArray',
          '1 Hz: rate, processing time, dropped frames'),
     ],
     'optic_flow': [
-        ('sub', 'camera/image_raw', 'sensor_msgs/Image', 'as texton_entropy; every frame'),
+        ('sub', T.CAMERA, 'sensor_msgs/Image', 'as texton_entropy; every frame'),
         ('pub', T.FLOW, V3S, "one per frame, header = the frame's (stamp, frame_id): "
          'vector.x = tau_OF, median time-to-impact (s; negative = receding); vector.y = '
          'sigma_OF, standard deviation of tau_hat (s); vector.z = yaw rate (rad/s, REP 103: '
          '+ = left); NaN = no estimate'),
-        ('pub', '/diagnostics', 'diagnostic_msgs/DiagnosticArray',
+        ('pub', T.DIAGNOSTICS, 'diagnostic_msgs/DiagnosticArray',
          '1 Hz: rate, processing time, tracked vectors'),
     ],
     'rudder_controller': [
@@ -42,10 +42,10 @@ TOPICS = {
         ('pub', T.RUDDER, V3S, 'vector.x = rudder command in [-1, 1], at once for every '
          'image decided and on every change, at least at rate_hz; header.stamp = the capture '
          'stamp of the image whose decision it carries; nothing while the inputs are stale'),
-        ('pub', 'avoidance/event', 'std_msgs/String', 'JSON, once per started turn: t (node '
+        ('pub', T.EVENT, 'std_msgs/String', 'JSON, once per started turn: t (node '
          'clock), stamp (of the image that started it), cues that fired, tau, tau_sigma, '
          'yaw_rate, entropy'),
-        ('pub', '/diagnostics', 'diagnostic_msgs/DiagnosticArray', '1 Hz: state, turns, '
+        ('pub', T.DIAGNOSTICS, 'diagnostic_msgs/DiagnosticArray', '1 Hz: state, turns, '
          'gate blocks, staleness'),
     ],
     'mavlink_bridge': [
@@ -53,19 +53,20 @@ TOPICS = {
          'fresh; its stamp gives the image-to-packet latency in the diagnostics'),
         ('MAVLink out', 'HEARTBEAT, RC_CHANNELS_OVERRIDE or MANUAL_CONTROL', 'MAVLink 2',
          'to connection; release on timeout and on shutdown'),
-        ('pub', '/diagnostics', 'diagnostic_msgs/DiagnosticArray', '1 Hz: link state, '
+        ('pub', T.DIAGNOSTICS, 'diagnostic_msgs/DiagnosticArray', '1 Hz: link state, '
          'vehicle heartbeat, packets sent, errors'),
     ],
     'delfly_sim': [
-        ('pub', 'camera/image_raw', 'sensor_msgs/Image', '160 x 120 at camera_rate_hz'),
-        ('pub', 'sim/pose', 'geometry_msgs/PoseStamped', 'ground-truth pose (frame map)'),
-        ('pub', 'sim/time_to_impact', F32, 'true time-to-impact along the heading (s)'),
-        ('pub', 'sim/distance_ahead', F32, 'true distance to the wall ahead (m)'),
-        ('pub', 'sim/collision', 'std_msgs/String', 'JSON per collision: t, x, y, count'),
-        ('pub', 'sim/rudder', F32, 'rudder in effect (ground station or pilot)'),
+        ('pub', T.CAMERA, 'sensor_msgs/Image', '160 x 120 at camera_rate_hz'),
+        ('pub', T.SIM_POSE, 'geometry_msgs/PoseStamped', 'ground-truth pose (frame map)'),
+        ('pub', T.SIM_TIME_TO_IMPACT, F32, 'true time-to-impact along the heading (s)'),
+        ('pub', T.SIM_DISTANCE_AHEAD, F32, 'true distance to the wall ahead (m)'),
+        ('pub', T.SIM_COLLISION, 'std_msgs/String', 'JSON per collision: t (sim time), x, y, '
+         'count, stamp (of the relaunch frame)'),
+        ('pub', T.SIM_RUDDER, F32, 'rudder in effect (ground station or pilot)'),
         ('MAVLink in', 'RC_CHANNELS_OVERRIDE, MANUAL_CONTROL', 'MAVLink 2',
          'vehicle end on mavlink_connection; sends HEARTBEAT as system 1'),
-        ('pub', '/diagnostics', 'diagnostic_msgs/DiagnosticArray', '1 Hz'),
+        ('pub', T.DIAGNOSTICS, 'diagnostic_msgs/DiagnosticArray', '1 Hz'),
     ],
 }
 

@@ -34,6 +34,7 @@ import sys
 import numpy as np
 
 from .. import evaluation as E
+from .. import topics as T
 from ..images import ImageError
 from ..optic_flow import FlowConfig
 from ..params import defaults, PAPER_THRESHOLDS
@@ -57,8 +58,8 @@ def parser():
     ap.add_argument('--contact-frame', type=float, help='frame number of contact')
     ap.add_argument('--labels', help='CSV of t, ttc per frame of --images (one folder)')
     ap.add_argument('--bag', nargs='+', default=[])
-    ap.add_argument('--topic', default='camera/image_raw')
-    ap.add_argument('--ttc-topic', default='sim/time_to_impact')
+    ap.add_argument('--topic', default=T.CAMERA)
+    ap.add_argument('--ttc-topic', default=T.SIM_TIME_TO_IMPACT)
     ap.add_argument('--photos', nargs='+', default=[], metavar='DIR|builtin')
     ap.add_argument('--points', type=int, default=1, help='fixation points per photo')
     ap.add_argument('--past-native', action='store_true',

@@ -21,7 +21,7 @@ from std_msgs.msg import Header
 
 from .. import topics as T
 from ..mavlink_link import mavutil_v2
-from ..nodes.common import cue_message
+from ..nodes.messages import cue_message
 
 SAFE = {'tau': 6.0, 'tau_sigma': 0.5, 'yaw_rate': 0.0, 'entropy': 4.0}
 

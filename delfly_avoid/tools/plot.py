@@ -18,9 +18,15 @@ CUE_COLOURS = {'optic_flow': 'tab:blue', 'appearance': 'tab:green',
                'optic_flow+appearance': 'tab:purple'}
 
 
-def _flight_segments(t, relaunch_times):
-    """Split the trajectory at relaunches so no line jumps across the room."""
-    cuts = np.searchsorted(t, relaunch_times)
+def flight_segments(t, relaunch_times):
+    """
+    Split the trajectory at relaunches so no line jumps across the room.
+
+    ``relaunch_times`` are the times of the first pose after each relaunch (a collision's
+    t: in the lock-step runner the next frame, in the demo the relaunch frame's stamp).
+    Returns index arrays, one per stretch flown.
+    """
+    cuts = np.searchsorted(t, relaunch_times, side='left')
     return np.split(np.arange(len(t)), cuts)
 
 
@@ -42,7 +48,7 @@ def plot_flight(room, series, turns, collisions, path, title='', thresholds=None
     for x1, y1, x2, y2 in room.segments:
         ax.plot([x1, x2], [y1, y2], color='k', lw=2)
     tp, xp, yp = (np.asarray(a) for a in series['pose'])
-    for seg in _flight_segments(tp, [c['t'] for c in collisions]):
+    for seg in flight_segments(tp, [c['t'] for c in collisions]):
         if len(seg):
             ax.plot(xp[seg], yp[seg], color='0.4', lw=1)
     if len(xp):

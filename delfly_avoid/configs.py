@@ -1,0 +1,39 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Helpers the cores share: configs from parameter dicts, and quoting inputs.
+
+A config dataclass is built from a parameter dict, a field's default is read back for
+the parameter tables, and an input is quoted, cut short, in a log line or a refusal.
+No rclpy.
+
+Each core's config dataclass (``control.ControlConfig``, ``optic_flow.FlowConfig``,
+``mavlink_link.LinkConfig``, ``sim.vehicle.VehicleConfig``) holds its own defaults;
+``delfly_avoid.params`` takes them from there for the nodes' parameter tables.
+"""
+
+import dataclasses
+
+QUOTE = 100                # characters of an input quoted in a reason or a log line
+
+
+def quote(value, limit=QUOTE):
+    """Return repr(value), cut to ``limit`` characters (inputs in logs and reasons)."""
+    text = repr(value)
+    return text if len(text) <= limit else f'{text[:limit]}... ({len(text)} characters)'
+
+
+def config_from(cls, values, **extra):
+    """Build a config dataclass from a parameter dict (unknown keys ignored)."""
+    names = {f.name for f in dataclasses.fields(cls)}
+    return cls(**{k: v for k, v in values.items() if k in names}, **extra)
+
+
+def field_default(cls, name):
+    """Return the default of field ``name`` of dataclass ``cls`` (a tuple as a list)."""
+    for f in dataclasses.fields(cls):
+        if f.name == name:
+            if f.default is dataclasses.MISSING:
+                raise KeyError(f'{cls.__name__}.{name} has no default')
+            return list(f.default) if isinstance(f.default, tuple) else f.default
+    raise KeyError(f'{cls.__name__} has no field {name!r}')

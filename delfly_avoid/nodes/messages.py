@@ -1,0 +1,79 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""Message plumbing: QoS, stamps, cue messages and the camera input of the image nodes."""
+
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Vector3, Vector3Stamped
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import Image
+from std_msgs.msg import Header
+
+from .diagnostics import throttled_error
+from .. import topics as T
+from ..images import ImageError, to_gray
+
+
+def sensor_qos(depth=1):
+    """Best-effort keep-last QoS for camera frames: depth 1 keeps only the newest."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                      reliability=ReliabilityPolicy.BEST_EFFORT)
+
+
+def stamp_seconds(stamp):
+    """Return a builtin_interfaces/Time as float seconds (0.0 when unset)."""
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def time_msg(t):
+    """Return float seconds as a builtin_interfaces/Time."""
+    ns = int(round(t * 1e9))
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def image_header(msg, t):
+    """
+    Return the std_msgs/Header for the cues of image ``msg`` taken at ``t`` (s).
+
+    Its stamp is the image's own when set (exact), else ``t`` (the node clock at arrival,
+    as ImageInput uses), so every cue carries the time of the image it comes from.
+    """
+    stamp = msg.header.stamp
+    if stamp.sec == 0 and stamp.nanosec == 0:
+        stamp = time_msg(t)
+    return Header(stamp=stamp, frame_id=msg.header.frame_id)
+
+
+def cue_message(header, x, y, z):
+    """Return a geometry_msgs/Vector3Stamped cue message (see delfly_avoid.topics)."""
+    return Vector3Stamped(header=header, vector=Vector3(x=float(x), y=float(y), z=float(z)))
+
+
+class ImageInput:
+    """
+    Subscribe camera/image_raw (sensor-data QoS, newest frame only) and hand on gray frames.
+
+    ``on_frame(gray, t, msg)`` gets a uint8 gray image and the frame time in seconds (the
+    header stamp, or the node clock when the stamp is unset). With a RateGate, frames that
+    are not due are skipped before they are converted. Bad frames are counted, logged
+    (throttled) and dropped; the node keeps running.
+    """
+
+    def __init__(self, node, stats, on_frame, gate=None, topic=T.CAMERA):
+        self._node, self._stats, self._on_frame, self.gate = node, stats, on_frame, gate
+        self.sub = node.create_subscription(Image, topic, self._callback, sensor_qos())
+
+    def _callback(self, msg):
+        self._stats.count('frames_received')
+        t = stamp_seconds(msg.header.stamp)
+        if t == 0.0:
+            t = self._node.get_clock().now().nanoseconds * 1e-9
+        if self.gate is not None and not self.gate.due(t):
+            self._stats.count('frames_skipped')
+            return
+        try:
+            gray = to_gray(msg)
+        except ImageError as e:
+            self._stats.count('frames_bad')
+            throttled_error(self._node, f'dropping bad image: {e}')
+            return
+        self._on_frame(gray, t, msg)
