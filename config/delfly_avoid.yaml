@@ -107,6 +107,8 @@
     heartbeat_timeout: 5.0
     # Upper bound of the reconnect backoff. [s]
     reconnect_max_interval: 5.0
+    # A TCP connect that takes longer fails (and is retried with backoff); stream links are opened off the node's threads, so no connect ever delays a command or a release. [s]
+    connect_timeout: 2.0
     # File with a 32-byte MAVLink 2 signing key or a passphrase (SHA-256 of it); empty = no signing. The key is never logged.
     signing_key_file: ""
 

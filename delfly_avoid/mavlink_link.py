@@ -4,13 +4,17 @@
 Rudder command -> MAVLink 2 frames, heartbeat, release, signing and link state (pymavlink).
 
 :class:`MavLink` never raises on link faults: a missing serial device, a refused TCP
-peer or a write error marks the link down, and it is reopened with exponential backoff.
-It has no threads: its owner calls :meth:`MavLink.poll` and the send methods. No rclpy.
+peer, a peer that closes or resets the connection, or a write error marks the link down,
+and it is reopened with exponential backoff. Its owner calls :meth:`MavLink.poll` and the
+send methods; a stream link (TCP, serial) is opened on a short-lived thread of its own,
+with a bounded connect timeout, so that no call of the owner waits on a connect. No rclpy.
 """
 
 from dataclasses import dataclass
 import hashlib
 import os
+import socket
+import threading
 import time
 from typing import Optional
 
@@ -71,6 +75,7 @@ class LinkConfig:
     heartbeat_timeout: float = 5.0
     reconnect_max_interval: float = 5.0
     signing_key: Optional[bytes] = None
+    connect_timeout: float = 2.0        # s: a TCP connect that takes longer fails
 
     @classmethod
     def from_params(cls, values, signing_key=None):
@@ -138,8 +143,44 @@ def manual_control_axes(command):
     return INT16_MAX, INT16_MAX, INT16_MAX, int(round(c * 1000))
 
 
+def _tcp_client(device, timeout, **kwargs):
+    """Return pymavlink's TCP client link, connected within ``timeout`` seconds or raising."""
+    mavutil = mavutil_v2()
+
+    class BoundedTcp(mavutil.mavtcp):
+        """pymavlink's mavtcp, with one connect attempt bounded by a timeout."""
+
+        def do_connect(self):
+            self.port = socket.create_connection(self.destination_addr, timeout=timeout)
+            self.port.setblocking(False)
+            mavutil.set_close_on_exec(self.port.fileno())
+            self.port.setsockopt(socket.SOL_TCP, socket.TCP_NODELAY, 1)
+
+    return BoundedTcp(device, autoreconnect=False, retries=0, **kwargs)
+
+
+def open_connection(cfg):
+    """Open the pymavlink link of a LinkConfig (may block up to cfg.connect_timeout)."""
+    kwargs = {'source_system': cfg.source_system, 'source_component': cfg.source_component}
+    if cfg.connection.startswith('tcp:'):
+        conn = _tcp_client(cfg.connection[4:], cfg.connect_timeout, **kwargs)
+    else:
+        if not cfg.connection.startswith(('udp', 'tcpin:')):
+            kwargs['baud'] = cfg.baudrate
+        conn = mavutil_v2().mavlink_connection(cfg.connection, autoreconnect=False, **kwargs)
+    if cfg.signing_key is not None:
+        conn.setup_signing(cfg.signing_key, sign_outgoing=True, allow_unsigned_callback=None)
+    return conn
+
+
 class MavLink:
-    """The ground-station end of the MAVLink link, with link state for diagnostics."""
+    """
+    The ground-station end of the MAVLink link, with link state for diagnostics.
+
+    ``state`` is 'open', 'connecting' (a stream link being opened off the caller's
+    thread), 'down' (waiting for the next attempt) or 'closed'. Sends while the link is
+    not open return False at once.
+    """
 
     def __init__(self, config, clock=time.monotonic):
         self.config = config
@@ -155,30 +196,60 @@ class MavLink:
         self.vehicle_seen_ever = False
         self._backoff = 0.25
         self._next_open = 0.0
+        self._connecting = None        # (thread, result list) of a stream link's open
+        self._lost = None              # why the peer ended the connection (EOF, reset)
 
     # ------------------------------------------------------------------ connection
-    def _open(self, now):
-        cfg = self.config
-        try:
-            kwargs = {'source_system': cfg.source_system,
-                      'source_component': cfg.source_component,
-                      'autoreconnect': False}
-            if cfg.connection.startswith('tcp'):
-                kwargs['retries'] = 0               # one attempt; we do the backoff
-            else:
-                kwargs['baud'] = cfg.baudrate
-            conn = mavutil_v2().mavlink_connection(cfg.connection, **kwargs)
-            if cfg.signing_key is not None:
-                conn.setup_signing(cfg.signing_key, sign_outgoing=True,
-                                   allow_unsigned_callback=None)
-        except Exception as e:  # noqa: B902 - serial, socket and pymavlink errors alike
-            self._down(now, e)
-            return False
+    def _opened(self, conn):
         self.conn = conn
         self.state = 'open'
         self.opens += 1
         self._backoff = 0.25
+        self._lost = None
+        if hasattr(conn, 'handle_eof'):
+            # pymavlink's TCP link only prints these (without autoreconnect): mark it down
+            conn.handle_eof = lambda: self._peer_lost('the peer closed the connection (EOF)')
+            conn.handle_disconnect = lambda: self._peer_lost('the peer reset the connection')
         return True
+
+    def _peer_lost(self, why):
+        self._lost = why
+
+    def _open(self, now):
+        if not self.stream:                 # UDP: a socket, nothing to wait for
+            try:
+                return self._opened(open_connection(self.config))
+            except Exception as e:  # noqa: B902 - socket and pymavlink errors alike
+                self._down(now, e)
+                return False
+        if self._connecting is None:
+            result = []
+
+            def connect(cfg=self.config):
+                try:
+                    result.append(open_connection(cfg))
+                except Exception as e:  # noqa: B902 - serial, socket, pymavlink errors
+                    result.append(e)
+            thread = threading.Thread(target=connect, name='mavlink-connect', daemon=True)
+            self._connecting = (thread, result)
+            self.state = 'connecting'
+            thread.start()
+        thread, result = self._connecting
+        if thread.is_alive():
+            return False
+        self._connecting = None
+        if isinstance(result[0], Exception):
+            self._down(now, result[0])
+            return False
+        return self._opened(result[0])
+
+    def wait_connected(self, timeout):
+        """Open the link, waiting up to ``timeout`` s for a stream link; return whether open."""
+        if self.ensure_open():
+            return True
+        if self._connecting is not None:
+            self._connecting[0].join(timeout)
+        return self.ensure_open()
 
     def _down(self, now, error):
         if self.conn is not None:
@@ -202,7 +273,7 @@ class MavLink:
         return self._open(now)
 
     def close(self):
-        """Close the link."""
+        """Close the link (a stream link still being opened is closed when it opens)."""
         if self.conn is not None:
             try:
                 self.conn.close()
@@ -210,6 +281,18 @@ class MavLink:
                 pass
         self.conn = None
         self.state = 'closed'
+        if self._connecting is not None:
+            thread, result = self._connecting
+            self._connecting = None
+
+            def close_when_open():
+                thread.join()
+                if result and not isinstance(result[0], Exception):
+                    try:
+                        result[0].close()
+                    except Exception:  # noqa: B902
+                        pass
+            threading.Thread(target=close_when_open, daemon=True).start()
 
     @property
     def stream(self):
@@ -221,6 +304,12 @@ class MavLink:
         return (self.vehicle_last_seen is not None
                 and self.clock() - self.vehicle_last_seen <= self.config.heartbeat_timeout)
 
+    def summary(self):
+        """Return the link in words: 'open, vehicle heard', 'open, nothing heard', ..."""
+        if self.state != 'open':
+            return self.state
+        return 'open, vehicle heard' if self.vehicle_alive() else 'open, nothing heard'
+
     # ------------------------------------------------------------------ traffic
     def _send(self, fn):
         if not self.ensure_open():
@@ -230,6 +319,10 @@ class MavLink:
         except Exception as e:  # noqa: B902 - a dropping radio must never kill the node
             self.send_errors += 1
             self._down(self.clock(), e)
+            return False
+        if self._lost:                       # pymavlink swallowed a reset on this write
+            self.send_errors += 1
+            self._down(self.clock(), ConnectionError(self._lost))
             return False
         self.packets_sent += 1
         return True
@@ -281,6 +374,9 @@ class MavLink:
                     self.vehicle_seen_ever = True
         except Exception as e:  # noqa: B902
             self._down(now, e)
+            return
+        if self._lost:                       # EOF or reset: reopen, heartbeat or not
+            self._down(now, ConnectionError(self._lost))
             return
         # a TCP peer or serial radio that went silent is reopened (UDP sockets never die)
         if self.stream and self.vehicle_seen_ever and not self.vehicle_alive():

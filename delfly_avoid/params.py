@@ -255,6 +255,10 @@ MAVLINK_BRIDGE = (
     Param('reconnect_max_interval', _link('reconnect_max_interval'),
           'Upper bound of the reconnect backoff.', lo=0.1,
           hi=600.0, unit='s'),
+    Param('connect_timeout', _link('connect_timeout'),
+          'A TCP connect that takes longer fails (and is retried with backoff); stream links '
+          "are opened off the node's threads, so no connect ever delays a command or a "
+          'release.', lo=0.1, hi=30.0, unit='s'),
     Param('signing_key_file', '', 'File with a 32-byte MAVLink 2 signing key or a passphrase '
           '(SHA-256 of it); empty = no signing. The key is never logged.',
           check=_path_exists_or_empty),

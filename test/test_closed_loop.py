@@ -6,6 +6,8 @@ import json
 import os
 
 from delfly_avoid.tools import demo
+from delfly_avoid.tools import flight_analysis
+from delfly_avoid.tools.flight_analysis import read_flight
 from delfly_avoid.tools.plot import flight_segments
 from harness import read_bag
 import numpy as np
@@ -56,10 +58,19 @@ def test_output_folder_bag_and_figure(flights):
     assert topics['/avoidance/event'] == s['turns']
 
 
+def test_the_analysis_runs_on_its_own_on_the_bag(flights, tmp_path):
+    s = flights['paper']
+    bag = os.path.join(os.path.dirname(s['figure']), 'bag')
+    assert flight_analysis.main([bag, '--room', ROOM, '--output', str(tmp_path)]) == 0
+    again = json.load(open(tmp_path / 'summary.json'))
+    assert (again['turns'], again['collisions']) == (s['turns'], s['collisions'])
+    assert os.path.getsize(tmp_path / 'flight.png') > 10000
+
+
 def test_a_relaunch_is_not_drawn_as_flight(flights):
     # the released rudder hits walls; each hit relaunches the DelFly at the room's start
     s = flights['none']
-    data, _turns, collisions, _counts = demo.read_flight(
+    data, _turns, collisions, _counts = read_flight(
         os.path.join(os.path.dirname(s['figure']), 'bag'))
     pose = np.array(data['pose'])
     t, xy = pose[:, 0], pose[:, 1:3]

@@ -265,3 +265,83 @@ def test_live_parameter_changes(tester):
         (ok, reason), = tester.set_parameters('/mavlink_bridge', {'connection': 'http://x'})
         assert not ok and reason
     peer.close()
+
+
+def test_release_on_time_while_parameter_changes_and_cpu_load_keep_the_node_busy(tester):
+    import subprocess
+    import sys
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+    port = free_port()
+    peer = Peer(f'udpin:127.0.0.1:{port}')
+    latest = diagnostics(tester)
+    hog = subprocess.Popen([sys.executable, '-c', 'while True: pass'])
+    client = tester.node.create_client(SetParameters, '/mavlink_bridge/set_parameters')
+    try:
+        with bridge(tester, f'udpout:127.0.0.1:{port}') as node:
+            assert client.wait_for_service(timeout_sec=10.0)
+            until_override(tester, peer, -0.8, 1100)
+            command(tester, -0.8, seconds=0.5)
+            last = time.monotonic()
+            # the turn ends; parameter changes keep the default group busy meanwhile, in
+            # bursts of 5 (a service queue holds 10 requests)
+            done = 0
+            k = 0
+            while time.monotonic() - last < 1.5:
+                futures = []
+                for _ in range(5):
+                    k += 1
+                    req = SetParameters.Request(parameters=[
+                        Parameter('heartbeat_rate_hz', value=1.0 + (k % 2)).to_parameter_msg(),
+                        Parameter('send_rate_hz', value=20.0 + (k % 2)).to_parameter_msg()])
+                    futures.append(client.call_async(req))
+                assert tester.wait_for(lambda: all(f.done() for f in futures), 10)
+                assert all(r.successful for f in futures for r in f.result().results)
+                done += len(futures)
+            rel = peer.wait_for(lambda m: is_override(m, 0), timeout=5.0)
+            assert rel, 'no release after the command stopped'
+            assert tester.wait_for(lambda: latest('releases_on_timeout') == '1', 10)
+            delay = float(latest('release_after_ms_last'))
+            print(f'release {delay:.1f} ms after the last command (node clock), with '
+                  f'{done} parameter changes in 1.5 s and one core busy')
+            # the floor: command_timeout (0.5 s) + 50 ms, whatever the default group does
+            assert 500.0 - 2.0 <= delay <= 550.0, delay
+            assert node.alive()
+    finally:
+        tester.node.destroy_client(client)
+        hog.kill()
+        hog.wait()
+        peer.close()
+
+
+def test_a_connect_that_hangs_leaves_diagnostics_and_parameters_answering(tester):
+    import socket
+    srv = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    srv.bind(('127.0.0.1', 0))
+    srv.listen(0)                                   # never accepted: the backlog fills
+    port = srv.getsockname()[1]
+    fillers = []
+    for _ in range(8):
+        c = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        c.setblocking(False)
+        c.connect_ex(('127.0.0.1', port))
+        fillers.append(c)
+    out = tester.collect(T.DIAGNOSTICS, DiagnosticArray)
+    latest = diagnostics(tester)
+    try:
+        with bridge(tester, f'tcp:127.0.0.1:{port}', connect_timeout=3.0) as node:
+            t0 = time.monotonic()
+            assert tester.wait_for(lambda: latest('link_state') == 'connecting', 10)
+            # while the connect hangs, the node answers its parameter service ...
+            assert tester.get_parameters('/mavlink_bridge', ['connect_timeout']) == \
+                {'connect_timeout': 3.0}
+            # ... and goes on reporting (before: no diagnostics for 28 s)
+            n = len(out.msgs)
+            assert tester.wait_for(lambda: len(out.msgs) >= n + 2, 10)
+            assert tester.wait_for(lambda: latest('link_state') == 'down', 15)
+            assert 'timed out' in latest('last_error'), latest('last_error')
+            assert time.monotonic() - t0 < 15 and node.alive()
+    finally:
+        for c in fillers:
+            c.close()
+        srv.close()

@@ -50,7 +50,9 @@ def test_link_faults_never_raise_and_back_off():
     t = [0.0]
     cfg = ml.LinkConfig(connection='/nonexistent/radio', reconnect_max_interval=2.0)
     link = ml.MavLink(cfg, clock=lambda: t[0])
-    assert not link.send_command(0.5) and link.state == 'down' and link.last_error
+    # a serial device is opened off the caller's thread: the send returns at once
+    assert not link.send_command(0.5) and link.state == 'connecting'
+    assert not link.wait_connected(5.0) and link.state == 'down' and link.last_error
     tries = link.opens
     intervals = []
     last = 0.0
@@ -58,6 +60,7 @@ def test_link_faults_never_raise_and_back_off():
         t[0] = k * 0.05
         before = link._next_open
         link.send_heartbeat()
+        link.wait_connected(5.0)
         if link._next_open != before:
             intervals.append(round(t[0] - last, 2))
             last = t[0]
@@ -92,3 +95,93 @@ def test_importing_the_link_module_changes_no_environment():
     out = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True,
                          text=True, timeout=60)
     assert out.returncode != 0 and 'MAVLink 1' in out.stderr
+
+
+def _listener(backlog=5):
+    import socket
+    srv = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    srv.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    srv.bind(('127.0.0.1', 0))
+    srv.listen(backlog)
+    return srv
+
+
+def _poll_until(link, predicate, seconds=10.0):
+    import time
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        link.poll()
+        if predicate():
+            return True
+        time.sleep(0.01)
+    return False
+
+
+def test_a_tcp_peer_that_never_sends_heartbeat_is_reconnected_after_it_restarts():
+    srv = _listener()
+    port = srv.getsockname()[1]
+    cfg = ml.LinkConfig(connection=f'tcp:127.0.0.1:{port}', reconnect_max_interval=0.2)
+    link = ml.MavLink(cfg)
+    try:
+        assert link.wait_connected(5.0) and link.opens == 1
+        peer, _ = srv.accept()
+        assert link.send_heartbeat()
+        assert link.summary() == 'open, nothing heard'
+        peer.close()                                   # the peer goes away: EOF
+        srv.close()
+        assert _poll_until(link, lambda: link.state != 'open'), link.state
+        assert 'EOF' in link.last_error or 'reset' in link.last_error, link.last_error
+        import socket                                  # ... and comes back on its port
+        srv = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        srv.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        srv.bind(('127.0.0.1', port))
+        srv.listen(5)
+        assert _poll_until(link, lambda: link.state == 'open' and link.opens == 2), \
+            (link.state, link.last_error)
+        peer, _ = srv.accept()
+        assert link.send_command(0.5)
+        peer.settimeout(5.0)
+        assert len(peer.recv(1024)) > 0                # the new connection carries frames
+        peer.close()
+    finally:
+        link.close()
+        srv.close()
+
+
+def test_a_connect_that_hangs_never_blocks_the_caller_and_times_out():
+    import socket
+    import time
+    srv = _listener(backlog=0)                         # never accepts; the backlog fills
+    port = srv.getsockname()[1]
+    fillers = []
+    for _ in range(8):
+        c = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        c.setblocking(False)
+        c.connect_ex(('127.0.0.1', port))
+        fillers.append(c)
+    cfg = ml.LinkConfig(connection=f'tcp:127.0.0.1:{port}', connect_timeout=0.5)
+    link = ml.MavLink(cfg)
+    try:
+        t0 = time.monotonic()
+        for _ in range(20):                            # every call returns at once
+            assert not link.send_command(0.5)
+            link.poll()
+        assert time.monotonic() - t0 < 0.5 and link.state == 'connecting'
+        assert not link.wait_connected(5.0)
+        assert link.state == 'down' and 'timed out' in link.last_error, link.last_error
+    finally:
+        link.close()
+        for c in fillers:
+            c.close()
+        srv.close()
+
+
+def test_the_link_summary_tells_heard_from_nothing_heard():
+    link = ml.MavLink(ml.LinkConfig(connection='udpout:127.0.0.1:9'))
+    try:
+        assert link.ensure_open() and link.summary() == 'open, nothing heard'
+        link.vehicle_last_seen = link.clock()
+        assert link.summary() == 'open, vehicle heard'
+    finally:
+        link.close()
+    assert link.summary() == 'closed'

@@ -12,18 +12,20 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 
 
-def run(node_factory, args=None):
+def run(node_factory, args=None, executor=None):
     """
     Run one node: the Jazzy idiom (spin, ExternalShutdownException, try_shutdown).
 
     A node may define ``on_shutdown()``, called before the node is destroyed, also after
-    SIGINT / SIGTERM (for example to hand the rudder back to the pilot).
+    SIGINT / SIGTERM (for example to hand the rudder back to the pilot). ``executor`` is an
+    executor class (for example MultiThreadedExecutor, for a node whose callback groups
+    must not wait for one another); the default spins single-threaded.
     """
     rclpy.init(args=args)
     node = None
     try:
         node = node_factory()
-        rclpy.spin(node)
+        rclpy.spin(node, executor=executor() if executor is not None else None)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:

@@ -1,14 +1,26 @@
 # Copyright 2026 delfly_avoid developers
 # SPDX-License-Identifier: Apache-2.0
-"""Node mavlink_bridge: rudder/command -> MAVLink 2 to the ground-station radio."""
+"""
+Node mavlink_bridge: rudder/command -> MAVLink 2 to the ground-station radio.
+
+Safety never waits on anything else: the rudder commands, their repeats, the staleness
+deadline and the release run in a callback group of their own, on a thread of their own
+(a MultiThreadedExecutor), while heartbeats, polling the link, diagnostics and parameter
+changes (a key file read, a new link) run in the node's default group. A stream link
+(TCP, serial) is opened off both, with a bounded connect timeout. One lock guards the
+link, held only for single, non-blocking writes and reads.
+"""
 
 from collections import deque
 import math
+import threading
 import time
 
 from geometry_msgs.msg import Vector3Stamped
 import numpy as np
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.clock import Clock
+from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 
 from .common import run
@@ -30,21 +42,25 @@ class MavlinkBridgeNode(Node):
         self.overriding = False
         self.releases_pending = 0
         self.latencies = deque(maxlen=10000)   # ms from the image's stamp to its packet
+        self.release_delays = deque(maxlen=1000)   # ms from the last command to the release
         self._stamp = None                     # stamp (s) of the command not yet sent
+        self._io = threading.RLock()           # the link and the command state
         self.params = Parameters(self, 'mavlink_bridge', self._prepare, self._apply)
         self.link = None
         self._open_link(self.params.prepared)
-        self.sub = self.create_subscription(Vector3Stamped, T.RUDDER, self._on_command, 10)
+        safety = MutuallyExclusiveCallbackGroup()
+        self.sub = self.create_subscription(Vector3Stamped, T.RUDDER, self._on_command, 10,
+                                            callback_group=safety)
         steady = Clock(clock_type=STEADY)
         self.send_timer = self.create_timer(1.0 / self.params['send_rate_hz'], self._send_tick,
-                                            clock=steady)
+                                            clock=steady, callback_group=safety)
         self.hb_timer = self.create_timer(1.0 / self.params['heartbeat_rate_hz'],
                                           self._heartbeat, clock=steady)
         self.poll_timer = self.create_timer(0.1, self._poll, clock=steady)
         # a deadline, not a poll: every command restarts it, so it fires command_timeout
         # after the last command (steady clock); it sleeps while no command is fresh
         self.watchdog = self.create_timer(self.params['command_timeout'], self._watchdog,
-                                          clock=steady)
+                                          clock=steady, callback_group=safety)
         self.watchdog.cancel()
         self.diagnostics = Diagnostics(self, self._status)
         self._heartbeat()
@@ -57,14 +73,15 @@ class MavlinkBridgeNode(Node):
 
     def _open_link(self, cfg):
         """Open a link with ``cfg`` in place of the old one (released first if ours)."""
-        old = self.link
-        if old is not None:
-            if self.overriding:
-                old.send_release()
-            old.close()
-        self.link = MavLink(cfg)
-        self.overriding = False
-        self.link.ensure_open()
+        with self._io:
+            old = self.link
+            if old is not None:
+                if self.overriding:
+                    old.send_release()
+                old.close()
+            self.link = MavLink(cfg)
+            self.overriding = False
+            self.link.ensure_open()             # a stream link: opened off this thread
         self.get_logger().info(f'MAVLink {cfg.connection} ({cfg.output}, signing '
                                f'{"on" if cfg.signing_key else "off"}), link {self.link.state}')
 
@@ -72,6 +89,10 @@ class MavlinkBridgeNode(Node):
         # a new link only when it changes: send_rate_hz or command_timeout keep the radio
         if cfg != self.link.config:
             self._open_link(cfg)
+        with self._io:
+            self._retime(changed)
+
+    def _retime(self, changed):
         v = self.params.values
         if 'send_rate_hz' in changed:
             self.send_timer.timer_period_ns = int(1e9 / v['send_rate_hz'])
@@ -89,6 +110,10 @@ class MavlinkBridgeNode(Node):
                 time.monotonic() - self.command_time <= self.params['command_timeout'])
 
     def _on_command(self, msg):
+        with self._io:
+            self._command(msg)
+
+    def _command(self, msg):
         value = msg.vector.x
         if not math.isfinite(value):
             self.stats.count('commands_invalid')
@@ -113,23 +138,33 @@ class MavlinkBridgeNode(Node):
                 self._stamp = None
 
     def _send_tick(self):
+        with self._io:
+            self._repeat()
+
+    def _repeat(self):
         if self._fresh():
             self._send_command()
         elif self.releases_pending:               # repeat the release on a lossy radio
             self._release()
 
     def _watchdog(self):
+        with self._io:
+            self._deadline()
+
+    def _deadline(self):
         # command_timeout after the last command (2 ms of timer jitter allowed)
         if self.command_time is not None and time.monotonic() - self.command_time < \
                 self.params['command_timeout'] - 0.002:
             return
         self.watchdog.cancel()                  # until the next command
-        self.command_time = None                # spent: never repeated after the release
+        last, self.command_time = self.command_time, None   # spent: never repeated
         if self.overriding:
-            self.get_logger().warning('rudder/command stale: rudder released to the pilot')
             self.overriding = False
             self.releases_pending = 3
             self._release()
+            if last is not None:                # from the last command to the release
+                self.release_delays.append(1e3 * (time.monotonic() - last))
+            self.get_logger().warning('rudder/command stale: rudder released to the pilot')
 
     def _release(self):
         if self.link.send_release():
@@ -137,11 +172,13 @@ class MavlinkBridgeNode(Node):
             self.stats.count('releases_sent')
 
     def _heartbeat(self):
-        self.link.send_heartbeat()
+        with self._io:
+            self.link.send_heartbeat()
 
     def _poll(self):
-        was = self.link.state
-        self.link.poll()
+        with self._io:
+            was = self.link.state
+            self.link.poll()
         if self.link.state != was and self.link.state == 'down':
             throttled_error(self, f'MAVLink link down ({self.link.last_error}); '
                             'retrying with backoff')
@@ -149,13 +186,17 @@ class MavlinkBridgeNode(Node):
     def on_shutdown(self):
         """Hand the rudder back to the pilot before exiting (also on SIGINT)."""
         if self.link is not None:
-            for _ in range(3):
-                self.link.send_release()
-            self.link.close()
+            with self._io:
+                self.link.wait_connected(0.5)     # a stream link being opened: briefly
+                for _ in range(3):
+                    self.link.send_release()
+                self.link.close()
 
     def _status(self):
         link = self.link
-        if link.conn is None:
+        if link.state == 'connecting':
+            level, text = Diagnostics.WARN, f'connecting to {link.config.connection}'
+        elif link.conn is None:
             level, text = Diagnostics.ERROR, f'link down: {link.last_error}'
         elif not link.vehicle_alive():
             level, text = Diagnostics.WARN, 'no vehicle heartbeat'
@@ -166,6 +207,7 @@ class MavlinkBridgeNode(Node):
         lat = np.array(self.latencies) if self.latencies else np.array([math.nan])
         return level, text, {
             'connection': link.config.connection, 'link_state': link.state,
+            'link': link.summary(),
             'vehicle_heartbeat_seen': link.vehicle_alive(), 'packets_sent': link.packets_sent,
             'send_errors': link.send_errors, 'link_opens': link.opens,
             'bad_frames_received': link.bad_frames, 'last_error': link.last_error,
@@ -179,12 +221,18 @@ class MavlinkBridgeNode(Node):
             'image_to_packet_ms_median': float(np.median(lat)),
             'image_to_packet_ms_p99': float(np.percentile(lat, 99)),
             'image_to_packet_samples': len(self.latencies),
+            # steady clock, from the last command to the release packet written
+            'release_after_ms_last': self.release_delays[-1] if self.release_delays
+            else math.nan,
+            'release_after_ms_max': max(self.release_delays) if self.release_delays
+            else math.nan,
+            'releases_on_timeout': len(self.release_delays),
         }
 
 
 def main(args=None):
     """Run the mavlink_bridge node."""
-    run(MavlinkBridgeNode, args)
+    run(MavlinkBridgeNode, args, executor=lambda: MultiThreadedExecutor(num_threads=2))
 
 
 if __name__ == '__main__':

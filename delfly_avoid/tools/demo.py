@@ -11,7 +11,8 @@ separate processes (the installed executables, what ``ros2 run`` starts), talkin
 topics and over MAVLink on 127.0.0.1, plus bag_recorder. With ``--rule none`` no bridge
 runs: the rudder stays with the simulated pilot, who flies straight. At the end it prints
 a summary and writes into the output folder: ``bag/`` (rosbag2, MCAP, every topic),
-``flight.png`` (like the paper's fig. 7), ``summary.json`` and ``logs/``.
+``flight.png`` (like the paper's fig. 7), ``summary.json`` and ``logs/``; the bag's
+analysis is :mod:`delfly_avoid.tools.flight_analysis`, which also runs on its own.
 Every process gets ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and this run's ROS_DOMAIN_ID.
 """
 
@@ -26,11 +27,8 @@ import subprocess
 import sys
 import time
 
-import numpy as np
-
-from .plot import plot_flight
+from .flight_analysis import analyse
 from .. import system
-from .. import topics as T
 from ..sim.world import load_room
 
 
@@ -105,96 +103,6 @@ def stop_nodes(procs, timeout=15.0):
     return codes
 
 
-def read_flight(bag_path):
-    """Read the recorded topics into series, turns and collisions (with rosbags)."""
-    from rosbags.rosbag2 import Reader
-    from rosbags.typesys import get_typestore, Stores
-    from ..nodes.messages import stamp_seconds
-    ts = get_typestore(Stores.ROS2_JAZZY)
-    data = {}
-    turns, collisions = [], []
-    counts = {}
-    with Reader(bag_path) as reader:
-        for conn, t_ns, raw in reader.messages():
-            counts[conn.topic] = counts.get(conn.topic, 0) + 1
-            if conn.msgtype == 'sensor_msgs/msg/Image' or conn.topic == T.DIAGNOSTICS:
-                continue
-            msg = ts.deserialize_cdr(raw, conn.msgtype)
-            t = t_ns * 1e-9
-            if conn.topic == '/' + T.SIM_POSE:
-                p = msg.pose.position
-                q = msg.pose.orientation
-                s = stamp_seconds(msg.header.stamp)
-                data.setdefault('pose', []).append((s, p.x, p.y, 2 * np.arctan2(q.z, q.w)))
-            elif conn.topic == '/' + T.EVENT:
-                ev = json.loads(msg.data)
-                # a turn is placed at the capture stamp of the image that started it
-                if ev.get('stamp') is not None:
-                    ev['t'] = ev['stamp']
-                turns.append(ev)
-            elif conn.topic == '/' + T.SIM_COLLISION:
-                c = json.loads(msg.data)
-                # at the stamp of the relaunch frame: the figure cuts the track there
-                collisions.append({**c, 't': c.get('stamp', t)})
-            elif conn.topic in ('/' + T.FLOW, '/' + T.APPEARANCE):
-                # the cues at their image's capture stamp, not at the recording time
-                s = stamp_seconds(msg.header.stamp)
-                v = msg.vector
-                if conn.topic == '/' + T.FLOW:
-                    for key, value in (('tau', v.x), ('tau_sigma', v.y), ('yaw_rate', v.z)):
-                        data.setdefault(key, []).append((s, value))
-                else:
-                    data.setdefault('entropy', []).append((s, v.x))
-            elif conn.msgtype == 'std_msgs/msg/Float32':
-                data.setdefault(conn.topic.strip('/'), []).append((t, msg.data))
-    return data, turns, collisions, counts
-
-
-def summarise(room, data, turns, collisions, counts, opts):
-    """Build the summary dict and the plotting series."""
-    pose = np.array(data.get('pose', []), float).reshape(-1, 4)
-    series = {'pose': (pose[:, 0], pose[:, 1], pose[:, 2])}
-    for key, topic in (('tau', 'tau'), ('tau_sigma', 'tau_sigma'), ('entropy', 'entropy'),
-                       ('yaw_rate', 'yaw_rate'), ('command', T.SIM_RUDDER)):
-        arr = np.array(data.get(topic, []), float).reshape(-1, 2)
-        series[key] = (arr[:, 0], arr[:, 1])
-    # place each turn at the vehicle's pose at that moment
-    for tr in turns:
-        k = int(np.clip(np.searchsorted(pose[:, 0], tr['t']), 0, max(len(pose) - 1, 0)))
-        if len(pose):
-            tr['x'], tr['y'] = float(pose[k, 1]), float(pose[k, 2])
-    clearance = [room.clearance(x, y) for x, y in pose[:, 1:3]] if len(pose) else [np.nan]
-    by_cue = {}
-    for tr in turns:
-        key = '+'.join(tr['cues'])
-        by_cue[key] = by_cue.get(key, 0) + 1
-    flight_time = float(pose[-1, 0] - pose[0, 0]) if len(pose) > 1 else 0.0
-    summary = {
-        'room': room.name, 'rule': opts.rule, 'seed': opts.seed,
-        'degradation': opts.degradation, 'flight_time_s': round(flight_time, 2),
-        'collisions': len(collisions), 'turns': len(turns), 'turns_by_cue': by_cue,
-        'closest_approach_m': round(float(np.nanmin(clearance)), 3),
-        'messages': counts,
-    }
-    return summary, series
-
-
-def print_summary(s, turns, t0):
-    """Print the flight summary."""
-    print(f'\nflight in the {s["room"]} room, rule {s["rule"]}, seed {s["seed"]}, '
-          f'degradation {s["degradation"]}')
-    print(f'  flight time        {s["flight_time_s"]:.1f} s')
-    print(f'  collisions         {s["collisions"]}')
-    print(f'  turns              {s["turns"]}  ' +
-          ', '.join(f'{k}: {v}' for k, v in s['turns_by_cue'].items()))
-    print(f'  closest approach   {s["closest_approach_m"]:.2f} m to a wall '
-          f'(collision at < 0.14 m, the half-span)')
-    for tr in turns:
-        print(f'    turn at t = {tr["t"] - t0:5.1f} s by {"+".join(tr["cues"]):<22} '
-              f'tau_OF {tr.get("tau")}, sigma_OF {tr.get("tau_sigma")}, '
-              f'TMG {tr.get("entropy")}')
-
-
 def progress(out_dir, seconds):
     """Return a progress line: seconds flown, turns and collisions so far (from the logs)."""
     def count(name, text):
@@ -238,19 +146,11 @@ def run(opts):
     if died:
         log = open(os.path.join(out_dir, 'logs', f'{died}.log')).read()
         raise RuntimeError(f'{died} exited early ({codes[died]}):\n{log[-3000:]}')
-    data, turns, collisions, counts = read_flight(bag)
-    summary, series = summarise(room, data, turns, collisions, counts, opts)
+    summary = analyse(bag, room, out_dir, opts.rule, opts.seed, opts.degradation)
     summary['exit_codes'] = codes
-    t0 = float(series['pose'][0][0]) if len(series['pose'][0]) else 0.0
-    print_summary(summary, turns, t0)
-    fig = plot_flight(room, series, turns, collisions, os.path.join(out_dir, 'flight.png'),
-                      title=f'{room.name} room, {opts.rule} rule, seed {opts.seed}: '
-                            f'{summary["turns"]} turns, {summary["collisions"]} collisions',
-                      t0=t0)
     with open(os.path.join(out_dir, 'summary.json'), 'w') as f:
-        json.dump(summary, f, indent=1)
+        json.dump({k: v for k, v in summary.items() if k != 'figure'}, f, indent=1)
     print(f'  output             {out_dir}: bag/, flight.png, summary.json, logs/')
-    summary['figure'] = fig
     return summary
 
 

@@ -1,0 +1,145 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+A recorded flight, from its bag to a summary and a figure like the paper's fig. 7.
+
+    python -m delfly_avoid.tools.flight_analysis BAG [--room office] [--output DIR]
+
+Reads the bag with rosbags (no ROS needed): the ground-truth pose, the cues at their
+images' capture stamps, the turns at the stamps of the images that started them, and the
+collisions at the stamps of their relaunch frames. ``make demo`` ends with it.
+"""
+
+import argparse
+import json
+import os
+import sys
+
+import numpy as np
+
+from .plot import plot_flight
+from .. import topics as T
+from ..sim.world import load_room
+
+
+def read_flight(bag_path):
+    """Read the recorded topics into series, turns and collisions (with rosbags)."""
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import get_typestore, Stores
+    from ..nodes.messages import stamp_seconds
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    data = {}
+    turns, collisions = [], []
+    counts = {}
+    with Reader(bag_path) as reader:
+        for conn, t_ns, raw in reader.messages():
+            counts[conn.topic] = counts.get(conn.topic, 0) + 1
+            if conn.msgtype == 'sensor_msgs/msg/Image' or conn.topic == T.DIAGNOSTICS:
+                continue
+            msg = ts.deserialize_cdr(raw, conn.msgtype)
+            t = t_ns * 1e-9
+            if conn.topic == '/' + T.SIM_POSE:
+                p = msg.pose.position
+                q = msg.pose.orientation
+                s = stamp_seconds(msg.header.stamp)
+                data.setdefault('pose', []).append((s, p.x, p.y, 2 * np.arctan2(q.z, q.w)))
+            elif conn.topic == '/' + T.EVENT:
+                ev = json.loads(msg.data)
+                # a turn is placed at the capture stamp of the image that started it
+                if ev.get('stamp') is not None:
+                    ev['t'] = ev['stamp']
+                turns.append(ev)
+            elif conn.topic == '/' + T.SIM_COLLISION:
+                c = json.loads(msg.data)
+                # at the stamp of the relaunch frame: the figure cuts the track there
+                collisions.append({**c, 't': c.get('stamp', t)})
+            elif conn.topic in ('/' + T.FLOW, '/' + T.APPEARANCE):
+                # the cues at their image's capture stamp, not at the recording time
+                s = stamp_seconds(msg.header.stamp)
+                v = msg.vector
+                if conn.topic == '/' + T.FLOW:
+                    for key, value in (('tau', v.x), ('tau_sigma', v.y), ('yaw_rate', v.z)):
+                        data.setdefault(key, []).append((s, value))
+                else:
+                    data.setdefault('entropy', []).append((s, v.x))
+            elif conn.msgtype == 'std_msgs/msg/Float32':
+                data.setdefault(conn.topic.strip('/'), []).append((t, msg.data))
+    return data, turns, collisions, counts
+
+
+def summarise(room, data, turns, collisions, counts, rule='', seed=None, degradation=None):
+    """Build the summary dict and the plotting series."""
+    pose = np.array(data.get('pose', []), float).reshape(-1, 4)
+    series = {'pose': (pose[:, 0], pose[:, 1], pose[:, 2])}
+    for key, topic in (('tau', 'tau'), ('tau_sigma', 'tau_sigma'), ('entropy', 'entropy'),
+                       ('yaw_rate', 'yaw_rate'), ('command', T.SIM_RUDDER)):
+        arr = np.array(data.get(topic, []), float).reshape(-1, 2)
+        series[key] = (arr[:, 0], arr[:, 1])
+    # place each turn at the vehicle's pose at that moment
+    for tr in turns:
+        k = int(np.clip(np.searchsorted(pose[:, 0], tr['t']), 0, max(len(pose) - 1, 0)))
+        if len(pose):
+            tr['x'], tr['y'] = float(pose[k, 1]), float(pose[k, 2])
+    clearance = [room.clearance(x, y) for x, y in pose[:, 1:3]] if len(pose) else [np.nan]
+    by_cue = {}
+    for tr in turns:
+        key = '+'.join(tr['cues'])
+        by_cue[key] = by_cue.get(key, 0) + 1
+    flight_time = float(pose[-1, 0] - pose[0, 0]) if len(pose) > 1 else 0.0
+    summary = {
+        'room': room.name, 'rule': rule, 'seed': seed,
+        'degradation': degradation, 'flight_time_s': round(flight_time, 2),
+        'collisions': len(collisions), 'turns': len(turns), 'turns_by_cue': by_cue,
+        'closest_approach_m': round(float(np.nanmin(clearance)), 3),
+        'messages': counts,
+    }
+    return summary, series
+
+
+def print_summary(s, turns, t0):
+    """Print the flight summary."""
+    print(f'\nflight in the {s["room"]} room, rule {s["rule"]}, seed {s["seed"]}, '
+          f'degradation {s["degradation"]}')
+    print(f'  flight time        {s["flight_time_s"]:.1f} s')
+    print(f'  collisions         {s["collisions"]}')
+    print(f'  turns              {s["turns"]}  ' +
+          ', '.join(f'{k}: {v}' for k, v in s['turns_by_cue'].items()))
+    print(f'  closest approach   {s["closest_approach_m"]:.2f} m to a wall '
+          f'(collision at < 0.14 m, the half-span)')
+    for tr in turns:
+        print(f'    turn at t = {tr["t"] - t0:5.1f} s by {"+".join(tr["cues"]):<22} '
+              f'tau_OF {tr.get("tau")}, sigma_OF {tr.get("tau_sigma")}, '
+              f'TMG {tr.get("entropy")}')
+
+
+def analyse(bag, room, out_dir, rule='', seed=None, degradation=None):
+    """Read ``bag``, print the summary, write flight.png into ``out_dir``; return it."""
+    data, turns, collisions, counts = read_flight(bag)
+    summary, series = summarise(room, data, turns, collisions, counts, rule, seed,
+                                degradation)
+    t0 = float(series['pose'][0][0]) if len(series['pose'][0]) else 0.0
+    print_summary(summary, turns, t0)
+    summary['figure'] = plot_flight(
+        room, series, turns, collisions, os.path.join(out_dir, 'flight.png'),
+        title=f'{room.name} room, {rule or "recorded"} rule, seed {seed}: '
+              f'{summary["turns"]} turns, {summary["collisions"]} collisions', t0=t0)
+    return summary
+
+
+def main(argv=None):
+    """Command-line entry point."""
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument('bag', help='a rosbag2 folder recorded by bag_recorder or the demo')
+    ap.add_argument('--room', default='office', help='built-in room or a room JSON file')
+    ap.add_argument('--output', default='.', help='folder for flight.png and summary.json')
+    args = ap.parse_args(argv)
+    os.makedirs(args.output, exist_ok=True)
+    summary = analyse(args.bag, load_room(args.room), args.output)
+    with open(os.path.join(args.output, 'summary.json'), 'w') as f:
+        json.dump({k: v for k, v in summary.items() if k != 'figure'}, f, indent=1)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
