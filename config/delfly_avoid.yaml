@@ -54,11 +54,11 @@
 
 /**/rudder_controller:
   ros__parameters:
-    # Detection when 0 <= tau_OF < tau_max ... (paper: 2 s). [s]
-    tau_max: 2.0
+    # Detection when 0 <= tau_OF < tau_max ... The default is calibrated with entropy_threshold (the calibration record: tau* = 2 s, FPR <= 0.25, sigma held at the paper's 2 s); the paper: 2 s (config/paper.yaml). [s]
+    tau_max: 2.216
     # ... and sigma_OF < tau_sigma_max (paper: 2 s). [s]
     tau_sigma_max: 2.0
-    # Detection when TMG entropy < entropy_threshold. The default is calibrated for the packaged dictionary (its calibration record: tau* = 2 s, FPR <= 0.25 on simulated approaches); the paper's 2.2 bits holds for its own dictionary only (config/paper.yaml). [bit]
+    # Detection when TMG entropy < entropy_threshold. The default is calibrated for the packaged dictionary, with tau_max (its calibration record: tau* = 2 s, FPR <= 0.25 on simulated approaches); the paper's 2.2 bits holds for its own dictionary only (config/paper.yaml). [bit]
     entropy_threshold: 1.023
     # A detection starts a turn only when |yaw rate| is below this (paper: 12 deg/s). [deg/s]
     yaw_rate_gate_deg_s: 12.0

@@ -45,12 +45,13 @@ class ControlConfig:
     """
     Thresholds and the turn.
 
-    The defaults are the paper's (sec. 4), apart from ``entropy_threshold``: 1.023 bits
-    is calibrated for the packaged dictionary (its calibration record); the paper's
-    2.2 bits holds for its own dictionary only.
+    The defaults are the paper's (sec. 4), apart from two thresholds calibrated together
+    for the packaged dictionary and the simulated DelFly camera (the dictionary's
+    calibration record): ``entropy_threshold`` 1.023 bits (the paper's 2.2 bits holds for
+    its own dictionary only) and ``tau_max`` 2.216 s (the paper: 2 s).
     """
 
-    tau_max: float = 2.0
+    tau_max: float = 2.216
     tau_sigma_max: float = 2.0
     entropy_threshold: float = 1.023
     yaw_rate_gate_deg_s: float = 12.0

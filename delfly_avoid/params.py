@@ -186,16 +186,18 @@ OPTIC_FLOW = (
 
 RUDDER_CONTROLLER = (
     Param('tau_max', _control('tau_max'),
-          'Detection when 0 <= tau_OF < tau_max ... (paper: 2 s).', lo=0.0,
+          'Detection when 0 <= tau_OF < tau_max ... The default is calibrated with '
+          'entropy_threshold (the calibration record: tau* = 2 s, FPR <= 0.25, sigma held at '
+          "the paper's 2 s); the paper: 2 s (config/paper.yaml).", lo=0.0,
           hi=100.0, unit='s'),
     Param('tau_sigma_max', _control('tau_sigma_max'),
           '... and sigma_OF < tau_sigma_max (paper: 2 s).', lo=0.0,
           hi=100.0, unit='s'),
     Param('entropy_threshold', _control('entropy_threshold'),
           'Detection when TMG entropy < entropy_threshold. '
-          'The default is calibrated for the packaged dictionary (its calibration record: '
-          "tau* = 2 s, FPR <= 0.25 on simulated approaches); the paper's 2.2 bits holds for "
-          'its own dictionary only (config/paper.yaml).', lo=0.0, hi=32.0, unit='bit'),
+          'The default is calibrated for the packaged dictionary, with tau_max (its calibration '
+          "record: tau* = 2 s, FPR <= 0.25 on simulated approaches); the paper's 2.2 bits "
+          'holds for its own dictionary only (config/paper.yaml).', lo=0.0, hi=32.0, unit='bit'),
     Param('yaw_rate_gate_deg_s', _control('yaw_rate_gate_deg_s'),
           'A detection starts a turn only when |yaw rate| is '
           'below this (paper: 12 deg/s).', lo=0.0, hi=1000.0, unit='deg/s'),

@@ -42,7 +42,8 @@ def test_paper_defaults():
     assert P.defaults('texton_entropy')['samples'] == 100
     assert P.defaults('optic_flow')['fov_horizontal_deg'] == 61.3
     c = P.defaults('rudder_controller')
-    assert (c['tau_max'], c['tau_sigma_max'], c['yaw_rate_gate_deg_s']) == (2.0, 2.0, 12.0)
+    # tau_max and entropy_threshold are calibrated (next test); the paper's are in paper.yaml
+    assert (c['tau_sigma_max'], c['yaw_rate_gate_deg_s']) == (2.0, 12.0)
     assert c['turn_sequence'] == [-0.8, 1.5]
     assert P.PAPER_THRESHOLDS == {'tau_max': 2.0, 'tau_sigma_max': 2.0,
                                   'entropy_threshold': 2.2}

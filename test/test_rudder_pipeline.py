@@ -6,6 +6,7 @@ import json
 import math
 import time
 
+from delfly_avoid import params as P
 from delfly_avoid import topics as T
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped
@@ -114,7 +115,8 @@ def test_controller_parameters_live(tester):
             (ok, reason), = tester.set_parameters(name, change)
             assert not ok and reason, change
         got = tester.get_parameters(name, ['tau_max', 'turn_sequence', 'use_appearance'])
-        assert got == {'tau_max': 2.0, 'turn_sequence': [-0.8, 1.5], 'use_appearance': True}
+        assert got == {'tau_max': P.defaults('rudder_controller')['tau_max'],
+                       'turn_sequence': [-0.8, 1.5], 'use_appearance': True}
         ok = tester.set_parameters(name, {'turn_sequence': [0.6, 0.2, -0.3, 0.2],
                                           'entropy_threshold': 2.2, 'use_optic_flow': True})
         assert all(o for o, _ in ok)

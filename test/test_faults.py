@@ -1,0 +1,166 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The fault suite (issue 12): fuzzed images and cues, and kill -9 of each node mid-flight.
+
+Each scenario prints its figures. ``make test`` runs them short; ``make faults`` runs every
+test marked ``faults`` with DELFLY_FAULTS_N=10000 fuzzed inputs and every node killed
+(the fault-table rows that have their own tests elsewhere carry the same mark).
+"""
+
+import math
+import os
+import signal
+import time
+
+from delfly_avoid import topics as T
+from delfly_avoid.tools import demo
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Vector3Stamped
+from harness import (cue_msg, diagnostic_values, image_msg, NodeProcess, probe_image_nodes,
+                     RosTester)
+import numpy as np
+import psutil
+import pytest
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import Image
+
+pytestmark = pytest.mark.faults
+N = int(os.environ.get('DELFLY_FAULTS_N', '200'))
+LONG = N > 1000                      # make faults: every node killed, not only optic_flow
+
+
+@pytest.fixture
+def tester():
+    with RosTester('faults') as t:
+        yield t
+
+
+def fuzzed_image(rng, t):
+    """Return an Image message that is wrong in one or more ways (or, rarely, right)."""
+    h, w = int(rng.integers(0, 300)), int(rng.integers(0, 400))
+    encodings = ['mono8', 'mono16', 'rgb8', 'bgr8', 'rgba8', 'bgra8', 'yuv422',
+                 'yuv422_yuy2', 'jpeg', '', 'x' * 5000, '16UC1', 'bayer_rggb8']
+    msg = Image()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = int(t), int((t % 1) * 1e9)
+    msg.height, msg.width = h, w
+    msg.encoding = encodings[int(rng.integers(len(encodings)))]
+    msg.is_bigendian = int(rng.integers(0, 2))
+    msg.step = int(rng.choice([0, w, 2 * w, 3 * w, 4 * w, w + 7, 2 ** 31 - 1]))
+    size = int(rng.choice([0, 1, h * max(msg.step, 1) % 2_000_000, int(rng.integers(0, 600_000))]))
+    msg.data = rng.integers(0, 256, size, dtype=np.uint8).tobytes()
+    return msg
+
+
+def rss_mb(node):
+    return psutil.Process(node.proc.pid).memory_info().rss / 2 ** 20
+
+
+def test_fuzzed_images_crash_nothing_and_every_good_frame_is_answered(tester):
+    rng = np.random.default_rng(12)
+    good = (np.arange(160 * 120, dtype=np.uint32).reshape(120, 160) * 2654435761 % 251).astype(
+        np.uint8)
+    tex_out = tester.collect(T.APPEARANCE, Vector3Stamped)
+    flow_out = tester.collect(T.FLOW, Vector3Stamped)
+    with NodeProcess('texton_entropy', params={'rate_hz': 1000.0}) as tex, \
+            NodeProcess('optic_flow') as flow:
+        probe_image_nodes(tester, {'texton_entropy': lambda: len(tex_out),
+                                   'optic_flow': lambda: len(flow_out)})
+        t, answered, rss = 100.0, 0, []
+        start = time.monotonic()
+        for k in range(N):
+            t += 0.01
+            tester.publish(T.CAMERA, fuzzed_image(rng, t), qos_profile_sensor_data)
+            if k % 50 == 49:                 # a good frame: both nodes answer it
+                t += 0.01
+                want = (len(tex_out) + 1, len(flow_out) + 1)
+                tester.spin(0.05)            # depth-1 queues: let the fuzz drain first
+                assert tester.until(
+                    lambda: tester.publish(T.CAMERA, image_msg(good, t),
+                                           qos_profile_sensor_data),
+                    lambda: len(tex_out) >= want[0] and len(flow_out) >= want[1], 10), k
+                answered += 1
+                rss.append(rss_mb(tex) + rss_mb(flow))
+            else:
+                tester.spin(0.002)
+        assert tex.alive() and flow.alive(), tex.output() + flow.output()
+        logs = tex.output() + flow.output()
+    longest = max((len(line) for line in logs.splitlines()), default=0)
+    print(f'\nimage fuzzing: {N} images in {time.monotonic() - start:.0f} s, 0 crashes, '
+          f'{answered} good frames answered of {answered}, RSS of both nodes '
+          f'{min(rss):.0f}-{max(rss):.0f} MB, longest log line {longest} characters')
+    assert 'x' * 200 not in logs and longest < 600        # inputs are quoted briefly
+    assert max(rss) - min(rss) < 100
+
+
+def test_fuzzed_cues_only_ever_give_the_turn_or_straight(tester):
+    rng = np.random.default_rng(13)
+    pool = [math.nan, math.inf, -math.inf, 1e308, -1e308, 0.0, -0.0, 1e-300, 0.5, 1.9,
+            2.0, 2.1, 1.0, 3.0, -1.0]
+    cmd = tester.collect(T.RUDDER, Vector3Stamped)
+    node = NodeProcess('rudder_controller', params={'input_timeout': 60.0})
+    with node:
+        def safe():
+            t = tester.now()
+            tester.publish(T.FLOW, cue_msg(t, 6.0, 0.5))
+            tester.publish(T.APPEARANCE, cue_msg(t, 4.0, 100, 4.9))
+        assert tester.until(safe, lambda: len(cmd) > 0, 20), node.output()
+        for k in range(N):
+            def value():
+                return float(rng.choice(pool)) if rng.random() < 0.7 else \
+                    float(rng.normal(0.0, 10.0))
+            stamp = tester.now() + float(rng.choice([0.0, -0.3, 0.01, -1e6, 1e6]))
+            stamp = max(stamp, 0.0) if rng.random() < 0.9 else 0.0     # 0: unset
+            topic = T.FLOW if rng.random() < 0.6 else T.APPEARANCE
+            tester.publish(topic, cue_msg(stamp, value(), value(), value()))
+            if k % 20 == 0:
+                tester.spin(0.001)
+        tester.spin(0.5)
+        assert node.alive(), node.output()
+    values = {round(v, 6) for v in cmd.values()}
+    print(f'\ncue fuzzing: {N} cue messages, 0 crashes, {len(cmd)} commands, values '
+          f'{sorted(values)}')
+    assert values <= {-0.8, 0.0}, values
+
+
+def flight_nodes(tmp_path, port):
+    """Return the simulation's processes (system.simulation(), paper rule), no recorder."""
+    opts = demo.parser().parse_args(['--room', 'office', '--seed', '3', '--output',
+                                     str(tmp_path)])
+    return [(exe, params) for exe, params in demo.plan(opts, str(tmp_path), port)
+            if exe != 'bag_recorder']
+
+
+KILLED = ['optic_flow', 'texton_entropy', 'rudder_controller', 'mavlink_bridge'] if LONG \
+    else ['optic_flow']
+
+
+@pytest.mark.parametrize('victim', KILLED)
+def test_kill_9_of_a_node_mid_flight_hands_the_rudder_back(tester, tmp_path, victim):
+    diag = tester.collect(T.DIAGNOSTICS, DiagnosticArray)
+    nodes = {exe: NodeProcess(exe, params=params)
+             for exe, params in flight_nodes(tmp_path, demo.free_udp_port())}
+    try:
+        def sim(key):
+            values = list(diagnostic_values(diag, 'delfly_sim'))
+            return values[-1].get(key) if values else None
+        # flying under the ground station's rudder
+        assert tester.wait_for(lambda: sim('rudder_from') == 'ground station', 60), \
+            '\n'.join(n.output()[-2000:] for n in nodes.values())
+        releases = int(sim('releases'))
+        killed = time.monotonic()
+        nodes[victim].proc.send_signal(signal.SIGKILL)
+        nodes[victim].proc.wait(10)
+        # the rudder goes back to the pilot: released by the bridge (stale inputs), or, when
+        # the bridge itself is killed, by the vehicle's own override timeout
+        assert tester.wait_for(lambda: sim('rudder_from') == 'pilot', 20), nodes[victim].output()
+        back = time.monotonic() - killed
+        if victim != 'mavlink_bridge':
+            assert tester.wait_for(lambda: int(sim('releases')) > releases, 10)
+        alive = [name for name, n in nodes.items() if name != victim and n.alive()]
+        print(f'\nkill -9 of {victim} mid-flight: rudder back with the pilot {back:.2f} s '
+              f'later (diagnostics, 1 Hz); still running: {", ".join(alive)}')
+        assert len(alive) == len(nodes) - 1, {k: n.output()[-1500:] for k, n in nodes.items()}
+    finally:
+        for n in nodes.values():
+            n.__exit__()
