@@ -22,7 +22,7 @@ SOURCES := $(shell find delfly_avoid config -type f -not -name '*.pyc') setup.py
 # `make test PYTEST_ARGS=test/test_control.py` runs that file only; options alone keep `test`.
 TEST_PATHS := $(if $(filter test test/% ./test ./test/%,$(PYTEST_ARGS)),,test)
 
-.PHONY: setup build test test-repeat demo bench clean distclean
+.PHONY: setup build test test-repeat demo bench faults clean distclean
 
 setup: $(STAMP) install/.built
 
@@ -60,6 +60,17 @@ bench: setup
 	$(ENV) && python -m delfly_avoid.tools.bench_textons && python -m delfly_avoid.tools.bench_optic_flow \
 	  && python -m delfly_avoid.tools.bench_latency && python -m delfly_avoid.tools.bench_pipeline \
 	  && python -m delfly_avoid.tools.bench_sim
+
+# The fault suite (issue 12): every test marked `faults`, with 10000 fuzzed inputs and every
+# node killed mid-flight, each printing its figures; `make faults SOAK=600` then soaks the
+# simulator and the pipeline for 600 s (RSS, CPU and latency every 30 s).
+faults: setup
+	@id=$${DELFLY_TEST_DOMAIN_ID:-$$(( RANDOM % 101 + 1 ))}; \
+	echo "delfly_avoid faults: ROS_DOMAIN_ID=$$id, ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST"; \
+	$(ENV) && DELFLY_TEST_DOMAIN_ID=$$id DELFLY_FAULTS_N=$${DELFLY_FAULTS_N:-10000} \
+	  python -m pytest test -m faults -s -p no:cacheprovider --timeout 1800 $(PYTEST_ARGS)
+	@if [ -n "$(SOAK)" ]; then $(ENV) && python -m delfly_avoid.tools.bench_pipeline \
+	  --duration $(SOAK) --window 30; fi
 
 clean:
 	rm -rf build install log build-log.txt

@@ -96,6 +96,7 @@ def test_the_params_file_applies_in_a_namespace(tmp_path):
         assert got == {'entropy_threshold': 1.5, 'rate_hz': 30.0}
 
 
+@pytest.mark.faults
 def test_inputs_are_bounded_and_quoted_briefly():
     conn = P.spec('mavlink_bridge', 'connection')
     reason = P.validate(conn, '/dev/' + 'x' * 1000000)           # a 1 MB serial path

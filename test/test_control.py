@@ -157,6 +157,7 @@ def test_event_names_cues_and_values():
         3.0, 3.0, 1.25, 0.5, 2.0, 0.1)
 
 
+@pytest.mark.faults
 def test_a_running_turn_keeps_the_sequence_it_started_with():
     ctl = RudderController(ControlConfig(**PAPER))
     assert feed(ctl, 0.0, entropy=1.0).event is not None          # -0.8 for 1.5 s
@@ -170,6 +171,7 @@ def test_a_running_turn_keeps_the_sequence_it_started_with():
     assert feed(ctl, 2.2, entropy=4.0).command == 0.0
 
 
+@pytest.mark.faults
 def test_a_jump_back_in_time_ends_the_turn_and_says_so():
     ctl = RudderController(ControlConfig(**PAPER))
     assert feed(ctl, 100.0, entropy=1.0).event is not None
@@ -183,6 +185,7 @@ def test_a_jump_back_in_time_ends_the_turn_and_says_so():
     assert (d.state, d.command) == ('straight', 0.0)
 
 
+@pytest.mark.faults
 def test_turn_sequences_are_bounded():
     from delfly_avoid import params as P
     spec = P.spec('rudder_controller', 'turn_sequence')

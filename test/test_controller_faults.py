@@ -17,6 +17,7 @@ import pytest
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
+pytestmark = pytest.mark.faults
 SAFE = (6.0, 0.5, 0.0, 4.0)            # tau, sigma, yaw rate, entropy: nothing fires
 NEAR = (6.0, 0.5, 0.0, 1.5)            # entropy 1.5 < 2.2: the appearance rule fires
 

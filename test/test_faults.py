@@ -164,3 +164,62 @@ def test_kill_9_of_a_node_mid_flight_hands_the_rudder_back(tester, tmp_path, vic
     finally:
         for n in nodes.values():
             n.__exit__()
+
+
+def test_hostile_dictionary_files_never_stop_the_running_node(tester, tmp_path):
+    """Rows 1 and 7 at the node: each file is refused with a reason; frames go on."""
+    import json
+    from delfly_avoid.textons import default_dictionary_path, TextonDictionary
+    good = TextonDictionary.load(default_dictionary_path()).to_json()
+
+    def variant(**changes):
+        return json.dumps({**good, **changes})
+    cases = {'made_by_number': variant(made_by=5), 'lattice_number': variant(lattice=5),
+             'nested': '[' * 200000, 'huge_n': variant().replace('"n": 30', '"n": 1e400'),
+             'negative_side': variant(w=-5, h=-5), 'odd_side': variant(w=-1, h=-25)}
+    paths = {}
+    for name, text in cases.items():
+        paths[name] = tmp_path / f'{name}.json'
+        paths[name].write_text(text)
+    paths['sparse_1GB'] = tmp_path / 'big.json'
+    with open(paths['sparse_1GB'], 'wb') as f:
+        f.truncate(1 << 30)
+    out = tester.collect(T.APPEARANCE, Vector3Stamped)
+    frame = (np.arange(160 * 120).reshape(120, 160) * 37 % 256).astype(np.uint8)
+    with NodeProcess('texton_entropy', params={'rate_hz': 1000.0}) as node:
+        probe_image_nodes(tester, {'texton_entropy': lambda: len(out)})
+        t, worst, peak = 500.0, 0.0, 0.0
+        for name, path in paths.items():
+            t0 = time.monotonic()
+            (ok, reason), = tester.set_parameters('/texton_entropy', {'dictionary': str(path)})
+            worst = max(worst, time.monotonic() - t0)
+            peak = max(peak, rss_mb(node))
+            assert not ok and reason and len(reason) < 400, (name, reason)
+            t += 0.1
+            want = len(out) + 1               # the old dictionary still answers frames
+            assert tester.until(lambda: tester.publish(T.CAMERA, image_msg(frame, t),
+                                                       qos_profile_sensor_data),
+                                lambda: len(out) >= want, 10), name
+        assert node.alive() and tester.get_parameters(
+            '/texton_entropy', ['dictionary']) == {'dictionary': ''}
+    print(f'\nhostile dictionaries: {len(paths)} files refused, 0 crashes, slowest refusal '
+          f'{1e3 * worst:.0f} ms (the service call), node RSS at most {peak:.0f} MB')
+
+
+def test_a_hostile_room_file_is_refused_and_the_simulator_flies_on(tester, tmp_path):
+    bad = {'nested.json': '[' * 200000, 'nan.json': '{"walls": [{"from": [NaN, 0], '
+           '"to": [1, 1]}]}', 'download.json': '{"walls": [{"from": [0, 0], "to": [1, 1], '
+           '"texture": "skimage:download_all"}]}'}
+    frames = tester.collect(T.CAMERA, Image, qos_profile_sensor_data)
+    port = demo.free_udp_port()
+    with NodeProcess('delfly_sim', params={'mavlink_connection': f'udpin:127.0.0.1:{port}'}) \
+            as node:
+        assert tester.wait_for(lambda: len(frames) > 5, 30), node.output()
+        for name, text in bad.items():
+            (tmp_path / name).write_text(text)
+            (ok, reason), = tester.set_parameters('/delfly_sim', {'room': str(tmp_path / name)})
+            assert not ok and reason and len(reason) < 400, (name, reason)
+        n = len(frames)
+        assert tester.wait_for(lambda: len(frames) > n + 5, 10) and node.alive()
+        assert tester.get_parameters('/delfly_sim', ['room']) == {'room': 'office'}
+    print(f'\nhostile room files: {len(bad)} refused, 0 crashes, the camera went on')

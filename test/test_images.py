@@ -72,6 +72,7 @@ def test_rgb_and_bgr_differ_by_channel_order():
     ({'step': 10}, 'smaller than width'),
     ({'data': bytes(100)}, 'data has 100 bytes'),
 ])
+@pytest.mark.faults
 def test_bad_frames_are_refused_with_a_reason(gray, bad, words):
     m = msg(gray, 'mono8')
     for k, v in bad.items():
@@ -94,6 +95,7 @@ def test_resize_any_size():
     assert images.resize_gray(small, 160, 120).shape == (120, 160)
 
 
+@pytest.mark.faults
 def test_a_huge_unknown_encoding_is_quoted_briefly():
     from sensor_msgs.msg import Image
     from delfly_avoid.images import fill_image_msg, ImageError, to_gray

@@ -108,6 +108,7 @@ def test_heartbeat_rate_and_ids(tester):
     peer.close()
 
 
+@pytest.mark.faults
 def test_release_on_sigint_and_clean_exit(tester):
     port = free_port()
     peer = Peer(f'udpin:127.0.0.1:{port}')
@@ -151,6 +152,7 @@ def diagnostics(tester):
     return latest
 
 
+@pytest.mark.faults
 def test_signing_wrong_key_ignored(tester, tmp_path):
     import hashlib
     key_file = tmp_path / 'key'
@@ -176,6 +178,7 @@ def test_signing_wrong_key_ignored(tester, tmp_path):
 
 @pytest.mark.parametrize('vehicle_key, seen',
                          [('wrong', False), ('none', False), ('right', True)])
+@pytest.mark.faults
 def test_signed_bridge_accepts_only_the_right_keys_heartbeats(tester, tmp_path,
                                                               vehicle_key, seen):
     import hashlib
@@ -210,6 +213,7 @@ def test_serial_radio_through_a_pty(tester, tmp_path):
     os.close(slave)
 
 
+@pytest.mark.faults
 def test_missing_radio_then_plugged_in_then_unplugged(tester, tmp_path):
     dev = tmp_path / 'ttyRADIO'
     latest = diagnostics(tester)
@@ -231,6 +235,7 @@ def test_missing_radio_then_plugged_in_then_unplugged(tester, tmp_path):
         assert tester.wait_for(lambda: latest('link_state') == 'down', 10)
 
 
+@pytest.mark.faults
 def test_tcp_peer_refused_then_listening(tester):
     port = free_port(kind=1)
     latest = diagnostics(tester)
@@ -267,6 +272,7 @@ def test_live_parameter_changes(tester):
     peer.close()
 
 
+@pytest.mark.faults
 def test_release_on_time_while_parameter_changes_and_cpu_load_keep_the_node_busy(tester):
     import subprocess
     import sys
@@ -314,6 +320,7 @@ def test_release_on_time_while_parameter_changes_and_cpu_load_keep_the_node_busy
         peer.close()
 
 
+@pytest.mark.faults
 def test_a_connect_that_hangs_leaves_diagnostics_and_parameters_answering(tester):
     import socket
     srv = socket.socket(socket.AF_INET, socket.SOCK_STREAM)

@@ -46,6 +46,7 @@ def test_signing_key_forms(tmp_path):
         ml.load_signing_key(str(tmp_path / 'missing'))
 
 
+@pytest.mark.faults
 def test_link_faults_never_raise_and_back_off():
     t = [0.0]
     cfg = ml.LinkConfig(connection='/nonexistent/radio', reconnect_max_interval=2.0)
@@ -68,6 +69,7 @@ def test_link_faults_never_raise_and_back_off():
     assert max(intervals) <= 2.05 and intervals[-1] >= 1.95     # capped exponential backoff
 
 
+@pytest.mark.faults
 def test_a_huge_signing_key_file_is_refused_unread(tmp_path):
     import time
     from delfly_avoid.mavlink_link import load_signing_key
@@ -117,6 +119,7 @@ def _poll_until(link, predicate, seconds=10.0):
     return False
 
 
+@pytest.mark.faults
 def test_a_tcp_peer_that_never_sends_heartbeat_is_reconnected_after_it_restarts():
     srv = _listener()
     port = srv.getsockname()[1]
@@ -148,6 +151,7 @@ def test_a_tcp_peer_that_never_sends_heartbeat_is_reconnected_after_it_restarts(
         srv.close()
 
 
+@pytest.mark.faults
 def test_a_connect_that_hangs_never_blocks_the_caller_and_times_out():
     import socket
     import time

@@ -81,6 +81,7 @@ def test_replayed_bag_gives_the_cores_numbers(tester, tmp_path):
           f'{np.nanmedian(np.abs(tau[sel] - true[sel]) / true[sel]):.3f}')
 
 
+@pytest.mark.faults
 def test_parameters_and_bad_input(tester):
     s = wall_approach(tau_start=2.0, tau_end=1.4)
     with NodeProcess('optic_flow') as node:

@@ -3,6 +3,7 @@
 """Simulator cores: renderer geometry, ground truth, vehicle, vehicle end of MAVLink."""
 
 import math
+import os
 import time
 
 from delfly_avoid.sim.camera import Camera, Degradation
@@ -170,3 +171,48 @@ def test_lockstep_is_deterministic_and_the_rule_avoids_walls():
     assert len(a.turns) >= 1
     s = a.summary()
     assert s['turns'] == len(a.turns) and s['flight_time_s'] == round(20.0 - 1 / 30, 2)
+
+
+@pytest.mark.faults
+def test_hostile_room_files_are_refused_with_a_reason(tmp_path):
+    """Issue 12, row 1 for the room file: capped, parsed defensively, schema-checked."""
+    import json
+    import time
+    from delfly_avoid.sim.world import RoomError
+    good = json.load(open(os.path.join(os.path.dirname(__file__), '..', 'config', 'rooms',
+                                       'office.json')))
+
+    def variant(**changes):
+        return json.dumps({**good, **changes})
+    wall = good['walls'][0]
+    cases = {
+        'nested': '[' * 200000, 'not_json': 'walls!', 'list': '[1, 2]', 'empty': '{}',
+        'nan_wall': variant(walls=[{**wall, 'from': [float('nan'), 0]}]),
+        'far_wall': variant(walls=[{**wall, 'to': [1e300, 0]}]),
+        'text_coord': variant(walls=[{**wall, 'from': ['a', 0]}]),
+        'short_point': variant(walls=[{**wall, 'from': [0]}]),
+        'many_walls': variant(walls=[wall] * 100000),
+        'many_surfaces': variant(walls=[{**wall, 'seed': k} for k in range(100)]),
+        'unknown_texture': variant(walls=[{**wall, 'texture': 'x' * 5000}]),
+        # skimage.data holds download functions: a room never calls anything unlisted
+        'download': variant(walls=[{**wall, 'texture': 'skimage:download_all'}]),
+        'bool_seed': variant(walls=[{**wall, 'seed': True}]),
+        'negative_box': variant(boxes=[{'center': [1, 1], 'size': [-1, 1]}]),
+        'bad_start': variant(start={'pose': [0, 0]}), 'huge_height': variant(height=1e9),
+    }
+    for name, text in cases.items():
+        path = tmp_path / f'{name}.json'
+        path.write_text(text)
+        with pytest.raises(RoomError) as e:
+            load_room(str(path))
+        assert len(str(e.value)) < 400, (name, str(e.value)[:500])
+    big = tmp_path / 'big.json'                                  # 1 GB, sparse
+    with open(big, 'wb') as f:
+        f.truncate(1 << 30)
+    t0 = time.perf_counter()
+    with pytest.raises(RoomError, match='bytes'):
+        load_room(str(big))
+    assert time.perf_counter() - t0 < 1.0                        # refused unread
+    ok = tmp_path / 'ok.json'
+    ok.write_text(json.dumps(good))
+    assert load_room(str(ok)).segments.shape == load_room('office').segments.shape

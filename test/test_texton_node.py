@@ -90,6 +90,7 @@ def test_approach_from_replayed_bag_with_sim_time(tester, tmp_path):
     assert slope < 0
 
 
+@pytest.mark.faults
 def test_parameters_take_effect_and_invalid_ones_are_refused(tester, tmp_path):
     img = textures.make('poster', 320, seed=77)
     node, out = start(tester, samples=100)
@@ -129,6 +130,7 @@ def test_parameters_take_effect_and_invalid_ones_are_refused(tester, tmp_path):
         assert node.alive()
 
 
+@pytest.mark.faults
 def test_every_encoding_gives_the_same_entropy_and_bad_frames_are_dropped(tester):
     img = textures.make('bricks', 240, seed=78)[:120, :160]
     node, out = start(tester, samples=0, rate_hz=100.0)
@@ -160,6 +162,7 @@ def test_every_encoding_gives_the_same_entropy_and_bad_frames_are_dropped(tester
     assert not any(math.isnan(x) for x in v)
 
 
+@pytest.mark.faults
 def test_invalid_start_values_are_refused_and_the_node_runs(tester):
     """A wrong type, an out-of-range value or a bad file at start: defaults, not a crash."""
     node = NodeProcess('texton_entropy', params={'rate_hz': 13, 'samples': -4,

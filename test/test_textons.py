@@ -159,6 +159,7 @@ def test_simulated_approach_entropy_decreases(dictionary, scene, samples):
     assert h[-10:].mean() < h[:10].mean()
 
 
+@pytest.mark.faults
 def test_hostile_dictionary_files_are_refused_with_a_reason(tmp_path, dictionary):
     """Issue 12, row 1 and 7: every bad file is a DictionaryError, fast, never a crash."""
     import json

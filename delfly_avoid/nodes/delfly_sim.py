@@ -45,10 +45,7 @@ class DelflySimNode(Node):
 
     def _prepare(self, v):
         """Build the World of a proposed parameter set (ValueError refuses it)."""
-        try:
-            room = load_room(v['room'])
-        except (OSError, ValueError, KeyError) as e:
-            raise ValueError(f'cannot load room {v["room"]!r}: {e}') from None
+        room = load_room(v['room'])          # RoomError (a ValueError) says why
         cfg = VehicleConfig(speed=v['speed'], yaw_time_constant=v['yaw_time_constant'],
                             max_yaw_rate_deg_s=v['max_yaw_rate_deg_s'],
                             draft_deg_s=v['draft_deg_s'], height=v['height'])

@@ -10,6 +10,8 @@ can name textures in their data files. Vectorised numpy/OpenCV only.
 import cv2
 import numpy as np
 
+from ..configs import quote
+
 
 def _noise(size, seed, octaves=4, base=8, persistence=0.55):
     """Fractal value noise in [0, 1], shape (size, size)."""
@@ -150,12 +152,14 @@ def make(kind, size=512, seed=0):
     Photographs are named ``skimage:NAME``, ``sklearn:china|flower`` or
     ``matplotlib:grace_hopper`` (see :func:`bundled_photograph`).
     """
+    if not isinstance(kind, str):
+        raise ValueError(f'a texture is named by a string, not {quote(kind)}')
     if kind.partition(':')[0] in PHOTO_PACKAGES:
         img = bundled_photograph(kind)
         return cv2.resize(img, (size, size), interpolation=cv2.INTER_AREA) if size else img
     if kind not in KINDS:
-        raise ValueError(f'unknown texture {kind!r}; known: {sorted(KINDS)} or a bundled '
-                         'photograph (skimage:NAME, sklearn:NAME, matplotlib:NAME)')
+        raise ValueError(f'unknown texture {quote(kind)}; known: {sorted(KINDS)} or a '
+                         'bundled photograph (skimage:NAME, sklearn:NAME, matplotlib:NAME)')
     return KINDS[kind](size, seed)
 
 
@@ -191,6 +195,7 @@ WALL_PHOTOS = ['sklearn:china', 'sklearn:flower', 'matplotlib:grace_hopper',
 HELDOUT_PHOTOS = ['skimage:stereo_motorcycle', 'skimage:clock', 'skimage:text',
                   'skimage:hubble_deep_field', 'skimage:cell']
 TEST_PHOTOS = ['stereo_motorcycle']              # skimage name, one of HELDOUT_PHOTOS
+BUNDLED_PHOTOS = frozenset(TRAINING_PHOTOS + WALL_PHOTOS + HELDOUT_PHOTOS)
 
 
 def training_images():
@@ -199,7 +204,15 @@ def training_images():
 
 
 def bundled_photograph(name):
-    """Return a gray photo named ``skimage:X``, ``sklearn:china|flower`` or ``matplotlib:X``."""
+    """
+    Return a gray photo named ``skimage:X``, ``sklearn:china|flower`` or ``matplotlib:X``.
+
+    Only the photographs listed above (BUNDLED_PHOTOS): a name from a room file never
+    calls anything else in those packages (``skimage.data`` can download).
+    """
+    if name not in BUNDLED_PHOTOS:
+        raise ValueError(f'unknown bundled photograph {quote(name)}; known: '
+                         f'{", ".join(sorted(BUNDLED_PHOTOS))}')
     kind, _, key = name.partition(':')
     if kind == 'skimage':
         return photograph(key)

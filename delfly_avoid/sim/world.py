@@ -32,6 +32,7 @@ import numpy as np
 from . import textures
 from .camera import Camera, Degradation
 from .vehicle import Vehicle
+from ..configs import quote
 from ..paths import config_path
 
 
@@ -121,15 +122,109 @@ class Room:
         return float(np.min(np.hypot(*(p - s[:, None] * e).T)))
 
 
+class RoomError(ValueError):
+    """A room file that cannot be used; the message says why (inputs quoted briefly)."""
+
+
+MAX_ROOM_FILE_BYTES = 1 << 20       # a room is a few kB of JSON
+MAX_WALLS, MAX_BOXES, MAX_SURFACES = 1000, 200, 32
+MAX_COORD = 1000.0                  # m
+
+
+def _number(value, what, lo=-MAX_COORD, hi=MAX_COORD):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or \
+            not math.isfinite(value) or not lo <= value <= hi:
+        raise RoomError(f'{what} must be a number in [{lo:g}, {hi:g}], not {quote(value)}')
+    return float(value)
+
+
+def _point(value, what, n=2, lo=-MAX_COORD, hi=MAX_COORD):
+    if not isinstance(value, (list, tuple)) or len(value) != n:
+        raise RoomError(f'{what} must be a list of {n} numbers, not {quote(value)}')
+    return [_number(v, what, lo, hi) for v in value]
+
+
+def _surface_spec(spec, what):
+    if not isinstance(spec, dict):
+        raise RoomError(f'{what} must be an object, not {quote(spec)}')
+    texture = spec.get('texture', 'plain')
+    if not isinstance(texture, str) or (texture not in textures.KINDS and
+                                        texture not in textures.BUNDLED_PHOTOS):
+        raise RoomError(f'{what}: unknown texture {quote(texture)}')
+    seed = spec.get('seed', 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2 ** 31:
+        raise RoomError(f'{what}: seed must be an integer in [0, 2^31), not {quote(seed)}')
+    _number(spec.get('scale', 2.0), f'{what}: scale', 0.01, 100.0)
+
+
+def check_room(doc):
+    """Raise RoomError unless ``doc`` is a room description this simulator can fly."""
+    if not isinstance(doc, dict):
+        raise RoomError(f'a room is a JSON object, not {quote(doc)}')
+    name = doc.get('name', 'room')
+    if not isinstance(name, str) or len(name) > 100:
+        raise RoomError(f'name must be a string of at most 100 characters, not {quote(name)}')
+    _number(doc.get('height', 2.6), 'height', 0.5, 50.0)
+    for key in ('floor', 'ceiling'):
+        if key in doc:
+            _surface_spec(doc[key], key)
+    walls, boxes = doc.get('walls', []), doc.get('boxes', [])
+    for key, items, most in (('walls', walls, MAX_WALLS), ('boxes', boxes, MAX_BOXES)):
+        if not isinstance(items, list) or len(items) > most:
+            raise RoomError(f'{key} must be a list of at most {most} items')
+    if not walls and not boxes:
+        raise RoomError('a room needs at least one wall or box')
+    surfaces = set()
+    for k, w in enumerate(walls):
+        _surface_spec(w, f'walls[{k}]')
+        _point(w.get('from'), f'walls[{k}].from')
+        _point(w.get('to'), f'walls[{k}].to')
+        surfaces.add((w.get('texture', 'plain'), w.get('seed', 0), w.get('scale', 2.0)))
+    for k, b in enumerate(boxes):
+        _surface_spec(b, f'boxes[{k}]')
+        _point(b.get('center'), f'boxes[{k}].center')
+        _point(b.get('size'), f'boxes[{k}].size', lo=0.01)
+        _number(b.get('yaw_deg', 0.0), f'boxes[{k}].yaw_deg', -360.0, 360.0)
+        surfaces.add((b.get('texture', 'plain'), b.get('seed', 0), b.get('scale', 2.0)))
+    if len(surfaces) > MAX_SURFACES:
+        raise RoomError(f'{len(surfaces)} different wall surfaces; at most {MAX_SURFACES}')
+    start = doc.get('start', {})
+    if not isinstance(start, dict):
+        raise RoomError(f'start must be an object, not {quote(start)}')
+    if 'pose' in start:
+        _point(start['pose'], 'start.pose', n=3)
+    if 'spread' in start:
+        _point(start['spread'], 'start.spread', n=3, lo=0.0)
+
+
 def load_room(name_or_path):
-    """Load a built-in room by name, or a room JSON file by path."""
+    """
+    Load a built-in room by name, or a room JSON file by path.
+
+    The file is size-capped before it is read, parsed defensively and checked against the
+    schema (:func:`check_room`) before a Room is built; anything wrong is a RoomError
+    (a ValueError) that says why.
+    """
+    if not isinstance(name_or_path, str) or not name_or_path or len(name_or_path) > 4096:
+        raise RoomError(f'a room is a built-in name or a file path, not {quote(name_or_path)}')
     path = name_or_path
     if not os.path.isfile(path):
         path = config_path('rooms', f'{name_or_path}.json')
     if not os.path.isfile(path):
-        raise FileNotFoundError(f'no room {name_or_path!r} (built-in: {builtin_rooms()})')
-    with open(path, encoding='utf-8') as f:
-        return Room(json.load(f))
+        raise RoomError(f'no room {quote(name_or_path)} (built-in: {builtin_rooms()})')
+    try:
+        if os.path.getsize(path) > MAX_ROOM_FILE_BYTES:
+            raise RoomError(f'the room file is larger than {MAX_ROOM_FILE_BYTES} bytes')
+        with open(path, 'rb') as f:
+            raw = f.read(MAX_ROOM_FILE_BYTES + 1)
+        doc = json.loads(raw.decode('utf-8'))
+    except RoomError:
+        raise
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError) as e:
+        raise RoomError(f'cannot read the room file {quote(path)}: '
+                        f'{type(e).__name__}: {str(e)[:100]}') from None
+    check_room(doc)
+    return Room(doc)
 
 
 def builtin_rooms():

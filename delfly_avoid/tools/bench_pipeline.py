@@ -16,9 +16,11 @@ Flies the simulator (30 Hz camera) through the four pipeline nodes and MAVLink o
 * the CPU of texton_entropy, optic_flow, rudder_controller and mavlink_bridge, as % of
   one core, from /proc/<pid>/stat (user + system time over the wall time).
 
-With ``--window S`` it also prints the figures of every S-second window (a soak). The
-figures are measured here, never asserted by the test suite. No figure counts the first
-5 s (start-up).
+With ``--window S`` it also prints the figures of every S-second window, with the resident
+memory (RSS) of the four nodes, and at the end the RSS growth from the first window to the
+last and the drift of the median latency: a soak (``make faults SOAK=600``). The figures
+are measured here, never asserted by the test suite. No figure counts the first 5 s
+(start-up).
 """
 
 import argparse
@@ -59,6 +61,15 @@ def start(room, seed, out_dir, env):
         procs.append((spec.executable, subprocess.Popen(cmd, env=env, stdout=log,
                                                         stderr=subprocess.STDOUT)))
     return procs
+
+
+def rss_mb(pid):
+    """Return the resident memory (MB) of a process, from /proc/<pid>/status."""
+    with open(f'/proc/{pid}/status', encoding='ascii') as f:
+        for line in f:
+            if line.startswith('VmRSS:'):
+                return int(line.split()[1]) / 1024.0
+    return float('nan')
 
 
 def figures(lat, cpu_start, cpu_end, wall):
@@ -113,6 +124,7 @@ def main(argv=None):
         t0 = time.monotonic()
         cpu0 = {k: cpu_seconds(pid) for k, pid in pids.items()}
         win_t, win_cpu = t0, dict(cpu0)
+        soak = []                                   # (rss MB, median ms) per window
         while time.monotonic() < t0 + opts.duration:
             rclpy.spin_once(node, timeout_sec=0.05)
             died = [n for n, p in procs if p.poll() is not None]
@@ -123,9 +135,11 @@ def main(argv=None):
                 cpu = {k: cpu_seconds(pid) for k, pid in pids.items()}
                 f = figures([v for t, v in commands if win_t <= t < now], win_cpu, cpu,
                             now - win_t)
+                rss = sum(rss_mb(pid) for pid in pids.values())
+                soak.append((rss, f['median_ms']))
                 print(f'  window {win_t - t0:5.0f}-{now - t0:4.0f} s: image -> command median '
                       f'{f["median_ms"]:.2f} ms, p99 {f["p99_ms"]:.2f} ms (n {f["n"]}); CPU '
-                      f'{f["cpu_total"]:.1f} % of one core', flush=True)
+                      f'{f["cpu_total"]:.1f} % of one core; RSS {rss:.1f} MB', flush=True)
                 win_t, win_cpu = now, cpu
         wall = time.monotonic() - t0
         cpu1 = {k: cpu_seconds(pid) for k, pid in pids.items()}
@@ -146,6 +160,12 @@ def main(argv=None):
     for k in PIPELINE:
         print(f'  {k:<20}{f["cpu"][k]:6.1f}')
     print(f'  {"together":<20}{f["cpu_total"]:6.1f}')
+    if len(soak) >= 2:
+        (rss0, med0), (rss1, med1) = soak[0], soak[-1]
+        print(f'\nsoak over {len(soak)} windows: RSS {rss0:.1f} -> {rss1:.1f} MB '
+              f'({100 * (rss1 - rss0) / rss0:+.1f} %, floor +5 %); median image -> command '
+              f'{med0:.2f} -> {med1:.2f} ms, windows {min(m for _, m in soak):.2f}-'
+              f'{max(m for _, m in soak):.2f} ms')
     return 0
 
 
