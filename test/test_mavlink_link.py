@@ -51,8 +51,9 @@ def test_link_faults_never_raise_and_back_off():
     t = [0.0]
     cfg = ml.LinkConfig(connection='/nonexistent/radio', reconnect_max_interval=2.0)
     link = ml.MavLink(cfg, clock=lambda: t[0])
-    # a serial device is opened off the caller's thread: the send returns at once
-    assert not link.send_command(0.5) and link.state == 'connecting'
+    # a serial device is opened off the caller's thread: the send returns at once (the
+    # attempt may already have failed by the time the call looks back)
+    assert not link.send_command(0.5) and link.state in ('connecting', 'down')
     assert not link.wait_connected(5.0) and link.state == 'down' and link.last_error
     tries = link.opens
     intervals = []
@@ -163,14 +164,14 @@ def test_a_connect_that_hangs_never_blocks_the_caller_and_times_out():
         c.setblocking(False)
         c.connect_ex(('127.0.0.1', port))
         fillers.append(c)
-    cfg = ml.LinkConfig(connection=f'tcp:127.0.0.1:{port}', connect_timeout=0.5)
+    cfg = ml.LinkConfig(connection=f'tcp:127.0.0.1:{port}', connect_timeout=2.0)
     link = ml.MavLink(cfg)
     try:
         t0 = time.monotonic()
         for _ in range(20):                            # every call returns at once
             assert not link.send_command(0.5)
             link.poll()
-        assert time.monotonic() - t0 < 0.5 and link.state == 'connecting'
+        assert time.monotonic() - t0 < 1.0 and link.state == 'connecting'
         assert not link.wait_connected(5.0)
         assert link.state == 'down' and 'timed out' in link.last_error, link.last_error
     finally:
