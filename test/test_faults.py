@@ -155,11 +155,21 @@ def test_kill_9_of_a_node_mid_flight_hands_the_rudder_back(tester, tmp_path, vic
         # the bridge itself is killed, by the vehicle's own override timeout
         assert tester.wait_for(lambda: sim('rudder_from') == 'pilot', 20), nodes[victim].output()
         back = time.monotonic() - killed
+        release = "the vehicle's override timeout (1 s)"
         if victim != 'mavlink_bridge':
             assert tester.wait_for(lambda: int(sim('releases')) > releases, 10)
+
+            def bridge(key):
+                values = list(diagnostic_values(diag, 'mavlink_bridge'))
+                return values[-1].get(key) if values else None
+            assert tester.wait_for(lambda: bridge('releases_on_timeout') not in (None, '0'),
+                                   10)
+            release = f'the bridge {float(bridge("release_after_ms_last")):.0f} ms after ' \
+                      'the last command'
         alive = [name for name, n in nodes.items() if name != victim and n.alive()]
-        print(f'\nkill -9 of {victim} mid-flight: rudder back with the pilot {back:.2f} s '
-              f'later (diagnostics, 1 Hz); still running: {", ".join(alive)}')
+        print(f'\nkill -9 of {victim} mid-flight: released by {release}; the simulator '
+              f'reports the pilot on the rudder {back:.2f} s after the kill (1 Hz '
+              f'diagnostics); still running: {", ".join(alive)}')
         assert len(alive) == len(nodes) - 1, {k: n.output()[-1500:] for k, n in nodes.items()}
     finally:
         for n in nodes.values():

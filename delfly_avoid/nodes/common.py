@@ -12,20 +12,18 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 
 
-def run(node_factory, args=None, executor=None):
+def run(node_factory, args=None):
     """
     Run one node: the Jazzy idiom (spin, ExternalShutdownException, try_shutdown).
 
     A node may define ``on_shutdown()``, called before the node is destroyed, also after
-    SIGINT / SIGTERM (for example to hand the rudder back to the pilot). ``executor`` is an
-    executor class (for example MultiThreadedExecutor, for a node whose callback groups
-    must not wait for one another); the default spins single-threaded.
+    SIGINT / SIGTERM (for example to hand the rudder back to the pilot).
     """
     rclpy.init(args=args)
     node = None
     try:
         node = node_factory()
-        rclpy.spin(node, executor=executor() if executor is not None else None)
+        rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:

@@ -3,12 +3,14 @@
 """
 Node mavlink_bridge: rudder/command -> MAVLink 2 to the ground-station radio.
 
-Safety never waits on anything else: the rudder commands, their repeats, the staleness
-deadline and the release run in a callback group of their own, on a thread of their own
-(a MultiThreadedExecutor), while heartbeats, polling the link, diagnostics and parameter
-changes (a key file read, a new link) run in the node's default group. A stream link
-(TCP, serial) is opened off both, with a bounded connect timeout. One lock guards the
-link, held only for single, non-blocking writes and reads.
+Safety never waits on anything else: the staleness deadline and the release run on a
+thread of their own (:class:`Deadline`, a condition variable that sleeps until
+``command_timeout`` after the last command), so no callback of the node's executor (a
+parameter change reading a key file, a new link, a burst of service calls) can hold the
+rudder past its timeout. A stream link (TCP, serial) is opened off both, with a bounded
+connect timeout. One lock guards the link and the command state, held only for single,
+non-blocking writes and reads. (A MultiThreadedExecutor with a callback group for safety
+did the same, but cost half a core of CPU doing nothing.)
 """
 
 from collections import deque
@@ -18,9 +20,7 @@ import time
 
 from geometry_msgs.msg import Vector3Stamped
 import numpy as np
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.clock import Clock
-from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 
 from .common import run
@@ -29,6 +29,58 @@ from .messages import stamp_seconds
 from .parameters import Parameters
 from .. import topics as T
 from ..mavlink_link import LinkConfig, load_signing_key, MavLink
+
+
+class Deadline(threading.Thread):
+    """
+    Call ``expire()`` on this thread once the armed deadline (time.monotonic()) passes.
+
+    :meth:`arm` sets or moves the deadline, :meth:`disarm` clears it; while none is set,
+    the thread sleeps on its condition variable and costs nothing.
+    """
+
+    def __init__(self, expire):
+        super().__init__(name='rudder-release', daemon=True)
+        self._expire = expire
+        self._cv = threading.Condition()
+        self._at = None
+        self._stopped = False
+
+    def arm(self, at):
+        """Expire at ``at`` (monotonic seconds)."""
+        with self._cv:
+            self._at = at
+            self._cv.notify()
+
+    def disarm(self):
+        """Expire never (until armed again)."""
+        with self._cv:
+            self._at = None
+            self._cv.notify()
+
+    def stop(self):
+        """End the thread."""
+        with self._cv:
+            self._stopped = True
+            self._cv.notify()
+
+    def run(self):
+        """Sleep until the deadline, then expire; again for every new deadline."""
+        with self._cv:
+            while not self._stopped:
+                if self._at is None:
+                    self._cv.wait()
+                    continue
+                left = self._at - time.monotonic()
+                if left > 0:
+                    self._cv.wait(left)
+                    continue
+                self._at = None
+                self._cv.release()
+                try:
+                    self._expire()
+                finally:
+                    self._cv.acquire()
 
 
 class MavlinkBridgeNode(Node):
@@ -48,20 +100,17 @@ class MavlinkBridgeNode(Node):
         self.params = Parameters(self, 'mavlink_bridge', self._prepare, self._apply)
         self.link = None
         self._open_link(self.params.prepared)
-        safety = MutuallyExclusiveCallbackGroup()
-        self.sub = self.create_subscription(Vector3Stamped, T.RUDDER, self._on_command, 10,
-                                            callback_group=safety)
+        # a deadline, not a poll, on its own thread: every command moves it to
+        # command_timeout after that command (steady clock); it sleeps while none is fresh
+        self.watchdog = Deadline(self._watchdog)
+        self.watchdog.start()
+        self.sub = self.create_subscription(Vector3Stamped, T.RUDDER, self._on_command, 10)
         steady = Clock(clock_type=STEADY)
         self.send_timer = self.create_timer(1.0 / self.params['send_rate_hz'], self._send_tick,
-                                            clock=steady, callback_group=safety)
+                                            clock=steady)
         self.hb_timer = self.create_timer(1.0 / self.params['heartbeat_rate_hz'],
                                           self._heartbeat, clock=steady)
         self.poll_timer = self.create_timer(0.1, self._poll, clock=steady)
-        # a deadline, not a poll: every command restarts it, so it fires command_timeout
-        # after the last command (steady clock); it sleeps while no command is fresh
-        self.watchdog = self.create_timer(self.params['command_timeout'], self._watchdog,
-                                          clock=steady, callback_group=safety)
-        self.watchdog.cancel()
         self.diagnostics = Diagnostics(self, self._status)
         self._heartbeat()
 
@@ -100,10 +149,8 @@ class MavlinkBridgeNode(Node):
         if 'heartbeat_rate_hz' in changed:
             self.hb_timer.timer_period_ns = int(1e9 / v['heartbeat_rate_hz'])
             self.hb_timer.reset()
-        if 'command_timeout' in changed:
-            self.watchdog.timer_period_ns = int(1e9 * v['command_timeout'])
-            if self.command_time is not None:
-                self.watchdog.reset()
+        if 'command_timeout' in changed and self.command_time is not None:
+            self.watchdog.arm(self.command_time + v['command_timeout'])
 
     def _fresh(self):
         return (self.command_time is not None and
@@ -124,7 +171,7 @@ class MavlinkBridgeNode(Node):
         self.command_time = time.monotonic()
         stamp = stamp_seconds(msg.header.stamp)
         self._stamp = stamp if stamp != 0.0 else None
-        self.watchdog.reset()
+        self.watchdog.arm(self.command_time + self.params['command_timeout'])
         self._send_command()                    # at once, not on the next tick
 
     def _send_command(self):
@@ -152,11 +199,10 @@ class MavlinkBridgeNode(Node):
             self._deadline()
 
     def _deadline(self):
-        # command_timeout after the last command (2 ms of timer jitter allowed)
+        # on the deadline thread; a command that came meanwhile has moved the deadline on
         if self.command_time is not None and time.monotonic() - self.command_time < \
-                self.params['command_timeout'] - 0.002:
+                self.params['command_timeout'] - 0.001:
             return
-        self.watchdog.cancel()                  # until the next command
         last, self.command_time = self.command_time, None   # spent: never repeated
         if self.overriding:
             self.overriding = False
@@ -185,6 +231,7 @@ class MavlinkBridgeNode(Node):
 
     def on_shutdown(self):
         """Hand the rudder back to the pilot before exiting (also on SIGINT)."""
+        self.watchdog.stop()
         if self.link is not None:
             with self._io:
                 self.link.wait_connected(0.5)     # a stream link being opened: briefly
@@ -232,7 +279,7 @@ class MavlinkBridgeNode(Node):
 
 def main(args=None):
     """Run the mavlink_bridge node."""
-    run(MavlinkBridgeNode, args, executor=lambda: MultiThreadedExecutor(num_threads=2))
+    run(MavlinkBridgeNode, args)
 
 
 if __name__ == '__main__':
