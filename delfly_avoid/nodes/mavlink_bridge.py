@@ -96,6 +96,7 @@ class MavlinkBridgeNode(Node):
         self.latencies = deque(maxlen=10000)   # ms from the image's stamp to its packet
         self.release_delays = deque(maxlen=1000)   # ms from the last command to the release
         self._stamp = None                     # stamp (s) of the command not yet sent
+        self._measured = None                  # the newest image stamp measured
         self._io = threading.RLock()           # the link and the command state
         self.params = Parameters(self, 'mavlink_bridge', self._prepare, self._apply)
         self.link = None
@@ -170,7 +171,10 @@ class MavlinkBridgeNode(Node):
         self.command = max(-1.0, min(1.0, float(value)))
         self.command_time = time.monotonic()
         stamp = stamp_seconds(msg.header.stamp)
-        self._stamp = stamp if stamp != 0.0 else None
+        # an image's latency is its first command's: a keep-alive repeat of the same
+        # decision (same stamp) is not a new answer
+        new = stamp != 0.0 and (self._measured is None or stamp > self._measured)
+        self._stamp = stamp if new else None
         self.watchdog.arm(self.command_time + self.params['command_timeout'])
         self._send_command()                    # at once, not on the next tick
 
@@ -182,7 +186,7 @@ class MavlinkBridgeNode(Node):
             if self._stamp is not None:         # the first packet of a command: its age
                 now = self.get_clock().now().nanoseconds * 1e-9
                 self.latencies.append(1e3 * (now - self._stamp))
-                self._stamp = None
+                self._measured, self._stamp = self._stamp, None
 
     def _send_tick(self):
         with self._io:

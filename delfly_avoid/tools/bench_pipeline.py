@@ -8,8 +8,9 @@ The pipeline in real time: image -> rudder command -> MAVLink packet latency, an
 Flies the simulator (30 Hz camera) through the four pipeline nodes and MAVLink on
 127.0.0.1, as ``make demo`` does but without the recorder, and prints:
 
-* image -> rudder/command: the receive time of every command here minus the capture stamp
-  of the image it answers (its header stamp), median and p99;
+* image -> rudder/command: the receive time of the first command that answers an image
+  minus that image's capture stamp (the command's header stamp), median and p99; the
+  controller's keep-alive repeats of a decision (same stamp) are not new answers;
 * image -> MAVLink packet: the same to the moment the bridge wrote the command's first
   packet to the link, from the bridge's own count (``image_to_packet_ms_*`` on
   /diagnostics, all commands since it started);
@@ -102,9 +103,15 @@ def main(argv=None):
     node = rclpy.create_node('bench_pipeline')
     commands, bridge = [], {}
 
+    answered = set()
+
     def on_command(msg):
         now = time.time()
-        commands.append((time.monotonic(), 1e3 * (now - stamp_seconds(msg.header.stamp))))
+        stamp = stamp_seconds(msg.header.stamp)
+        if stamp in answered:                  # a keep-alive repeat of a decision
+            return
+        answered.add(stamp)
+        commands.append((time.monotonic(), 1e3 * (now - stamp)))
 
     def on_diagnostics(msg):
         for st in msg.status:
