@@ -1,6 +1,9 @@
 # Copyright 2026 delfly_avoid developers
 # SPDX-License-Identifier: Apache-2.0
-"""Frame-time helpers shared by the nodes and the lock-step simulator (no rclpy)."""
+"""Time helpers (no rclpy): the frame-rate gate of nodes and simulator, a deadline thread."""
+
+import threading
+import time
 
 
 class RateGate:
@@ -31,3 +34,55 @@ class RateGate:
             self._next += self.period
             return True
         return False
+
+
+class Deadline(threading.Thread):
+    """
+    Call ``expire()`` on this thread once the armed deadline (time.monotonic()) passes.
+
+    :meth:`arm` sets or moves the deadline, :meth:`disarm` clears it; while none is set,
+    the thread sleeps on its condition variable and costs nothing.
+    """
+
+    def __init__(self, expire):
+        super().__init__(name='rudder-release', daemon=True)
+        self._expire = expire
+        self._cv = threading.Condition()
+        self._at = None
+        self._stopped = False
+
+    def arm(self, at):
+        """Expire at ``at`` (monotonic seconds)."""
+        with self._cv:
+            self._at = at
+            self._cv.notify()
+
+    def disarm(self):
+        """Expire never (until armed again)."""
+        with self._cv:
+            self._at = None
+            self._cv.notify()
+
+    def stop(self):
+        """End the thread."""
+        with self._cv:
+            self._stopped = True
+            self._cv.notify()
+
+    def run(self):
+        """Sleep until the deadline, then expire; again for every new deadline."""
+        with self._cv:
+            while not self._stopped:
+                if self._at is None:
+                    self._cv.wait()
+                    continue
+                left = self._at - time.monotonic()
+                if left > 0:
+                    self._cv.wait(left)
+                    continue
+                self._at = None
+                self._cv.release()
+                try:
+                    self._expire()
+                finally:
+                    self._cv.acquire()

@@ -17,6 +17,28 @@ def free_port(kind=socket.SOCK_DGRAM):
         return s.getsockname()[1]
 
 
+class FullBacklog:
+    """A TCP listener on 127.0.0.1 that never accepts, its backlog filled: connects hang."""
+
+    def __init__(self, fillers=8):
+        self.srv = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        self.srv.bind(('127.0.0.1', 0))
+        self.srv.listen(0)
+        self.port = self.srv.getsockname()[1]
+        self.fillers = []
+        for _ in range(fillers):
+            c = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+            c.setblocking(False)
+            c.connect_ex(('127.0.0.1', self.port))
+            self.fillers.append(c)
+
+    def close(self):
+        """Close the fillers and the listener."""
+        for c in self.fillers:
+            c.close()
+        self.srv.close()
+
+
 class Peer:
     """The vehicle end: receives on udpin/tcpin, or parses bytes from a pty master."""
 

@@ -10,7 +10,7 @@ import tty
 from delfly_avoid import topics as T
 from diagnostic_msgs.msg import DiagnosticArray
 from harness import cue_msg, NodeProcess, RosTester
-from mav_peer import free_port, Peer
+from mav_peer import free_port, FullBacklog, Peer
 import pytest
 
 RC = 'RC_CHANNELS_OVERRIDE'
@@ -322,17 +322,8 @@ def test_release_on_time_while_parameter_changes_and_cpu_load_keep_the_node_busy
 
 @pytest.mark.faults
 def test_a_connect_that_hangs_leaves_diagnostics_and_parameters_answering(tester):
-    import socket
-    srv = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-    srv.bind(('127.0.0.1', 0))
-    srv.listen(0)                                   # never accepted: the backlog fills
-    port = srv.getsockname()[1]
-    fillers = []
-    for _ in range(8):
-        c = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-        c.setblocking(False)
-        c.connect_ex(('127.0.0.1', port))
-        fillers.append(c)
+    listener = FullBacklog()
+    port = listener.port
     out = tester.collect(T.DIAGNOSTICS, DiagnosticArray)
     latest = diagnostics(tester)
     try:
@@ -349,6 +340,4 @@ def test_a_connect_that_hangs_leaves_diagnostics_and_parameters_answering(tester
             assert 'timed out' in latest('last_error'), latest('last_error')
             assert time.monotonic() - t0 < 15 and node.alive()
     finally:
-        for c in fillers:
-            c.close()
-        srv.close()
+        listener.close()

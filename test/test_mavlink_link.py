@@ -100,12 +100,12 @@ def test_importing_the_link_module_changes_no_environment():
     assert out.returncode != 0 and 'MAVLink 1' in out.stderr
 
 
-def _listener(backlog=5):
+def _listener():
     import socket
     srv = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
     srv.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
     srv.bind(('127.0.0.1', 0))
-    srv.listen(backlog)
+    srv.listen(5)
     return srv
 
 
@@ -154,16 +154,10 @@ def test_a_tcp_peer_that_never_sends_heartbeat_is_reconnected_after_it_restarts(
 
 @pytest.mark.faults
 def test_a_connect_that_hangs_never_blocks_the_caller_and_times_out():
-    import socket
     import time
-    srv = _listener(backlog=0)                         # never accepts; the backlog fills
-    port = srv.getsockname()[1]
-    fillers = []
-    for _ in range(8):
-        c = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-        c.setblocking(False)
-        c.connect_ex(('127.0.0.1', port))
-        fillers.append(c)
+    from mav_peer import FullBacklog
+    listener = FullBacklog()                           # connects to it hang
+    port = listener.port
     cfg = ml.LinkConfig(connection=f'tcp:127.0.0.1:{port}', connect_timeout=2.0)
     link = ml.MavLink(cfg)
     try:
@@ -176,9 +170,7 @@ def test_a_connect_that_hangs_never_blocks_the_caller_and_times_out():
         assert link.state == 'down' and 'timed out' in link.last_error, link.last_error
     finally:
         link.close()
-        for c in fillers:
-            c.close()
-        srv.close()
+        listener.close()
 
 
 def test_the_link_summary_tells_heard_from_nothing_heard():

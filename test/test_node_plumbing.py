@@ -173,3 +173,33 @@ def test_diagnostics_stats_window():
     now[0] = 11.45                                       # 0.0-0.4 are older than 1 s now
     rate, mean_ms, _ = stats.take_window()
     assert rate == 5 and math.isnan(mean_ms)             # nothing new since the last report
+
+
+def test_the_deadline_thread_expires_once_per_deadline_and_moves_with_each_arm():
+    import threading
+    import time
+    from delfly_avoid.timing import Deadline
+    fired = []
+    event = threading.Event()
+
+    def expire():
+        fired.append(time.monotonic())
+        event.set()
+    d = Deadline(expire)
+    d.start()
+    try:
+        t0 = time.monotonic()
+        d.arm(t0 + 0.2)
+        d.arm(t0 + 0.3)                         # moved on: expires once, not before 0.3 s
+        assert event.wait(5.0)
+        assert fired[0] - t0 >= 0.3 - 1e-3 and len(fired) == 1
+        event.clear()
+        d.arm(time.monotonic() + 0.05)
+        d.disarm()                              # disarmed: never expires
+        assert not event.wait(0.3) and len(fired) == 1
+        d.arm(time.monotonic() - 1.0)           # a deadline in the past: at once
+        assert event.wait(5.0) and len(fired) == 2
+    finally:
+        d.stop()
+        d.join(5.0)
+    assert not d.is_alive()

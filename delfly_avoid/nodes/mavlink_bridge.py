@@ -4,7 +4,7 @@
 Node mavlink_bridge: rudder/command -> MAVLink 2 to the ground-station radio.
 
 Safety never waits on anything else: the staleness deadline and the release run on a
-thread of their own (:class:`Deadline`, a condition variable that sleeps until
+thread of their own (``timing.Deadline``, a condition variable that sleeps until
 ``command_timeout`` after the last command), so no callback of the node's executor (a
 parameter change reading a key file, a new link, a burst of service calls) can hold the
 rudder past its timeout. A stream link (TCP, serial) is opened off both, with a bounded
@@ -29,58 +29,7 @@ from .messages import stamp_seconds
 from .parameters import Parameters
 from .. import topics as T
 from ..mavlink_link import LinkConfig, load_signing_key, MavLink
-
-
-class Deadline(threading.Thread):
-    """
-    Call ``expire()`` on this thread once the armed deadline (time.monotonic()) passes.
-
-    :meth:`arm` sets or moves the deadline, :meth:`disarm` clears it; while none is set,
-    the thread sleeps on its condition variable and costs nothing.
-    """
-
-    def __init__(self, expire):
-        super().__init__(name='rudder-release', daemon=True)
-        self._expire = expire
-        self._cv = threading.Condition()
-        self._at = None
-        self._stopped = False
-
-    def arm(self, at):
-        """Expire at ``at`` (monotonic seconds)."""
-        with self._cv:
-            self._at = at
-            self._cv.notify()
-
-    def disarm(self):
-        """Expire never (until armed again)."""
-        with self._cv:
-            self._at = None
-            self._cv.notify()
-
-    def stop(self):
-        """End the thread."""
-        with self._cv:
-            self._stopped = True
-            self._cv.notify()
-
-    def run(self):
-        """Sleep until the deadline, then expire; again for every new deadline."""
-        with self._cv:
-            while not self._stopped:
-                if self._at is None:
-                    self._cv.wait()
-                    continue
-                left = self._at - time.monotonic()
-                if left > 0:
-                    self._cv.wait(left)
-                    continue
-                self._at = None
-                self._cv.release()
-                try:
-                    self._expire()
-                finally:
-                    self._cv.acquire()
+from ..timing import Deadline
 
 
 class MavlinkBridgeNode(Node):
