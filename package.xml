@@ -40,6 +40,8 @@
   <exec_depend>python3-sklearn</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
+  <!-- CPU and RSS figures: tools/bench_pipeline (and the fault suite) -->
+  <exec_depend>python3-psutil</exec_depend>
 
   <test_depend>ament_copyright</test_depend>
   <test_depend>ament_flake8</test_depend>

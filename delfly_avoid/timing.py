@@ -44,8 +44,8 @@ class Deadline(threading.Thread):
     the thread sleeps on its condition variable and costs nothing.
     """
 
-    def __init__(self, expire):
-        super().__init__(name='rudder-release', daemon=True)
+    def __init__(self, expire, name='deadline'):
+        super().__init__(name=name, daemon=True)
         self._expire = expire
         self._cv = threading.Condition()
         self._at = None

@@ -15,7 +15,7 @@ KEYS = {
     'pymavlink': 'python3-pymavlink-pip', 'rosbags': 'python3-rosbags-pip',
     'matplotlib': 'python3-matplotlib', 'skimage': 'python3-skimage',
     'sklearn': 'python3-sklearn', 'scipy': 'python3-scipy', 'tqdm': 'python3-tqdm',
-    'serial': 'python3-serial',
+    'serial': 'python3-serial', 'psutil': 'python3-psutil',
 }
 ROS = {'rclpy', 'std_msgs', 'sensor_msgs', 'geometry_msgs', 'diagnostic_msgs',
        'rcl_interfaces', 'rosgraph_msgs', 'builtin_interfaces', 'ament_index_python'}

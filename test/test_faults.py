@@ -14,13 +14,12 @@ import signal
 import time
 
 from delfly_avoid import topics as T
-from delfly_avoid.tools import demo
+from delfly_avoid.tools import bench_pipeline, demo
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped
 from harness import (cue_msg, diagnostic_values, image_msg, NodeProcess, probe_image_nodes,
                      RosTester)
 import numpy as np
-import psutil
 import pytest
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Image
@@ -53,7 +52,7 @@ def fuzzed_image(rng, t):
 
 
 def rss_mb(node):
-    return psutil.Process(node.proc.pid).memory_info().rss / 2 ** 20
+    return bench_pipeline.rss_mb(node.proc.pid)
 
 
 def test_fuzzed_images_crash_nothing_and_every_good_frame_is_answered(tester):

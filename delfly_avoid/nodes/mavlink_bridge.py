@@ -52,7 +52,7 @@ class MavlinkBridgeNode(Node):
         self._open_link(self.params.prepared)
         # a deadline, not a poll, on its own thread: every command moves it to
         # command_timeout after that command (steady clock); it sleeps while none is fresh
-        self.watchdog = Deadline(self._watchdog)
+        self.watchdog = Deadline(self._watchdog, name='rudder-release')
         self.watchdog.start()
         self.sub = self.create_subscription(Vector3Stamped, T.RUDDER, self._on_command, 10)
         steady = Clock(clock_type=STEADY)
@@ -88,10 +88,6 @@ class MavlinkBridgeNode(Node):
         # a new link only when it changes: send_rate_hz or command_timeout keep the radio
         if cfg != self.link.config:
             self._open_link(cfg)
-        with self._io:
-            self._retime(changed)
-
-    def _retime(self, changed):
         v = self.params.values
         if 'send_rate_hz' in changed:
             self.send_timer.timer_period_ns = int(1e9 / v['send_rate_hz'])
@@ -99,33 +95,31 @@ class MavlinkBridgeNode(Node):
         if 'heartbeat_rate_hz' in changed:
             self.hb_timer.timer_period_ns = int(1e9 / v['heartbeat_rate_hz'])
             self.hb_timer.reset()
-        if 'command_timeout' in changed and self.command_time is not None:
-            self.watchdog.arm(self.command_time + v['command_timeout'])
+        with self._io:                          # command_time is the deadline thread's too
+            if 'command_timeout' in changed and self.command_time is not None:
+                self.watchdog.arm(self.command_time + v['command_timeout'])
 
     def _fresh(self):
         return (self.command_time is not None and
                 time.monotonic() - self.command_time <= self.params['command_timeout'])
 
     def _on_command(self, msg):
-        with self._io:
-            self._command(msg)
-
-    def _command(self, msg):
         value = msg.vector.x
         if not math.isfinite(value):
             self.stats.count('commands_invalid')
             throttled_error(self, f'ignoring a non-finite rudder command {value}')
             return
-        self.stats.count('commands_received')
-        self.command = max(-1.0, min(1.0, float(value)))
-        self.command_time = time.monotonic()
         stamp = stamp_seconds(msg.header.stamp)
-        # an image's latency is its first command's: a keep-alive repeat of the same
-        # decision (same stamp) is not a new answer
-        new = stamp != 0.0 and (self._measured is None or stamp > self._measured)
-        self._stamp = stamp if new else None
-        self.watchdog.arm(self.command_time + self.params['command_timeout'])
-        self._send_command()                    # at once, not on the next tick
+        with self._io:
+            self.stats.count('commands_received')
+            self.command = max(-1.0, min(1.0, float(value)))
+            self.command_time = time.monotonic()
+            # an image's latency is its first command's: a keep-alive repeat of the same
+            # decision (same stamp) is not a new answer
+            new = stamp != 0.0 and (self._measured is None or stamp > self._measured)
+            self._stamp = stamp if new else None
+            self.watchdog.arm(self.command_time + self.params['command_timeout'])
+            self._send_command()                # at once, not on the next tick
 
     def _send_command(self):
         if self.link.send_command(self.command):
@@ -139,31 +133,26 @@ class MavlinkBridgeNode(Node):
 
     def _send_tick(self):
         with self._io:
-            self._repeat()
-
-    def _repeat(self):
-        if self._fresh():
-            self._send_command()
-        elif self.releases_pending:               # repeat the release on a lossy radio
-            self._release()
+            if self._fresh():
+                self._send_command()
+            elif self.releases_pending:           # repeat the release on a lossy radio
+                self._release()
 
     def _watchdog(self):
-        with self._io:
-            self._deadline()
-
-    def _deadline(self):
         # on the deadline thread; a command that came meanwhile has moved the deadline on
-        if self.command_time is not None and time.monotonic() - self.command_time < \
-                self.params['command_timeout'] - 0.001:
-            return
-        last, self.command_time = self.command_time, None   # spent: never repeated
-        if self.overriding:
+        with self._io:
+            if self.command_time is not None and time.monotonic() - self.command_time < \
+                    self.params['command_timeout'] - 0.001:
+                return
+            last, self.command_time = self.command_time, None   # spent: never repeated
+            if not self.overriding:
+                return
             self.overriding = False
             self.releases_pending = 3
             self._release()
             if last is not None:                # from the last command to the release
                 self.release_delays.append(1e3 * (time.monotonic() - last))
-            self.get_logger().warning('rudder/command stale: rudder released to the pilot')
+        self.get_logger().warning('rudder/command stale: rudder released to the pilot')
 
     def _release(self):
         if self.link.send_release():

@@ -145,6 +145,7 @@ def _point(value, what, n=2, lo=-MAX_COORD, hi=MAX_COORD):
 
 
 def _surface_spec(spec, what):
+    """Check a surface; return its key (texture, seed, scale), as Room._surface makes it."""
     if not isinstance(spec, dict):
         raise RoomError(f'{what} must be an object, not {quote(spec)}')
     texture = spec.get('texture', 'plain')
@@ -154,7 +155,7 @@ def _surface_spec(spec, what):
     seed = spec.get('seed', 0)
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2 ** 31:
         raise RoomError(f'{what}: seed must be an integer in [0, 2^31), not {quote(seed)}')
-    _number(spec.get('scale', 2.0), f'{what}: scale', 0.01, 100.0)
+    return texture, seed, _number(spec.get('scale', 2.0), f'{what}: scale', 0.01, 100.0)
 
 
 def check_room(doc):
@@ -176,16 +177,14 @@ def check_room(doc):
         raise RoomError('a room needs at least one wall or box')
     surfaces = set()
     for k, w in enumerate(walls):
-        _surface_spec(w, f'walls[{k}]')
+        surfaces.add(_surface_spec(w, f'walls[{k}]'))
         _point(w.get('from'), f'walls[{k}].from')
         _point(w.get('to'), f'walls[{k}].to')
-        surfaces.add((w.get('texture', 'plain'), w.get('seed', 0), w.get('scale', 2.0)))
     for k, b in enumerate(boxes):
-        _surface_spec(b, f'boxes[{k}]')
+        surfaces.add(_surface_spec(b, f'boxes[{k}]'))
         _point(b.get('center'), f'boxes[{k}].center')
         _point(b.get('size'), f'boxes[{k}].size', lo=0.01)
         _number(b.get('yaw_deg', 0.0), f'boxes[{k}].yaw_deg', -360.0, 360.0)
-        surfaces.add((b.get('texture', 'plain'), b.get('seed', 0), b.get('scale', 2.0)))
     if len(surfaces) > MAX_SURFACES:
         raise RoomError(f'{len(surfaces)} different wall surfaces; at most {MAX_SURFACES}')
     start = doc.get('start', {})

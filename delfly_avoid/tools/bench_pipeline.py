@@ -15,7 +15,7 @@ Flies the simulator (30 Hz camera) through the four pipeline nodes and MAVLink o
   packet to the link, from the bridge's own count (``image_to_packet_ms_*`` on
   /diagnostics, all commands since it started);
 * the CPU of texton_entropy, optic_flow, rudder_controller and mavlink_bridge, as % of
-  one core, from /proc/<pid>/stat (user + system time over the wall time).
+  one core (psutil: user + system time over the wall time).
 
 With ``--window S`` it also prints the figures of every S-second window, with the resident
 memory (RSS) of the four nodes, and at the end the RSS growth from the first window to the
@@ -30,9 +30,9 @@ import sys
 import time
 
 import numpy as np
+import psutil
 
 from . import demo
-from .. import system
 from .. import topics as T
 
 PIPELINE = ('texton_entropy', 'optic_flow', 'rudder_controller', 'mavlink_bridge')
@@ -40,37 +40,14 @@ WARM_UP = 5.0
 
 
 def cpu_seconds(pid):
-    """Return the user + system CPU time (s) of a process, from /proc/<pid>/stat."""
-    with open(f'/proc/{pid}/stat', encoding='ascii') as f:
-        fields = f.read().rsplit(')', 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
-
-
-def start(room, seed, out_dir, env):
-    """Start the simulator and the pipeline (no recorder); return [(name, Popen)]."""
-    import subprocess
-    arguments = {'room': room, 'seed': seed, 'degradation': 0.5,
-                 **system.udp_connections(demo.free_udp_port())}
-    os.makedirs(out_dir, exist_ok=True)
-    procs = []
-    for spec in system.simulation():
-        if spec.executable == 'bag_recorder':
-            continue
-        params = system.resolve(spec, arguments, 'paper')
-        log = open(os.path.join(out_dir, f'{spec.executable}.log'), 'w')
-        cmd = [demo.executable(spec.executable), '--ros-args', *demo._param_args(params)]
-        procs.append((spec.executable, subprocess.Popen(cmd, env=env, stdout=log,
-                                                        stderr=subprocess.STDOUT)))
-    return procs
+    """Return the user + system CPU time (s) of a process (psutil)."""
+    t = psutil.Process(pid).cpu_times()
+    return t.user + t.system
 
 
 def rss_mb(pid):
-    """Return the resident memory (MB) of a process, from /proc/<pid>/status."""
-    with open(f'/proc/{pid}/status', encoding='ascii') as f:
-        for line in f:
-            if line.startswith('VmRSS:'):
-                return int(line.split()[1]) / 1024.0
-    return float('nan')
+    """Return the resident memory (MB) of a process (psutil)."""
+    return psutil.Process(pid).memory_info().rss / 2 ** 20
 
 
 def figures(lat, cpu_start, cpu_end, wall):
@@ -91,7 +68,8 @@ def main(argv=None):
     ap.add_argument('--window', type=float, default=0.0, help='report every S seconds')
     ap.add_argument('--room', default='office')
     ap.add_argument('--seed', type=int, default=1)
-    ap.add_argument('--output', default='/tmp/delfly_bench_pipeline', help='node logs')
+    ap.add_argument('--output', default='/tmp/delfly_bench_pipeline',
+                    help='node logs (in DIR/logs)')
     opts = ap.parse_args(argv)
     env = demo.run_env()
     os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
@@ -119,7 +97,9 @@ def main(argv=None):
                 bridge.update({kv.key: kv.value for kv in st.values})
     node.create_subscription(Vector3Stamped, T.RUDDER, on_command, 100)
     node.create_subscription(DiagnosticArray, T.DIAGNOSTICS, on_diagnostics, 10)
-    procs = start(opts.room, opts.seed, opts.output, env)
+    flight = demo.parser().parse_args(['--room', opts.room, '--seed', str(opts.seed),
+                                       '--rule', 'paper', '--degradation', '0.5'])
+    procs = demo.start_nodes(flight, opts.output, env, skip=('bag_recorder',))
     pids = {name: p.pid for name, p in procs if name in PIPELINE}
     print(f'ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}: the simulator ({opts.room}, 30 Hz) and '
           f'{", ".join(PIPELINE)}; {WARM_UP:.0f} s start-up, then {opts.duration:.0f} s '
@@ -136,7 +116,7 @@ def main(argv=None):
             rclpy.spin_once(node, timeout_sec=0.05)
             died = [n for n, p in procs if p.poll() is not None]
             if died:
-                raise RuntimeError(f'{died} exited early; logs in {opts.output}')
+                raise RuntimeError(f'{died} exited early; logs in {opts.output}/logs')
             now = time.monotonic()
             if opts.window and now - win_t >= opts.window:
                 cpu = {k: cpu_seconds(pid) for k, pid in pids.items()}

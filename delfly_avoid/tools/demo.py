@@ -73,12 +73,14 @@ def plan(opts, out_dir, port):
             for spec in system.simulation() if system.runs(spec, opts.rule)]
 
 
-def start_nodes(opts, out_dir, env):
-    """Start every process of the flight; return [(name, Popen)] in start order."""
+def start_nodes(opts, out_dir, env, skip=()):
+    """Start every process of the flight but ``skip``; return [(name, Popen)] in order."""
     logs = os.path.join(out_dir, 'logs')
     os.makedirs(logs, exist_ok=True)
     procs = []
     for name, params in plan(opts, out_dir, free_udp_port()):
+        if name in skip:
+            continue
         log = open(os.path.join(logs, f'{name}.log'), 'w')
         cmd = [executable(name), '--ros-args', *_param_args(params)]
         procs.append((name, subprocess.Popen(cmd, env=env, stdout=log,
