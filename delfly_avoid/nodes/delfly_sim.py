@@ -23,6 +23,9 @@ from ..sim.vehicle import VehicleConfig
 from ..sim.world import load_room, World
 
 
+FIRST_FRAME = 'first camera frame published'
+
+
 class DelflySimNode(Node):
     """Fly the vehicle at camera_rate_hz; publish the camera and the ground truth."""
 
@@ -87,6 +90,8 @@ class DelflySimNode(Node):
         s = world.vehicle.state
         self.pub_img.publish(fill_image_msg(Image(), world.frame, self.params['encoding'],
                                             stamp, 'delfly_camera'))
+        if self.stats.counts.get('processed', 0) == 0:
+            self.get_logger().info(FIRST_FRAME)    # the demo counts its flight from here
         pose = PoseStamped()
         pose.header.stamp, pose.header.frame_id = stamp, 'map'
         pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = s.x, s.y, s.z

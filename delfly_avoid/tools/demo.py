@@ -108,14 +108,32 @@ def stop_nodes(procs, timeout=15.0):
 def progress(out_dir, seconds):
     """Return a progress line: seconds flown, turns and collisions so far (from the logs)."""
     def count(name, text):
-        try:
-            with open(os.path.join(out_dir, 'logs', f'{name}.log'), errors='replace') as f:
-                return f.read().count(text)
-        except OSError:
-            return 0
+        return _log(out_dir, name).count(text)
     return (f'  {max(0.0, seconds - 2.0):5.1f} s flown: '
             f'{count("rudder_controller", "turn started by")} turns, '
             f'{count("delfly_sim", ": collision ")} collisions')
+
+
+def _log(out_dir, name):
+    try:
+        with open(os.path.join(out_dir, 'logs', f'{name}.log'), errors='replace') as f:
+            return f.read()
+    except OSError:
+        return ''
+
+
+def wait_for_first_frame(procs, out_dir, timeout=120.0):
+    """Wait until delfly_sim has published its first frame; return a died process or None."""
+    from ..nodes.delfly_sim import FIRST_FRAME
+    end = time.monotonic() + timeout
+    while FIRST_FRAME not in _log(out_dir, 'delfly_sim'):
+        died = next((n for n, p in procs if p.poll() is not None), None)
+        if died:
+            return died
+        if time.monotonic() > end:
+            raise RuntimeError(f'delfly_sim published no frame in {timeout:.0f} s')
+        time.sleep(0.1)
+    return None
 
 
 def run(opts):
@@ -130,12 +148,15 @@ def run(opts):
     print(f'ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}, discovery on localhost; flying '
           f'{opts.duration:.0f} s in the {room.name} room ({opts.rule} rule) ...', flush=True)
     procs = start_nodes(opts, out_dir, env)
-    start = time.monotonic()
-    end = start + opts.duration + 2.0                   # + the 2 s held at launch
     died = None
-    shown = start
     try:
-        while time.monotonic() < end:
+        # the flight is counted from the simulator's first frame, not from the start of the
+        # processes: on a loaded machine starting them can take seconds
+        died = wait_for_first_frame(procs, out_dir)
+        start = time.monotonic()
+        end = start + opts.duration + 2.0               # + the 2 s held at launch
+        shown = start
+        while not died and time.monotonic() < end:
             time.sleep(0.25)
             died = next((n for n, p in procs if p.poll() is not None), None)
             if died:
