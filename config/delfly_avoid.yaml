@@ -72,6 +72,8 @@
     rate_hz: 30.0
     # Inputs older than this are stale: commands stop so the bridge hands the rudder back to the pilot. [s]
     input_timeout: 0.5
+    # texton_entropy's rate_hz, for runs that must not depend on message order (the lock-step simulator, replay): the decision of an image waits for that image's own entropy when texton_entropy processes it (the same rate gate on the same stamps). 0 = decide at once on the entropy in hand (real time). [Hz]
+    appearance_rate_hz: 0.0
 
 /**/mavlink_bridge:
   ros__parameters:
@@ -140,3 +142,11 @@
     height: 1.2
     # Encoding of camera/image_raw.
     encoding: "mono8"
+    # Sim time, lock-step: publish /clock and render the next frame only once the pipeline has answered this one (rudder/command stamped with the frame and its MAVLink override received), or after lockstep_timeout. Run the other nodes with use_sim_time and rudder_controller with appearance_rate_hz = texton_entropy's rate_hz; a seed then gives the same flight every time.
+    lockstep: false
+    # Lock-step: wall-clock time after which a frame without an answer counts as "no answer" and the flight goes on (counted and logged). [s]
+    lockstep_timeout: 2.0
+    # Lock-step: the answer each frame waits for. rudder: rudder/command stamped with the frame and its MAVLink override at the vehicle end; optic_flow: the optic-flow cues of the frame (a flight without controller, the rudder with the pilot).
+    lockstep_answer: "rudder"
+    # Flight time (sim time) after which the simulator stops and says so in its log; 0 = fly until stopped. [s]
+    stop_after: 0.0

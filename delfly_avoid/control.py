@@ -17,11 +17,13 @@ import math
 from typing import Optional
 
 from .configs import config_from
+from .timing import RateGate
 
 CUES = ('tau', 'tau_sigma', 'yaw_rate', 'entropy')
 
 TURN_MAX_STEPS = 16        # a turn is at most 16 (command, duration) steps ...
 TURN_MAX_STEP_S = 10.0     # ... of at most 10 s each: no turn can run away
+TIME_EPS = 1e-6            # s: a turn step ends at its duration, whatever the float rounding
 
 
 def check_turn_sequence(value):
@@ -60,6 +62,7 @@ class ControlConfig:
     use_optic_flow: bool = True
     use_appearance: bool = True
     input_timeout: float = 0.5
+    appearance_rate_hz: float = 0.0     # > 0: wait for the entropy of the images it is due on
 
     @property
     def turn_sequence(self):
@@ -87,6 +90,8 @@ class ControlConfig:
             return 'turn commands must lie in [-1, 1]'
         if any(d < 0 for d in self.turn_durations) or sum(self.turn_durations) <= 0:
             return 'turn durations must be >= 0 with a positive total'
+        if self.appearance_rate_hz < 0:
+            return 'appearance_rate_hz must be >= 0 (0 = decide at once)'
         if not (self.use_optic_flow or self.use_appearance):
             return ('at least one cue must be on (use_optic_flow or use_appearance); '
                     'stop the node to hand the rudder back to the pilot')
@@ -140,12 +145,20 @@ class RudderController:
 
     Cues come in per image, each with its image's capture stamp: :meth:`update_flow`
     takes tau_OF, sigma_OF and the yaw rate of one image together, :meth:`update_entropy`
-    the TMG of one image. :meth:`step` decides at most once per image (the newest optic-flow
-    image; with the appearance rule alone, the newest entropy image): the optic-flow rule
-    and the yaw gate use that image's values, and the entropy is the newest one whose
-    stamp lies within ``input_timeout`` before that image's. An image older than one
-    already decided (reordered delivery) is not decided. Staleness is judged by stamps
-    against the time given to :meth:`step`, on one clock.
+    the TMG of one image. :meth:`step` decides at most once per image: the newest
+    optic-flow image while optic flow is fresh (under the appearance rule too: its yaw rate
+    gates), else the newest entropy image. The optic-flow rule and the yaw gate use that
+    image's values, and the entropy is the newest one whose stamp lies within
+    ``input_timeout`` before that image's. An image older than one already decided
+    (reordered delivery) is not decided. Staleness is judged by stamps against the time
+    given to :meth:`step`, on one clock; a decision is never timed before the image it
+    decides (a simulated clock arrives on its own topic and may lag the cues by a message).
+
+    With ``appearance_rate_hz`` > 0, the decision of an optic-flow image waits for that
+    image's own entropy when texton_entropy processes it: the same RateGate on the same
+    stamps says which images those are. Decisions then depend on the stamps only, never on
+    which of the two cues arrives first (lock-step simulation, replay at any speed). An
+    image still waiting when a newer one arrives is given up (``appearance_given_up``).
     """
 
     STRAIGHT, TURNING, STALE = 'straight', 'turning', 'stale'
@@ -166,6 +179,11 @@ class RudderController:
         self.gate_blocks = 0
         self.time_jumps = 0
         self.late_images = 0           # optic-flow images older than one decided
+        self.appearance_waits = 0      # images whose decision waited for their entropy
+        self.appearance_given_up = 0   # ... and were overtaken by a newer image
+        self._gate = None              # (rate, RateGate) replica of texton_entropy's gate
+        self._flow_due = False         # the newest flow image has an entropy coming
+        self._waiting = None           # stamp of the image waiting for its entropy
         self._last_t = None
 
     @property
@@ -175,13 +193,27 @@ class RudderController:
         entropy = self.entropies[-1][1] if self.entropies else math.nan
         return dict(zip(CUES, (tau, sigma, yaw, entropy)))
 
+    def _entropy_due(self, stamp):
+        """Return whether texton_entropy processes the image of ``stamp`` (its rate gate)."""
+        rate = self.config.appearance_rate_hz
+        if rate <= 0 or not self.config.use_appearance:
+            self._gate = None
+            return False
+        if self._gate is None or self._gate[0] != rate:
+            self._gate = (rate, RateGate(rate))
+        return self._gate[1].due(stamp)
+
     def update_flow(self, stamp, tau, tau_sigma, yaw_rate):
         """Record one image's optic-flow cues (NaN = no estimate); stamp in s."""
         stamp = float(stamp)
         if self.flow is not None and stamp <= self.flow[0]:
             self.late_images += 1
             return
+        if self._waiting is not None:
+            self.appearance_given_up += 1
+            self._waiting = None
         self.flow = (stamp, float(tau), float(tau_sigma), float(yaw_rate))
+        self._flow_due = self._entropy_due(stamp)
 
     def update_entropy(self, stamp, entropy):
         """Record one image's TMG entropy (bits, NaN = none); stamp in s."""
@@ -217,12 +249,13 @@ class RudderController:
         Return the turn's command after ``elapsed`` seconds, or None when it is over.
 
         ``steps`` is the running turn's (commands, durations); by default the config's.
+        A step ends at its duration within TIME_EPS, so 45 frames at 30 Hz are 1.5 s.
         """
         commands, durations = steps or (self.config.turn_commands, self.config.turn_durations)
         end = 0.0
         for c, d in zip(commands, durations):
             end += d
-            if elapsed < end:
+            if elapsed < end - TIME_EPS:
                 return c
         return None
 
@@ -233,32 +266,38 @@ class RudderController:
         # cues stamped after t lie in the future now: forget them
         if self.flow is not None and self.flow[0] > t:
             self.flow = None
+            self._waiting = None
         self.entropies = [(s, h) for s, h in self.entropies if s <= t]
         if self.decided is not None and self.decided > t:
             self.decided = None
+        self._gate = None
         note = f'time jumped back {back:.3f} s'
         if self.state == self.TURNING:
             self.state, self.turn_start, self.turn_steps = self.STRAIGHT, None, None
             note += ': the running turn ended'
         return note
 
-    def _image(self):
+    def _image(self, t):
         """Return (stamp, tau, tau_sigma, yaw_rate, entropy) of the image to decide, or None."""
         cfg = self.config
-        if cfg.use_optic_flow:
+        if cfg.use_optic_flow or (self.flow is not None and
+                                  t - self.flow[0] <= cfg.input_timeout):
             if self.flow is None:
                 return None
             stamp, tau, sigma, yaw = self.flow
-        else:
+            if self._flow_due and not any(s == stamp for s, _ in self.entropies):
+                if self._waiting != stamp and (self.decided is None or stamp > self.decided):
+                    self._waiting = stamp
+                    self.appearance_waits += 1
+                return None                       # its entropy is on the way
+        else:                                     # the appearance rule without optic flow
             if not self.entropies:
                 return None
             stamp = self.entropies[-1][0]
-            tau = sigma = math.nan
-            # the yaw gate still uses optic flow when it runs: its newest image in time
-            yaw = self.flow[3] if self.flow is not None and \
-                abs(stamp - self.flow[0]) <= cfg.input_timeout else math.nan
+            tau = sigma = yaw = math.nan
         if self.decided is not None and stamp <= self.decided:
             return None
+        self._waiting = None
         return stamp, tau, sigma, yaw, self.entropy_for(stamp)
 
     def step(self, t):
@@ -272,7 +311,10 @@ class RudderController:
         if stale:
             self.state, self.turn_start, self.turn_steps = self.STALE, None, None
             return Decision(None, self.STALE, stale=stale, note=note, stamp=self.decided)
-        image = self._image()
+        # never decide before the newest image: a sim clock may lag its cues by a message
+        t = max([t] + ([self.flow[0]] if self.flow else []) +
+                ([self.entropies[-1][0]] if self.entropies else []))
+        image = self._image(t)
         if image is not None:
             self.decided = image[0]
         if self.state == self.TURNING:

@@ -216,6 +216,12 @@ RUDDER_CONTROLLER = (
     Param('input_timeout', _control('input_timeout'),
           'Inputs older than this are stale: commands stop so the '
           'bridge hands the rudder back to the pilot.', lo=0.01, hi=60.0, unit='s'),
+    Param('appearance_rate_hz', _control('appearance_rate_hz'),
+          "texton_entropy's rate_hz, for runs that must not depend on message order (the "
+          "lock-step simulator, replay): the decision of an image waits for that image's own "
+          'entropy when texton_entropy processes it (the same rate gate on the same stamps). '
+          '0 = decide at once on the entropy in hand (real time).', lo=0.0, hi=1000.0,
+          unit='Hz'),
 )
 
 MAVLINK_BRIDGE = (
@@ -296,6 +302,21 @@ DELFLY_SIM = (
           'Flight height held by the pilot.', lo=0.2, hi=2.4, unit='m'),
     Param('encoding', 'mono8', 'Encoding of camera/image_raw.',
           choices=('mono8', 'rgb8', 'bgr8', 'yuv422', 'yuv422_yuy2')),
+    Param('lockstep', False, 'Sim time, lock-step: publish /clock and render the next frame '
+          'only once the pipeline has answered this one (rudder/command stamped with the '
+          'frame and its MAVLink override received), or after lockstep_timeout. Run the '
+          'other nodes with use_sim_time and rudder_controller with appearance_rate_hz = '
+          "texton_entropy's rate_hz; a seed then gives the same flight every time.",
+          read_only=True),
+    Param('lockstep_timeout', 2.0, 'Lock-step: wall-clock time after which a frame without '
+          'an answer counts as "no answer" and the flight goes on (counted and logged).',
+          lo=0.01, hi=60.0, unit='s'),
+    Param('lockstep_answer', 'rudder', 'Lock-step: the answer each frame waits for. rudder: '
+          'rudder/command stamped with the frame and its MAVLink override at the vehicle '
+          'end; optic_flow: the optic-flow cues of the frame (a flight without controller, '
+          'the rudder with the pilot).', choices=('rudder', 'optic_flow'), read_only=True),
+    Param('stop_after', 0.0, 'Flight time (sim time) after which the simulator stops and '
+          'says so in its log; 0 = fly until stopped.', lo=0.0, hi=1e6, unit='s'),
 )
 
 NODES = {

@@ -107,6 +107,28 @@ def simulation():
     ]
 
 
+def lockstep(executable, arguments, rule):
+    """
+    Return the extra parameters of a node in a lock-step (sim-time) flight.
+
+    delfly_sim becomes the clock and stops after ``duration``; every other node runs on
+    /clock; the controller waits for the entropy of the images texton_entropy processes
+    (its rate gate), and texton_entropy draws its samples from the flight's seed, so a seed
+    gives one flight, the same as the in-process runner's.
+    """
+    from .params import defaults
+    if executable == 'delfly_sim':
+        return {'lockstep': True, 'stop_after': float(arguments['duration']),
+                'start_delay': 0.0,
+                'lockstep_answer': 'rudder' if RULES.get(rule) is not None else 'optic_flow'}
+    extra = {'use_sim_time': True}
+    if executable == 'rudder_controller':
+        extra['appearance_rate_hz'] = defaults('texton_entropy')['rate_hz']
+    if executable == 'texton_entropy':
+        extra['random_seed'] = int(arguments['seed'])
+    return extra
+
+
 def runs(spec, rule):
     """Return whether a node of the simulation runs under a rule."""
     return not spec.rules or rule in spec.rules

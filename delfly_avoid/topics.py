@@ -21,11 +21,17 @@ APPEARANCE = 'appearance/cues'
 RUDDER = 'rudder/command'
 EVENT = 'avoidance/event'            # std_msgs/String, JSON of a started turn
 DIAGNOSTICS = '/diagnostics'
+CLOCK = '/clock'                     # rosgraph_msgs/Clock: the lock-step simulator's time
 SIM_POSE = 'sim/pose'
 SIM_TIME_TO_IMPACT = 'sim/time_to_impact'
 SIM_DISTANCE_AHEAD = 'sim/distance_ahead'
 SIM_COLLISION = 'sim/collision'
 SIM_RUDDER = 'sim/rudder'
+
+# published with a history (reliable, transient-local): a recorder or a late subscriber
+# that matches seconds after the start (a slow discovery) still gets the whole flight
+HISTORY = {SIM_POSE: 1000, SIM_TIME_TO_IMPACT: 1000, SIM_DISTANCE_AHEAD: 1000,
+           SIM_COLLISION: 100, SIM_RUDDER: 1000, EVENT: 100}
 
 TYPES = {
     CAMERA: 'sensor_msgs/msg/Image',
@@ -38,4 +44,5 @@ TYPES = {
     SIM_DISTANCE_AHEAD: 'std_msgs/msg/Float32',
     SIM_COLLISION: 'std_msgs/msg/String',
     SIM_RUDDER: 'std_msgs/msg/Float32',
+    CLOCK: 'rosgraph_msgs/msg/Clock',
 }

@@ -64,12 +64,16 @@ def test_turn_ends_exactly_after_its_duration():
     assert (d.command, d.state, d.event) == (0.0, 'straight', None)
     d = feed(ctl, 11.52, tau=1.0, tau_sigma=0.5)      # the next image still fires: a turn
     assert d.event is not None and d.command == -0.8 and ctl.turns == 2
-    ctl.update_flow(13.02, 1.0, 0.5, 0.0)     # an image in the turn's last instant ...
-    assert ctl.step(13.0).command == -0.8
+    ctl.update_flow(13.01, 1.0, 0.5, 0.0)     # an image in the turn's last instant ...
+    assert ctl.step(13.01).command == -0.8
     d = ctl.step(13.03)                       # ... is not decided once the turn is over
     assert (d.command, d.event, ctl.turns) == (0.0, None, 2)
     d = feed(ctl, 13.05, tau=5.0)
     assert (d.command, d.state, d.stamp) == (0.0, 'straight', 13.05)
+    ctl.update_flow(14.6, 1.0, 0.5, 0.0)      # a clock that lags the image it decides:
+    d = ctl.step(14.55)                       # the turn starts at the image's stamp
+    assert d.event.t == 14.6 and ctl.step(16.1 - 1e-3).command == -0.8
+    assert ctl.step(16.1).command == 0.0
 
 
 def test_yaw_gate_blocks_and_then_allows():
@@ -273,3 +277,57 @@ def test_reordered_and_dropped_cues_never_mix_images():
         if d.event is not None:
             assert d.event.values == {**img, 'entropy': entropy} or math.isnan(entropy)
     assert decisions > 300 and ctl.late_images > 50 and ctl.turns > 100
+
+
+def _flight_of_cues(n=1200, seed=3):
+    """Cues of n images at 30 Hz with entropy on texton_entropy's 13 Hz gate (on stamps)."""
+    from delfly_avoid.timing import RateGate
+    rng = __import__('numpy').random.default_rng(seed)
+    gate, images = RateGate(13.0), []
+    for k in range(n):
+        t = 1.0 + k / 30
+        h = float(rng.uniform(2.1, 3.0)) if gate.due(t) else None
+        images.append((t, float(rng.uniform(1.5, 30.0)), float(rng.uniform(0.1, 3.0)),
+                       float(rng.normal(0, 0.1)), h))
+    return images
+
+
+def _events(images, rate, entropy_first):
+    """Decide every image as a node would (a step on each arrival); return the events."""
+    ctl = RudderController(ControlConfig(**PAPER, appearance_rate_hz=rate))
+    events = []
+    for t, tau, sigma, yaw, h in images:
+        arrivals = [('flow', (t, tau, sigma, yaw))] + ([('h', (t, h))] if h is not None else [])
+        for kind, args in (reversed(arrivals) if entropy_first else arrivals):
+            (ctl.update_flow if kind == 'flow' else ctl.update_entropy)(*args)
+            d = ctl.step(t)
+            if d.event is not None:
+                events.append((d.event.stamp, tuple(d.event.cues)))
+    return events, ctl
+
+
+def test_waiting_for_the_due_entropy_makes_decisions_independent_of_arrival_order():
+    images = _flight_of_cues()
+    first, ctl = _events(images, 13.0, entropy_first=True)
+    later, ctl2 = _events(images, 13.0, entropy_first=False)
+    assert first == later and len(first) > 10
+    due = sum(h is not None for *_, h in images)
+    # every due image waited but the first, when no entropy had come yet (inputs stale)
+    assert ctl.appearance_waits == 0 and ctl2.appearance_waits == due - 1
+    assert ctl2.appearance_given_up == 0
+    # without the wait the order changes what is decided: the test above can fail
+    plain_first, _ = _events(images, 0.0, entropy_first=True)
+    plain_later, _ = _events(images, 0.0, entropy_first=False)
+    assert plain_first == first and plain_later != first
+
+
+def test_an_entropy_that_never_comes_is_given_up_at_the_next_image():
+    ctl = RudderController(ControlConfig(**PAPER, appearance_rate_hz=13.0))
+    ctl.update_entropy(0.9, 4.0)
+    ctl.update_flow(1.0, 1.0, 0.5, 0.0)       # due, and its entropy is lost
+    d = ctl.step(1.0)
+    assert d.event is None and d.stamp is None and ctl.appearance_waits == 1
+    ctl.update_flow(1.0 + 1 / 30, 1.0, 0.5, 0.0)   # not due: decided with the older entropy
+    d = ctl.step(1.0 + 1 / 30)
+    assert d.event.stamp == 1.0 + 1 / 30 and ctl.appearance_given_up == 1
+    assert d.event.values['entropy'] == 4.0

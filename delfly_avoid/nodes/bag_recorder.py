@@ -13,7 +13,7 @@ import importlib
 from rclpy.node import Node
 
 from .common import run
-from .messages import sensor_qos
+from .messages import history_qos, sensor_qos
 from .. import topics as T
 
 DEFAULT_TOPICS = [f'{name}:{kind}' for name, kind in T.TYPES.items()] + [
@@ -44,7 +44,12 @@ class BagRecorderNode(Node):
             msg_type = getattr(importlib.import_module(f'{pkg}.msg'), name)
             topic_name = self.resolve_topic_name(topic)
             conn = self.writer.add_connection(topic_name, typename, typestore=self.typestore)
-            qos = sensor_qos(50) if typename.endswith('/Image') else 50
+            if typename.endswith('/Image'):
+                qos = sensor_qos(50)
+            elif topic.lstrip('/') in T.HISTORY:    # the whole flight, however late matched
+                qos = history_qos(topic.lstrip('/'))
+            else:
+                qos = 1000
             self.subs.append(self.create_subscription(
                 msg_type, topic, self._writer_for(conn), qos, raw=True))
         self.get_logger().info(f'recording {len(self.subs)} topics into {path}')

@@ -1,20 +1,30 @@
 # Copyright 2026 delfly_avoid developers
 # SPDX-License-Identifier: Apache-2.0
-"""Node delfly_sim: the simulated DelFly, its camera and the vehicle end of MAVLink."""
+"""
+Node delfly_sim: the simulated DelFly, its camera and the vehicle end of MAVLink.
+
+In real time (the default) it flies at camera_rate_hz on the steady clock and stamps the
+frames with the node clock. With ``lockstep`` it is the clock: sim time starts at
+LOCKSTEP_EPOCH, it publishes /clock before each frame and renders frame k+1 only once the
+pipeline has answered frame k (rudder/command stamped with frame k, and a MAVLink
+override with that command received), or after ``lockstep_timeout``. A frame without an
+answer is sent again every RESEND s, so a message lost while the nodes start costs nothing.
+"""
 
 import json
 import math
 import time
 
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from rclpy.clock import Clock
 from rclpy.node import Node
+from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import Image
 from std_msgs.msg import Float32, String
 
 from .common import run
-from .diagnostics import Diagnostics, Stats, STEADY
-from .messages import sensor_qos, stamp_seconds
+from .diagnostics import Diagnostics, Stats, STEADY, throttled_error
+from .messages import history_qos, sensor_qos, stamp_seconds, time_msg
 from .parameters import Parameters
 from .. import topics as T
 from ..images import fill_image_msg
@@ -24,6 +34,10 @@ from ..sim.world import load_room, World
 
 
 FIRST_FRAME = 'first camera frame published'
+FLIGHT_OVER = 'flight over: stop_after reached'
+LOCKSTEP_EPOCH = 1.0       # s: sim time of the first lock-step frame (0 means "unset")
+RUDDER_FROM = 'the rudder is now with the'
+RESEND = 0.25              # s (wall clock): a lock-step frame not yet answered goes again
 
 
 class DelflySimNode(Node):
@@ -37,13 +51,29 @@ class DelflySimNode(Node):
         self.world = self.params.prepared
         self.link = VehicleLink(v['mavlink_connection'], override_timeout=v['override_timeout'])
         self.pub_img = self.create_publisher(Image, T.CAMERA, sensor_qos(5))
-        self.pub_pose = self.create_publisher(PoseStamped, T.SIM_POSE, 10)
-        self.pub_tti = self.create_publisher(Float32, T.SIM_TIME_TO_IMPACT, 10)
-        self.pub_dist = self.create_publisher(Float32, T.SIM_DISTANCE_AHEAD, 10)
-        self.pub_collision = self.create_publisher(String, T.SIM_COLLISION, 10)
-        self.pub_rudder = self.create_publisher(Float32, T.SIM_RUDDER, 10)
-        self.timer = self.create_timer(1.0 / v['camera_rate_hz'], self._step,
-                                       clock=Clock(clock_type=STEADY))
+
+        def truth(kind, topic):      # with a history: a late recorder misses nothing
+            return self.create_publisher(kind, topic, history_qos(topic))
+        self.pub_pose = truth(PoseStamped, T.SIM_POSE)
+        self.pub_tti = truth(Float32, T.SIM_TIME_TO_IMPACT)
+        self.pub_dist = truth(Float32, T.SIM_DISTANCE_AHEAD)
+        self.pub_collision = truth(String, T.SIM_COLLISION)
+        self.pub_rudder = truth(Float32, T.SIM_RUDDER)
+        self._rudder_from = 'pilot'
+        steady = Clock(clock_type=STEADY)
+        self.lockstep = v['lockstep']
+        if self.lockstep:
+            self.pub_clock = self.create_publisher(ClockMsg, T.CLOCK, 10)
+            answer = T.RUDDER if v['lockstep_answer'] == 'rudder' else T.FLOW
+            self.sub_answer = self.create_subscription(Vector3Stamped, answer,
+                                                       self._on_answer, 10)
+            self._frame = None         # (stamp, Image, wall time sent, last sent) in flight
+            self._answer = None        # rudder/command of the frame in flight
+            self._ready_since = None
+            self.timer = self.create_timer(0.002, self._lockstep_tick, clock=steady)
+        else:
+            self.timer = self.create_timer(1.0 / v['camera_rate_hz'], self._step,
+                                           clock=steady)
         self.diagnostics = Diagnostics(self, self._status)
 
     def _prepare(self, v):
@@ -69,29 +99,111 @@ class DelflySimNode(Node):
             self.link.close()
             self.link = VehicleLink(v['mavlink_connection'])
         self.link.timeout = v['override_timeout']
-        if 'camera_rate_hz' in changed:
+        if 'camera_rate_hz' in changed and not self.lockstep:
             self.timer.timer_period_ns = int(1e9 / v['camera_rate_hz'])
             self.timer.reset()
 
+    def _over(self):
+        """Return True (once saying so) when the flight has lasted stop_after."""
+        stop = self.params['stop_after']
+        if stop <= 0 or self.world.t < stop - 1e-9:
+            return False
+        self.timer.cancel()
+        self.get_logger().info(f'{FLIGHT_OVER} ({self.world.t:.2f} s, '
+                               f'{self.world.vehicle.collisions} collisions)')
+        return True
+
     def _step(self):
+        """Real time: fly one frame with the rudder in effect, then publish it."""
         t0 = time.perf_counter()
         self.link.poll()
         rudder = self.link.rudder()
-        world = self.world
-        collision = world.step(rudder)
-        stamp = self.get_clock().now().to_msg()
+        self._advance(rudder, lambda: self.get_clock().now().to_msg())
+        if not self._over():
+            self._publish(self.get_clock().now().to_msg(), rudder)
+        self.stats.processed(time.perf_counter() - t0)
+
+    def _advance(self, rudder, stamp_of_next):
+        """Fly one frame; publish a collision with the stamp of the frame after it."""
+        collision = self.world.step(rudder)
         if collision is not None:
             # 'stamp': the stamp of the frame that shows the relaunch (the pose's, too)
             doc = {k: round(v, 3) if isinstance(v, float) else v for k, v in collision.items()}
-            doc['stamp'] = stamp_seconds(stamp)
+            doc['stamp'] = stamp_seconds(stamp_of_next())
             self.pub_collision.publish(String(data=json.dumps(doc)))
             self.get_logger().warning(f'collision {collision["count"]} at '
                                       f'({collision["x"]:.2f}, {collision["y"]:.2f})')
+
+    def _lockstep_stamp(self):
+        return time_msg(LOCKSTEP_EPOCH + self.world.t)
+
+    def _lockstep_tick(self):
+        """Lock-step: send the frame, wait for its answer (or the timeout), fly on."""
+        now = time.monotonic()
+        if self._frame is None:
+            if self._over() or not self._ready(now):
+                return
+            stamp = self._lockstep_stamp()
+            self.pub_clock.publish(ClockMsg(clock=stamp))
+            img = self._publish(stamp, self.link.rudder())
+            self._frame, self._answer = [stamp, img, now, now], None
+            return
+        stamp, img, sent, last = self._frame
+        self.link.poll()
+        first = self.world.frames == 0
+        if self._answered(stamp) or (
+                not first and now - sent > self.params['lockstep_timeout']):
+            if not self._answered(stamp):
+                self.stats.count('lockstep_timeouts')
+                throttled_error(self, f'lock-step: no answer to the frame of '
+                                      f'{stamp_seconds(stamp):.3f} s in '
+                                      f'{self.params["lockstep_timeout"]:.2f} s; flying on')
+            t0 = time.perf_counter()
+            self._advance(self.link.rudder(), self._lockstep_stamp)
+            self.stats.processed(time.perf_counter() - t0)
+            self._frame = None
+            self._lockstep_tick()                    # the next frame at once
+        elif now - last > RESEND:
+            # not answered yet: the first frame (the flight starts when the pipeline
+            # answers it) or one whose message was lost; the nodes answer a frame once
+            self.stats.count('frames_resent')
+            self.pub_img.publish(img)
+            self._frame[3] = now
+
+    def _ready(self, now):
+        """Lock-step start: someone takes the camera, and one second has passed since."""
+        if self._ready_since is None:
+            if self.count_subscribers(T.CAMERA) == 0:
+                return False
+            self._ready_since = now
+        return now - self._ready_since >= 1.0
+
+    def _answered(self, stamp):
+        """Return whether frame ``stamp`` is answered (a rudder answer: and at the vehicle)."""
+        a = self._answer
+        if a is None or a.header.stamp != stamp:
+            return False
+        if self.params['lockstep_answer'] == 'optic_flow':
+            return True
+        if self.link.override is None:       # released or not yet heard: the pilot's 0
+            return a.vector.x == 0.0
+        # the override the vehicle end holds is the command (either sign: reverse)
+        return abs(abs(self.link.override) - abs(a.vector.x)) <= 1.5 / self.link.half
+
+    def _on_answer(self, msg):
+        if self._frame is not None and msg.header.stamp == self._frame[0]:
+            self._answer = msg
+
+    def _publish(self, stamp, rudder):
+        """Publish the current frame and the ground truth with ``stamp``; return the image."""
+        world = self.world
         s = world.vehicle.state
-        self.pub_img.publish(fill_image_msg(Image(), world.frame, self.params['encoding'],
-                                            stamp, 'delfly_camera'))
-        if self.stats.counts.get('processed', 0) == 0:
+        img = fill_image_msg(Image(), world.frame, self.params['encoding'], stamp,
+                             'delfly_camera')
+        self.pub_img.publish(img)
+        if self.stats.counts.get('published', 0) == 0:
             self.get_logger().info(FIRST_FRAME)    # the demo counts its flight from here
+        self.stats.count('published')
         pose = PoseStamped()
         pose.header.stamp, pose.header.frame_id = stamp, 'map'
         pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = s.x, s.y, s.z
@@ -101,7 +213,11 @@ class DelflySimNode(Node):
         self.pub_tti.publish(Float32(data=world.vehicle.time_to_impact()))
         self.pub_dist.publish(Float32(data=world.vehicle.distance_ahead()))
         self.pub_rudder.publish(Float32(data=rudder))
-        self.stats.processed(time.perf_counter() - t0)
+        source = 'pilot' if self.link.override is None else 'ground station'
+        if source != self._rudder_from:
+            self._rudder_from = source
+            self.get_logger().info(f'{RUDDER_FROM} {source} (sim time {world.t:.3f} s)')
+        return img
 
     def on_shutdown(self):
         """Close the vehicle's MAVLink socket."""
@@ -117,7 +233,10 @@ class DelflySimNode(Node):
             'collisions': self.world.vehicle.collisions,
             'rudder_from': 'ground station' if link.override is not None else 'pilot',
             'overrides_accepted': link.accepted, 'overrides_rejected': link.rejected,
-            'releases': link.releases,
+            'releases': link.releases, 'sim_time_s': self.world.t,
+            'lockstep': self.lockstep,
+            'lockstep_timeouts': self.stats.counts.get('lockstep_timeouts', 0),
+            'frames_resent': self.stats.counts.get('frames_resent', 0),
         }
 
 

@@ -4,7 +4,7 @@
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Vector3, Vector3Stamped
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
 from std_msgs.msg import Header
 
@@ -17,6 +17,13 @@ def sensor_qos(depth=1):
     """Best-effort keep-last QoS for camera frames: depth 1 keeps only the newest."""
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
                       reliability=ReliabilityPolicy.BEST_EFFORT)
+
+
+def history_qos(topic):
+    """Reliable transient-local QoS of a topic in topics.HISTORY (its depth)."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=T.HISTORY[topic],
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def stamp_seconds(stamp):
@@ -55,15 +62,29 @@ class ImageInput:
     ``on_frame(gray, t, msg)`` gets a uint8 gray image and the frame time in seconds (the
     header stamp, or the node clock when the stamp is unset). With a RateGate, frames that
     are not due are skipped before they are converted. Bad frames are counted, logged
-    (throttled) and dropped; the node keeps running.
+    (throttled) and dropped; the node keeps running. The same frame sent again (same stamp,
+    same pixels: the lock-step simulator resends a frame nobody answered) is not processed
+    twice: the answer the node gave it through :meth:`answer` goes out once more.
     """
 
     def __init__(self, node, stats, on_frame, gate=None, topic=T.CAMERA):
         self._node, self._stats, self._on_frame, self.gate = node, stats, on_frame, gate
+        self._last = None
+        self._answer = None            # (publisher, message) of the newest frame answered
         self.sub = node.create_subscription(Image, topic, self._callback, sensor_qos())
+
+    def _repeated(self, msg):
+        last, self._last = self._last, msg
+        return last is not None and last.header.stamp == msg.header.stamp and \
+            msg.header.stamp != Time() and last.data == msg.data
 
     def _callback(self, msg):
         self._stats.count('frames_received')
+        if self._repeated(msg):
+            self._stats.count('frames_repeated')
+            if self._answer is not None and self._answer[1].header.stamp == msg.header.stamp:
+                self._answer[0].publish(self._answer[1])   # its first may have been lost
+            return
         t = stamp_seconds(msg.header.stamp)
         if t == 0.0:
             t = self._node.get_clock().now().nanoseconds * 1e-9
@@ -77,3 +98,8 @@ class ImageInput:
             throttled_error(self._node, f'dropping bad image: {e}')
             return
         self._on_frame(gray, t, msg)
+
+    def answer(self, publisher, msg):
+        """Publish ``msg``, the answer to the frame in hand; a resent frame gets it again."""
+        self._answer = (publisher, msg)
+        publisher.publish(msg)

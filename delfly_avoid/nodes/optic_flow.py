@@ -41,8 +41,8 @@ class OpticFlowNode(Node):
     def _on_frame(self, gray, t, msg):
         t0 = time.perf_counter()
         est = self.flow.update(gray, t)
-        self.pub.publish(cue_message(image_header(msg, t), est.tau, est.tau_sigma,
-                                     est.yaw_rate))
+        self.input.answer(self.pub, cue_message(image_header(msg, t), est.tau, est.tau_sigma,
+                                                est.yaw_rate))
         self.stats.processed(time.perf_counter() - t0)
         if est.reason.startswith('time jumped back'):
             self.stats.count('tracking_restarts')

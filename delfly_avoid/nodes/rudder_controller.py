@@ -12,7 +12,7 @@ from std_msgs.msg import Header, String
 
 from .common import run
 from .diagnostics import Diagnostics, Stats
-from .messages import cue_message, stamp_seconds, time_msg
+from .messages import cue_message, history_qos, stamp_seconds, time_msg
 from .parameters import Parameters
 from .. import topics as T
 from ..control import ControlConfig, RudderController
@@ -37,7 +37,7 @@ class RudderControllerNode(Node):
         self.controller = RudderController(self.params.prepared)
         self._image_stamps = OrderedDict()   # float stamp -> the image's own Time message
         self.pub_cmd = self.create_publisher(Vector3Stamped, T.RUDDER, 10)
-        self.pub_event = self.create_publisher(String, T.EVENT, 10)
+        self.pub_event = self.create_publisher(String, T.EVENT, history_qos(T.EVENT))
         self.subs = [self.create_subscription(Vector3Stamped, T.FLOW, self._on_flow, 10),
                      self.create_subscription(Vector3Stamped, T.APPEARANCE,
                                               self._on_appearance, 10)]
@@ -72,17 +72,24 @@ class RudderControllerNode(Node):
             self._image_stamps.popitem(last=False)
         return t
 
-    def _command_msg(self, d):
-        """Return rudder/command for a Decision, stamped with the image it answers."""
-        stamp = self._image_stamps.get(d.stamp) if d.stamp is not None else None
+    def _command_msg(self, command, image):
+        """Return rudder/command, stamped with the image (stamp in s) it answers."""
+        stamp = self._image_stamps.get(image) if image is not None else None
         if stamp is None:
-            stamp = time_msg(d.stamp if d.stamp is not None else self._now())
-        return cue_message(Header(stamp=stamp), d.command, 0.0, 0.0)
+            stamp = time_msg(image if image is not None else self._now())
+        return cue_message(Header(stamp=stamp), command, 0.0, 0.0)
 
     def _on_flow(self, msg):
         self.stats.count('flow_received')
         v = msg.vector
-        self.controller.update_flow(self._stamp(msg), v.x, v.y, v.z)
+        stamp = self._stamp(msg)
+        if self._published is not None and stamp == self._published[1]:
+            # the cues of an image already answered, sent again (a lock-step frame
+            # resent): the answer goes out again, in case the first was lost
+            self.stats.count('repeats_answered')
+            self.pub_cmd.publish(self._command_msg(*self._published[:2]))
+            return
+        self.controller.update_flow(stamp, v.x, v.y, v.z)
         self._decide(immediate=True)
 
     def _on_appearance(self, msg):
@@ -114,7 +121,7 @@ class RudderControllerNode(Node):
             now = time.monotonic()
             if last is None or d.command != last[0] or (immediate and d.stamp != last[1]) or \
                     (not immediate and now - last[2] >= 0.9 / self.params['rate_hz']):
-                self.pub_cmd.publish(self._command_msg(d))
+                self.pub_cmd.publish(self._command_msg(d.command, d.stamp))
                 self._published = (d.command, d.stamp, now)
         if d.command is None:
             self._published = None
@@ -145,6 +152,9 @@ class RudderControllerNode(Node):
                   'turns': self.controller.turns,
                   'detections_blocked_by_yaw_gate': self.controller.gate_blocks,
                   'late_images': self.controller.late_images,
+                  'appearance_waits': self.controller.appearance_waits,
+                  'appearance_given_up': self.controller.appearance_given_up,
+                  'repeats_answered': c.get('repeats_answered', 0),
                   'flow_received': c.get('flow_received', 0),
                   'appearance_received': c.get('appearance_received', 0)}
         values.update(self.controller.values)

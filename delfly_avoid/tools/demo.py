@@ -29,6 +29,7 @@ import time
 
 from .flight_analysis import analyse
 from .. import system
+from .. import topics as T
 from ..sim.world import load_room
 
 
@@ -59,7 +60,12 @@ def free_udp_port():
 def _param_args(params):
     out = []
     for k, v in params.items():
-        text = ('true' if v else 'false') if isinstance(v, bool) else str(v)
+        if isinstance(v, bool):
+            text = 'true' if v else 'false'
+        elif isinstance(v, list):
+            text = json.dumps(v)               # YAML flow sequence
+        else:
+            text = str(v)
         out += ['-p', f'{k}:={text}']
     return out
 
@@ -68,9 +74,18 @@ def plan(opts, out_dir, port):
     """Return [(executable, parameters)] of the flight: system.simulation() for opts."""
     arguments = {'output': os.path.join(out_dir, 'bag'), 'room': opts.room,
                  'seed': opts.seed, 'degradation': float(opts.degradation),
-                 **system.udp_connections(port)}
-    return [(spec.executable, system.resolve(spec, arguments, opts.rule))
-            for spec in system.simulation() if system.runs(spec, opts.rule)]
+                 'duration': float(opts.duration), **system.udp_connections(port)}
+    out = []
+    for spec in system.simulation():
+        if system.runs(spec, opts.rule):
+            params = system.resolve(spec, arguments, opts.rule)
+            if getattr(opts, 'lockstep', False):
+                params.update(system.lockstep(spec.executable, arguments, opts.rule))
+                if spec.executable == 'bag_recorder':     # no images: fast and small
+                    params['topics'] = [f'{name}:{kind}' for name, kind in T.TYPES.items()
+                                        if name != T.CAMERA]
+            out.append((spec.executable, params))
+    return out
 
 
 def start_nodes(opts, out_dir, env, skip=()):
@@ -85,8 +100,9 @@ def start_nodes(opts, out_dir, env, skip=()):
         cmd = [executable(name), '--ros-args', *_param_args(params)]
         procs.append((name, subprocess.Popen(cmd, env=env, stdout=log,
                                              stderr=subprocess.STDOUT)))
-        if name == 'bag_recorder':
-            time.sleep(1.0)
+        if name == 'bag_recorder':       # its subscriptions exist before the flight starts
+            if wait_for_line(procs, out_dir, 'recording ', 60.0, name='bag_recorder'):
+                raise RuntimeError('bag_recorder died:\n' + _log(out_dir, 'bag_recorder'))
     return procs
 
 
@@ -122,17 +138,38 @@ def _log(out_dir, name):
         return ''
 
 
-def wait_for_first_frame(procs, out_dir, timeout=120.0):
-    """Wait until delfly_sim has published its first frame; return a died process or None."""
-    from ..nodes.delfly_sim import FIRST_FRAME
+def wait_for_line(procs, out_dir, text, timeout, name='delfly_sim'):
+    """Wait until ``name``'s log holds ``text``; return a process that died, or None."""
     end = time.monotonic() + timeout
-    while FIRST_FRAME not in _log(out_dir, 'delfly_sim'):
+    while text not in _log(out_dir, name):
         died = next((n for n, p in procs if p.poll() is not None), None)
         if died:
             return died
         if time.monotonic() > end:
-            raise RuntimeError(f'delfly_sim published no frame in {timeout:.0f} s')
-        time.sleep(0.1)
+            raise RuntimeError(f'{name} did not log {text!r} in {timeout:.0f} s')
+        time.sleep(0.05)
+    return None
+
+
+def wait_for_first_frame(procs, out_dir, timeout=120.0):
+    """Wait until delfly_sim has published its first frame; return a died process or None."""
+    from ..nodes.delfly_sim import FIRST_FRAME
+    return wait_for_line(procs, out_dir, FIRST_FRAME, timeout)
+
+
+def _fly_real_time(procs, out_dir, duration):
+    """Let the real-time flight run ``duration`` s (+ the 2 s held at launch)."""
+    start = time.monotonic()
+    end = start + duration + 2.0
+    shown = start
+    while time.monotonic() < end:
+        time.sleep(0.25)
+        died = next((n for n, p in procs if p.poll() is not None), None)
+        if died:
+            return died
+        if time.monotonic() - shown >= 5.0:
+            shown = time.monotonic()
+            print(progress(out_dir, shown - start), flush=True)
     return None
 
 
@@ -145,8 +182,10 @@ def run(opts):
         shutil.rmtree(bag)
     room = load_room(opts.room)
     env = run_env()
+    mode = 'lock-step, sim time' if opts.lockstep else 'real time'
     print(f'ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}, discovery on localhost; flying '
-          f'{opts.duration:.0f} s in the {room.name} room ({opts.rule} rule) ...', flush=True)
+          f'{opts.duration:.0f} s in the {room.name} room ({opts.rule} rule, {mode}) ...',
+          flush=True)
     procs = start_nodes(opts, out_dir, env)
     died = None
     try:
@@ -154,16 +193,14 @@ def run(opts):
         # processes: on a loaded machine starting them can take seconds
         died = wait_for_first_frame(procs, out_dir)
         start = time.monotonic()
-        end = start + opts.duration + 2.0               # + the 2 s held at launch
-        shown = start
-        while not died and time.monotonic() < end:
-            time.sleep(0.25)
-            died = next((n for n, p in procs if p.poll() is not None), None)
-            if died:
-                break
-            if time.monotonic() - shown >= 5.0:
-                shown = time.monotonic()
-                print(progress(out_dir, shown - start), flush=True)
+        if died:
+            pass
+        elif opts.lockstep:       # as fast as the pipeline answers; the sim says when
+            from ..nodes.delfly_sim import FLIGHT_OVER
+            died = wait_for_line(procs, out_dir, FLIGHT_OVER, 120.0 + 60.0 * opts.duration)
+        else:
+            died = _fly_real_time(procs, out_dir, opts.duration)
+        wall = time.monotonic() - start
     finally:
         codes = stop_nodes(procs)
     if died:
@@ -171,6 +208,12 @@ def run(opts):
         raise RuntimeError(f'{died} exited early ({codes[died]}):\n{log[-3000:]}')
     summary = analyse(bag, room, out_dir, opts.rule, opts.seed, opts.degradation)
     summary['exit_codes'] = codes
+    summary['mode'] = 'lockstep' if opts.lockstep else 'real time'
+    summary['wall_time_s'] = round(wall, 2)
+    if opts.lockstep:
+        summary['real_time_factor'] = round(opts.duration / wall, 2)
+        print(f'  lock-step          {opts.duration:.0f} s of sim time in {wall:.1f} s: '
+              f'{opts.duration / wall:.2f}x real time')
     with open(os.path.join(out_dir, 'summary.json'), 'w') as f:
         json.dump({k: v for k, v in summary.items() if k != 'figure'}, f, indent=1)
     print(f'  output             {out_dir}: bag/, flight.png, summary.json, logs/')
@@ -188,6 +231,9 @@ def parser():
                     help='DelFly image degradation strength (0 = clean)')
     ap.add_argument('--rule', default='paper', choices=sorted(system.RULES))
     ap.add_argument('--output', default='demo_output')
+    ap.add_argument('--lockstep', action='store_true',
+                    help='sim time: delfly_sim publishes /clock and waits for the answer to '
+                         'every frame (deterministic, as fast as the pipeline)')
     return ap
 
 

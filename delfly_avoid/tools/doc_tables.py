@@ -43,8 +43,8 @@ TOPICS = {
          'image decided and on every change, at least at rate_hz; header.stamp = the capture '
          'stamp of the image whose decision it carries; nothing while the inputs are stale'),
         ('pub', T.EVENT, 'std_msgs/String', 'JSON, once per started turn: t (node '
-         'clock), stamp (of the image that started it), cues that fired, tau, tau_sigma, '
-         'yaw_rate, entropy'),
+         'clock, never before the image), stamp (of the image that started it), cues that '
+         'fired, tau, tau_sigma, yaw_rate, entropy; transient-local history of 100'),
         ('pub', T.DIAGNOSTICS, 'diagnostic_msgs/DiagnosticArray', '1 Hz: state, turns, '
          'gate blocks, staleness'),
     ],
@@ -57,13 +57,22 @@ TOPICS = {
          'vehicle heartbeat, packets sent, errors'),
     ],
     'delfly_sim': [
-        ('pub', T.CAMERA, 'sensor_msgs/Image', '160 x 120 at camera_rate_hz'),
-        ('pub', T.SIM_POSE, 'geometry_msgs/PoseStamped', 'ground-truth pose (frame map)'),
+        ('pub', T.CAMERA, 'sensor_msgs/Image', '160 x 120 at camera_rate_hz (lockstep: one '
+         'frame per answer, resent until answered)'),
+        ('pub', T.SIM_POSE, 'geometry_msgs/PoseStamped', 'ground-truth pose (frame map); '
+         'this and the other sim/ topics keep a transient-local history, so a recorder that '
+         'matches late still gets the whole flight'),
         ('pub', T.SIM_TIME_TO_IMPACT, F32, 'true time-to-impact along the heading (s)'),
         ('pub', T.SIM_DISTANCE_AHEAD, F32, 'true distance to the wall ahead (m)'),
         ('pub', T.SIM_COLLISION, 'std_msgs/String', 'JSON per collision: t (sim time), x, y, '
          'count, stamp (of the relaunch frame)'),
         ('pub', T.SIM_RUDDER, F32, 'rudder in effect (ground station or pilot)'),
+        ('pub', T.CLOCK, 'rosgraph_msgs/Clock', 'lockstep only: sim time, before each frame '
+         '(the first frame at 1.0 s)'),
+        ('sub', T.RUDDER, V3S, 'lockstep only (lockstep_answer rudder): the answer to the '
+         'frame in flight, matched by stamp'),
+        ('sub', T.FLOW, V3S, 'lockstep only (lockstep_answer optic_flow): the answer of a '
+         'flight without controller'),
         ('MAVLink in', 'RC_CHANNELS_OVERRIDE, MANUAL_CONTROL', 'MAVLink 2',
          'vehicle end on mavlink_connection; sends HEARTBEAT as system 1'),
         ('pub', T.DIAGNOSTICS, 'diagnostic_msgs/DiagnosticArray', '1 Hz'),

@@ -92,6 +92,7 @@ def summarise(room, data, turns, collisions, counts, rule='', seed=None, degrada
         'collisions': len(collisions), 'turns': len(turns), 'turns_by_cue': by_cue,
         'closest_approach_m': round(float(np.nanmin(clearance)), 3),
         'messages': counts,
+        'events': turns,             # the started turns, as avoidance/event said them
     }
     return summary, series
 

@@ -1,0 +1,119 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The sim-time lock-step loop through the real node processes (``demo --lockstep``).
+
+delfly_sim publishes /clock and renders frame k+1 only once rudder/command stamped with
+frame k has come and its MAVLink override is at the vehicle end, so a seed gives one
+flight: the same turns, collisions and poses, bit for bit, every time, and the same turns
+as the in-process runner. Nothing here waits a fixed time: the flights end when the
+simulator says so, the fault test waits for what the logs say.
+"""
+
+import json
+import os
+import signal
+
+from delfly_avoid.nodes.delfly_sim import LOCKSTEP_EPOCH, RUDDER_FROM
+from delfly_avoid.sim.lockstep import FlightConfig, fly
+from delfly_avoid.tools import demo
+from delfly_avoid.tools.flight_analysis import read_flight
+import numpy as np
+import pytest
+
+ROOM, SEED, SECONDS = 'office', 1, 20.0
+
+
+def lockstep_flight(out, rule):
+    opts = demo.parser().parse_args(['--room', ROOM, '--seed', str(SEED), '--rule', rule,
+                                     '--duration', str(SECONDS), '--lockstep',
+                                     '--output', str(out)])
+    summary = demo.run(opts)
+    data, turns, collisions, _ = read_flight(os.path.join(str(out), 'bag'))
+    return summary, np.array(data['pose']), turns, collisions
+
+
+@pytest.fixture(scope='module')
+def flights(tmp_path_factory):
+    base = tmp_path_factory.mktemp('lockstep')
+    return {name: lockstep_flight(base / name, rule)
+            for name, rule in (('paper', 'paper'), ('again', 'paper'), ('none', 'none'))}
+
+
+def sim_log(summary):
+    with open(os.path.join(os.path.dirname(summary['figure']), 'logs', 'delfly_sim.log')) as f:
+        return f.read()
+
+
+def test_the_same_seed_gives_the_same_flight_bit_for_bit(flights):
+    (s1, pose1, turns1, coll1), (s2, pose2, turns2, coll2) = flights['paper'], flights['again']
+    print(f'\nlock-step through the nodes: {SECONDS:.0f} s of sim time in '
+          f'{s1["wall_time_s"]:.1f} / {s2["wall_time_s"]:.1f} s, real-time factor '
+          f'{s1["real_time_factor"]:.2f} / {s2["real_time_factor"]:.2f}; '
+          f'{len(turns1)} turns, {len(coll1)} collisions')
+    for s in (s1, s2):
+        log = sim_log(s)
+        assert 'no answer' not in log, log[-2000:]       # every frame was answered
+        assert s['flight_time_s'] == pytest.approx(SECONDS - 1 / 30, abs=0.01)  # 2 places
+    assert len(turns1) >= 2
+    assert turns1 == turns2                     # times, stamps, cues and values
+    assert coll1 == coll2
+    assert pose1.shape == pose2.shape and np.array_equal(pose1, pose2)
+
+
+def test_the_nodes_fly_the_in_process_runners_turns(flights):
+    _s, pose, turns, collisions = flights['paper']
+    f = fly(FlightConfig(room=ROOM, rule='paper', seed=SEED, duration=SECONDS))
+    assert [(round(t['stamp'] - LOCKSTEP_EPOCH, 6), t['cues']) for t in turns] == \
+        [(round(t['stamp'], 6), t['cues']) for t in f.turns]
+    for ours, theirs in zip(turns, f.turns):
+        for key in ('tau', 'tau_sigma', 'yaw_rate', 'entropy'):
+            assert ours[key] == theirs[key], (key, ours, theirs)
+    assert len(collisions) == len(f.collisions)
+    # the same path: the poses of every frame agree (the clocks differ by the epoch)
+    assert len(pose) == len(f.rows['x'])
+    assert np.allclose(pose[:, 1], f.rows['x'], atol=1e-9)
+    assert np.allclose(pose[:, 2], f.rows['y'], atol=1e-9)
+
+
+def test_the_paper_rule_has_fewer_collisions_than_the_released_rudder(flights):
+    paper, none = flights['paper'][3], flights['none'][3]
+    assert len(paper) < len(none), (len(paper), len(none))
+    assert flights['none'][2] == []             # no controller: no turns
+    assert 'no answer' not in sim_log(flights['none'][0])
+
+
+def _log(out, name):
+    with open(os.path.join(out, 'logs', f'{name}.log'), errors='replace') as f:
+        return f.read()
+
+
+def test_kill_9_of_optic_flow_in_lock_step_hands_the_rudder_back(tmp_path):
+    """The stale-input path in the closed loop: the flight goes on with the pilot."""
+    opts = demo.parser().parse_args(['--room', ROOM, '--seed', str(SEED), '--duration',
+                                     '600', '--lockstep', '--output', str(tmp_path)])
+    env = demo.run_env()
+    procs = demo.start_nodes(opts, str(tmp_path), env)
+    try:
+        assert demo.wait_for_first_frame(procs, str(tmp_path)) is None
+        # flying under our commands: the vehicle end holds the ground station's override
+        assert demo.wait_for_line(procs, str(tmp_path), f'{RUDDER_FROM} ground station',
+                                  120.0) is None
+        victim = dict(procs)['optic_flow']
+        victim.send_signal(signal.SIGKILL)
+        victim.wait(10)
+        rest = [(n, p) for n, p in procs if n != 'optic_flow']
+        # the frame nobody answers counts as "no answer" and the flight goes on ...
+        assert demo.wait_for_line(rest, str(tmp_path), 'no answer to the frame', 60.0) is None
+        # ... the bridge releases the rudder, and the vehicle end has the pilot fly it
+        assert demo.wait_for_line(rest, str(tmp_path), 'rudder released to the pilot', 60.0,
+                                  name='mavlink_bridge') is None
+        assert demo.wait_for_line(rest, str(tmp_path), f'{RUDDER_FROM} pilot', 60.0) is None
+        assert all(p.poll() is None for _n, p in rest), {
+            n: _log(str(tmp_path), n)[-1500:] for n, _p in rest}
+    finally:
+        codes = demo.stop_nodes(procs)
+    assert {n: c for n, c in codes.items() if n != 'optic_flow'} == {
+        n: 0 for n, _p in procs if n != 'optic_flow'}, codes
+    summary = json.dumps(codes)
+    assert codes['optic_flow'] == -signal.SIGKILL, summary
