@@ -68,6 +68,20 @@ SIM_ARGUMENTS = {
     'output': ('demo_output/bag', 'The recorded rosbag2 bag (a new folder).'),
     'bridge_connection': ('udpout:127.0.0.1:14550', 'MAVLink: the bridge end (loopback).'),
     'vehicle_connection': ('udpin:127.0.0.1:14550', 'MAVLink: the simulated vehicle end.'),
+    'lockstep': ('false', 'true: sim time, lock-step (config/lockstep/true.yaml): delfly_sim '
+                 'publishes /clock and waits for the answer to every frame; a seed gives the '
+                 'same flight every time, as fast as the pipeline answers.'),
+    'stop_after': ('0.0', 'Sim seconds after which delfly_sim stops (0 = never); with '
+                   'lockstep, the flight ends there and the launch still ends at duration.'),
+}
+
+# the fixed parameters of a lock-step flight, per node ('/**' = every node); the launch
+# file reads them from config/lockstep/true.yaml (written from here by write_config), the
+# demo from :func:`lockstep`
+LOCKSTEP = {
+    '/**': {'use_sim_time': True},
+    'delfly_sim': {'lockstep': True, 'start_delay': 0.0},
+    'rudder_controller': {'appearance_rate_hz': 13.0},
 }
 
 
@@ -103,7 +117,8 @@ def simulation():
         NodeSpec('delfly_sim', parameters={'start_delay': 2.0},
                  launch_parameters={'room': 'room', 'seed': 'seed',
                                     'degradation': 'degradation',
-                                    'mavlink_connection': 'vehicle_connection'}),
+                                    'mavlink_connection': 'vehicle_connection',
+                                    'stop_after': 'stop_after'}),
     ]
 
 
@@ -116,14 +131,10 @@ def lockstep(executable, arguments, rule):
     (its rate gate), and texton_entropy draws its samples from the flight's seed, so a seed
     gives one flight, the same as the in-process runner's.
     """
-    from .params import defaults
+    extra = {**LOCKSTEP['/**'], **LOCKSTEP.get(executable, {})}
     if executable == 'delfly_sim':
-        return {'lockstep': True, 'stop_after': float(arguments['duration']),
-                'start_delay': 0.0,
-                'lockstep_answer': 'rudder' if RULES.get(rule) is not None else 'optic_flow'}
-    extra = {'use_sim_time': True}
-    if executable == 'rudder_controller':
-        extra['appearance_rate_hz'] = defaults('texton_entropy')['rate_hz']
+        extra.update(stop_after=float(arguments['duration']),
+                     lockstep_answer='rudder' if RULES.get(rule) is not None else 'optic_flow')
     if executable == 'texton_entropy':
         extra['random_seed'] = int(arguments['seed'])
     return extra

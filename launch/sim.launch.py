@@ -7,11 +7,13 @@ They talk over MAVLink on 127.0.0.1; the launch shuts down after ``duration`` se
 
     ros2 launch delfly_avoid sim.launch.py [room:=office] [seed:=1] [duration:=60.0] \
         [degradation:=0.5] [rule:=paper|optic_flow|appearance|none] \
-        [output:=demo_output/bag]
+        [output:=demo_output/bag] [lockstep:=false|true] [stop_after:=0.0]
 
 A thin loop over delfly_avoid.system.simulation(). Under rule ``none`` the controller and
 the bridge do not run (the pilot flies straight); the other rules set the controller's
-cues through config/rules/<rule>.yaml.
+cues through config/rules/<rule>.yaml. ``lockstep:=true`` adds config/lockstep/true.yaml:
+delfly_sim becomes the clock and waits for the pipeline's answer to every frame, every
+node runs on /clock; with ``stop_after:=60.0`` the flight ends after 60 s of sim time.
 """
 
 import os
@@ -36,6 +38,8 @@ def generate_launch_description():
     ]
     rule = LaunchConfiguration('rule')
     rule_file = PathJoinSubstitution([share, 'config', 'rules', [rule, '.yaml']])
+    lockstep_file = PathJoinSubstitution(
+        [share, 'config', 'lockstep', [LaunchConfiguration('lockstep'), '.yaml']])
     nodes = [
         Node(
             package=system.PACKAGE,
@@ -46,6 +50,7 @@ def generate_launch_description():
                 LaunchConfiguration('params_file'),
                 rule_file,
                 spec.parameters,
+                lockstep_file,
                 {p: LaunchConfiguration(a) for p, a in spec.launch_parameters.items()},
             ],
             remappings=list(spec.remappings),

@@ -26,6 +26,9 @@ def test_yaml_holds_every_default_with_its_type():
 
 def test_yaml_is_what_the_generator_writes():
     assert open(CONFIG, encoding='utf-8').read() == write_config.render()
+    for on in (True, False):
+        path = os.path.join(os.path.dirname(CONFIG), 'lockstep', f'{str(on).lower()}.yaml')
+        assert open(path, encoding='utf-8').read() == write_config.render_lockstep(on)
 
 
 @pytest.mark.parametrize('node', sorted(P.NODES))

@@ -141,8 +141,11 @@ def test_sim_launch_is_the_system_description(monkeypatch):
     assert set(declared) == set(system.SIM_ARGUMENTS)
     for node, spec in zip(nodes, specs):
         k = node.kwargs
-        assert {p: c.args[0] for p, c in k['parameters'][3].items()} == \
+        assert {p: c.args[0] for p, c in k['parameters'][4].items()} == \
             spec.launch_parameters
+        lockstep = k['parameters'][3]           # config/lockstep/<lockstep>.yaml
+        assert lockstep.args[0][1:3] == ['config', 'lockstep']
+        assert lockstep.args[0][3][0].args == ('lockstep',)
         assert used_arguments(k) <= set(declared)
         # controller and bridge only under a rule that has them
         assert (k['condition'] is not None) == bool(spec.rules), spec.executable
@@ -158,6 +161,26 @@ def test_every_rule_has_its_params_file():
     for rule, params in system.RULES.items():
         doc = yaml.safe_load(open(os.path.join(ROOT, 'config', 'rules', f'{rule}.yaml')))
         assert doc['/**/rudder_controller']['ros__parameters'] == (params or {}), rule
+
+
+def test_the_lockstep_files_are_the_demos_lockstep_parameters():
+    import yaml
+    from delfly_avoid.params import defaults
+    on = yaml.safe_load(open(os.path.join(ROOT, 'config', 'lockstep', 'true.yaml')))
+    off = yaml.safe_load(open(os.path.join(ROOT, 'config', 'lockstep', 'false.yaml')))
+    assert off == {'/**': {'ros__parameters': {}}}
+    args = {'duration': 30.0, 'seed': 4}
+    for spec in system.simulation():
+        section = on.get(f'/**/{spec.executable}', {}).get('ros__parameters', {})
+        expected = {**on['/**']['ros__parameters'], **section}
+        demo_values = system.lockstep(spec.executable, args, 'paper')
+        assert {k: demo_values[k] for k in expected} == expected, spec.executable
+    # the controller waits on texton_entropy's own rate gate
+    assert on['/**/rudder_controller']['ros__parameters']['appearance_rate_hz'] == \
+        defaults('texton_entropy')['rate_hz']
+    none = yaml.safe_load(open(os.path.join(ROOT, 'config', 'rules', 'none.yaml')))
+    assert none['/**/delfly_sim']['ros__parameters'] == {
+        'lockstep_answer': system.lockstep('delfly_sim', args, 'none')['lockstep_answer']}
 
 
 def test_the_demo_starts_the_system_description():
