@@ -78,11 +78,21 @@ def _one_nodes(args):
     opts = demo.parser().parse_args([
         '--room', room, '--rule', rule, '--seed', str(seed), '--duration', str(duration),
         '--degradation', str(degradation), '--output', folder, '--lockstep'])
-    os.makedirs(folder, exist_ok=True)
-    with open(os.path.join(folder, 'run.txt'), 'w') as log, contextlib.redirect_stdout(log):
-        s = demo.run(opts)
-    s['events'] = [{**e, 't': round(e['stamp'] - LOCKSTEP_EPOCH, 6)} for e in s['events']]
-    return _per_minute(s, duration)
+    errors = []
+    for attempt in (1, 2):          # a flight that fails (a process died) is flown again
+        shutil.rmtree(folder, ignore_errors=True)
+        os.makedirs(folder)
+        try:
+            with open(os.path.join(folder, 'run.txt'), 'w') as log, \
+                    contextlib.redirect_stdout(log):
+                s = demo.run(opts)
+        except RuntimeError as e:
+            errors.append(f'attempt {attempt}: {e}')
+            continue
+        s['events'] = [{**e, 't': round(e['stamp'] - LOCKSTEP_EPOCH, 6)} for e in s['events']]
+        s['failed_attempts'] = errors
+        return _per_minute(s, duration)
+    return {'room': room, 'rule': rule, 'seed': seed, 'error': errors}
 
 
 def write_events(path, results):
@@ -164,6 +174,13 @@ def main(argv=None):
         results = list(tqdm(pool.map(one, work), total=len(work), unit='flight',
                             desc=f'{args.engine} flights'))
     wall = time.perf_counter() - t0
+    failed = [r for r in results if 'error' in r]
+    results = [r for r in results if 'error' not in r]
+    for r in failed:
+        print(f'FAILED: {r["room"]} {r["rule"]} seed {r["seed"]}: {r["error"]}')
+    retried = sum(len(r.get('failed_attempts', [])) for r in results)
+    if retried:
+        print(f'{retried} flight(s) flown again after a failed attempt (see batch.json)')
     flown = len(work) * args.duration
     print(f'{len(work)} flights of {args.duration:.0f} s ({flown / 60:.0f} min flown, '
           f'engine {args.engine}) in {wall:.0f} s wall time with {args.jobs} processes '
@@ -201,7 +218,7 @@ def main(argv=None):
                         title=f'lock-step, {room} room, paper rule, seed 1: {s["turns"]} '
                               f'turns, {s["collisions"]} collisions')
         print(f'figure: {path}')
-    return 0
+    return 1 if failed else 0
 
 
 if __name__ == '__main__':

@@ -107,13 +107,18 @@ def start_nodes(opts, out_dir, env, skip=()):
 
 
 def stop_nodes(procs, timeout=15.0):
-    """SIGINT every process (recorder last, so the bag holds the end); return exit codes."""
+    """
+    SIGINT every process (recorder last, so the bag holds the end); return exit codes.
+
+    The recorder gets four times ``timeout`` to write and close its bag; a process that
+    does not stop in time is killed (exit code -9).
+    """
     codes = {}
     for name, p in sorted(procs, key=lambda np_: np_[0] == 'bag_recorder'):
         if p.poll() is None:
             p.send_signal(signal.SIGINT)
             try:
-                p.wait(timeout)
+                p.wait(timeout * (4 if name == 'bag_recorder' else 1))
             except subprocess.TimeoutExpired:
                 p.kill()
                 p.wait()
@@ -206,6 +211,9 @@ def run(opts):
     if died:
         log = open(os.path.join(out_dir, 'logs', f'{died}.log')).read()
         raise RuntimeError(f'{died} exited early ({codes[died]}):\n{log[-3000:]}')
+    if not os.path.exists(os.path.join(bag, 'metadata.yaml')):
+        raise RuntimeError(f'the bag was not closed (exit codes {codes}):\n' +
+                           _log(out_dir, 'bag_recorder')[-3000:])
     summary = analyse(bag, room, out_dir, opts.rule, opts.seed, opts.degradation)
     summary['exit_codes'] = codes
     summary['mode'] = 'lockstep' if opts.lockstep else 'real time'
