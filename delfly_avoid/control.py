@@ -181,7 +181,7 @@ class RudderController:
         self.late_images = 0           # optic-flow images older than one decided
         self.appearance_waits = 0      # images whose decision waited for their entropy
         self.appearance_given_up = 0   # ... and were overtaken by a newer image
-        self._gate = None              # (rate, RateGate) replica of texton_entropy's gate
+        self._gate = None              # (rate, RateGate, {stamp: due}): texton_entropy's
         self._flow_due = False         # the newest flow image has an entropy coming
         self._waiting = None           # stamp of the image waiting for its entropy
         self._last_t = None
@@ -194,14 +194,40 @@ class RudderController:
         return dict(zip(CUES, (tau, sigma, yaw, entropy)))
 
     def _entropy_due(self, stamp):
-        """Return whether texton_entropy processes the image of ``stamp`` (its rate gate)."""
+        """
+        Return whether texton_entropy processes the image of ``stamp`` (its rate gate).
+
+        The replica of texton_entropy's gate starts at the first entropy received, the
+        first frame that texton_entropy processed (its gate is due on its first frame), and
+        then sees every newer stamp the controller hears of, optic flow and entropy in
+        stamp order: so it keeps texton_entropy's phase even when optic-flow images were
+        lost. Until the first entropy, nothing is known to be coming.
+        """
         rate = self.config.appearance_rate_hz
         if rate <= 0 or not self.config.use_appearance:
             self._gate = None
             return False
         if self._gate is None or self._gate[0] != rate:
-            self._gate = (rate, RateGate(rate))
-        return self._gate[1].due(stamp)
+            return False
+        _rate, gate, fed = self._gate
+        if stamp in fed:
+            return fed[stamp]
+        if stamp < max(fed):
+            return False                  # older than the schedule: nothing is coming
+        fed[stamp] = gate.due(stamp)
+        while len(fed) > 8:
+            del fed[min(fed)]
+        return fed[stamp]
+
+    def _seed_gate(self, stamp):
+        """Start the gate replica at texton_entropy's first processed frame; feed it."""
+        rate = self.config.appearance_rate_hz
+        if rate > 0 and self.config.use_appearance and (
+                self._gate is None or self._gate[0] != rate):
+            gate = RateGate(rate)
+            self._gate = (rate, gate, {stamp: gate.due(stamp)})
+        else:
+            self._entropy_due(stamp)
 
     def update_flow(self, stamp, tau, tau_sigma, yaw_rate):
         """Record one image's optic-flow cues (NaN = no estimate); stamp in s."""
@@ -218,6 +244,7 @@ class RudderController:
     def update_entropy(self, stamp, entropy):
         """Record one image's TMG entropy (bits, NaN = none); stamp in s."""
         stamp, hist = float(stamp), self.entropies
+        self._seed_gate(stamp)
         if hist and stamp <= hist[-1][0]:
             if any(s == stamp for s, _ in hist):
                 return

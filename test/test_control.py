@@ -331,3 +331,22 @@ def test_an_entropy_that_never_comes_is_given_up_at_the_next_image():
     d = ctl.step(1.0 + 1 / 30)
     assert d.event.stamp == 1.0 + 1 / 30 and ctl.appearance_given_up == 1
     assert d.event.values['entropy'] == 4.0
+
+
+def test_the_gate_replica_keeps_texton_entropys_phase_when_the_first_flows_are_lost():
+    """Lock-step start: the controller may miss an image's optic flow, never its entropy."""
+    images = _flight_of_cues(n=300, seed=5)
+    for lost in (1, 2, 5):
+        ctl = RudderController(ControlConfig(**PAPER, use_optic_flow=False,
+                                             appearance_rate_hz=13.0))
+        for k, (t, tau, sigma, yaw, h) in enumerate(images):
+            if k >= lost:
+                ctl.update_flow(t, tau, sigma, yaw)
+                ctl.step(t)
+            if h is not None:
+                ctl.update_entropy(t, h)
+                ctl.step(t)
+        due_after = sum(h is not None for *_, h in images[lost:])
+        # every later image with an entropy coming waited for it; none waited in vain
+        assert ctl.appearance_given_up == 0, lost
+        assert ctl.appearance_waits == due_after, lost

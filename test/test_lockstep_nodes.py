@@ -37,7 +37,8 @@ def lockstep_flight(out, rule):
 def flights(tmp_path_factory):
     base = tmp_path_factory.mktemp('lockstep')
     return {name: lockstep_flight(base / name, rule)
-            for name, rule in (('paper', 'paper'), ('again', 'paper'), ('none', 'none'))}
+            for name, rule in (('paper', 'paper'), ('again', 'paper'), ('none', 'none'),
+                               ('appearance', 'appearance'))}
 
 
 def sim_log(summary):
@@ -54,6 +55,7 @@ def test_the_same_seed_gives_the_same_flight_bit_for_bit(flights):
     for s in (s1, s2):
         log = sim_log(s)
         assert 'no answer' not in log, log[-2000:]       # every frame was answered
+        assert s['frames_without_answer'] == 0
         assert s['flight_time_s'] == pytest.approx(SECONDS - 1 / 30, abs=0.01)  # 2 places
     assert len(turns1) >= 2
     assert turns1 == turns2                     # times, stamps, cues and values
@@ -61,9 +63,11 @@ def test_the_same_seed_gives_the_same_flight_bit_for_bit(flights):
     assert pose1.shape == pose2.shape and np.array_equal(pose1, pose2)
 
 
-def test_the_nodes_fly_the_in_process_runners_turns(flights):
-    _s, pose, turns, collisions = flights['paper']
-    f = fly(FlightConfig(room=ROOM, rule='paper', seed=SEED, duration=SECONDS))
+@pytest.mark.parametrize('rule', ['paper', 'appearance'])
+def test_the_nodes_fly_the_in_process_runners_turns(flights, rule):
+    s, pose, turns, collisions = flights[rule]
+    assert s['frames_without_answer'] == 0, sim_log(s)[-2000:]
+    f = fly(FlightConfig(room=ROOM, rule=rule, seed=SEED, duration=SECONDS))
     assert [(round(t['stamp'] - LOCKSTEP_EPOCH, 6), t['cues']) for t in turns] == \
         [(round(t['stamp'], 6), t['cues']) for t in f.turns]
     for ours, theirs in zip(turns, f.turns):

@@ -109,8 +109,10 @@ class DelflySimNode(Node):
         if stop <= 0 or self.world.t < stop - 1e-9:
             return False
         self.timer.cancel()
-        self.get_logger().info(f'{FLIGHT_OVER} ({self.world.t:.2f} s, '
-                               f'{self.world.vehicle.collisions} collisions)')
+        self.get_logger().info(
+            f'{FLIGHT_OVER} ({self.world.t:.2f} s, {self.world.vehicle.collisions} '
+            f'collisions, {self.stats.counts.get("lockstep_timeouts", 0)} frames without '
+            'an answer)')
         return True
 
     def _step(self):

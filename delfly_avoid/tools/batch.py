@@ -178,6 +178,10 @@ def main(argv=None):
     results = [r for r in results if 'error' not in r]
     for r in failed:
         print(f'FAILED: {r["room"]} {r["rule"]} seed {r["seed"]}: {r["error"]}')
+    inexact = [r for r in results if r.get('frames_without_answer')]
+    for r in inexact:
+        print(f'NOT EXACT: {r["room"]} {r["rule"]} seed {r["seed"]}: '
+              f'{r["frames_without_answer"]} frames flew on without an answer')
     retried = sum(len(r.get('failed_attempts', [])) for r in results)
     if retried:
         print(f'{retried} flight(s) flown again after a failed attempt (see batch.json)')
@@ -218,7 +222,7 @@ def main(argv=None):
                         title=f'lock-step, {room} room, paper rule, seed 1: {s["turns"]} '
                               f'turns, {s["collisions"]} collisions')
         print(f'figure: {path}')
-    return 1 if failed else 0
+    return 1 if failed or inexact else 0
 
 
 if __name__ == '__main__':

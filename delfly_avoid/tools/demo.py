@@ -5,6 +5,7 @@ The main job: a closed-loop DelFly flight in a simulated room, through ROS and M
 
     python -m delfly_avoid.tools.demo [--room office] [--duration 60] [--seed 1]
         [--degradation 0.5] [--rule paper|optic_flow|appearance|none] [--output DIR]
+        [--lockstep]
 
 Starts delfly_sim, texton_entropy, optic_flow, rudder_controller and mavlink_bridge as
 separate processes (the installed executables, what ``ros2 run`` starts), talking over
@@ -14,12 +15,16 @@ a summary and writes into the output folder: ``bag/`` (rosbag2, MCAP, every topi
 ``flight.png`` (like the paper's fig. 7), ``summary.json`` and ``logs/``; the bag's
 analysis is :mod:`delfly_avoid.tools.flight_analysis`, which also runs on its own.
 Every process gets ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and this run's ROS_DOMAIN_ID.
+With ``--lockstep`` the flight runs on sim time (system.lockstep): delfly_sim publishes
+/clock and waits for the pipeline's answer to every frame, so a seed gives one flight, as
+fast as the pipeline answers; ``duration`` is then sim time.
 """
 
 import argparse
 import json
 import os
 import random
+import re
 import shutil
 import signal
 import socket
@@ -220,6 +225,9 @@ def run(opts):
     summary['wall_time_s'] = round(wall, 2)
     if opts.lockstep:
         summary['real_time_factor'] = round(opts.duration / wall, 2)
+        # frames that went on without the pipeline's answer: such a flight is not exact
+        found = re.search(r'(\d+) frames without an answer', _log(out_dir, 'delfly_sim'))
+        summary['frames_without_answer'] = int(found.group(1)) if found else None
         print(f'  lock-step          {opts.duration:.0f} s of sim time in {wall:.1f} s: '
               f'{opts.duration / wall:.2f}x real time')
     with open(os.path.join(out_dir, 'summary.json'), 'w') as f:
