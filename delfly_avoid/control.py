@@ -204,8 +204,8 @@ class RudderController:
         lost. Until the first entropy, nothing is known to be coming.
         """
         rate = self.config.appearance_rate_hz
-        if rate <= 0 or not self.config.use_appearance:
-            self._gate = None
+        if rate <= 0:                     # (with the appearance rule off too: the
+            self._gate = None             # entropy an event reports is then exact)
             return False
         if self._gate is None or self._gate[0] != rate:
             return False
@@ -222,8 +222,7 @@ class RudderController:
     def _seed_gate(self, stamp):
         """Start the gate replica at texton_entropy's first processed frame; feed it."""
         rate = self.config.appearance_rate_hz
-        if rate > 0 and self.config.use_appearance and (
-                self._gate is None or self._gate[0] != rate):
+        if rate > 0 and (self._gate is None or self._gate[0] != rate):
             gate = RateGate(rate)
             self._gate = (rate, gate, {stamp: gate.due(stamp)})
         else:

@@ -8,6 +8,9 @@ binding parameters), ``diagnostics`` (counters, /diagnostics, throttled errors) 
 ``messages`` (QoS, stamps, cue messages, the camera input).
 """
 
+import faulthandler
+import signal
+
 import rclpy
 from rclpy.executors import ExternalShutdownException
 
@@ -19,6 +22,9 @@ def run(node_factory, args=None):
     A node may define ``on_shutdown()``, called before the node is destroyed, also after
     SIGINT / SIGTERM (for example to hand the rudder back to the pilot).
     """
+    # SIGUSR1 dumps every thread's Python stack to stderr: a node that will not stop can
+    # say where it hangs (the demo sends it before it kills a process)
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     rclpy.init(args=args)
     node = None
     try:

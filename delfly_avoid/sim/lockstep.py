@@ -6,7 +6,8 @@ Lock-step closed loop: the same cores the nodes run, stepped frame by frame with
 Every camera frame: render -> degrade -> optic flow (every frame) and texton entropy
 (13 Hz, on frame times) -> rudder controller -> vehicle, with the command applied from
 the next frame on (one frame of latency, as over the radio). Deterministic for a seed,
-and faster than real time. No rclpy.
+and faster than real time; it gives the same turns as the nodes in lock-step (a test).
+No rclpy.
 """
 
 from dataclasses import dataclass, field
@@ -117,6 +118,7 @@ def fly(cfg):
             rows[key][k] = v
         collision = world.step(command)                  # applied from the next frame on
         if collision is not None:                        # caught and launched again
+            # optic flow is not reset: the optic_flow node cannot know of the relaunch
+            # either, so both see the same jump in the images and decide the same
             collisions.append({'t': t + dt, 'x': collision['x'], 'y': collision['y']})
-            flow.reset()
     return Flight(room, rows, turns, collisions, cfg)

@@ -116,7 +116,8 @@ def stop_nodes(procs, timeout=15.0):
     SIGINT every process (recorder last, so the bag holds the end); return exit codes.
 
     The recorder gets four times ``timeout`` to write and close its bag; a process that
-    does not stop in time is killed (exit code -9).
+    does not stop in time dumps its Python stacks into its log (SIGUSR1) and is killed
+    (exit code -9).
     """
     codes = {}
     for name, p in sorted(procs, key=lambda np_: np_[0] == 'bag_recorder'):
@@ -125,6 +126,8 @@ def stop_nodes(procs, timeout=15.0):
             try:
                 p.wait(timeout * (4 if name == 'bag_recorder' else 1))
             except subprocess.TimeoutExpired:
+                p.send_signal(signal.SIGUSR1)      # its Python stacks into its log
+                time.sleep(1.0)
                 p.kill()
                 p.wait()
         codes[name] = p.returncode
