@@ -28,7 +28,15 @@ def lockstep_flight(out, rule):
     opts = demo.parser().parse_args(['--room', ROOM, '--seed', str(SEED), '--rule', rule,
                                      '--duration', str(SECONDS), '--lockstep',
                                      '--output', str(out)])
-    summary = demo.run(opts)
+    try:
+        summary = demo.run(opts)
+    except RuntimeError as e:
+        # a known, rare hang of bag_recorder at shutdown loses the bag (not the flight):
+        # fly once more, and say so (the notes of issue 11)
+        if 'the bag was not closed' not in str(e):
+            raise
+        print(f'\nbag_recorder did not close its bag; flying {rule} again: {e}')
+        summary = demo.run(opts)
     data, turns, collisions, _ = read_flight(os.path.join(str(out), 'bag'))
     return summary, np.array(data['pose']), turns, collisions
 
