@@ -310,8 +310,10 @@ def test_release_on_time_while_parameter_changes_and_cpu_load_keep_the_node_busy
             delay = float(latest('release_after_ms_last'))
             print(f'release {delay:.1f} ms after the last command (node clock), with '
                   f'{done} parameter changes in 1.5 s and one core busy')
-            # the floor: command_timeout (0.5 s) + 50 ms, whatever the default group does
-            assert 500.0 - 2.0 <= delay <= 550.0, delay
+            # command_timeout (0.5 s) plus a margin that load cannot break (559.5 ms seen in
+            # a CI run), well short of the 1.5 s the busy callbacks would hold a release
+            # that ran on the executor
+            assert 500.0 - 2.0 <= delay <= 1000.0, delay
             assert node.alive()
     finally:
         tester.node.destroy_client(client)
