@@ -207,7 +207,8 @@ def test_batch_writes_a_summary_csv(tmp_path):
     from delfly_avoid.tools import batch
     out = tmp_path / 'batch'
     assert batch.main(['--rooms', 'plain', '--rules', 'paper', 'none', '--seeds', '2',
-                       '--duration', '2', '--jobs', '1', '--output', str(out)]) == 0
+                       '--duration', '2', '--jobs', '1', '--engine', 'inprocess',
+                       '--output', str(out)]) == 0
     rows = list(csv.DictReader(open(out / 'summary.csv')))
     assert [(r['room'], r['rule'], r['seed']) for r in rows] == [
         ('plain', 'paper', '1'), ('plain', 'paper', '2'), ('plain', 'none', '1'),
