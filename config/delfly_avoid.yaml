@@ -68,8 +68,8 @@
     use_optic_flow: true
     # Use the appearance-variation rule (TMG entropy).
     use_appearance: true
-    # Least rate of rudder/command while the inputs are fresh: a command also goes out at once for every image decided and on every change. [Hz]
-    rate_hz: 30.0
+    # Least rate of rudder/command while the inputs are fresh: the last command is repeated when none went out for 1 / rate_hz. A command goes out at once for every image decided and on every change. [Hz]
+    rate_hz: 10.0
     # Inputs older than this are stale: commands stop so the bridge hands the rudder back to the pilot. [s]
     input_timeout: 0.5
     # texton_entropy's rate_hz, for runs that must not depend on message order (the lock-step simulator, replay): the decision of an image waits for that image's own entropy when texton_entropy processes it (the same rate gate on the same stamps). 0 = decide at once on the entropy in hand (real time). [Hz]
@@ -148,5 +148,7 @@
     lockstep_timeout: 2.0
     # Lock-step: the answer each frame waits for. rudder: rudder/command stamped with the frame and its MAVLink override at the vehicle end; optic_flow: the optic-flow cues of the frame (a flight without controller, the rudder with the pilot).
     lockstep_answer: "rudder"
+    # Lock-step: the first frame also waits until every ground-truth topic (sim/*) has this many subscribers, so that a recorder started with the flight records all of it (the simulation sets 1: its bag recorder).
+    truth_subscribers: 0
     # Flight time (sim time) after which the simulator stops and says so in its log; 0 = fly until stopped. [s]
     stop_after: 0.0

@@ -80,7 +80,23 @@ class FlowEstimate:
         return math.isfinite(self.tau)
 
 
-def match_brightness(cur, prev):
+def _median(x):
+    """
+    Return np.median of a 1-D float array of finite values, the same number, faster.
+
+    np.median costs about 10 us of Python per call on a few hundred values; a frame takes
+    seven. The order statistics from np.partition are the same values, and the mean of the
+    two middle ones is formed as np.median forms it, (a + b) / 2.
+    """
+    n = len(x)
+    k = n // 2
+    if n % 2:
+        return np.partition(x, k)[k]
+    p = np.partition(x, (k - 1, k))
+    return (p[k - 1] + p[k]) / 2
+
+
+def match_brightness(cur, prev, prev_mean=None, cur_mean=None):
     """
     Scale frame ``cur`` so that its mean brightness equals that of ``prev`` (uint8).
 
@@ -88,12 +104,14 @@ def match_brightness(cur, prev):
     Lucas-Kanade assumes constant brightness, so on a low-texture wall with smooth shading
     a global gain change looks like motion along the shading gradient: an expansion or a
     contraction of the whole frame, with a small and consistent tau_hat. Matching the
-    gain first removes that false time-to-impact.
+    gain first removes that false time-to-impact. The means can be given when known
+    (each frame's is used twice, as ``cur`` and then as ``prev``).
     """
-    m_cur = float(cur.mean())
+    m_cur = float(cur.mean()) if cur_mean is None else cur_mean
     if m_cur < 1.0:
         return cur
-    return cv2.convertScaleAbs(cur, alpha=float(prev.mean()) / m_cur)
+    m_prev = float(prev.mean()) if prev_mean is None else prev_mean
+    return cv2.convertScaleAbs(cur, alpha=m_prev / m_cur)
 
 
 def fit_foe(p0, p1):
@@ -128,6 +146,7 @@ class OpticFlow:
         self._prev = None
         self._prev_t = None
         self._pts = None
+        self._prev_mean = self._cur_mean = None
         self._yaws = deque(maxlen=max(1, int(self.config.yaw_window)))
 
     def _detect(self, gray):
@@ -177,8 +196,13 @@ class OpticFlow:
         if pts is None or len(pts) == 0:
             self._store(cur, t, None)
             return FlowEstimate(dt=dt, reason='no features')
-        p0, p1 = self._track(prev, match_brightness(cur, prev) if c.brightness_compensation
-                             else cur, pts)
+        if c.brightness_compensation:
+            mean = float(cur.mean())
+            seen = match_brightness(cur, prev, self._prev_mean, mean)
+            self._cur_mean = mean
+        else:
+            seen = cur
+        p0, p1 = self._track(prev, seen, pts)
         self._store(cur, t, p1.astype(np.float32))
         est = self.estimate(p0, p1, dt)
         if math.isfinite(est.yaw_rate):
@@ -188,6 +212,7 @@ class OpticFlow:
 
     def _store(self, cur, t, pts):
         self._prev, self._prev_t, self._pts = cur, t, pts
+        self._prev_mean, self._cur_mean = self._cur_mean, None   # None: not known yet
 
     def estimate(self, p0, p1, dt):
         """Turn matched points of two frames dt apart into tau_OF, sigma_OF, yaw rate."""
@@ -199,11 +224,11 @@ class OpticFlow:
         fov = math.radians(c.fov_horizontal_deg)
         if c.flow_model == 'paper':
             # paper: f_x = median horizontal flow; the FoE fit absorbs the yaw shift
-            yaw_rate = float(np.median(p1[:, 0] - p0[:, 0])) / w * fov / dt
+            yaw_rate = float(_median(p1[:, 0] - p0[:, 0])) / w * fov / dt
             q1 = p1
         else:
             g = horizontal_row_field(p0, p1, w, h)
-            yaw_rate = float(np.median(g)) / w * fov / dt
+            yaw_rate = float(_median(g)) / w * fov / dt
             q1 = p1.copy()
             q1[:, 0] -= g
         return self._tau(p0, q1, dt, yaw_rate)
@@ -213,7 +238,7 @@ class OpticFlow:
         n = len(p0)
         e, res = fit_foe(p0, q1)
         if e is not None and n > c.min_vectors:     # one pass of outlier rejection
-            mad = np.median(res) * 1.4826 + 1e-6
+            mad = _median(res) * 1.4826 + 1e-6
             keep = res < max(3 * mad, 0.5)
             if keep.sum() >= c.min_vectors:
                 p0, q1 = p0[keep], q1[keep]
@@ -229,7 +254,7 @@ class OpticFlow:
             return FlowEstimate(yaw_rate=yaw_rate, foe=tuple(e), vectors=n, dt=dt,
                                 reason='no expansion')
         taus = d0[ok] / dd[ok] * dt
-        return FlowEstimate(tau=float(np.median(taus)), tau_sigma=float(np.std(taus)),
+        return FlowEstimate(tau=float(_median(taus)), tau_sigma=float(np.std(taus)),
                             yaw_rate=yaw_rate, foe=(float(e[0]), float(e[1])),
                             vectors=int(len(p0)), dt=dt, taus=taus)
 
@@ -237,14 +262,18 @@ class OpticFlow:
 def _polyfit(x, y, deg):
     """Least-squares polynomial (highest power first), by the normal equations."""
     v = np.vander(x, deg + 1)
-    return np.linalg.solve(v.T @ v + 1e-12 * np.eye(deg + 1), v.T @ y)
+    ridge = _RIDGE[deg] if deg < len(_RIDGE) else 1e-12 * np.eye(deg + 1)
+    return np.linalg.solve(v.T @ v + ridge, v.T @ y)
+
+
+_RIDGE = [1e-12 * np.eye(d + 1) for d in range(8)]
 
 
 def _robust_polyfit(x, y, deg, rounds=2):
     coef = _polyfit(x, y, deg)
     for _ in range(rounds):
         res = y - np.polyval(coef, x)
-        keep = np.abs(res) < 3 * (np.median(np.abs(res)) * 1.4826 + 1e-6)
+        keep = np.abs(res) < 3 * (_median(np.abs(res)) * 1.4826 + 1e-6)
         if keep.sum() <= deg + 3:
             break
         coef = _polyfit(x[keep], y[keep], deg)

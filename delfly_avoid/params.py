@@ -210,8 +210,9 @@ RUDDER_CONTROLLER = (
           'Use the optic-flow rule (tau_OF and sigma_OF).'),
     Param('use_appearance', _control('use_appearance'),
           'Use the appearance-variation rule (TMG entropy).'),
-    Param('rate_hz', 30.0, 'Least rate of rudder/command while the inputs are fresh: a '
-          'command also goes out at once for every image decided and on every change.',
+    Param('rate_hz', 10.0, 'Least rate of rudder/command while the inputs are fresh: the '
+          'last command is repeated when none went out for 1 / rate_hz. A command goes out '
+          'at once for every image decided and on every change.',
           **RATE),
     Param('input_timeout', _control('input_timeout'),
           'Inputs older than this are stale: commands stop so the '
@@ -315,6 +316,10 @@ DELFLY_SIM = (
           'rudder/command stamped with the frame and its MAVLink override at the vehicle '
           'end; optic_flow: the optic-flow cues of the frame (a flight without controller, '
           'the rudder with the pilot).', choices=('rudder', 'optic_flow'), read_only=True),
+    Param('truth_subscribers', 0, 'Lock-step: the first frame also waits until every '
+          'ground-truth topic (sim/*) has this many subscribers, so that a recorder started '
+          'with the flight records all of it (the simulation sets 1: its bag recorder).',
+          lo=0, hi=100),
     Param('stop_after', 0.0, 'Flight time (sim time) after which the simulator stops and '
           'says so in its log; 0 = fly until stopped.', lo=0.0, hi=1e6, unit='s'),
 )

@@ -80,7 +80,7 @@ SIM_ARGUMENTS = {
 # demo from :func:`lockstep`
 LOCKSTEP = {
     '/**': {'use_sim_time': True},
-    'delfly_sim': {'lockstep': True, 'start_delay': 0.0},
+    'delfly_sim': {'lockstep': True, 'start_delay': 0.0, 'truth_subscribers': 1},
     'rudder_controller': {'appearance_rate_hz': 13.0},
 }
 

@@ -54,8 +54,12 @@ class Deadline(threading.Thread):
     def arm(self, at):
         """Expire at ``at`` (monotonic seconds)."""
         with self._cv:
+            # a later deadline needs no wake-up: the thread wakes at the earlier one, finds
+            # the new one and sleeps on (so a 30 Hz command stream wakes it twice a second)
+            earlier = self._at is None or at < self._at
             self._at = at
-            self._cv.notify()
+            if earlier:
+                self._cv.notify()
 
     def disarm(self):
         """Expire never (until armed again)."""

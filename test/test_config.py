@@ -96,7 +96,7 @@ def test_the_params_file_applies_in_a_namespace(tmp_path):
         assert got == {'rate_hz': 7.0, 'samples': 100}
         got = tester.get_parameters('/delfly/rudder_controller',
                                     ['entropy_threshold', 'rate_hz'])
-        assert got == {'entropy_threshold': 1.5, 'rate_hz': 30.0}
+        assert got == {'entropy_threshold': 1.5, 'rate_hz': 10.0}
 
 
 @pytest.mark.faults

@@ -202,12 +202,16 @@ def test_evaluate_cues_cli_writes_every_output_and_calibrates(tmp_path, capsys):
     json.dumps(record)
 
 
-def test_batch_writes_a_summary_csv(tmp_path):
+@pytest.mark.parametrize('engine', ['nodes', 'inprocess'])
+def test_batch_writes_a_summary_csv(tmp_path, engine):
+    # through the nodes, 2 s flights once lost the whole ground truth of one flight (a
+    # recorder matched after the flight had ended: closest_m was NaN); the simulator's
+    # start now waits for the recorder (truth_subscribers)
     import csv
     from delfly_avoid.tools import batch
     out = tmp_path / 'batch'
     assert batch.main(['--rooms', 'plain', '--rules', 'paper', 'none', '--seeds', '2',
-                       '--duration', '2', '--jobs', '1', '--engine', 'inprocess',
+                       '--duration', '2', '--jobs', '2', '--engine', engine,
                        '--output', str(out)]) == 0
     rows = list(csv.DictReader(open(out / 'summary.csv')))
     assert [(r['room'], r['rule'], r['seed']) for r in rows] == [

@@ -129,3 +129,59 @@ def test_kill_9_of_optic_flow_in_lock_step_hands_the_rudder_back(tmp_path):
         n: 0 for n, _p in procs if n != 'optic_flow'}, codes
     summary = json.dumps(codes)
     assert codes['optic_flow'] == -signal.SIGKILL, summary
+
+
+def test_the_first_lockstep_frame_waits_for_the_truth_subscribers():
+    """
+    With truth_subscribers = 1 the start waits for every ground-truth topic's subscriber.
+
+    A recorder matched after a short flight has ended would miss all of sim/* (seen in 2 s
+    flights: the bag had the cues and no pose), so the simulator's start waits for a
+    subscriber on every ground-truth topic, not only for the camera.
+    """
+    import time
+    from delfly_avoid import topics as T
+    from delfly_avoid.nodes.delfly_sim import DelflySimNode
+    from delfly_avoid.nodes.messages import history_qos, sensor_qos
+    from mav_peer import free_port
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from sensor_msgs.msg import Image
+
+    def spin_until(executor, condition, timeout=30.0):
+        end = time.monotonic() + timeout
+        while not condition() and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        return condition()
+
+    rclpy.init(args=['--ros-args', '-p', 'lockstep:=true', '-p', 'truth_subscribers:=1',
+                     '-p', f'mavlink_connection:=udpin:127.0.0.1:{free_port()}'])
+    executor = SingleThreadedExecutor()
+    try:
+        sim = DelflySimNode()
+        probe = rclpy.create_node('truth_probe')
+        frames = []
+        probe.create_subscription(Image, T.CAMERA, frames.append, sensor_qos())
+        executor.add_node(sim)
+        executor.add_node(probe)
+        assert spin_until(executor, lambda: sim.count_subscribers(T.CAMERA) > 0)
+        assert sim._truth_readers() == 0
+        later = time.monotonic() + 100.0        # as if any time had passed: still waiting
+        assert not sim._ready(later) and not sim._ready(later + 10.0)
+        assert frames == [] and sim.stats.counts.get('published', 0) == 0
+        kinds = dict(T.TYPES)
+        for topic in (T.SIM_POSE, T.SIM_TIME_TO_IMPACT, T.SIM_DISTANCE_AHEAD,
+                      T.SIM_COLLISION, T.SIM_RUDDER):
+            pkg, _, name = kinds[topic].split('/')
+            msg_type = getattr(__import__(f'{pkg}.msg', fromlist=[name]), name)
+            probe.create_subscription(msg_type, topic, lambda _m: None, history_qos(topic))
+        assert spin_until(executor, lambda: sim._truth_readers() >= 1)
+        now = time.monotonic()
+        assert not sim._ready(now) and sim._ready(now + 1.0)   # then the 1 s of start-up
+        assert spin_until(executor, lambda: len(frames) > 0)   # and the first frame comes
+    finally:
+        executor.shutdown()
+        for node in executor.get_nodes():
+            getattr(node, 'on_shutdown', lambda: None)()
+            node.destroy_node()
+        rclpy.try_shutdown()

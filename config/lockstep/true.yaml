@@ -8,6 +8,7 @@
   ros__parameters:
     lockstep: true
     start_delay: 0.0
+    truth_subscribers: 1
 /**/rudder_controller:
   ros__parameters:
     appearance_rate_hz: 13.0

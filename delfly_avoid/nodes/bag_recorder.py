@@ -10,6 +10,7 @@ complete) on shutdown, also after SIGINT.
 
 import importlib
 
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from .common import run
@@ -52,6 +53,11 @@ class BagRecorderNode(Node):
                 qos = 1000
             self.subs.append(self.create_subscription(
                 msg_type, topic, self._writer_for(conn), qos, raw=True))
+        # a 1 Hz wake-up (steady clock): once SIGINT has shut the context down, the next
+        # wake of the executor ends the spin even if the executor missed the signal's own
+        # wake-up (a recorder was seen waiting in rclpy's wait after SIGINT, losing its bag)
+        self.wake = self.create_timer(1.0, lambda: None,
+                                      clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f'recording {len(self.subs)} topics into {path}')
 
     def _writer_for(self, conn):

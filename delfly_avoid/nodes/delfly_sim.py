@@ -70,6 +70,7 @@ class DelflySimNode(Node):
             self._frame = None         # (stamp, Image, wall time sent, last sent) in flight
             self._answer = None        # rudder/command of the frame in flight
             self._ready_since = None
+            self._waiting_since = None
             self.timer = self.create_timer(0.002, self._lockstep_tick, clock=steady)
         else:
             self.timer = self.create_timer(1.0 / v['camera_rate_hz'], self._step,
@@ -120,9 +121,15 @@ class DelflySimNode(Node):
         t0 = time.perf_counter()
         self.link.poll()
         rudder = self.link.rudder()
-        self._advance(rudder, lambda: self.get_clock().now().to_msg())
+        taken = []          # the next frame's stamp, read once: a collision carries it too
+
+        def stamp_of_next():
+            if not taken:
+                taken.append(self.get_clock().now().to_msg())
+            return taken[0]
+        self._advance(rudder, stamp_of_next)
         if not self._over():
-            self._publish(self.get_clock().now().to_msg(), rudder)
+            self._publish(stamp_of_next(), rudder)
         self.stats.processed(time.perf_counter() - t0)
 
     def _advance(self, rudder, stamp_of_next):
@@ -153,9 +160,9 @@ class DelflySimNode(Node):
         stamp, img, sent, last = self._frame
         self.link.poll()
         first = self.world.frames == 0
-        if self._answered(stamp) or (
-                not first and now - sent > self.params['lockstep_timeout']):
-            if not self._answered(stamp):
+        answered = self._answered(stamp)
+        if answered or (not first and now - sent > self.params['lockstep_timeout']):
+            if not answered:
                 self.stats.count('lockstep_timeouts')
                 throttled_error(self, f'lock-step: no answer to the frame of '
                                       f'{stamp_seconds(stamp):.3f} s in '
@@ -172,10 +179,29 @@ class DelflySimNode(Node):
             self.pub_img.publish(img)
             self._frame[3] = now
 
+    def _truth_readers(self):
+        """Return the fewest subscribers matched on one of the ground-truth topics."""
+        return min(p.get_subscription_count() for p in (
+            self.pub_pose, self.pub_tti, self.pub_dist, self.pub_collision, self.pub_rudder))
+
     def _ready(self, now):
-        """Lock-step start: someone takes the camera, and one second has passed since."""
+        """
+        Return whether the lock-step flight may start.
+
+        It may once someone takes the camera, every ground-truth topic has
+        truth_subscribers subscribers, and one second has passed since. A recorder that is
+        matched only after a short flight has ended would miss the whole truth (it
+        happened in 2 s flights), so the flight waits for it.
+        """
         if self._ready_since is None:
-            if self.count_subscribers(T.CAMERA) == 0:
+            want = self.params['truth_subscribers']
+            if self.count_subscribers(T.CAMERA) == 0 or self._truth_readers() < want:
+                self._waiting_since = self._waiting_since or now
+                if now - self._waiting_since > 10.0:
+                    self.get_logger().warning(
+                        f'lock-step: waiting for a camera subscriber and {want} subscriber(s) '
+                        f'of each sim/* topic (truth_subscribers) before the first frame',
+                        throttle_duration_sec=10.0)
                 return False
             self._ready_since = now
         return now - self._ready_since >= 1.0

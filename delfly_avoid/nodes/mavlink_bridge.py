@@ -10,7 +10,9 @@ parameter change reading a key file, a new link, a burst of service calls) can h
 rudder past its timeout. A stream link (TCP, serial) is opened off both, with a bounded
 connect timeout. One lock guards the link and the command state, held only for single,
 non-blocking writes and reads. (A MultiThreadedExecutor with a callback group for safety
-did the same, but cost half a core of CPU doing nothing.)
+did the same, but cost half a core of CPU doing nothing.) While commands come faster than
+send_rate_hz, the repeat and the link-read timers never fire: each is restarted by the
+command path, which reads the link itself (an rclpy wake-up costs about 0.5 ms of CPU).
 """
 
 from collections import deque
@@ -30,6 +32,8 @@ from .parameters import Parameters
 from .. import topics as T
 from ..mavlink_link import LinkConfig, load_signing_key, MavLink
 from ..timing import Deadline
+
+POLL_PERIOD = 0.1       # s (steady clock): the longest time between two reads of the link
 
 
 class MavlinkBridgeNode(Node):
@@ -60,7 +64,8 @@ class MavlinkBridgeNode(Node):
                                             clock=steady)
         self.hb_timer = self.create_timer(1.0 / self.params['heartbeat_rate_hz'],
                                           self._heartbeat, clock=steady)
-        self.poll_timer = self.create_timer(0.1, self._poll, clock=steady)
+        self._polled = -math.inf                # steady clock of the last link read
+        self.poll_timer = self.create_timer(POLL_PERIOD, self._poll, clock=steady)
         self.diagnostics = Diagnostics(self, self._status)
         self._heartbeat()
 
@@ -120,6 +125,11 @@ class MavlinkBridgeNode(Node):
             self._stamp = stamp if new else None
             self.watchdog.arm(self.command_time + self.params['command_timeout'])
             self._send_command()                # at once, not on the next tick
+            # the repeat is due 1 / send_rate_hz after the last packet, and the link is
+            # read here at most every POLL_PERIOD: faster commands leave both timers idle
+            self.send_timer.reset()
+            if self.command_time - self._polled >= POLL_PERIOD:
+                self._poll_link()
 
     def _send_command(self):
         if self.link.send_command(self.command):
@@ -165,8 +175,14 @@ class MavlinkBridgeNode(Node):
 
     def _poll(self):
         with self._io:
-            was = self.link.state
-            self.link.poll()
+            self._poll_link()
+
+    def _poll_link(self):
+        """Read the link (with self._io held); the poll timer restarts from now."""
+        self._polled = time.monotonic()
+        self.poll_timer.reset()
+        was = self.link.state
+        self.link.poll()
         if self.link.state != was and self.link.state == 'down':
             throttled_error(self, f'MAVLink link down ({self.link.last_error}); '
                             'retrying with backoff')

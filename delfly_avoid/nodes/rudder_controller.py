@@ -23,8 +23,9 @@ class RudderControllerNode(Node):
     Decide once per image and publish rudder/command, and avoidance/event on a turn.
 
     A command goes out at once for every image decided and on every change (a turn's
-    steps), stamped with the image; the rate_hz timer repeats it when images come slower.
-    Nothing goes out while the inputs are stale.
+    steps), stamped with the image; the rate_hz timer, restarted by every command, repeats
+    it only when no command went out for 1 / rate_hz (images slower than rate_hz). While
+    the inputs are stale it finds that out at rate_hz, and nothing goes out.
     """
 
     def __init__(self):
@@ -123,6 +124,9 @@ class RudderControllerNode(Node):
                     (not immediate and now - last[2] >= 0.9 / self.params['rate_hz']):
                 self.pub_cmd.publish(self._command_msg(d.command, d.stamp))
                 self._published = (d.command, d.stamp, now)
+                # the keep-alive is due 1 / rate_hz after the last command: while images
+                # come faster, the timer never wakes the node (a wake-up costs ~0.5 ms)
+                self.timer.reset()
         if d.command is None:
             self._published = None
         self.last = d

@@ -44,7 +44,7 @@ EVENT_COLUMNS = ('room', 'rule', 'seed', 't', 'cues', 'tau', 'tau_sigma', 'yaw_r
                  'entropy')
 
 
-def _per_minute(summary, duration):
+def _per_minute(summary):
     minutes = max(summary['flight_time_s'], 1e-9) / 60.0
     summary['collisions_per_min'] = round(summary['collisions'] / minutes, 3)
     summary['turns_per_min'] = round(summary['turns'] / minutes, 3)
@@ -91,7 +91,7 @@ def _one_nodes(args):
             continue
         s['events'] = [{**e, 't': round(e['stamp'] - LOCKSTEP_EPOCH, 6)} for e in s['events']]
         s['failed_attempts'] = errors
-        return _per_minute(s, duration)
+        return _per_minute(s)
     return {'room': room, 'rule': rule, 'seed': seed, 'error': errors}
 
 

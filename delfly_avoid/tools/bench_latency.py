@@ -58,8 +58,8 @@ def main(argv=None):
         if len(v):
             print(f'{label:<42}{len(v):>4}{np.median(v):>11.2f}{np.percentile(v, 99):>9.2f}'
                   f'{v.max():>9.2f}')
-    print(f'rudder/command rate while the cues are fresh: {res["command_rate_hz"]:.1f} Hz '
-          '(rate_hz 30)')
+    print(f'rudder/command rate while 30 Hz cues are fresh: {res["command_rate_hz"]:.1f} Hz '
+          "(one per cue; the keep-alive's rate_hz is only a least rate)")
     return 0
 
 
