@@ -248,6 +248,36 @@ def test_tcp_peer_refused_then_listening(tester):
         peer.close()
 
 
+def test_commands_faster_than_the_repeat_rate_go_out_once_each_and_then_repeat(tester):
+    """
+    Each command is sent at once and the repeat is due 1 / send_rate_hz after it.
+
+    So 30 Hz commands are not repeated on top at 20 Hz (about 50 packets a second before
+    the repeat timer was restarted by every command); when they stop, the repeats go on
+    until command_timeout.
+    """
+    port = free_port()
+    peer = Peer(f'udpin:127.0.0.1:{port}')
+    with bridge(tester, f'udpout:127.0.0.1:{port}', command_timeout=5.0):
+        until_override(tester, peer, 0.2, 1600)
+        peer.pump(0.1)
+        start = time.monotonic()
+        sent = 0
+        while time.monotonic() < start + 2.0:
+            tester.publish(T.RUDDER, cue_msg(tester.now(), 0.2))
+            sent += 1
+            tester.spin(1.0 / 30)
+        # the last command's packet: every command has been answered by then
+        assert peer.wait_for(lambda m: len(peer.of_type(RC, since=start)) >= sent, 10)
+        got = len(peer.of_type(RC, since=start))
+        # a repeat only where the stream stalled for more than 50 ms (a loaded machine)
+        assert sent <= got <= 1.25 * sent, (sent, got)
+        last = time.monotonic()
+        assert peer.wait_for(lambda m: len(peer.of_type(RC, since=last)) >= 5, 10)
+        assert all(is_override(m, 1600) for _, m in peer.of_type(RC, since=last))
+    peer.close()
+
+
 def test_live_parameter_changes(tester):
     port = free_port()
     peer = Peer(f'udpin:127.0.0.1:{port}')

@@ -100,6 +100,24 @@ def test_controller_turns_reports_and_goes_quiet_when_stale(tester):
         assert len(cmd) == quiet, 'commands went on without inputs'
 
 
+def test_slow_images_get_the_keep_alive_at_rate_hz(tester):
+    """
+    The keep-alive timer is restarted by every command, yet still keeps rate_hz.
+
+    With images at 2 Hz and rate_hz = 10 Hz the decision of each image is repeated (same
+    stamp) until the next one; with 30 Hz images it never wakes the node (make bench).
+    """
+    node, cmd, _ = controller(tester, rate_hz=10.0, input_timeout=2.0)
+    with node:
+        for _ in range(4):
+            send_cues(tester)
+            tester.spin(0.5)
+        stamps = [(m.header.stamp.sec, m.header.stamp.nanosec) for m in cmd.msgs]
+        # about 4 images x 5 commands; a loaded machine may delay a few timer calls
+        assert len(stamps) >= 10, len(stamps)
+        assert len(set(stamps)) <= 5 and len(stamps) - len(set(stamps)) >= 6
+
+
 def test_controller_parameters_live(tester):
     node, cmd, ev = controller(tester)
     with node:
