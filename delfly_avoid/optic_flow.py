@@ -146,7 +146,7 @@ class OpticFlow:
         self._prev = None
         self._prev_t = None
         self._pts = None
-        self._prev_mean = self._cur_mean = None
+        self._prev_mean = None       # the previous frame's mean brightness, once known
         self._yaws = deque(maxlen=max(1, int(self.config.yaw_window)))
 
     def _detect(self, gray):
@@ -196,23 +196,21 @@ class OpticFlow:
         if pts is None or len(pts) == 0:
             self._store(cur, t, None)
             return FlowEstimate(dt=dt, reason='no features')
+        mean = None
+        seen = cur
         if c.brightness_compensation:
             mean = float(cur.mean())
             seen = match_brightness(cur, prev, self._prev_mean, mean)
-            self._cur_mean = mean
-        else:
-            seen = cur
         p0, p1 = self._track(prev, seen, pts)
-        self._store(cur, t, p1.astype(np.float32))
+        self._store(cur, t, p1.astype(np.float32), mean)
         est = self.estimate(p0, p1, dt)
         if math.isfinite(est.yaw_rate):
             self._yaws.append(est.yaw_rate)
             est.yaw_rate = float(np.mean(self._yaws))
         return est
 
-    def _store(self, cur, t, pts):
-        self._prev, self._prev_t, self._pts = cur, t, pts
-        self._prev_mean, self._cur_mean = self._cur_mean, None   # None: not known yet
+    def _store(self, cur, t, pts, mean=None):
+        self._prev, self._prev_t, self._pts, self._prev_mean = cur, t, pts, mean
 
     def estimate(self, p0, p1, dt):
         """Turn matched points of two frames dt apart into tau_OF, sigma_OF, yaw rate."""
