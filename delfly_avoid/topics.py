@@ -46,3 +46,10 @@ TYPES = {
     SIM_RUDDER: 'std_msgs/msg/Float32',
     CLOCK: 'rosgraph_msgs/msg/Clock',
 }
+
+
+def message_class(typename):
+    """Return the Python class of a 'pkg/msg/Name' type (as in TYPES)."""
+    import importlib
+    pkg, _, name = typename.split('/')
+    return getattr(importlib.import_module(f'{pkg}.msg'), name)

@@ -284,15 +284,14 @@ def write_bag(path, messages, storage='mcap'):
 
 def read_bag(path):
     """Yield (topic, t_ns, rclpy message) from a rosbag2 bag."""
-    import importlib
+    from delfly_avoid.topics import message_class
     from rclpy.serialization import deserialize_message
     from rosbags.rosbag2 import Reader
     with Reader(path) as r:
         types = {}
         for conn, t_ns, raw in r.messages():
             if conn.msgtype not in types:
-                pkg, _, name = conn.msgtype.split('/')
-                types[conn.msgtype] = getattr(importlib.import_module(f'{pkg}.msg'), name)
+                types[conn.msgtype] = message_class(conn.msgtype)
             yield conn.topic, t_ns, deserialize_message(raw, types[conn.msgtype])
 
 

@@ -169,12 +169,10 @@ def test_the_first_lockstep_frame_waits_for_the_truth_subscribers():
         later = time.monotonic() + 100.0        # as if any time had passed: still waiting
         assert not sim._ready(later) and not sim._ready(later + 10.0)
         assert frames == [] and sim.stats.counts.get('published', 0) == 0
-        kinds = dict(T.TYPES)
         for topic in (T.SIM_POSE, T.SIM_TIME_TO_IMPACT, T.SIM_DISTANCE_AHEAD,
                       T.SIM_COLLISION, T.SIM_RUDDER):
-            pkg, _, name = kinds[topic].split('/')
-            msg_type = getattr(__import__(f'{pkg}.msg', fromlist=[name]), name)
-            probe.create_subscription(msg_type, topic, lambda _m: None, history_qos(topic))
+            probe.create_subscription(T.message_class(T.TYPES[topic]), topic,
+                                      lambda _m: None, history_qos(topic))
         assert spin_until(executor, lambda: sim._truth_readers() >= 1)
         now = time.monotonic()
         assert not sim._ready(now) and sim._ready(now + 1.0)   # then the 1 s of start-up

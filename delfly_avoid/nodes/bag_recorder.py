@@ -8,8 +8,6 @@ read by ``ros2 bag play`` / ``ros2 bag info`` and by ``rosbags``. The bag is clo
 complete) on shutdown, also after SIGINT.
 """
 
-import importlib
-
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
@@ -41,8 +39,7 @@ class BagRecorderNode(Node):
         self.subs = []
         for item in self.get_parameter('topics').value:
             topic, typename = item.rsplit(':', 1)
-            pkg, _, name = typename.split('/')
-            msg_type = getattr(importlib.import_module(f'{pkg}.msg'), name)
+            msg_type = T.message_class(typename)
             topic_name = self.resolve_topic_name(topic)
             conn = self.writer.add_connection(topic_name, typename, typestore=self.typestore)
             if typename.endswith('/Image'):
