@@ -59,7 +59,7 @@ demo: setup
 bench: setup
 	$(ENV) && python -m delfly_avoid.tools.bench_textons && python -m delfly_avoid.tools.bench_optic_flow \
 	  && python -m delfly_avoid.tools.bench_latency && python -m delfly_avoid.tools.bench_pipeline \
-	  && python -m delfly_avoid.tools.bench_sim
+	  && python -m delfly_avoid.tools.bench_plumbing && python -m delfly_avoid.tools.bench_sim
 
 # The fault suite (issue 12): every test marked `faults`, with 10000 fuzzed inputs and every
 # node killed mid-flight, each printing its figures; `make faults SOAK=600` then soaks the

@@ -244,3 +244,16 @@ def test_no_decision_mixes_images_reordered_or_dropped(tester):
         first = next(m for m in cmd.msgs if round(m.vector.x, 3) == -0.8)
         sent = cue_msg(t1 + 0.02, 0.0).header.stamp
         assert (first.header.stamp.sec, first.header.stamp.nanosec) == (sent.sec, sent.nanosec)
+
+
+def test_the_plumbing_benchmark_carries_every_frame_to_the_vehicle_end():
+    """bench_plumbing (issue 11's lower bound) flies its graph and counts what it measures."""
+    from delfly_avoid.tools import bench_plumbing
+    r = bench_plumbing.main(['--duration', '3', '--warm-up', '2'])
+    # 30 Hz frames over 3 s, each answered by one packet; a loaded machine may lose a few
+    # best-effort frames, never most of them
+    assert 45 <= r['n'] <= 95, r
+    assert 15.0 <= r['packets_hz'] <= 32.0, r
+    assert 0.0 < r['median_ms'] <= r['p99_ms'] < 1000.0, r
+    assert set(r['cpu']) == set(bench_plumbing.ROLES) and all(
+        0.0 < v < 200.0 for v in r['cpu'].values()), r

@@ -45,6 +45,37 @@ def test_wall_spans_the_expected_pixels_at_its_exact_depth(distance, half_width)
     assert np.allclose(depth[floor], z / vv[floor])
 
 
+def test_a_plain_wall_fills_the_view_from_2_8_m_and_then_shows_no_variation():
+    """
+    Why the plain room turns so often (issue 9): the geometry of its walls' appearance.
+
+    At 1.2 m above the floor the 46 deg vertical view loses the floor at 1.2 / tan 23 deg =
+    2.83 m from a wall straight ahead (the ceiling, 1.4 m above, already at 3.30 m). From
+    there on a plain wall is the whole image, and with the default dictionary every patch
+    of it, clean or degraded, is the same texton: 0 bits at 2.7 m as at 0.6 m. Farther
+    away the floor and the ceiling are in view, and the entropy is not 0.
+    """
+    from delfly_avoid.textons import default_dictionary_path, TextonDictionary, TextonEntropy
+    room = load_room('plain')
+    cam = Camera(room)
+    tmg = TextonEntropy(TextonDictionary.load(default_dictionary_path()), samples=0)
+    z, half_v = 1.2, math.radians(46.0) / 2
+    assert z / math.tan(half_v) == pytest.approx(2.827, abs=1e-3)
+    for dist in (0.6, 1.0, 1.5, 2.0, 2.5, 2.7):
+        for y in (2.0, 3.0, 4.0):              # facing the wall x = 6 m, head on
+            depth, what, _ = cam.depth(6.0 - dist, y, z, 0.0)
+            assert np.all(what == what[0, 0]) and np.allclose(depth, depth[0, 0], rtol=0.2)
+            frame = cam.render(6.0 - dist, y, z, 0.0)
+            for k, deg in enumerate((0.0, 0.5, 1.0)):
+                img = Degradation(deg, seed=k).apply(frame, 0.0)
+                assert tmg.entropy(img) == 0.0, (dist, y, deg)
+    for dist in (2.9, 4.0):                    # the floor in view: not all one surface
+        _, what, _ = cam.depth(6.0 - dist, 3.0, z, 0.0)
+        assert len(np.unique(what)) > 1
+    far = cam.render(2.0, 3.0, z, 0.0)          # 4 m away
+    assert tmg.entropy(Degradation(0.0).apply(far, 0.0)) > 0.5
+
+
 def test_depth_under_yaw_and_the_heading_distance():
     room = one_wall(3.0, 20.0, height=20.0)
     cam = Camera(room)
