@@ -229,15 +229,27 @@ class RosTester:
         """Wait until a topic has publishers."""
         return self.wait_for(lambda: self.node.count_publishers(topic) >= count, timeout)
 
-    def _call(self, srv_type, name, request, timeout=10.0):
+    def _call(self, srv_type, name, request, timeout=10.0, resend=2.5):
+        """
+        Call a parameter service; the request goes again every ``resend`` s unanswered.
+
+        A service is "available" once the client has matched the server's request reader,
+        and the server may not yet have matched the client's reply reader: the first reply
+        can then be lost (a DDS discovery race). The parameter services' requests are
+        idempotent, so the call is repeated, and the first reply that comes is taken.
+        """
         client = self.node.create_client(srv_type, name)
         try:
             if not client.wait_for_service(timeout_sec=timeout):
                 raise TimeoutError(f'service {name} not available')
-            future = client.call_async(request)
-            if not self.wait_for(future.done, timeout):
-                raise TimeoutError(f'service {name} did not answer')
-            return future.result()
+            end = time.monotonic() + timeout
+            futures = []
+            while time.monotonic() < end:
+                futures.append(client.call_async(request))
+                if self.wait_for(lambda: any(f.done() for f in futures),
+                                 min(resend, end - time.monotonic())):
+                    return next(f for f in futures if f.done()).result()
+            raise TimeoutError(f'service {name} did not answer ({len(futures)} requests)')
         finally:
             self.node.destroy_client(client)
 

@@ -29,9 +29,9 @@ import socket
 import time
 
 import numpy as np
-import psutil
 
 from . import demo
+from .bench_pipeline import cpu_seconds
 from .. import topics as T
 
 ROLES = ('appearance', 'flow', 'controller', 'bridge')
@@ -128,12 +128,6 @@ def _process(roles, ready, out, opts):
         for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()
-
-
-def cpu_seconds(pid):
-    """Return the user + system CPU time (s) of a process."""
-    t = psutil.Process(pid).cpu_times()
-    return t.user + t.system
 
 
 def main(argv=None):
