@@ -242,14 +242,11 @@ class RosTester:
         try:
             if not client.wait_for_service(timeout_sec=timeout):
                 raise TimeoutError(f'service {name} not available')
-            end = time.monotonic() + timeout
             futures = []
-            while time.monotonic() < end:
-                futures.append(client.call_async(request))
-                if self.wait_for(lambda: any(f.done() for f in futures),
-                                 min(resend, end - time.monotonic())):
-                    return next(f for f in futures if f.done()).result()
-            raise TimeoutError(f'service {name} did not answer ({len(futures)} requests)')
+            if not self.until(lambda: futures.append(client.call_async(request)),
+                              lambda: any(f.done() for f in futures), timeout, resend):
+                raise TimeoutError(f'service {name} did not answer ({len(futures)} requests)')
+            return next(f for f in futures if f.done()).result()
         finally:
             self.node.destroy_client(client)
 
