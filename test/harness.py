@@ -347,6 +347,12 @@ def diagnostic_values(collector, node_name, since=0.0):
                     yield {kv.key: kv.value for kv in st.values}
 
 
+# s: a report counts as "after the last probe" this long after it was sent. A probe that a
+# node's rate gate skips gets no answer, so only time says it has arrived; on a loaded
+# machine one was seen to arrive after a report sent 0.2 s later (received 62 of 61 frames)
+PROBE_SETTLE = 1.0
+
+
 def probe_image_nodes(tester, answers, topic='camera/image_raw', timeout=20.0):
     """
     Send probe frames until image nodes are ready; return each one's settled diagnostics.
@@ -356,7 +362,8 @@ def probe_image_nodes(tester, answers, topic='camera/image_raw', timeout=20.0):
     *and* its output has reached our collectors, which only an answer shows, so probes are
     resent until every node has answered one. Then the test waits for each node's
     /diagnostics to report as many processed frames as answers arrived, in a report sent
-    after the last probe, so that no late answer to a probe can mix with the test's own.
+    ``PROBE_SETTLE`` s after the last probe, so that no late probe or answer to one can mix
+    with the test's own.
     An answer published before our reader had matched the node's writer never arrives; then
     the node counts more frames than arrived, and the count is taken as settled once two
     reports agree and no answer has come for a second.
@@ -384,7 +391,7 @@ def probe_image_nodes(tester, answers, topic='camera/image_raw', timeout=20.0):
         seen = {}                       # name -> (answers, since when unchanged)
 
         def settled(name):
-            got = list(diagnostic_values(diag, name, since=sent[-1] + 0.2))
+            got = list(diagnostic_values(diag, name, since=sent[-1] + PROBE_SETTLE))
             n = answers[name]()
             for v in got:
                 if int(v.get('frames_processed', -1)) == n:
@@ -405,7 +412,7 @@ def probe_image_nodes(tester, answers, topic='camera/image_raw', timeout=20.0):
                 f'{name}: /diagnostics never matched the answers: {answers[name]()} '
                 f'answers, {len(sent)} probes, frames_processed in the reports since: ' +
                 str([v.get('frames_processed') for v in
-                     diagnostic_values(diag, name, since=sent[-1] + 0.2)]))
+                     diagnostic_values(diag, name, since=sent[-1] + PROBE_SETTLE)]))
     finally:
         tester.node.destroy_subscription(diag.sub)
     return reports
