@@ -7,9 +7,11 @@ A backward jump of /clock mid-turn (``ros2 bag play --loop --clock``), a turn_se
 set mid-turn, and use_sim_time without /clock.
 """
 
+import json
 import time
 
 from delfly_avoid import topics as T
+from delfly_avoid.nodes.messages import stamp_seconds
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Vector3Stamped
 from harness import cue_msg, diagnostic_values, NodeProcess, RosTester
@@ -48,7 +50,9 @@ def test_a_turn_sequence_set_mid_turn_applies_from_the_next_turn(tester):
                             lambda: len(cmd) > 0), node.output()
         assert tester.until(lambda: publish_cues(tester, tester.now(), NEAR),
                             lambda: len(ev) == 1, 10)
-        n = len(cmd)
+        # the turn's commands answer its image and later ones: an earlier image's command
+        # (0.0) can still arrive after the event, which travels on a topic of its own
+        start_stamp = json.loads(ev.msgs[0].data)['stamp'] - 1e-6
         # 0.3 s into the turn (row 6: the command switched to +0.6 and the turn ended early)
         tester.spin(0.3)
         changed = time.monotonic()
@@ -56,7 +60,8 @@ def test_a_turn_sequence_set_mid_turn_applies_from_the_next_turn(tester):
                                      {'turn_sequence': [0.6, 0.3]}) == [(True, '')]
         assert tester.until(lambda: publish_cues(tester, tester.now(), SAFE),
                             lambda: cmd.values()[-1] == 0.0, 10)
-        turn = [round(c, 3) for c in cmd.values()[n:]]
+        turn = [round(m.vector.x, 3) for m in cmd.msgs
+                if stamp_seconds(m.header.stamp) >= start_stamp]
         ended = turn.index(0.0)
         assert set(turn[:ended]) == {-0.8}, turn            # the running turn kept its shape
         assert time.monotonic() - changed > 1.0             # ... and its length (2 s)
