@@ -242,13 +242,20 @@ class RosTester:
         try:
             if not client.wait_for_service(timeout_sec=timeout):
                 raise TimeoutError(f'service {name} not available')
-            futures = []
-            if not self.until(lambda: futures.append(client.call_async(request)),
-                              lambda: any(f.done() for f in futures), timeout, resend):
-                raise TimeoutError(f'service {name} did not answer ({len(futures)} requests)')
-            return next(f for f in futures if f.done()).result()
+            future = self.answered(client, request, timeout, resend)
+            if future is None:
+                raise TimeoutError(f'service {name} did not answer')
+            return future.result()
         finally:
             self.node.destroy_client(client)
+
+    def answered(self, client, request, timeout=10.0, resend=2.5):
+        """Send an idempotent request every ``resend`` s; return the first answered future."""
+        futures = []
+        if not self.until(lambda: futures.append(client.call_async(request)),
+                          lambda: any(f.done() for f in futures), timeout, resend):
+            return None
+        return next(f for f in futures if f.done())
 
     def set_parameters(self, node_name, values):
         """Call NODE/set_parameters as ``ros2 param set`` does; return [(ok, reason)]."""

@@ -317,9 +317,7 @@ def test_release_on_time_while_parameter_changes_and_cpu_load_keep_the_node_busy
         with bridge(tester, f'udpout:127.0.0.1:{port}') as node:
             assert client.wait_for_service(timeout_sec=10.0)
             # the reply path is matched once a request is answered (harness.RosTester._call)
-            warm = []
-            assert tester.until(lambda: warm.append(client.call_async(SetParameters.Request())),
-                                lambda: any(f.done() for f in warm), timeout=10.0, period=2.5)
+            assert tester.answered(client, SetParameters.Request()) is not None
             until_override(tester, peer, -0.8, 1100)
             command(tester, -0.8, seconds=0.5)
             last = time.monotonic()
