@@ -4,11 +4,14 @@
 The ground station: texton_entropy, optic_flow, rudder_controller and mavlink_bridge.
 
     ros2 launch delfly_avoid ground_station.launch.py namespace:=delfly \
-        connection:=/dev/ttyUSB0 [baudrate:=57600] [camera_topic:=/camera/image_raw] \
-        [params_file:=my.yaml] [use_sim_time:=true]
+        connection:=/dev/ttyUSB0 [baudrate:=57600] [camera:=/dev/video0] \
+        [camera_topic:=/camera/image_raw] [params_file:=my.yaml] [use_sim_time:=true]
 
-A thin loop over delfly_avoid.system.ground_station(), which says which nodes run with
-which launch arguments and remappings.
+With ``camera:=`` a camera, video file or image folder, camera_source publishes it on
+``camera_topic``; empty (the default) starts none, for a camera driver of your own. A
+thin loop over delfly_avoid.system.ground_station(), which says which nodes run with
+which launch arguments and remappings. Written for the public API of Jazzy's first launch
+and launch_ros releases (3.4.x, 0.26.x): every substitution list is flat.
 """
 
 import os
@@ -17,7 +20,8 @@ from ament_index_python.packages import get_package_share_directory
 from delfly_avoid import system
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument
-from launch.substitutions import LaunchConfiguration
+from launch.conditions import UnlessCondition
+from launch.substitutions import EqualsSubstitution, LaunchConfiguration
 from launch_ros.actions import Node
 
 
@@ -43,6 +47,9 @@ def generate_launch_description():
             ],
             remappings=list(spec.remappings) + [
                 (source, LaunchConfiguration(a)) for source, a in spec.launch_remappings],
+            # camera_source runs only when `camera` names a source
+            condition=UnlessCondition(EqualsSubstitution(
+                LaunchConfiguration(spec.enabled_by), '')) if spec.enabled_by else None,
             output='screen',
         )
         for spec in system.ground_station()

@@ -14,6 +14,8 @@ the bridge do not run (the pilot flies straight); the other rules set the contro
 cues through config/rules/<rule>.yaml. ``lockstep:=true`` adds config/lockstep/true.yaml:
 delfly_sim becomes the clock and waits for the pipeline's answer to every frame, every
 node runs on /clock; with ``stop_after:=60.0`` the flight ends after 60 s of sim time.
+Written for the public API of Jazzy's first launch and launch_ros releases (3.4.x,
+0.26.x): every substitution list is flat (text and substitutions).
 """
 
 import os
@@ -23,7 +25,7 @@ from delfly_avoid import system
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, Shutdown, TimerAction
 from launch.conditions import UnlessCondition
-from launch.substitutions import EqualsSubstitution, LaunchConfiguration, PathJoinSubstitution
+from launch.substitutions import EqualsSubstitution, LaunchConfiguration
 from launch_ros.actions import Node
 
 
@@ -37,9 +39,11 @@ def generate_launch_description():
         for name, (default, description) in system.SIM_ARGUMENTS.items()
     ]
     rule = LaunchConfiguration('rule')
-    rule_file = PathJoinSubstitution([share, 'config', 'rules', [rule, '.yaml']])
-    lockstep_file = PathJoinSubstitution(
-        [share, 'config', 'lockstep', [LaunchConfiguration('lockstep'), '.yaml']])
+    # a parameter file as a flat list of text and substitutions, joined end to end: what
+    # Jazzy's first launch release (3.4) takes (no list nested in a substitution list)
+    rule_file = [os.path.join(share, 'config', 'rules', ''), rule, '.yaml']
+    lockstep_file = [os.path.join(share, 'config', 'lockstep', ''),
+                     LaunchConfiguration('lockstep'), '.yaml']
     nodes = [
         Node(
             package=system.PACKAGE,

@@ -7,7 +7,9 @@ ROS 2 launch cannot be installed here, so the public Jazzy API the launch files 
 stood in for by recording stubs: exactly the names the files may use (LaunchDescription,
 DeclareLaunchArgument, LaunchConfiguration, PathJoinSubstitution, EqualsSubstitution,
 UnlessCondition, TimerAction, Shutdown, launch_ros.actions.Node). A name outside that list
-fails the import. On a real Jazzy install the real modules are used.
+fails the import, and every stub refuses the arguments that Jazzy's first launch release (3.4.x)
+and launch_ros 0.26 refuse: a substitution list holds only text and substitutions, no
+list nested in it. On a real Jazzy install the real modules are used.
 """
 
 import ast
@@ -35,11 +37,56 @@ PUBLIC = {
 }
 
 
+def normalize_to_list_of_substitutions(subs):
+    """
+    Normalize as Jazzy's first launch release (3.4) does.
+
+    A str, a substitution, or an iterable of str and substitutions; anything else inside,
+    a list nested in the list among them, is refused with 3.4's own TypeError.
+    """
+    def normalize(x):
+        if isinstance(x, (str, Substitution)):
+            return x
+        raise TypeError(f"Failed to normalize given item of type '{type(x)}', when only "
+                        "'str' or 'launch.Substitution' were expected.")
+    if isinstance(subs, (str, Substitution)):
+        return [subs]
+    return [normalize(y) for y in subs]
+
+
 class Recorded:
-    """A stub action or substitution that keeps its arguments."""
+    """A stub action or substitution that keeps its arguments, checked as 3.4 would."""
 
     def __init__(self, *args, **kwargs):
         self.args, self.kwargs = args, kwargs
+        self.check()
+
+    def check(self):
+        """Refuse what the Jazzy 3.4 / launch_ros 0.26 class would refuse."""
+        name = type(self).__name__
+        if name == 'PathJoinSubstitution':
+            normalize_to_list_of_substitutions(self.args[0])
+        elif name in ('LaunchConfiguration', 'EqualsSubstitution'):
+            for arg in self.args:
+                normalize_to_list_of_substitutions(arg)
+        elif name == 'DeclareLaunchArgument':
+            if self.kwargs.get('default_value') is not None:
+                normalize_to_list_of_substitutions(self.kwargs['default_value'])
+        elif name == 'TimerAction':
+            period = self.kwargs['period']
+            if not isinstance(period, (int, float)):
+                normalize_to_list_of_substitutions(period)
+        elif name == 'Node':
+            for param in self.kwargs.get('parameters', []):
+                if isinstance(param, dict):
+                    for value in param.values():
+                        if isinstance(value, (list, tuple)):
+                            normalize_to_list_of_substitutions(value)
+                else:                   # a parameter file: its path's substitutions
+                    normalize_to_list_of_substitutions(param)
+            for source, target in self.kwargs.get('remappings', []):
+                normalize_to_list_of_substitutions(source)
+                normalize_to_list_of_substitutions(target)
 
     def __eq__(self, other):
         return (type(self) is type(other) and self.args == other.args
@@ -49,6 +96,10 @@ class Recorded:
         return f'{type(self).__name__}{self.args}'
 
 
+class Substitution(Recorded):
+    """A stub launch.Substitution."""
+
+
 def stub_modules():
     mods = {}
     for mod, names in PUBLIC.items():
@@ -56,7 +107,8 @@ def stub_modules():
             continue
         m = types.ModuleType(mod)
         for n in names:
-            setattr(m, n, type(n, (Recorded,), {}))
+            base = Substitution if mod == 'launch.substitutions' else Recorded
+            setattr(m, n, type(n, (base,), {}))
         mods[mod] = m
     mods['launch_ros'] = types.ModuleType('launch_ros')
     return mods
@@ -129,7 +181,17 @@ def test_ground_station_launch_is_the_system_description(monkeypatch):
     bridge = nodes[-1].kwargs['parameters'][2]
     assert {p: c.args[0] for p, c in bridge.items()} == {
         'use_sim_time': 'use_sim_time', 'connection': 'connection', 'baudrate': 'baudrate'}
-    assert dict(nodes[0].kwargs['remappings'])['camera/image_raw'].args == ('camera_topic',)
+    for node in nodes[:3]:              # camera_source, texton_entropy, optic_flow
+        assert dict(node.kwargs['remappings'])['camera/image_raw'].args == ('camera_topic',)
+    # camera_source runs when `camera` names a source: camera:=/dev/video0
+    camera = nodes[0].kwargs
+    assert camera['executable'] == 'camera_source' and declared['camera'] == ''
+    assert {p: c.args[0] for p, c in camera['parameters'][2].items()} == {
+        'use_sim_time': 'use_sim_time', 'source': 'camera'}
+    cond = camera['condition']
+    assert type(cond).__name__ == 'UnlessCondition'
+    assert cond.args[0].args[0].args == ('camera',) and cond.args[0].args[1] == ''
+    assert all(n.kwargs['condition'] is None for n in nodes[1:])
 
 
 @pytest.mark.skipif(REAL_LAUNCH, reason='the stubs stand in only where launch is absent')
@@ -143,9 +205,12 @@ def test_sim_launch_is_the_system_description(monkeypatch):
         k = node.kwargs
         assert {p: c.args[0] for p, c in k['parameters'][4].items()} == \
             spec.launch_parameters
-        lockstep = k['parameters'][3]           # config/lockstep/<lockstep>.yaml
-        assert lockstep.args[0][1:3] == ['config', 'lockstep']
-        assert lockstep.args[0][3][0].args == ('lockstep',)
+        rules, lockstep = k['parameters'][1], k['parameters'][3]
+        # config/rules/<rule>.yaml and config/lockstep/<lockstep>.yaml, as flat lists
+        assert rules[0].endswith(os.path.join('config', 'rules', ''))
+        assert rules[1].args == ('rule',) and rules[2] == '.yaml'
+        assert lockstep[0].endswith(os.path.join('config', 'lockstep', ''))
+        assert lockstep[1].args == ('lockstep',) and lockstep[2] == '.yaml'
         assert used_arguments(k) <= set(declared)
         # controller and bridge only under a rule that has them
         assert (k['condition'] is not None) == bool(spec.rules), spec.executable
@@ -154,6 +219,20 @@ def test_sim_launch_is_the_system_description(monkeypatch):
     assert cond.args[0].args[0].args == ('rule',) and cond.args[0].args[1] == 'none'
     timer = [a for a in actions if type(a).__name__ == 'TimerAction']
     assert len(timer) == 1 and timer[0].kwargs['period'].args == ('duration',)
+
+
+def test_the_stand_ins_refuse_a_list_nested_in_a_substitution_list(monkeypatch):
+    """What the real launch 3.4 refused in sim.launch.py, the stand-ins refuse too."""
+    mods = stub_modules()
+    join = mods['launch.substitutions'].LaunchConfiguration
+    path = mods['launch.substitutions'].PathJoinSubstitution
+    with pytest.raises(TypeError, match="Failed to normalize given item of type '<class 'list'>'"):
+        path(['/share', 'config', 'rules', [join('rule'), '.yaml']])
+    path(['/share', 'config', 'rules', join('rule')])              # flat: accepted
+    node = mods['launch_ros.actions'].Node
+    with pytest.raises(TypeError, match='Failed to normalize'):
+        node(package='p', executable='e', parameters=[['/a/', [join('rule'), '.yaml']]])
+    node(package='p', executable='e', parameters=[['/a/', join('rule'), '.yaml'], {'x': 1}])
 
 
 def test_every_rule_has_its_params_file():
@@ -190,8 +269,9 @@ def test_the_demo_starts_the_system_description():
     assert list(plan) == [s.executable for s in system.simulation()]
     assert plan['rudder_controller'] == system.RULES['paper']
     assert plan['mavlink_bridge'] == {'connection': 'udpout:127.0.0.1:14999'}
+    # the real-time flight lasts its duration after the 2 s the pilot holds the DelFly
     assert plan['delfly_sim'] == {'start_delay': 2.0, 'room': 'plain', 'seed': 3,
-                                  'degradation': 0.5,
+                                  'degradation': 0.5, 'stop_after': 62.0,
                                   'mavlink_connection': 'udpin:127.0.0.1:14999'}
     assert plan['bag_recorder'] == {'output': '/tmp/out/bag'}
     opts = demo.parser().parse_args(['--rule', 'none'])
