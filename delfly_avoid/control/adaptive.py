@@ -1,0 +1,162 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The adaptive avoidance policy: fig. 6's detection, a turn that picks its side and length.
+
+It detects with the paper's rule (:func:`delfly_avoid.control.paper.detect`, on the same
+thresholds) and goes beyond fig. 6 in three ways, each of which one parameter switches
+back to the paper's behaviour:
+
+* **Side** (``turn_direction = 'away'``): the turn goes away from the nearer image half.
+  Each half's optic-flow time-to-impact (``Image.tau_left``, ``tau_right``) gives its
+  nearness 1 / tau (1/s; a receding half has none); the turn goes right (negative
+  command, REP 103) when the left half is nearer by more than ``side_margin``, left when
+  the right half is, and to the side of the last turn on a tie (to the right at first).
+  A turn that starts within ``side_memory_s`` of the last one's end keeps its side, so
+  that in a corner the MAV does not swing back into the wall it just turned from.
+  ``'right'`` turns right always, as the paper's c = -0.8.
+* **Length**: a turn lasts at least ``turn_min_s`` and goes on while the images decided
+  during it still fire, up to ``turn_max_s``; it always ends by that bound, and the image
+  decided at its end never starts the next one. ``turn_min_s = turn_max_s = 1.5`` is the
+  paper's open-loop turn.
+* **Gate**: within ``chain_window_s`` after a turn ends, a detection starts a new turn
+  (to the same side) whatever the yaw rate: the yaw of the turn just ended would
+  otherwise block the turn that a wall still ahead needs. 0 = the paper's gate always.
+
+With ``turn_direction = 'right'``, ``turn_min_s = turn_max_s = 1.5``, ``chain_window_s =
+0`` and ``turn_command = 0.8`` it turns as fig. 6 does. No rclpy.
+"""
+
+import dataclasses
+import math
+
+from .config import TIME_EPS
+from .decisions import Decision, direction_of, Event
+from .paper import detect, gate_blocks, STRAIGHT, TURNING
+
+
+def nearer_half(image):
+    """Return the smaller non-negative time-to-impact of the two halves (s), else NaN."""
+    taus = [t for t in (image.tau_left, image.tau_right) if t >= 0]
+    return min(taus) if taus else math.nan
+
+
+def detect_adaptive(rule, half_tau_max, image):
+    """Return the cues that fire: the paper's rule, and 'half' for a nearer half."""
+    fired = detect(rule, image.tau, image.tau_sigma, image.entropy)
+    if rule.use_optic_flow and nearer_half(image) < half_tau_max:
+        fired.append('half')
+    return fired
+
+
+def nearness(tau):
+    """Return 1 / tau (1/s) of an approaching half, 0 for a receding one, NaN if unknown."""
+    if math.isnan(tau):
+        return math.nan
+    return 1.0 / tau if tau > 0 else 0.0
+
+
+class AdaptivePolicy:
+    """STRAIGHT -> TURNING (a side, a length) -> STRAIGHT; see the module docstring."""
+
+    def __init__(self, config):
+        self.config = config
+        self.state = STRAIGHT
+        self.turn_start = None
+        self.turn = None               # the running turn's (min s, max s, command)
+        self.persists = False          # the newest image decided in the turn still fires
+        self._extending = False        # the running turn has gone on past turn_min_s
+        self.last_sign = 0             # -1 right, +1 left: the last turn's side
+        self.turn_end = None           # when the last turn ended
+        self.turns = 0
+        self.gate_blocks = 0
+        self.chained = 0               # turns started in the chain window, past the gate
+        self.extended = 0              # turns that went on past turn_min_s
+
+    @property
+    def config(self):
+        """Return the controller's configuration."""
+        return self._config
+
+    @config.setter
+    def config(self, cfg):
+        self._config = cfg
+        a = cfg.adaptive
+        # the paper's rule and gate on the adaptive thresholds
+        self.rule = dataclasses.replace(
+            cfg, tau_max=a.tau_max, tau_sigma_max=a.tau_sigma_max,
+            entropy_threshold=a.entropy_threshold, yaw_rate_gate_deg_s=a.yaw_rate_gate_deg_s)
+
+    @property
+    def needs_sides(self):
+        """Return True when the side comes from the image halves."""
+        return self.config.adaptive.turn_direction == 'away'
+
+    def abort(self):
+        """End a running turn at once (stale inputs, time running backwards)."""
+        ended = self.state == TURNING
+        self.state, self.turn_start, self.turn = STRAIGHT, None, None
+        return ended
+
+    def side(self, t, image, chained):
+        """
+        Return the sign of the new turn's command (-1 right, +1 left) and where it came from.
+
+        'fixed' (turn_direction right), 'chain' (a chained turn keeps the side), 'kept'
+        (within side_memory_s of the last turn), 'halves' (the nearer half), 'tie'.
+        """
+        cfg = self.config.adaptive
+        if cfg.turn_direction == 'right':
+            return -1, 'fixed'
+        if self.last_sign and chained:
+            return self.last_sign, 'chain'
+        if self.last_sign and cfg.side_memory_s > 0 and self.turn_end is not None and \
+                t - self.turn_end <= cfg.side_memory_s:
+            return self.last_sign, 'kept'
+        left, right = nearness(image.tau_left), nearness(image.tau_right)
+        if math.isfinite(left) and math.isfinite(right) and \
+                abs(left - right) > cfg.side_margin and nearer_half(image) < cfg.side_tau_max:
+            return (-1 if left > right else 1), 'halves'
+        return (self.last_sign or -1), 'tie'
+
+    def _end(self, t):
+        self.state, self.turn_start, self.turn, self.turn_end = STRAIGHT, None, None, t
+
+    def decide(self, t, image):
+        """Advance to time t with the image due now, or None; return the Decision."""
+        cfg = self.config.adaptive
+        if self.state == TURNING:
+            if image is not None:
+                self.persists = bool(detect_adaptive(self.rule, cfg.half_tau_max, image))
+            t_min, t_max, c = self.turn
+            elapsed = t - self.turn_start
+            if elapsed < t_min - TIME_EPS:
+                return Decision(c, TURNING)
+            if elapsed < t_max - TIME_EPS and self.persists:
+                if not self._extending:
+                    self._extending = True
+                    self.extended += 1
+                return Decision(c, TURNING)
+            self._end(t)
+            return Decision(0.0, STRAIGHT)     # the image at a turn's end starts none
+        if image is None:
+            return Decision(0.0, STRAIGHT)
+        fired = detect_adaptive(self.rule, cfg.half_tau_max, image)
+        if not fired:
+            return Decision(0.0, STRAIGHT)
+        chained = (cfg.chain_window_s > 0 and self.turn_end is not None and
+                   t - self.turn_end <= cfg.chain_window_s)
+        if gate_blocks(self.rule, image.yaw_rate) and not chained:
+            self.gate_blocks += 1
+            return Decision(0.0, STRAIGHT, detections=fired, blocked_by_gate=True)
+        sign, why = self.side(t, image, chained)
+        c = sign * cfg.turn_command
+        self.state, self.turn_start = TURNING, t
+        self.turn = (cfg.turn_min_s, cfg.turn_max_s, c)
+        self.persists, self._extending = True, False
+        self.last_sign = sign
+        self.turns += 1
+        self.chained += chained
+        values = {**image.values, 'tau_left': image.tau_left, 'tau_right': image.tau_right}
+        event = Event(t, fired, values, image.stamp, direction_of(c), why)
+        return Decision(c, TURNING, event=event, detections=fired)

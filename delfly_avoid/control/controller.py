@@ -1,0 +1,114 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The rudder controller: the synchroniser (which image, when) and a policy (what to do).
+
+:class:`RudderController` takes the cues as they come (:meth:`update_flow`,
+:meth:`update_sides`, :meth:`update_entropy`) and, at :meth:`step`, asks its
+:class:`~delfly_avoid.control.sync.ImageSync` for the image to decide and hands it to
+the policy that ``config.controller`` names: ``'paper'`` (fig. 6,
+:class:`~delfly_avoid.control.paper.PaperPolicy`) or ``'adaptive'``
+(:class:`~delfly_avoid.control.adaptive.AdaptivePolicy`). The synchronisation is the
+same for both. Stale inputs give command None (send nothing: the bridge hands the rudder
+back) and end a running turn. A decision is never timed before the image it decides (a
+simulated clock arrives on its own topic and may lag the cues by a message). Time is
+always given by the caller. No rclpy.
+"""
+
+from .adaptive import AdaptivePolicy
+from .config import ControlConfig
+from .decisions import Decision
+from .paper import PaperPolicy, turn_command
+from .sync import ImageSync
+
+POLICIES = {'paper': PaperPolicy, 'adaptive': AdaptivePolicy}
+
+
+class RudderController:
+    """
+    Decide once per image: STRAIGHT -> TURNING -> STRAIGHT, and STALE without inputs.
+
+    Setting :attr:`config` changes the thresholds at once, while a running turn keeps the
+    shape it started with; a change of ``controller`` starts the new policy flying
+    straight. The counters of both parts (``turns``, ``gate_blocks``, ``late_images``,
+    ``appearance_waits`` ...) read through.
+    """
+
+    STRAIGHT, TURNING, STALE = 'straight', 'turning', 'stale'
+
+    def __init__(self, config=None):
+        config = config or ControlConfig()
+        reason = config.check()
+        if reason:
+            raise ValueError(reason)
+        self.sync = ImageSync(config)
+        self.policy = None
+        self._stale = True
+        self.config = config
+
+    @property
+    def config(self):
+        """Return the configuration in use."""
+        return self._config
+
+    @config.setter
+    def config(self, cfg):
+        self._config = cfg
+        self.sync.config = cfg
+        if self.policy is None or not isinstance(self.policy, POLICIES[cfg.controller]):
+            self.policy = POLICIES[cfg.controller](cfg)
+        self.policy.config = cfg
+        self.sync.needs_sides = getattr(self.policy, 'needs_sides', False)
+
+    @property
+    def state(self):
+        """Return 'stale', else what the policy is doing: 'straight' or 'turning'."""
+        return self.STALE if self._stale else self.policy.state
+
+    def __getattr__(self, name):
+        # the counters and the newest cues of the synchroniser and the policy read through
+        for part in ('sync', 'policy'):
+            obj = self.__dict__.get(part)
+            if obj is not None and hasattr(obj, name):
+                return getattr(obj, name)
+        raise AttributeError(name)
+
+    def update_flow(self, stamp, tau, tau_sigma, yaw_rate):
+        """Record one image's optic-flow cues (NaN = no estimate); stamp in s."""
+        self.sync.update_flow(stamp, tau, tau_sigma, yaw_rate)
+
+    def update_sides(self, stamp, tau_left, tau_right):
+        """Record the time-to-impact (s) of one image's left and right halves."""
+        self.sync.update_sides(stamp, tau_left, tau_right)
+
+    def update_entropy(self, stamp, entropy):
+        """Record one image's TMG entropy (bits, NaN = none); stamp in s."""
+        self.sync.update_entropy(stamp, entropy)
+
+    def entropy_for(self, stamp):
+        """Return the newest entropy with a stamp in [stamp - input_timeout, stamp]."""
+        return self.sync.entropy_for(stamp)
+
+    def turn_command(self, elapsed, steps=None):
+        """Return the paper turn's command after ``elapsed`` s (default: the config's)."""
+        cfg = self.config
+        return turn_command(steps or (cfg.turn_commands, cfg.turn_durations), elapsed)
+
+    def step(self, t):
+        """Advance to time t and return the Decision (a new detection only on a new image)."""
+        sync, note = self.sync, ''
+        back = sync.jumped_back(t)
+        if back:
+            note = f'time jumped back {back:.3f} s'
+            if self.policy.abort():
+                note += ': the running turn ended'
+        stale = sync.stale_cues(t)
+        if stale:
+            self._stale = True
+            self.policy.abort()
+            return Decision(None, self.STALE, stale=stale, note=note, stamp=sync.decided)
+        self._stale = False
+        t = sync.newest_stamp(t)
+        d = self.policy.decide(t, sync.next_image(t))
+        d.note, d.stamp = note, sync.decided
+        return d

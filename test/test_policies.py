@@ -1,0 +1,326 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The two avoidance policies behind one synchroniser.
+
+* The paper's policy gives, on recorded cue streams, the decisions the fig. 6 controller
+  gave before it was split into synchroniser and policy (test/data/paper_decisions.json).
+* The synchroniser is tested once for both: every decision is one image's, whatever the
+  order and loss of cues, and the adaptive policy's wait for an image's halves.
+* The adaptive policy's known answers: oblique walls and a corner rendered by the
+  simulator's camera, the bounds of a turn that lasts while detected, the chain window.
+"""
+
+import json
+import math
+import os
+import random
+
+from cue_streams import CONFIGS, deliveries, digest, replay
+from delfly_avoid.control import (AdaptiveConfig, ControlConfig, detect, ImageSync,
+                                  RudderController)
+from delfly_avoid.optic_flow import OpticFlow
+import numpy as np
+import pytest
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+RECORD = json.load(open(os.path.join(HERE, 'data', 'paper_decisions.json')))
+# the adaptive policy set to turn exactly as fig. 6 does (on fig. 6's thresholds)
+AS_PAPER = {'turn_direction': 'right', 'turn_min_s': 1.5, 'turn_max_s': 1.5,
+            'chain_window_s': 0.0, 'turn_command': 0.8, 'tau_max': 2.216, 'tau_sigma_max': 2.0,
+            'entropy_threshold': 1.023, 'yaw_rate_gate_deg_s': 12.0}
+
+
+def paper(**kw):
+    return ControlConfig(controller='paper', **kw)
+
+
+def adaptive(base=None, **kw):
+    return ControlConfig(controller='adaptive', adaptive=AdaptiveConfig(**{**AS_PAPER, **kw}),
+                         **(base or {}))
+
+
+def test_the_stream_is_the_recorded_one():
+    assert digest(deliveries()) == RECORD['deliveries']
+
+
+@pytest.mark.parametrize('name', sorted(CONFIGS))
+def test_the_paper_policy_decides_as_fig_6_did_before_the_split(name):
+    ctl = RudderController(paper(**CONFIGS[name]))
+    decisions, events = replay(ctl, deliveries())
+    rec = RECORD['streams'][name]
+    assert events == rec['events'] and len(decisions) == rec['steps']
+    assert digest(decisions) == rec['decisions']
+    for counter in ('turns', 'gate_blocks', 'late_images', 'time_jumps', 'appearance_waits',
+                    'appearance_given_up'):
+        assert getattr(ctl, counter) == rec[counter], counter
+
+
+@pytest.mark.parametrize('name', ['paper', 'lockstep'])
+def test_the_adaptive_policy_set_as_the_paper_turns_as_the_paper(name):
+    base = {k: v for k, v in CONFIGS[name].items() if k == 'appearance_rate_hz'}
+    a = RudderController(paper(**base))
+    b = RudderController(adaptive(base))
+    da, ea = replay(a, deliveries())
+    db, eb = replay(b, deliveries())
+    # the adaptive events also say where the side came from and the halves (NaN here)
+    eb = [{k: v for k, v in e.items() if k not in ('side_from', 'tau_left', 'tau_right')}
+          for e in eb]
+    assert (da, ea) == (db, eb) and a.turns == b.turns > 20
+
+
+def _images(n=2000, seed=7):
+    rng = random.Random(seed)
+    images = {}
+    for k in range(n):
+        t = k / 30
+        images[t] = {'tau': rng.choice([0.5, 1.5, 3.0]), 'tau_sigma': rng.choice([1.0, 3.0]),
+                     'yaw_rate': math.radians(rng.choice([0.0, 20.0])),
+                     'entropy': rng.choice([1.0, 3.0]),
+                     'sides': (rng.choice([0.8, 2.0, 5.0]), rng.choice([0.8, 2.0, 5.0]))}
+    return images, rng
+
+
+@pytest.mark.parametrize('cfg', [paper(tau_max=2.0, entropy_threshold=2.2,
+                                       turn_durations=(0.2,)),
+                                 adaptive(turn_direction='away', turn_min_s=0.2,
+                                          turn_max_s=0.2, tau_max=2.0,
+                                          entropy_threshold=2.2)],
+                         ids=['paper', 'adaptive'])
+def test_reordered_and_dropped_cues_never_mix_images_under_either_policy(cfg):
+    """2000 images' cues (and halves) shuffled and thinned; every decision is one image's."""
+    images, rng = _images()
+    arrivals = []
+    for t, v in images.items():
+        for kind, keep in (('flow', 0.8), ('entropy', 0.5), ('sides', 0.9)):
+            if rng.random() < keep:
+                arrivals.append((t + rng.uniform(0, 0.1), kind, t))
+    arrivals.sort()
+    ctl = RudderController(cfg)
+    rule = ctl.policy.rule if cfg.controller == 'adaptive' else cfg
+    seen_entropy, decisions = [], 0
+    for now, kind, t in arrivals:
+        v = images[t]
+        if kind == 'flow':
+            ctl.update_flow(t, v['tau'], v['tau_sigma'], v['yaw_rate'])
+        elif kind == 'sides':
+            ctl.update_sides(t, *v['sides'])
+        else:
+            ctl.update_entropy(t, v['entropy'])
+            seen_entropy.append(t)
+        d = ctl.step(now)
+        if not d.detections:
+            continue
+        decisions += 1
+        img = images[d.stamp]
+        used = [s for s in seen_entropy if s <= d.stamp and d.stamp - s <= 0.5]
+        entropy = images[max(used)]['entropy'] if used else math.nan
+        assert d.detections == detect(rule, img['tau'], img['tau_sigma'], entropy)
+        if d.event is not None:
+            assert d.event.values['tau'] == img['tau']
+            assert d.event.values['yaw_rate'] == img['yaw_rate']
+            if cfg.controller == 'adaptive':     # the halves of that image, or none came
+                halves = (d.event.values['tau_left'], d.event.values['tau_right'])
+                assert halves == img['sides'] or all(math.isnan(h) for h in halves)
+    assert decisions > 300 and ctl.turns > 100
+
+
+def _sides_events(sides_first, stamps, wait=True):
+    ctl = RudderController(adaptive(turn_direction='away', turn_min_s=0.1, turn_max_s=0.1))
+    # a first image without a wall: until halves have come once, none is waited for
+    ctl.update_entropy(0.5, 4.0)
+    ctl.update_flow(0.5, 9.0, 0.5, 0.0)
+    ctl.update_sides(0.5, 9.0, 9.0)
+    assert ctl.step(0.5).event is None
+    events = []
+    for k, t in enumerate(stamps):
+        left, right = (0.9, 3.0) if k % 2 else (3.0, 0.9)
+        parts = [('sides', (t, left, right)), ('flow', (t, 1.0, 0.5, 0.0)),
+                 ('entropy', (t, 4.0))]
+        if not sides_first:
+            parts = parts[1:] + parts[:1]
+        for kind, args in parts:
+            getattr(ctl, f'update_{kind}')(*args)
+            d = ctl.step(t)
+            if d.event is not None:
+                events.append((d.event.stamp, d.event.direction))
+    return events, ctl
+
+
+def test_an_image_waits_for_its_halves_so_the_side_never_depends_on_arrival_order():
+    stamps = [1.0 + k * 0.2 for k in range(40)]
+    first, c1 = _sides_events(True, stamps)
+    later, c2 = _sides_events(False, stamps)
+    assert first == later and len(first) > 10
+    # every turn goes away from the nearer half of its own image
+    assert all(d == ('left' if round((s - 1.0) / 0.2) % 2 == 0 else 'right')
+               for s, d in first)
+    assert c1.sides_waits == 0 and c2.sides_waits >= len(first)
+
+
+def test_halves_never_received_are_not_waited_for():
+    """An optic_flow node that sends no halves: the adaptive policy decides without them."""
+    ctl = RudderController(adaptive(turn_direction='away'))
+    ctl.update_entropy(1.0, 4.0)
+    ctl.update_flow(1.0, 1.0, 0.5, 0.0)
+    d = ctl.step(1.0)
+    assert d.event is not None and d.event.side_from == 'tie' and d.command == -0.8
+
+
+def test_the_sync_gives_each_stamp_once_and_knows_nothing_of_policies():
+    sync = ImageSync(paper())
+    sync.update_entropy(1.0, 2.0)
+    sync.update_flow(1.0, 1.0, 0.5, 0.0)
+    sync.update_sides(1.0, 2.0, 3.0)
+    img = sync.next_image(1.0)
+    assert (img.stamp, img.tau, img.entropy, img.tau_left, img.tau_right) == (
+        1.0, 1.0, 2.0, 2.0, 3.0)
+    assert sync.next_image(1.1) is None                  # decided once
+    sync.update_flow(0.9, 1.0, 0.5, 0.0)                 # older than one decided
+    assert sync.next_image(1.1) is None and sync.late_images == 1
+
+
+# ----------------------------------------------------------------- adaptive known answers
+def fly_straight(room_doc, x0=0.0, y0=0.0, yaw_deg=0.0, speed=0.6, seconds=6.0,
+                 degradation=0.5, seed=3):
+    """Render a straight flight at constant speed; return (frames, times, true tti)."""
+    from delfly_avoid.sim.camera import Camera, Degradation
+    from delfly_avoid.sim.world import Room
+    room = Room(room_doc)
+    cam, deg = Camera(room), Degradation(degradation, seed=seed)
+    yaw = math.radians(yaw_deg)
+    out = []
+    for k in range(int(seconds * 30)):
+        t = k / 30
+        x, y = x0 + speed * t * math.cos(yaw), y0 + speed * t * math.sin(yaw)
+        tti = room.distance_ahead(x, y, yaw) / speed
+        if room.clearance(x, y) < 0.2:
+            break
+        out.append((deg.apply(cam.render(x, y, 1.2, yaw), t), t, tti))
+    return out
+
+
+def first_turn(frames, **kw):
+    """Run optic flow and the adaptive controller over frames; return the first event."""
+    flow = OpticFlow()
+    ctl = RudderController(adaptive(turn_direction='away', side_tau_max=100.0, **kw))
+    for gray, t, _ in frames:
+        est = flow.update(gray, t)
+        ctl.update_sides(t, est.tau_left, est.tau_right)
+        ctl.update_flow(t, est.tau, est.tau_sigma, est.yaw_rate)
+        ctl.update_entropy(t, 4.0)
+        d = ctl.step(t)
+        if d.event is not None:
+            return d
+    return None
+
+
+def wall(x1, y1, x2, y2, texture='noise', seed=5):
+    return {'from': [x1, y1], 'to': [x2, y2], 'texture': texture, 'seed': seed, 'scale': 1.5}
+
+
+ROOM = {'name': 'test', 'height': 2.6, 'floor': {'texture': 'carpet', 'seed': 1},
+        'ceiling': {'texture': 'ceiling', 'seed': 2}}
+
+
+@pytest.mark.parametrize('yaw_deg, turn', [(-30.0, 'right'), (30.0, 'left')])
+def test_an_oblique_wall_nearer_on_one_side_turns_the_mav_away_from_it(yaw_deg, turn):
+    """Heading 30 deg right of a wall's normal: its left part is nearer; the turn goes right."""
+    room = {**ROOM, 'walls': [wall(3.0, -20.0, 3.0, 20.0)]}
+    d = first_turn(fly_straight(room, yaw_deg=yaw_deg))
+    assert d is not None and d.event.direction == turn and d.event.side_from == 'halves'
+    assert (d.command < 0) == (turn == 'right')
+    left, right = d.event.values['tau_left'], d.event.values['tau_right']
+    assert (left < right) == (turn == 'right')
+
+
+@pytest.mark.parametrize('side', ['left', 'right'])
+def test_in_a_corner_the_turn_goes_to_the_open_side(side):
+    """A wall ahead that meets a wall close on one side; the other side stays open."""
+    s = 1 if side == 'left' else -1
+    room = {**ROOM, 'walls': [wall(2.6, -6.0 * s, 2.6, 0.7 * s),          # ahead
+                              wall(2.6, 0.7 * s, -3.0, 0.7 * s, seed=9)]}   # the closed side
+    d = first_turn(fly_straight(room))
+    open_side = 'right' if side == 'left' else 'left'
+    assert d is not None and d.event.direction == open_side, d.event.as_dict()
+
+
+def test_a_turn_that_lasts_while_detected_ends_by_its_bound_when_the_cue_never_clears():
+    ctl = RudderController(adaptive(turn_min_s=0.5, turn_max_s=2.0, yaw_rate_gate_deg_s=12.0))
+    ctl.update_entropy(0.0, 4.0)
+    commands = []
+    for t in np.arange(120) / 30:              # the wall never goes away, and the MAV yaws
+        ctl.update_flow(t, 0.8, 0.3, math.radians(0.0 if t == 0.0 else 60.0))
+        ctl.update_entropy(t, 4.0)
+        d = ctl.step(t)
+        commands.append((t, d.command, d.event is not None))
+    turning = [t for t, c, _ in commands if c != 0.0]
+    assert commands[0][2] and ctl.turns == 1           # one turn: the gate blocks a second
+    assert turning[0] == 0.0 and turning[-1] == pytest.approx(2.0 - 1 / 30, abs=1e-6)
+    assert ctl.policy.extended == 1 and ctl.gate_blocks > 30
+
+
+def test_a_turn_ends_at_its_minimum_once_the_cue_clears():
+    ctl = RudderController(adaptive(turn_min_s=0.5, turn_max_s=2.0))
+    ends = []
+    for t in np.arange(60) / 30:
+        tau = 0.8 if t < 0.2 else 6.0           # the view clears 0.2 s into the turn
+        ctl.update_flow(t, tau, 0.3, 0.0)
+        ctl.update_entropy(t, 4.0)
+        ends.append((t, ctl.step(t).command))
+    last = max(t for t, c in ends if c != 0.0)
+    assert last == pytest.approx(0.5 - 1 / 30, abs=1e-6) and ctl.policy.extended == 0
+
+
+def test_the_chain_window_lets_a_wall_still_ahead_start_the_next_turn_to_the_same_side():
+    def run(chain):
+        ctl = RudderController(adaptive(turn_direction='away', turn_min_s=0.5,
+                                        turn_max_s=0.5, chain_window_s=chain))
+        events = []
+        for t in np.arange(45) / 30:
+            yaw = 0.0 if t == 0.0 else math.radians(50.0)
+            sides = (0.9, 3.0) if t == 0.0 else (3.0, 0.9)   # the halves swap mid-turn
+            ctl.update_sides(t, *sides)
+            ctl.update_flow(t, 0.8, 0.3, yaw)
+            ctl.update_entropy(t, 4.0)
+            d = ctl.step(t)
+            if d.event is not None:
+                events.append((round(t, 3), d.event.direction, d.event.side_from))
+        return events
+    assert run(0.0) == [(0.0, 'right', 'halves')]          # the yaw gate holds the second
+    chained = run(0.3)
+    assert chained[0] == (0.0, 'right', 'halves') and len(chained) >= 2
+    assert all(e[1:] == ('right', 'chain') for e in chained[1:])
+
+
+def test_a_turn_soon_after_the_last_keeps_its_side_within_the_memory():
+    ctl = RudderController(adaptive(turn_direction='away', turn_min_s=0.2, turn_max_s=0.2,
+                                    side_memory_s=1.0))
+    dirs = []
+    for t, sides in ((0.0, (0.9, 3.0)), (0.5, (3.0, 0.9)), (2.0, (3.0, 0.9))):
+        ctl.update_sides(t, *sides)
+        ctl.update_flow(t, 0.8, 0.3, 0.0)
+        ctl.update_entropy(t, 4.0)
+        d = ctl.step(t)
+        dirs.append((d.event.direction, d.event.side_from))
+        ctl.step(t + 0.3)                                   # the 0.2 s turn is over
+    assert dirs == [('right', 'halves'), ('right', 'kept'), ('left', 'halves')]
+
+
+def test_adaptive_parameters_are_checked():
+    for bad in ({'turn_min_s': 2.0, 'turn_max_s': 1.0}, {'turn_command': 0.0},
+                {'turn_direction': 'up'}):
+        with pytest.raises(ValueError):
+            RudderController(adaptive(**bad))
+    with pytest.raises(ValueError):
+        RudderController(ControlConfig(controller='random'))
+
+
+def test_switching_the_controller_starts_the_new_policy_straight():
+    ctl = RudderController(paper())
+    ctl.update_entropy(0.0, 0.1)
+    ctl.update_flow(0.0, 1.0, 0.5, 0.0)
+    assert ctl.step(0.0).state == 'turning'
+    ctl.config = adaptive()
+    assert ctl.step(0.1).state == 'straight' and type(ctl.policy).__name__ == 'AdaptivePolicy'
+    assert np.isfinite(ctl.values['tau'])                   # the cues in hand stay
