@@ -22,6 +22,9 @@ setup(
         (os.path.join('share', package_name, 'launch'), glob('launch/*.launch.py')),
     ],
     install_requires=['setuptools'],
+    # closed-loop tuning (tune_controller) only: no rosdep key exists for these, so they
+    # are an extra and never a package.xml dependency; the flight nodes never import them
+    extras_require={'tune': ['optuna>=4', 'dask>=2024.1', 'distributed>=2024.1']},
     zip_safe=True,
     maintainer='delfly_avoid developers',
     maintainer_email='delfly-avoid@example.com',
@@ -30,6 +33,7 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
+            'camera_source = delfly_avoid.nodes.camera_source:main',
             'texton_entropy = delfly_avoid.nodes.texton_entropy:main',
             'optic_flow = delfly_avoid.nodes.optic_flow:main',
             'rudder_controller = delfly_avoid.nodes.rudder_controller:main',
@@ -38,6 +42,7 @@ setup(
             'bag_recorder = delfly_avoid.nodes.bag_recorder:main',
             'learn_textons = delfly_avoid.tools.learn_textons:main',
             'evaluate_cues = delfly_avoid.tools.evaluate_cues:main',
+            'tune_controller = delfly_avoid.tools.tune_controller:main',
         ],
     },
 )

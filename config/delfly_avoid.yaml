@@ -4,6 +4,27 @@
 # Each section is /**/<node>: it applies to that node in any namespace
 # (-r __ns:=/delfly, or a launch file's namespace).
 
+/**/camera_source:
+  ros__parameters:
+    # What to publish: a V4L2 camera or frame grabber by index or path (0, /dev/video0), a video file, or an image folder (natural name order).
+    source: "0"
+    # Camera: frame width to request (0 = the device default). [px]
+    width: 0
+    # Camera: frame height to request (0 = the device default). [px]
+    height: 0
+    # Camera: frame rate to request (0 = the device default). [Hz]
+    fps: 0.0
+    # File or folder: publishing rate; 0 = the video's own frame rate (a folder: 30 Hz). [Hz]
+    rate_hz: 0.0
+    # File or folder: start again at the end (else stop there).
+    loop: false
+    # Encoding of camera/image_raw (the cues use gray).
+    encoding: "mono8"
+    # header.frame_id of the frames.
+    frame_id: "camera"
+    # Camera: upper bound of the backoff between tries to open a missing or unplugged device. [s]
+    reconnect_max_interval: 5.0
+
 /**/texton_entropy:
   ros__parameters:
     # Processing rate of the appearance cue (paper: 13 Hz); the newest frame is used, older ones are dropped. [Hz]
@@ -74,6 +95,35 @@
     input_timeout: 0.5
     # texton_entropy's rate_hz, for runs that must not depend on message order (the lock-step simulator, replay): the decision of an image waits for that image's own entropy when texton_entropy processes it (the same rate gate on the same stamps). 0 = decide at once on the entropy in hand (real time). [Hz]
     appearance_rate_hz: 0.0
+    # The avoidance policy: paper = fig. 6 exactly (the thresholds and turn_sequence above); adaptive = the same cues with a turn that picks its side (away from the nearer image half, optic_flow/sides) and its length, on the adaptive.* parameters, tuned in closed loop (docs/control.md).
+    controller: "adaptive"
+    adaptive:
+      # Adaptive: detection when 0 <= tau_OF < this and sigma_OF < adaptive.tau_sigma_max (the paper rule on thresholds of its own). [s]
+      tau_max: 2.216
+      # Adaptive: ... and sigma_OF below this. [s]
+      tau_sigma_max: 2.0
+      # Adaptive: detection when TMG entropy is below this. [bit]
+      entropy_threshold: 1.023
+      # Adaptive: a detection starts a turn only when |yaw rate| is below this, or within adaptive.chain_window_s after a turn. [deg/s]
+      yaw_rate_gate_deg_s: 12.0
+      # Adaptive: detection also when the nearer image half's time-to-impact is below this (a wall beside the path); 0 = off. [s]
+      half_tau_max: 0.0
+      # Adaptive: away = turn away from the nearer image half; right = always right, as the paper.
+      turn_direction: "away"
+      # Adaptive: the halves choose the side only when the nearer one is nearer than this; else the turn keeps the last side. [s]
+      side_tau_max: 100.0
+      # Adaptive: the halves choose the side only when their nearness (1 / tau) differs by more than this. [1/s]
+      side_margin: 0.0
+      # Adaptive: a turn that starts within this of the last one's end keeps its side. [s]
+      side_memory_s: 0.0
+      # Adaptive: |rudder command| of a turn (paper: 0.8).
+      turn_command: 0.8
+      # Adaptive: every turn lasts at least this ... [s]
+      turn_min_s: 1.5
+      # Adaptive: ... and goes on while its images still fire, up to this (>= adaptive.turn_min_s). [s]
+      turn_max_s: 1.5
+      # Adaptive: a detection this soon after a turn starts the next one to the same side whatever the yaw rate; 0 = the gate always holds. [s]
+      chain_window_s: 0.0
 
 /**/mavlink_bridge:
   ros__parameters:

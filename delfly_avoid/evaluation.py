@@ -53,8 +53,10 @@ RULE_SHORT = {'tau': 'tau', 'tmg': 'TMG', 'tau_and_sigma': 'tau&sigma',
 # the cues each rule thresholds
 RULE_CUES = {'tau': ('tau',), 'tmg': ('tmg',), 'tau_and_sigma': ('tau', 'sigma'),
              'tau_or_tmg': ('tau', 'tmg'), 'tau_and_sigma_or_tmg': ('tau', 'sigma', 'tmg')}
-FRAME_COLUMNS = ('source', 'sequence', 'frame', 't', 'ttc_true', 'tau', 'tau_sigma',
+FRAME_COLUMNS = ('source', 'sequence', 'frame', 'file', 't', 'ttc_true', 'tau', 'tau_sigma',
                  'yaw_rate', 'entropy_all', 'entropy_s100')
+TEXT_COLUMNS = ('source', 'sequence', 'file')
+VIDEO_EXTENSIONS = ('.avi', '.mp4', '.mkv', '.mov', '.webm', '.mpg', '.mpeg', '.m4v')
 IMAGE_EXTENSIONS = ('.png', '.jpg', '.jpeg', '.bmp', '.tif', '.tiff', '.pgm', '.ppm')
 
 
@@ -68,6 +70,8 @@ class Sequence:
     t: np.ndarray
     ttc: np.ndarray
     info: dict = field(default_factory=dict)
+    numbers: list = None          # each frame's number (the labels' numbering); default 0..
+    files: list = None            # each frame's file name, where it has one
 
     def __post_init__(self):
         self.t = np.asarray(self.t, np.float64)
@@ -75,6 +79,10 @@ class Sequence:
         if not len(self.frames) == len(self.t) == len(self.ttc):
             raise ValueError(f'{self.name}: {len(self.frames)} frames, {len(self.t)} times, '
                              f'{len(self.ttc)} labels')
+        if self.numbers is None:
+            self.numbers = list(range(len(self.frames)))
+        if self.files is None:
+            self.files = [''] * len(self.frames)
 
 
 def natural_key(name):
@@ -84,9 +92,13 @@ def natural_key(name):
 
 def image_files(folder):
     """Return the image files of a folder in natural name order."""
+    if not os.path.isdir(folder):
+        raise ValueError(f'no folder {folder!r}: a folder of image files '
+                         f'({", ".join(IMAGE_EXTENSIONS)}) was expected')
     names = [n for n in os.listdir(folder) if n.lower().endswith(IMAGE_EXTENSIONS)]
     if not names:
-        raise ValueError(f'no images in {folder!r}')
+        raise ValueError(f'no images in {folder!r} (files ending in '
+                         f'{", ".join(IMAGE_EXTENSIONS)} were expected)')
     return sorted(names, key=natural_key)
 
 
@@ -124,11 +136,68 @@ def images_folder(folder, fps, contact_frame, source=None):
     if fps <= 0:
         raise ValueError('fps must be positive')
     names = image_files(folder)
-    nums = np.array(frame_numbers(names), np.float64)
+    numbers = frame_numbers(names)
+    check_contact(f'--contact-frame {contact_frame:g}', contact_frame, max(numbers),
+                  f'frame {max(numbers)}', folder)
+    nums = np.array(numbers, np.float64)
     frames = [read_gray(os.path.join(folder, n)) for n in names]
     return Sequence(source or os.path.basename(os.path.normpath(folder)),
                     os.path.basename(os.path.normpath(folder)), frames, nums / fps,
-                    (contact_frame - nums) / fps, {'files': len(names)})
+                    (contact_frame - nums) / fps, {'files': len(names)}, numbers, names)
+
+
+def check_contact(option, contact, last, last_text, where):
+    """Refuse a contact before the last image: its frames would get a negative ttc."""
+    if contact < last:
+        raise ValueError(f'{option} lies before the last image of {where!r} ({last_text}): '
+                         'the frames after it would get a negative time-to-contact. Give '
+                         'the moment of contact, at or after the last image (cut the '
+                         'sequence there if the camera filmed on)')
+
+
+def video_sequence(path, contact_time=None, contact_frame=None, source=None):
+    """
+    Read an approach from a video file, labelled from the video's own timestamps.
+
+    Frame k (from 0) has t = its CAP_PROP_POS_MSEC / 1000 and ttc = contact - t, where the
+    contact is ``contact_time`` (s into the video) or the time of frame ``contact_frame``:
+    a frame of the video, or one after its end at the mean frame interval of its
+    timestamps. No frame rate is assumed.
+    """
+    import cv2
+    if not os.path.isfile(path):
+        raise ValueError(f'no video file {path!r} (a video such as '
+                         f'{", ".join(VIDEO_EXTENSIONS[:3])}, ... was expected)')
+    if (contact_time is None) == (contact_frame is None):
+        raise ValueError(f'{path!r}: give the contact as --contact-time or --contact-frame')
+    cap = cv2.VideoCapture(path)
+    frames, times = [], []
+    try:
+        while True:
+            ok, img = cap.read()
+            if not ok or img is None:
+                break
+            times.append(cap.get(cv2.CAP_PROP_POS_MSEC) / 1000.0)
+            frames.append(img if img.ndim == 2 else cv2.cvtColor(img, cv2.COLOR_BGR2GRAY))
+    finally:
+        cap.release()
+    if len(frames) < 2:
+        raise ValueError(f'cannot read {path!r} as a video (OpenCV found {len(frames)} '
+                         'frames in it)')
+    t = np.array(times)
+    if contact_frame is not None:
+        last = len(frames) - 1
+        check_contact(f'--contact-frame {contact_frame:g}', contact_frame, last,
+                      f'frame {last}', path)
+        step = (t[-1] - t[0]) / last
+        k = int(contact_frame)
+        contact_time = (t[k] if k == contact_frame and k <= last
+                        else t[-1] + (contact_frame - last) * step)
+    check_contact(f'--contact-time {contact_time:g}', contact_time, t[-1],
+                  f'{t[-1]:.3f} s', path)
+    name = os.path.basename(path)
+    return Sequence(source or f'video:{os.path.splitext(name)[0]}', name, frames, t,
+                    contact_time - t, {'files': 1, 'contact_s': round(float(contact_time), 6)})
 
 
 def labelled_folder(folder, labels_csv, source=None):
@@ -138,6 +207,9 @@ def labelled_folder(folder, labels_csv, source=None):
     With a ``file`` column each row names its image; without, rows follow the images in
     natural name order.
     """
+    if not os.path.isfile(labels_csv):
+        raise ValueError(f'no labels file {labels_csv!r} (a CSV with columns t and ttc, '
+                         'and optionally file, was expected)')
     with open(labels_csv, newline='', encoding='utf-8') as f:
         rows = list(csv.DictReader(f))
     if not rows or not {'t', 'ttc'} <= set(rows[0]):
@@ -151,7 +223,8 @@ def labelled_folder(folder, labels_csv, source=None):
     frames = [read_gray(os.path.join(folder, n)) for n in names]
     name = os.path.basename(os.path.normpath(folder))
     return Sequence(source or name, name, frames, [float(r['t']) for r in rows],
-                    [float(r['ttc']) for r in rows], {'files': len(names)})
+                    [float(r['ttc']) for r in rows], {'files': len(names)},
+                    frame_numbers(names), names)
 
 
 def bag_sequences(bag, topic=T.CAMERA, ttc_topic=T.SIM_TIME_TO_IMPACT,
@@ -167,6 +240,9 @@ def bag_sequences(bag, topic=T.CAMERA, ttc_topic=T.SIM_TIME_TO_IMPACT,
     from rosbags.rosbag2 import Reader
     from rosbags.typesys import get_typestore, Stores
     from .images import ImageError, to_gray
+    if not os.path.exists(os.path.join(bag, 'metadata.yaml')) and not os.path.isfile(bag):
+        raise ValueError(f'no rosbag2 bag {bag!r} (a bag folder with metadata.yaml, as '
+                         'ros2 bag record or bag_recorder write it, was expected)')
     ts = get_typestore(Stores.ROS2_JAZZY)
     want = {topic.strip('/'), ttc_topic.strip('/')}
     frames, times, labels = [], [], []
@@ -223,7 +299,8 @@ def compute_cues(seq, dictionary, flow_config=None, samples=100, seed=0):
         cols['entropy_s100'][k] = sampled.entropy(gray)
     n = len(seq.frames)
     return {'source': [seq.source] * n, 'sequence': [seq.name] * n,
-            'frame': np.arange(n), 't': seq.t, 'ttc_true': seq.ttc, **cols}
+            'frame': np.asarray(seq.numbers), 'file': list(seq.files), 't': seq.t,
+            'ttc_true': seq.ttc, **cols}
 
 
 def concat(tables):
@@ -252,8 +329,8 @@ def read_frames_csv(path):
         rows = list(csv.DictReader(f))
     out = {}
     for k in FRAME_COLUMNS:
-        vals = [r[k] for r in rows]
-        out[k] = np.array(vals if k in ('source', 'sequence') else
+        vals = [r.get(k, '') for r in rows]    # a frames.csv from before the file column
+        out[k] = np.array(vals if k in TEXT_COLUMNS else
                           [float(v) if v != '' else math.nan for v in vals])
     return out
 
@@ -296,10 +373,19 @@ def cue_values(table, entropy='entropy_s100'):
             'tmg': np.asarray(table[entropy], np.float64)}
 
 
+LABEL_EPS = 1e-9      # s: times-to-contact are compared at 1 ns
+
+
 def labels(table, tau_star):
-    """Return the positives: 0 <= true time-to-contact < tau_star."""
+    """
+    Return the positives: 0 <= true time-to-contact < tau_star, at 1 ns resolution.
+
+    A frame 1 s before contact at 30 Hz is (N - i) / 30 = 1.0 in a folder and
+    t_N - t_i = 0.9999999999999996 from a video's timestamps: compared at 1 ns, both are
+    the same frame at the boundary (not positive at tau* = 1 s).
+    """
     ttc = np.asarray(table['ttc_true'], np.float64)
-    return (ttc >= 0) & (ttc < tau_star)
+    return (ttc > -LABEL_EPS) & (ttc < tau_star - LABEL_EPS)
 
 
 def ranks(x):

@@ -114,9 +114,28 @@ def from_gray(gray, encoding='mono8'):
     return encoding, img.strides[0], img.tobytes()
 
 
+def from_frame(frame, encoding='mono8'):
+    """
+    Encode a uint8 frame, gray (H, W) or BGR (H, W, 3) as OpenCV reads it, as an image.
+
+    Returns (encoding, step, bytes). A BGR frame goes out as bgr8 or rgb8 as it is, and
+    as its luminance in every other encoding; a gray frame as :func:`from_gray` does.
+    """
+    frame = np.asarray(frame, dtype=np.uint8)
+    if frame.ndim == 2:
+        return from_gray(frame, encoding)
+    if frame.ndim != 3 or frame.shape[2] != 3:
+        raise ImageError(f'a frame is gray (H, W) or BGR (H, W, 3), not {frame.shape}')
+    enc = encoding.lower()
+    if enc in ('bgr8', 'rgb8'):
+        img = np.ascontiguousarray(frame if enc == 'bgr8' else frame[:, :, ::-1])
+        return encoding, img.strides[0], img.tobytes()
+    return from_gray(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY), encoding)
+
+
 def fill_image_msg(msg, gray, encoding='mono8', stamp=None, frame_id='camera'):
-    """Fill an already constructed sensor_msgs/Image from a gray image."""
-    encoding, step, data = from_gray(gray, encoding)
+    """Fill an already constructed sensor_msgs/Image from a gray (or BGR) uint8 frame."""
+    encoding, step, data = from_frame(gray, encoding)
     msg.height, msg.width = int(gray.shape[0]), int(gray.shape[1])
     msg.encoding = encoding
     msg.is_bigendian = 0

@@ -69,6 +69,8 @@ class FlowEstimate:
     tau_sigma: float = NAN        # s
     yaw_rate: float = NAN         # rad/s, REP 103 (positive = left)
     foe: tuple = (NAN, NAN)       # px in the W x H frame
+    tau_left: float = NAN         # s: the time-to-impact of the left image half ...
+    tau_right: float = NAN        # ... and of the right one (see :func:`half_taus`)
     vectors: int = 0
     dt: float = NAN
     reason: str = ''
@@ -252,9 +254,35 @@ class OpticFlow:
             return FlowEstimate(yaw_rate=yaw_rate, foe=tuple(e), vectors=n, dt=dt,
                                 reason='no expansion')
         taus = d0[ok] / dd[ok] * dt
+        tau_left, tau_right = half_taus(p0[ok, 0], dd[ok] / d0[ok] / dt, c.image_width)
         return FlowEstimate(tau=float(_median(taus)), tau_sigma=float(np.std(taus)),
                             yaw_rate=yaw_rate, foe=(float(e[0]), float(e[1])),
-                            vectors=int(len(p0)), dt=dt, taus=taus)
+                            vectors=int(len(p0)), dt=dt, taus=taus,
+                            tau_left=tau_left, tau_right=tau_right)
+
+
+HALF_MIN_VECTORS = 3            # fewer flow vectors in an image half: its tau is unknown
+
+
+def half_taus(x, rates, width):
+    """
+    Return the time-to-impact (s) of the left and the right image half.
+
+    ``x`` are the vectors' columns (px) and ``rates`` their expansion rates
+    delta d / (d dt) = 1 / tau_hat (1/s). Each half's tau is 1 / the median rate of the
+    vectors whose column lies in it (left: x < W / 2): the median of the rates, not of
+    the taus, because a far or receding point has a rate near or below 0 and a tau that
+    jumps between +-inf. Negative = the half recedes; NaN = fewer than HALF_MIN_VECTORS
+    vectors there. Where a wall is nearer on one side, that half expands faster.
+    """
+    out = []
+    for half in (x < width / 2, x >= width / 2):
+        if half.sum() < HALF_MIN_VECTORS:
+            out.append(NAN)
+            continue
+        rate = float(_median(rates[half]))
+        out.append(1.0 / rate if rate != 0 else math.inf)
+    return tuple(out)
 
 
 def _polyfit(x, y, deg):

@@ -20,7 +20,8 @@ import os
 from typing import Callable, Optional
 
 from .configs import field_default, quote
-from .control import check_turn_sequence, ControlConfig
+from .control import (AdaptiveConfig, check_turn_sequence, ControlConfig, CONTROLLERS,
+                      DIRECTIONS)
 from .mavlink_link import check_connection, LinkConfig
 from .optic_flow import FlowConfig
 from .sim import mav_vehicle
@@ -114,6 +115,7 @@ RATE = {'lo': 0.1, 'hi': 1000.0, 'unit': 'Hz'}
 # defaults owned by the cores
 _flow = partial(field_default, FlowConfig)
 _control = partial(field_default, ControlConfig)
+_adaptive = partial(field_default, AdaptiveConfig)
 _link = partial(field_default, LinkConfig)
 _vehicle = partial(field_default, VehicleConfig)
 
@@ -223,6 +225,46 @@ RUDDER_CONTROLLER = (
           'entropy when texton_entropy processes it (the same rate gate on the same stamps). '
           '0 = decide at once on the entropy in hand (real time).', lo=0.0, hi=1000.0,
           unit='Hz'),
+    Param('controller', 'adaptive',
+          'The avoidance policy: paper = fig. 6 exactly (the thresholds and turn_sequence '
+          'above); adaptive = the same cues with a turn that picks its side (away from the '
+          'nearer image half, optic_flow/sides) and its length, on the adaptive.* '
+          'parameters, tuned in closed loop (docs/control.md).', choices=CONTROLLERS),
+    Param('adaptive.tau_max', _adaptive('tau_max'),
+          'Adaptive: detection when 0 <= tau_OF < this and sigma_OF < adaptive.tau_sigma_max '
+          '(the paper rule on thresholds of its own).', lo=0.0, hi=100.0, unit='s'),
+    Param('adaptive.tau_sigma_max', _adaptive('tau_sigma_max'),
+          'Adaptive: ... and sigma_OF below this.', lo=0.0, hi=100.0, unit='s'),
+    Param('adaptive.entropy_threshold', _adaptive('entropy_threshold'),
+          'Adaptive: detection when TMG entropy is below this.', lo=0.0, hi=32.0, unit='bit'),
+    Param('adaptive.yaw_rate_gate_deg_s', _adaptive('yaw_rate_gate_deg_s'),
+          'Adaptive: a detection starts a turn only when |yaw rate| is below this, or '
+          'within adaptive.chain_window_s after a turn.', lo=0.0, hi=1000.0, unit='deg/s'),
+    Param('adaptive.half_tau_max', _adaptive('half_tau_max'),
+          "Adaptive: detection also when the nearer image half's time-to-impact is below "
+          'this (a wall beside the path); 0 = off.', lo=0.0, hi=100.0, unit='s'),
+    Param('adaptive.turn_direction', _adaptive('turn_direction'),
+          'Adaptive: away = turn away from the nearer image half; right = always right, as '
+          'the paper.', choices=DIRECTIONS),
+    Param('adaptive.side_tau_max', _adaptive('side_tau_max'),
+          'Adaptive: the halves choose the side only when the nearer one is nearer than '
+          'this; else the turn keeps the last side.', lo=0.0, hi=1000.0, unit='s'),
+    Param('adaptive.side_margin', _adaptive('side_margin'),
+          'Adaptive: the halves choose the side only when their nearness (1 / tau) differs '
+          'by more than this.', lo=0.0, hi=100.0, unit='1/s'),
+    Param('adaptive.side_memory_s', _adaptive('side_memory_s'),
+          "Adaptive: a turn that starts within this of the last one's end keeps its side.",
+          lo=0.0, hi=60.0, unit='s'),
+    Param('adaptive.turn_command', _adaptive('turn_command'),
+          'Adaptive: |rudder command| of a turn (paper: 0.8).', lo=0.01, hi=1.0),
+    Param('adaptive.turn_min_s', _adaptive('turn_min_s'),
+          'Adaptive: every turn lasts at least this ...', lo=0.01, hi=10.0, unit='s'),
+    Param('adaptive.turn_max_s', _adaptive('turn_max_s'),
+          'Adaptive: ... and goes on while its images still fire, up to this (>= '
+          'adaptive.turn_min_s).', lo=0.01, hi=10.0, unit='s'),
+    Param('adaptive.chain_window_s', _adaptive('chain_window_s'),
+          'Adaptive: a detection this soon after a turn starts the next one to the same side '
+          'whatever the yaw rate; 0 = the gate always holds.', lo=0.0, hi=10.0, unit='s'),
 )
 
 MAVLINK_BRIDGE = (
@@ -324,7 +366,34 @@ DELFLY_SIM = (
           'says so in its log; 0 = fly until stopped.', lo=0.0, hi=1e6, unit='s'),
 )
 
+
+def _source(value):
+    return None if value.strip() else ('source must name a camera (0, /dev/video0), a video '
+                                       'file or an image folder')
+
+
+CAMERA_SOURCE = (
+    Param('source', '0', 'What to publish: a V4L2 camera or frame grabber by index or path '
+          '(0, /dev/video0), a video file, or an image folder (natural name order).',
+          check=_source),
+    Param('width', 0, 'Camera: frame width to request (0 = the device default).', lo=0,
+          hi=8192, unit='px'),
+    Param('height', 0, 'Camera: frame height to request (0 = the device default).', lo=0,
+          hi=8192, unit='px'),
+    Param('fps', 0.0, 'Camera: frame rate to request (0 = the device default).', lo=0.0,
+          hi=1000.0, unit='Hz'),
+    Param('rate_hz', 0.0, "File or folder: publishing rate; 0 = the video's own frame "
+          'rate (a folder: 30 Hz).', lo=0.0, hi=1000.0, unit='Hz'),
+    Param('loop', False, 'File or folder: start again at the end (else stop there).'),
+    Param('encoding', 'mono8', 'Encoding of camera/image_raw (the cues use gray).',
+          choices=('mono8', 'bgr8')),
+    Param('frame_id', 'camera', 'header.frame_id of the frames.'),
+    Param('reconnect_max_interval', 5.0, 'Camera: upper bound of the backoff between tries '
+          'to open a missing or unplugged device.', lo=0.1, hi=600.0, unit='s'),
+)
+
 NODES = {
+    'camera_source': CAMERA_SOURCE,
     'texton_entropy': TEXTON_ENTROPY,
     'optic_flow': OPTIC_FLOW,
     'rudder_controller': RUDDER_CONTROLLER,

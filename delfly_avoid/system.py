@@ -37,6 +37,7 @@ class NodeSpec:
     remappings: tuple = ()                                  # (from, to)
     launch_remappings: tuple = ()                           # (from, launch argument)
     rules: tuple = ()           # the rules under which it runs (empty: always)
+    enabled_by: str = ''        # a launch argument: runs only when it is not empty
 
     @property
     def name(self):
@@ -55,6 +56,8 @@ GROUND_STATION_ARGUMENTS = {
     'baudrate': ('57600', 'Serial baud rate of the radio.'),
     'use_sim_time': ('false', 'Run on /clock (bag replay with --clock).'),
     'camera_topic': (CAMERA, 'The camera image topic the cues subscribe to.'),
+    'camera': ('', 'camera_source: a camera (0, /dev/video0), a video file or an image '
+               'folder, published on camera_topic; empty = none (use your own driver).'),
 }
 
 SIM_ARGUMENTS = {
@@ -86,10 +89,12 @@ LOCKSTEP = {
 
 
 def ground_station():
-    """Return the four pipeline nodes of the ground station."""
+    """Return the ground station: camera_source (when asked for) and the four nodes."""
     sim_time = {'use_sim_time': 'use_sim_time'}
     camera = ((CAMERA, 'camera_topic'),)
     return [
+        NodeSpec('camera_source', launch_parameters={**sim_time, 'source': 'camera'},
+                 launch_remappings=camera, enabled_by='camera'),
         NodeSpec('texton_entropy', launch_parameters=sim_time, launch_remappings=camera),
         NodeSpec('optic_flow', launch_parameters=sim_time, launch_remappings=camera),
         NodeSpec('rudder_controller', launch_parameters=sim_time),

@@ -12,6 +12,12 @@ CAMERA = 'camera/image_raw'
 # stamp: x = tau_OF (s, negative = receding), y = sigma_OF (s), z = yaw rate (rad/s,
 # REP 103); NaN = no estimate. One message, so the three values of a frame stay together.
 FLOW = 'optic_flow/cues'
+# geometry_msgs/Vector3Stamped, one per camera frame, sent just before its optic_flow/cues
+# and with the same header: x = time-to-impact of the left image half (s), y = of the right
+# half (s; negative = receding, NaN = too few vectors there), z = horizontal position of
+# the Focus of Expansion, -1 (left edge) .. +1 (right edge), NaN = none. The adaptive
+# controller turns away from the nearer half.
+FLOW_SIDES = 'optic_flow/sides'
 # geometry_msgs/Vector3Stamped, one per processed frame (rate_hz), stamped with that
 # frame's capture stamp: x = TMG entropy (bit), y = samples (0 = all positions),
 # z = log2(textons), the largest entropy the dictionary allows.
@@ -36,6 +42,7 @@ HISTORY = {SIM_POSE: 1000, SIM_TIME_TO_IMPACT: 1000, SIM_DISTANCE_AHEAD: 1000,
 TYPES = {
     CAMERA: 'sensor_msgs/msg/Image',
     FLOW: 'geometry_msgs/msg/Vector3Stamped',
+    FLOW_SIDES: 'geometry_msgs/msg/Vector3Stamped',
     APPEARANCE: 'geometry_msgs/msg/Vector3Stamped',
     RUDDER: 'geometry_msgs/msg/Vector3Stamped',
     EVENT: 'std_msgs/msg/String',

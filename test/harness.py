@@ -14,6 +14,8 @@ The environment of every process comes from :func:`ros_env` (conftest.py sets a
 per-run ROS_DOMAIN_ID and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST).
 """
 
+import contextlib
+import glob
 import os
 import signal
 import subprocess
@@ -21,6 +23,63 @@ import tempfile
 import time
 
 PKG = 'delfly_avoid'
+SHM = '/dev/shm'
+FASTDDS_SHM = ('fastrtps_', 'sem.fastrtps_')      # Fast DDS segments, ports, port mutexes
+
+
+def fastdds_shm_files():
+    """Return the names of Fast DDS's shared-memory files in /dev/shm."""
+    try:
+        return {n for n in os.listdir(SHM) if n.startswith(FASTDDS_SHM)}
+    except OSError:
+        return set()
+
+
+def mapped_shm_files():
+    """Return the names of the /dev/shm files that some live process has mapped."""
+    names = set()
+    for maps in glob.glob('/proc/[0-9]*/maps'):
+        try:
+            with open(maps, errors='replace') as f:
+                for line in f:
+                    k = line.find(SHM + '/')
+                    if k >= 0:
+                        names.add(line[k + len(SHM) + 1:].split()[0])
+        except OSError:                       # the process ended meanwhile
+            continue
+    return names
+
+
+def remove_orphaned_shm(before):
+    """
+    Remove the Fast DDS files that appeared since ``before`` and no live process maps.
+
+    A process killed with SIGKILL cannot unlink its shared-memory ports and segments, and
+    nothing else does: they are left in /dev/shm for ever (as ``fastdds shm clean`` would,
+    this removes only files no process uses; and only the ones this test made). Returns
+    the names removed.
+    """
+    new = fastdds_shm_files() - set(before)
+    if not new:
+        return []
+    orphans = sorted(new - mapped_shm_files())
+    for name in orphans:
+        with contextlib.suppress(OSError):
+            os.unlink(os.path.join(SHM, name))
+    return orphans
+
+
+@contextlib.contextmanager
+def shm_cleanup():
+    """Around a test that kills nodes: remove the shared memory the killed ones left."""
+    before = fastdds_shm_files()
+    try:
+        yield
+    finally:
+        removed = remove_orphaned_shm(before)
+        if removed:
+            print(f'\nremoved {len(removed)} Fast DDS shared-memory files of killed '
+                  f'processes: {", ".join(removed[:6])}{" ..." if len(removed) > 6 else ""}')
 
 
 def ros_env(extra=None):

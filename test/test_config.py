@@ -13,11 +13,22 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CONFIG = os.path.join(ROOT, 'config', 'delfly_avoid.yaml')
 
 
+def flat(values, prefix=''):
+    """Return a params-file mapping with nested keys as ROS 2 names them (a.b)."""
+    out = {}
+    for k, v in values.items():
+        if isinstance(v, dict):
+            out.update(flat(v, f'{prefix}{k}.'))
+        else:
+            out[f'{prefix}{k}'] = v
+    return out
+
+
 def test_yaml_holds_every_default_with_its_type():
     doc = yaml.safe_load(open(CONFIG, encoding='utf-8'))
     assert set(doc) == {f'/**/{n}' for n in P.NODES}             # any namespace
     for node, specs in P.NODES.items():
-        values = doc[f'/**/{node}']['ros__parameters']
+        values = flat(doc[f'/**/{node}']['ros__parameters'])
         assert set(values) == {s.name for s in specs}, node
         for s in specs:
             assert values[s.name] == s.default and type(values[s.name]) is type(s.default), \
@@ -52,9 +63,10 @@ def test_paper_defaults():
                                   'entropy_threshold': 2.2}
 
 
-def test_paper_yaml_holds_the_papers_literal_thresholds():
+def test_paper_yaml_selects_the_papers_controller_with_its_literal_thresholds():
     doc = yaml.safe_load(open(os.path.join(ROOT, 'config', 'paper.yaml')))
-    assert doc['/**/rudder_controller']['ros__parameters'] == P.PAPER_THRESHOLDS
+    assert doc['/**/rudder_controller']['ros__parameters'] == {
+        'controller': 'paper', **P.PAPER_THRESHOLDS}
 
 
 def test_the_entropy_threshold_default_is_the_default_dictionarys_calibration():
@@ -120,7 +132,7 @@ def test_two_vehicles_side_by_side_follow_only_their_own_camera():
     from geometry_msgs.msg import Vector3Stamped
     uniform = np.full((120, 160), 90, np.uint8)                  # TMG 0 bits: turn
     textured = (np.random.default_rng(1).random((120, 160)) * 255).astype(np.uint8)
-    only_appearance = {'use_optic_flow': False}
+    only_appearance = {'use_optic_flow': False, 'controller': 'paper'}
     with RosTester('two_vehicles') as tester:
         cmd = {v: tester.collect(f'/{v}/rudder/command', Vector3Stamped) for v in ('v1', 'v2')}
         procs = [NodeProcess(exe, namespace=f'/{v}', params=params)

@@ -37,7 +37,8 @@ def publish_cues(tester, t, cues):
 
 
 def start(tester, **params):
-    node = NodeProcess('rudder_controller', params={'entropy_threshold': 2.2, **params})
+    node = NodeProcess('rudder_controller', params={'controller': 'paper',
+                                                    'entropy_threshold': 2.2, **params})
     ev = tester.collect(T.EVENT, String)
     cmd = tester.collect(T.RUDDER, Vector3Stamped)
     return node, cmd, ev

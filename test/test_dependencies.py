@@ -22,10 +22,15 @@ ROS = {'rclpy', 'std_msgs', 'sensor_msgs', 'geometry_msgs', 'diagnostic_msgs',
 # needed at run time though no module of ours imports it: pymavlink opens serial radios
 # (/dev/ttyUSB0) with pyserial
 INDIRECT = {'python3-serial'}
+# the `tune` extra of setup.py: rosdistro has no rosdep key for these, so they are never in
+# package.xml, and only the tuner imports them
+OPTIONAL = {'optuna', 'dask', 'distributed'}
+TUNER = {os.path.join('delfly_avoid', 'tuning.py'),
+         os.path.join('delfly_avoid', 'tools', 'tune_controller.py')}
 
 
-def imported_modules():
-    """Return {top-level module: first file importing it} over delfly_avoid/."""
+def imported_modules(every=False):
+    """Return {top-level module: first file importing it} (every: all files) over delfly_avoid/."""
     found = {}
     for dirpath, _dirs, files in os.walk(os.path.join(ROOT, 'delfly_avoid')):
         for f in files:
@@ -40,7 +45,11 @@ def imported_modules():
                 else:
                     continue
                 for n in names:
-                    found.setdefault(n.split('.')[0], os.path.relpath(path, ROOT))
+                    where = os.path.relpath(path, ROOT)
+                    if every:
+                        found.setdefault(n.split('.')[0], set()).add(where)
+                    else:
+                        found.setdefault(n.split('.')[0], where)
     return found
 
 
@@ -54,7 +63,7 @@ def test_every_imported_module_is_declared_under_its_rosdep_key():
     exec_deps, _ = declared()
     missing, unknown = [], []
     for mod, where in sorted(imported_modules().items()):
-        if mod in sys.stdlib_module_names or mod == 'delfly_avoid':
+        if mod in sys.stdlib_module_names or mod == 'delfly_avoid' or mod in OPTIONAL:
             continue
         key = mod if mod in ROS else KEYS.get(mod)
         if key is None:
@@ -73,3 +82,26 @@ def test_no_made_up_rosdep_keys():
     known = set(KEYS.values()) | ROS | {'launch', 'launch_ros'}      # the launch files
     assert exec_deps <= known, exec_deps - known
     assert {'python3-pytest', 'ament_flake8', 'ament_pep257'} <= test_deps
+
+
+def test_the_tuners_extra_stays_out_of_package_xml_and_out_of_the_nodes():
+    """optuna, dask, distributed: the `tune` extra, imported by the tuner alone."""
+    exec_deps, test_deps = declared()
+    assert not {d for d in exec_deps | test_deps if any(o in d for o in OPTIONAL)}
+    files = imported_modules(every=True)
+    for mod in OPTIONAL:
+        assert files.get(mod, set()) <= TUNER, (mod, files.get(mod))
+    # and the tuner's core is imported by the tuner only, never by a node or the simulator
+    users = set()
+    for dirpath, _dirs, names in os.walk(os.path.join(ROOT, 'delfly_avoid')):
+        for f in names:
+            path = os.path.join(dirpath, f)
+            if f.endswith('.py') and 'tuning' in open(path, encoding='utf-8').read():
+                for node in ast.walk(ast.parse(open(path, encoding='utf-8').read())):
+                    if isinstance(node, ast.ImportFrom) and (
+                            node.module == 'tuning' or (node.module or '').endswith('.tuning')
+                            or any(a.name == 'tuning' for a in node.names)):
+                        users.add(os.path.relpath(path, ROOT))
+    assert users <= TUNER, users
+    setup = open(os.path.join(ROOT, 'setup.py'), encoding='utf-8').read()
+    assert "extras_require={'tune': ['optuna" in setup

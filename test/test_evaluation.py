@@ -16,7 +16,8 @@ def table(ttc, tau=None, sigma=None, tmg=None, seq=None):
     nan = np.full(n, np.nan)
     return {'source': np.array(['s'] * n), 'sequence': np.array(seq if seq is not None
                                                                 else ['a'] * n),
-            'frame': np.arange(n), 't': np.arange(n) / 30.0, 'ttc_true': np.asarray(ttc),
+            'frame': np.arange(n), 'file': np.array([''] * n), 't': np.arange(n) / 30.0,
+            'ttc_true': np.asarray(ttc),
             'tau': nan if tau is None else np.asarray(tau, float),
             'tau_sigma': nan if sigma is None else np.asarray(sigma, float),
             'yaw_rate': nan, 'entropy_all': nan if tmg is None else np.asarray(tmg, float),
@@ -200,25 +201,6 @@ def test_evaluate_cues_cli_writes_every_output_and_calibrates(tmp_path, capsys):
     cal = E.calibrate(frames, 4 / 3, 0.2)
     assert cal.params() == pytest.approx(got, rel=1e-5)
     json.dumps(record)
-
-
-@pytest.mark.parametrize('engine', ['nodes', 'inprocess'])
-def test_batch_writes_a_summary_csv(tmp_path, engine):
-    # through the nodes, 2 s flights once lost the whole ground truth of one flight (a
-    # recorder matched after the flight had ended: closest_m was NaN); the simulator's
-    # start now waits for the recorder (truth_subscribers)
-    import csv
-    from delfly_avoid.tools import batch
-    out = tmp_path / 'batch'
-    assert batch.main(['--rooms', 'plain', '--rules', 'paper', 'none', '--seeds', '2',
-                       '--duration', '2', '--jobs', '2', '--engine', engine,
-                       '--output', str(out)]) == 0
-    rows = list(csv.DictReader(open(out / 'summary.csv')))
-    assert [(r['room'], r['rule'], r['seed']) for r in rows] == [
-        ('plain', 'paper', '1'), ('plain', 'paper', '2'), ('plain', 'none', '1'),
-        ('plain', 'none', '2')]
-    assert list(rows[0]) == list(batch.SUMMARY_COLUMNS)
-    assert all(float(r['duration_s']) == 2.0 and float(r['closest_m']) > 0 for r in rows)
 
 
 def test_bag_sequences_label_each_image_with_the_newest_ttc_and_split_at_jumps(tmp_path):

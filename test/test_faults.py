@@ -13,12 +13,13 @@ import os
 import signal
 import time
 
+from delfly_avoid import params as P
 from delfly_avoid import topics as T
 from delfly_avoid.tools import bench_pipeline, demo
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped
 from harness import (cue_msg, diagnostic_values, image_msg, NodeProcess, probe_image_nodes,
-                     RosTester)
+                     RosTester, shm_cleanup)
 import numpy as np
 import pytest
 from rclpy.qos import qos_profile_sensor_data
@@ -92,12 +93,14 @@ def test_fuzzed_images_crash_nothing_and_every_good_frame_is_answered(tester):
     assert max(rss) - min(rss) < 100
 
 
-def test_fuzzed_cues_only_ever_give_the_turn_or_straight(tester):
+@pytest.mark.parametrize('controller', ['paper', 'adaptive'])
+def test_fuzzed_cues_only_ever_give_the_turn_or_straight(tester, controller):
     rng = np.random.default_rng(13)
     pool = [math.nan, math.inf, -math.inf, 1e308, -1e308, 0.0, -0.0, 1e-300, 0.5, 1.9,
             2.0, 2.1, 1.0, 3.0, -1.0]
     cmd = tester.collect(T.RUDDER, Vector3Stamped)
-    node = NodeProcess('rudder_controller', params={'input_timeout': 60.0})
+    node = NodeProcess('rudder_controller', params={'input_timeout': 60.0,
+                                                    'controller': controller})
     with node:
         def safe():
             t = tester.now()
@@ -117,9 +120,11 @@ def test_fuzzed_cues_only_ever_give_the_turn_or_straight(tester):
         tester.spin(0.5)
         assert node.alive(), node.output()
     values = {round(v, 6) for v in cmd.values()}
-    print(f'\ncue fuzzing: {N} cue messages, 0 crashes, {len(cmd)} commands, values '
-          f'{sorted(values)}')
-    assert values <= {-0.8, 0.0}, values
+    print(f'\ncue fuzzing ({controller}): {N} cue messages, 0 crashes, {len(cmd)} commands, '
+          f'values {sorted(values)}')
+    c = P.defaults('rudder_controller')['adaptive.turn_command']
+    turns = {-0.8} if controller == 'paper' else {-c, c}
+    assert values <= {round(v, 6) for v in turns} | {0.0}, values
 
 
 def flight_nodes(tmp_path, port):
@@ -134,8 +139,16 @@ KILLED = ['optic_flow', 'texton_entropy', 'rudder_controller', 'mavlink_bridge']
     else ['optic_flow']
 
 
+@pytest.fixture
+def killing():
+    """Around a test that kills nodes: their shared memory is removed afterwards."""
+    with shm_cleanup():
+        yield
+
+
 @pytest.mark.parametrize('victim', KILLED)
-def test_kill_9_of_a_node_mid_flight_hands_the_rudder_back(tester, tmp_path, victim):
+def test_kill_9_of_a_node_mid_flight_hands_the_rudder_back(killing, tester, tmp_path,
+                                                           victim):
     diag = tester.collect(T.DIAGNOSTICS, DiagnosticArray)
     nodes = {exe: NodeProcess(exe, params=params)
              for exe, params in flight_nodes(tmp_path, demo.free_udp_port())}

@@ -18,16 +18,18 @@ from delfly_avoid.nodes.delfly_sim import LOCKSTEP_EPOCH, RUDDER_FROM
 from delfly_avoid.sim.lockstep import FlightConfig, fly
 from delfly_avoid.tools import demo
 from delfly_avoid.tools.flight_analysis import read_flight
+from harness import fastdds_shm_files, mapped_shm_files, remove_orphaned_shm
 import numpy as np
 import pytest
 
 ROOM, SEED, SECONDS = 'office', 1, 20.0
 
 
-def lockstep_flight(out, rule):
+def lockstep_flight(out, rule, controller=None):
+    sets = ['--set', f'controller={controller}'] if controller else []
     opts = demo.parser().parse_args(['--room', ROOM, '--seed', str(SEED), '--rule', rule,
                                      '--duration', str(SECONDS), '--lockstep',
-                                     '--output', str(out)])
+                                     '--output', str(out), *sets])
     try:
         summary = demo.run(opts)
     except RuntimeError as e:
@@ -44,9 +46,11 @@ def lockstep_flight(out, rule):
 @pytest.fixture(scope='module')
 def flights(tmp_path_factory):
     base = tmp_path_factory.mktemp('lockstep')
-    return {name: lockstep_flight(base / name, rule)
-            for name, rule in (('paper', 'paper'), ('again', 'paper'), ('none', 'none'),
-                               ('appearance', 'appearance'))}
+    # the package's controller (adaptive), twice; fig. 6's; each cue alone; none
+    return {name: lockstep_flight(base / name, rule, controller)
+            for name, rule, controller in (
+                ('paper', 'paper', None), ('again', 'paper', None), ('none', 'none', None),
+                ('appearance', 'appearance', None), ('fig6', 'paper', 'paper'))}
 
 
 def sim_log(summary):
@@ -71,16 +75,22 @@ def test_the_same_seed_gives_the_same_flight_bit_for_bit(flights):
     assert pose1.shape == pose2.shape and np.array_equal(pose1, pose2)
 
 
-@pytest.mark.parametrize('rule', ['paper', 'appearance'])
-def test_the_nodes_fly_the_in_process_runners_turns(flights, rule):
-    s, pose, turns, collisions = flights[rule]
+@pytest.mark.parametrize('name, rule, controller', [
+    ('paper', 'paper', 'adaptive'), ('appearance', 'appearance', 'adaptive'),
+    ('fig6', 'paper', 'paper')])
+def test_the_nodes_fly_the_in_process_runners_turns(flights, name, rule, controller):
+    s, pose, turns, collisions = flights[name]
     assert s['frames_without_answer'] == 0, sim_log(s)[-2000:]
-    f = fly(FlightConfig(room=ROOM, rule=rule, seed=SEED, duration=SECONDS))
-    assert [(round(t['stamp'] - LOCKSTEP_EPOCH, 6), t['cues']) for t in turns] == \
-        [(round(t['stamp'], 6), t['cues']) for t in f.turns]
+    f = fly(FlightConfig(room=ROOM, rule=rule, seed=SEED, duration=SECONDS,
+                         control={'controller': controller}))
+    assert [(round(t['stamp'] - LOCKSTEP_EPOCH, 6), t['cues'], t['direction'])
+            for t in turns] == \
+        [(round(t['stamp'], 6), t['cues'], t['direction']) for t in f.turns]
+    assert len(turns) >= 2
     for ours, theirs in zip(turns, f.turns):
-        for key in ('tau', 'tau_sigma', 'yaw_rate', 'entropy'):
-            assert ours[key] == theirs[key], (key, ours, theirs)
+        for key in ('tau', 'tau_sigma', 'yaw_rate', 'entropy', 'tau_left', 'tau_right',
+                    'side_from'):
+            assert ours.get(key) == theirs.get(key), (key, ours, theirs)
     assert len(collisions) == len(f.collisions)
     # the same path: the poses of every frame agree (the clocks differ by the epoch)
     assert len(pose) == len(f.rows['x'])
@@ -89,8 +99,9 @@ def test_the_nodes_fly_the_in_process_runners_turns(flights, rule):
 
 
 def test_the_paper_rule_has_fewer_collisions_than_the_released_rudder(flights):
-    paper, none = flights['paper'][3], flights['none'][3]
-    assert len(paper) < len(none), (len(paper), len(none))
+    none = flights['none'][3]
+    for name in ('paper', 'fig6'):
+        assert len(flights[name][3]) < len(none), (name, len(flights[name][3]), len(none))
     assert flights['none'][2] == []             # no controller: no turns
     assert 'no answer' not in sim_log(flights['none'][0])
 
@@ -102,6 +113,17 @@ def _log(out, name):
 
 def test_kill_9_of_optic_flow_in_lock_step_hands_the_rudder_back(tmp_path):
     """The stale-input path in the closed loop: the flight goes on with the pilot."""
+    before = fastdds_shm_files()
+    try:
+        kill_optic_flow_in_lock_step(tmp_path)
+    finally:
+        removed = remove_orphaned_shm(before)
+    # the killed process's shared memory was left behind, and is gone now
+    assert any(name.startswith('fastrtps_') for name in removed), removed
+    assert not (fastdds_shm_files() - before) - mapped_shm_files()
+
+
+def kill_optic_flow_in_lock_step(tmp_path):
     opts = demo.parser().parse_args(['--room', ROOM, '--seed', str(SEED), '--duration',
                                      '600', '--lockstep', '--output', str(tmp_path)])
     env = demo.run_env()

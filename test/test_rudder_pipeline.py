@@ -52,8 +52,13 @@ def cues(tester, seconds, rate=30.0, **values):
 
 
 def controller(tester, **params):
-    """Start rudder_controller; return (node, commands, events) once it has answered."""
-    node = NodeProcess('rudder_controller', params=params)
+    """
+    Start rudder_controller; return (node, commands, events) once it has answered.
+
+    These are fig. 6's tests through the node: the paper's controller, unless a test
+    names another.
+    """
+    node = NodeProcess('rudder_controller', params={'controller': 'paper', **params})
     # the event collector first: discovery announces our readers in creation order, so
     # once the node's commands reach us it has matched the event reader too
     ev = tester.collect(T.EVENT, String)

@@ -70,7 +70,7 @@ class ImageInput:
     def __init__(self, node, stats, on_frame, gate=None, topic=T.CAMERA):
         self._node, self._stats, self._on_frame, self.gate = node, stats, on_frame, gate
         self._last = None
-        self._answer = None            # (publisher, message) of the newest frame answered
+        self._answer = None            # ((publisher, message), ...) of the newest frame
         self.sub = node.create_subscription(Image, topic, self._callback, sensor_qos())
 
     def _repeated(self, msg):
@@ -82,8 +82,10 @@ class ImageInput:
         self._stats.count('frames_received')
         if self._repeated(msg):
             self._stats.count('frames_repeated')
-            if self._answer is not None and self._answer[1].header.stamp == msg.header.stamp:
-                self._answer[0].publish(self._answer[1])   # its first may have been lost
+            if self._answer is not None and \
+                    self._answer[-1][1].header.stamp == msg.header.stamp:
+                for publisher, answer in self._answer:     # its first may have been lost
+                    publisher.publish(answer)
             return
         t = stamp_seconds(msg.header.stamp)
         if t == 0.0:
@@ -99,7 +101,12 @@ class ImageInput:
             return
         self._on_frame(gray, t, msg)
 
-    def answer(self, publisher, msg):
-        """Publish ``msg``, the answer to the frame in hand; a resent frame gets it again."""
-        self._answer = (publisher, msg)
-        publisher.publish(msg)
+    def answer(self, *answers):
+        """
+        Publish the answer to the frame in hand: (publisher, message) pairs, in order.
+
+        A resent frame gets the same messages again.
+        """
+        self._answer = answers
+        for publisher, msg in answers:
+            publisher.publish(msg)

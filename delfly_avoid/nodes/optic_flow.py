@@ -17,7 +17,11 @@ from ..optic_flow import FlowConfig, OpticFlow
 
 
 class OpticFlowNode(Node):
-    """Publish tau_OF, sigma_OF (s) and the yaw rate (rad/s) of every frame, as one message."""
+    """
+    Publish tau_OF, sigma_OF (s) and the yaw rate (rad/s) of every frame, as one message.
+
+    Before it, the time-to-impact of the frame's two halves and the FoE (optic_flow/sides).
+    """
 
     def __init__(self):
         super().__init__('optic_flow')
@@ -26,6 +30,7 @@ class OpticFlowNode(Node):
         self.params = Parameters(self, 'optic_flow', self._prepare, self._apply)
         self.flow = self.params.prepared
         self.pub = self.create_publisher(Vector3Stamped, T.FLOW, 10)
+        self.pub_sides = self.create_publisher(Vector3Stamped, T.FLOW_SIDES, 10)
         self.input = ImageInput(self, self.stats, self._on_frame)
         self.diagnostics = Diagnostics(self, self._status)
 
@@ -41,8 +46,14 @@ class OpticFlowNode(Node):
     def _on_frame(self, gray, t, msg):
         t0 = time.perf_counter()
         est = self.flow.update(gray, t)
-        self.input.answer(self.pub, cue_message(image_header(msg, t), est.tau, est.tau_sigma,
-                                                est.yaw_rate))
+        header = image_header(msg, t)
+        foe_x = (est.foe[0] - self.flow.config.image_width / 2) / (
+            self.flow.config.image_width / 2)
+        # the sides first: a controller that waits for them has them when the cues come
+        self.input.answer((self.pub_sides, cue_message(header, est.tau_left, est.tau_right,
+                                                       foe_x)),
+                          (self.pub, cue_message(header, est.tau, est.tau_sigma,
+                                                 est.yaw_rate)))
         self.stats.processed(time.perf_counter() - t0)
         if est.reason.startswith('time jumped back'):
             self.stats.count('tracking_restarts')

@@ -1,6 +1,6 @@
 # Copyright 2026 delfly_avoid developers
 # SPDX-License-Identifier: Apache-2.0
-"""Node rudder_controller: the paper's fig. 6 rule from the cue topics to rudder/command."""
+"""Node rudder_controller: the avoidance policy (fig. 6 or adaptive), cues to rudder/command."""
 
 from collections import OrderedDict
 import json
@@ -40,6 +40,8 @@ class RudderControllerNode(Node):
         self.pub_cmd = self.create_publisher(Vector3Stamped, T.RUDDER, 10)
         self.pub_event = self.create_publisher(String, T.EVENT, history_qos(T.EVENT))
         self.subs = [self.create_subscription(Vector3Stamped, T.FLOW, self._on_flow, 10),
+                     self.create_subscription(Vector3Stamped, T.FLOW_SIDES, self._on_sides,
+                                              10),
                      self.create_subscription(Vector3Stamped, T.APPEARANCE,
                                               self._on_appearance, 10)]
         self.timer = self.create_timer(1.0 / self.params['rate_hz'], self._tick)
@@ -92,6 +94,12 @@ class RudderControllerNode(Node):
             return
         self.controller.update_flow(stamp, v.x, v.y, v.z)
         self._decide(immediate=True)
+
+    def _on_sides(self, msg):
+        self.stats.count('sides_received')
+        self.controller.update_sides(self._stamp(msg), msg.vector.x, msg.vector.y)
+        if self.controller.sync.needs_sides:   # an image may be waiting for its sides
+            self._decide(immediate=True)
 
     def _on_appearance(self, msg):
         self.stats.count('appearance_received')
@@ -158,6 +166,9 @@ class RudderControllerNode(Node):
                   'late_images': self.controller.late_images,
                   'appearance_waits': self.controller.appearance_waits,
                   'appearance_given_up': self.controller.appearance_given_up,
+                  'controller': self.controller.config.controller,
+                  'sides_waits': self.controller.sides_waits,
+                  'sides_received': c.get('sides_received', 0),
                   'repeats_answered': c.get('repeats_answered', 0),
                   'flow_received': c.get('flow_received', 0),
                   'appearance_received': c.get('appearance_received', 0)}

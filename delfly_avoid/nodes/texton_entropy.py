@@ -53,8 +53,9 @@ class TextonEntropyNode(Node):
     def _on_frame(self, gray, t, msg):
         t0 = time.perf_counter()
         h = self.engine.entropy(gray)
-        self.input.answer(self.pub, cue_message(image_header(msg, t), h, self.params['samples'],
-                                                math.log2(self.engine.dictionary.n)))
+        self.input.answer((self.pub, cue_message(image_header(msg, t), h,
+                                                 self.params['samples'],
+                                                 math.log2(self.engine.dictionary.n))))
         self.stats.processed(time.perf_counter() - t0)
 
     def _status(self):

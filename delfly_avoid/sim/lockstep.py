@@ -11,10 +11,13 @@ No rclpy.
 """
 
 from dataclasses import dataclass, field
+import functools
 import math
+import os
 
 import numpy as np
 
+from .metrics import FreeFloor, turning_fraction
 from .vehicle import VehicleConfig
 from .world import load_room, World
 from .. import params as P
@@ -67,12 +70,35 @@ class Flight:
             'collisions_per_min': round(len(self.collisions) / minutes, 3),
             'turns_per_min': round(len(self.turns) / minutes, 3),
             'closest_approach_m': round(float(np.min(r['clearance'])), 3),
+            'turning_fraction': round(turning_fraction(r['command']), 4),
+            'coverage': round(FreeFloor(self.room).coverage(r['x'], r['y']), 4),
         }
+
+
+@functools.lru_cache(maxsize=8)
+def _room(name_or_path, _stamp):
+    return load_room(name_or_path)
+
+
+def cached_room(name_or_path):
+    """
+    Return the Room of a name or file, loaded once per process while the file stands.
+
+    Building a room's textures takes about 0.5 s, a tenth of a minute's flight; a worker
+    that flies many flights in the same room builds them once. A room is read, never
+    changed, by a flight.
+    """
+    try:
+        st = os.stat(name_or_path)
+        stamp = (st.st_mtime_ns, st.st_size)
+    except (OSError, TypeError, ValueError):
+        stamp = None                      # a built-in name
+    return _room(name_or_path, stamp)
 
 
 def fly(cfg):
     """Fly one seeded flight in lock-step; return a Flight."""
-    room = load_room(cfg.room)
+    room = cached_room(cfg.room)
     world = World(room, cfg.vehicle, seed=cfg.seed, degradation=cfg.degradation, fps=cfg.fps)
     vehicle = world.vehicle
     flow = OpticFlow(FlowConfig.from_params({**P.defaults('optic_flow'), **cfg.flow}))
@@ -87,7 +113,7 @@ def fly(cfg):
     dt = 1.0 / cfg.fps
     n = int(round(cfg.duration * cfg.fps))
     keys = ('t', 'x', 'y', 'yaw', 'yaw_rate_true', 'tti_true', 'distance_ahead', 'clearance',
-            'tau', 'tau_sigma', 'entropy', 'yaw_rate', 'command')
+            'tau', 'tau_sigma', 'entropy', 'yaw_rate', 'tau_left', 'tau_right', 'command')
     rows = {k: np.full(n, np.nan) for k in keys}
     turns, collisions = [], []
     entropy = math.nan
@@ -104,8 +130,10 @@ def fly(cfg):
                   'yaw_rate_true': vehicle.total_yaw_rate(), 'tti_true': vehicle.time_to_impact(),
                   'distance_ahead': vehicle.distance_ahead(),
                   'clearance': room.clearance(s.x, s.y), 'tau': est.tau,
-                  'tau_sigma': est.tau_sigma, 'entropy': entropy, 'yaw_rate': est.yaw_rate}
+                  'tau_sigma': est.tau_sigma, 'entropy': entropy, 'yaw_rate': est.yaw_rate,
+                  'tau_left': est.tau_left, 'tau_right': est.tau_right}
         if ctl is not None:
+            ctl.update_sides(t, est.tau_left, est.tau_right)
             ctl.update_flow(t, est.tau, est.tau_sigma, est.yaw_rate)
             if fresh_entropy:
                 ctl.update_entropy(t, entropy)

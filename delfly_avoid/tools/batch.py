@@ -3,9 +3,10 @@
 """
 Batch mode: many seeded lock-step flights, faster than real time -> a table.
 
-    python -m delfly_avoid.tools.batch [--rooms office plain bookshelf]
-        [--rules paper optic_flow appearance none] [--seeds 5] [--duration 60]
-        [--degradation 0.5] [--jobs 2] [--engine nodes|inprocess] [--output batch_output]
+    python -m delfly_avoid.tools.batch [--rooms office plain bookshelf | my/lab.json ...]
+        [--rules paper optic_flow appearance none] [--controllers paper adaptive]
+        [--seeds 8 | --seeds 9-16] [--duration 60] [--degradation 0.5] [--jobs 2]
+        [--engine nodes|inprocess] [--set NAME=VALUE ...] [--output batch_output]
 
 By default (``--engine nodes``) every flight runs through the real node processes, the
 code users run: ``demo --lockstep``, with delfly_sim publishing /clock and waiting for the
@@ -14,15 +15,22 @@ flight's bag, logs, figure and summary stay under ``OUTPUT/flights/``. ``--engin
 inprocess`` flies the same cores without ROS (sim/lockstep.py), several times faster; a
 test shows that it gives the same turns as the nodes for the same seed.
 
-Prints a Markdown table of collisions per minute and turns per minute (mean and range
-over the seeds) for each room and rule, and writes batch.json, summary.csv (one row per
-flight: room, rule, seed, duration_s, collisions, collisions_per_min, turns_per_min,
-closest_m), events.csv (one row per started turn: room, rule, seed, t in sim time, the
-cues that fired and their values) and one figure per room (the paper rule, seed 1).
+``--rooms`` takes built-in names and room files alike; rows and folders carry the room's
+name. ``--seeds`` is a count N (seeds 1..N) or a range such as 9-16. ``--controllers``
+flies each rule under each controller (default: the package's); ``--set`` sets
+rudder_controller parameters for every flight (``--set controller=paper`` flies the
+paper's controller), with either engine.
+
+Results are written as flights finish: summary.csv (one row per flight: room, label,
+controller, rule, seed, duration_s, collisions, collisions_per_min, turns_per_min,
+turning_fraction, coverage, closest_m) and events.csv (one row per started turn: room,
+label, seed, t in sim time, direction, the cues that fired and their values) grow row by
+row, so an error or Ctrl-C keeps every flight flown; the table (mean and range over the
+seeds), batch.json and one figure per room are made from what is there.
 """
 
 import argparse
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import as_completed, ProcessPoolExecutor
 import contextlib
 import csv
 import json
@@ -36,12 +44,16 @@ import time
 import numpy as np
 from tqdm import tqdm
 
+from .cli import controller_settings, rooms as room_arg, seed_range, seeds as seeds_arg
 from .plot import flight_series, plot_flight
 from .. import params as P
 from ..sim.lockstep import FlightConfig, fly, RULES
 
-EVENT_COLUMNS = ('room', 'rule', 'seed', 't', 'cues', 'tau', 'tau_sigma', 'yaw_rate',
-                 'entropy')
+EVENT_COLUMNS = ('room', 'label', 'seed', 't', 'direction', 'cues', 'tau', 'tau_sigma',
+                 'yaw_rate', 'entropy', 'tau_left', 'tau_right')
+SUMMARY_COLUMNS = ('room', 'label', 'controller', 'rule', 'seed', 'duration_s', 'collisions',
+                   'collisions_per_min', 'turns_per_min', 'turning_fraction', 'coverage',
+                   'closest_m')
 
 
 def _per_minute(summary):
@@ -51,10 +63,28 @@ def _per_minute(summary):
     return summary
 
 
-def _one_inprocess(args):
-    room, rule, seed, duration, degradation, control, _out = args
-    f = fly(FlightConfig(room=room, rule=rule, seed=seed, duration=duration,
-                         degradation=degradation, control=control))
+def label(controller, rule):
+    """Return a row's name: the controller, and the rule when it is not both cues."""
+    if RULES[rule] is None:
+        return 'none'
+    return controller if rule == 'paper' else f'{controller}, {rule}'
+
+
+class Work:
+    """One flight of the batch: room (name, what to load), controller, rule, seed."""
+
+    def __init__(self, room, source, controller, rule, seed, args, control, out):
+        self.room, self.source, self.controller, self.rule = room, source, controller, rule
+        self.seed, self.duration, self.degradation = seed, args.duration, args.degradation
+        self.control = {**control, 'controller': controller}
+        self.label = label(controller, rule)
+        self.folder = os.path.join(out, 'flights',
+                                   f'{room}_{self.label.replace(", ", "_")}_{seed}')
+
+
+def _one_inprocess(w):
+    f = fly(FlightConfig(room=w.source, rule=w.rule, seed=w.seed, duration=w.duration,
+                         degradation=w.degradation, control=w.control))
     s = f.summary()
     s['events'] = [{**e, 't': e['stamp']} for e in f.turns]   # sim time from 0
     return s
@@ -69,21 +99,22 @@ def _worker_domain(counter, base):
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 
 
-def _one_nodes(args):
+def _one_nodes(w):
     """Fly through the node processes in lock-step (demo --lockstep); return the summary."""
     from . import demo
     from ..nodes.delfly_sim import LOCKSTEP_EPOCH
-    room, rule, seed, duration, degradation, control, out = args
-    folder = os.path.join(out, 'flights', f'{room}_{rule}_{seed}')
+    sets = [f'{k}={json.dumps(v) if isinstance(v, (list, bool)) else v}'
+            for k, v in w.control.items()]
     opts = demo.parser().parse_args([
-        '--room', room, '--rule', rule, '--seed', str(seed), '--duration', str(duration),
-        '--degradation', str(degradation), '--output', folder, '--lockstep'])
+        '--room', w.source, '--rule', w.rule, '--seed', str(w.seed),
+        '--duration', str(w.duration), '--degradation', str(w.degradation),
+        '--output', w.folder, '--lockstep', '--set', *sets])
     errors = []
     for attempt in (1, 2):          # a flight that fails (a process died) is flown again
-        shutil.rmtree(folder, ignore_errors=True)
-        os.makedirs(folder)
+        shutil.rmtree(w.folder, ignore_errors=True)
+        os.makedirs(w.folder)
         try:
-            with open(os.path.join(folder, 'run.txt'), 'w') as log, \
+            with open(os.path.join(w.folder, 'run.txt'), 'w') as log, \
                     contextlib.redirect_stdout(log):
                 s = demo.run(opts)
         except RuntimeError as e:
@@ -92,46 +123,85 @@ def _one_nodes(args):
         s['events'] = [{**e, 't': round(e['stamp'] - LOCKSTEP_EPOCH, 6)} for e in s['events']]
         s['failed_attempts'] = errors
         return _per_minute(s)
-    return {'room': room, 'rule': rule, 'seed': seed, 'error': errors}
+    return {'error': errors}
 
 
-def write_events(path, results):
-    """Write events.csv: one row per started turn (EVENT_COLUMNS), in sim time."""
-    with open(path, 'w', newline='', encoding='utf-8') as f:
-        w = csv.writer(f)
-        w.writerow(EVENT_COLUMNS)
-        for r in results:
-            for e in r['events']:
-                w.writerow([r['room'], r['rule'], r['seed'], f'{e["t"]:.6f}',
-                            '+'.join(e['cues'])] +
-                           ['' if e.get(k) is None else e[k]
-                            for k in ('tau', 'tau_sigma', 'yaw_rate', 'entropy')])
-    return path
+class Results:
+    """summary.csv and events.csv, a row at a time as flights finish; the list of them."""
+
+    def __init__(self, out):
+        self.flights = []
+        self._summary = open(os.path.join(out, 'summary.csv'), 'w', newline='',
+                             encoding='utf-8')
+        self._events = open(os.path.join(out, 'events.csv'), 'w', newline='',
+                            encoding='utf-8')
+        self._sw, self._ew = csv.writer(self._summary), csv.writer(self._events)
+        self._sw.writerow(SUMMARY_COLUMNS)
+        self._ew.writerow(EVENT_COLUMNS)
+        self.flush()
+
+    def flush(self):
+        """Flush both files to disk."""
+        self._summary.flush()
+        self._events.flush()
+
+    def add(self, w, s):
+        """Record one finished flight (its summary ``s``)."""
+        s.update(room=w.room, label=w.label, controller=w.controller, rule=w.rule,
+                 seed=w.seed)
+        self.flights.append(s)
+        self._sw.writerow([w.room, w.label, w.controller, w.rule, w.seed, f'{w.duration:g}',
+                           s['collisions'], s['collisions_per_min'], s['turns_per_min'],
+                           s['turning_fraction'], s['coverage'], s['closest_approach_m']])
+        for e in s['events']:
+            self._ew.writerow([w.room, w.label, w.seed, f'{e["t"]:.6f}',
+                               e.get('direction', ''), '+'.join(e['cues'])] +
+                              ['' if e.get(k) is None else e[k] for k in EVENT_COLUMNS[6:]])
+        self.flush()
+
+    def close(self):
+        """Close both files."""
+        self._summary.close()
+        self._events.close()
 
 
-SUMMARY_COLUMNS = ('room', 'rule', 'seed', 'duration_s', 'collisions', 'collisions_per_min',
-                   'turns_per_min', 'closest_m')
+def table(flights, rooms, labels):
+    """Return the Markdown table rows (mean and range over seeds) and their numbers."""
+    lines = ['| room | controller | collisions / min | turns / min | turning fraction | '
+             'coverage | closest approach (m, median) | seeds |',
+             '|---|---|---|---|---|---|---|---|']
+    rows = []
+    for room in rooms:
+        for name in labels:
+            rs = [r for r in flights if r['room'] == room and r['label'] == name]
+            if not rs:                  # nothing flown (yet) for this row
+                continue
+            c, t, tf, cov, a = (np.array([r[k] for r in rs], float) for k in (
+                'collisions_per_min', 'turns_per_min', 'turning_fraction', 'coverage',
+                'closest_approach_m'))
+            rows.append({'room': room, 'label': name, 'collisions_per_min': c.mean(),
+                         'turns_per_min': t.mean(), 'turning_fraction': tf.mean(),
+                         'coverage': cov.mean(), 'seeds': len(rs)})
+            lines.append(f'| {room} | {name} | {c.mean():.2f} ({c.min():.1f}-{c.max():.1f}) | '
+                         f'{t.mean():.1f} ({t.min():.1f}-{t.max():.1f}) | {tf.mean():.3f} | '
+                         f'{cov.mean():.3f} | {np.median(a):.2f} | {len(rs)} |')
+    return lines, rows
 
 
-def write_summary(path, results, duration):
-    """Write summary.csv: one row per flight (SUMMARY_COLUMNS), for scripts."""
-    with open(path, 'w', newline='', encoding='utf-8') as f:
-        w = csv.writer(f)
-        w.writerow(SUMMARY_COLUMNS)
-        for r in results:
-            w.writerow([r['room'], r['rule'], r['seed'], f'{duration:g}', r['collisions'],
-                        r['collisions_per_min'], r['turns_per_min'], r['closest_approach_m']])
-    return path
-
-
-def main(argv=None):
-    """Command-line entry point."""
+def parser():
+    """Return the argument parser."""
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument('--rooms', nargs='+', default=['office', 'plain', 'bookshelf'])
+    ap.add_argument('--rooms', nargs='+', default=['office', 'plain', 'bookshelf'],
+                    help='built-in rooms or room JSON files')
     ap.add_argument('--rules', nargs='+', default=['paper', 'optic_flow', 'appearance', 'none'],
                     choices=sorted(RULES))
-    ap.add_argument('--seeds', type=int, default=5)
+    ap.add_argument('--controllers', nargs='+', default=None,
+                    choices=P.spec('rudder_controller', 'controller').choices,
+                    help="each rule under each of these controllers (default: --set's or "
+                         "the package's)")
+    ap.add_argument('--seeds', type=seeds_arg, default=seeds_arg('5'),
+                    help='a count N (seeds 1..N) or a range such as 9-16')
     ap.add_argument('--duration', type=float, default=60.0)
     ap.add_argument('--degradation', type=float, default=0.5)
     ap.add_argument('--jobs', type=int, default=2)
@@ -141,26 +211,32 @@ def main(argv=None):
                          'inprocess: the same cores without ROS, faster')
     ap.add_argument('--set', nargs='+', default=[], metavar='NAME=VALUE',
                     help='rudder_controller parameters for every flight, e.g. '
-                         'entropy_threshold=1.5 (default: the package defaults)')
-    args = ap.parse_args(argv)
+                         'controller=paper or entropy_threshold=1.5 (default: the package '
+                         'defaults)')
+    return ap
+
+
+def main(argv=None):
+    """Command-line entry point."""
+    args = parser().parse_args(argv)
+    control = controller_settings(args.set)
+    room_map = room_arg(args.rooms)
+    controllers = args.controllers or [
+        control.get('controller', P.defaults('rudder_controller')['controller'])]
     os.makedirs(args.output, exist_ok=True)
-    control = {}
-    for item in args.set:
-        name, _, value = item.partition('=')
-        spec = P.spec('rudder_controller', name)
-        control[name] = spec.kind(value) if spec.kind is not list else json.loads(value)
-        reason = P.validate(spec, control[name])
-        if reason:
-            raise SystemExit(f'--set: {reason}')
-    if control and args.engine == 'nodes':
-        raise SystemExit('--set needs --engine inprocess (the node flights take the '
-                         "installed package's parameters)")
     out = os.path.abspath(args.output)
-    work = [(room, rule, seed, args.duration, args.degradation, control, out)
-            for room in args.rooms for rule in args.rules for seed in range(1, args.seeds + 1)]
-    th = {k: v for k, v in {**P.defaults('rudder_controller'), **control}.items()
-          if k in ('tau_max', 'tau_sigma_max', 'entropy_threshold')}
-    print(f'thresholds: {th}', flush=True)
+    work, seen = [], set()
+    for room, source in room_map.items():
+        for controller in controllers:
+            for rule in args.rules:
+                for seed in args.seeds:       # rule none: one row, whatever the controller
+                    w = Work(room, source, controller, rule, seed, args, control, out)
+                    if (room, w.label, seed) not in seen:
+                        seen.add((room, w.label, seed))
+                        work.append(w)
+    labels = list(dict.fromkeys(w.label for w in work))
+    print(f'{len(work)} flights: rooms {", ".join(room_map)}, seeds '
+          f'{seed_range(args.seeds)}, {", ".join(labels)}; --set {control}', flush=True)
     t0 = time.perf_counter()
     if args.engine == 'nodes':
         base = int(os.environ.get('ROS_DOMAIN_ID') or random.randint(1, 101))
@@ -170,59 +246,79 @@ def main(argv=None):
     else:
         pool = ProcessPoolExecutor(max_workers=args.jobs)
         one = _one_inprocess
-    with pool:
-        results = list(tqdm(pool.map(one, work), total=len(work), unit='flight',
-                            desc=f'{args.engine} flights'))
-    wall = time.perf_counter() - t0
-    failed = [r for r in results if 'error' in r]
-    results = [r for r in results if 'error' not in r]
-    for r in failed:
-        print(f'FAILED: {r["room"]} {r["rule"]} seed {r["seed"]}: {r["error"]}')
-    inexact = [r for r in results if r.get('frames_without_answer')]
+    results = Results(args.output)
+    failed, interrupted = [], False
+    try:
+        with pool:
+            futures = {pool.submit(one, w): w for w in work}
+            for future in tqdm(as_completed(futures), total=len(work), unit='flight',
+                               desc=f'{args.engine} flights'):
+                w = futures[future]
+                s = future.result()
+                if 'error' in s:
+                    failed.append((w, s['error']))
+                else:
+                    results.add(w, s)
+    except KeyboardInterrupt:
+        interrupted = True
+        print('\ninterrupted: the table holds the flights that finished', flush=True)
+    finally:
+        results.close()
+    return report(args, results.flights, failed, work, labels, room_map, control,
+                  time.perf_counter() - t0, interrupted)
+
+
+def report(args, flights, failed, work, labels, room_map, control, wall, interrupted):
+    """Print the outcome and the table, write batch.json and the figures; return the rc."""
+    for w, error in failed:
+        print(f'FAILED: {w.room} {w.label} seed {w.seed}: {error}')
+    inexact = [r for r in flights if r.get('frames_without_answer')]
     for r in inexact:
-        print(f'NOT EXACT: {r["room"]} {r["rule"]} seed {r["seed"]}: '
+        print(f'NOT EXACT: {r["room"]} {r["label"]} seed {r["seed"]}: '
               f'{r["frames_without_answer"]} frames flew on without an answer')
-    retried = sum(len(r.get('failed_attempts', [])) for r in results)
+    retried = sum(len(r.get('failed_attempts', [])) for r in flights)
     if retried:
         print(f'{retried} flight(s) flown again after a failed attempt (see batch.json)')
-    flown = len(work) * args.duration
-    print(f'{len(work)} flights of {args.duration:.0f} s ({flown / 60:.0f} min flown, '
-          f'engine {args.engine}) in {wall:.0f} s wall time with {args.jobs} processes '
-          f'({flown / wall:.1f}x real time)\n')
-    print('| room | rule | collisions / min | turns / min | closest approach (m) |')
-    print('|---|---|---|---|---|')
-    table = []
-    for room in args.rooms:
-        for rule in args.rules:
-            rs = [r for r in results if r['room'] == room and r['rule'] == rule]
-            c = np.array([r['collisions_per_min'] for r in rs])
-            t = np.array([r['turns_per_min'] for r in rs])
-            a = np.array([r['closest_approach_m'] for r in rs])
-            table.append({'room': room, 'rule': rule, 'collisions_per_min': c.mean(),
-                          'turns_per_min': t.mean(), 'seeds': len(rs)})
-            print(f'| {room} | {rule} | {c.mean():.2f} ({c.min():.1f}-{c.max():.1f}) | '
-                  f'{t.mean():.1f} ({t.min():.1f}-{t.max():.1f}) | {np.median(a):.2f} |')
+    flown = len(flights) * args.duration
+    print(f'{len(flights)} of {len(work)} flights of {args.duration:.0f} s '
+          f'({flown / 60:.0f} min flown, engine {args.engine}) in {wall:.0f} s wall time '
+          f'with {args.jobs} processes ({flown / max(wall, 1e-9):.1f}x real time)\n')
+    lines, rows = table(flights, list(room_map), labels)
+    print('\n'.join(lines))
     with open(os.path.join(args.output, 'batch.json'), 'w') as f:
-        json.dump({'args': vars(args), 'wall_time_s': round(wall, 1), 'flights': results,
-                   'table': table}, f, indent=1, default=float)
-    write_summary(os.path.join(args.output, 'summary.csv'), results, args.duration)
-    write_events(os.path.join(args.output, 'events.csv'), results)
-    for room in args.rooms:                      # one figure per room: the paper rule, seed 1
+        json.dump({'args': dict(vars(args)), 'set': control,
+                   'wall_time_s': round(wall, 1), 'flights': flights, 'table': rows},
+                  f, indent=1, default=float)
+    if not interrupted:
+        figures(args, flights, room_map, labels, control)
+    return 1 if failed or inexact or interrupted else 0
+
+
+def figures(args, flights, room_map, labels, control):
+    """One figure per room: the first label (the first controller), the first seed."""
+    name, seed = labels[0], args.seeds[0]
+    for room, source in room_map.items():
         path = os.path.join(args.output, f'lockstep_{room}.png')
+        flown = [r for r in flights if r['room'] == room and r['label'] == name and
+                 r['seed'] == seed]
+        if not flown:
+            continue
         if args.engine == 'nodes':
-            flown_fig = os.path.join(out, 'flights', f'{room}_paper_1', 'flight.png')
-            if not os.path.exists(flown_fig):
-                continue
-            shutil.copyfile(flown_fig, path)
+            w = Work(room, source, flown[0]['controller'], flown[0]['rule'], seed, args,
+                     control, os.path.abspath(args.output))
+            figure = os.path.join(w.folder, 'flight.png')
+            if os.path.exists(figure):
+                shutil.copyfile(figure, path)
         else:
-            f = fly(FlightConfig(room=room, rule='paper', seed=1, duration=args.duration,
-                                 degradation=args.degradation, control=control))
+            r = flown[0]
+            f = fly(FlightConfig(room=source, rule=r['rule'], seed=seed,
+                                 duration=args.duration, degradation=args.degradation,
+                                 control={**control, 'controller': r['controller']}))
             s = f.summary()
             plot_flight(f.room, flight_series(f), f.turns, f.collisions, path,
-                        title=f'lock-step, {room} room, paper rule, seed 1: {s["turns"]} '
+                        title=f'lock-step, {room} room, {name}, seed {seed}: {s["turns"]} '
                               f'turns, {s["collisions"]} collisions')
         print(f'figure: {path}')
-    return 1 if failed or inexact else 0
 
 
 if __name__ == '__main__':

@@ -5,7 +5,7 @@ The main job: a closed-loop DelFly flight in a simulated room, through ROS and M
 
     python -m delfly_avoid.tools.demo [--room office] [--duration 60] [--seed 1]
         [--degradation 0.5] [--rule paper|optic_flow|appearance|none] [--output DIR]
-        [--lockstep]
+        [--lockstep] [--set controller=paper ...]
 
 Starts delfly_sim, texton_entropy, optic_flow, rudder_controller and mavlink_bridge as
 separate processes (the installed executables, what ``ros2 run`` starts), talking over
@@ -32,6 +32,7 @@ import subprocess
 import sys
 import time
 
+from .cli import controller_settings
 from .flight_analysis import analyse
 from .. import system
 from .. import topics as T
@@ -84,8 +85,13 @@ def plan(opts, out_dir, port):
     for spec in system.simulation():
         if system.runs(spec, opts.rule):
             params = system.resolve(spec, arguments, opts.rule)
+            if spec.executable == 'rudder_controller':
+                params.update(controller_settings(getattr(opts, 'set', None) or []))
             if getattr(opts, 'lockstep', False):
                 params.update(system.lockstep(spec.executable, arguments, opts.rule))
+            elif spec.executable == 'delfly_sim':
+                # the simulator ends the flight `duration` s after the pilot lets go
+                params['stop_after'] = float(opts.duration) + params.get('start_delay', 0.0)
                 if spec.executable == 'bag_recorder':     # no images: fast and small
                     params['topics'] = [f'{name}:{kind}' for name, kind in T.TYPES.items()
                                         if name != T.CAMERA]
@@ -141,11 +147,11 @@ def stop_nodes(procs, timeout=15.0):
     return codes
 
 
-def progress(out_dir, seconds):
+def progress(out_dir, seconds, hold=2.0):
     """Return a progress line: seconds flown, turns and collisions so far (from the logs)."""
     def count(name, text):
         return _log(out_dir, name).count(text)
-    return (f'  {max(0.0, seconds - 2.0):5.1f} s flown: '
+    return (f'  {max(0.0, seconds - hold):5.1f} s flown: '
             f'{count("rudder_controller", "turn started by")} turns, '
             f'{count("delfly_sim", ": collision ")} collisions')
 
@@ -177,19 +183,22 @@ def wait_for_first_frame(procs, out_dir, timeout=120.0):
     return wait_for_line(procs, out_dir, FIRST_FRAME, timeout)
 
 
-def _fly_real_time(procs, out_dir, duration):
-    """Let the real-time flight run ``duration`` s (+ the 2 s held at launch)."""
+def _fly_real_time(procs, out_dir, duration, hold=2.0):
+    """Let the real-time flight run until the simulator ends it (``duration`` s flown)."""
+    from ..nodes.delfly_sim import FLIGHT_OVER
     start = time.monotonic()
-    end = start + duration + 2.0
+    end = start + 60.0 + 3.0 * (duration + hold)     # a stalled simulator still ends
     shown = start
-    while time.monotonic() < end:
+    while FLIGHT_OVER not in _log(out_dir, 'delfly_sim'):
         time.sleep(0.25)
         died = next((n for n, p in procs if p.poll() is not None), None)
         if died:
             return died
+        if time.monotonic() > end:
+            raise RuntimeError(f'delfly_sim did not end the flight in {end - start:.0f} s')
         if time.monotonic() - shown >= 5.0:
             shown = time.monotonic()
-            print(progress(out_dir, shown - start), flush=True)
+            print(progress(out_dir, shown - start, hold), flush=True)
     return None
 
 
@@ -229,7 +238,10 @@ def run(opts):
     if not os.path.exists(os.path.join(bag, 'metadata.yaml')):
         raise RuntimeError(f'the bag was not closed (exit codes {codes}):\n' +
                            _log(out_dir, 'bag_recorder')[-3000:])
-    summary = analyse(bag, room, out_dir, opts.rule, opts.seed, opts.degradation)
+    params = dict(plan(opts, out_dir, 0))
+    summary = analyse(bag, room, out_dir, opts.rule, opts.seed, opts.degradation,
+                      controls=params.get('rudder_controller'),
+                      start_delay=params['delfly_sim'].get('start_delay', 0.0))
     summary['exit_codes'] = codes
     summary['mode'] = 'lockstep' if opts.lockstep else 'real time'
     summary['wall_time_s'] = round(wall, 2)
@@ -257,6 +269,9 @@ def parser():
                     help='DelFly image degradation strength (0 = clean)')
     ap.add_argument('--rule', default='paper', choices=sorted(system.RULES))
     ap.add_argument('--output', default='demo_output')
+    ap.add_argument('--set', nargs='+', default=[], metavar='NAME=VALUE',
+                    help='rudder_controller parameters, e.g. controller=paper or '
+                         'adaptive.tau_max=2.5 (default: the installed params file)')
     ap.add_argument('--lockstep', action='store_true',
                     help='sim time: delfly_sim publishes /clock and waits for the answer to '
                          'every frame (deterministic, as fast as the pipeline)')

@@ -17,6 +17,14 @@ from .. import topics as T
 F32 = 'std_msgs/Float32'
 V3S = 'geometry_msgs/Vector3Stamped'
 TOPICS = {
+    'camera_source': [
+        ('pub', T.CAMERA, 'sensor_msgs/Image', 'mono8 or bgr8, sensor-data QoS; stamped when '
+         "grabbed (a camera) or at the start plus the frame's time in the video (a file or "
+         'folder), on the node clock'),
+        ('pub', T.DIAGNOSTICS, 'diagnostic_msgs/DiagnosticArray',
+         '1 Hz: source state (open, playing, retrying, lost, ended, error), rate, frames '
+         'published and dropped, reconnects'),
+    ],
     'texton_entropy': [
         ('sub', T.CAMERA, 'sensor_msgs/Image', 'camera frames, sensor-data QoS; '
          'mono8, mono16, rgb8, bgr8, rgba8, bgra8, yuv422 (UYVY), yuv422_yuy2 (YUYV)'),
@@ -32,11 +40,17 @@ TOPICS = {
          'vector.x = tau_OF, median time-to-impact (s; negative = receding); vector.y = '
          'sigma_OF, standard deviation of tau_hat (s); vector.z = yaw rate (rad/s, REP 103: '
          '+ = left); NaN = no estimate'),
+        ('pub', T.FLOW_SIDES, V3S, 'one per frame, just before its optic_flow/cues, same '
+         'header: vector.x, vector.y = time-to-impact of the left and right image half (s; '
+         'negative = receding, NaN = too few vectors); vector.z = FoE column, -1 (left edge) '
+         '.. +1 (right edge)'),
         ('pub', T.DIAGNOSTICS, 'diagnostic_msgs/DiagnosticArray',
          '1 Hz: rate, processing time, tracked vectors'),
     ],
     'rudder_controller': [
         ('sub', T.FLOW, V3S, 'the optic-flow cues of one image: one decision per image'),
+        ('sub', T.FLOW_SIDES, V3S, 'the image halves of the same image (adaptive '
+         'controller, turn_direction away: its decision waits for them)'),
         ('sub', T.APPEARANCE, V3S, 'the appearance cue: the newest one stamped at most '
          'input_timeout before the image decided'),
         ('pub', T.RUDDER, V3S, 'vector.x = rudder command in [-1, 1], at once for every '
@@ -44,7 +58,8 @@ TOPICS = {
          'stamp of the image whose decision it carries; nothing while the inputs are stale'),
         ('pub', T.EVENT, 'std_msgs/String', 'JSON, once per started turn: t (node '
          'clock, never before the image), stamp (of the image that started it), cues that '
-         'fired, tau, tau_sigma, yaw_rate, entropy; transient-local history of 100'),
+         'fired, direction (left or right), tau, tau_sigma, yaw_rate, entropy (adaptive: '
+         'also tau_left, tau_right, side_from); transient-local history of 100'),
         ('pub', T.DIAGNOSTICS, 'diagnostic_msgs/DiagnosticArray', '1 Hz: state, turns, '
          'gate blocks, staleness'),
     ],

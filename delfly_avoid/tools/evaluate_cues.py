@@ -7,8 +7,14 @@ evaluate_cues: the paper's evaluation (secs. 2.3 and 3.2) and threshold calibrat
 
 Sources (any mix; every result is given pooled and per source):
   --images DIR --fps F --contact-frame N   image folder, natural name order; frame i has
-                                           a true time-to-contact of (N - i) / F
+                                           a true time-to-contact of (N - i) / F (i: the
+                                           number in the file name, else the position)
   --images DIR --labels CSV                per-frame t and ttc (columns t, ttc[, file])
+  --video FILE ... --contact-time S | --contact-frame N
+                                           a video approach (the paper's phone videos):
+                                           t from the video's own timestamps, contact S s
+                                           into it or at frame N (from 0); one value for
+                                           every video, or one per video
   --bag BAG [--topic T] [--ttc-topic T]    images and true ttc from a rosbag2 bag
   --photos DIR|builtin [--points K]        sec. 2.2 zoom approaches into photographs
                                            (never past native resolution unless
@@ -16,10 +22,13 @@ Sources (any mix; every result is given pooled and per source):
   --sim ROOM ... --seeds S ... [--degradation D ...]   straight flights at the walls
   --frames CSV                             a frames.csv written before (no recomputation)
 
-Writes into DIR: frames.csv, slopes.csv, slopes.png (fig. 4), auc.csv, roc.png (fig. 5)
-and prints tables like the paper's tables 1-2. With --calibrate it also picks
-tau_max, tau_sigma_max and entropy_threshold of (tau_OF and sigma_OF) or TMG: the most
-true positives at a false-positive rate <= --max-fpr, at tau* = --tau-star; it writes
+A contact before a sequence's last image is refused with the reason (its last frames would
+get a negative time-to-contact). Writes into DIR: frames.csv (one row per frame: source,
+sequence, frame, file, t, ttc_true and the cues), slopes.csv, slopes.png (fig. 4),
+auc.csv, roc.png (fig. 5) and prints tables like the paper's tables 1-2. With --calibrate
+it also picks tau_max, tau_sigma_max and entropy_threshold of (tau_OF and sigma_OF) or
+TMG: the most true positives at a false-positive rate <= --max-fpr, at tau* =
+--tau-star; it writes
 calibrated_params.yaml (for --params-file) and a copy of the dictionary carrying the
 calibration record (or, with --in-place, records it in --dictionary itself).
 """
@@ -55,7 +64,12 @@ def parser():
     ap.add_argument('--out', required=True, help='output folder')
     ap.add_argument('--images', nargs='+', default=[], metavar='DIR')
     ap.add_argument('--fps', type=float, help='frame rate of --images')
-    ap.add_argument('--contact-frame', type=float, help='frame number of contact')
+    ap.add_argument('--contact-frame', type=float, nargs='+',
+                    help='frame number of contact (--images, --video)')
+    ap.add_argument('--video', nargs='+', default=[], metavar='FILE',
+                    help='video approaches, labelled from their own timestamps')
+    ap.add_argument('--contact-time', type=float, nargs='+',
+                    help='seconds into each --video at which it reaches contact')
     ap.add_argument('--labels', help='CSV of t, ttc per frame of --images (one folder)')
     ap.add_argument('--bag', nargs='+', default=[])
     ap.add_argument('--topic', default=T.CAMERA)
@@ -99,8 +113,18 @@ def sequences(opts):
         elif opts.fps is None or opts.contact_frame is None:
             raise SystemExit('--images needs --fps and --contact-frame, or --labels')
         else:
-            for d in opts.images:
-                yield E.images_folder(d, opts.fps, opts.contact_frame)
+            for d, n in zip(opts.images, each(opts.contact_frame, opts.images,
+                                              '--contact-frame')):
+                yield E.images_folder(d, opts.fps, n)
+    if opts.video:
+        if (opts.contact_time is None) == (opts.contact_frame is None):
+            raise SystemExit('--video needs --contact-time or --contact-frame (one of them)')
+        given = opts.contact_time if opts.contact_time is not None else opts.contact_frame
+        for path, value in zip(opts.video, each(given, opts.video, 'the contact')):
+            if opts.contact_time is not None:
+                yield E.video_sequence(path, contact_time=value)
+            else:
+                yield E.video_sequence(path, contact_frame=value)
     for bag in opts.bag:
         yield from E.bag_sequences(bag, opts.topic, opts.ttc_topic)
     for src in opts.photos:
@@ -120,6 +144,16 @@ def sequences(opts):
         for deg in opts.degradation:
             for seed in opts.seeds:
                 yield from room_approaches(room, seed, opts.approaches, degradation=deg)
+
+
+def each(values, sources, option):
+    """Return one value per source: a single value serves them all."""
+    if len(values) == 1:
+        return values * len(sources)
+    if len(values) != len(sources):
+        raise SystemExit(f'{option}: give one value, or one per source ({len(sources)}), '
+                         f'not {len(values)}')
+    return values
 
 
 def k_seed(name):

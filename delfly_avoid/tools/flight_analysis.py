@@ -17,8 +17,9 @@ import sys
 
 import numpy as np
 
-from .plot import plot_flight
+from .plot import plot_flight, thresholds_of
 from .. import topics as T
+from ..sim.metrics import FreeFloor, turning_fraction
 from ..sim.world import load_room
 
 
@@ -67,10 +68,11 @@ def read_flight(bag_path):
     return data, turns, collisions, counts
 
 
-def summarise(room, data, turns, collisions, counts, rule='', seed=None, degradation=None):
-    """Build the summary dict and the plotting series."""
+def summarise(room, data, turns, collisions, counts, rule='', seed=None, degradation=None,
+              start_delay=0.0):
+    """Build the summary dict and the plotting series (flight time after start_delay)."""
     pose = np.array(data.get('pose', []), float).reshape(-1, 4)
-    series = {'pose': (pose[:, 0], pose[:, 1], pose[:, 2])}
+    series = {'pose': (pose[:, 0], pose[:, 1], pose[:, 2], pose[:, 3])}
     for key, topic in (('tau', 'tau'), ('tau_sigma', 'tau_sigma'), ('entropy', 'entropy'),
                        ('yaw_rate', 'yaw_rate'), ('command', T.SIM_RUDDER)):
         arr = np.array(data.get(topic, []), float).reshape(-1, 2)
@@ -85,12 +87,16 @@ def summarise(room, data, turns, collisions, counts, rule='', seed=None, degrada
     for tr in turns:
         key = '+'.join(tr['cues'])
         by_cue[key] = by_cue.get(key, 0) + 1
-    flight_time = float(pose[-1, 0] - pose[0, 0]) if len(pose) > 1 else 0.0
+    # the flight starts when the pilot lets go (start_delay after the first pose)
+    flight_time = max(float(pose[-1, 0] - pose[0, 0]) - start_delay, 0.0) \
+        if len(pose) > 1 else 0.0
     summary = {
         'room': room.name, 'rule': rule, 'seed': seed,
         'degradation': degradation, 'flight_time_s': round(flight_time, 2),
         'collisions': len(collisions), 'turns': len(turns), 'turns_by_cue': by_cue,
         'closest_approach_m': round(float(np.nanmin(clearance)), 3),
+        'turning_fraction': round(turning_fraction(series['command'][1]), 4),
+        'coverage': round(FreeFloor(room).coverage(pose[:, 1], pose[:, 2]), 4),
         'messages': counts,
         'events': turns,             # the started turns, as avoidance/event said them
     }
@@ -107,23 +113,39 @@ def print_summary(s, turns, t0):
           ', '.join(f'{k}: {v}' for k, v in s['turns_by_cue'].items()))
     print(f'  closest approach   {s["closest_approach_m"]:.2f} m to a wall '
           f'(collision at < 0.14 m, the half-span)')
+    print(f'  turning            {100 * s["turning_fraction"]:.1f} % of the flight; room '
+          f'covered {100 * s["coverage"]:.1f} % (0.5 m cells of free floor)')
     for tr in turns:
-        print(f'    turn at t = {tr["t"] - t0:5.1f} s by {"+".join(tr["cues"]):<22} '
-              f'tau_OF {tr.get("tau")}, sigma_OF {tr.get("tau_sigma")}, '
-              f'TMG {tr.get("entropy")}')
+        print(f'    turn at t = {tr["t"] - t0:5.1f} s {tr.get("direction", ""):<5} by '
+              f'{"+".join(tr["cues"]):<22} tau_OF {_value(tr.get("tau"))}, '
+              f'sigma_OF {_value(tr.get("tau_sigma"))}, TMG {_value(tr.get("entropy"))}')
 
 
-def analyse(bag, room, out_dir, rule='', seed=None, degradation=None):
-    """Read ``bag``, print the summary, write flight.png into ``out_dir``; return it."""
+def _value(v):
+    """Return a cue value as printed: 'no estimate' for None (NaN in the event)."""
+    return 'no estimate' if v is None else f'{v:g}'
+
+
+def analyse(bag, room, out_dir, rule='', seed=None, degradation=None, controls=None,
+            start_delay=0.0):
+    """
+    Read ``bag``, print the summary, write flight.png into ``out_dir``; return it.
+
+    ``controls`` are the flight's rudder_controller parameters besides the package's
+    defaults (the figure draws its thresholds); the flight time is counted from
+    ``start_delay`` after the first pose (the pilot holds the DelFly at launch until then).
+    """
     data, turns, collisions, counts = read_flight(bag)
     summary, series = summarise(room, data, turns, collisions, counts, rule, seed,
-                                degradation)
+                                degradation, start_delay)
+    summary['controller'] = thresholds_of(controls)['controller']
     t0 = float(series['pose'][0][0]) if len(series['pose'][0]) else 0.0
     print_summary(summary, turns, t0)
     summary['figure'] = plot_flight(
         room, series, turns, collisions, os.path.join(out_dir, 'flight.png'),
-        title=f'{room.name} room, {rule or "recorded"} rule, seed {seed}: '
-              f'{summary["turns"]} turns, {summary["collisions"]} collisions', t0=t0)
+        title=f'{room.name} room, {summary["controller"]} controller, {rule or "recorded"} '
+              f'rule, seed {seed}: {summary["turns"]} turns, {summary["collisions"]} '
+              f'collisions', thresholds=controls, t0=t0)
     return summary
 
 

@@ -4,10 +4,12 @@
 A figure like the paper's fig. 7: the flight in the floor plan, and the cues over time.
 
 Top: the room's walls and obstacles, the trajectory from launch (X) to the end (O), the
-turn points (coloured by the cue that started them) and the collisions. Bottom: tau_OF,
-sigma_OF, TMG and |yaw rate| x 0.1 (deg/s) with their thresholds (dotted), the rudder
-command, crosses where each variable meets its detection condition, and black crosses at
-y = 0 where a turn started.
+turn points (coloured by the cue that started them, with an arrow to the side the turn
+went) and the collisions. Bottom: tau_OF, sigma_OF (dots, so that its spikes do not hide
+tau_OF), TMG and |yaw rate| x 0.1 (deg/s) with their thresholds (dotted, each in the
+legend with its value), the rudder command, crosses where each variable meets its
+detection condition, black crosses at y = 0 where a turn started and red lines at the
+collisions; the legend sits beside the panel, off the data.
 """
 
 import numpy as np
@@ -15,7 +17,20 @@ import numpy as np
 from .. import params as P
 
 CUE_COLOURS = {'optic_flow': 'tab:blue', 'appearance': 'tab:green',
-               'optic_flow+appearance': 'tab:purple'}
+               'optic_flow+appearance': 'tab:purple', 'half': 'tab:cyan',
+               'optic_flow+half': 'tab:olive', 'appearance+half': 'tab:brown',
+               'optic_flow+appearance+half': 'tab:pink'}
+TURN_COLOURS = {'right': 'tab:orange', 'left': 'tab:red'}
+Y_RANGE = (-1.0, 6.0)          # the lower panel: tau_OF and TMG stay readable
+
+
+def thresholds_of(params):
+    """Return the detection thresholds in use: the paper's, or the adaptive policy's."""
+    th = dict(P.defaults('rudder_controller'), **(params or {}))
+    if th.get('controller') == 'adaptive':
+        for key in ('tau_max', 'tau_sigma_max', 'entropy_threshold', 'yaw_rate_gate_deg_s'):
+            th[key] = th[f'adaptive.{key}']
+    return th
 
 
 def flight_segments(t, relaunch_times):
@@ -34,20 +49,21 @@ def plot_flight(room, series, turns, collisions, path, title='', thresholds=None
     """
     Write the figure to ``path`` (PNG).
 
-    ``series`` maps 'pose' -> (t, x, y) and 'tau', 'tau_sigma', 'entropy', 'yaw_rate',
-    'command' -> (t, values); ``turns`` and ``collisions`` are dicts with t, x, y (and
-    'cues' for turns). The time axis starts at ``t0`` (default: the first cue or
-    command), so that times printed with the same ``t0`` match the figure.
+    ``series`` maps 'pose' -> (t, x, y[, yaw]) and 'tau', 'tau_sigma', 'entropy',
+    'yaw_rate', 'command' -> (t, values); ``turns`` and ``collisions`` are dicts with t, x,
+    y (and 'cues', 'direction' for turns). ``thresholds`` are rudder_controller parameters
+    (the controller's thresholds are drawn). The time axis starts at ``t0`` (default: the
+    first cue or command), so that times printed with the same ``t0`` match the figure.
     """
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
-    th = dict(P.defaults('rudder_controller'), **(thresholds or {}))
-    fig = plt.figure(figsize=(10, 10))
-    ax = fig.add_axes([0.08, 0.47, 0.84, 0.48])
+    th = thresholds_of(thresholds)
+    fig = plt.figure(figsize=(11, 10))
+    ax = fig.add_axes([0.07, 0.47, 0.70, 0.48])
     for x1, y1, x2, y2 in room.segments:
         ax.plot([x1, x2], [y1, y2], color='k', lw=2)
-    tp, xp, yp = (np.asarray(a) for a in series['pose'])
+    tp, xp, yp = (np.asarray(a) for a in series['pose'][:3])
     for seg in flight_segments(tp, [c['t'] for c in collisions]):
         if len(seg):
             ax.plot(xp[seg], yp[seg], color='0.4', lw=1)
@@ -59,6 +75,7 @@ def plot_flight(room, series, turns, collisions, path, title='', thresholds=None
         if pts:
             ax.plot([p['x'] for p in pts], [p['y'] for p in pts], 'o', color=colour,
                     label=f'turn ({key.replace("_", " ")})')
+    _turn_arrows(ax, series['pose'], turns)
     if collisions:
         ax.plot([c['x'] for c in collisions], [c['y'] for c in collisions], 'r*', ms=14,
                 label='collision')
@@ -68,7 +85,7 @@ def plot_flight(room, series, turns, collisions, path, title='', thresholds=None
     ax.set_title(title or f'DelFly flight in the {room.name} room')
     ax.legend(loc='upper left', bbox_to_anchor=(1.02, 1.0), fontsize=8)   # off the room
 
-    bx = fig.add_axes([0.08, 0.05, 0.84, 0.34])
+    bx = fig.add_axes([0.07, 0.05, 0.70, 0.34])
     t_all = np.concatenate([np.asarray(series[k][0]) for k in ('tau', 'entropy', 'command')
                             if len(series[k][0])] or [np.zeros(1)])
     if t0 is None:
@@ -80,42 +97,70 @@ def plot_flight(room, series, turns, collisions, path, title='', thresholds=None
             v = 0.1 * np.degrees(np.abs(v))
         bx.plot(t - t0, v, **kw)
         return t - t0, v
-    t, tau = curve('tau', color='navy', lw=1, label='tau_OF (s)')
-    _, sig = curve('tau_sigma', color='red', lw=0.8, ls='-.', label='sigma_OF (s)')
-    te, ent = curve('entropy', color='green', lw=1.2, label='TMG (bits)')
-    ty, yaw = curve('yaw_rate', color='deepskyblue', lw=0.8, ls='--',
-                    label='|yaw rate| x 0.1 (deg/s)')
-    curve('command', color='purple', lw=1.5, label='rudder command c')
-    bx.axhline(th['tau_max'], color='navy', ls=':', lw=0.8)
-    bx.axhline(th['tau_sigma_max'], color='red', ls=':', lw=0.8)
-    bx.axhline(th['entropy_threshold'], color='green', ls=':', lw=0.8)
-    bx.axhline(0.1 * th['yaw_rate_gate_deg_s'], color='deepskyblue', ls=':', lw=0.8)
+    t, tau = curve('tau', color='navy', lw=1, label='tau_OF (s)', zorder=3)
+    # sigma_OF as dots, clipped to the panel: a line would draw its spikes over tau_OF
+    ts, sig = (np.asarray(a, float) for a in series['tau_sigma'])
+    ts = ts - t0
+    bx.plot(ts, np.clip(sig, *Y_RANGE), '.', color='red', ms=1.5, alpha=0.6,
+            label='sigma_OF (s), clipped', zorder=1)
+    te, ent = curve('entropy', color='green', lw=1.2, label='TMG (bits)', zorder=2)
+    curve('yaw_rate', color='deepskyblue', lw=0.8, ls='--',
+          label='|yaw rate| x 0.1 (deg/s)', zorder=2)
+    curve('command', color='purple', lw=1.5, label='rudder command c', zorder=2)
+    for value, colour, text in (
+            (th['tau_max'], 'navy', f'tau_max = {th["tau_max"]:.3g} s'),
+            (th['tau_sigma_max'], 'red', f'tau_sigma_max = {th["tau_sigma_max"]:.3g} s'),
+            (th['entropy_threshold'], 'green',
+             f'entropy threshold = {th["entropy_threshold"]:.3g} bits'),
+            (0.1 * th['yaw_rate_gate_deg_s'], 'deepskyblue',
+             f'yaw gate = {th["yaw_rate_gate_deg_s"]:.3g} deg/s (x 0.1)')):
+        bx.axhline(value, color=colour, ls=':', lw=0.9, label=text)
     n = min(len(tau), len(sig))
     with np.errstate(invalid='ignore'):
         ok_tau = (tau[:n] >= 0) & (tau[:n] < th['tau_max'])
         ok_sig = sig[:n] < th['tau_sigma_max']
         ok_ent = ent < th['entropy_threshold']
-    bx.plot(t[:n][ok_tau], tau[:n][ok_tau], 'x', color='navy', ms=3)
-    bx.plot(t[:n][ok_sig], sig[:n][ok_sig], 'x', color='red', ms=3)
-    bx.plot(te[ok_ent], ent[ok_ent], 'x', color='green', ms=3)
+    bx.plot(t[:n][ok_tau], tau[:n][ok_tau], 'x', color='navy', ms=3, zorder=4)
+    bx.plot(ts[:n][ok_sig], sig[:n][ok_sig], 'x', color='red', ms=3, zorder=1)
+    bx.plot(te[ok_ent], ent[ok_ent], 'x', color='green', ms=3, zorder=4)
     if turns:
         bx.plot([tr['t'] - t0 for tr in turns], [0.0] * len(turns), 'kx', ms=9, mew=2,
-                label='turn started')
-    for c in collisions:
-        bx.axvline(c['t'] - t0, color='r', lw=1)
-    bx.set_ylim(-1.0, 6.0)
+                label='turn started', zorder=5)
+    for k, c in enumerate(collisions):
+        bx.axvline(c['t'] - t0, color='r', lw=1, label='collision' if k == 0 else None)
+    bx.set_ylim(*Y_RANGE)
     bx.set_xlabel('time (s)')
     bx.set_ylabel('value')
-    bx.legend(loc='upper right', fontsize=7, ncol=3, framealpha=0.85)
+    bx.legend(loc='upper left', bbox_to_anchor=(1.01, 1.0), fontsize=7, borderaxespad=0.0)
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return path
 
 
+def _turn_arrows(ax, pose, turns, length=0.45):
+    """Draw from each turn point an arrow to the side the turn went (heading +-90 deg)."""
+    if len(pose) < 4 or not turns:
+        return
+    tp, yaw = np.asarray(pose[0], float), np.asarray(pose[3], float)
+    shown = set()
+    for tr in turns:
+        side = tr.get('direction')
+        if side not in TURN_COLOURS or not len(tp):
+            continue
+        k = int(np.clip(np.searchsorted(tp, tr['t']), 0, len(tp) - 1))
+        a = yaw[k] + (np.pi / 2 if side == 'left' else -np.pi / 2)
+        ax.annotate('', xy=(tr['x'] + length * np.cos(a), tr['y'] + length * np.sin(a)),
+                    xytext=(tr['x'], tr['y']),
+                    arrowprops={'arrowstyle': '->', 'color': TURN_COLOURS[side], 'lw': 1.5})
+        if side not in shown:
+            shown.add(side)
+            ax.plot([], [], '-', color=TURN_COLOURS[side], label=f'turn to the {side}')
+
+
 def flight_series(flight):
     """Return plot_flight's series from a lock-step Flight."""
     r = flight.rows
-    return {'pose': (r['t'], r['x'], r['y']),
+    return {'pose': (r['t'], r['x'], r['y'], r['yaw']),
             **{k: (r['t'], r[k]) for k in ('tau', 'tau_sigma', 'entropy', 'yaw_rate',
                                            'command')}}
 

@@ -44,10 +44,19 @@ def render():
              "# (-r __ns:=/delfly, or a launch file's namespace).", '']
     for node, specs in P.NODES.items():
         lines += [f'{SECTION}{node}:', '  ros__parameters:']
+        group = None
         for s in specs:
+            # a dotted name (adaptive.tau_max) is a key in a nested mapping, as ROS 2
+            # params files write them
+            prefix, _, name = s.name.rpartition('.')
+            if prefix != group:
+                group = prefix
+                if prefix:
+                    lines.append(f'    {prefix}:')
+            indent = '      ' if prefix else '    '
             unit = f' [{s.unit}]' if s.unit else ''
-            lines.append(f'    # {s.description}{unit}')
-            lines.append(f'    {s.name}: {_yaml_value(s.default)}')
+            lines.append(f'{indent}# {s.description}{unit}')
+            lines.append(f'{indent}{name}: {_yaml_value(s.default)}')
         lines.append('')
     return '\n'.join(lines)
 

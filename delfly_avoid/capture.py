@@ -1,0 +1,208 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Frames from a camera, a video file or an image folder, with OpenCV's VideoCapture.
+
+The DelFly's analog video reaches the ground station through a USB frame grabber, a
+V4L2 device (``/dev/video0``); the paper's own data are videos. :func:`open_source` takes
+one ``source`` string and returns a :class:`FrameSource`:
+
+* a device, by index (``0``) or path (``/dev/video0``): :class:`DeviceSource`, with a
+  width, height and frame rate requested;
+* an image folder, read in natural name order (``image_2`` before ``image_10``):
+  :class:`FolderSource`;
+* anything else is a video file: :class:`VideoFileSource`.
+
+Every source gives :meth:`FrameSource.read` -> ``(frame, t)``: a uint8 gray or BGR
+image and its time in seconds on the source's own timeline (a video's
+``CAP_PROP_POS_MSEC``, a folder's frame index over its rate; None for a device, whose
+frames are stamped when grabbed), or ``(None, None)`` when there is none. A missing or
+unreadable source raises :class:`SourceError` with what was expected. :class:`Backoff`
+spaces the retries of a device that is missing or unplugged. No rclpy.
+"""
+
+import os
+
+import cv2
+
+from .evaluation import image_files
+
+DEFAULT_FOLDER_RATE = 30.0     # Hz: an image folder has no rate of its own
+
+
+class SourceError(RuntimeError):
+    """A camera, video or folder that cannot be opened or read; the message says why."""
+
+
+def source_kind(source):
+    """Return 'device', 'folder' or 'file' for a source string."""
+    text = str(source).strip()
+    if text.isdigit() or text.startswith('/dev/'):
+        return 'device'
+    if os.path.isdir(text):
+        return 'folder'
+    return 'file'
+
+
+class FrameSource:
+    """A stream of frames; see the module docstring."""
+
+    kind = ''
+    rate = None                  # Hz: the source's own frame rate, when it has one
+
+    def read(self):
+        """Return (frame, t in s on the source's timeline or None), or (None, None)."""
+        raise NotImplementedError
+
+    def rewind(self):
+        """Go back to the first frame (a file or a folder); False when it cannot."""
+        return False
+
+    def close(self):
+        """Release the source."""
+
+
+class DeviceSource(FrameSource):
+    """A V4L2 camera or frame grabber, by index or device path."""
+
+    kind = 'device'
+
+    def __init__(self, source, width=0, height=0, fps=0.0):
+        text = str(source).strip()
+        self.name = text
+        if text.startswith('/dev/') and not os.path.exists(text):
+            raise SourceError(f'no camera device {text!r} (is the frame grabber plugged in? '
+                              'ls /dev/video*)')
+        index = int(text) if text.isdigit() else text
+        backend = getattr(cv2, 'CAP_V4L2', cv2.CAP_ANY)
+        self.cap = cv2.VideoCapture(index, backend)
+        if not self.cap.isOpened():
+            self.cap.release()
+            raise SourceError(f'cannot open camera {text!r} (a V4L2 device by index or '
+                              'path, e.g. 0 or /dev/video0)')
+        for prop, value in ((cv2.CAP_PROP_FRAME_WIDTH, width),
+                            (cv2.CAP_PROP_FRAME_HEIGHT, height), (cv2.CAP_PROP_FPS, fps)):
+            if value:
+                self.cap.set(prop, float(value))
+        rate = self.cap.get(cv2.CAP_PROP_FPS)
+        self.rate = rate if rate and rate > 0 else None
+
+    def grab(self):
+        """Grab the next frame (blocks until the device has one); False when it fails."""
+        return bool(self.cap.grab())
+
+    def retrieve(self):
+        """Decode the grabbed frame; return it or None."""
+        ok, frame = self.cap.retrieve()
+        return frame if ok and frame is not None and frame.size else None
+
+    def read(self):
+        """Return (frame, None): a device's frames are stamped when grabbed."""
+        if not self.grab():
+            return None, None
+        frame = self.retrieve()
+        return (frame, None) if frame is not None else (None, None)
+
+    def close(self):
+        """Release the device."""
+        self.cap.release()
+
+
+class VideoFileSource(FrameSource):
+    """A video file (any container and codec OpenCV's FFmpeg reads)."""
+
+    kind = 'file'
+
+    def __init__(self, path):
+        self.name = str(path)
+        if not os.path.isfile(self.name):
+            raise SourceError(f'no video file {self.name!r} (a video file, an image folder '
+                              'or a camera such as /dev/video0 was expected)')
+        self.cap = cv2.VideoCapture(self.name)
+        ok = self.cap.isOpened()
+        frame = None
+        if ok:
+            ok, frame = self.cap.read()
+            self.cap.set(cv2.CAP_PROP_POS_FRAMES, 0)
+        if not ok or frame is None:
+            self.cap.release()
+            raise SourceError(f'cannot read {self.name!r} as a video (OpenCV found no frame '
+                              'in it)')
+        rate = self.cap.get(cv2.CAP_PROP_FPS)
+        self.rate = rate if rate and rate > 0 else None
+
+    def read(self):
+        """Return the next frame and its time in the video (CAP_PROP_POS_MSEC, s)."""
+        ok, frame = self.cap.read()
+        if not ok or frame is None:
+            return None, None
+        # after a read, the position is the time of the frame just read
+        return frame, self.cap.get(cv2.CAP_PROP_POS_MSEC) / 1000.0
+
+    def rewind(self):
+        """Go back to the first frame."""
+        return bool(self.cap.set(cv2.CAP_PROP_POS_FRAMES, 0))
+
+    def close(self):
+        """Release the file."""
+        self.cap.release()
+
+
+class FolderSource(FrameSource):
+    """The images of a folder, in natural name order, at ``rate`` Hz."""
+
+    kind = 'folder'
+
+    def __init__(self, folder, rate=DEFAULT_FOLDER_RATE):
+        self.name = str(folder)
+        try:
+            self.files = [os.path.join(self.name, n) for n in image_files(self.name)]
+        except (OSError, ValueError) as e:
+            raise SourceError(f'no images in the folder {self.name!r} ({e})') from None
+        self.rate = float(rate)
+        self.index = 0
+
+    def read(self):
+        """Return the next image and its time (index / rate, s); skip unreadable files."""
+        while self.index < len(self.files):
+            k = self.index
+            self.index += 1
+            frame = cv2.imread(self.files[k], cv2.IMREAD_UNCHANGED)
+            if frame is not None and frame.size:
+                if frame.ndim == 3 and frame.shape[2] == 4:
+                    frame = cv2.cvtColor(frame, cv2.COLOR_BGRA2BGR)
+                return frame, k / self.rate
+        return None, None
+
+    def rewind(self):
+        """Go back to the first image."""
+        self.index = 0
+        return True
+
+
+def open_source(source, width=0, height=0, fps=0.0, folder_rate=DEFAULT_FOLDER_RATE):
+    """Return the FrameSource of a source string; raise SourceError when it cannot be."""
+    kind = source_kind(source)
+    if kind == 'device':
+        return DeviceSource(source, width, height, fps)
+    if kind == 'folder':
+        return FolderSource(source, folder_rate)
+    return VideoFileSource(source)
+
+
+class Backoff:
+    """Retry delays that double from ``first`` up to ``most`` s; :meth:`reset` on success."""
+
+    def __init__(self, first=0.5, most=5.0):
+        self.first, self.most = float(first), float(most)
+        self.delay = self.first
+
+    def next_delay(self):
+        """Return the delay before the next retry, and double the one after it."""
+        delay = min(self.delay, self.most)
+        self.delay = min(self.delay * 2, self.most)
+        return delay
+
+    def reset(self):
+        """Start again from the first delay."""
+        self.delay = self.first

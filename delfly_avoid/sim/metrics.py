@@ -1,0 +1,84 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+What a flight did besides colliding: time spent turning and the room covered.
+
+A vehicle that circles in the middle of a room never collides; these two measures make
+that visible. ``turning_fraction`` is the share of the flight's frames with a non-zero
+rudder command. ``coverage`` is the share of the room's free floor, in square cells of
+``CELL`` m, that the flight visited: a cell is free floor when its centre lies farther
+than the half-span from every wall and can be reached from the room's start pose without
+crossing one. Works on any room file. No rclpy.
+"""
+
+from collections import deque
+import math
+
+import numpy as np
+
+from .vehicle import HALF_SPAN
+
+CELL = 0.5      # m
+
+
+def turning_fraction(commands):
+    """Return the share of commands (one per frame) that are not 0 (NaN counts as 0)."""
+    c = np.asarray(commands, float)
+    return float(np.mean(np.nan_to_num(c) != 0)) if len(c) else 0.0
+
+
+class FreeFloor:
+    """The room's free floor as a grid of cells; :meth:`coverage` of a track over it."""
+
+    def __init__(self, room, cell=CELL, margin=HALF_SPAN):
+        self.cell = float(cell)
+        seg = room.segments
+        xs, ys = seg[:, [0, 2]].ravel(), seg[:, [1, 3]].ravel()
+        self.origin = (float(xs.min()), float(ys.min()))
+        nx = max(1, int(math.ceil((xs.max() - xs.min()) / cell)))
+        ny = max(1, int(math.ceil((ys.max() - ys.min()) / cell)))
+        cx = self.origin[0] + (np.arange(nx) + 0.5) * cell
+        cy = self.origin[1] + (np.arange(ny) + 0.5) * cell
+        clear = np.array([[room.clearance(x, y) > margin for y in cy] for x in cx])
+        self.free = np.zeros((nx, ny), bool)
+        start = self.index(*room.start_pose[:2])
+        if start is None or not clear[start]:
+            self.free = clear                  # no reachable start: every clear cell
+            return
+        self.free[start] = True
+        todo = deque([start])
+        while todo:
+            i, j = todo.popleft()
+            for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+                a, b = i + di, j + dj
+                if not (0 <= a < nx and 0 <= b < ny) or self.free[a, b] or not clear[a, b]:
+                    continue
+                # a wall between the two centres separates them
+                t, _, _ = room.ray_hits(cx[i], cy[j], [cx[a] - cx[i]], [cy[b] - cy[j]])
+                if t[0] > 1.0:
+                    self.free[a, b] = True
+                    todo.append((a, b))
+
+    @property
+    def cells(self):
+        """Return the number of free cells."""
+        return int(self.free.sum())
+
+    def index(self, x, y):
+        """Return the (i, j) cell of a point, or None outside the grid."""
+        i = int(math.floor((x - self.origin[0]) / self.cell))
+        j = int(math.floor((y - self.origin[1]) / self.cell))
+        nx, ny = self.free.shape
+        return (i, j) if 0 <= i < nx and 0 <= j < ny else None
+
+    def coverage(self, x, y):
+        """Return the share of free cells that the track (x[k], y[k]) in metres visits."""
+        x, y = np.asarray(x, float), np.asarray(y, float)
+        ok = np.isfinite(x) & np.isfinite(y)
+        i = np.floor((x[ok] - self.origin[0]) / self.cell).astype(int)
+        j = np.floor((y[ok] - self.origin[1]) / self.cell).astype(int)
+        nx, ny = self.free.shape
+        inside = (i >= 0) & (i < nx) & (j >= 0) & (j < ny)
+        visited = np.zeros_like(self.free)
+        visited[i[inside], j[inside]] = True
+        return float((visited & self.free).sum() / max(self.cells, 1))

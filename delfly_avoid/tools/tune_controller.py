@@ -1,0 +1,296 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Tune the rudder controller in closed loop: an Optuna study over simulated flights.
+
+    tune_controller [--trials 60] [--seeds 8] [--rooms office plain bookshelf]
+        [--duration 60] [--workers 2 | --scheduler tcp://HOST:8786] [--seed 0]
+        [--heldout-seeds 9-16] [--output tune_output]
+
+Every trial draws the adaptive controller's parameters (``tuning.SPACE``) with a seeded
+TPE sampler and flies them on the training seeds in every room, in-process
+(``sim/lockstep.py``). The flights are mapped over a Dask ``distributed.Client``: a
+``LocalCluster`` of ``--workers`` processes on this machine (on 127.0.0.1), or the
+cluster whose scheduler ``--scheduler`` names. The objective (``tuning.score``):
+collisions a minute first, then twice the turning fraction, then twice the room left
+unvisited. ``--trials-at-once K`` asks K trials before telling any, so a large cluster
+flies K trials' flights together.
+
+Written as they come, into ``--output``: ``trials.csv`` (one row per finished trial: its
+number, score, collisions a minute, turning fraction, coverage and parameters, rewritten
+as each trial ends; with ``--storage sqlite:///study.db`` the study itself is kept, and a
+second run with the same storage goes on with it); then, also after Ctrl-C,
+``tuned_params.yaml`` (a ``/**/rudder_controller`` section for ``--params-file``),
+``study.png`` (score per trial and the best so far) and, flown on the held-out seeds
+with the best parameters and with the paper's controller side by side,
+``heldout.csv`` and the table it prints. Needs the optional extra:
+``python3 -m pip install "optuna>=4" "dask[distributed]>=2024.1"``.
+"""
+
+import argparse
+import csv
+import json
+import os
+import sys
+import time
+
+from .cli import rooms as room_arg, seed_range, seeds as seeds_arg
+
+PIP = 'python3 -m pip install "optuna>=4" "dask[distributed]>=2024.1"'
+TRIAL_COLUMNS = ('trial', 'score', 'collisions_per_min', 'turning_fraction', 'coverage',
+                 'flights', 'seconds')
+
+
+def need_extra():
+    """Import optuna and distributed, or exit with the one command that brings them."""
+    try:
+        import distributed  # noqa: F401
+        import optuna  # noqa: F401
+    except ImportError as e:
+        raise SystemExit(f'tune_controller needs Optuna and Dask distributed ({e}).\n'
+                         f'Install them with:  {PIP}') from None
+
+
+def client_for(args):
+    """Return a distributed.Client: the given scheduler's, or a LocalCluster's on 127.0.0.1."""
+    import dask
+    from distributed import Client, LocalCluster
+    if args.scheduler:
+        return Client(args.scheduler, timeout='30s')
+    # Dask's nanny sets MALLOC_TRIM_THRESHOLD_ in its workers, which turns off glibc's
+    # dynamic mmap threshold: every frame's large numpy temporaries are then mapped and
+    # unmapped anew, and a flight takes twice as long (6.4 s against 3.3 s here)
+    dask.config.set({'distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_': None})
+    cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
+                           host='127.0.0.1', dashboard_address='127.0.0.1:0',
+                           worker_dashboard_address='127.0.0.1:0')
+    return Client(cluster)
+
+
+def totals(summaries):
+    """Return collisions a minute, mean turning fraction and mean coverage of flights."""
+    minutes = sum(s['flight_time_s'] for s in summaries) / 60.0
+    n = max(len(summaries), 1)
+    return (sum(s['collisions'] for s in summaries) / max(minutes, 1e-9),
+            sum(s['turning_fraction'] for s in summaries) / n,
+            sum(s['coverage'] for s in summaries) / n)
+
+
+def params_yaml(params, comment):
+    """Return a params file with one /**/rudder_controller section."""
+    lines = [f'# {line}' for line in comment.splitlines()]
+    lines += ['/**/rudder_controller:', '  ros__parameters:']
+    for k, v in sorted(params.items()):
+        lines.append(f'    {k}: {json.dumps(v)}')
+    return '\n'.join(lines) + '\n'
+
+
+def plot_study(rows, path):
+    """Draw each trial's score and the best so far; return the path."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    x = [r['trial'] for r in rows]
+    y = [r['score'] for r in rows]
+    best = [min(y[:k + 1]) for k in range(len(y))]
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.plot(x, y, 'o', ms=4, color='0.6', label='trial')
+    ax.plot(x, best, '-', color='C0', label='best so far')
+    ax.set_xlabel('trial')
+    ax.set_ylabel('score (collisions/min + 2 turning + 2 (1 - coverage))')
+    ax.legend(loc='upper right')
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def make_study(args):
+    """Create the seeded TPE study (or load it from --storage, to go on with it)."""
+    import optuna
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    sampler = optuna.samplers.TPESampler(seed=args.seed)
+    return optuna.create_study(direction='minimize', sampler=sampler,
+                               study_name=args.study_name, storage=args.storage,
+                               load_if_exists=bool(args.storage))
+
+
+def trial_rows(study):
+    """Return one dict per finished trial, from the study (its user attributes)."""
+    import optuna
+    rows = []
+    for t in study.get_trials(states=(optuna.trial.TrialState.COMPLETE,)):
+        rows.append({'trial': t.number, 'score': t.value,
+                     **{c: t.user_attrs.get(c) for c in TRIAL_COLUMNS[2:]},
+                     'params': t.params})
+    return rows
+
+
+def write_trials(study, path):
+    """Write trials.csv: every finished trial of the study, with its parameters."""
+    from .. import tuning
+    names = list(tuning.SPACE)
+    rows = trial_rows(study)
+    with open(path, 'w', newline='', encoding='utf-8') as f:
+        w = csv.writer(f)
+        w.writerow(TRIAL_COLUMNS + tuple(names))
+        for r in rows:
+            w.writerow([f'{r[c]:.6g}' if isinstance(r[c], float) else r[c]
+                        for c in TRIAL_COLUMNS] + [r['params'].get(n, '') for n in names])
+    return rows
+
+
+def run_study(args, client, study, flights_bar=None):
+    """Run args.trials more trials; trials.csv is rewritten as each one ends."""
+    from .. import tuning
+    rooms = list(args.room_map.values())
+    path = os.path.join(args.output, 'trials.csv')
+    done = 0
+    while done < args.trials:
+        batch = [study.ask() for _ in range(min(args.trials_at_once, args.trials - done))]
+        params = [tuning.suggest(trial) for trial in batch]
+        flights, owner = [], []
+        for k, p in enumerate(params):
+            for room in rooms:
+                for seed in args.seeds:
+                    flights.append(tuning.Flight(room, seed, args.duration, p,
+                                                 args.degradation))
+                    owner.append(k)
+        t0 = time.perf_counter()
+        done_flights = [None] * len(flights)
+        for i, s in tuning.fly_all(client, flights):
+            done_flights[i] = s
+            if flights_bar is not None:
+                flights_bar.update(1)
+        # in flight order, whatever order they finished in: the same sums every run
+        results = [[s for s, o in zip(done_flights, owner) if o == k]
+                   for k in range(len(batch))]
+        for trial, res in zip(batch, results):
+            coll, turning, cov = totals(res)
+            for key, value in (('collisions_per_min', coll), ('turning_fraction', turning),
+                               ('coverage', cov), ('flights', len(res)),
+                               ('seconds', time.perf_counter() - t0)):
+                trial.set_user_attr(key, value)
+            study.tell(trial, tuning.score(res, args.turning_weight, args.coverage_weight))
+            done += 1
+            write_trials(study, path)
+            if flights_bar is not None:
+                flights_bar.set_postfix_str(
+                    f'trial {done}/{args.trials}, best {study.best_value:.3f}')
+
+
+def heldout(args, client, params):
+    """Fly ``params`` and the paper's controller on the held-out seeds; return the rows."""
+    from .. import tuning
+    rows = []
+    for label, control in (('paper', {'controller': 'paper'}), ('tuned', params)):
+        flights = [tuning.Flight(room, seed, args.duration, control, args.degradation)
+                   for room in args.room_map.values() for seed in args.heldout_seeds]
+        results = [None] * len(flights)
+        for i, s in tuning.fly_all(client, flights):
+            results[i] = s
+        for name in args.room_map:
+            rs = [s for s in results if s['room'] == name]
+            coll, turning, cov = totals(rs)
+            minutes = sum(s['flight_time_s'] for s in rs) / 60.0
+            rows.append({'room': name, 'controller': label, 'collisions_per_min': coll,
+                         'turns_per_min': sum(s['turns'] for s in rs) / max(minutes, 1e-9),
+                         'turning_fraction': turning, 'coverage': cov,
+                         'closest_m': min(s['closest_approach_m'] for s in rs),
+                         'seeds': seed_range(args.heldout_seeds)})
+    return rows
+
+
+def parser():
+    """Return the argument parser."""
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument('--trials', type=int, default=60)
+    ap.add_argument('--trials-at-once', type=int, default=1,
+                    help='trials asked before any is told (their flights run together)')
+    ap.add_argument('--seeds', type=seeds_arg, default=seeds_arg('8'),
+                    help='training seeds: a count N (1..N) or a range such as 1-8')
+    ap.add_argument('--heldout-seeds', type=seeds_arg, default=seeds_arg('9-16'),
+                    help='seeds the tuning never sees, for the final table')
+    ap.add_argument('--no-heldout', action='store_true', help='skip the held-out table')
+    ap.add_argument('--rooms', nargs='+', default=['office', 'plain', 'bookshelf'],
+                    help='built-in rooms or room JSON files')
+    ap.add_argument('--duration', type=float, default=60.0, help='seconds per flight')
+    ap.add_argument('--degradation', type=float, default=0.5)
+    ap.add_argument('--workers', type=int, default=2, help='LocalCluster worker processes')
+    ap.add_argument('--scheduler', default='', help='an existing Dask scheduler, e.g. '
+                    'tcp://HOST:8786 (default: a LocalCluster on 127.0.0.1)')
+    ap.add_argument('--seed', type=int, default=0, help='seed of the TPE sampler')
+    ap.add_argument('--turning-weight', type=float, default=2.0)
+    ap.add_argument('--coverage-weight', type=float, default=2.0)
+    ap.add_argument('--storage', default=None,
+                    help='an Optuna storage URL (e.g. sqlite:///study.db) to keep the study')
+    ap.add_argument('--study-name', default='delfly_avoid')
+    ap.add_argument('--output', default='tune_output')
+    return ap
+
+
+def main(argv=None):
+    """Command-line entry point."""
+    args = parser().parse_args(argv)
+    need_extra()
+    from tqdm import tqdm
+    from .. import tuning
+    args.room_map = room_arg(args.rooms)
+    overlap = sorted(set(args.seeds) & set(args.heldout_seeds))
+    if overlap and not args.no_heldout:
+        raise SystemExit(f'--seeds and --heldout-seeds share {overlap}: held-out seeds '
+                         'must be seeds the tuning never saw')
+    os.makedirs(args.output, exist_ok=True)
+    n = args.trials * len(args.room_map) * len(args.seeds)
+    print(f'{args.trials} trials x {len(args.room_map)} rooms x {len(args.seeds)} seeds '
+          f'({seed_range(args.seeds)}) x {args.duration:g} s = {n} flights', flush=True)
+    study = make_study(args)
+    interrupted = False
+    with client_for(args) as client:
+        print(f'Dask: {client.scheduler_info()["address"]}, '
+              f'{len(client.scheduler_info()["workers"])} workers', flush=True)
+        try:
+            with tqdm(total=n, unit='flight', desc='study') as bar:
+                run_study(args, client, study, bar)
+        except KeyboardInterrupt:
+            interrupted = True
+            print('\ninterrupted: the results are those of the trials that finished')
+        rows = write_trials(study, os.path.join(args.output, 'trials.csv'))
+        if not rows:
+            raise SystemExit('no trial finished')
+        best = min(rows, key=lambda r: r['score'])
+        params = tuning.controller_params({**tuning.FIXED, **study.best_params})
+        comment = (f'tune_controller: best of {len(rows)} trials (trial {best["trial"]}, '
+                   f'score {best["score"]:.4f})\non seeds {seed_range(args.seeds)} in '
+                   f'{", ".join(args.room_map)}, {args.duration:g} s flights')
+        with open(os.path.join(args.output, 'tuned_params.yaml'), 'w') as f:
+            f.write(params_yaml(params, comment))
+        plot_study(rows, os.path.join(args.output, 'study.png'))
+        print(f'best trial {best["trial"]}: score {best["score"]:.4f}, '
+              f'{best["collisions_per_min"]:.2f} collisions/min, turning '
+              f'{best["turning_fraction"]:.3f}, coverage {best["coverage"]:.3f}')
+        print(json.dumps(params, indent=1))
+        if not (args.no_heldout or interrupted):
+            table = heldout(args, client, params)
+            path = os.path.join(args.output, 'heldout.csv')
+            with open(path, 'w', newline='', encoding='utf-8') as f:
+                w = csv.DictWriter(f, fieldnames=list(table[0]))
+                w.writeheader()
+                w.writerows(table)
+            print(f'\nheld-out seeds {seed_range(args.heldout_seeds)}:\n')
+            print('| room | controller | collisions / min | turns / min | turning fraction '
+                  '| coverage | closest (m) |')
+            print('|---|---|---|---|---|---|---|')
+            for r in table:
+                print(f'| {r["room"]} | {r["controller"]} | {r["collisions_per_min"]:.2f} | '
+                      f'{r["turns_per_min"]:.1f} | {r["turning_fraction"]:.3f} | '
+                      f'{r["coverage"]:.3f} | {r["closest_m"]:.2f} |')
+    print(f'output: {args.output}/ trials.csv, tuned_params.yaml, study.png'
+          + ('' if args.no_heldout or interrupted else ', heldout.csv'))
+    return 1 if interrupted else 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

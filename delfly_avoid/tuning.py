@@ -1,0 +1,129 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Closed-loop tuning of the controller: an objective over flights, flown on a Dask client.
+
+The pieces, in the way of Optuna's examples (a plain objective, the study outside it):
+
+* :func:`fly_summary` flies one in-process lock-step flight (``sim/lockstep.py``) and
+  returns its summary: the unit of work that a Dask worker runs;
+* :func:`score` turns the summaries of one trial's flights into one number to minimise:
+  collisions first, then time spent turning, then the room left unvisited;
+* :data:`SPACE` is the searched parameters of the rudder controller, each with its
+  range: only general ones, no room-specific constant;
+* :func:`suggest` draws a trial's parameters from an Optuna trial;
+* :func:`fly_all` maps flights over a ``distributed.Client`` and yields the summaries as
+  they finish.
+
+Optuna and Dask are an optional extra (``pip install .[tune]``); nothing here imports
+them at module level, and the flight nodes never import this module. No rclpy.
+"""
+
+from dataclasses import dataclass
+import math
+
+# the weights of the objective: a controller that turns all the time (turning fraction 1,
+# coverage ~0.1) scores about 2 x 1 + 2 x 0.9 = 3.8, worse than the paper's controller
+# in the office (1.1 collisions a minute, turning 0.27, coverage 0.46: 2.7)
+TURNING_WEIGHT = 2.0
+COVERAGE_WEIGHT = 2.0
+
+
+def score(summaries, turning_weight=TURNING_WEIGHT, coverage_weight=COVERAGE_WEIGHT):
+    """
+    Return the objective of a set of flights (lower is better).
+
+    collisions per minute (over all flights) + turning_weight x the mean turning fraction
+    + coverage_weight x (1 - the mean coverage). A collision costs more than any
+    difference of turning or coverage between sensible controllers; among equally safe
+    ones, the one that turns less and sees more of the room wins, and one that circles
+    loses even without a collision.
+    """
+    if not summaries:
+        return math.inf
+    minutes = sum(s['flight_time_s'] for s in summaries) / 60.0
+    collisions = sum(s['collisions'] for s in summaries) / max(minutes, 1e-9)
+    turning = sum(s['turning_fraction'] for s in summaries) / len(summaries)
+    coverage = sum(s['coverage'] for s in summaries) / len(summaries)
+    return collisions + turning_weight * turning + coverage_weight * (1.0 - coverage)
+
+
+@dataclass(frozen=True)
+class Range:
+    """A searched parameter: [lo, hi], float or int, or one of ``choices``."""
+
+    lo: float = 0.0
+    hi: float = 1.0
+    choices: tuple = ()
+
+
+# the adaptive controller's searched parameters (rudder_controller parameter names);
+# adaptive.turn_max_s is searched as turn_min_s + TURN_EXTRA so that it is never below it
+TURN_EXTRA = 'adaptive.turn_extra_s'
+SPACE = {
+    'adaptive.tau_max': Range(1.5, 3.5),
+    'adaptive.tau_sigma_max': Range(0.5, 4.0),
+    'adaptive.entropy_threshold': Range(0.0, 1.5),
+    'adaptive.yaw_rate_gate_deg_s': Range(6.0, 40.0),
+    'adaptive.turn_command': Range(0.6, 1.0),
+    'adaptive.turn_min_s': Range(0.5, 2.0),
+    TURN_EXTRA: Range(0.0, 2.0),
+    'adaptive.chain_window_s': Range(0.0, 1.5),
+    'adaptive.half_tau_max': Range(0.0, 2.5),
+    'adaptive.side_tau_max': Range(0.5, 5.0),
+    'adaptive.side_margin': Range(0.0, 0.5),
+    'adaptive.side_memory_s': Range(0.0, 3.0),
+    'adaptive.turn_direction': Range(choices=('away', 'right')),
+}
+FIXED = {'controller': 'adaptive'}
+
+
+def suggest(trial, space=None):
+    """Return the rudder_controller parameters of an Optuna trial (FIXED included)."""
+    params = dict(FIXED)
+    for name, r in (space or SPACE).items():
+        if r.choices:
+            params[name] = trial.suggest_categorical(name, list(r.choices))
+        else:
+            params[name] = trial.suggest_float(name, r.lo, r.hi)
+    return controller_params(params)
+
+
+def controller_params(searched):
+    """Return rudder_controller parameters from searched values (TURN_EXTRA resolved)."""
+    params = {k: v for k, v in searched.items() if k != TURN_EXTRA}
+    if TURN_EXTRA in searched:
+        params['adaptive.turn_max_s'] = params.get('adaptive.turn_min_s', 1.5) + \
+            searched[TURN_EXTRA]
+    return params
+
+
+@dataclass(frozen=True)
+class Flight:
+    """One flight of a study: where, which seed, how long, with which controller."""
+
+    room: str
+    seed: int
+    duration: float
+    control: dict
+    degradation: float = 0.5
+
+
+def fly_summary(flight):
+    """Fly one in-process lock-step flight; return its summary (the work of a worker)."""
+    from .sim.lockstep import fly, FlightConfig
+    f = fly(FlightConfig(room=flight.room, seed=flight.seed, duration=flight.duration,
+                         degradation=flight.degradation, control=dict(flight.control),
+                         rule='paper'))
+    s = f.summary()
+    s['seed'] = flight.seed
+    return s
+
+
+def fly_all(client, flights):
+    """Map ``flights`` over a distributed.Client; yield (index, summary) as each finishes."""
+    from distributed import as_completed
+    futures = client.map(fly_summary, list(flights), pure=False)
+    index = {f.key: k for k, f in enumerate(futures)}
+    for future in as_completed(futures):
+        yield index[future.key], future.result()

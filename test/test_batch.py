@@ -1,0 +1,110 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The batch: any room file, seed ranges, either controller with either engine.
+
+No flight is lost: summary.csv and events.csv grow as flights finish, whatever ends the
+batch.
+"""
+
+import argparse
+import csv
+import json
+
+from delfly_avoid.tools import batch, cli
+import pytest
+
+
+def rows(out, name='summary.csv'):
+    return list(csv.DictReader(open(out / name)))
+
+
+def room_file(tmp_path, name, source='plain', filename=None):
+    from delfly_avoid.paths import config_path
+    doc = json.load(open(config_path('rooms', f'{source}.json')))
+    doc['name'] = name
+    path = tmp_path / 'my' / (filename or f'{name}_file.json')
+    path.parent.mkdir(exist_ok=True)
+    path.write_text(json.dumps(doc))
+    return str(path)
+
+
+def test_seeds_are_a_count_a_range_or_a_list():
+    assert cli.seeds('3') == [1, 2, 3] and cli.seeds('9-16') == list(range(9, 17))
+    assert cli.seeds('1,4,7') == [1, 4, 7]
+    for bad in ('', 'x', '5-', '-3', '0'):
+        with pytest.raises(argparse.ArgumentTypeError, match='count N'):
+            cli.seeds(bad)
+    assert cli.seed_range(range(9, 17)) == '9-16' and cli.seed_range([1, 4]) == '1,4'
+
+
+@pytest.mark.parametrize('engine', ['nodes', 'inprocess'])
+def test_batch_writes_a_summary_csv(tmp_path, engine):
+    # through the nodes, 2 s flights once lost the whole ground truth of one flight (a
+    # recorder matched after the flight had ended: closest_m was NaN); the simulator's
+    # start now waits for the recorder (truth_subscribers)
+    out = tmp_path / 'batch'
+    lab = room_file(tmp_path, 'lab')                  # a room file by path, not a name
+    assert batch.main(['--rooms', lab, '--rules', 'paper', 'none', '--seeds', '3-4',
+                       '--duration', '2', '--jobs', '2', '--engine', engine,
+                       '--set', 'controller=paper', '--output', str(out)]) == 0
+    got = rows(out)
+    assert list(got[0]) == list(batch.SUMMARY_COLUMNS)
+    assert sorted((r['room'], r['label'], r['controller'], r['rule'], r['seed'])
+                  for r in got) == [('lab', 'none', 'paper', 'none', '3'),
+                                    ('lab', 'none', 'paper', 'none', '4'),
+                                    ('lab', 'paper', 'paper', 'paper', '3'),
+                                    ('lab', 'paper', 'paper', 'paper', '4')]
+    assert all(float(r['duration_s']) == 2.0 and float(r['closest_m']) > 0 for r in got)
+    assert all(0.0 <= float(r['turning_fraction']) <= 1.0 and 0.0 < float(r['coverage']) < 1.0
+               for r in got)
+    assert all(float(r['turning_fraction']) == 0.0 for r in got if r['rule'] == 'none')
+    if engine == 'nodes':                             # flight folders by the room's name
+        assert sorted(p.name for p in (out / 'flights').iterdir()) == [
+            'lab_none_3', 'lab_none_4', 'lab_paper_3', 'lab_paper_4']
+
+
+def test_two_rooms_with_one_name_are_refused(tmp_path):
+    a = room_file(tmp_path, 'twin')
+    b = room_file(tmp_path, 'twin', 'office', filename='other.json')
+    with pytest.raises(SystemExit, match="both called 'twin'"):
+        batch.main(['--rooms', a, b, '--engine', 'inprocess', '--output', str(tmp_path)])
+    with pytest.raises(SystemExit, match='no room'):
+        batch.main(['--rooms', str(tmp_path / 'missing.json'), '--engine', 'inprocess',
+                    '--output', str(tmp_path)])
+
+
+def test_every_controller_and_rule_are_rows_and_the_table_says_so(tmp_path, capsys):
+    out = tmp_path / 'b'
+    assert batch.main(['--rooms', 'plain', '--rules', 'paper', 'optic_flow', 'none',
+                       '--controllers', 'paper', 'adaptive', '--seeds', '1',
+                       '--duration', '2', '--engine', 'inprocess', '--output',
+                       str(out)]) == 0
+    labels = sorted({r['label'] for r in rows(out)})
+    assert labels == ['adaptive', 'adaptive, optic_flow', 'none', 'paper',
+                      'paper, optic_flow']
+    assert len(rows(out)) == 5                  # rule none once, whatever the controller
+    table = capsys.readouterr().out
+    for label in labels:
+        assert f'| plain | {label} |' in table
+
+
+def _fails_on_seed_2(w):
+    if w.seed == 2:
+        raise KeyboardInterrupt                 # Ctrl-C in the middle of the batch
+    return ORIGINAL(w)
+
+
+ORIGINAL = batch._one_inprocess
+
+
+def test_an_interrupted_batch_keeps_every_flight_flown(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(batch, '_one_inprocess', _fails_on_seed_2)
+    out = tmp_path / 'b'
+    assert batch.main(['--rooms', 'plain', '--rules', 'paper', '--seeds', '1,2,3',
+                       '--duration', '2', '--jobs', '1', '--engine', 'inprocess',
+                       '--output', str(out)]) == 1
+    got = rows(out)
+    assert [r['seed'] for r in got] == ['1']            # flown before the interruption
+    assert 'interrupted' in capsys.readouterr().out
+    assert json.load(open(out / 'batch.json'))['table'][0]['seeds'] == 1
