@@ -39,6 +39,8 @@
     image_height: 120
     # Seed of the sample-position generator; -1 = seeded from the OS.
     random_seed: 0
+    # Random 5x5 samples in each image half for the entropy of the halves (appearance/sides, for the adaptive controller), drawn apart from the TMG's own samples; 0 = no halves.
+    side_samples: 100
 
 /**/optic_flow:
   ros__parameters:
@@ -99,31 +101,35 @@
     controller: "adaptive"
     adaptive:
       # Adaptive: detection when 0 <= tau_OF < this and sigma_OF < adaptive.tau_sigma_max (the paper rule on thresholds of its own). [s]
-      tau_max: 2.216
+      tau_max: 2.775
       # Adaptive: ... and sigma_OF below this. [s]
-      tau_sigma_max: 2.0
+      tau_sigma_max: 2.541
       # Adaptive: detection when TMG entropy is below this. [bit]
-      entropy_threshold: 1.023
+      entropy_threshold: 0.914
       # Adaptive: a detection starts a turn only when |yaw rate| is below this, or within adaptive.chain_window_s after a turn. [deg/s]
-      yaw_rate_gate_deg_s: 12.0
+      yaw_rate_gate_deg_s: 34.08
       # Adaptive: detection also when the nearer image half's time-to-impact is below this (a wall beside the path); 0 = off. [s]
-      half_tau_max: 0.0
+      half_tau_max: 1.19
+      # Adaptive: detection also when the TMG entropy of an image half (appearance/sides) is below this and below the other half's by adaptive.side_entropy_margin (a plain surface close up on one side); 0 = off. [bit]
+      half_entropy_threshold: 0.4
       # Adaptive: away = turn away from the nearer image half; right = always right, as the paper.
-      turn_direction: "away"
+      turn_direction: "right"
       # Adaptive: the halves choose the side only when the nearer one is nearer than this; else the turn keeps the last side. [s]
-      side_tau_max: 100.0
+      side_tau_max: 0.753
       # Adaptive: the halves choose the side only when their nearness (1 / tau) differs by more than this. [1/s]
-      side_margin: 0.0
+      side_margin: 0.172
+      # Adaptive: appearance halves that differ by more than this: the plainer one can fire (adaptive.half_entropy_threshold) and, where the optic-flow halves do not choose, the turn goes away from it. [bit]
+      side_entropy_margin: 1.0
       # Adaptive: a turn that starts within this of the last one's end keeps its side. [s]
-      side_memory_s: 0.0
+      side_memory_s: 1.073
       # Adaptive: |rudder command| of a turn (paper: 0.8).
-      turn_command: 0.8
+      turn_command: 0.813
       # Adaptive: every turn lasts at least this ... [s]
-      turn_min_s: 1.5
+      turn_min_s: 0.533
       # Adaptive: ... and goes on while its images still fire, up to this (>= adaptive.turn_min_s). [s]
-      turn_max_s: 1.5
+      turn_max_s: 0.941
       # Adaptive: a detection this soon after a turn starts the next one to the same side whatever the yaw rate; 0 = the gate always holds. [s]
-      chain_window_s: 0.0
+      chain_window_s: 0.044
 
 /**/mavlink_bridge:
   ros__parameters:

@@ -133,6 +133,9 @@ TEXTON_ENTROPY = (
           lo=8, hi=4096, unit='px'),
     Param('random_seed', 0, 'Seed of the sample-position generator; -1 = seeded from the OS.',
           lo=-1, hi=2 ** 31 - 1),
+    Param('side_samples', 100, 'Random 5x5 samples in each image half for the entropy of '
+          'the halves (appearance/sides, for the adaptive controller), drawn apart from the '
+          "TMG's own samples; 0 = no halves.", lo=0, hi=100000),
 )
 
 OPTIC_FLOW = (
@@ -243,6 +246,10 @@ RUDDER_CONTROLLER = (
     Param('adaptive.half_tau_max', _adaptive('half_tau_max'),
           "Adaptive: detection also when the nearer image half's time-to-impact is below "
           'this (a wall beside the path); 0 = off.', lo=0.0, hi=100.0, unit='s'),
+    Param('adaptive.half_entropy_threshold', _adaptive('half_entropy_threshold'),
+          'Adaptive: detection also when the TMG entropy of an image half (appearance/sides) '
+          'is below this and below the other half\'s by adaptive.side_entropy_margin (a '
+          'plain surface close up on one side); 0 = off.', lo=0.0, hi=32.0, unit='bit'),
     Param('adaptive.turn_direction', _adaptive('turn_direction'),
           'Adaptive: away = turn away from the nearer image half; right = always right, as '
           'the paper.', choices=DIRECTIONS),
@@ -252,6 +259,10 @@ RUDDER_CONTROLLER = (
     Param('adaptive.side_margin', _adaptive('side_margin'),
           'Adaptive: the halves choose the side only when their nearness (1 / tau) differs '
           'by more than this.', lo=0.0, hi=100.0, unit='1/s'),
+    Param('adaptive.side_entropy_margin', _adaptive('side_entropy_margin'),
+          'Adaptive: appearance halves that differ by more than this: the plainer one can '
+          'fire (adaptive.half_entropy_threshold) and, where the optic-flow halves do not '
+          'choose, the turn goes away from it.', lo=0.0, hi=32.0, unit='bit'),
     Param('adaptive.side_memory_s', _adaptive('side_memory_s'),
           "Adaptive: a turn that starts within this of the last one's end keeps its side.",
           lo=0.0, hi=60.0, unit='s'),

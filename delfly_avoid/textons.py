@@ -156,6 +156,9 @@ def default_dictionary_path():
     return config_path('textons_default.json')
 
 
+HALF_STREAM = 1          # the seed sequence of the halves' sample generator
+
+
 def entropy_bits(counts):
     """Shannon entropy in bits of a histogram: H = -sum p log2 p, p = g / s."""
     g = np.asarray(counts, dtype=np.float64)
@@ -176,6 +179,9 @@ class TextonEntropy:
             raise ValueError('the frame is smaller than a texton')
         self.samples = int(samples)
         self.rng = np.random.default_rng(None if seed is None or seed < 0 else seed)
+        # the halves draw from a generator of their own: TMG's samples stay as they were
+        self.half_rng = np.random.default_rng(
+            None if seed is None or seed < 0 else [int(seed), HALF_STREAM])
         w, h = dictionary.w, dictionary.h
         self.out_h, self.out_w = self.height - h + 1, self.width - w + 1
         t = dictionary.textons.astype(np.float64)
@@ -246,6 +252,25 @@ class TextonEntropy:
     def entropy(self, gray, samples=None):
         """Return the appearance variation of a frame: the texton-histogram entropy in bits."""
         return entropy_bits(self.histogram(gray, samples))
+
+    def half_entropies(self, gray, samples):
+        """
+        Return the texton-histogram entropy (bits) of the frame's left and right halves.
+
+        ``samples`` random patches in each half (a patch is in the half of its centre),
+        drawn from a generator of their own, so that the whole frame's TMG is the same
+        with or without the halves. A surface that fills one side of the view close up
+        has little appearance variation on that side, whatever the other side shows.
+        """
+        img = self.prepare(gray)
+        s, half = int(samples), (self.width - self.dictionary.w) // 2 + 1
+        out = []
+        for lo, hi in ((0, half), (half, self.out_w)):
+            ys = self.half_rng.integers(0, self.out_h, size=s)
+            xs = self.half_rng.integers(lo, hi, size=s)
+            labels = self.labels_at(img, ys, xs)
+            out.append(entropy_bits(np.bincount(labels, minlength=self.dictionary.n)))
+        return tuple(out)
 
 
 # ----------------------------------------------------------------------------- learning

@@ -22,6 +22,10 @@ FLOW_SIDES = 'optic_flow/sides'
 # frame's capture stamp: x = TMG entropy (bit), y = samples (0 = all positions),
 # z = log2(textons), the largest entropy the dictionary allows.
 APPEARANCE = 'appearance/cues'
+# geometry_msgs/Vector3Stamped, one per processed frame, sent just before its
+# appearance/cues and with the same header: x = TMG entropy of the left image half, y = of
+# the right half (bit), z = samples per half. A surface close up on one side is plain there.
+APPEARANCE_SIDES = 'appearance/sides'
 # geometry_msgs/Vector3Stamped: x = rudder command in [-1, 1] (y, z unused), stamped with
 # the capture stamp of the image whose decision it carries
 RUDDER = 'rudder/command'
@@ -44,6 +48,7 @@ TYPES = {
     FLOW: 'geometry_msgs/msg/Vector3Stamped',
     FLOW_SIDES: 'geometry_msgs/msg/Vector3Stamped',
     APPEARANCE: 'geometry_msgs/msg/Vector3Stamped',
+    APPEARANCE_SIDES: 'geometry_msgs/msg/Vector3Stamped',
     RUDDER: 'geometry_msgs/msg/Vector3Stamped',
     EVENT: 'std_msgs/msg/String',
     SIM_POSE: 'geometry_msgs/msg/PoseStamped',

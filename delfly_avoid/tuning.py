@@ -70,6 +70,8 @@ SPACE = {
     TURN_EXTRA: Range(0.0, 2.0),
     'adaptive.chain_window_s': Range(0.0, 1.5),
     'adaptive.half_tau_max': Range(0.0, 2.5),
+    'adaptive.half_entropy_threshold': Range(0.0, 1.5),
+    'adaptive.side_entropy_margin': Range(0.2, 3.0),
     'adaptive.side_tau_max': Range(0.5, 5.0),
     'adaptive.side_margin': Range(0.0, 0.5),
     'adaptive.side_memory_s': Range(0.0, 3.0),
@@ -87,6 +89,25 @@ def suggest(trial, space=None):
         else:
             params[name] = trial.suggest_float(name, r.lo, r.hi)
     return controller_params(params)
+
+
+def start_values(space=None):
+    """
+    Return the package's default parameters as searched values: the study's first trial.
+
+    A study that starts from the shipped controller can only improve on it (on the
+    training flights); values outside a range are moved to its edge.
+    """
+    from .params import defaults
+    d = defaults('rudder_controller')
+    out = {}
+    for name, r in (space or SPACE).items():
+        if name == TURN_EXTRA:
+            value = d['adaptive.turn_max_s'] - d['adaptive.turn_min_s']
+        else:
+            value = d[name]
+        out[name] = value if r.choices else min(max(float(value), r.lo), r.hi)
+    return out
 
 
 def controller_params(searched):

@@ -16,22 +16,27 @@ import pytest
 ROOM, SEED, SECONDS = 'plain', 2, 20.0
 
 
-def flight(tmp_path, rule):
+def flight(tmp_path, name, rule, controller=None):
+    sets = ['--set', f'controller={controller}'] if controller else []
     opts = demo.parser().parse_args(['--room', ROOM, '--seed', str(SEED), '--rule', rule,
                                      '--duration', str(SECONDS),
-                                     '--output', str(tmp_path / rule)])
+                                     '--output', str(tmp_path / name), *sets])
     return demo.run(opts)
 
 
 @pytest.fixture(scope='module')
 def flights(tmp_path_factory):
     base = tmp_path_factory.mktemp('closed_loop')
-    return {rule: flight(base, rule) for rule in ('paper', 'none')}
+    # fig. 6's controller, the package's default (adaptive), and the rudder released
+    return {name: flight(base, name, rule, controller) for name, rule, controller in (
+        ('paper', 'paper', 'paper'), ('adaptive', 'paper', None), ('none', 'none', None))}
 
 
-def test_paper_rule_flies_without_collision(flights):
-    s = flights['paper']
-    assert s['flight_time_s'] >= SECONDS - 1
+@pytest.mark.parametrize('name', ['paper', 'adaptive'])
+def test_the_controllers_fly_without_collision(flights, name):
+    s = flights[name]
+    assert s['controller'] == name
+    assert s['flight_time_s'] == pytest.approx(SECONDS, abs=0.1)
     assert s['collisions'] == 0, s
     assert s['turns'] >= 1 and s['closest_approach_m'] > 0.14
     assert all(code == 0 for code in s['exit_codes'].values()), s['exit_codes']

@@ -25,10 +25,13 @@ import pytest
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 RECORD = json.load(open(os.path.join(HERE, 'data', 'paper_decisions.json')))
-# the adaptive policy set to turn exactly as fig. 6 does (on fig. 6's thresholds)
+# the adaptive policy set to turn exactly as fig. 6 does (on fig. 6's thresholds), every
+# ingredient off: the tests switch on what they test, whatever the tuned defaults are
 AS_PAPER = {'turn_direction': 'right', 'turn_min_s': 1.5, 'turn_max_s': 1.5,
             'chain_window_s': 0.0, 'turn_command': 0.8, 'tau_max': 2.216, 'tau_sigma_max': 2.0,
-            'entropy_threshold': 1.023, 'yaw_rate_gate_deg_s': 12.0}
+            'entropy_threshold': 1.023, 'yaw_rate_gate_deg_s': 12.0, 'half_tau_max': 0.0,
+            'half_entropy_threshold': 0.0, 'side_entropy_margin': 1.0, 'side_tau_max': 100.0,
+            'side_margin': 0.0, 'side_memory_s': 0.0}
 
 
 def paper(**kw):
@@ -64,7 +67,8 @@ def test_the_adaptive_policy_set_as_the_paper_turns_as_the_paper(name):
     da, ea = replay(a, deliveries())
     db, eb = replay(b, deliveries())
     # the adaptive events also say where the side came from and the halves (NaN here)
-    eb = [{k: v for k, v in e.items() if k not in ('side_from', 'tau_left', 'tau_right')}
+    eb = [{k: v for k, v in e.items() if k not in ('side_from', 'tau_left', 'tau_right',
+                                                 'entropy_left', 'entropy_right')}
           for e in eb]
     assert (da, ea) == (db, eb) and a.turns == b.turns > 20
 
@@ -201,13 +205,16 @@ def fly_straight(room_doc, x0=0.0, y0=0.0, yaw_deg=0.0, speed=0.6, seconds=6.0,
 
 
 def first_turn(frames, **kw):
-    """Run optic flow and the adaptive controller over frames; return the first event."""
+    """Run the cues and the adaptive controller over frames; return the first event."""
+    from delfly_avoid.textons import default_dictionary_path, TextonDictionary, TextonEntropy
     flow = OpticFlow()
+    tex = TextonEntropy(TextonDictionary.load(default_dictionary_path()), 100, seed=1)
     ctl = RudderController(adaptive(turn_direction='away', side_tau_max=100.0, **kw))
     for gray, t, _ in frames:
         est = flow.update(gray, t)
         ctl.update_sides(t, est.tau_left, est.tau_right)
         ctl.update_flow(t, est.tau, est.tau_sigma, est.yaw_rate)
+        ctl.update_entropy_sides(t, *tex.half_entropies(gray, 100))
         ctl.update_entropy(t, 4.0)
         d = ctl.step(t)
         if d.event is not None:
@@ -243,6 +250,40 @@ def test_in_a_corner_the_turn_goes_to_the_open_side(side):
     d = first_turn(fly_straight(room))
     open_side = 'right' if side == 'left' else 'left'
     assert d is not None and d.event.direction == open_side, d.event.as_dict()
+
+
+@pytest.mark.parametrize('side', ['left', 'right'])
+def test_a_plain_surface_close_on_one_side_fires_and_turns_the_mav_away(side):
+    """
+    A plain cupboard face close up on one side gives optic flow nothing to track there.
+
+    Its appearance half is plain while the other is not: the detection fires on it, and
+    the turn goes to the other side.
+    """
+    s = 1 if side == 'left' else -1
+    room = {**ROOM, 'walls': [wall(9.0, -6.0, 9.0, 6.0),                     # far ahead
+                              wall(2.2, 0.45 * s, -3.0, 0.45 * s, texture='plain')]}
+    # heading 12 deg toward the plain face: it closes in on that side only
+    frames = fly_straight(room, yaw_deg=12.0 * s, seconds=4.0)
+    d = first_turn(frames, half_entropy_threshold=0.6, side_entropy_margin=1.0,
+                   tau_max=0.1, entropy_threshold=0.0)     # the paper's rule stays quiet
+    assert d is not None and 'half_appearance' in d.event.cues, d
+    away = 'right' if side == 'left' else 'left'
+    assert d.event.direction == away and d.event.side_from == 'appearance halves'
+    plain = d.event.values['entropy_left' if side == 'left' else 'entropy_right']
+    other = d.event.values['entropy_right' if side == 'left' else 'entropy_left']
+    assert plain < 0.6 and other - plain > 1.0
+
+
+def test_both_halves_plain_is_a_wall_that_fills_the_view_not_a_side():
+    ctl = RudderController(adaptive(half_entropy_threshold=0.6, side_entropy_margin=1.0))
+    for t, halves in ((0.0, (0.2, 0.3)), (1.0, (0.2, 2.5))):
+        ctl.update_entropy_sides(t, *halves)
+        ctl.update_entropy(t, 4.0)
+        ctl.update_flow(t, 9.0, 0.5, 0.0)
+        d = ctl.step(t)
+        ctl.step(t + 0.9)
+    assert ctl.turns == 1 and d.event.cues == ['half_appearance']
 
 
 def test_a_turn_that_lasts_while_detected_ends_by_its_bound_when_the_cue_never_clears():

@@ -41,11 +41,31 @@ def nearer_half(image):
     return min(taus) if taus else math.nan
 
 
-def detect_adaptive(rule, half_tau_max, image):
-    """Return the cues that fire: the paper's rule, and 'half' for a nearer half."""
+def plain_half(image, margin):
+    """
+    Return the TMG entropy (bits) of a half plainer than the other by more than margin.
+
+    One side plain and the other not is a surface close up on that side; both plain is a
+    plain wall that fills the view, which the paper's rule judges. NaN when neither.
+    """
+    h_left, h_right = image.entropy_left, image.entropy_right
+    if not (math.isfinite(h_left) and math.isfinite(h_right)):
+        return math.nan
+    return min(h_left, h_right) if abs(h_left - h_right) > margin else math.nan
+
+
+def detect_adaptive(rule, cfg, image):
+    """
+    Return the cues that fire: the paper's rule on the adaptive thresholds, and
+    'half' for a near image half (optic flow), 'half_appearance' for one half plainer
+    than the other (appearance variation).
+    """
     fired = detect(rule, image.tau, image.tau_sigma, image.entropy)
-    if rule.use_optic_flow and nearer_half(image) < half_tau_max:
+    if rule.use_optic_flow and nearer_half(image) < cfg.half_tau_max:
         fired.append('half')
+    if rule.use_appearance and \
+            plain_half(image, cfg.side_entropy_margin) < cfg.half_entropy_threshold:
+        fired.append('half_appearance')
     return fired
 
 
@@ -89,8 +109,10 @@ class AdaptivePolicy:
 
     @property
     def needs_sides(self):
-        """Return True when the side comes from the image halves."""
-        return self.config.adaptive.turn_direction == 'away'
+        """Return True when the side or a detection comes from the image halves."""
+        a = self.config.adaptive
+        return a.turn_direction == 'away' or a.half_tau_max > 0 or \
+            a.half_entropy_threshold > 0
 
     def abort(self):
         """End a running turn at once (stale inputs, time running backwards)."""
@@ -98,12 +120,13 @@ class AdaptivePolicy:
         self.state, self.turn_start, self.turn = STRAIGHT, None, None
         return ended
 
-    def side(self, t, image, chained):
+    def side(self, t, image, chained, fired=()):
         """
         Return the sign of the new turn's command (-1 right, +1 left) and where it came from.
 
         'fixed' (turn_direction right), 'chain' (a chained turn keeps the side), 'kept'
-        (within side_memory_s of the last turn), 'halves' (the nearer half), 'tie'.
+        (within side_memory_s of the last turn), 'halves' (the nearer optic-flow half),
+        'appearance halves' (the plainer appearance half), 'tie'.
         """
         cfg = self.config.adaptive
         if cfg.turn_direction == 'right':
@@ -117,6 +140,12 @@ class AdaptivePolicy:
         if math.isfinite(left) and math.isfinite(right) and \
                 abs(left - right) > cfg.side_margin and nearer_half(image) < cfg.side_tau_max:
             return (-1 if left > right else 1), 'halves'
+        # the appearance halves: a plain surface close up on one side, whatever the flow
+        h_left, h_right = image.entropy_left, image.entropy_right
+        if math.isfinite(h_left) and math.isfinite(h_right) and (
+                'half_appearance' in fired or abs(h_left - h_right) > cfg.side_entropy_margin):
+            if h_left != h_right:
+                return (-1 if h_left < h_right else 1), 'appearance halves'
         return (self.last_sign or -1), 'tie'
 
     def _end(self, t):
@@ -127,7 +156,7 @@ class AdaptivePolicy:
         cfg = self.config.adaptive
         if self.state == TURNING:
             if image is not None:
-                self.persists = bool(detect_adaptive(self.rule, cfg.half_tau_max, image))
+                self.persists = bool(detect_adaptive(self.rule, cfg, image))
             t_min, t_max, c = self.turn
             elapsed = t - self.turn_start
             if elapsed < t_min - TIME_EPS:
@@ -141,7 +170,7 @@ class AdaptivePolicy:
             return Decision(0.0, STRAIGHT)     # the image at a turn's end starts none
         if image is None:
             return Decision(0.0, STRAIGHT)
-        fired = detect_adaptive(self.rule, cfg.half_tau_max, image)
+        fired = detect_adaptive(self.rule, cfg, image)
         if not fired:
             return Decision(0.0, STRAIGHT)
         chained = (cfg.chain_window_s > 0 and self.turn_end is not None and
@@ -149,7 +178,7 @@ class AdaptivePolicy:
         if gate_blocks(self.rule, image.yaw_rate) and not chained:
             self.gate_blocks += 1
             return Decision(0.0, STRAIGHT, detections=fired, blocked_by_gate=True)
-        sign, why = self.side(t, image, chained)
+        sign, why = self.side(t, image, chained, fired)
         c = sign * cfg.turn_command
         self.state, self.turn_start = TURNING, t
         self.turn = (cfg.turn_min_s, cfg.turn_max_s, c)
@@ -157,6 +186,7 @@ class AdaptivePolicy:
         self.last_sign = sign
         self.turns += 1
         self.chained += chained
-        values = {**image.values, 'tau_left': image.tau_left, 'tau_right': image.tau_right}
+        values = {**image.values, 'tau_left': image.tau_left, 'tau_right': image.tau_right,
+                  'entropy_left': image.entropy_left, 'entropy_right': image.entropy_right}
         event = Event(t, fired, values, image.stamp, direction_of(c), why)
         return Decision(c, TURNING, event=event, detections=fired)

@@ -44,19 +44,21 @@ class AdaptiveConfig:
     :mod:`delfly_avoid.control.adaptive` for what each one does.
     """
 
-    tau_max: float = 2.216
-    tau_sigma_max: float = 2.0
-    entropy_threshold: float = 1.023
-    yaw_rate_gate_deg_s: float = 12.0
-    turn_command: float = 0.8           # |command| of a turn (the paper: 0.8)
-    turn_direction: str = 'away'
-    side_margin: float = 0.0            # 1/s: nearness difference below which a side is a tie
-    side_tau_max: float = 100.0         # s: the halves choose the side only when one is nearer
-    half_tau_max: float = 0.0           # s: a half nearer than this fires too (0 = never)
-    side_memory_s: float = 0.0          # s: a turn within this of the last one keeps its side
-    turn_min_s: float = 1.5             # s: every turn lasts at least this ...
-    turn_max_s: float = 1.5             # s: ... and at most this, while the detection persists
-    chain_window_s: float = 0.0         # s: after a turn, a detection this soon ignores the gate
+    tau_max: float = 2.775
+    tau_sigma_max: float = 2.541
+    entropy_threshold: float = 0.914
+    yaw_rate_gate_deg_s: float = 34.08
+    turn_command: float = 0.813          # |command| of a turn (the paper: 0.8)
+    turn_direction: str = 'right'        # away from the nearer half, or always right
+    side_margin: float = 0.172           # 1/s: nearness difference below which it is a tie
+    side_tau_max: float = 0.753          # s: the halves choose only when one is this near
+    half_tau_max: float = 1.19           # s: a half nearer than this fires too (0 = never)
+    half_entropy_threshold: float = 0.4  # bit: a half plainer than this fires (0 = never)
+    side_entropy_margin: float = 1.0     # bit: ... when the other half has this much more
+    side_memory_s: float = 1.073         # s: a turn this soon after the last keeps its side
+    turn_min_s: float = 0.533            # s: every turn lasts at least this ...
+    turn_max_s: float = 0.941            # s: ... and at most this, while still detected
+    chain_window_s: float = 0.044        # s: this soon after a turn, the gate is waived
 
     def check(self):
         """Return None when consistent, else the reason."""

@@ -81,6 +81,10 @@ class RudderController:
         """Record the time-to-impact (s) of one image's left and right halves."""
         self.sync.update_sides(stamp, tau_left, tau_right)
 
+    def update_entropy_sides(self, stamp, entropy_left, entropy_right):
+        """Record the TMG entropy (bits) of one image's left and right halves."""
+        self.sync.update_entropy_sides(stamp, entropy_left, entropy_right)
+
     def update_entropy(self, stamp, entropy):
         """Record one image's TMG entropy (bits, NaN = none); stamp in s."""
         self.sync.update_entropy(stamp, entropy)

@@ -17,8 +17,9 @@ class Image:
 
     tau, tau_sigma (s) and yaw_rate (rad/s, REP 103) are the image's optic flow, entropy
     (bit) the newest TMG stamped at most input_timeout before it; tau_left and tau_right
-    (s) are the optic-flow time-to-impact of the image's left and right halves (NaN when
-    unknown). NaN = no estimate.
+    (s) are the optic-flow time-to-impact of the image's left and right halves, and
+    entropy_left and entropy_right (bit) the TMG of the halves of the entropy's image.
+    NaN = no estimate.
     """
 
     stamp: float
@@ -28,6 +29,8 @@ class Image:
     entropy: float = NAN
     tau_left: float = NAN
     tau_right: float = NAN
+    entropy_left: float = NAN
+    entropy_right: float = NAN
 
     @property
     def values(self):

@@ -15,8 +15,9 @@ Staleness is judged by stamps against the time given, on one clock.
 With ``appearance_rate_hz`` > 0, the decision of an optic-flow image waits for that
 image's own entropy when texton_entropy processes it: the same RateGate on the same
 stamps says which images those are. When the policy needs the image halves, it waits for
-the image's sides message too, once one has come (an optic_flow node that sends none
-leaves the halves unknown, NaN). Decisions then depend on the stamps only, never on which
+the image's optic-flow halves (optic_flow/sides) and for the appearance halves of the
+entropy it is decided with (appearance/sides) too, each once one has come (a node that
+sends none leaves those halves unknown, NaN). Decisions then depend on the stamps only, never on which
 message arrives first (lock-step simulation, replay at any speed). An image still waiting
 when a newer one arrives is given up (``appearance_given_up``). No rclpy.
 """
@@ -41,17 +42,18 @@ class ImageSync:
         self.flow = None               # (stamp, tau, tau_sigma, yaw_rate) of the newest image
         self.entropies = []            # [(stamp, entropy)], in stamp order
         self.sides = {}                # stamp -> (tau_left, tau_right)
+        self.entropy_sides = {}        # stamp -> (entropy_left, entropy_right)
         self.decided = None            # stamp of the last image decided
         self.time_jumps = 0
         self.late_images = 0           # optic-flow images older than one decided
         self.appearance_waits = 0      # images whose decision waited for their entropy
         self.appearance_given_up = 0   # ... and were overtaken by a newer image
-        self.sides_waits = 0           # images whose decision waited for their sides
+        self.sides_waits = 0           # images whose decision waited for their halves
         self._gate = None              # (rate, RateGate, {stamp: due}): texton_entropy's
         self._flow_due = False         # the newest flow image has an entropy coming
         self._waiting = None           # stamp of the image waiting for a part
-        self._waited_sides = None      # stamp of the image last counted in sides_waits
         self._sides_seen = False       # until the first sides message, none is awaited
+        self._entropy_sides_seen = False
         self._last_t = None
 
     @property
@@ -110,11 +112,18 @@ class ImageSync:
 
     def update_sides(self, stamp, tau_left, tau_right):
         """Record the time-to-impact (s) of one image's left and right halves."""
-        sides = self.sides
         self._sides_seen = True
-        sides[float(stamp)] = (float(tau_left), float(tau_right))
-        while len(sides) > self.SIDES_HISTORY:
-            del sides[min(sides)]
+        self._keep(self.sides, stamp, tau_left, tau_right)
+
+    def update_entropy_sides(self, stamp, entropy_left, entropy_right):
+        """Record the TMG entropy (bits) of one image's left and right halves."""
+        self._entropy_sides_seen = True
+        self._keep(self.entropy_sides, stamp, entropy_left, entropy_right)
+
+    def _keep(self, history, stamp, left, right):
+        history[float(stamp)] = (float(left), float(right))
+        while len(history) > self.SIDES_HISTORY:
+            del history[min(history)]
 
     def update_entropy(self, stamp, entropy):
         """Record one image's TMG entropy (bits, NaN = none); stamp in s."""
@@ -129,12 +138,17 @@ class ImageSync:
             hist.append((stamp, float(entropy)))
         del hist[:-self.ENTROPY_HISTORY]
 
-    def entropy_for(self, stamp):
-        """Return the newest entropy with a stamp in [stamp - input_timeout, stamp]."""
+    def _entropy_sample(self, stamp):
+        """Return (stamp, entropy) of the newest entropy in [stamp - input_timeout, stamp]."""
         for s, h in reversed(self.entropies):
             if s <= stamp:
-                return h if stamp - s <= self.config.input_timeout else NAN
-        return NAN
+                return (s, h) if stamp - s <= self.config.input_timeout else None
+        return None
+
+    def entropy_for(self, stamp):
+        """Return the newest entropy with a stamp in [stamp - input_timeout, stamp]."""
+        sample = self._entropy_sample(stamp)
+        return NAN if sample is None else sample[1]
 
     def stale_cues(self, t):
         """Return the required cue sources whose newest image is older than input_timeout."""
@@ -158,6 +172,7 @@ class ImageSync:
             self._waiting = None
         self.entropies = [(s, h) for s, h in self.entropies if s <= t]
         self.sides = {s: v for s, v in self.sides.items() if s <= t}
+        self.entropy_sides = {s: v for s, v in self.entropy_sides.items() if s <= t}
         if self.decided is not None and self.decided > t:
             self.decided = None
         self._gate = None
@@ -168,40 +183,53 @@ class ImageSync:
         return max([t] + ([self.flow[0]] if self.flow else []) +
                    ([self.entropies[-1][0]] if self.entropies else []))
 
-    def _wait(self, stamp):
-        """Count the image of ``stamp`` as waiting for a part; return None."""
+    def _missing(self, stamp, due):
+        """Return the parts of the image of ``stamp`` still on the way (empty: complete)."""
+        missing = []
+        if due and not any(s == stamp for s, _ in self.entropies):
+            missing.append('entropy')
+        if self.needs_sides and self._sides_seen and stamp not in self.sides:
+            missing.append('sides')
+        if self.needs_sides and self._entropy_sides_seen:
+            used = (stamp, None) if due else self._entropy_sample(stamp)
+            if used is not None and used[0] not in self.entropy_sides:
+                missing.append('entropy sides')
+        return missing
+
+    def _wait(self, stamp, missing):
+        """Count the image of ``stamp`` as waiting for its missing parts; return None."""
         if self._waiting != stamp and (self.decided is None or stamp > self.decided):
             self._waiting = stamp
-            self.appearance_waits += 1
+            if 'entropy' in missing:
+                self.appearance_waits += 1
+            else:
+                self.sides_waits += 1
         return None
 
     def next_image(self, t):
         """Return the Image to decide at time t, or None; it is marked decided."""
         cfg = self.config
-        tau_left = tau_right = NAN
         if cfg.use_optic_flow or (self.flow is not None and
                                   t - self.flow[0] <= cfg.input_timeout):
             if self.flow is None:
                 return None
             stamp, tau, sigma, yaw = self.flow
-            if self._flow_due and not any(s == stamp for s, _ in self.entropies):
-                return self._wait(stamp)               # its entropy is on the way
-            if stamp in self.sides:
-                tau_left, tau_right = self.sides[stamp]
-            elif self.needs_sides and self._sides_seen:
-                if self._waited_sides != stamp and (self.decided is None or
-                                                    stamp > self.decided):
-                    self._waited_sides = stamp
-                    self._waiting = stamp
-                    self.sides_waits += 1
-                return None                            # its sides are on the way
+            missing = self._missing(stamp, self._flow_due)
         else:                                          # the appearance rule, no optic flow
             if not self.entropies:
                 return None
             stamp = self.entropies[-1][0]
             tau = sigma = yaw = NAN
+            missing = self._missing(stamp, True)
+        if missing:
+            return self._wait(stamp, missing)          # its parts are on the way
         if self.decided is not None and stamp <= self.decided:
             return None
         self._waiting = None
         self.decided = stamp
-        return Image(stamp, tau, sigma, yaw, self.entropy_for(stamp), tau_left, tau_right)
+        sample = self._entropy_sample(stamp)
+        entropy, entropy_halves = NAN, (NAN, NAN)
+        if sample is not None:
+            entropy, entropy_halves = sample[1], self.entropy_sides.get(sample[0], (NAN, NAN))
+        return Image(stamp, tau, sigma, yaw, entropy, *self.sides.get(stamp, (NAN, NAN)),
+                     *entropy_halves)

@@ -43,7 +43,9 @@ class RudderControllerNode(Node):
                      self.create_subscription(Vector3Stamped, T.FLOW_SIDES, self._on_sides,
                                               10),
                      self.create_subscription(Vector3Stamped, T.APPEARANCE,
-                                              self._on_appearance, 10)]
+                                              self._on_appearance, 10),
+                     self.create_subscription(Vector3Stamped, T.APPEARANCE_SIDES,
+                                              self._on_appearance_sides, 10)]
         self.timer = self.create_timer(1.0 / self.params['rate_hz'], self._tick)
         self.diagnostics = Diagnostics(self, self._status)
 
@@ -99,6 +101,12 @@ class RudderControllerNode(Node):
         self.stats.count('sides_received')
         self.controller.update_sides(self._stamp(msg), msg.vector.x, msg.vector.y)
         if self.controller.sync.needs_sides:   # an image may be waiting for its sides
+            self._decide(immediate=True)
+
+    def _on_appearance_sides(self, msg):
+        self.stats.count('appearance_sides_received')
+        self.controller.update_entropy_sides(self._stamp(msg), msg.vector.x, msg.vector.y)
+        if self.controller.sync.needs_sides:
             self._decide(immediate=True)
 
     def _on_appearance(self, msg):
@@ -169,6 +177,7 @@ class RudderControllerNode(Node):
                   'controller': self.controller.config.controller,
                   'sides_waits': self.controller.sides_waits,
                   'sides_received': c.get('sides_received', 0),
+                  'appearance_sides_received': c.get('appearance_sides_received', 0),
                   'repeats_answered': c.get('repeats_answered', 0),
                   'flow_received': c.get('flow_received', 0),
                   'appearance_received': c.get('appearance_received', 0)}

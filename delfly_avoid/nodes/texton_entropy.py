@@ -28,6 +28,7 @@ class TextonEntropyNode(Node):
         self._dictionary, self.engine = self.params.prepared
         self.gate = RateGate(self.params['rate_hz'])
         self.pub = self.create_publisher(Vector3Stamped, T.APPEARANCE, 10)
+        self.pub_sides = self.create_publisher(Vector3Stamped, T.APPEARANCE_SIDES, 10)
         self.input = ImageInput(self, self.stats, self._on_frame, gate=self.gate)
         self.diagnostics = Diagnostics(self, self._status)
         self.get_logger().info(f'texton_entropy: {self.engine.dictionary.n} textons from '
@@ -53,9 +54,15 @@ class TextonEntropyNode(Node):
     def _on_frame(self, gray, t, msg):
         t0 = time.perf_counter()
         h = self.engine.entropy(gray)
-        self.input.answer((self.pub, cue_message(image_header(msg, t), h,
-                                                 self.params['samples'],
-                                                 math.log2(self.engine.dictionary.n))))
+        header = image_header(msg, t)
+        answers = []
+        side = self.params['side_samples']
+        if side > 0:            # the halves first: a controller that waits has them in time
+            answers.append((self.pub_sides, cue_message(
+                header, *self.engine.half_entropies(gray, side), side)))
+        answers.append((self.pub, cue_message(header, h, self.params['samples'],
+                                              math.log2(self.engine.dictionary.n))))
+        self.input.answer(*answers)
         self.stats.processed(time.perf_counter() - t0)
 
     def _status(self):

@@ -106,6 +106,7 @@ def fly(cfg):
     tex = TextonEntropy(TextonDictionary.load(default_dictionary_path()), cfg.samples,
                         tex_p['image_width'], tex_p['image_height'], seed=cfg.seed)
     gate = RateGate(tex_p['rate_hz'])
+    side_samples = tex_p['side_samples']
     ctl = None
     if RULES[cfg.rule] is not None:
         cp = {**P.defaults('rudder_controller'), **RULES[cfg.rule], **cfg.control}
@@ -126,6 +127,7 @@ def fly(cfg):
         fresh_entropy = gate.due(t)
         if fresh_entropy:
             entropy = tex.entropy(gray)
+            halves = tex.half_entropies(gray, side_samples) if side_samples else None
         rows_k = {'t': t, 'x': s.x, 'y': s.y, 'yaw': s.yaw,
                   'yaw_rate_true': vehicle.total_yaw_rate(), 'tti_true': vehicle.time_to_impact(),
                   'distance_ahead': vehicle.distance_ahead(),
@@ -136,6 +138,8 @@ def fly(cfg):
             ctl.update_sides(t, est.tau_left, est.tau_right)
             ctl.update_flow(t, est.tau, est.tau_sigma, est.yaw_rate)
             if fresh_entropy:
+                if halves is not None:
+                    ctl.update_entropy_sides(t, *halves)
                 ctl.update_entropy(t, entropy)
             d = ctl.step(t)
             command = 0.0 if d.command is None else d.command

@@ -31,6 +31,9 @@ TOPICS = {
         ('pub', T.APPEARANCE, V3S, "one per processed frame, header = the frame's (stamp, "
          'frame_id): vector.x = TMG, the texton-histogram entropy (bit); vector.y = samples '
          '(0 = all positions); vector.z = log2(textons), the largest possible entropy'),
+        ('pub', T.APPEARANCE_SIDES, V3S, 'one per processed frame, just before its '
+         'appearance/cues, same header: vector.x, vector.y = TMG of the left and right image '
+         'half (bit, side_samples each); vector.z = side_samples'),
         ('pub', T.DIAGNOSTICS, 'diagnostic_msgs/DiagnosticArray',
          '1 Hz: rate, processing time, dropped frames'),
     ],
@@ -51,6 +54,8 @@ TOPICS = {
         ('sub', T.FLOW, V3S, 'the optic-flow cues of one image: one decision per image'),
         ('sub', T.FLOW_SIDES, V3S, 'the image halves of the same image (adaptive '
          'controller, turn_direction away: its decision waits for them)'),
+        ('sub', T.APPEARANCE_SIDES, V3S, 'the appearance halves of the entropy used '
+         '(adaptive controller: waited for as the halves above)'),
         ('sub', T.APPEARANCE, V3S, 'the appearance cue: the newest one stamped at most '
          'input_timeout before the image decided'),
         ('pub', T.RUDDER, V3S, 'vector.x = rudder command in [-1, 1], at once for every '

@@ -105,8 +105,8 @@ def summarise(room, data, turns, collisions, counts, rule='', seed=None, degrada
 
 def print_summary(s, turns, t0):
     """Print the flight summary."""
-    print(f'\nflight in the {s["room"]} room, rule {s["rule"]}, seed {s["seed"]}, '
-          f'degradation {s["degradation"]}')
+    print(f'\nflight in the {s["room"]} room, {s.get("controller", "")} controller, rule '
+          f'{s["rule"]}, seed {s["seed"]}, degradation {s["degradation"]}')
     print(f'  flight time        {s["flight_time_s"]:.1f} s')
     print(f'  collisions         {s["collisions"]}')
     print(f'  turns              {s["turns"]}  ' +
@@ -139,7 +139,8 @@ def analyse(bag, room, out_dir, rule='', seed=None, degradation=None, controls=N
     summary, series = summarise(room, data, turns, collisions, counts, rule, seed,
                                 degradation, start_delay)
     summary['controller'] = thresholds_of(controls)['controller']
-    t0 = float(series['pose'][0][0]) if len(series['pose'][0]) else 0.0
+    # times from the launch: the first pose, plus the pilot's hold
+    t0 = (float(series['pose'][0][0]) if len(series['pose'][0]) else 0.0) + start_delay
     print_summary(summary, turns, t0)
     summary['figure'] = plot_flight(
         room, series, turns, collisions, os.path.join(out_dir, 'flight.png'),

@@ -107,13 +107,25 @@ def plot_study(rows, path):
 
 
 def make_study(args):
-    """Create the seeded TPE study (or load it from --storage, to go on with it)."""
+    """
+    Create the seeded TPE study (or load it from --storage, to go on with it).
+
+    A new study's first trial is the package's default controller (tuning.start_values),
+    so that the tuned one is never worse than it on the training flights.
+    """
+    import warnings
     import optuna
+    from .. import tuning
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    sampler = optuna.samplers.TPESampler(seed=args.seed)
-    return optuna.create_study(direction='minimize', sampler=sampler,
-                               study_name=args.study_name, storage=args.storage,
-                               load_if_exists=bool(args.storage))
+    with warnings.catch_warnings():        # multivariate TPE is marked experimental
+        warnings.simplefilter('ignore', optuna.exceptions.ExperimentalWarning)
+        sampler = optuna.samplers.TPESampler(seed=args.seed, multivariate=True)
+    study = optuna.create_study(direction='minimize', sampler=sampler,
+                                study_name=args.study_name, storage=args.storage,
+                                load_if_exists=bool(args.storage))
+    if not study.trials and not args.no_start:
+        study.enqueue_trial(tuning.start_values())
+    return study
 
 
 def trial_rows(study):
@@ -121,23 +133,24 @@ def trial_rows(study):
     import optuna
     rows = []
     for t in study.get_trials(states=(optuna.trial.TrialState.COMPLETE,)):
-        rows.append({'trial': t.number, 'score': t.value,
-                     **{c: t.user_attrs.get(c) for c in TRIAL_COLUMNS[2:]},
+        rows.append({'trial': t.number, 'score': t.value, **t.user_attrs,
                      'params': t.params})
     return rows
 
 
 def write_trials(study, path):
-    """Write trials.csv: every finished trial of the study, with its parameters."""
+    """Write trials.csv: every finished trial, its figures (also per room), its parameters."""
     from .. import tuning
     names = list(tuning.SPACE)
     rows = trial_rows(study)
+    rooms = sorted({k for r in rows for k in r if ':' in k})
+    columns = TRIAL_COLUMNS + tuple(rooms)
     with open(path, 'w', newline='', encoding='utf-8') as f:
         w = csv.writer(f)
-        w.writerow(TRIAL_COLUMNS + tuple(names))
+        w.writerow(columns + tuple(names))
         for r in rows:
-            w.writerow([f'{r[c]:.6g}' if isinstance(r[c], float) else r[c]
-                        for c in TRIAL_COLUMNS] + [r['params'].get(n, '') for n in names])
+            w.writerow([f'{r.get(c):.6g}' if isinstance(r.get(c), float) else r.get(c, '')
+                        for c in columns] + [r['params'].get(n, '') for n in names])
     return rows
 
 
@@ -172,6 +185,11 @@ def run_study(args, client, study, flights_bar=None):
                                ('coverage', cov), ('flights', len(res)),
                                ('seconds', time.perf_counter() - t0)):
                 trial.set_user_attr(key, value)
+            for name in args.room_map:              # and per room, for the floors
+                c, tf, cv = totals([s for s in res if s['room'] == name])
+                trial.set_user_attr(f'{name}:collisions_per_min', c)
+                trial.set_user_attr(f'{name}:turning_fraction', tf)
+                trial.set_user_attr(f'{name}:coverage', cv)
             study.tell(trial, tuning.score(res, args.turning_weight, args.coverage_weight))
             done += 1
             write_trials(study, path)
@@ -227,6 +245,8 @@ def parser():
     ap.add_argument('--storage', default=None,
                     help='an Optuna storage URL (e.g. sqlite:///study.db) to keep the study')
     ap.add_argument('--study-name', default='delfly_avoid')
+    ap.add_argument('--no-start', action='store_true',
+                    help="do not make the package's defaults the first trial")
     ap.add_argument('--output', default='tune_output')
     return ap
 

@@ -1,0 +1,108 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Ablation of the adaptive controller: each of its ingredients off in turn, side by side.
+
+    python -m delfly_avoid.tools.ablation [--seeds 9-16] [--rooms office plain bookshelf]
+        [--duration 60] [--jobs 2] [--output ablation_output]
+
+Flies, in-process (``sim/lockstep.py``, the batch's ``--engine inprocess``), the package's
+adaptive controller with every ingredient, then with one ingredient at a time switched
+back to what fig. 6 does, and fig. 6 itself, on the same seeds in every room:
+
+* ``side``: turn_direction right (always to the right) instead of away from the nearer half;
+* ``length``: turn_max_s = turn_min_s (a fixed turn) instead of lasting while detected;
+* ``gate``: chain_window_s = 0 (the yaw gate always holds);
+* ``half``: half_tau_max = 0 (no detection by the nearer half);
+* ``thresholds``: fig. 6's thresholds (tau_max, tau_sigma_max, entropy, yaw gate)
+  instead of the tuned ones.
+
+Prints one Markdown table (collisions a minute, turning fraction, coverage; mean over
+the seeds) and writes ``ablation.csv`` (a row per flight) as flights finish.
+"""
+
+import argparse
+from concurrent.futures import as_completed, ProcessPoolExecutor
+import csv
+import os
+import sys
+
+import numpy as np
+from tqdm import tqdm
+
+from .cli import rooms as room_arg, seed_range, seeds as seeds_arg
+from .. import params as P
+from ..sim.lockstep import FlightConfig, fly
+
+THRESHOLDS = ('tau_max', 'tau_sigma_max', 'entropy_threshold', 'yaw_rate_gate_deg_s')
+
+
+def variants():
+    """Return [(label, rudder_controller parameters)]: all, each ingredient off, fig. 6."""
+    d = P.defaults('rudder_controller')
+    off = {
+        'side': {'adaptive.turn_direction': 'right'},
+        'length': {'adaptive.turn_max_s': d['adaptive.turn_min_s']},
+        'gate': {'adaptive.chain_window_s': 0.0},
+        'half': {'adaptive.half_tau_max': 0.0},
+        'thresholds': {f'adaptive.{k}': d[k] for k in THRESHOLDS},
+    }
+    out = [('adaptive, every ingredient', {'controller': 'adaptive'})]
+    out += [(f'adaptive without {name}', {'controller': 'adaptive', **v})
+            for name, v in off.items()]
+    return out + [('paper (fig. 6)', {'controller': 'paper'})]
+
+
+def _fly(work):
+    label, room, source, seed, duration, control = work
+    s = fly(FlightConfig(room=source, seed=seed, duration=duration, control=control)).summary()
+    return label, room, seed, s
+
+
+def main(argv=None):
+    """Command-line entry point."""
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument('--seeds', type=seeds_arg, default=seeds_arg('9-16'))
+    ap.add_argument('--rooms', nargs='+', default=['office', 'plain', 'bookshelf'])
+    ap.add_argument('--duration', type=float, default=60.0)
+    ap.add_argument('--jobs', type=int, default=2)
+    ap.add_argument('--output', default='ablation_output')
+    args = ap.parse_args(argv)
+    room_map = room_arg(args.rooms)
+    os.makedirs(args.output, exist_ok=True)
+    rows = variants()
+    work = [(label, room, source, seed, args.duration, control) for label, control in rows
+            for room, source in room_map.items() for seed in args.seeds]
+    flights = []
+    with open(os.path.join(args.output, 'ablation.csv'), 'w', newline='') as f, \
+            ProcessPoolExecutor(args.jobs) as pool:
+        w = csv.writer(f)
+        w.writerow(['variant', 'room', 'seed', 'collisions', 'collisions_per_min',
+                    'turning_fraction', 'coverage', 'closest_m'])
+        futures = [pool.submit(_fly, item) for item in work]
+        for future in tqdm(as_completed(futures), total=len(futures), unit='flight'):
+            label, room, seed, s = future.result()
+            flights.append((label, room, s))
+            w.writerow([label, room, seed, s['collisions'], s['collisions_per_min'],
+                        s['turning_fraction'], s['coverage'], s['closest_approach_m']])
+            f.flush()
+    names = list(room_map)
+    print(f'\nin-process, seeds {seed_range(args.seeds)}, {args.duration:g} s flights: '
+          'collisions a minute / turning fraction / coverage\n')
+    print('| variant | ' + ' | '.join(names) + ' |')
+    print('|---|' + '---|' * len(names))
+    for label, _control in rows:
+        cells = []
+        for room in names:
+            ss = [s for lab, r, s in flights if lab == label and r == room]
+            minutes = sum(s['flight_time_s'] for s in ss) / 60.0
+            cells.append(f'{sum(s["collisions"] for s in ss) / max(minutes, 1e-9):.2f} / '
+                         f'{np.mean([s["turning_fraction"] for s in ss]):.3f} / '
+                         f'{np.mean([s["coverage"] for s in ss]):.3f}')
+        print(f'| {label} | ' + ' | '.join(cells) + ' |')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
