@@ -33,6 +33,8 @@ def test_images_folder_labels(tmp_path):
     k = np.arange(1, 100)
     assert np.allclose(seq.ttc, (100 - k) / 30.0) and np.allclose(seq.t, k / 30.0)
     assert seq.ttc[0] == pytest.approx(99 / 30) and seq.ttc[-1] == pytest.approx(1 / 30)
+    # frames.csv numbers a frame as the labels do, and names its file: image_1 is frame 1
+    assert seq.numbers[:3] == [1, 2, 3] and seq.files[:2] == ['image_1.png', 'image_2.png']
     # natural order: image_2 before image_10
     assert E.natural_key('image_2.png') < E.natural_key('image_10.png')
     assert E.frame_numbers(['a.png', 'b.png']) == [0, 1]          # no numbers: positions

@@ -344,7 +344,10 @@ def test_a_turn_soon_after_the_last_keeps_its_side_within_the_memory():
         ctl.update_entropy(t, 4.0)
         d = ctl.step(t)
         dirs.append((d.event.direction, d.event.side_from))
-        ctl.step(t + 0.3)                                   # the 0.2 s turn is over
+        ctl.update_sides(t + 0.3, 9.0, 9.0)                 # a clear view: the 0.2 s turn
+        ctl.update_flow(t + 0.3, 9.0, 0.3, 0.0)             # ends at this image
+        ctl.update_entropy(t + 0.3, 4.0)
+        assert ctl.step(t + 0.3).command == 0.0
     assert dirs == [('right', 'halves'), ('right', 'kept'), ('left', 'halves')]
 
 

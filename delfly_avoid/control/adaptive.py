@@ -17,8 +17,10 @@ back to the paper's behaviour:
   ``'right'`` turns right always, as the paper's c = -0.8.
 * **Length**: a turn lasts at least ``turn_min_s`` and goes on while the images decided
   during it still fire, up to ``turn_max_s``; it always ends by that bound, and the image
-  decided at its end never starts the next one. ``turn_min_s = turn_max_s = 1.5`` is the
-  paper's open-loop turn.
+  decided at its end never starts the next one. Both are judged on the images' capture
+  stamps (the first image at or past the bound ends it), so the turns are the same
+  whatever the order in which an image's messages arrive. ``turn_min_s = turn_max_s =
+  1.5`` is the paper's open-loop turn, to the frame.
 * **Gate**: within ``chain_window_s`` after a turn ends, a detection starts a new turn
   (to the same side) whatever the yaw rate: the yaw of the turn just ended would
   otherwise block the turn that a wall still ahead needs. 0 = the paper's gate always.
@@ -152,13 +154,22 @@ class AdaptivePolicy:
         self.state, self.turn_start, self.turn, self.turn_end = STRAIGHT, None, None, t
 
     def decide(self, t, image):
-        """Advance to time t with the image due now, or None; return the Decision."""
+        """
+        Return the Decision for the image due now (or None); t is the time.
+
+        The adaptive policy is judged on images alone, on their capture stamps: a turn
+        starts at an image, and whether it goes on or ends is decided at each image that
+        comes while it runs, so the decisions are the same however the messages of an
+        image arrive and however late the clock is. Between images the command holds;
+        stale inputs (no image for input_timeout) end a running turn.
+        """
         cfg = self.config.adaptive
         if self.state == TURNING:
-            if image is not None:
-                self.persists = bool(detect_adaptive(self.rule, cfg, image))
             t_min, t_max, c = self.turn
-            elapsed = t - self.turn_start
+            if image is None:
+                return Decision(c, TURNING)
+            self.persists = bool(detect_adaptive(self.rule, cfg, image))
+            elapsed = image.stamp - self.turn_start
             if elapsed < t_min - TIME_EPS:
                 return Decision(c, TURNING)
             if elapsed < t_max - TIME_EPS and self.persists:
@@ -166,21 +177,22 @@ class AdaptivePolicy:
                     self._extending = True
                     self.extended += 1
                 return Decision(c, TURNING)
-            self._end(t)
+            self._end(image.stamp)
             return Decision(0.0, STRAIGHT)     # the image at a turn's end starts none
         if image is None:
             return Decision(0.0, STRAIGHT)
         fired = detect_adaptive(self.rule, cfg, image)
         if not fired:
             return Decision(0.0, STRAIGHT)
+        s = image.stamp
         chained = (cfg.chain_window_s > 0 and self.turn_end is not None and
-                   t - self.turn_end <= cfg.chain_window_s)
+                   s - self.turn_end <= cfg.chain_window_s)
         if gate_blocks(self.rule, image.yaw_rate) and not chained:
             self.gate_blocks += 1
             return Decision(0.0, STRAIGHT, detections=fired, blocked_by_gate=True)
-        sign, why = self.side(t, image, chained, fired)
+        sign, why = self.side(s, image, chained, fired)
         c = sign * cfg.turn_command
-        self.state, self.turn_start = TURNING, t
+        self.state, self.turn_start = TURNING, s
         self.turn = (cfg.turn_min_s, cfg.turn_max_s, c)
         self.persists, self._extending = True, False
         self.last_sign = sign

@@ -17,6 +17,7 @@ import os
 
 import numpy as np
 
+from .mav_vehicle import over_the_radio
 from .metrics import FreeFloor, turning_fraction
 from .vehicle import VehicleConfig
 from .world import load_room, World
@@ -114,10 +115,12 @@ def fly(cfg):
     dt = 1.0 / cfg.fps
     n = int(round(cfg.duration * cfg.fps))
     keys = ('t', 'x', 'y', 'yaw', 'yaw_rate_true', 'tti_true', 'distance_ahead', 'clearance',
-            'tau', 'tau_sigma', 'entropy', 'yaw_rate', 'tau_left', 'tau_right', 'command')
+            'tau', 'tau_sigma', 'entropy', 'yaw_rate', 'tau_left', 'tau_right', 'entropy_left',
+            'entropy_right', 'command')
     rows = {k: np.full(n, np.nan) for k in keys}
     turns, collisions = [], []
     entropy = math.nan
+    halves = (math.nan, math.nan)
     command = 0.0
     for k in range(n):
         t = k * dt
@@ -127,18 +130,20 @@ def fly(cfg):
         fresh_entropy = gate.due(t)
         if fresh_entropy:
             entropy = tex.entropy(gray)
-            halves = tex.half_entropies(gray, side_samples) if side_samples else None
+            if side_samples:
+                halves = tex.half_entropies(gray, side_samples)
         rows_k = {'t': t, 'x': s.x, 'y': s.y, 'yaw': s.yaw,
                   'yaw_rate_true': vehicle.total_yaw_rate(), 'tti_true': vehicle.time_to_impact(),
                   'distance_ahead': vehicle.distance_ahead(),
                   'clearance': room.clearance(s.x, s.y), 'tau': est.tau,
                   'tau_sigma': est.tau_sigma, 'entropy': entropy, 'yaw_rate': est.yaw_rate,
-                  'tau_left': est.tau_left, 'tau_right': est.tau_right}
+                  'tau_left': est.tau_left, 'tau_right': est.tau_right,
+                  'entropy_left': halves[0], 'entropy_right': halves[1]}
         if ctl is not None:
             ctl.update_sides(t, est.tau_left, est.tau_right)
             ctl.update_flow(t, est.tau, est.tau_sigma, est.yaw_rate)
             if fresh_entropy:
-                if halves is not None:
+                if side_samples:
                     ctl.update_entropy_sides(t, *halves)
                 ctl.update_entropy(t, entropy)
             d = ctl.step(t)
@@ -148,7 +153,9 @@ def fly(cfg):
         rows_k['command'] = command
         for key, v in rows_k.items():
             rows[key][k] = v
-        collision = world.step(command)                  # applied from the next frame on
+        # applied from the next frame on, as the vehicle end gets it: an RC override's
+        # whole microseconds
+        collision = world.step(over_the_radio(command))
         if collision is not None:                        # caught and launched again
             # optic flow is not reset: the optic_flow node cannot know of the relaunch
             # either, so both see the same jump in the images and decide the same

@@ -10,7 +10,7 @@ value, and falls back to the pilot (rudder 0: flying straight) when overrides st
 
 import time
 
-from ..mavlink_link import mavutil_v2
+from ..mavlink_link import command_to_pwm, mavutil_v2
 
 UINT16_MAX = 65535
 
@@ -20,6 +20,23 @@ def check_connection(value):
     if value.startswith(('udpin:127.0.0.1:', 'udpin:localhost:')):
         return None
     return 'the simulated vehicle listens on udpin:127.0.0.1:PORT only'
+
+
+def pwm_to_command(pwm, center=1500, half_range=500):
+    """Return the rudder command of an RC override's pulse width (us)."""
+    return (pwm - center) / half_range
+
+
+def over_the_radio(command, center=1500, half_range=500):
+    """
+    Return the command the vehicle flies for a ground-station command sent as RC override.
+
+    The pulse width is a whole number of microseconds (mavlink_link.command_to_pwm), so
+    the command arrives rounded to 1 / half_range: -0.813 flies as -0.814. The in-process
+    runner applies the same rounding, so that it flies what the nodes fly.
+    """
+    return max(-1.0, min(1.0, pwm_to_command(command_to_pwm(command, center, half_range),
+                                             center, half_range)))
 
 
 class VehicleLink:
@@ -66,7 +83,7 @@ class VehicleLink:
                     continue
                 if v == UINT16_MAX or (self.channel > 8 and v == 0):
                     continue                              # "ignore this channel"
-                cmd = (v - self.center) / self.half
+                cmd = pwm_to_command(v, self.center, self.half)
             else:
                 if m.r == 32767:
                     self.override, self.override_time = None, None
