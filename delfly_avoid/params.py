@@ -248,7 +248,7 @@ RUDDER_CONTROLLER = (
           'this (a wall beside the path); 0 = off.', lo=0.0, hi=100.0, unit='s'),
     Param('adaptive.half_entropy_threshold', _adaptive('half_entropy_threshold'),
           'Adaptive: detection also when the TMG entropy of an image half (appearance/sides) '
-          'is below this and below the other half\'s by adaptive.side_entropy_margin (a '
+          "is below this and below the other half's by adaptive.side_entropy_margin (a "
           'plain surface close up on one side); 0 = off.', lo=0.0, hi=32.0, unit='bit'),
     Param('adaptive.turn_direction', _adaptive('turn_direction'),
           'Adaptive: away = turn away from the nearer image half; right = always right, as '

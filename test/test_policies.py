@@ -67,9 +67,8 @@ def test_the_adaptive_policy_set_as_the_paper_turns_as_the_paper(name):
     da, ea = replay(a, deliveries())
     db, eb = replay(b, deliveries())
     # the adaptive events also say where the side came from and the halves (NaN here)
-    eb = [{k: v for k, v in e.items() if k not in ('side_from', 'tau_left', 'tau_right',
-                                                 'entropy_left', 'entropy_right')}
-          for e in eb]
+    extra = ('side_from', 'tau_left', 'tau_right', 'entropy_left', 'entropy_right')
+    eb = [{k: v for k, v in e.items() if k not in extra} for e in eb]
     assert (da, ea) == (db, eb) and a.turns == b.turns > 20
 
 

@@ -58,7 +58,8 @@ def plain_half(image, margin):
 
 def detect_adaptive(rule, cfg, image):
     """
-    Return the cues that fire: the paper's rule on the adaptive thresholds, and
+    Return the cues that fire: the paper's rule on the adaptive thresholds, and more.
+
     'half' for a near image half (optic flow), 'half_appearance' for one half plainer
     than the other (appearance variation).
     """

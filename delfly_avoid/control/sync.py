@@ -17,9 +17,10 @@ image's own entropy when texton_entropy processes it: the same RateGate on the s
 stamps says which images those are. When the policy needs the image halves, it waits for
 the image's optic-flow halves (optic_flow/sides) and for the appearance halves of the
 entropy it is decided with (appearance/sides) too, each once one has come (a node that
-sends none leaves those halves unknown, NaN). Decisions then depend on the stamps only, never on which
-message arrives first (lock-step simulation, replay at any speed). An image still waiting
-when a newer one arrives is given up (``appearance_given_up``). No rclpy.
+sends none leaves those halves unknown, NaN). Decisions then depend on the stamps only,
+never on which message arrives first (lock-step simulation, replay at any speed). An
+image still waiting when a newer one arrives is given up (``appearance_given_up``).
+No rclpy.
 """
 
 import math
