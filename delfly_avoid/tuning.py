@@ -27,9 +27,39 @@ import math
 # in the office (1.1 collisions a minute, turning 0.27, coverage 0.46: 2.7)
 TURNING_WEIGHT = 2.0
 COVERAGE_WEIGHT = 2.0
+# against a reference controller flown on the same flights (fig. 6's, by default), a room
+# may turn at most TURNING_SLACK more and must cover at least COVERAGE_SHARE of its floor;
+# each 0.01 missed costs 0.01 x FLOOR_WEIGHT, a tenth of a collision a minute
+TURNING_SLACK, COVERAGE_SHARE, FLOOR_WEIGHT = 0.05, 0.9, 10.0
 
 
-def score(summaries, turning_weight=TURNING_WEIGHT, coverage_weight=COVERAGE_WEIGHT):
+def totals(summaries):
+    """Return collisions a minute, the mean turning fraction and the mean coverage."""
+    minutes = sum(s['flight_time_s'] for s in summaries) / 60.0
+    n = max(len(summaries), 1)
+    return (sum(s['collisions'] for s in summaries) / max(minutes, 1e-9),
+            sum(s['turning_fraction'] for s in summaries) / n,
+            sum(s['coverage'] for s in summaries) / n)
+
+
+def reference_floors(summaries):
+    """Return {room: (turning fraction, coverage)} of the reference controller's flights."""
+    rooms = sorted({s['room'] for s in summaries})
+    return {r: totals([s for s in summaries if s['room'] == r])[1:] for r in rooms}
+
+
+def floor_misses(summaries, floors):
+    """Return the sum over rooms of the turning above and the coverage below the floors."""
+    missed = 0.0
+    for room, (turning_ref, coverage_ref) in floors.items():
+        _, turning, coverage = totals([s for s in summaries if s['room'] == room])
+        missed += max(0.0, turning - turning_ref - TURNING_SLACK)
+        missed += max(0.0, COVERAGE_SHARE * coverage_ref - coverage)
+    return missed
+
+
+def score(summaries, turning_weight=TURNING_WEIGHT, coverage_weight=COVERAGE_WEIGHT,
+          floors=None):
     """
     Return the objective of a set of flights (lower is better).
 
@@ -37,15 +67,18 @@ def score(summaries, turning_weight=TURNING_WEIGHT, coverage_weight=COVERAGE_WEI
     + coverage_weight x (1 - the mean coverage). A collision costs more than any
     difference of turning or coverage between sensible controllers; among equally safe
     ones, the one that turns less and sees more of the room wins, and one that circles
-    loses even without a collision.
+    loses even without a collision. With ``floors`` ({room: (turning, coverage)} of a
+    reference controller on the same flights, :func:`reference_floors`), every room that
+    turns more than its reference plus TURNING_SLACK, or covers less than COVERAGE_SHARE
+    of it, adds FLOOR_WEIGHT x the amount missed.
     """
     if not summaries:
         return math.inf
-    minutes = sum(s['flight_time_s'] for s in summaries) / 60.0
-    collisions = sum(s['collisions'] for s in summaries) / max(minutes, 1e-9)
-    turning = sum(s['turning_fraction'] for s in summaries) / len(summaries)
-    coverage = sum(s['coverage'] for s in summaries) / len(summaries)
-    return collisions + turning_weight * turning + coverage_weight * (1.0 - coverage)
+    collisions, turning, coverage = totals(summaries)
+    value = collisions + turning_weight * turning + coverage_weight * (1.0 - coverage)
+    if floors:
+        value += FLOOR_WEIGHT * floor_misses(summaries, floors)
+    return value
 
 
 @dataclass(frozen=True)

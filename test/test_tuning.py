@@ -142,3 +142,17 @@ def test_held_out_seeds_must_be_unseen(tmp_path):
     with pytest.raises(SystemExit, match='share'):
         tune_controller.main(['--seeds', '1-8', '--heldout-seeds', '8-9',
                               '--output', str(tmp_path)])
+
+
+def test_the_floors_make_a_room_that_turns_more_than_the_reference_pay():
+    ref = [{**flight(turning=0.3, coverage=0.4), 'room': 'a'},
+           {**flight(turning=0.4, coverage=0.3), 'room': 'b'}]
+    floors = tuning.reference_floors(ref)
+    assert floors == {'a': (0.3, 0.4), 'b': (0.4, 0.3)}
+    within = [{**flight(turning=0.34, coverage=0.37), 'room': 'a'},
+              {**flight(turning=0.44, coverage=0.28), 'room': 'b'}]
+    assert tuning.score(within, floors=floors) == pytest.approx(tuning.score(within))
+    beyond = [{**flight(turning=0.40, coverage=0.40), 'room': 'a'},     # 0.05 over
+              {**flight(turning=0.40, coverage=0.20), 'room': 'b'}]     # 0.07 under
+    assert tuning.score(beyond, floors=floors) == pytest.approx(
+        tuning.score(beyond) + tuning.FLOOR_WEIGHT * (0.05 + 0.07))

@@ -98,15 +98,16 @@ class RudderControllerNode(Node):
         self._decide(immediate=True)
 
     def _on_sides(self, msg):
-        self.stats.count('sides_received')
-        self.controller.update_sides(self._stamp(msg), msg.vector.x, msg.vector.y)
-        if self.controller.sync.needs_sides:   # an image may be waiting for its sides
-            self._decide(immediate=True)
+        self._on_halves(msg, 'sides_received', self.controller.update_sides)
 
     def _on_appearance_sides(self, msg):
-        self.stats.count('appearance_sides_received')
-        self.controller.update_entropy_sides(self._stamp(msg), msg.vector.x, msg.vector.y)
-        if self.controller.sync.needs_sides:
+        self._on_halves(msg, 'appearance_sides_received', self.controller.update_entropy_sides)
+
+    def _on_halves(self, msg, counter, update):
+        """Record an image's two halves (left in vector.x, right in vector.y)."""
+        self.stats.count(counter)
+        update(self._stamp(msg), msg.vector.x, msg.vector.y)
+        if self.controller.sync.needs_sides:   # an image may be waiting for them
             self._decide(immediate=True)
 
     def _on_appearance(self, msg):

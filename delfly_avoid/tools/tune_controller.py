@@ -13,8 +13,10 @@ TPE sampler and flies them on the training seeds in every room, in-process
 ``LocalCluster`` of ``--workers`` processes on this machine (on 127.0.0.1), or the
 cluster whose scheduler ``--scheduler`` names. The objective (``tuning.score``):
 collisions a minute first, then twice the turning fraction, then twice the room left
-unvisited. ``--trials-at-once K`` asks K trials before telling any, so a large cluster
-flies K trials' flights together.
+unvisited; with ``--against paper``, fig. 6's controller is flown on the training
+flights first, and every room that turns more than it plus 5 points, or covers
+less than 0.9 of its floor, pays ten times the amount missed. ``--trials-at-once K`` asks
+K trials before telling any, so a large cluster flies K trials' flights together.
 
 Written as they come, into ``--output``: ``trials.csv`` (one row per finished trial: its
 number, score, collisions a minute, turning fraction, coverage and parameters, rewritten
@@ -35,6 +37,7 @@ import sys
 import time
 
 from .cli import rooms as room_arg, seed_range, seeds as seeds_arg
+from ..tuning import totals
 
 PIP = 'python3 -m pip install "optuna>=4" "dask[distributed]>=2024.1"'
 TRIAL_COLUMNS = ('trial', 'score', 'collisions_per_min', 'turning_fraction', 'coverage',
@@ -65,15 +68,6 @@ def client_for(args):
                            host='127.0.0.1', dashboard_address='127.0.0.1:0',
                            worker_dashboard_address='127.0.0.1:0')
     return Client(cluster)
-
-
-def totals(summaries):
-    """Return collisions a minute, mean turning fraction and mean coverage of flights."""
-    minutes = sum(s['flight_time_s'] for s in summaries) / 60.0
-    n = max(len(summaries), 1)
-    return (sum(s['collisions'] for s in summaries) / max(minutes, 1e-9),
-            sum(s['turning_fraction'] for s in summaries) / n,
-            sum(s['coverage'] for s in summaries) / n)
 
 
 def params_yaml(params, comment):
@@ -154,11 +148,37 @@ def write_trials(study, path):
     return rows
 
 
+def reference(args, client, study):
+    """
+    Return the floors of the score: fig. 6's turning and coverage on the training flights.
+
+    Flown once, at the study's start, and kept with the study (a study that goes on from
+    its storage reuses them); None with ``--against none``.
+    """
+    from .. import tuning
+    if args.against == 'none':
+        return None
+    if 'floors' not in study.user_attrs:
+        flights = [tuning.Flight(room, seed, args.duration, {'controller': 'paper'},
+                                 args.degradation)
+                   for room in args.room_map.values() for seed in args.seeds]
+        done = [None] * len(flights)
+        for i, s in tuning.fly_all(client, flights):
+            done[i] = s
+        floors = tuning.reference_floors(done)
+        study.set_user_attr('floors', {r: list(v) for r, v in floors.items()})
+        print('against fig. 6 on the training flights: ' + ', '.join(
+            f'{r} turning {t:.3f}, coverage {c:.3f}' for r, (t, c) in floors.items()),
+            flush=True)
+    return {r: tuple(v) for r, v in study.user_attrs['floors'].items()}
+
+
 def run_study(args, client, study, flights_bar=None):
     """Run args.trials more trials; trials.csv is rewritten as each one ends."""
     from .. import tuning
     rooms = list(args.room_map.values())
     path = os.path.join(args.output, 'trials.csv')
+    floors = reference(args, client, study)
     done = 0
     while done < args.trials:
         batch = [study.ask() for _ in range(min(args.trials_at_once, args.trials - done))]
@@ -190,7 +210,8 @@ def run_study(args, client, study, flights_bar=None):
                 trial.set_user_attr(f'{name}:collisions_per_min', c)
                 trial.set_user_attr(f'{name}:turning_fraction', tf)
                 trial.set_user_attr(f'{name}:coverage', cv)
-            study.tell(trial, tuning.score(res, args.turning_weight, args.coverage_weight))
+            study.tell(trial, tuning.score(res, args.turning_weight, args.coverage_weight,
+                                           floors))
             done += 1
             write_trials(study, path)
             if flights_bar is not None:
@@ -240,6 +261,11 @@ def parser():
     ap.add_argument('--scheduler', default='', help='an existing Dask scheduler, e.g. '
                     'tcp://HOST:8786 (default: a LocalCluster on 127.0.0.1)')
     ap.add_argument('--seed', type=int, default=0, help='seed of the TPE sampler')
+    ap.add_argument('--against', default='none', choices=('paper', 'none'),
+                    help="paper: fly fig. 6's controller on the training flights first, and "
+                         'penalise every room that turns more than it plus 5 points or covers '
+                         'less than 0.9 of it (default none: collisions first, then turning '
+                         'and coverage)')
     ap.add_argument('--turning-weight', type=float, default=2.0)
     ap.add_argument('--coverage-weight', type=float, default=2.0)
     ap.add_argument('--storage', default=None,
