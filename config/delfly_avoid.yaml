@@ -129,7 +129,7 @@
       # Adaptive: ... and goes on while its images still fire, up to this (>= adaptive.turn_min_s). [s]
       turn_max_s: 0.941
       # Adaptive: a detection this soon after a turn starts the next one to the same side whatever the yaw rate; 0 = the gate always holds. [s]
-      chain_window_s: 0.044
+      chain_window_s: 0.0
 
 /**/mavlink_bridge:
   ros__parameters:

@@ -58,7 +58,7 @@ class AdaptiveConfig:
     side_memory_s: float = 1.073         # s: a turn this soon after the last keeps its side
     turn_min_s: float = 0.533            # s: every turn lasts at least this ...
     turn_max_s: float = 0.941            # s: ... and at most this, while still detected
-    chain_window_s: float = 0.044        # s: this soon after a turn, the gate is waived
+    chain_window_s: float = 0.0          # s: this soon after a turn, the gate is waived
 
     def check(self):
         """Return None when consistent, else the reason."""

@@ -7,13 +7,17 @@ Ablation of the adaptive controller: each of its ingredients off in turn, side b
         [--duration 60] [--jobs 2] [--output ablation_output]
 
 Flies, in-process (``sim/lockstep.py``, the batch's ``--engine inprocess``), the package's
-adaptive controller with every ingredient, then with one ingredient at a time switched
-back to what fig. 6 does, and fig. 6 itself, on the same seeds in every room:
+adaptive controller as shipped, then with one ingredient at a time switched back to what
+fig. 6 does (or, for the side, the other way round), and fig. 6 itself, on the same seeds
+in every room:
 
-* ``side``: turn_direction right (always to the right) instead of away from the nearer half;
+* ``side``: the other turn_direction than the shipped one (``away`` from the nearer half
+  when the default is ``right``, always ``right`` when it is ``away``);
 * ``length``: turn_max_s = turn_min_s (a fixed turn) instead of lasting while detected;
-* ``gate``: chain_window_s = 0 (the yaw gate always holds);
-* ``half``: half_tau_max = 0 (no detection by the nearer half);
+* ``gate``: the other side of the gate waiver: chain_window_s = 0 (the yaw gate always
+  holds) when the shipped window is open, a window of turn_min_s when it is closed;
+* ``half``: half_tau_max = 0 (no detection by the nearer half's optic flow);
+* ``half appearance``: half_entropy_threshold = 0 (no detection by a plain image half);
 * ``thresholds``: fig. 6's thresholds (tau_max, tau_sigma_max, entropy, yaw gate)
   instead of the tuned ones.
 
@@ -38,18 +42,28 @@ THRESHOLDS = ('tau_max', 'tau_sigma_max', 'entropy_threshold', 'yaw_rate_gate_de
 
 
 def variants():
-    """Return [(label, rudder_controller parameters)]: all, each ingredient off, fig. 6."""
+    """Return [(label, rudder_controller parameters)]: shipped, each ingredient changed, fig. 6."""
     d = P.defaults('rudder_controller')
-    off = {
-        'side': {'adaptive.turn_direction': 'right'},
-        'length': {'adaptive.turn_max_s': d['adaptive.turn_min_s']},
-        'gate': {'adaptive.chain_window_s': 0.0},
-        'half': {'adaptive.half_tau_max': 0.0},
-        'thresholds': {f'adaptive.{k}': d[k] for k in THRESHOLDS},
-    }
-    out = [('adaptive, every ingredient', {'controller': 'adaptive'})]
-    out += [(f'adaptive without {name}', {'controller': 'adaptive', **v})
-            for name, v in off.items()]
+    other_side = 'away' if d['adaptive.turn_direction'] == 'right' else 'right'
+    if d['adaptive.chain_window_s'] > 0:
+        gate = ('adaptive without gate waiver (chain_window_s 0)',
+                {'adaptive.chain_window_s': 0.0})
+    else:
+        gate = (f'adaptive, gate waived for {d["adaptive.turn_min_s"]:g} s after a turn',
+                {'adaptive.chain_window_s': d['adaptive.turn_min_s']})
+    changed = [
+        (f'adaptive, turn_direction {other_side}', {'adaptive.turn_direction': other_side}),
+        ('adaptive without length (a fixed turn)',
+         {'adaptive.turn_max_s': d['adaptive.turn_min_s']}),
+        gate,
+        ('adaptive without half (half_tau_max 0)', {'adaptive.half_tau_max': 0.0}),
+        ('adaptive without half appearance (half_entropy_threshold 0)',
+         {'adaptive.half_entropy_threshold': 0.0}),
+        ("adaptive with fig. 6's thresholds",
+         {f'adaptive.{k}': d[k] for k in THRESHOLDS}),
+    ]
+    out = [('adaptive, as shipped', {'controller': 'adaptive'})]
+    out += [(label, {'controller': 'adaptive', **v}) for label, v in changed]
     return out + [('paper (fig. 6)', {'controller': 'paper'})]
 
 
