@@ -8,8 +8,8 @@ Ablation of the adaptive controller: each of its ingredients off in turn, side b
 
 Flies, in-process (``sim/lockstep.py``, the batch's ``--engine inprocess``), the package's
 adaptive controller as shipped, then with one ingredient at a time switched back to what
-fig. 6 does (or, for the side, the other way round), and fig. 6 itself, on the same seeds
-in every room:
+fig. 6 does (or, for the side and the gate, to the other setting), and fig. 6 itself, on
+the same seeds in every room:
 
 * ``side``: the other turn_direction than the shipped one (``away`` from the nearer half
   when the default is ``right``, always ``right`` when it is ``away``);

@@ -1,0 +1,25 @@
+# Copyright 2026 delfly_avoid developers
+# SPDX-License-Identifier: Apache-2.0
+"""The ablation flies the shipped controller, each ingredient changed once, and fig. 6."""
+
+from delfly_avoid import params as P
+from delfly_avoid.tools.ablation import variants
+
+
+def test_each_variant_changes_one_ingredient_against_the_shipped_controller():
+    d = P.defaults('rudder_controller')
+    rows = variants()
+    labels = [label for label, _ in rows]
+    assert labels[0] == 'adaptive, as shipped' and rows[0][1] == {'controller': 'adaptive'}
+    assert rows[-1][1] == {'controller': 'paper'}
+    assert len(set(labels)) == len(labels)
+    for label, control in rows[1:-1]:
+        assert control['controller'] == 'adaptive'
+        changed = {k: v for k, v in control.items() if k != 'controller'}
+        # every variant flies something other than the shipped value of what it changes
+        assert changed and all(d[k] != v for k, v in changed.items()), label
+    by_key = {k: v for _, c in rows[1:-1] for k, v in c.items() if k != 'controller'}
+    assert by_key['adaptive.turn_direction'] != d['adaptive.turn_direction']
+    assert (by_key['adaptive.chain_window_s'] > 0) == (d['adaptive.chain_window_s'] == 0)
+    assert by_key['adaptive.half_entropy_threshold'] == 0.0
+    assert by_key['adaptive.turn_max_s'] == d['adaptive.turn_min_s']
