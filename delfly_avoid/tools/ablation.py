@@ -36,6 +36,7 @@ from tqdm import tqdm
 
 from .cli import rooms as room_arg, seed_range, seeds as seeds_arg
 from .. import params as P
+from ..control.config import DIRECTIONS
 from ..sim.lockstep import FlightConfig, fly
 
 THRESHOLDS = ('tau_max', 'tau_sigma_max', 'entropy_threshold', 'yaw_rate_gate_deg_s')
@@ -44,7 +45,7 @@ THRESHOLDS = ('tau_max', 'tau_sigma_max', 'entropy_threshold', 'yaw_rate_gate_de
 def variants():
     """Return [(label, rudder_controller parameters)]: shipped, each ingredient changed, fig. 6."""
     d = P.defaults('rudder_controller')
-    other_side = 'away' if d['adaptive.turn_direction'] == 'right' else 'right'
+    other_side = next(x for x in DIRECTIONS if x != d['adaptive.turn_direction'])
     if d['adaptive.chain_window_s'] > 0:
         gate = ('adaptive without gate waiver (chain_window_s 0)',
                 {'adaptive.chain_window_s': 0.0})
