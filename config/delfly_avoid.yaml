@@ -119,7 +119,7 @@
       # Adaptive: the halves choose the side only when their nearness (1 / tau) differs by more than this. [1/s]
       side_margin: 0.172
       # Adaptive: appearance halves that differ by more than this: the plainer one can fire (adaptive.half_entropy_threshold) and, where the optic-flow halves do not choose, the turn goes away from it. [bit]
-      side_entropy_margin: 1.0
+      side_entropy_margin: 2.0
       # Adaptive: a turn that starts within this of the last one's end keeps its side. [s]
       side_memory_s: 1.073
       # Adaptive: |rudder command| of a turn (paper: 0.8).
