@@ -112,6 +112,8 @@
       half_tau_max: 1.19
       # Adaptive: detection also when the TMG entropy of an image half (appearance/sides) is below this and below the other half's by adaptive.side_entropy_margin (a plain surface close up on one side); 0 = off. [bit]
       half_entropy_threshold: 0.4
+      # Adaptive: detection also when the optic flow has given no estimate (too few features tracked: a textureless surface filling the view) for this long, on the images' capture stamps; 0 = off. [s]
+      flow_lost_s: 0.133
       # Adaptive: away = turn away from the nearer image half; right = always right, as the paper.
       turn_direction: "right"
       # Adaptive: the halves choose the side only when the nearer one is nearer than this; else the turn keeps the last side. [s]

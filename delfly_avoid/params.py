@@ -250,6 +250,10 @@ RUDDER_CONTROLLER = (
           'Adaptive: detection also when the TMG entropy of an image half (appearance/sides) '
           "is below this and below the other half's by adaptive.side_entropy_margin (a "
           'plain surface close up on one side); 0 = off.', lo=0.0, hi=32.0, unit='bit'),
+    Param('adaptive.flow_lost_s', _adaptive('flow_lost_s'),
+          'Adaptive: detection also when the optic flow has given no estimate (too few '
+          'features tracked: a textureless surface filling the view) for this long, on '
+          "the images' capture stamps; 0 = off.", lo=0.0, hi=10.0, unit='s'),
     Param('adaptive.turn_direction', _adaptive('turn_direction'),
           'Adaptive: away = turn away from the nearer image half; right = always right, as '
           'the paper.', choices=DIRECTIONS),

@@ -105,6 +105,7 @@ SPACE = {
     'adaptive.half_tau_max': Range(0.0, 2.5),
     'adaptive.half_entropy_threshold': Range(0.0, 1.5),
     'adaptive.side_entropy_margin': Range(0.2, 3.0),
+    'adaptive.flow_lost_s': Range(0.0, 0.5),
     'adaptive.side_tau_max': Range(0.5, 5.0),
     'adaptive.side_margin': Range(0.0, 0.5),
     'adaptive.side_memory_s': Range(0.0, 3.0),

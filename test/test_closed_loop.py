@@ -8,7 +8,7 @@ import os
 from delfly_avoid.tools import demo
 from delfly_avoid.tools import flight_analysis
 from delfly_avoid.tools.flight_analysis import read_flight
-from delfly_avoid.tools.plot import flight_segments
+from delfly_avoid.tools.plot import flight_segments, turn_groups
 from harness import read_bag
 import numpy as np
 import pytest
@@ -88,3 +88,16 @@ def test_a_relaunch_is_not_drawn_as_flight(flights):
     for seg in segments:
         if len(seg) > 1:
             assert np.hypot(*np.diff(xy[seg], axis=0).T).max() < 0.2
+
+
+def test_every_combination_of_cues_gets_its_own_turn_colour():
+    cues = [['optic_flow'], ['flow_lost'], ['half_appearance'], ['appearance', 'flow_lost'],
+            ['flow_lost'], ['optic_flow', 'half']]
+    turns = [{'t': float(k), 'x': 0.0, 'y': 0.0, 'cues': c} for k, c in enumerate(cues)]
+    groups = turn_groups(turns)
+    keys = [k for k, _, _ in groups]
+    assert keys == ['optic_flow', 'optic_flow+half', 'appearance+flow_lost', 'flow_lost',
+                    'half_appearance']                 # the listed first, then sorted
+    assert len({c for _, c, _ in groups}) == len(groups)
+    assert sorted(tr['t'] for _, _, pts in groups for tr in pts) == [0.0, 1, 2, 3, 4, 5]
+    assert [tr['t'] for k, _, pts in groups if k == 'flow_lost' for tr in pts] == [1.0, 4.0]

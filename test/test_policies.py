@@ -31,7 +31,7 @@ AS_PAPER = {'turn_direction': 'right', 'turn_min_s': 1.5, 'turn_max_s': 1.5,
             'chain_window_s': 0.0, 'turn_command': 0.8, 'tau_max': 2.216, 'tau_sigma_max': 2.0,
             'entropy_threshold': 1.023, 'yaw_rate_gate_deg_s': 12.0, 'half_tau_max': 0.0,
             'half_entropy_threshold': 0.0, 'side_entropy_margin': 1.0, 'side_tau_max': 100.0,
-            'side_margin': 0.0, 'side_memory_s': 0.0}
+            'side_margin': 0.0, 'side_memory_s': 0.0, 'flow_lost_s': 0.0}
 
 
 def paper(**kw):
@@ -272,6 +272,53 @@ def test_a_plain_surface_close_on_one_side_fires_and_turns_the_mav_away(side):
     plain = d.event.values['entropy_left' if side == 'left' else 'entropy_right']
     other = d.event.values['entropy_right' if side == 'left' else 'entropy_left']
     assert plain < 0.6 and other - plain > 1.0
+
+
+@pytest.mark.parametrize('lost_s', [0.0, 0.1])
+def test_a_cupboard_face_ahead_that_optic_flow_cannot_track_fires_when_the_flow_is_lost(lost_s):
+    """
+    Head-on at a wall of cupboard doors, the optic flow is lost long before it is reached.
+
+    From about 1.6 m on, too few of its corners are tracked for an estimate (tau_OF NaN).
+    With flow_lost_s the turn starts there; without it, the (here quiet) paper rule never
+    fires.
+    """
+    door = wall(4.0, -20.0, 4.0, 20.0, texture='cupboard', seed=16)
+    frames = fly_straight({**ROOM, 'walls': [{**door, 'scale': 2.2}]}, seconds=7.0)
+    flow, lost = OpticFlow(), []
+    for gray, t, tti in frames:
+        if not math.isfinite(flow.update(gray, t).tau):
+            lost.append(tti * 0.6)                        # m from the wall
+    assert len(lost) > 30 and 1.3 < lost[1] < 2.0         # lost[0]: the first frame
+    d = first_turn(frames, flow_lost_s=lost_s, tau_max=0.1, entropy_threshold=0.0)
+    if lost_s == 0.0:
+        assert d is None
+    else:
+        assert d is not None and d.event.cues == ['flow_lost'], d
+        assert math.isnan(d.event.values['tau'])
+        distance = 4.0 - 0.6 * d.event.stamp
+        assert 1.2 < distance < lost[1]                   # 0.1 s after the flow was lost
+
+
+def test_flow_lost_fires_only_after_a_run_of_images_without_an_estimate_this_long():
+    ctl = RudderController(adaptive(flow_lost_s=0.1, turn_min_s=0.2, turn_max_s=1.0,
+                                    tau_max=0.1))
+    taus = [9.0] + [math.nan] * 2 + [9.0] + [math.nan] * 3 + [math.nan] * 40
+    events, commands = [], []
+    for k, tau in enumerate(taus):                      # 30 images a second
+        t = k / 30
+        ctl.update_flow(t, tau, 0.5 if tau == tau else math.nan, 0.0)
+        ctl.update_entropy(t, 4.0)
+        d = ctl.step(t)
+        commands.append(d.command)
+        if d.event is not None:
+            events.append((k, d.event.cues))
+    # two images without (1/30 s) then an estimate: nothing; the run from image 4 on
+    # reaches 0.1 s at image 7, and the turn goes on while it lasts, to its 1 s bound;
+    # the image at its end starts none, the next one (the flow still lost) the next turn
+    assert [k for k, c in enumerate(commands) if c != 0.0][0] == 7
+    assert events[:2] == [(7, ['flow_lost']), (38, ['flow_lost'])]
+    assert all(c != 0.0 for c in commands[7:37]) and commands[37] == 0.0
 
 
 def test_both_halves_plain_is_a_wall_that_fills_the_view_not_a_side():

@@ -3,9 +3,10 @@
 """
 The adaptive avoidance policy: fig. 6's detection, a turn that picks its side and length.
 
-It detects with the paper's rule (:func:`delfly_avoid.control.paper.detect`, on the same
-thresholds) and goes beyond fig. 6 in three ways, each of which one parameter switches
-back to the paper's behaviour:
+It detects with the paper's rule (:func:`delfly_avoid.control.paper.detect`, on thresholds
+of its own), and also on a near image half, a plain image half and optic flow lost
+(:func:`detect_adaptive`; each one a parameter, 0 = off). Its turn goes beyond fig. 6 in
+three ways, each of which one parameter switches back to the paper's behaviour:
 
 * **Side** (``turn_direction = 'away'``): the turn goes away from the nearer image half.
   Each half's optic-flow time-to-impact (``Image.tau_left``, ``tau_right``) gives its
@@ -56,16 +57,21 @@ def plain_half(image, margin):
     return min(h_left, h_right) if abs(h_left - h_right) > margin else math.nan
 
 
-def detect_adaptive(rule, cfg, image):
+def detect_adaptive(rule, cfg, image, flow_lost_for=0.0):
     """
     Return the cues that fire: the paper's rule on the adaptive thresholds, and more.
 
     'half' for a near image half (optic flow), 'half_appearance' for one half plainer
-    than the other (appearance variation).
+    than the other (appearance variation), 'flow_lost' when the optic flow has given no
+    estimate for ``flow_lost_for`` s (capture stamps) up to this image, at least
+    ``cfg.flow_lost_s``.
     """
     fired = detect(rule, image.tau, image.tau_sigma, image.entropy)
     if rule.use_optic_flow and nearer_half(image) < cfg.half_tau_max:
         fired.append('half')
+    if rule.use_optic_flow and cfg.flow_lost_s > 0 and \
+            flow_lost_for >= cfg.flow_lost_s - TIME_EPS:
+        fired.append('flow_lost')
     if rule.use_appearance and \
             plain_half(image, cfg.side_entropy_margin) < cfg.half_entropy_threshold:
         fired.append('half_appearance')
@@ -95,6 +101,7 @@ class AdaptivePolicy:
         self.gate_blocks = 0
         self.chained = 0               # turns started in the chain window, past the gate
         self.extended = 0              # turns that went on past turn_min_s
+        self.lost_since = None         # stamp of the first of the images without optic flow
 
     @property
     def config(self):
@@ -120,6 +127,7 @@ class AdaptivePolicy:
     def abort(self):
         """End a running turn at once (stale inputs, time running backwards)."""
         ended = self.state == TURNING
+        self.lost_since = None
         self.state, self.turn_start, self.turn = STRAIGHT, None, None
         return ended
 
@@ -151,6 +159,21 @@ class AdaptivePolicy:
                 return (-1 if h_left < h_right else 1), 'appearance halves'
         return (self.last_sign or -1), 'tie'
 
+    def flow_lost_for(self, image):
+        """
+        Return for how long (s, capture stamps) the optic flow has had no estimate.
+
+        0 while the newest image has a tau_OF; else the time from the first image of the
+        run without one to this image (a textureless surface filling the view leaves the
+        corner detector too few features to track).
+        """
+        if math.isfinite(image.tau):
+            self.lost_since = None
+            return 0.0
+        if self.lost_since is None or image.stamp < self.lost_since:
+            self.lost_since = image.stamp
+        return image.stamp - self.lost_since
+
     def _end(self, t):
         self.state, self.turn_start, self.turn, self.turn_end = STRAIGHT, None, None, t
 
@@ -169,7 +192,8 @@ class AdaptivePolicy:
             t_min, t_max, c = self.turn
             if image is None:
                 return Decision(c, TURNING)
-            self.persists = bool(detect_adaptive(self.rule, cfg, image))
+            self.persists = bool(detect_adaptive(self.rule, cfg, image,
+                                                 self.flow_lost_for(image)))
             elapsed = image.stamp - self.turn_start
             if elapsed < t_min - TIME_EPS:
                 return Decision(c, TURNING)
@@ -182,7 +206,7 @@ class AdaptivePolicy:
             return Decision(0.0, STRAIGHT)     # the image at a turn's end starts none
         if image is None:
             return Decision(0.0, STRAIGHT)
-        fired = detect_adaptive(self.rule, cfg, image)
+        fired = detect_adaptive(self.rule, cfg, image, self.flow_lost_for(image))
         if not fired:
             return Decision(0.0, STRAIGHT)
         s = image.stamp

@@ -55,6 +55,7 @@ class AdaptiveConfig:
     half_tau_max: float = 1.19           # s: a half nearer than this fires too (0 = never)
     half_entropy_threshold: float = 0.4  # bit: a half plainer than this fires (0 = never)
     side_entropy_margin: float = 2.0     # bit: ... when the other half has this much more
+    flow_lost_s: float = 0.133           # s: no optic-flow estimate this long fires (0 = never)
     side_memory_s: float = 1.073         # s: a turn this soon after the last keeps its side
     turn_min_s: float = 0.533            # s: every turn lasts at least this ...
     turn_max_s: float = 0.941            # s: ... and at most this, while still detected

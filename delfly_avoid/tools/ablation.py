@@ -18,6 +18,7 @@ the same seeds in every room:
   holds) when the shipped window is open, a window of turn_min_s when it is closed;
 * ``half``: half_tau_max = 0 (no detection by the nearer half's optic flow);
 * ``half appearance``: half_entropy_threshold = 0 (no detection by a plain image half);
+* ``flow lost``: flow_lost_s = 0 (no detection when the optic flow has no estimate);
 * ``thresholds``: fig. 6's thresholds (tau_max, tau_sigma_max, entropy, yaw gate)
   instead of the tuned ones.
 
@@ -60,6 +61,7 @@ def variants():
         ('adaptive without half (half_tau_max 0)', {'adaptive.half_tau_max': 0.0}),
         ('adaptive without half appearance (half_entropy_threshold 0)',
          {'adaptive.half_entropy_threshold': 0.0}),
+        ('adaptive without flow lost (flow_lost_s 0)', {'adaptive.flow_lost_s': 0.0}),
         ("adaptive with fig. 6's thresholds",
          {f'adaptive.{k}': d[k] for k in THRESHOLDS}),
     ]

@@ -20,6 +20,8 @@ CUE_COLOURS = {'optic_flow': 'tab:blue', 'appearance': 'tab:green',
                'optic_flow+appearance': 'tab:purple', 'half': 'tab:cyan',
                'optic_flow+half': 'tab:olive', 'appearance+half': 'tab:brown',
                'optic_flow+appearance+half': 'tab:pink'}
+# the other combinations (half_appearance, flow_lost, ...), in the order they come
+OTHER_COLOURS = ['tab:gray', 'gold', 'navy', 'teal', 'magenta', 'lime', 'maroon', 'black']
 TURN_COLOURS = {'right': 'tab:orange', 'left': 'tab:red'}
 Y_RANGE = (-1.0, 6.0)          # the lower panel: tau_OF and TMG stay readable
 
@@ -31,6 +33,23 @@ def thresholds_of(params):
         for key in ('tau_max', 'tau_sigma_max', 'entropy_threshold', 'yaw_rate_gate_deg_s'):
             th[key] = th[f'adaptive.{key}']
     return th
+
+
+def turn_groups(turns):
+    """
+    Return [(cues, colour, turns)]: the turns by the combination of cues that fired them.
+
+    Every combination gets its own colour: CUE_COLOURS' first, in their order, then the
+    others (half_appearance, flow_lost, ...) sorted, in OTHER_COLOURS.
+    """
+    by_key = {}
+    for tr in turns:
+        by_key.setdefault('+'.join(tr['cues']), []).append(tr)
+    listed = [k for k in CUE_COLOURS if k in by_key]
+    others = sorted(set(by_key) - set(CUE_COLOURS))
+    colours = [CUE_COLOURS[k] for k in listed] + [
+        OTHER_COLOURS[i % len(OTHER_COLOURS)] for i in range(len(others))]
+    return [(k, c, by_key[k]) for k, c in zip(listed + others, colours)]
 
 
 def flight_segments(t, relaunch_times):
@@ -70,11 +89,9 @@ def plot_flight(room, series, turns, collisions, path, title='', thresholds=None
     if len(xp):
         ax.plot(xp[0], yp[0], 'kx', ms=12, mew=3, label='launch (X)')
         ax.plot(xp[-1], yp[-1], 'ko', ms=10, mfc='none', mew=2, label='end (O)')
-    for key, colour in CUE_COLOURS.items():
-        pts = [tr for tr in turns if '+'.join(tr['cues']) == key]
-        if pts:
-            ax.plot([p['x'] for p in pts], [p['y'] for p in pts], 'o', color=colour,
-                    label=f'turn ({key.replace("_", " ")})')
+    for key, colour, pts in turn_groups(turns):
+        ax.plot([p['x'] for p in pts], [p['y'] for p in pts], 'o', color=colour,
+                label=f'turn ({key.replace("_", " ")})')
     _turn_arrows(ax, series['pose'], turns)
     if collisions:
         ax.plot([c['x'] for c in collisions], [c['y'] for c in collisions], 'r*', ms=14,
