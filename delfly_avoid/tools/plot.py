@@ -20,7 +20,7 @@ CUE_COLOURS = {'optic_flow': 'tab:blue', 'appearance': 'tab:green',
                'optic_flow+appearance': 'tab:purple', 'half': 'tab:cyan',
                'optic_flow+half': 'tab:olive', 'appearance+half': 'tab:brown',
                'optic_flow+appearance+half': 'tab:pink'}
-# the other combinations (half_appearance, flow_lost, ...), in the order they come
+# the colours of the other combinations (half_appearance, flow_lost, ...), by name
 OTHER_COLOURS = ['tab:gray', 'gold', 'navy', 'teal', 'magenta', 'lime', 'maroon', 'black']
 TURN_COLOURS = {'right': 'tab:orange', 'left': 'tab:red'}
 Y_RANGE = (-1.0, 6.0)          # the lower panel: tau_OF and TMG stay readable
