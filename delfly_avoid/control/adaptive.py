@@ -170,7 +170,7 @@ class AdaptivePolicy:
         if math.isfinite(image.tau):
             self.lost_since = None
             return 0.0
-        if self.lost_since is None or image.stamp < self.lost_since:
+        if self.lost_since is None:                # (abort() forgets it on a jump back)
             self.lost_since = image.stamp
         return image.stamp - self.lost_since
 
