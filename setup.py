@@ -1,3 +1,17 @@
+# Copyright 2026 delfly_avoid developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Build script for the delfly_avoid ament_python package."""
 from glob import glob
 import os
@@ -40,6 +54,11 @@ setup(
             'mavlink_bridge = delfly_avoid.nodes.mavlink_bridge:main',
             'delfly_sim = delfly_avoid.nodes.delfly_sim:main',
             'bag_recorder = delfly_avoid.nodes.bag_recorder:main',
+            # the user tools, as `ros2 run delfly_avoid TOOL`
+            'demo = delfly_avoid.tools.demo:main',
+            'batch = delfly_avoid.tools.batch:main',
+            'ablation = delfly_avoid.tools.ablation:main',
+            'flight_analysis = delfly_avoid.tools.flight_analysis:main',
             'learn_textons = delfly_avoid.tools.learn_textons:main',
             'evaluate_cues = delfly_avoid.tools.evaluate_cues:main',
             'tune_controller = delfly_avoid.tools.tune_controller:main',

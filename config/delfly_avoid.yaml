@@ -24,6 +24,10 @@
     frame_id: "camera"
     # Camera: upper bound of the backoff between tries to open a missing or unplugged device. [s]
     reconnect_max_interval: 5.0
+    # File or folder: hold the first frame until camera/image_raw has a subscriber, so a replay is whole (a camera never waits).
+    wait_for_subscriber: true
+    # File or folder: start anyway after this long without a subscriber, and say so; 0 = wait for ever. [s]
+    wait_for_subscriber_timeout: 10.0
 
 /**/texton_entropy:
   ros__parameters:

@@ -1,5 +1,17 @@
 # Copyright 2026 delfly_avoid developers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 Frames from a camera, a video file or an image folder, with OpenCV's VideoCapture.
 
@@ -115,9 +127,11 @@ class VideoFileSource(FrameSource):
 
     def __init__(self, path):
         self.name = str(path)
+        if not os.path.exists(self.name):
+            raise SourceError(f'no such file or folder: {self.name!r} (a video file, an '
+                              'image folder or a camera such as /dev/video0 was expected)')
         if not os.path.isfile(self.name):
-            raise SourceError(f'no video file {self.name!r} (a video file, an image folder '
-                              'or a camera such as /dev/video0 was expected)')
+            raise SourceError(f'{self.name!r} is neither a video file nor an image folder')
         self.cap = cv2.VideoCapture(self.name)
         ok = self.cap.isOpened()
         frame = None

@@ -1,5 +1,17 @@
 # Copyright 2026 delfly_avoid developers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 Every node's parameters: names, typed defaults, descriptions, ranges, checks.
 
@@ -405,6 +417,12 @@ CAMERA_SOURCE = (
     Param('frame_id', 'camera', 'header.frame_id of the frames.'),
     Param('reconnect_max_interval', 5.0, 'Camera: upper bound of the backoff between tries '
           'to open a missing or unplugged device.', lo=0.1, hi=600.0, unit='s'),
+    Param('wait_for_subscriber', True, 'File or folder: hold the first frame until '
+          'camera/image_raw has a subscriber, so a replay is whole (a camera never '
+          'waits).'),
+    Param('wait_for_subscriber_timeout', 10.0, 'File or folder: start anyway after this '
+          'long without a subscriber, and say so; 0 = wait for ever.', lo=0.0, hi=3600.0,
+          unit='s'),
 )
 
 NODES = {

@@ -1,5 +1,17 @@
 # Copyright 2026 delfly_avoid developers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 Test harness for real node processes, parameter services and rosbag2 bags.
 
@@ -14,11 +26,10 @@ The environment of every process comes from :func:`ros_env` (conftest.py sets a
 per-run ROS_DOMAIN_ID and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST).
 """
 
-import contextlib
-import glob
 import os
 import signal
 import subprocess
+import sys
 import tempfile
 import time
 
@@ -35,51 +46,59 @@ def fastdds_shm_files():
         return set()
 
 
-def mapped_shm_files():
-    """Return the names of the /dev/shm files that some live process has mapped."""
+def mapped_shm_files(pid='[0-9]*'):
+    """Return the names of the Fast DDS files in /dev/shm that process ``pid`` (all) maps."""
+    import glob
     names = set()
-    for maps in glob.glob('/proc/[0-9]*/maps'):
+    for maps in glob.glob(f'/proc/{pid}/maps'):
         try:
             with open(maps, errors='replace') as f:
                 for line in f:
                     k = line.find(SHM + '/')
                     if k >= 0:
-                        names.add(line[k + len(SHM) + 1:].split()[0])
+                        name = line[k + len(SHM) + 1:].split()[0]
+                        if name.startswith(FASTDDS_SHM):
+                            names.add(name)
         except OSError:                       # the process ended meanwhile
             continue
     return names
 
 
-def remove_orphaned_shm(before):
+KILLED = set()      # Fast DDS files of processes the tests killed, not yet removed
+
+
+def kill_and_clean(proc):
     """
-    Remove the Fast DDS files that appeared since ``before`` and no live process maps.
+    SIGKILL a process the test started and remove the shared memory it leaves, only that.
 
-    A process killed with SIGKILL cannot unlink its shared-memory ports and segments, and
-    nothing else does: they are left in /dev/shm for ever (as ``fastdds shm clean`` would,
-    this removes only files no process uses; and only the ones this test made). Returns
-    the names removed.
+    A process killed so cannot unlink its Fast DDS files, and nothing else does. Only the
+    files proven to be its own are removed: those it had mapped just before the kill (its
+    segment and its ports; the ports carry this run's domain in their number), and only
+    once no live process maps them (its peers map them until they stop: conftest.py
+    sweeps after every test), with their lock (``_el``) and mutex (``sem.*_mutex``)
+    companions. A lock file never shows in /proc/*/maps, so "no process maps it" alone
+    would also take the lock files of live processes elsewhere (their discovery then
+    fails); files of other processes and other domains are never touched. Returns the
+    names removed now.
     """
-    new = fastdds_shm_files() - set(before)
-    if not new:
-        return []
-    orphans = sorted(new - mapped_shm_files())
-    for name in orphans:
-        with contextlib.suppress(OSError):
-            os.unlink(os.path.join(SHM, name))
-    return orphans
+    KILLED.update(mapped_shm_files(proc.pid))
+    proc.kill()
+    proc.wait()
+    return sweep_killed()
 
 
-@contextlib.contextmanager
-def shm_cleanup():
-    """Around a test that kills nodes: remove the shared memory the killed ones left."""
-    before = fastdds_shm_files()
-    try:
-        yield
-    finally:
-        removed = remove_orphaned_shm(before)
-        if removed:
-            print(f'\nremoved {len(removed)} Fast DDS shared-memory files of killed '
-                  f'processes: {", ".join(removed[:6])}{" ..." if len(removed) > 6 else ""}')
+def sweep_killed():
+    """Remove the killed processes' files that no live process maps now; return them."""
+    removed = []
+    for name in sorted(KILLED - mapped_shm_files()):
+        KILLED.discard(name)
+        for companion in (name, f'{name}_el', f'sem.{name}_mutex'):
+            try:
+                os.unlink(os.path.join(SHM, companion))
+                removed.append(companion)
+            except OSError:
+                pass
+    return removed
 
 
 def ros_env(extra=None):
@@ -118,7 +137,7 @@ class NodeProcess:
     """One node executable as a real process."""
 
     def __init__(self, exe, params=None, remaps=None, args=(), name=None, env=None,
-                 namespace=None, params_file=None):
+                 namespace=None, params_file=None, process_group=None):
         cmd = [exe_path(exe), *args, '--ros-args']
         if name:
             cmd += ['-r', f'__node:={name}']
@@ -133,8 +152,12 @@ class NodeProcess:
         self.cmd = cmd
         self.log = tempfile.NamedTemporaryFile('w+', prefix=f'{exe}-', suffix='.log',
                                                delete=False)
+        # a session of its own, or the given process group (as ``ros2 launch`` starts a
+        # system: one group that a terminal's Ctrl-C signals as a whole)
+        group = {'start_new_session': True} if process_group is None else \
+            {'process_group': process_group}
         self.proc = subprocess.Popen(cmd, stdout=self.log, stderr=subprocess.STDOUT,
-                                     env=ros_env(env), start_new_session=True)
+                                     env=ros_env(env), **group)
 
     def alive(self):
         """Return True while the process runs."""
@@ -148,12 +171,19 @@ class NodeProcess:
     def stop(self, sig=signal.SIGINT, timeout=10.0):
         """Send a signal and wait; return the exit code (killed after timeout)."""
         if self.proc.poll() is None:
+            if sig == signal.SIGKILL:
+                return self.kill()
             self.proc.send_signal(sig)
             try:
                 self.proc.wait(timeout)
             except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
+                self.kill()
+        return self.proc.returncode
+
+    def kill(self):
+        """SIGKILL it and remove the shared memory it leaves (:func:`kill_and_clean`)."""
+        if self.proc.poll() is None:
+            kill_and_clean(self.proc)
         return self.proc.returncode
 
     def __enter__(self):
@@ -497,3 +527,70 @@ def cue_msg(t, x, y=0.0, z=0.0):
     from std_msgs.msg import Header
     from delfly_avoid.nodes.messages import cue_message, time_msg
     return cue_message(Header(stamp=time_msg(t)), x, y, z)
+
+
+SENTINEL = r"""
+import sys, rclpy
+from std_msgs.msg import String
+rclpy.init()
+node = rclpy.create_node('delfly_test_sentinel')
+pub = node.create_publisher(String, 'sentinel', 10)
+node.create_timer(0.2, lambda: pub.publish(String(data='alive')))
+print('ready', flush=True)
+try:
+    rclpy.spin(node)
+except BaseException:
+    pass
+"""
+PROBE = r"""
+import sys, time, rclpy
+from std_msgs.msg import String
+rclpy.init()
+node = rclpy.create_node('delfly_test_probe')
+got = []
+node.create_subscription(String, 'sentinel', got.append, 10)
+end = time.monotonic() + float(sys.argv[1])
+while not got and time.monotonic() < end:
+    rclpy.spin_once(node, timeout_sec=0.1)
+sys.exit(0 if got else 1)
+"""
+
+
+class Sentinel:
+    """
+    A live ROS node outside the tests: another domain, Fast DDS's default transports.
+
+    It stands for a ground station running on the same machine as a test run: started
+    before the first test, it must keep its shared-memory files and stay discoverable
+    to the last (test_zz_shared_memory.py), whatever the tests start and kill.
+    """
+
+    def __init__(self):
+        self.domain = str(int(os.environ['ROS_DOMAIN_ID']) % 101 + 1)
+        self.env = dict(os.environ, ROS_DOMAIN_ID=self.domain,
+                        ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+        before = fastdds_shm_files()
+        self.proc = subprocess.Popen([sys.executable, '-c', SENTINEL], env=self.env,
+                                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                     text=True)
+        self.ready = self.proc.stdout.readline().strip() == 'ready'
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline and not fastdds_shm_files() - before:
+            time.sleep(0.05)
+        self.files = fastdds_shm_files() - before
+
+    def discoverable(self, timeout=30.0):
+        """Return True when a new node in its domain receives its messages."""
+        probe = subprocess.run([sys.executable, '-c', PROBE, str(timeout)], env=self.env,
+                               capture_output=True, timeout=timeout + 30)
+        return probe.returncode == 0
+
+    def stop(self):
+        """SIGINT it and wait: it removes its own files."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()

@@ -1,5 +1,17 @@
 # Copyright 2026 delfly_avoid developers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 The batch: any room file, seed ranges, either controller with either engine.
 
@@ -103,8 +115,54 @@ def test_an_interrupted_batch_keeps_every_flight_flown(tmp_path, monkeypatch, ca
     out = tmp_path / 'b'
     assert batch.main(['--rooms', 'plain', '--rules', 'paper', '--seeds', '1,2,3',
                        '--duration', '2', '--jobs', '1', '--engine', 'inprocess',
-                       '--output', str(out)]) == 1
+                       '--output', str(out)]) == 130
     got = rows(out)
     assert [r['seed'] for r in got] == ['1']            # flown before the interruption
     assert 'interrupted' in capsys.readouterr().out
     assert json.load(open(out / 'batch.json'))['table'][0]['seeds'] == 1
+
+
+def test_ctrl_c_stops_the_batch_at_once_and_keeps_every_finished_flight(tmp_path):
+    """A terminal's Ctrl-C (SIGINT to the group): queued flights cancelled, running stopped."""
+    import os
+    import signal
+    import subprocess
+    import time
+    import psutil
+    from harness import exe_path, ros_env
+    out = tmp_path / 'batch'
+    cmd = [exe_path('batch'), '--rooms', 'plain', '--rules', 'paper', '--seeds', '1-4',
+           '--duration', '4', '--jobs', '1', '--engine', 'nodes', '--output', str(out)]
+    log = open(tmp_path / 'batch.log', 'w+')
+    # a terminal's foreground job: SIGINT at its default (a background shell ignores it)
+    p = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=ros_env(),
+                         start_new_session=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    try:
+        end = time.monotonic() + 240
+        while time.monotonic() < end and p.poll() is None and not (
+                (out / 'summary.csv').exists() and len(rows(out)) >= 1):
+            time.sleep(0.1)
+        assert p.poll() is None and len(rows(out)) == 1, open(tmp_path / 'batch.log').read()
+        t0 = time.monotonic()
+        os.killpg(p.pid, signal.SIGINT)                 # Ctrl-C: the whole group
+        p.wait(90)
+        took = time.monotonic() - t0
+    finally:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+            p.wait()
+    text = open(tmp_path / 'batch.log').read()
+    assert p.returncode == 130, text
+    assert took < 45, (took, text)
+    assert f'interrupted: {len(rows(out))} of 4 flights finished and are written' in text, text
+    assert 'Traceback' not in text, text
+    finished = rows(out)
+    assert 1 <= len(finished) < 4, finished                       # queued ones not flown
+    assert len(json.load(open(out / 'batch.json'))['flights']) == len(finished)
+    table = [line for line in text.splitlines() if line.startswith('| plain |')]
+    assert len(table) == 1 and table[0].endswith(f'| {len(finished)} |'), text
+    # no node process of the stopped flight is left running
+    left = [q.info['cmdline'] for q in psutil.process_iter(['cmdline'])
+            if any(str(out) in part for part in (q.info['cmdline'] or []))]
+    assert not left, left

@@ -1,5 +1,17 @@
 # Copyright 2026 delfly_avoid developers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 camera_source and video approaches: OpenCV's VideoCapture behind the pipeline.
 
@@ -14,6 +26,7 @@ camera_source and video approaches: OpenCV's VideoCapture behind the pipeline.
 
 import math
 import os
+import time
 
 import cv2
 from delfly_avoid import evaluation as E
@@ -80,7 +93,7 @@ def test_a_folder_reads_in_natural_name_order(tmp_path):
 def test_missing_sources_say_what_was_expected(tmp_path):
     with pytest.raises(SourceError, match='no camera device .*plugged in'):
         open_source('/dev/video_delfly_missing')
-    with pytest.raises(SourceError, match='no video file'):
+    with pytest.raises(SourceError, match='no such file or folder'):
         open_source(str(tmp_path / 'nothing.avi'))
     (tmp_path / 'junk.avi').write_bytes(b'not a video at all' * 100)
     with pytest.raises(SourceError, match='cannot read .* as a video'):
@@ -167,7 +180,7 @@ def test_a_missing_camera_is_an_error_and_a_retry_never_a_crash(tester):
         assert 'no camera device' in cs.output()
         # a change to a file that cannot be read is refused, with the reason
         (ok, reason), = tester.set_parameters('/camera_source', {'source': '/no/such.avi'})
-        assert not ok and 'no video file' in reason
+        assert not ok and 'no such file or folder' in reason
     assert cs.proc.returncode == 0
 
 
@@ -239,3 +252,32 @@ def test_evaluate_cues_takes_videos_and_refuses_a_contact_before_the_end(approac
         evaluate_cues.main(['--out', str(out), '--video', str(tmp_path / 'x.mp4'),
                             '--contact-frame', '100'])
     assert os.path.exists(out / 'auc.csv')
+
+
+def test_a_replay_waits_for_its_subscriber_and_arrives_whole(tester, tmp_path):
+    n = 30
+    frames = [np.full((120, 160), 8 * k + 4, np.uint8) for k in range(n)]
+    video = write_video(tmp_path / 'short.avi', frames, fps=15.0, codec='FFV1')
+    with NodeProcess('camera_source', params={'source': video}) as cs:
+        # no subscriber yet: it holds the first frame
+        assert tester.wait_for(lambda: 'waiting for a subscriber' in cs.output(), 30), \
+            cs.output()
+        seen = tester.collect(T.CAMERA, Image, qos_profile_sensor_data)
+        assert tester.wait_for(lambda: 'end of' in cs.output(), 60), cs.output()
+        assert tester.wait_for(lambda: len(seen) >= n, 10), (len(seen), cs.output())
+        assert cs.alive() and 'starting anyway' not in cs.output()
+    assert [int(m.data[0]) for m in seen.msgs] == [8 * k + 4 for k in range(n)]
+    gaps = np.diff([stamp(m) for m in seen.msgs])
+    assert np.allclose(gaps, 1 / 15.0, atol=1e-3)
+
+
+def test_a_replay_without_a_subscriber_starts_after_its_timeout(tmp_path):
+    video = write_video(tmp_path / 'short.avi', textured(3), fps=15.0)
+    with NodeProcess('camera_source', params={'source': video,
+                                              'wait_for_subscriber_timeout': 0.5}) as cs:
+        deadline = time.monotonic() + 30
+        while 'end of' not in cs.output() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        out = cs.output()
+    assert 'no subscriber on /camera/image_raw after 0.5 s: starting anyway' in out, out
+    assert 'after 3 frames' in out, out

@@ -1,5 +1,17 @@
 # Copyright 2026 delfly_avoid developers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Closed loop through ROS and MAVLink: the simulator and the four nodes as processes."""
 
 import json
@@ -7,10 +19,8 @@ import os
 
 from delfly_avoid.tools import demo
 from delfly_avoid.tools import flight_analysis
-from delfly_avoid.tools.flight_analysis import read_flight
-from delfly_avoid.tools.plot import flight_segments, turn_groups
+from delfly_avoid.tools.plot import turn_groups
 from harness import read_bag
-import numpy as np
 import pytest
 
 ROOM, SEED, SECONDS = 'plain', 2, 20.0
@@ -27,9 +37,10 @@ def flight(tmp_path, name, rule, controller=None):
 @pytest.fixture(scope='module')
 def flights(tmp_path_factory):
     base = tmp_path_factory.mktemp('closed_loop')
-    # fig. 6's controller, the package's default (adaptive), and the rudder released
+    # fig. 6's controller and the package's default (adaptive); the released rudder flies
+    # in lock-step (test_lockstep_nodes.py: it hits a wall, and its relaunches)
     return {name: flight(base, name, rule, controller) for name, rule, controller in (
-        ('paper', 'paper', 'paper'), ('adaptive', 'paper', None), ('none', 'none', None))}
+        ('paper', 'paper', 'paper'), ('adaptive', 'paper', None))}
 
 
 @pytest.mark.parametrize('name', ['paper', 'adaptive'])
@@ -40,11 +51,6 @@ def test_the_controllers_fly_without_collision(flights, name):
     assert s['collisions'] == 0, s
     assert s['turns'] >= 1 and s['closest_approach_m'] > 0.14
     assert all(code == 0 for code in s['exit_codes'].values()), s['exit_codes']
-
-
-def test_released_rudder_hits_a_wall(flights):
-    s = flights['none']
-    assert s['collisions'] >= 1 and s['turns'] == 0, s
 
 
 def test_output_folder_bag_and_figure(flights):
@@ -70,24 +76,6 @@ def test_the_analysis_runs_on_its_own_on_the_bag(flights, tmp_path):
     again = json.load(open(tmp_path / 'summary.json'))
     assert (again['turns'], again['collisions']) == (s['turns'], s['collisions'])
     assert os.path.getsize(tmp_path / 'flight.png') > 10000
-
-
-def test_a_relaunch_is_not_drawn_as_flight(flights):
-    # the released rudder hits walls; each hit relaunches the DelFly at the room's start
-    s = flights['none']
-    data, _turns, collisions, _counts = read_flight(
-        os.path.join(os.path.dirname(s['figure']), 'bag'))
-    pose = np.array(data['pose'])
-    t, xy = pose[:, 0], pose[:, 1:3]
-    steps = np.hypot(*np.diff(xy, axis=0).T)
-    assert len(collisions) >= 1 and steps.max() > 1.0     # the track does jump somewhere
-    segments = flight_segments(t, [c['t'] for c in collisions])
-    assert len(segments) == len(collisions) + 1
-    # 0.6 m/s at 30 Hz is 0.02 m a frame: within a segment nothing jumps, even with frames
-    # lost on a loaded machine
-    for seg in segments:
-        if len(seg) > 1:
-            assert np.hypot(*np.diff(xy[seg], axis=0).T).max() < 0.2
 
 
 def test_every_combination_of_cues_gets_its_own_turn_colour():

@@ -1,5 +1,17 @@
 # Copyright 2026 delfly_avoid developers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 The README and docs/ say what the code is.
 
@@ -165,6 +177,9 @@ def check(page, line):
                     check_options(module, words[3:], where)
         elif cmd == 'ros2' and words[1:3] == ['run', system.PACKAGE]:
             assert words[3] in console_scripts(), f'{where}: no executable {words[3]}'
+            module = f'delfly_avoid.tools.{words[3]}'
+            if module in PARSERS:
+                check_options(module, words[4:], where)
         elif cmd == 'ros2' and words[1:3] == ['launch', system.PACKAGE]:
             launch = words[3]
             assert os.path.exists(os.path.join(ROOT, 'launch', launch)), where
@@ -191,6 +206,7 @@ def test_the_checker_catches_what_does_not_exist():
     for bad in ('make flyaway', 'python -m delfly_avoid.tools.nothing',
                 'python -m delfly_avoid.tools.batch --no-such-option',
                 'ros2 run delfly_avoid teleport',
+                'ros2 run delfly_avoid batch --no-such-option',
                 'ros2 launch delfly_avoid ground_station.launch.py warp:=9',
                 'tune_controller --trails 3'):
         with pytest.raises(AssertionError):

@@ -1,5 +1,17 @@
 # Copyright 2026 delfly_avoid developers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 The fault suite (issue 12): fuzzed images and cues, and kill -9 of each node mid-flight.
 
@@ -10,7 +22,6 @@ test marked ``faults`` with DELFLY_FAULTS_N=10000 fuzzed inputs and every node k
 
 import math
 import os
-import signal
 import time
 
 from delfly_avoid import params as P
@@ -19,7 +30,7 @@ from delfly_avoid.tools import bench_pipeline, demo
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped
 from harness import (cue_msg, diagnostic_values, image_msg, NodeProcess, probe_image_nodes,
-                     RosTester, shm_cleanup)
+                     RosTester)
 import numpy as np
 import pytest
 from rclpy.qos import qos_profile_sensor_data
@@ -139,16 +150,8 @@ KILLED = ['optic_flow', 'texton_entropy', 'rudder_controller', 'mavlink_bridge']
     else ['optic_flow']
 
 
-@pytest.fixture
-def killing():
-    """Around a test that kills nodes: their shared memory is removed afterwards."""
-    with shm_cleanup():
-        yield
-
-
 @pytest.mark.parametrize('victim', KILLED)
-def test_kill_9_of_a_node_mid_flight_hands_the_rudder_back(killing, tester, tmp_path,
-                                                           victim):
+def test_kill_9_of_a_node_mid_flight_hands_the_rudder_back(tester, tmp_path, victim):
     diag = tester.collect(T.DIAGNOSTICS, DiagnosticArray)
     nodes = {exe: NodeProcess(exe, params=params)
              for exe, params in flight_nodes(tmp_path, demo.free_udp_port())}
@@ -161,8 +164,7 @@ def test_kill_9_of_a_node_mid_flight_hands_the_rudder_back(killing, tester, tmp_
             '\n'.join(n.output()[-2000:] for n in nodes.values())
         releases = int(sim('releases'))
         killed = time.monotonic()
-        nodes[victim].proc.send_signal(signal.SIGKILL)
-        nodes[victim].proc.wait(10)
+        nodes[victim].kill()            # and the shared memory it leaves, only that
         # the rudder goes back to the pilot: released by the bridge (stale inputs), or, when
         # the bridge itself is killed, by the vehicle's own override timeout
         assert tester.wait_for(lambda: sim('rudder_from') == 'pilot', 20), nodes[victim].output()

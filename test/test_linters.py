@@ -1,8 +1,21 @@
 # Copyright 2026 delfly_avoid developers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The ament linter tests of `ros2 pkg create` (flake8, pep257, xmllint, copyright)."""
 
 import os
+import re
 import shutil
 import subprocess
 
@@ -64,18 +77,82 @@ def test_package_xml_is_a_format3_ament_python_manifest():
 @pytest.mark.linter
 def test_copyright():
     main = pytest.importorskip('ament_copyright.main').main   # not on PyPI: Jazzy installs
-    rc = main(argv=[os.path.join(ROOT, 'delfly_avoid'), os.path.join(ROOT, 'test')])
+    rc = main(argv=[os.path.join(ROOT, d) for d in CHECKED] + [os.path.join(ROOT, 'setup.py')])
     assert rc == 0, 'Found errors'
 
 
-def test_every_source_file_has_the_license_header():
+# What ament_copyright (0.17) wants of a source file, done its way where it is not
+# installed: past a shebang or coding line and blank lines, a '#' comment block holds a
+# "Copyright YEAR[-YEAR][, YEAR] NAME" line followed by every part of its Apache 2.0
+# header template, in order, whitespace ignored (parser.identify_license).
+CHECKED = ('delfly_avoid', 'test', 'launch')
+APACHE2_HEADER = """{copyright}
+
+Licensed under the Apache License, Version 2.0 (the "License");
+you may not use this file except in compliance with the License.
+You may obtain a copy of the License at
+
+    http://www.apache.org/licenses/LICENSE-2.0
+
+Unless required by applicable law or agreed to in writing, software
+distributed under the License is distributed on an "AS IS" BASIS,
+WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+See the License for the specific language governing permissions and
+limitations under the License.
+"""
+_YEARS = r'(?:\d{4}-\d{4}|\d{4})'
+COPYRIGHT_LINE = re.compile(r'^[^\n\r]?\s*(?:\\copyright\s*)?copyright(?:\s+\(c\))?\s+'
+                            rf'({_YEARS}(?:,\s*{_YEARS})*),?\s+([^\n\r]+)$',
+                            re.DOTALL | re.MULTILINE | re.IGNORECASE)
+
+
+def header_problem(content):
+    """Return why ament_copyright would refuse this file's header, or '' when it passes."""
+    lines = content.splitlines()
+    k = 0
+    while k < len(lines) and lines[k].startswith('#') and (
+            lines[k].startswith('#!') or 'coding=' in lines[k] or 'coding:' in lines[k]):
+        k += 1
+    while k < len(lines) and not lines[k].strip():
+        k += 1
+    block = []
+    while k < len(lines) and lines[k].startswith('#'):
+        block.append(lines[k][2:])
+        k += 1
+    found = COPYRIGHT_LINE.search('\n'.join(block))
+    if not found:
+        return 'could not find copyright notice'
+    remaining = ' '.join(('{copyright}' + '\n'.join(block)[found.end(2):]).split())
+    last = -1
+    for section in (' '.join(APACHE2_HEADER.split())).split('{copyright}'):
+        if not section.strip():
+            continue
+        where = remaining.find(section.strip())
+        if where <= last:
+            return 'license=<unknown>'
+        last = where
+    return ''
+
+
+def test_every_source_file_has_the_header_ament_copyright_accepts():
     """Stands in for ament_copyright where it cannot be installed."""
-    missing = []
-    for folder in ('delfly_avoid', 'test', 'launch'):
+    paths = [os.path.join(ROOT, 'setup.py')]
+    for folder in CHECKED:
         for dirpath, _dirs, files in os.walk(os.path.join(ROOT, folder)):
-            for f in files:
-                if f.endswith('.py'):
-                    head = open(os.path.join(dirpath, f), encoding='utf-8').read(300)
-                    if 'SPDX-License-Identifier: Apache-2.0' not in head:
-                        missing.append(os.path.join(dirpath, f))
-    assert not missing, missing
+            paths += [os.path.join(dirpath, f) for f in files if f.endswith('.py')]
+    refused = {p: header_problem(open(p, encoding='utf-8').read()) for p in paths}
+    refused = {p: why for p, why in refused.items() if why}
+    assert len(paths) > 90 and not refused, refused
+
+
+def test_the_header_check_refuses_what_ament_copyright_refuses():
+    good = open(os.path.join(ROOT, 'setup.py'), encoding='utf-8').read()
+    assert header_problem(good) == ''
+    assert header_problem('#!/usr/bin/env python3\n' + good) == ''
+    spdx = '# Copyright 2026 delfly_avoid developers\n# SPDX-License-Identifier: Apache-2.0\n'
+    assert header_problem(spdx + '"""Doc."""\n') == 'license=<unknown>'
+    assert header_problem('"""Doc."""\n' + good) == 'could not find copyright notice'
+    cut = good.replace('# limitations under the License.\n', '')
+    assert header_problem(cut) == 'license=<unknown>'
+    shuffled = good.replace('# Licensed under', '# Licensed  under')     # whitespace only
+    assert header_problem(shuffled) == ''

@@ -1,5 +1,17 @@
 # Copyright 2026 delfly_avoid developers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 The sim-time lock-step loop through the real node processes (``demo --lockstep``).
 
@@ -18,7 +30,8 @@ from delfly_avoid.nodes.delfly_sim import LOCKSTEP_EPOCH, RUDDER_FROM
 from delfly_avoid.sim.lockstep import FlightConfig, fly
 from delfly_avoid.tools import demo
 from delfly_avoid.tools.flight_analysis import read_flight
-from harness import fastdds_shm_files, mapped_shm_files, remove_orphaned_shm
+from delfly_avoid.tools.plot import flight_segments
+from harness import kill_and_clean, mapped_shm_files, sweep_killed
 import numpy as np
 import pytest
 
@@ -43,14 +56,29 @@ def lockstep_flight(out, rule, controller=None):
     return summary, np.array(data['pose']), turns, collisions
 
 
+def _fly(item):
+    out, rule, controller = item
+    return lockstep_flight(out, rule, controller)
+
+
 @pytest.fixture(scope='module')
 def flights(tmp_path_factory):
+    from concurrent.futures import ProcessPoolExecutor
+    import multiprocessing
+    from delfly_avoid.tools.batch import _worker_domain
     base = tmp_path_factory.mktemp('lockstep')
     # the package's controller (adaptive), twice; fig. 6's; each cue alone; none
-    return {name: lockstep_flight(base / name, rule, controller)
-            for name, rule, controller in (
-                ('paper', 'paper', None), ('again', 'paper', None), ('none', 'none', None),
-                ('appearance', 'appearance', None), ('fig6', 'paper', 'paper'))}
+    plan = (('paper', 'paper', None), ('again', 'paper', None), ('none', 'none', None),
+            ('appearance', 'appearance', None), ('fig6', 'paper', 'paper'))
+    # two at a time, as the batch flies them: each worker in a domain of its own (this
+    # run's id + 2 and + 3; + 1 is conftest's live node), so the flights never meet; a
+    # lock-step flight is the same however loaded the machine is
+    first = (int(os.environ['ROS_DOMAIN_ID']) + 1) % 101 + 1
+    with ProcessPoolExecutor(2, initializer=_worker_domain,
+                             initargs=(multiprocessing.Value('i', 0), first)) as pool:
+        done = pool.map(_fly, [(base / name, rule, controller)
+                               for name, rule, controller in plan])
+        return {name: result for (name, _r, _c), result in zip(plan, done)}
 
 
 def sim_log(summary):
@@ -106,6 +134,21 @@ def test_the_paper_rule_has_fewer_collisions_than_the_released_rudder(flights):
     assert 'no answer' not in sim_log(flights['none'][0])
 
 
+def test_the_released_rudder_hits_a_wall_and_a_relaunch_is_not_drawn_as_flight(flights):
+    # the released rudder hits walls; each hit relaunches the DelFly at the room's start
+    s, pose, turns, collisions = flights['none']
+    assert s['collisions'] >= 1 and s['turns'] == 0 and turns == [], s
+    t, xy = pose[:, 0], pose[:, 1:3]
+    steps = np.hypot(*np.diff(xy, axis=0).T)
+    assert len(collisions) >= 1 and steps.max() > 1.0     # the track does jump somewhere
+    segments = flight_segments(t, [c['t'] for c in collisions])
+    assert len(segments) == len(collisions) + 1
+    # 0.6 m/s at 30 Hz is 0.02 m a frame: within a segment nothing jumps
+    for seg in segments:
+        if len(seg) > 1:
+            assert np.hypot(*np.diff(xy[seg], axis=0).T).max() < 0.2
+
+
 def _log(out, name):
     with open(os.path.join(out, 'logs', f'{name}.log'), errors='replace') as f:
         return f.read()
@@ -113,14 +156,12 @@ def _log(out, name):
 
 def test_kill_9_of_optic_flow_in_lock_step_hands_the_rudder_back(tmp_path):
     """The stale-input path in the closed loop: the flight goes on with the pilot."""
-    before = fastdds_shm_files()
-    try:
-        kill_optic_flow_in_lock_step(tmp_path)
-    finally:
-        removed = remove_orphaned_shm(before)
-    # the killed process's shared memory was left behind, and is gone now
-    assert any(name.startswith('fastrtps_') for name in removed), removed
-    assert not (fastdds_shm_files() - before) - mapped_shm_files()
+    own = kill_optic_flow_in_lock_step(tmp_path)
+    # the killed process's own shared memory, left behind, goes once its peers stopped
+    # (they mapped it to the end), and nothing but its own files and their companions
+    removed = sweep_killed()
+    assert any(name.startswith('fastrtps_port') for name in removed), removed
+    assert set(removed) <= own | {f'{n}_el' for n in own} | {f'sem.{n}_mutex' for n in own}
 
 
 def kill_optic_flow_in_lock_step(tmp_path):
@@ -134,8 +175,8 @@ def kill_optic_flow_in_lock_step(tmp_path):
         assert demo.wait_for_line(procs, str(tmp_path), f'{RUDDER_FROM} ground station',
                                   120.0) is None
         victim = dict(procs)['optic_flow']
-        victim.send_signal(signal.SIGKILL)
-        victim.wait(10)
+        own = mapped_shm_files(victim.pid)
+        kill_and_clean(victim)
         rest = [(n, p) for n, p in procs if n != 'optic_flow']
         # the frame nobody answers counts as "no answer" and the flight goes on ...
         assert demo.wait_for_line(rest, str(tmp_path), 'no answer to the frame', 60.0) is None
@@ -151,6 +192,7 @@ def kill_optic_flow_in_lock_step(tmp_path):
         n: 0 for n, _p in procs if n != 'optic_flow'}, codes
     summary = json.dumps(codes)
     assert codes['optic_flow'] == -signal.SIGKILL, summary
+    return own
 
 
 def test_the_first_lockstep_frame_waits_for_the_truth_subscribers():

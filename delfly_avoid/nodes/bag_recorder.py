@@ -1,5 +1,17 @@
 # Copyright 2026 delfly_avoid developers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 Node bag_recorder: record topics into a rosbag2 bag (MCAP) with ``rosbags``.
 
@@ -7,6 +19,8 @@ Stands in for ``ros2 bag record`` where rosbag2 is not installed; the bag it wri
 read by ``ros2 bag play`` / ``ros2 bag info`` and by ``rosbags``. The bag is closed (and
 complete) on shutdown, also after SIGINT.
 """
+
+import sys
 
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -71,8 +85,8 @@ class BagRecorderNode(Node):
 
 def main(args=None):
     """Run the bag_recorder node."""
-    run(BagRecorderNode, args)
+    return run(BagRecorderNode, args)
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(main())

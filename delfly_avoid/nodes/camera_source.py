@@ -1,5 +1,17 @@
 # Copyright 2026 delfly_avoid developers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 Node camera_source: a camera, a video file or an image folder as camera/image_raw.
 
@@ -17,23 +29,30 @@ holds up a parameter change or a diagnostics report.
   on the steady clock, and stamped on the node clock (sim time under ``use_sim_time``)
   at its start plus each frame's time in the video, so the stamps are spaced exactly as
   the video's frames. At its end it stops, or starts again with ``loop``. A file or
-  folder that cannot be read is a clear error at start, and a parameter change to one is
-  refused with the reason.
+  folder that cannot be read ends the node at start with the path in a one-line error
+  (exit code 1), and a parameter change to one is refused with the reason.
+* A file or folder waits (``wait_for_subscriber``) until camera/image_raw has a
+  subscriber, up to ``wait_for_subscriber_timeout``, so a replay started before its
+  consumers is received whole.
 """
 
+import sys
 import threading
 import time
 
 from rclpy.node import Node
 from sensor_msgs.msg import Image
 
-from .common import run
+from .common import run, StartupError
 from .diagnostics import Diagnostics, Stats, throttled_error
 from .messages import sensor_qos, time_msg
 from .parameters import Parameters
 from .. import topics as T
 from ..capture import Backoff, open_source, source_kind, SourceError
 from ..images import fill_image_msg
+
+
+MATCH_SETTLE_S = 0.5    # s from a subscriber's match to a replay's first frame
 
 
 class Capture(threading.Thread):
@@ -59,7 +78,15 @@ class Capture(threading.Thread):
         msg = Image()
         fill_image_msg(msg, frame, self.v['encoding'], stamp=time_msg(stamp),
                        frame_id=self.v['frame_id'])
-        self.node.pub.publish(msg)
+        try:
+            self.node.pub.publish(msg)
+        except Exception:
+            # SIGINT shuts the context down before on_shutdown() stops this thread: a
+            # frame read meanwhile is not published, and the thread ends quietly
+            if self._halt.is_set() or not self.node.context.ok():
+                self._halt.set()
+                return
+            raise
         self.node.stats.processed(0.0)
         self.node.stats.count('frames_published')
 
@@ -112,8 +139,30 @@ class Capture(threading.Thread):
                 continue
             self._publish(frame, stamp)
 
+    def _wait_for_subscriber(self):
+        """Hold a file or folder until camera/image_raw has a subscriber (or time out)."""
+        if not self.v['wait_for_subscriber'] or self.node.pub.get_subscription_count():
+            return
+        timeout = self.v['wait_for_subscriber_timeout']
+        self.state = 'waiting for a subscriber'
+        log = self.node.get_logger()
+        log.info(f'camera_source: waiting for a subscriber on {self.node.pub.topic_name}' +
+                 (f' (at most {timeout:g} s)' if timeout else ''))
+        end = time.monotonic() + timeout
+        while not self.node.pub.get_subscription_count():
+            if self._halt.wait(0.02):
+                return
+            if timeout and time.monotonic() > end:
+                log.warning(f'camera_source: no subscriber on {self.node.pub.topic_name} '
+                            f'after {timeout:g} s: starting anyway')
+                return
+        # matched here; the subscriber matches this publisher a moment later, and a
+        # best-effort frame sent before that is lost
+        self._halt.wait(MATCH_SETTLE_S)
+
     def _playback(self, src):
         v = self.v
+        self._wait_for_subscriber()
         rate = v['rate_hz'] or src.rate or 30.0
         own_times = not v['rate_hz']
         self.state = f'playing: {src.name} at {rate:g} Hz'
@@ -152,6 +201,12 @@ class CameraSourceNode(Node):
         self.pub = self.create_publisher(Image, T.CAMERA, sensor_qos(5))
         self._started = False
         self.params = Parameters(self, 'camera_source', self._prepare, self._apply)
+        source = self.params['source']
+        if source_kind(source) != 'device':
+            try:                    # a file or folder that cannot be read ends the node
+                open_source(source, folder_rate=self.params['rate_hz'] or 30.0).close()
+            except SourceError as e:
+                raise StartupError(f'camera_source: {e}') from None
         self._started = True
         self.capture = Capture(self, self.params.values)
         self.capture.start()
@@ -194,8 +249,8 @@ class CameraSourceNode(Node):
 
 def main(args=None):
     """Run the camera_source node."""
-    run(CameraSourceNode, args)
+    return run(CameraSourceNode, args)
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(main())

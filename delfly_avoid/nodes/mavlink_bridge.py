@@ -1,5 +1,17 @@
 # Copyright 2026 delfly_avoid developers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 Node mavlink_bridge: rudder/command -> MAVLink 2 to the ground-station radio.
 
@@ -17,6 +29,7 @@ command path, which reads the link itself (an rclpy wake-up costs about 0.5 ms o
 
 from collections import deque
 import math
+import sys
 import threading
 import time
 
@@ -237,8 +250,8 @@ class MavlinkBridgeNode(Node):
 
 def main(args=None):
     """Run the mavlink_bridge node."""
-    run(MavlinkBridgeNode, args)
+    return run(MavlinkBridgeNode, args)
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(main())

@@ -1,9 +1,21 @@
 # Copyright 2026 delfly_avoid developers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 Ablation of the adaptive controller: each of its ingredients off in turn, side by side.
 
-    python -m delfly_avoid.tools.ablation [--seeds 9-16] [--rooms office plain bookshelf]
+    ros2 run delfly_avoid ablation [--seeds 9-16] [--rooms office plain bookshelf]
         [--duration 60] [--jobs 2] [--output ablation_output]
 
 Flies, in-process (``sim/lockstep.py``, the batch's ``--engine inprocess``), the package's
@@ -23,19 +35,20 @@ the same seeds in every room:
   instead of the tuned ones.
 
 Prints one Markdown table (collisions a minute, turning fraction, coverage; mean over
-the seeds) and writes ``ablation.csv`` (a row per flight) as flights finish.
+the seeds) and writes ``ablation.csv`` (a row per flight) as flights finish; Ctrl-C stops
+it at once and the table holds the flights that finished.
 """
 
-import argparse
-from concurrent.futures import as_completed, ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor
 import csv
 import os
 import sys
 
 import numpy as np
-from tqdm import tqdm
 
+from . import cli
 from .cli import rooms as room_arg, seed_range, seeds as seeds_arg
+from .pool import fly_on_pool, WorkerInterrupt
 from .. import params as P
 from ..control.config import DIRECTIONS
 from ..sim.lockstep import FlightConfig, fly
@@ -76,14 +89,14 @@ def _fly(work):
     return label, room, seed, s
 
 
+@cli.entry_point('ablation')
 def main(argv=None):
     """Command-line entry point."""
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = cli.ArgumentParser('ablation', description=__doc__)
     ap.add_argument('--seeds', type=seeds_arg, default=seeds_arg('9-16'))
     ap.add_argument('--rooms', nargs='+', default=['office', 'plain', 'bookshelf'])
-    ap.add_argument('--duration', type=float, default=60.0)
-    ap.add_argument('--jobs', type=int, default=2)
+    ap.add_argument('--duration', type=cli.positive_float, default=60.0)
+    ap.add_argument('--jobs', type=cli.positive_int, default=2)
     ap.add_argument('--output', default='ablation_output')
     args = ap.parse_args(argv)
     room_map = room_arg(args.rooms)
@@ -92,18 +105,19 @@ def main(argv=None):
     work = [(label, room, source, seed, args.duration, control) for label, control in rows
             for room, source in room_map.items() for seed in args.seeds]
     flights = []
-    with open(os.path.join(args.output, 'ablation.csv'), 'w', newline='') as f, \
-            ProcessPoolExecutor(args.jobs) as pool:
+    with open(os.path.join(args.output, 'ablation.csv'), 'w', newline='') as f:
         w = csv.writer(f)
         w.writerow(['variant', 'room', 'seed', 'collisions', 'collisions_per_min',
                     'turning_fraction', 'coverage', 'closest_m'])
-        futures = [pool.submit(_fly, item) for item in work]
-        for future in tqdm(as_completed(futures), total=len(futures), unit='flight'):
-            label, room, seed, s = future.result()
+
+        def record(_item, result):
+            label, room, seed, s = result
             flights.append((label, room, s))
             w.writerow([label, room, seed, s['collisions'], s['collisions_per_min'],
                         s['turning_fraction'], s['coverage'], s['closest_approach_m']])
             f.flush()
+        pool = ProcessPoolExecutor(args.jobs, initializer=WorkerInterrupt.install)
+        interrupted = fly_on_pool(pool, _fly, work, record, 'ablation flights')
     names = list(room_map)
     print(f'\nin-process, seeds {seed_range(args.seeds)}, {args.duration:g} s flights: '
           'collisions a minute / turning fraction / coverage\n')
@@ -118,7 +132,7 @@ def main(argv=None):
                          f'{np.mean([s["turning_fraction"] for s in ss]):.3f} / '
                          f'{np.mean([s["coverage"] for s in ss]):.3f}')
         print(f'| {label} | ' + ' | '.join(cells) + ' |')
-    return 0
+    return 130 if interrupted else 0
 
 
 if __name__ == '__main__':

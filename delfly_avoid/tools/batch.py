@@ -1,12 +1,28 @@
 # Copyright 2026 delfly_avoid developers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 Batch mode: many seeded lock-step flights, faster than real time -> a table.
 
-    python -m delfly_avoid.tools.batch [--rooms office plain bookshelf | my/lab.json ...]
+    ros2 run delfly_avoid batch [--rooms office plain bookshelf | my/lab.json ...]
         [--rules paper optic_flow appearance none] [--controllers paper adaptive]
         [--seeds 8 | --seeds 9-16] [--duration 60] [--degradation 0.5] [--jobs 2]
         [--engine nodes|inprocess] [--set NAME=VALUE ...] [--output batch_output]
+
+By default it flies every room under the package's controller (``--controllers``) with
+each of the four cue selections (``--rules``: ``paper`` both cues, ``optic_flow``,
+``appearance``, ``none`` the pilot alone), seeds 1-5, 60 s each.
 
 By default (``--engine nodes``) every flight runs through the real node processes, the
 code users run: ``demo --lockstep``, with delfly_sim publishing /clock and waiting for the
@@ -25,12 +41,13 @@ Results are written as flights finish: summary.csv (one row per flight: room, la
 controller, rule, seed, duration_s, collisions, collisions_per_min, turns_per_min,
 turning_fraction, coverage, closest_m) and events.csv (one row per started turn: room,
 label, seed, t in sim time, direction, the cues that fired and their values) grow row by
-row, so an error or Ctrl-C keeps every flight flown; the table (mean and range over the
-seeds), batch.json and one figure per room are made from what is there.
+row, so an error keeps every flight flown; the table (mean and range over the seeds),
+batch.json and one figure per room are made from what is there. Ctrl-C cancels the
+queued flights, stops the running ones (and the node processes they started), and
+writes the table of every flight that finished (exit code 130).
 """
 
-import argparse
-from concurrent.futures import as_completed, ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor
 import contextlib
 import csv
 import json
@@ -42,10 +59,11 @@ import sys
 import time
 
 import numpy as np
-from tqdm import tqdm
 
+from . import cli
 from .cli import controller_settings, rooms as room_arg, seed_range, seeds as seeds_arg
 from .plot import flight_series, plot_flight
+from .pool import fly_on_pool, WorkerInterrupt
 from .. import params as P
 from ..sim.lockstep import FlightConfig, fly, RULES
 
@@ -92,6 +110,7 @@ def _one_inprocess(w):
 
 def _worker_domain(counter, base):
     """Give this worker its own ROS_DOMAIN_ID (1-101): concurrent flights never meet."""
+    WorkerInterrupt.install()
     with counter.get_lock():
         index = counter.value
         counter.value += 1
@@ -118,6 +137,8 @@ def _one_nodes(w):
                     contextlib.redirect_stdout(log):
                 s = demo.run(opts)
         except RuntimeError as e:
+            if WorkerInterrupt.interrupted:   # its nodes got the Ctrl-C too: no retry
+                raise KeyboardInterrupt from None
             errors.append(f'attempt {attempt}: {e}')
             continue
         s['events'] = [{**e, 't': round(e['stamp'] - LOCKSTEP_EPOCH, 6)} for e in s['events']]
@@ -190,21 +211,25 @@ def table(flights, rooms, labels):
 
 def parser():
     """Return the argument parser."""
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = cli.ArgumentParser('batch', description=__doc__)
     ap.add_argument('--rooms', nargs='+', default=['office', 'plain', 'bookshelf'],
-                    help='built-in rooms or room JSON files')
+                    help='built-in rooms or room JSON files (default: the three built-in)')
     ap.add_argument('--rules', nargs='+', default=['paper', 'optic_flow', 'appearance', 'none'],
-                    choices=sorted(RULES))
+                    choices=sorted(RULES),
+                    help='the cues each controller flies with; default: all four, paper '
+                         '(both cues), optic_flow, appearance and none (no controller: the '
+                         'pilot flies straight)')
     ap.add_argument('--controllers', nargs='+', default=None,
                     choices=P.spec('rudder_controller', 'controller').choices,
                     help="each rule under each of these controllers (default: --set's or "
                          "the package's)")
     ap.add_argument('--seeds', type=seeds_arg, default=seeds_arg('5'),
-                    help='a count N (seeds 1..N) or a range such as 9-16')
-    ap.add_argument('--duration', type=float, default=60.0)
-    ap.add_argument('--degradation', type=float, default=0.5)
-    ap.add_argument('--jobs', type=int, default=2)
+                    help='a count N (seeds 1..N) or a range such as 9-16 (default: 1-5)')
+    ap.add_argument('--duration', type=cli.positive_float, default=60.0,
+                    help='seconds per flight (default 60)')
+    ap.add_argument('--degradation', type=cli.non_negative_float, default=0.5)
+    ap.add_argument('--jobs', type=cli.positive_int, default=2,
+                    help='flights flown at once (processes)')
     ap.add_argument('--output', default='batch_output')
     ap.add_argument('--engine', default='nodes', choices=('nodes', 'inprocess'),
                     help='nodes: through the node processes in lock-step (default); '
@@ -216,15 +241,8 @@ def parser():
     return ap
 
 
-def main(argv=None):
-    """Command-line entry point."""
-    args = parser().parse_args(argv)
-    control = controller_settings(args.set)
-    room_map = room_arg(args.rooms)
-    controllers = args.controllers or [
-        control.get('controller', P.defaults('rudder_controller')['controller'])]
-    os.makedirs(args.output, exist_ok=True)
-    out = os.path.abspath(args.output)
+def plan_work(args, room_map, controllers, control, out):
+    """Return the flights of the batch, one per room, controller, rule and seed."""
     work, seen = [], set()
     for room, source in room_map.items():
         for controller in controllers:
@@ -234,38 +252,65 @@ def main(argv=None):
                     if (room, w.label, seed) not in seen:
                         seen.add((room, w.label, seed))
                         work.append(w)
+    return work
+
+
+@cli.entry_point('batch')
+def main(argv=None):
+    """Command-line entry point."""
+    args = parser().parse_args(argv)
+    control = controller_settings(args.set)
+    room_map = room_arg(args.rooms)
+    controllers = args.controllers or [
+        control.get('controller', P.defaults('rudder_controller')['controller'])]
+    os.makedirs(args.output, exist_ok=True)
+    work = plan_work(args, room_map, controllers, control, os.path.abspath(args.output))
     labels = list(dict.fromkeys(w.label for w in work))
-    print(f'{len(work)} flights: rooms {", ".join(room_map)}, seeds '
-          f'{seed_range(args.seeds)}, {", ".join(labels)}; --set {control}', flush=True)
+    seeds = seed_range(args.seeds).rstrip(',')
+    print(f'{len(work)} flights: rooms {", ".join(room_map)}; seeds {seeds}; rows '
+          f'{" / ".join(labels)}; --set {control or "nothing"}', flush=True)
     t0 = time.perf_counter()
-    if args.engine == 'nodes':
-        base = int(os.environ.get('ROS_DOMAIN_ID') or random.randint(1, 101))
-        pool = ProcessPoolExecutor(max_workers=args.jobs, initializer=_worker_domain,
-                                   initargs=(multiprocessing.Value('i', 0), base))
-        one = _one_nodes
-    else:
-        pool = ProcessPoolExecutor(max_workers=args.jobs)
-        one = _one_inprocess
     results = Results(args.output)
-    failed, interrupted = [], False
     try:
-        with pool:
-            futures = {pool.submit(one, w): w for w in work}
-            for future in tqdm(as_completed(futures), total=len(work), unit='flight',
-                               desc=f'{args.engine} flights'):
-                w = futures[future]
-                s = future.result()
-                if 'error' in s:
-                    failed.append((w, s['error']))
-                else:
-                    results.add(w, s)
-    except KeyboardInterrupt:
-        interrupted = True
-        print('\ninterrupted: the table holds the flights that finished', flush=True)
+        failed, interrupted = fly_all(args, work, results)
     finally:
         results.close()
     return report(args, results.flights, failed, work, labels, room_map, control,
                   time.perf_counter() - t0, interrupted)
+
+
+def _pool(args):
+    if args.engine == 'nodes':
+        base = int(os.environ.get('ROS_DOMAIN_ID') or random.randint(1, 101))
+        return ProcessPoolExecutor(max_workers=args.jobs, initializer=_worker_domain,
+                                   initargs=(multiprocessing.Value('i', 0), base)), _one_nodes
+    return ProcessPoolExecutor(max_workers=args.jobs,
+                               initializer=WorkerInterrupt.install), _one_inprocess
+
+
+def fly_all(args, work, results):
+    """
+    Fly every flight on a process pool, recording each as it finishes.
+
+    Returns
+    -------
+    failed : list of (Work, list of str)
+        The flights that failed, with why.
+    interrupted : bool
+        True when Ctrl-C stopped the batch (:func:`.pool.fly_on_pool`).
+
+    """
+    executor, one = _pool(args)
+    failed = []
+
+    def record(w, s):
+        if 'error' in s:
+            failed.append((w, s['error']))
+        else:
+            results.add(w, s)
+
+    interrupted = fly_on_pool(executor, one, work, record, f'{args.engine} flights')
+    return failed, interrupted
 
 
 def report(args, flights, failed, work, labels, room_map, control, wall, interrupted):
@@ -291,7 +336,9 @@ def report(args, flights, failed, work, labels, room_map, control, wall, interru
                   f, indent=1, default=float)
     if not interrupted:
         figures(args, flights, room_map, labels, control)
-    return 1 if failed or inexact or interrupted else 0
+    if interrupted:
+        return 130
+    return 1 if failed or inexact else 0
 
 
 def figures(args, flights, room_map, labels, control):

@@ -1,12 +1,133 @@
 # Copyright 2026 delfly_avoid developers
-# SPDX-License-Identifier: Apache-2.0
-"""What the batch and the tuner take alike from the command line: seeds and rooms."""
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+What every tool takes alike from the command line, and how each one ends.
+
+* :class:`ArgumentParser`: argparse, with a bad argument said in one line.
+* Argument types that refuse what cannot be meant: :func:`positive_float`,
+  :func:`positive_int`, :func:`non_negative_int`, :func:`existing_path`, :func:`room`,
+  :func:`seeds`.
+* :func:`entry_point`: a tool's ``main`` as a console script: a user's mistake (a
+  missing file, a bad room, a bad value) is one line on stderr and a non-zero exit, and
+  Ctrl-C ends it with exit code 130, never with a traceback.
+"""
 
 import argparse
+import functools
 import json
+import os
+import sys
 
 from .. import params as P
+from ..capture import SourceError
 from ..sim.world import load_room, RoomError
+
+
+class UsageError(Exception):
+    """A user's input that a tool cannot take; the message says which and why."""
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse whose errors are one line (the usage is in ``--help``)."""
+
+    def __init__(self, prog, **kwargs):
+        kwargs.setdefault('formatter_class', argparse.RawDescriptionHelpFormatter)
+        super().__init__(prog=prog, **kwargs)
+
+    def error(self, message):
+        """Print ``prog: error: message`` as one line and exit 2."""
+        self.exit(2, f'{self.prog}: error: {message} (see {self.prog} --help)\n')
+
+
+def _number(text, kind, ok, what):
+    try:
+        value = kind(text)
+    except ValueError:
+        value = None
+    if value is None or value != value or not ok(value):
+        raise argparse.ArgumentTypeError(f'{what}, not {text!r}')
+    return value
+
+
+def positive_float(text):
+    """Return a finite number above 0 (a duration, a rate); refuse anything else."""
+    return _number(text, float, lambda v: 0 < v < float('inf'),
+                   'takes a number above 0')
+
+
+def non_negative_float(text):
+    """Return a finite number of at least 0 (a strength, a margin)."""
+    return _number(text, float, lambda v: 0 <= v < float('inf'),
+                   'takes a number of at least 0')
+
+
+def positive_int(text):
+    """Return a whole number of at least 1 (a count of workers, jobs, trials)."""
+    return _number(text, int, lambda v: v >= 1, 'takes a whole number of at least 1')
+
+
+def non_negative_int(text):
+    """Return a whole number of at least 0 (a seed)."""
+    return _number(text, int, lambda v: v >= 0, 'takes a whole number of at least 0')
+
+
+def existing_path(text):
+    """Return a path that exists (a bag, a folder, a file); refuse one that does not."""
+    if not os.path.exists(os.path.expanduser(text)):
+        raise argparse.ArgumentTypeError(f'no such file or folder: {text!r}')
+    return text
+
+
+def room(text):
+    """Return a room argument that loads (a built-in name or a room file)."""
+    try:
+        load_room(text)
+    except RoomError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+    return text
+
+
+def entry_point(prog):
+    """
+    Wrap a tool's ``main(argv)`` for the command line; see the module docstring.
+
+    Parameters
+    ----------
+    prog : str
+        The tool's name, as ``ros2 run delfly_avoid PROG`` starts it.
+
+    """
+    def wrap(main):
+        @functools.wraps(main)
+        def wrapped(argv=None):
+            try:
+                return main(argv)
+            except KeyboardInterrupt:
+                print(f'{prog}: interrupted', file=sys.stderr, flush=True)
+                return 130
+            except (UsageError, RoomError, SourceError, OSError) as e:
+                print(f'{prog}: error: {one_line(e)}', file=sys.stderr, flush=True)
+                return 1
+        return wrapped
+    return wrap
+
+
+def one_line(error):
+    """Return an exception's message on one line."""
+    text = str(error) or type(error).__name__
+    return ' '.join(text.split())
 
 
 def seeds(text):

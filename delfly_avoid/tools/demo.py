@@ -1,9 +1,21 @@
 # Copyright 2026 delfly_avoid developers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 The main job: a closed-loop DelFly flight in a simulated room, through ROS and MAVLink.
 
-    python -m delfly_avoid.tools.demo [--room office] [--duration 60] [--seed 1]
+    ros2 run delfly_avoid demo [--room office] [--duration 60] [--seed 1]
         [--degradation 0.5] [--rule paper|optic_flow|appearance|none] [--output DIR]
         [--lockstep] [--set controller=paper ...]
 
@@ -20,7 +32,6 @@ With ``--lockstep`` the flight runs on sim time (system.lockstep): delfly_sim pu
 fast as the pipeline answers; ``duration`` is then sim time.
 """
 
-import argparse
 import json
 import os
 import random
@@ -30,10 +41,13 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 
+from . import cli
 from .cli import controller_settings
 from .flight_analysis import analyse
+from .. import params as P
 from .. import system
 from .. import topics as T
 from ..sim.world import load_room
@@ -104,16 +118,21 @@ def start_nodes(opts, out_dir, env, skip=()):
     logs = os.path.join(out_dir, 'logs')
     os.makedirs(logs, exist_ok=True)
     procs = []
-    for name, params in plan(opts, out_dir, free_udp_port()):
-        if name in skip:
-            continue
-        log = open(os.path.join(logs, f'{name}.log'), 'w')
-        cmd = [executable(name), '--ros-args', *_param_args(params)]
-        procs.append((name, subprocess.Popen(cmd, env=env, stdout=log,
-                                             stderr=subprocess.STDOUT)))
-        if name == 'bag_recorder':       # its subscriptions exist before the flight starts
-            if wait_for_line(procs, out_dir, 'recording ', 60.0, name='bag_recorder'):
-                raise RuntimeError('bag_recorder died:\n' + _log(out_dir, 'bag_recorder'))
+    try:
+        for name, params in plan(opts, out_dir, free_udp_port()):
+            if name in skip:
+                continue
+            log = open(os.path.join(logs, f'{name}.log'), 'w')
+            cmd = [executable(name), '--ros-args', *_param_args(params)]
+            procs.append((name, subprocess.Popen(cmd, env=env, stdout=log,
+                                                 stderr=subprocess.STDOUT)))
+            if name == 'bag_recorder':   # its subscriptions exist before the flight starts
+                if wait_for_line(procs, out_dir, 'recording ', 60.0, name='bag_recorder'):
+                    raise RuntimeError('bag_recorder died:\n' +
+                                       _log(out_dir, 'bag_recorder'))
+    except BaseException:                # Ctrl-C or a failure: stop what was started
+        stop_nodes(procs)
+        raise
     return procs
 
 
@@ -126,6 +145,18 @@ def stop_nodes(procs, timeout=15.0):
     Python stacks into its log (SIGUSR1) and is killed (exit code -9).
     """
     codes = {}
+    # a second Ctrl-C while the nodes stop would leave them running: ignore it meanwhile
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        _stop_each(procs, timeout, codes)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
+    return codes
+
+
+def _stop_each(procs, timeout, codes):
     for name, p in sorted(procs, key=lambda np_: np_[0] == 'bag_recorder'):
         if p.poll() is None:
             budget = timeout * (4 if name == 'bag_recorder' else 1)
@@ -144,7 +175,6 @@ def stop_nodes(procs, timeout=15.0):
                     p.kill()
                     p.wait()
         codes[name] = p.returncode
-    return codes
 
 
 def progress(out_dir, seconds, hold=2.0):
@@ -213,7 +243,7 @@ def run(opts):
     env = run_env()
     mode = 'lock-step, sim time' if opts.lockstep else 'real time'
     print(f'ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}, discovery on localhost; flying '
-          f'{opts.duration:.0f} s in the {room.name} room ({opts.rule} rule, {mode}) ...',
+          f'{opts.duration:.0f} s in the {room.name} room ({flown_by(opts)}, {mode}) ...',
           flush=True)
     procs = start_nodes(opts, out_dir, env)
     died = None
@@ -258,14 +288,25 @@ def run(opts):
     return summary
 
 
+def flown_by(opts):
+    """Return what steers the flight: the controller and its cues, or the pilot alone."""
+    if system.RULES[opts.rule] is None:
+        return 'no controller: the pilot flies straight'
+    chosen = controller_settings(getattr(opts, 'set', None) or []).get('controller')
+    controller = chosen or P.defaults('rudder_controller')['controller']
+    cues = {'paper': 'both cues'}.get(opts.rule, f'{opts.rule} cue only')
+    return f'{controller} controller, {cues}'
+
+
 def parser():
     """Return the argument parser."""
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument('--room', default='office', help='built-in room or a room JSON file')
-    ap.add_argument('--duration', type=float, default=60.0, help='seconds of flight')
-    ap.add_argument('--seed', type=int, default=1)
-    ap.add_argument('--degradation', type=float, default=0.5,
+    ap = cli.ArgumentParser('demo', description=__doc__)
+    ap.add_argument('--room', type=cli.room, default='office',
+                    help='built-in room or a room JSON file')
+    ap.add_argument('--duration', type=cli.positive_float, default=60.0,
+                    help='seconds of flight')
+    ap.add_argument('--seed', type=cli.non_negative_int, default=1)
+    ap.add_argument('--degradation', type=cli.non_negative_float, default=0.5,
                     help='DelFly image degradation strength (0 = clean)')
     ap.add_argument('--rule', default='paper', choices=sorted(system.RULES))
     ap.add_argument('--output', default='demo_output')
@@ -278,9 +319,12 @@ def parser():
     return ap
 
 
+@cli.entry_point('demo')
 def main(argv=None):
     """Command-line entry point."""
-    run(parser().parse_args(argv))
+    opts = parser().parse_args(argv)
+    controller_settings(opts.set)         # a bad --set ends here, before any process starts
+    run(opts)
     return 0
 
 

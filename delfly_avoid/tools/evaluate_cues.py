@@ -1,5 +1,17 @@
 # Copyright 2026 delfly_avoid developers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 evaluate_cues: the paper's evaluation (secs. 2.3 and 3.2) and threshold calibration.
 
@@ -33,7 +45,6 @@ calibrated_params.yaml (for --params-file) and a copy of the dictionary carrying
 calibration record (or, with --in-place, records it in --dictionary itself).
 """
 
-import argparse
 import csv
 import datetime
 import json
@@ -42,6 +53,7 @@ import sys
 
 import numpy as np
 
+from . import cli
 from .. import evaluation as E
 from .. import topics as T
 from ..images import ImageError
@@ -59,11 +71,10 @@ def _fraction(text):
 
 def parser():
     """Return the argument parser."""
-    ap = argparse.ArgumentParser(prog='evaluate_cues', description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = cli.ArgumentParser('evaluate_cues', description=__doc__)
     ap.add_argument('--out', required=True, help='output folder')
     ap.add_argument('--images', nargs='+', default=[], metavar='DIR')
-    ap.add_argument('--fps', type=float, help='frame rate of --images')
+    ap.add_argument('--fps', type=cli.positive_float, help='frame rate of --images')
     ap.add_argument('--contact-frame', type=float, nargs='+',
                     help='frame number of contact (--images, --video)')
     ap.add_argument('--video', nargs='+', default=[], metavar='FILE',
@@ -75,17 +86,18 @@ def parser():
     ap.add_argument('--topic', default=T.CAMERA)
     ap.add_argument('--ttc-topic', default=T.SIM_TIME_TO_IMPACT)
     ap.add_argument('--photos', nargs='+', default=[], metavar='DIR|builtin')
-    ap.add_argument('--points', type=int, default=1, help='fixation points per photo')
+    ap.add_argument('--points', type=cli.positive_int, default=1, help='fixation points per photo')
     ap.add_argument('--past-native', action='store_true',
                     help="zoom 12.5x even past the photo's native resolution")
     ap.add_argument('--sim', nargs='+', default=[], metavar='ROOM')
-    ap.add_argument('--seeds', nargs='+', type=int, default=[1])
-    ap.add_argument('--degradation', nargs='+', type=float, default=[0.5])
-    ap.add_argument('--approaches', type=int, default=4, help='sim flights per seed')
+    ap.add_argument('--seeds', nargs='+', type=cli.non_negative_int, default=[1])
+    ap.add_argument('--degradation', nargs='+', type=cli.non_negative_float,
+                    default=[0.5])
+    ap.add_argument('--approaches', type=cli.positive_int, default=4, help='sim flights per seed')
     ap.add_argument('--frames', nargs='+', default=[], metavar='CSV',
                     help='frames.csv files to evaluate instead of computing cues')
     ap.add_argument('--dictionary', default='', help='texton dictionary (default: packaged)')
-    ap.add_argument('--samples', type=int, default=100, help='s of entropy_s100')
+    ap.add_argument('--samples', type=cli.non_negative_int, default=100, help='s of entropy_s100')
     ap.add_argument('--entropy', choices=('entropy_s100', 'entropy_all'),
                     default='entropy_s100', help='the TMG value the rules use')
     ap.add_argument('--calibrate', action='store_true')
@@ -165,15 +177,17 @@ def compute(opts, dictionary):
     """Run the cores over every sequence; return the frame table and per-sequence info."""
     from tqdm import tqdm
     flow_cfg = FlowConfig.from_params(defaults('optic_flow'))
-    tables, info = [], []
-    bar = tqdm(desc='sequences', unit='seq', disable=opts.quiet, file=sys.stderr)
+    tables, info, bar = [], [], None
     for seq in sequences(opts):
+        if bar is None:         # from the first sequence on: a bad source is one line
+            bar = tqdm(desc='sequences', unit='seq', disable=opts.quiet, file=sys.stderr)
         tables.append(E.compute_cues(seq, dictionary, flow_cfg, opts.samples))
         info.append({'source': seq.source, 'sequence': seq.name, 'frames': len(seq.frames),
                      **seq.info})
         bar.update(1)
         bar.set_postfix(frames=sum(len(t['t']) for t in tables))
-    bar.close()
+    if bar is not None:
+        bar.close()
     return E.concat(tables), info
 
 
@@ -192,6 +206,7 @@ def write_csv(path, rows, columns):
             w.writerow({k: (f'{v:.6g}' if isinstance(v, float) else v) for k, v in r.items()})
 
 
+@cli.entry_point('evaluate_cues')
 def main(argv=None):
     """Command-line entry point."""
     opts = parser().parse_args(argv)

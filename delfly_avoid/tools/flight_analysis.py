@@ -1,22 +1,34 @@
 # Copyright 2026 delfly_avoid developers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 A recorded flight, from its bag to a summary and a figure like the paper's fig. 7.
 
-    python -m delfly_avoid.tools.flight_analysis BAG [--room office] [--output DIR]
+    ros2 run delfly_avoid flight_analysis BAG [--room office] [--output DIR]
 
 Reads the bag with rosbags (no ROS needed): the ground-truth pose, the cues at their
 images' capture stamps, the turns at the stamps of the images that started them, and the
 collisions at the stamps of their relaunch frames. ``make demo`` ends with it.
 """
 
-import argparse
 import json
 import os
 import sys
 
 import numpy as np
 
+from . import cli
 from .plot import plot_flight, thresholds_of
 from .. import topics as T
 from ..sim.metrics import FreeFloor, turning_fraction
@@ -150,14 +162,19 @@ def analyse(bag, room, out_dir, rule='', seed=None, degradation=None, controls=N
     return summary
 
 
+@cli.entry_point('flight_analysis')
 def main(argv=None):
     """Command-line entry point."""
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument('bag', help='a rosbag2 folder recorded by bag_recorder or the demo')
-    ap.add_argument('--room', default='office', help='built-in room or a room JSON file')
+    ap = cli.ArgumentParser('flight_analysis', description=__doc__)
+    ap.add_argument('bag', type=cli.existing_path,
+                    help='a rosbag2 folder recorded by bag_recorder or the demo')
+    ap.add_argument('--room', type=cli.room, default='office',
+                    help='built-in room or a room JSON file')
     ap.add_argument('--output', default='.', help='folder for flight.png and summary.json')
     args = ap.parse_args(argv)
+    if not os.path.isfile(os.path.join(args.bag, 'metadata.yaml')):
+        raise cli.UsageError(f'{args.bag!r} is not a rosbag2 bag (a folder with '
+                             'metadata.yaml, as bag_recorder and the demo write)')
     os.makedirs(args.output, exist_ok=True)
     summary = analyse(args.bag, load_room(args.room), args.output)
     with open(os.path.join(args.output, 'summary.json'), 'w') as f:

@@ -1,5 +1,17 @@
 # Copyright 2026 delfly_avoid developers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 Learn a texton dictionary with a Kohonen SOM from images, a video or a rosbag2 bag.
 
@@ -10,13 +22,13 @@ Typical uses, from the shell:
     learn_textons --bag BAG [--topic /camera/image_raw] -o my.json
 """
 
-import argparse
 import glob
 import os
 import sys
 
 import cv2
 
+from . import cli
 from ..images import ImageError, to_gray
 from ..textons import learn_dictionary
 
@@ -60,23 +72,24 @@ def images_from_bag(path, topic=None, every=5):
                 continue
 
 
+@cli.entry_point('learn_textons')
 def main(argv=None):
     """Command-line entry point."""
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = cli.ArgumentParser('learn_textons', description=__doc__)
     src = ap.add_mutually_exclusive_group(required=True)
     src.add_argument('--builtin', action='store_true',
                      help='the default training set: photographs shipped in PyPI packages '
                      '(sim.textures.TRAINING_PHOTOS)')
-    src.add_argument('--images', metavar='DIR')
-    src.add_argument('--video', metavar='FILE')
-    src.add_argument('--bag', metavar='BAG')
+    src.add_argument('--images', metavar='DIR', type=cli.existing_path)
+    src.add_argument('--video', metavar='FILE', type=cli.existing_path)
+    src.add_argument('--bag', metavar='BAG', type=cli.existing_path)
     ap.add_argument('--topic', default=None, help='image topic in the bag (default: all)')
     ap.add_argument('-o', '--output', required=True)
-    ap.add_argument('-n', type=int, default=30, help='number of textons (paper: 30)')
-    ap.add_argument('--size', type=int, default=5, help='texton w = h (paper: 5)')
-    ap.add_argument('--iterations', type=int, default=30000)
-    ap.add_argument('--seed', type=int, default=0)
+    ap.add_argument('-n', type=cli.positive_int, default=30,
+                    help='number of textons (paper: 30)')
+    ap.add_argument('--size', type=cli.positive_int, default=5, help='texton w = h (paper: 5)')
+    ap.add_argument('--iterations', type=cli.positive_int, default=30000)
+    ap.add_argument('--seed', type=cli.non_negative_int, default=0)
     args = ap.parse_args(argv)
     if args.builtin:
         from ..sim.textures import training_images
@@ -88,8 +101,8 @@ def main(argv=None):
         pairs = list(gen)
         images, names = [p[0] for p in pairs], [p[1] for p in pairs]
     if not images:
-        print('no images found', file=sys.stderr)
-        return 1
+        given = args.images or args.video or args.bag
+        raise cli.UsageError(f'no images found in {given!r}')
     command = 'learn_textons ' + ' '.join(argv if argv is not None else sys.argv[1:])
     d = learn_dictionary(images, n=args.n, w=args.size, h=args.size,
                          iterations=args.iterations, seed=args.seed, sources=names,

@@ -1,5 +1,17 @@
 # Copyright 2026 delfly_avoid developers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 Tune the rudder controller in closed loop: an Optuna study over simulated flights.
 
@@ -29,13 +41,15 @@ with the best parameters and with the paper's controller side by side,
 ``python3 -m pip install "optuna>=4" "dask[distributed]>=2024.1"``.
 """
 
-import argparse
 import csv
 import json
 import os
+import signal
 import sys
+import threading
 import time
 
+from . import cli
 from .cli import rooms as room_arg, seed_range, seeds as seeds_arg
 from ..tuning import totals
 
@@ -64,9 +78,18 @@ def client_for(args):
     # dynamic mmap threshold: every frame's large numpy temporaries are then mapped and
     # unmapped anew, and a flight takes twice as long (6.4 s against 3.3 s here)
     dask.config.set({'distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_': None})
-    cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
-                           host='127.0.0.1', dashboard_address='127.0.0.1:0',
-                           worker_dashboard_address='127.0.0.1:0')
+    # the workers are started with SIGINT ignored (they inherit it): a terminal's Ctrl-C
+    # reaches the whole process group, and only this process should stop (keeping the
+    # finished trials) and then close the cluster, without a traceback from every worker
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
+                               host='127.0.0.1', dashboard_address='127.0.0.1:0',
+                               worker_dashboard_address='127.0.0.1:0')
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, previous)
     return Client(cluster)
 
 
@@ -243,10 +266,9 @@ def heldout(args, client, params):
 
 def parser():
     """Return the argument parser."""
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument('--trials', type=int, default=60)
-    ap.add_argument('--trials-at-once', type=int, default=1,
+    ap = cli.ArgumentParser('tune_controller', description=__doc__)
+    ap.add_argument('--trials', type=cli.positive_int, default=60)
+    ap.add_argument('--trials-at-once', type=cli.positive_int, default=1,
                     help='trials asked before any is told (their flights run together)')
     ap.add_argument('--seeds', type=seeds_arg, default=seeds_arg('8'),
                     help='training seeds: a count N (1..N) or a range such as 1-8')
@@ -255,19 +277,22 @@ def parser():
     ap.add_argument('--no-heldout', action='store_true', help='skip the held-out table')
     ap.add_argument('--rooms', nargs='+', default=['office', 'plain', 'bookshelf'],
                     help='built-in rooms or room JSON files')
-    ap.add_argument('--duration', type=float, default=60.0, help='seconds per flight')
-    ap.add_argument('--degradation', type=float, default=0.5)
-    ap.add_argument('--workers', type=int, default=2, help='LocalCluster worker processes')
+    ap.add_argument('--duration', type=cli.positive_float, default=60.0,
+                    help='seconds per flight')
+    ap.add_argument('--degradation', type=cli.non_negative_float, default=0.5)
+    ap.add_argument('--workers', type=cli.positive_int, default=2,
+                    help='LocalCluster worker processes')
     ap.add_argument('--scheduler', default='', help='an existing Dask scheduler, e.g. '
                     'tcp://HOST:8786 (default: a LocalCluster on 127.0.0.1)')
-    ap.add_argument('--seed', type=int, default=0, help='seed of the TPE sampler')
+    ap.add_argument('--seed', type=cli.non_negative_int, default=0,
+                    help='seed of the TPE sampler')
     ap.add_argument('--against', default='none', choices=('paper', 'none'),
                     help="paper: fly fig. 6's controller on the training flights first, and "
                          'penalise every room that turns more than it plus 5 points or covers '
                          'less than 0.9 of it (default none: collisions first, then turning '
                          'and coverage)')
-    ap.add_argument('--turning-weight', type=float, default=2.0)
-    ap.add_argument('--coverage-weight', type=float, default=2.0)
+    ap.add_argument('--turning-weight', type=cli.non_negative_float, default=2.0)
+    ap.add_argument('--coverage-weight', type=cli.non_negative_float, default=2.0)
     ap.add_argument('--storage', default=None,
                     help='an Optuna storage URL (e.g. sqlite:///study.db) to keep the study')
     ap.add_argument('--study-name', default='delfly_avoid')
@@ -277,6 +302,7 @@ def parser():
     return ap
 
 
+@cli.entry_point('tune_controller')
 def main(argv=None):
     """Command-line entry point."""
     args = parser().parse_args(argv)
@@ -335,7 +361,7 @@ def main(argv=None):
                       f'{r["coverage"]:.3f} | {r["closest_m"]:.2f} |')
     print(f'output: {args.output}/ trials.csv, tuned_params.yaml, study.png'
           + ('' if args.no_heldout or interrupted else ', heldout.csv'))
-    return 1 if interrupted else 0
+    return 130 if interrupted else 0
 
 
 if __name__ == '__main__':
