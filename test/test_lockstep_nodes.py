@@ -57,7 +57,8 @@ def lockstep_flight(out, rule, controller=None):
 
 
 def _fly(item):
-    out, rule, controller = item
+    out, rule, controller, executor = item
+    os.environ['DELFLY_AVOID_EXECUTOR'] = executor       # this worker's nodes run on it
     return lockstep_flight(out, rule, controller)
 
 
@@ -67,18 +68,20 @@ def flights(tmp_path_factory):
     import multiprocessing
     from delfly_avoid.tools.batch import _worker_domain
     base = tmp_path_factory.mktemp('lockstep')
-    # the package's controller (adaptive), twice; fig. 6's; each cue alone; none
-    plan = (('paper', 'paper', None), ('again', 'paper', None), ('none', 'none', None),
-            ('appearance', 'appearance', None), ('fig6', 'paper', 'paper'))
+    # the package's controller (adaptive), twice, the second time with every node on
+    # rclpy's EventsExecutor (so one pair shows both: one seed, one flight, whatever the
+    # executor); fig. 6's; each cue alone; none
+    plan = (('paper', 'paper', None, 'single'), ('again', 'paper', None, 'events'),
+            ('none', 'none', None, 'single'), ('appearance', 'appearance', None, 'single'),
+            ('fig6', 'paper', 'paper', 'single'))
     # two at a time, as the batch flies them: each worker in a domain of its own (this
     # run's id + 2 and + 3; + 1 is conftest's live node), so the flights never meet; a
     # lock-step flight is the same however loaded the machine is
     first = (int(os.environ['ROS_DOMAIN_ID']) + 1) % 101 + 1
     with ProcessPoolExecutor(2, initializer=_worker_domain,
                              initargs=(multiprocessing.Value('i', 0), first)) as pool:
-        done = pool.map(_fly, [(base / name, rule, controller)
-                               for name, rule, controller in plan])
-        return {name: result for (name, _r, _c), result in zip(plan, done)}
+        done = pool.map(_fly, [(base / name, *how) for name, *how in plan])
+        return {name: result for (name, *_how), result in zip(plan, done)}
 
 
 def sim_log(summary):
@@ -87,6 +90,7 @@ def sim_log(summary):
 
 
 def test_the_same_seed_gives_the_same_flight_bit_for_bit(flights):
+    """Flown twice, the second time with every node on the EventsExecutor."""
     (s1, pose1, turns1, coll1), (s2, pose2, turns2, coll2) = flights['paper'], flights['again']
     print(f'\nlock-step through the nodes: {SECONDS:.0f} s of sim time in '
           f'{s1["wall_time_s"]:.1f} / {s2["wall_time_s"]:.1f} s, real-time factor '
@@ -101,6 +105,7 @@ def test_the_same_seed_gives_the_same_flight_bit_for_bit(flights):
     assert turns1 == turns2                     # times, stamps, cues and values
     assert coll1 == coll2
     assert pose1.shape == pose2.shape and np.array_equal(pose1, pose2)
+    assert all(code == 0 for code in s2['exit_codes'].values()), s2['exit_codes']
 
 
 @pytest.mark.parametrize('name, rule, controller', [

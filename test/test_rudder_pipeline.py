@@ -63,14 +63,15 @@ def cues(tester, seconds, rate=30.0, **values):
             return
 
 
-def controller(tester, **params):
+def controller(tester, env=None, **params):
     """
     Start rudder_controller; return (node, commands, events) once it has answered.
 
     These are fig. 6's tests through the node: the paper's controller, unless a test
     names another.
     """
-    node = NodeProcess('rudder_controller', params={'controller': 'paper', **params})
+    node = NodeProcess('rudder_controller', params={'controller': 'paper', **params},
+                       env=env)
     # the event collector first: discovery announces our readers in creation order, so
     # once the node's commands reach us it has matched the event reader too
     ev = tester.collect(T.EVENT, String)
@@ -160,11 +161,15 @@ def test_controller_parameters_live(tester):
         assert 0.6 in [round(c, 3) for c in cmd.values()]
 
 
-def test_end_to_end_cues_to_mavlink(tester):
+@pytest.mark.parametrize('executor', ['single', 'events'])
+def test_end_to_end_cues_to_mavlink(tester, executor):
+    """Either executor (nodes/common.run): the same commands, turn and release."""
+    env = {'DELFLY_AVOID_EXECUTOR': executor}
     port = free_port()
     peer = Peer(f'udpin:127.0.0.1:{port}')
-    node, cmd, ev = controller(tester)
-    bridge = NodeProcess('mavlink_bridge', params={'connection': f'udpout:127.0.0.1:{port}'})
+    node, cmd, ev = controller(tester, env=env)
+    bridge = NodeProcess('mavlink_bridge', params={'connection': f'udpout:127.0.0.1:{port}'},
+                         env=env)
     with node, bridge:
         assert tester.until(lambda: cues(tester, 0.1),
                             lambda: peer.wait_for(lambda m: m.get_type() == RC

@@ -32,6 +32,7 @@ from delfly_avoid import topics as T
 from harness import cue_msg, NodeProcess, RosTester
 from mav_peer import free_port, Peer
 import numpy as np
+import pytest
 
 RC = 'RC_CHANNELS_OVERRIDE'
 
@@ -108,15 +109,17 @@ def test_every_node_exits_0_without_a_traceback_on_two_sigints(tmp_path):
         assert released(peer)                 # the bridge's last word: back to the pilot
 
 
-def test_a_launched_group_stops_cleanly_on_a_double_ctrl_c(tmp_path):
+@pytest.mark.parametrize('executor', ['single', 'events'])
+def test_a_launched_group_stops_cleanly_on_a_double_ctrl_c(tmp_path, executor):
     """The ground station as `ros2 launch` runs it: one process group, SIGINT forwarded."""
     names = ['camera_source', 'texton_entropy', 'optic_flow', 'rudder_controller',
              'mavlink_bridge']
+    env = {'DELFLY_AVOID_EXECUTOR': executor}
     with station(tmp_path) as (tester, peer, every, procs):
-        first = NodeProcess(names[0], params=every[names[0]], process_group=0)
+        first = NodeProcess(names[0], params=every[names[0]], process_group=0, env=env)
         group = os.getpgid(first.proc.pid)
         procs[names[0]] = first
-        procs.update({exe: NodeProcess(exe, params=every[exe], process_group=group)
+        procs.update({exe: NodeProcess(exe, params=every[exe], process_group=group, env=env)
                       for exe in names[1:]})
         wait_until_up(tester, procs)
         # the controller is steering: a command reaches the radio before the Ctrl-C

@@ -21,10 +21,12 @@ binding parameters), ``diagnostics`` (counters, /diagnostics, throttled errors) 
 """
 
 import faulthandler
+import os
 import signal
+import sys
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 
 class StartupError(Exception):
@@ -44,6 +46,10 @@ class Interrupts:
 
     def __init__(self):
         self.stopping = False
+        # the EventsExecutor catches an exception raised in a callback and logs it as
+        # FATAL: on it, rclpy's own handler (the context shut down, the executor woken)
+        # ends the spin, and this one raises nothing
+        self.raising = True
 
     def install(self):
         """Make this the Python handler of SIGINT and SIGTERM."""
@@ -55,7 +61,8 @@ class Interrupts:
         if self.stopping:
             return
         self.stopping = True
-        raise KeyboardInterrupt
+        if self.raising:
+            raise KeyboardInterrupt
 
     def ignore(self):
         """
@@ -69,6 +76,57 @@ class Interrupts:
         self.stopping = True
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, signal.SIG_IGN)
+
+
+EXECUTORS = ('single', 'events')
+EXECUTOR_ENV = 'DELFLY_AVOID_EXECUTOR'
+
+
+def executor_name(argv=None):
+    """
+    Return the executor a node runs on: ``single`` (the default) or ``events``.
+
+    ``--executor NAME`` on the command line (before ``--ros-args``) wins over the
+    environment variable ``DELFLY_AVOID_EXECUTOR``, which reaches every node of a
+    ``ros2 launch`` at once.
+    """
+    argv = list(sys.argv if argv is None else argv)
+    if '--ros-args' in argv:
+        argv = argv[:argv.index('--ros-args')]
+    name = os.environ.get(EXECUTOR_ENV, '') or 'single'
+    for k, word in enumerate(argv):
+        if word == '--executor' and k + 1 < len(argv):
+            name = argv[k + 1]
+        elif word.startswith('--executor='):
+            name = word.split('=', 1)[1]
+    if name not in EXECUTORS:
+        raise StartupError(f'executor {name!r} is not one of {list(EXECUTORS)} '
+                           f'(--executor or ${EXECUTOR_ENV})')
+    return name
+
+
+def make_executor(name):
+    """Return a new executor of that name for the default context."""
+    if name == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor()
+    return SingleThreadedExecutor()
+
+
+def spin(executor, name):
+    """
+    Spin until the context shuts down.
+
+    rclpy 7.1.6's ``EventsExecutor.spin()`` never blocks: it takes a whole core with
+    nothing to do (an empty node: 100 % of a core, against 1.5 % with the loop below), so
+    the events executor is spun one wait at a time; SIGINT wakes it (rclpy registers its
+    ``wake`` on the context's shutdown).
+    """
+    if name == 'events':
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=1.0)
+    else:
+        executor.spin()
 
 
 def run(node_factory, args=None):
@@ -94,8 +152,12 @@ def run(node_factory, args=None):
     rclpy.init(args=args)
     node, rc = None, 0
     try:
+        name = executor_name(args)
+        interrupts.raising = name != 'events'
+        executor = make_executor(name)
         node = node_factory()
-        rclpy.spin(node)
+        executor.add_node(node)
+        spin(executor, name)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except StartupError as e:
@@ -103,9 +165,11 @@ def run(node_factory, args=None):
         rc = 1
     except RuntimeError:
         # SIGINT shuts the context down; a take that it interrupts can surface as a
-        # RuntimeError from rclpy instead of ExternalShutdownException. That is the
-        # shutdown, not a fault; while the context is still up, it is a real error.
-        if rclpy.ok():
+        # RuntimeError from rclpy instead of ExternalShutdownException (the handler's
+        # KeyboardInterrupt inside pybind11's argument conversion reads "Unable to convert
+        # call argument"), before the context is down. That is the shutdown, not a fault;
+        # with no signal and the context still up, it is a real error.
+        if rclpy.ok() and not interrupts.stopping:
             raise
     finally:
         interrupts.ignore()                 # from here on a signal changes nothing

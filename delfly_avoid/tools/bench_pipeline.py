@@ -15,7 +15,8 @@
 """
 The pipeline in real time: image -> rudder command -> MAVLink packet latency, and CPU.
 
-    python -m delfly_avoid.tools.bench_pipeline [--duration 60] [--window 30] [--room office]
+    python3 -m delfly_avoid.tools.bench_pipeline [--duration 60] [--window 30] [--room office]
+        [--executor single|events]
 
 Flies the simulator (30 Hz camera) through the four pipeline nodes and MAVLink on
 127.0.0.1, as ``make demo`` does but without the recorder, and prints:
@@ -82,7 +83,10 @@ def main(argv=None):
     ap.add_argument('--seed', type=int, default=1)
     ap.add_argument('--output', default='/tmp/delfly_bench_pipeline',
                     help='node logs (in DIR/logs)')
+    ap.add_argument('--executor', default='single', choices=('single', 'events'),
+                    help="the nodes' executor (nodes/common.run)")
     opts = ap.parse_args(argv)
+    os.environ['DELFLY_AVOID_EXECUTOR'] = opts.executor      # the nodes' (nodes/common.run)
     env = demo.run_env()
     os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
     import rclpy

@@ -15,18 +15,23 @@
 """
 What the ROS plumbing of the pipeline costs alone: latency and CPU with no algorithm.
 
-    python -m delfly_avoid.tools.bench_plumbing [--duration 30] [--busy-ms 0] [--one-process]
+    python3 -m delfly_avoid.tools.bench_plumbing [--duration 30] [--busy-ms 0] [--one-process]
+        [--executor single|events]
 
 The same graph as the pipeline, with the same message types, QoS and rates, but nodes
 that compute nothing: a 30 Hz camera (160 x 120 mono8, stamped when published), an
-appearance node that converts every frame and answers one in 13 Hz, a flow node that
-converts every frame and answers each, a controller that answers every flow message
-with a command (keep-alive timer restarted by each, as rudder_controller does), and a
+appearance node that converts every frame and answers one in 13 Hz (appearance/cues and
+appearance/sides), a flow node that converts every frame and answers each
+(optic_flow/cues and optic_flow/sides), a controller that subscribes to all four and
+answers every flow message with a command (keep-alive timer restarted by each, as
+rudder_controller does), and a
 bridge that encodes each command as MAVLink RC_CHANNELS_OVERRIDE and writes it to
 127.0.0.1, timing image stamp -> packet (the monotonic clock is the same in every
 process). A probe subscribes rudder/command, as in ``bench_pipeline``. Each node is a
-process of its own on rclpy's SingleThreadedExecutor, or with ``--one-process`` the four
-share one process and one executor (the camera stays apart, as the simulator does).
+process of its own on the executor the nodes use (``--executor``: rclpy's
+SingleThreadedExecutor or EventsExecutor, as ``nodes/common.run`` picks), or with
+``--one-process`` the four share one process and one executor (the camera stays apart,
+as the simulator does).
 
 It prints image -> packet median and p99 and the CPU of the four nodes (psutil, % of one
 core). This is a lower bound for the real pipeline (``bench_pipeline``): the real nodes
@@ -71,6 +76,8 @@ def _make(role, node, opts, latencies):
     elif role in ('appearance', 'flow'):
         topic = T.APPEARANCE if role == 'appearance' else T.FLOW
         pub = node.create_publisher(Vector3Stamped, topic, 10)
+        sides = node.create_publisher(
+            Vector3Stamped, T.APPEARANCE_SIDES if role == 'appearance' else T.FLOW_SIDES, 10)
         gate = RateGate(13.0) if role == 'appearance' else None
         busy = opts['busy_ms'] * 1e-3 if role == 'flow' else 0.0
 
@@ -82,8 +89,9 @@ def _make(role, node, opts, latencies):
                 t_end = time.perf_counter() + busy
                 while time.perf_counter() < t_end:
                     pass
-            pub.publish(cue_message(Header(stamp=msg.header.stamp,
-                                           frame_id=msg.header.frame_id), 1.0, 1.0, 0.0))
+            header = Header(stamp=msg.header.stamp, frame_id=msg.header.frame_id)
+            pub.publish(cue_message(header, 1.0, 1.0, 0.0))
+            sides.publish(cue_message(header, 1.0, 1.0, 0.0))
         node.create_subscription(Image, T.CAMERA, on_image, sensor_qos())
     elif role == 'controller':
         pub = node.create_publisher(Vector3Stamped, T.RUDDER, 10)
@@ -93,7 +101,8 @@ def _make(role, node, opts, latencies):
             pub.publish(cue_message(Header(stamp=msg.header.stamp), 0.0, 0.0, 0.0))
             timer.reset()
         node.create_subscription(Vector3Stamped, T.FLOW, on_flow, 10)
-        node.create_subscription(Vector3Stamped, T.APPEARANCE, lambda msg: None, 10)
+        for topic in (T.APPEARANCE, T.APPEARANCE_SIDES, T.FLOW_SIDES):
+            node.create_subscription(Vector3Stamped, topic, lambda msg: None, 10)
     elif role == 'bridge':
         os.environ['MAVLINK20'] = '1'
         from ..mavlink_link import LinkConfig, MavLink
@@ -117,10 +126,12 @@ def _process(roles, ready, out, opts):
     import signal
 
     import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.executors import ExternalShutdownException
+
+    from ..nodes.common import make_executor
 
     rclpy.init()
-    executor = SingleThreadedExecutor()
+    executor = make_executor(opts['executor'])
     nodes, latencies = [], []
     for role in roles:
         nodes.append(rclpy.create_node(f'plumbing_{role}'))
@@ -152,6 +163,8 @@ def main(argv=None):
                     help='the four nodes in one process, on one executor')
     ap.add_argument('--busy-ms', type=float, default=0.0,
                     help='CPU time the flow node spends per frame (the optic-flow core)')
+    ap.add_argument('--executor', default='single', choices=('single', 'events'),
+                    help="the nodes' executor (nodes/common.run)")
     opts = ap.parse_args(argv)
     env = demo.run_env()
     os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE',
@@ -159,7 +172,8 @@ def main(argv=None):
     sink = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)    # the vehicle end: 127.0.0.1
     sink.bind(('127.0.0.1', 0))
     sink.setblocking(False)
-    conf = {'busy_ms': opts.busy_ms, 'port': sink.getsockname()[1]}
+    conf = {'busy_ms': opts.busy_ms, 'port': sink.getsockname()[1],
+            'executor': opts.executor}
     ctx = mp.get_context('spawn')
     out = ctx.Queue()
     groups = ([('four nodes', ROLES)] if opts.one_process else [(r, (r,)) for r in ROLES]) \
@@ -177,7 +191,8 @@ def main(argv=None):
     probe.create_subscription(Vector3Stamped, T.RUDDER, lambda msg: None, 10)
     print(f'ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}: camera 30 Hz and {", ".join(ROLES)} '
           f'(no algorithm; flow node busy {opts.busy_ms:.1f} ms per frame; '
-          f'{"one process" if opts.one_process else "a process each"}); '
+          f'{"one process" if opts.one_process else "a process each"}, {opts.executor} '
+          'executor); '
           f'{opts.warm_up:.0f} s start-up, then {opts.duration:.0f} s measured', flush=True)
     packets = 0
 
