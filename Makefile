@@ -57,9 +57,9 @@ demo: setup
 	$(ENV) && python -m delfly_avoid.tools.demo $(DEMO_ARGS)
 
 bench: setup
-	$(ENV) && python -m delfly_avoid.tools.bench_textons && python -m delfly_avoid.tools.bench_optic_flow \
-	  && python -m delfly_avoid.tools.bench_latency && python -m delfly_avoid.tools.bench_pipeline \
-	  && python -m delfly_avoid.tools.bench_plumbing && python -m delfly_avoid.tools.bench_sim
+	$(ENV) && python -m delfly_avoid.tools.bench.textons && python -m delfly_avoid.tools.bench.optic_flow \
+	  && python -m delfly_avoid.tools.bench.latency && python -m delfly_avoid.tools.bench.pipeline \
+	  && python -m delfly_avoid.tools.bench.plumbing && python -m delfly_avoid.tools.bench.sim
 
 # The fault suite (issue 12): every test marked `faults`, with 10000 fuzzed inputs and every
 # node killed mid-flight, each printing its figures; `make faults SOAK=600` then soaks the
@@ -69,7 +69,7 @@ faults: setup
 	echo "delfly_avoid faults: ROS_DOMAIN_ID=$$id, ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST"; \
 	$(ENV) && DELFLY_TEST_DOMAIN_ID=$$id DELFLY_FAULTS_N=$${DELFLY_FAULTS_N:-10000} \
 	  python -m pytest test -m faults -s -p no:cacheprovider --timeout 1800 $(PYTEST_ARGS)
-	@if [ -n "$(SOAK)" ]; then $(ENV) && python -m delfly_avoid.tools.bench_pipeline \
+	@if [ -n "$(SOAK)" ]; then $(ENV) && python -m delfly_avoid.tools.bench.pipeline \
 	  --duration $(SOAK) --window 30; fi
 
 clean:

@@ -81,16 +81,6 @@
 
 /**/rudder_controller:
   ros__parameters:
-    # Detection when 0 <= tau_OF < tau_max ... The default is calibrated with entropy_threshold (the calibration record: tau* = 2 s, FPR <= 0.25, sigma held at the paper's 2 s); the paper: 2 s (config/paper.yaml). [s]
-    tau_max: 2.216
-    # ... and sigma_OF < tau_sigma_max (paper: 2 s). [s]
-    tau_sigma_max: 2.0
-    # Detection when TMG entropy < entropy_threshold. The default is calibrated for the packaged dictionary, with tau_max (its calibration record: tau* = 2 s, FPR <= 0.25 on simulated approaches); the paper's 2.2 bits holds for its own dictionary only (config/paper.yaml). [bit]
-    entropy_threshold: 1.023
-    # A detection starts a turn only when |yaw rate| is below this (paper: 12 deg/s). [deg/s]
-    yaw_rate_gate_deg_s: 12.0
-    # Open-loop turn as (command, duration) pairs: [c1, d1, c2, d2, ...], commands in [-1, 1], durations in s (paper: -0.8 for ~1.5 s). One parameter, so `ros2 param set` changes it in one step.
-    turn_sequence: [-0.8, 1.5]
     # Use the optic-flow rule (tau_OF and sigma_OF).
     use_optic_flow: true
     # Use the appearance-variation rule (TMG entropy).
@@ -101,8 +91,19 @@
     input_timeout: 0.5
     # texton_entropy's rate_hz, for runs that must not depend on message order (the lock-step simulator, replay): the decision of an image waits for that image's own entropy when texton_entropy processes it (the same rate gate on the same stamps). 0 = decide at once on the entropy in hand (real time). [Hz]
     appearance_rate_hz: 0.0
-    # The avoidance policy: paper = fig. 6 exactly (the thresholds and turn_sequence above); adaptive = the same cues with a turn that picks its side (away from the nearer image half, optic_flow/sides) and its length, on the adaptive.* parameters, tuned in closed loop (docs/control.md).
+    # The avoidance policy: paper = fig. 6 exactly: the thresholds and the open-loop turn_sequence of paper.*; adaptive = the same cues on thresholds of its own, more detections (a near or a plain image half, optic flow lost) and a turn that lasts while detected; its side is fixed (turn_direction right, as shipped) or away from the nearer image half; the adaptive.* parameters, tuned in closed loop (docs/control.md).
     controller: "adaptive"
+    paper:
+      # Detection when 0 <= tau_OF < tau_max ... The default is calibrated with entropy_threshold (the calibration record: tau* = 2 s, FPR <= 0.25, sigma held at the paper's 2 s); the paper: 2 s (config/paper.yaml). [s]
+      tau_max: 2.216
+      # ... and sigma_OF < tau_sigma_max (paper: 2 s). [s]
+      tau_sigma_max: 2.0
+      # Detection when TMG entropy < entropy_threshold. The default is calibrated for the packaged dictionary, with tau_max (its calibration record: tau* = 2 s, FPR <= 0.25 on simulated approaches); the paper's 2.2 bits holds for its own dictionary only (config/paper.yaml). [bit]
+      entropy_threshold: 1.023
+      # A detection starts a turn only when |yaw rate| is below this (paper: 12 deg/s). [deg/s]
+      yaw_rate_gate_deg_s: 12.0
+      # Open-loop turn as (command, duration) pairs: [c1, d1, c2, d2, ...], commands in [-1, 1], durations in s (paper: -0.8 for ~1.5 s). One parameter, so `ros2 param set` changes it in one step.
+      turn_sequence: [-0.8, 1.5]
     adaptive:
       # Adaptive: detection when 0 <= tau_OF < this and sigma_OF < adaptive.tau_sigma_max (the paper rule on thresholds of its own). [s]
       tau_max: 2.775

@@ -19,8 +19,9 @@ A config dataclass is built from a parameter dict, a field's default is read bac
 the parameter tables, and an input is quoted, cut short, in a log line or a refusal.
 No rclpy.
 
-Each core's config dataclass (``control.ControlConfig``, ``optic_flow.FlowConfig``,
-``mavlink_link.LinkConfig``, ``sim.vehicle.VehicleConfig``) holds its own defaults;
+Each core's config dataclass (``textons.TextonConfig``, ``optic_flow.FlowConfig``,
+``control.ControlConfig`` and each policy's, ``mavlink_link.LinkConfig``,
+``sim.vehicle.VehicleConfig``) holds its own defaults;
 ``delfly_avoid.params`` takes them from there for the nodes' parameter tables.
 """
 
@@ -45,7 +46,11 @@ def field_default(cls, name):
     """Return the default of field ``name`` of dataclass ``cls`` (a tuple as a list)."""
     for f in dataclasses.fields(cls):
         if f.name == name:
-            if f.default is dataclasses.MISSING:
+            if f.default is not dataclasses.MISSING:
+                value = f.default
+            elif f.default_factory is not dataclasses.MISSING:
+                value = f.default_factory()
+            else:
                 raise KeyError(f'{cls.__name__}.{name} has no default')
-            return list(f.default) if isinstance(f.default, tuple) else f.default
+            return list(value) if isinstance(value, tuple) else value
     raise KeyError(f'{cls.__name__} has no field {name!r}')

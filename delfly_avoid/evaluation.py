@@ -519,12 +519,12 @@ def envelope(fpr, tpr):
 
 def default_grids(cues, levels=24):
     """Threshold grids of every cue (quantiles), with the paper's literal values added."""
-    from .params import PAPER_THRESHOLDS
-    return {'tau': threshold_grid(cues['tau'], levels, [PAPER_THRESHOLDS['tau_max']]),
+    from .control.paper import LITERAL
+    return {'tau': threshold_grid(cues['tau'], levels, [LITERAL['tau_max']]),
             'sigma': threshold_grid(cues['sigma'], levels,
-                                    [PAPER_THRESHOLDS['tau_sigma_max']]),
+                                    [LITERAL['tau_sigma_max']]),
             'tmg': threshold_grid(cues['tmg'], levels,
-                                  [PAPER_THRESHOLDS['entropy_threshold']])}
+                                  [LITERAL['entropy_threshold']])}
 
 
 def auc_table(table, tau_stars=TAU_STARS, rules=RULES, entropy='entropy_s100', levels=24):
@@ -563,7 +563,7 @@ def format_auc_table(rows, key='auc'):
 
 
 # --------------------------------------------------------------------------- calibration
-# the rudder_controller parameter each cue's threshold is
+# the paper policy's parameter each cue's threshold is (paper.<name> on rudder_controller)
 CALIBRATED = {'tau_max': 'tau', 'tau_sigma_max': 'sigma', 'entropy_threshold': 'tmg'}
 
 
@@ -581,10 +581,14 @@ class Calibration:
     n_pos: int
     n_neg: int
 
-    def params(self):
-        """Return the rudder_controller parameters."""
+    def thresholds(self):
+        """Return the three thresholds by name (the paper policy's parameter names)."""
         return {'tau_max': float(self.tau_max), 'tau_sigma_max': float(self.tau_sigma_max),
                 'entropy_threshold': float(self.entropy_threshold)}
+
+    def params(self, policy='paper'):
+        """Return the rudder_controller parameters: the thresholds of ``policy``."""
+        return {f'{policy}.{k}': v for k, v in self.thresholds().items()}
 
 
 def calibrate(table, tau_star=4 / 3, max_fpr=0.05, entropy='entropy_s100', levels=24,

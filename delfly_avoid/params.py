@@ -16,92 +16,29 @@
 Every node's parameters: names, typed defaults, descriptions, ranges, checks.
 
 A parameter that configures a core takes its default from that core's config dataclass
-(``ControlConfig``, ``FlowConfig``, ``LinkConfig``, ``VehicleConfig``), and its check from
-the core; this module adds the descriptions and ranges, and the parameters that belong to
-a node only (rates, paths, the simulator's room). The ROS shell
+(``TextonConfig``, ``FlowConfig``, ``ControlConfig``, ``LinkConfig``, ``VehicleConfig``),
+and its check from the core; this module adds the descriptions and ranges, and the
+parameters that belong to a node only (rates, paths, the simulator's room). The
+rudder_controller's policy parameters come from the policy registry
+(:mod:`delfly_avoid.control.registry`): each policy's rows, under its name. The ROS shell
 (``nodes/parameters.py``) turns each :class:`Param` into a declared parameter with a
 ``ParameterDescriptor``; ``config/delfly_avoid.yaml`` is generated from here
 (``python -m delfly_avoid.tools.write_config``) and a test checks that the two agree.
 No rclpy in this module.
 """
 
-from dataclasses import dataclass
+from collections.abc import Mapping
 from functools import partial
-import math
 import os
-from typing import Callable, Optional
 
 from .configs import field_default, quote
-from .control import (AdaptiveConfig, check_turn_sequence, ControlConfig, CONTROLLERS,
-                      DIRECTIONS)
+from .control import ControlConfig, registry
 from .mavlink_link import check_connection, LinkConfig
 from .optic_flow import FlowConfig
 from .sim import mav_vehicle
 from .sim.vehicle import VehicleConfig
-
-
-@dataclass(frozen=True)
-class Param:
-    """One parameter of one node."""
-
-    name: str
-    default: object
-    description: str
-    lo: Optional[float] = None
-    hi: Optional[float] = None
-    choices: Optional[tuple] = None
-    check: Optional[Callable[[object], Optional[str]]] = None
-    read_only: bool = False
-    unit: str = ''
-    max_len: Optional[int] = None      # strings / lists; default MAX_STRING / MAX_LIST
-
-    @property
-    def kind(self):
-        """Return the Python type of the value (bool, int, float, str, list)."""
-        return type(self.default)
-
-
-def _type_ok(spec, value):
-    kind = spec.kind
-    if kind is bool:
-        return isinstance(value, bool)
-    if kind is int:
-        return isinstance(value, int) and not isinstance(value, bool)
-    if kind is float:
-        return isinstance(value, float)
-    if kind is str:
-        return isinstance(value, str)
-    if kind in (list, tuple):
-        return isinstance(value, (list, tuple))
-    return False
-
-
-MAX_STRING = 4096          # characters of any string parameter (paths, connections)
-MAX_LIST = 64              # elements of any list parameter
-
-
-def validate(spec, value):
-    """Return None when ``value`` is acceptable for ``spec``, else the reason."""
-    if not _type_ok(spec, value):
-        return (f'{spec.name}: expected {spec.kind.__name__}, '
-                f'got {type(value).__name__} {quote(value)}')
-    limit = spec.max_len or (MAX_STRING if spec.kind is str else MAX_LIST)
-    if isinstance(value, (str, list, tuple)) and len(value) > limit:
-        what = 'characters' if isinstance(value, str) else 'elements'
-        return f'{spec.name}: {len(value)} {what}, more than the {limit} allowed'
-    values = list(value) if isinstance(value, (list, tuple)) else [value]
-    for v in values:
-        if isinstance(v, float) and not math.isfinite(v):
-            return f'{spec.name}: {v!r} is not a finite number'
-        if spec.lo is not None and isinstance(v, (int, float)) and v < spec.lo:
-            return f'{spec.name}: {v!r} is below the minimum {spec.lo}'
-        if spec.hi is not None and isinstance(v, (int, float)) and v > spec.hi:
-            return f'{spec.name}: {v!r} is above the maximum {spec.hi}'
-    if spec.choices is not None and value not in spec.choices:
-        return f'{spec.name}: {quote(value)} is not one of {list(spec.choices)}'
-    if spec.check is not None:
-        return spec.check(value)
-    return None
+from .spec import MAX_LIST, MAX_STRING, Param, prefixed, RATE, validate  # noqa: F401
+from .textons import TextonConfig
 
 
 def _odd(value):
@@ -118,36 +55,30 @@ def _path_exists_or_empty(value):
     return f'no such file: {quote(value)}'
 
 
-# The paper's literal detection thresholds (sec. 4): meaningful only with its dictionary
-# and camera; config/paper.yaml holds them in params-file form.
-PAPER_THRESHOLDS = {'tau_max': 2.0, 'tau_sigma_max': 2.0, 'entropy_threshold': 2.2}
-
-RATE = {'lo': 0.1, 'hi': 1000.0, 'unit': 'Hz'}
-
 # defaults owned by the cores
 _flow = partial(field_default, FlowConfig)
 _control = partial(field_default, ControlConfig)
-_adaptive = partial(field_default, AdaptiveConfig)
+_texton = partial(field_default, TextonConfig)
 _link = partial(field_default, LinkConfig)
 _vehicle = partial(field_default, VehicleConfig)
 
 TEXTON_ENTROPY = (
-    Param('rate_hz', 13.0, 'Processing rate of the appearance cue (paper: 13 Hz); the newest '
-          'frame is used, older ones are dropped.', **RATE),
-    Param('samples', 100, 'Number of random 5x5 samples per frame (paper: 100 in flight); '
-          '0 = every position, (W-w+1)(H-h+1).', lo=0, hi=1000000),
+    Param('rate_hz', _texton('rate_hz'), 'Processing rate of the appearance cue (paper: 13 '
+          'Hz); the newest frame is used, older ones are dropped.', **RATE),
+    Param('samples', _texton('samples'), 'Number of random 5x5 samples per frame (paper: '
+          '100 in flight); 0 = every position, (W-w+1)(H-h+1).', lo=0, hi=1000000),
     Param('dictionary', '', 'Path of a texton dictionary file (JSON); empty = the packaged '
           'default. A bad file is refused and the old dictionary stays.',
           check=_path_exists_or_empty),
-    Param('image_width', 160, 'Width W the frame is resized to before sampling (paper: 160).',
-          lo=8, hi=4096, unit='px'),
-    Param('image_height', 120, 'Height H the frame is resized to before sampling (paper: 120).',
-          lo=8, hi=4096, unit='px'),
-    Param('random_seed', 0, 'Seed of the sample-position generator; -1 = seeded from the OS.',
-          lo=-1, hi=2 ** 31 - 1),
-    Param('side_samples', 100, 'Random 5x5 samples in each image half for the entropy of '
-          'the halves (appearance/sides, for the adaptive controller), drawn apart from the '
-          "TMG's own samples; 0 = no halves.", lo=0, hi=100000),
+    Param('image_width', _texton('image_width'), 'Width W the frame is resized to before '
+          'sampling (paper: 160).', lo=8, hi=4096, unit='px'),
+    Param('image_height', _texton('image_height'), 'Height H the frame is resized to before '
+          'sampling (paper: 120).', lo=8, hi=4096, unit='px'),
+    Param('random_seed', _texton('random_seed'), 'Seed of the sample-position generator; '
+          '-1 = seeded from the OS.', lo=-1, hi=2 ** 31 - 1),
+    Param('side_samples', _texton('side_samples'), 'Random 5x5 samples in each image half '
+          'for the entropy of the halves (appearance/sides, for the adaptive controller), '
+          "drawn apart from the TMG's own samples; 0 = no halves.", lo=0, hi=100000),
 )
 
 OPTIC_FLOW = (
@@ -201,28 +132,8 @@ OPTIC_FLOW = (
           'expansion on low-texture walls (false: the plain Lucas-Kanade of the paper).'),
 )
 
-RUDDER_CONTROLLER = (
-    Param('tau_max', _control('tau_max'),
-          'Detection when 0 <= tau_OF < tau_max ... The default is calibrated with '
-          'entropy_threshold (the calibration record: tau* = 2 s, FPR <= 0.25, sigma held at '
-          "the paper's 2 s); the paper: 2 s (config/paper.yaml).", lo=0.0,
-          hi=100.0, unit='s'),
-    Param('tau_sigma_max', _control('tau_sigma_max'),
-          '... and sigma_OF < tau_sigma_max (paper: 2 s).', lo=0.0,
-          hi=100.0, unit='s'),
-    Param('entropy_threshold', _control('entropy_threshold'),
-          'Detection when TMG entropy < entropy_threshold. '
-          'The default is calibrated for the packaged dictionary, with tau_max (its calibration '
-          "record: tau* = 2 s, FPR <= 0.25 on simulated approaches); the paper's 2.2 bits "
-          'holds for its own dictionary only (config/paper.yaml).', lo=0.0, hi=32.0, unit='bit'),
-    Param('yaw_rate_gate_deg_s', _control('yaw_rate_gate_deg_s'),
-          'A detection starts a turn only when |yaw rate| is '
-          'below this (paper: 12 deg/s).', lo=0.0, hi=1000.0, unit='deg/s'),
-    Param('turn_sequence', ControlConfig().turn_sequence,
-          'Open-loop turn as (command, duration) pairs: '
-          '[c1, d1, c2, d2, ...], commands in [-1, 1], durations in s (paper: -0.8 for '
-          '~1.5 s). One parameter, so `ros2 param set` changes it in one step.',
-          check=check_turn_sequence),
+# what the synchroniser and every policy share; then ``controller`` and each policy's rows
+RUDDER_SHARED = (
     Param('use_optic_flow', _control('use_optic_flow'),
           'Use the optic-flow rule (tau_OF and sigma_OF).'),
     Param('use_appearance', _control('use_appearance'),
@@ -240,59 +151,20 @@ RUDDER_CONTROLLER = (
           'entropy when texton_entropy processes it (the same rate gate on the same stamps). '
           '0 = decide at once on the entropy in hand (real time).', lo=0.0, hi=1000.0,
           unit='Hz'),
-    Param('controller', 'adaptive',
-          'The avoidance policy: paper = fig. 6 exactly (the thresholds and turn_sequence '
-          'above); adaptive = the same cues with a turn that picks its side (away from the '
-          'nearer image half, optic_flow/sides) and its length, on the adaptive.* '
-          'parameters, tuned in closed loop (docs/control.md).', choices=CONTROLLERS),
-    Param('adaptive.tau_max', _adaptive('tau_max'),
-          'Adaptive: detection when 0 <= tau_OF < this and sigma_OF < adaptive.tau_sigma_max '
-          '(the paper rule on thresholds of its own).', lo=0.0, hi=100.0, unit='s'),
-    Param('adaptive.tau_sigma_max', _adaptive('tau_sigma_max'),
-          'Adaptive: ... and sigma_OF below this.', lo=0.0, hi=100.0, unit='s'),
-    Param('adaptive.entropy_threshold', _adaptive('entropy_threshold'),
-          'Adaptive: detection when TMG entropy is below this.', lo=0.0, hi=32.0, unit='bit'),
-    Param('adaptive.yaw_rate_gate_deg_s', _adaptive('yaw_rate_gate_deg_s'),
-          'Adaptive: a detection starts a turn only when |yaw rate| is below this, or '
-          'within adaptive.chain_window_s after a turn.', lo=0.0, hi=1000.0, unit='deg/s'),
-    Param('adaptive.half_tau_max', _adaptive('half_tau_max'),
-          "Adaptive: detection also when the nearer image half's time-to-impact is below "
-          'this (a wall beside the path); 0 = off.', lo=0.0, hi=100.0, unit='s'),
-    Param('adaptive.half_entropy_threshold', _adaptive('half_entropy_threshold'),
-          'Adaptive: detection also when the TMG entropy of an image half (appearance/sides) '
-          "is below this and below the other half's by adaptive.side_entropy_margin (a "
-          'plain surface close up on one side); 0 = off.', lo=0.0, hi=32.0, unit='bit'),
-    Param('adaptive.flow_lost_s', _adaptive('flow_lost_s'),
-          'Adaptive: detection also when the optic flow has given no estimate (too few '
-          'features tracked: a textureless surface filling the view) for this long, on '
-          "the images' capture stamps; 0 = off.", lo=0.0, hi=10.0, unit='s'),
-    Param('adaptive.turn_direction', _adaptive('turn_direction'),
-          'Adaptive: away = turn away from the nearer image half; right = always right, as '
-          'the paper.', choices=DIRECTIONS),
-    Param('adaptive.side_tau_max', _adaptive('side_tau_max'),
-          'Adaptive: the halves choose the side only when the nearer one is nearer than '
-          'this; else the turn keeps the last side.', lo=0.0, hi=1000.0, unit='s'),
-    Param('adaptive.side_margin', _adaptive('side_margin'),
-          'Adaptive: the halves choose the side only when their nearness (1 / tau) differs '
-          'by more than this.', lo=0.0, hi=100.0, unit='1/s'),
-    Param('adaptive.side_entropy_margin', _adaptive('side_entropy_margin'),
-          'Adaptive: appearance halves that differ by more than this: the plainer one can '
-          'fire (adaptive.half_entropy_threshold) and, where the optic-flow halves do not '
-          'choose, the turn goes away from it.', lo=0.0, hi=32.0, unit='bit'),
-    Param('adaptive.side_memory_s', _adaptive('side_memory_s'),
-          "Adaptive: a turn that starts within this of the last one's end keeps its side.",
-          lo=0.0, hi=60.0, unit='s'),
-    Param('adaptive.turn_command', _adaptive('turn_command'),
-          'Adaptive: |rudder command| of a turn (paper: 0.8).', lo=0.01, hi=1.0),
-    Param('adaptive.turn_min_s', _adaptive('turn_min_s'),
-          'Adaptive: every turn lasts at least this ...', lo=0.01, hi=10.0, unit='s'),
-    Param('adaptive.turn_max_s', _adaptive('turn_max_s'),
-          'Adaptive: ... and goes on while its images still fire, up to this (>= '
-          'adaptive.turn_min_s).', lo=0.01, hi=10.0, unit='s'),
-    Param('adaptive.chain_window_s', _adaptive('chain_window_s'),
-          'Adaptive: a detection this soon after a turn starts the next one to the same side '
-          'whatever the yaw rate; 0 = the gate always holds.', lo=0.0, hi=10.0, unit='s'),
 )
+
+
+def rudder_controller():
+    """Return the rudder_controller's rows: shared, ``controller``, every policy's."""
+    policies = registry.POLICIES
+    choice = Param('controller', _control('controller'), 'The avoidance policy: ' + '; '.join(
+        f'{name} = {p.summary}' for name, p in policies.items()) + '.',
+        choices=tuple(policies))
+    rows = RUDDER_SHARED + (choice,)
+    for name, p in policies.items():
+        rows += prefixed(name, p.params)
+    return rows
+
 
 MAVLINK_BRIDGE = (
     Param('connection', _link('connection'),
@@ -425,14 +297,30 @@ CAMERA_SOURCE = (
           unit='s'),
 )
 
-NODES = {
-    'camera_source': CAMERA_SOURCE,
-    'texton_entropy': TEXTON_ENTROPY,
-    'optic_flow': OPTIC_FLOW,
-    'rudder_controller': RUDDER_CONTROLLER,
-    'mavlink_bridge': MAVLINK_BRIDGE,
-    'delfly_sim': DELFLY_SIM,
-}
+
+class _Nodes(Mapping):
+    """Every node's rows by node name; the rudder_controller's from the registry as it is."""
+
+    _TABLES = {
+        'camera_source': lambda: CAMERA_SOURCE,
+        'texton_entropy': lambda: TEXTON_ENTROPY,
+        'optic_flow': lambda: OPTIC_FLOW,
+        'rudder_controller': rudder_controller,
+        'mavlink_bridge': lambda: MAVLINK_BRIDGE,
+        'delfly_sim': lambda: DELFLY_SIM,
+    }
+
+    def __getitem__(self, node):
+        return self._TABLES[node]()
+
+    def __iter__(self):
+        return iter(self._TABLES)
+
+    def __len__(self):
+        return len(self._TABLES)
+
+
+NODES = _Nodes()
 
 
 def defaults(node):

@@ -25,6 +25,7 @@ closed-loop tests start the same list as processes. No rclpy, no launch.
 
 from dataclasses import dataclass, field
 
+from .textons import TextonConfig
 from .topics import CAMERA
 
 PACKAGE = 'delfly_avoid'
@@ -96,7 +97,7 @@ SIM_ARGUMENTS = {
 LOCKSTEP = {
     '/**': {'use_sim_time': True},
     'delfly_sim': {'lockstep': True, 'start_delay': 0.0, 'truth_subscribers': 1},
-    'rudder_controller': {'appearance_rate_hz': 13.0},
+    'rudder_controller': {'appearance_rate_hz': TextonConfig.rate_hz},   # texton_entropy's
 }
 
 

@@ -30,6 +30,7 @@ texton index into the low bits of the score.
 No rclpy in this module.
 """
 
+from dataclasses import dataclass
 import datetime
 import json
 import math
@@ -45,6 +46,24 @@ FORMAT = 'delfly_avoid/texton-dictionary'
 VERSION = 1
 MAX_FILE_BYTES = 4 * 1024 * 1024     # a 30-texton file is ~20 kB; larger is refused unread
 MAX_TEXTONS, MAX_SIDE = 4096, 64
+
+
+@dataclass
+class TextonConfig:
+    """
+    The appearance cue's settings: the texton_entropy node's parameters the core uses.
+
+    The paper's values: 13 Hz, s = 100 samples in flight, 160 x 120 frames. ``seed`` seeds
+    the sample positions (-1: from the OS); ``side_samples`` the samples of each image
+    half for the entropy of the halves (0 = none).
+    """
+
+    rate_hz: float = 13.0          # Hz
+    samples: int = 100
+    image_width: int = 160         # px
+    image_height: int = 120        # px
+    random_seed: int = 0
+    side_samples: int = 100
 
 
 class DictionaryError(ValueError):
@@ -184,7 +203,8 @@ def entropy_bits(counts):
 class TextonEntropy:
     """Texton histogram and entropy of gray frames (the TMG cue)."""
 
-    def __init__(self, dictionary, samples=100, width=160, height=120, seed=0):
+    def __init__(self, dictionary, samples=TextonConfig.samples, width=TextonConfig.image_width,
+                 height=TextonConfig.image_height, seed=TextonConfig.random_seed):
         self.dictionary = dictionary
         self.width, self.height = int(width), int(height)
         if self.width < dictionary.w or self.height < dictionary.h:

@@ -21,8 +21,8 @@ The pieces, in the way of Optuna's examples (a plain objective, the study outsid
   returns its summary: the unit of work that a Dask worker runs;
 * :func:`score` turns the summaries of one trial's flights into one number to minimise:
   collisions first, then time spent turning, then the room left unvisited;
-* :data:`SPACE` is the searched parameters of the rudder controller, each with its
-  range: only general ones, no room-specific constant;
+* :func:`space` is the searched parameters of a policy, each with its range, from the
+  policy registry: only general ones, no room-specific constant;
 * :func:`suggest` draws a trial's parameters from an Optuna trial;
 * :func:`fly_all` maps flights over a ``distributed.Client`` and yields the summaries as
   they finish.
@@ -93,43 +93,30 @@ def score(summaries, turning_weight=TURNING_WEIGHT, coverage_weight=COVERAGE_WEI
     return value
 
 
-@dataclass(frozen=True)
-class Range:
-    """A searched parameter: [lo, hi], float or int, or one of ``choices``."""
+def space(controller=None):
+    """
+    Return {rudder_controller parameter: Range} searched for a policy (default: DEFAULT).
 
-    lo: float = 0.0
-    hi: float = 1.0
-    choices: tuple = ()
-
-
-# the adaptive controller's searched parameters (rudder_controller parameter names);
-# adaptive.turn_max_s is searched as turn_min_s + TURN_EXTRA so that it is never below it
-TURN_EXTRA = 'adaptive.turn_extra_s'
-SPACE = {
-    'adaptive.tau_max': Range(1.5, 3.5),
-    'adaptive.tau_sigma_max': Range(0.5, 4.0),
-    'adaptive.entropy_threshold': Range(0.0, 1.5),
-    'adaptive.yaw_rate_gate_deg_s': Range(6.0, 40.0),
-    'adaptive.turn_command': Range(0.6, 1.0),
-    'adaptive.turn_min_s': Range(0.5, 2.0),
-    TURN_EXTRA: Range(0.0, 2.0),
-    'adaptive.chain_window_s': Range(0.0, 1.5),
-    'adaptive.half_tau_max': Range(0.0, 2.5),
-    'adaptive.half_entropy_threshold': Range(0.0, 1.5),
-    'adaptive.side_entropy_margin': Range(0.2, 3.0),
-    'adaptive.flow_lost_s': Range(0.0, 0.5),
-    'adaptive.side_tau_max': Range(0.5, 5.0),
-    'adaptive.side_margin': Range(0.0, 0.5),
-    'adaptive.side_memory_s': Range(0.0, 3.0),
-    'adaptive.turn_direction': Range(choices=('away', 'right')),
-}
-FIXED = {'controller': 'adaptive'}
+    The policy's own space (its Plugin's), under its prefix: only general parameters, no
+    room-specific constant.
+    """
+    from .control import registry
+    name = controller or registry.DEFAULT
+    return {f'{name}.{k}': r for k, r in registry.plugin(name).space.items()}
 
 
-def suggest(trial, space=None):
-    """Return the rudder_controller parameters of an Optuna trial (FIXED included)."""
-    params = dict(FIXED)
-    for name, r in (space or SPACE).items():
+def _policy_of(space_):
+    names = {k.split('.', 1)[0] for k in space_}
+    if len(names) != 1:
+        raise ValueError(f'a search space covers one policy, not {sorted(names)}')
+    return names.pop()
+
+
+def suggest(trial, space_=None):
+    """Return the rudder_controller parameters of an Optuna trial (``controller`` too)."""
+    space_ = space_ or space()
+    params = {}
+    for name, r in space_.items():
         if r.choices:
             params[name] = trial.suggest_categorical(name, list(r.choices))
         else:
@@ -137,32 +124,36 @@ def suggest(trial, space=None):
     return controller_params(params)
 
 
-def start_values(space=None):
+def start_values(space_=None):
     """
     Return the package's default parameters as searched values: the study's first trial.
 
     A study that starts from the shipped controller can only improve on it (on the
     training flights); values outside a range are moved to its edge.
     """
-    from .params import defaults
-    d = defaults('rudder_controller')
+    from .control import registry
+    space_ = space_ or space()
+    policy = _policy_of(space_)
+    plugin = registry.plugin(policy)
+    cfg = plugin.make_config()
     out = {}
-    for name, r in (space or SPACE).items():
-        if name == TURN_EXTRA:
-            value = d['adaptive.turn_max_s'] - d['adaptive.turn_min_s']
-        else:
-            value = d[name]
+    for name, r in space_.items():
+        key = name[len(policy) + 1:]
+        value = plugin.searched(cfg, key) if plugin.searched else getattr(cfg, key)
         out[name] = value if r.choices else min(max(float(value), r.lo), r.hi)
     return out
 
 
 def controller_params(searched):
-    """Return rudder_controller parameters from searched values (TURN_EXTRA resolved)."""
-    params = {k: v for k, v in searched.items() if k != TURN_EXTRA}
-    if TURN_EXTRA in searched:
-        params['adaptive.turn_max_s'] = params.get('adaptive.turn_min_s', 1.5) + \
-            searched[TURN_EXTRA]
-    return params
+    """Return rudder_controller parameters from searched values (``controller`` included)."""
+    from .control import registry
+    if not searched:
+        return {}
+    policy = _policy_of({k: v for k, v in searched.items() if k != 'controller'})
+    plugin = registry.plugin(policy)
+    own = {k[len(policy) + 1:]: v for k, v in searched.items() if k != 'controller'}
+    own = plugin.resolve(own) if plugin.resolve else own
+    return {'controller': policy, **{f'{policy}.{k}': v for k, v in own.items()}}
 
 
 @dataclass(frozen=True)

@@ -43,6 +43,14 @@ def _sweep_shared_memory_of_killed_processes():
     sweep_killed()
 
 
+@pytest.fixture
+def tester(request):
+    """A RosTester of the test's module: subscriptions, publishers, parameter calls."""
+    from harness import RosTester
+    with RosTester(f'tester_{request.module.__name__}') as t:
+        yield t
+
+
 def pytest_collection_modifyitems(session, config, items):
     """Start the live node of test_zz_shared_memory.py before the first test runs."""
     if any(item.module.__name__ == 'test_zz_shared_memory' for item in items):

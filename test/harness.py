@@ -594,3 +594,10 @@ class Sentinel:
             except subprocess.TimeoutExpired:
                 self.proc.kill()
                 self.proc.wait()
+
+
+def paper_params(**values):
+    """Return rudder_controller parameters: the paper policy's own names under ``paper.``."""
+    from delfly_avoid.control import paper
+    own = {p.name for p in paper.PARAMS}
+    return {(f'paper.{k}' if k in own else k): v for k, v in values.items()}

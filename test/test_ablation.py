@@ -23,7 +23,7 @@ def test_each_variant_changes_one_ingredient_against_the_shipped_controller():
     rows = variants()
     labels = [label for label, _ in rows]
     assert labels[0] == 'adaptive, as shipped' and rows[0][1] == {'controller': 'adaptive'}
-    assert rows[-1][1] == {'controller': 'paper'}
+    assert rows[-1] == ('paper, as shipped', {'controller': 'paper'})
     assert len(set(labels)) == len(labels)
     for label, control in rows[1:-1]:
         assert control['controller'] == 'adaptive'

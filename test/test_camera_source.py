@@ -34,7 +34,7 @@ from delfly_avoid import topics as T
 from delfly_avoid.capture import Backoff, FolderSource, open_source, SourceError
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped
-from harness import diagnostic_values, NodeProcess, RosTester
+from harness import diagnostic_values, NodeProcess
 import numpy as np
 import pytest
 from rclpy.qos import qos_profile_sensor_data
@@ -106,12 +106,6 @@ def test_missing_sources_say_what_was_expected(tmp_path):
     assert [b.next_delay() for _ in range(5)] == [0.5, 1.0, 2.0, 3.0, 3.0]
     b.reset()
     assert b.next_delay() == 0.5
-
-
-@pytest.fixture
-def tester():
-    with RosTester('camera_test') as t:
-        yield t
 
 
 def stamp(msg):

@@ -17,6 +17,7 @@
 import os
 
 from delfly_avoid import params as P
+from delfly_avoid.control import LITERAL
 from delfly_avoid.tools import write_config
 import pytest
 import yaml
@@ -69,16 +70,16 @@ def test_paper_defaults():
     assert P.defaults('optic_flow')['fov_horizontal_deg'] == 61.3
     c = P.defaults('rudder_controller')
     # tau_max and entropy_threshold are calibrated (next test); the paper's are in paper.yaml
-    assert (c['tau_sigma_max'], c['yaw_rate_gate_deg_s']) == (2.0, 12.0)
-    assert c['turn_sequence'] == [-0.8, 1.5]
-    assert P.PAPER_THRESHOLDS == {'tau_max': 2.0, 'tau_sigma_max': 2.0,
-                                  'entropy_threshold': 2.2}
+    assert (c['paper.tau_sigma_max'], c['paper.yaw_rate_gate_deg_s']) == (2.0, 12.0)
+    assert c['paper.turn_sequence'] == [-0.8, 1.5]
+    assert LITERAL == {'tau_max': 2.0, 'tau_sigma_max': 2.0, 'entropy_threshold': 2.2,
+                       'yaw_rate_gate_deg_s': 12.0, 'turn_sequence': [-0.8, 1.5]}
 
 
 def test_paper_yaml_selects_the_papers_controller_with_its_literal_thresholds():
     doc = yaml.safe_load(open(os.path.join(ROOT, 'config', 'paper.yaml')))
     assert doc['/**/rudder_controller']['ros__parameters'] == {
-        'controller': 'paper', **P.PAPER_THRESHOLDS}
+        'controller': 'paper', 'paper': LITERAL}
 
 
 def test_the_entropy_threshold_default_is_the_default_dictionarys_calibration():
@@ -88,8 +89,8 @@ def test_the_entropy_threshold_default_is_the_default_dictionarys_calibration():
     assert record is not None, 'run evaluate_cues --calibrate --in-place on the default'
     c = P.defaults('rudder_controller')
     for name in ('tau_max', 'tau_sigma_max', 'entropy_threshold'):
-        assert c[name] == pytest.approx(record['thresholds'][name], abs=5e-4), name
-    assert record['paper_thresholds'] == P.PAPER_THRESHOLDS
+        assert c[f'paper.{name}'] == pytest.approx(record['thresholds'][name], abs=5e-4), name
+        assert record['paper_thresholds'][name] == LITERAL[name]
     assert record['dictionary_sources'] == \
         TextonDictionary.load(default_dictionary_path()).made_by['sources']
 
@@ -111,16 +112,16 @@ def test_the_params_file_applies_in_a_namespace(tmp_path):
     text = open(CONFIG, encoding='utf-8').read()
     assert text.count('    rate_hz: 13.0\n') == 1
     changed.write_text(text.replace('    rate_hz: 13.0\n', '    rate_hz: 7.0\n')
-                       .replace('    entropy_threshold: 1.023\n',
-                                '    entropy_threshold: 1.5\n'))
+                       .replace('      entropy_threshold: 1.023\n',
+                                '      entropy_threshold: 1.5\n'))
     with RosTester('ns_test') as tester, \
             NodeProcess('texton_entropy', namespace='/delfly', params_file=str(changed)), \
             NodeProcess('rudder_controller', namespace='/delfly', params_file=str(changed)):
         got = tester.get_parameters('/delfly/texton_entropy', ['rate_hz', 'samples'])
         assert got == {'rate_hz': 7.0, 'samples': 100}
         got = tester.get_parameters('/delfly/rudder_controller',
-                                    ['entropy_threshold', 'rate_hz'])
-        assert got == {'entropy_threshold': 1.5, 'rate_hz': 10.0}
+                                    ['paper.entropy_threshold', 'rate_hz'])
+        assert got == {'paper.entropy_threshold': 1.5, 'rate_hz': 10.0}
 
 
 @pytest.mark.faults

@@ -14,16 +14,17 @@
 
 """The fig. 6 state machine with a fake clock."""
 
+from functools import partial
 import math
 
-from delfly_avoid.control import ControlConfig, detect, RudderController
-from delfly_avoid.params import PAPER_THRESHOLDS
+from delfly_avoid.control import ControlConfig, detect, LITERAL, RudderController, Rule
 import pytest
 
 NAN = math.nan
 SAFE = {'tau': 5.0, 'tau_sigma': 0.5, 'yaw_rate': 0.0, 'entropy': 4.0}
 # the rule with the paper's literal thresholds (the shipped entropy default is calibrated)
-PAPER = dict(PAPER_THRESHOLDS)
+PAPER = {k: LITERAL[k] for k in ('tau_max', 'tau_sigma_max', 'entropy_threshold')}
+paper_config = partial(ControlConfig.of, 'paper')
 
 
 def feed(ctl, t, **values):
@@ -48,11 +49,12 @@ def feed(ctl, t, **values):
     (NAN, NAN, 4.0, []), (NAN, 1.0, 4.0, []), (1.0, NAN, 4.0, []), (5.0, 1.0, NAN, []),
 ])
 def test_detection_rule(tau, sigma, entropy, fired):
-    assert detect(ControlConfig(**PAPER), tau, sigma, entropy) == fired
+    rule = Rule.of(ControlConfig(), paper_config(**PAPER).paper)
+    assert detect(rule, tau, sigma, entropy) == fired
 
 
 def test_full_turn_runs_to_the_end_without_retrigger():
-    ctl = RudderController(ControlConfig(**PAPER))
+    ctl = RudderController(paper_config(**PAPER))
     assert feed(ctl, 0.0).command == 0.0
     d = feed(ctl, 1.0, entropy=1.0)
     assert d.command == -0.8 and d.state == 'turning' and d.event.cues == ['appearance']
@@ -69,7 +71,7 @@ def test_full_turn_runs_to_the_end_without_retrigger():
 
 
 def test_turn_ends_exactly_after_its_duration():
-    ctl = RudderController(ControlConfig(**PAPER, input_timeout=10.0))
+    ctl = RudderController(paper_config(**PAPER, input_timeout=10.0))
     feed(ctl, 10.0, tau=1.0, tau_sigma=0.5)
     assert ctl.step(11.499).command == -0.8
     d = ctl.step(11.5)           # over; the image of 10.0 s is not decided twice
@@ -89,7 +91,7 @@ def test_turn_ends_exactly_after_its_duration():
 
 
 def test_yaw_gate_blocks_and_then_allows():
-    ctl = RudderController(ControlConfig(**PAPER))
+    ctl = RudderController(paper_config(**PAPER))
     d = feed(ctl, 0.0, entropy=1.0, yaw_rate=math.radians(15.0))
     assert d.command == 0.0 and d.blocked_by_gate and d.event is None
     d = feed(ctl, 0.1, entropy=1.0, yaw_rate=math.radians(-12.0))     # |yaw| >= gate
@@ -100,7 +102,7 @@ def test_yaw_gate_blocks_and_then_allows():
 
 
 def test_unknown_yaw_does_not_block():
-    ctl = RudderController(ControlConfig(**PAPER))
+    ctl = RudderController(paper_config(**PAPER))
     assert feed(ctl, 0.0, entropy=1.0, yaw_rate=NAN).event is not None
 
 
@@ -111,13 +113,13 @@ def test_unknown_yaw_does_not_block():
     (False, True, {'entropy': 1.0}, True),
 ])
 def test_single_cue_modes(use_of, use_app, values, turns):
-    ctl = RudderController(ControlConfig(**PAPER, use_optic_flow=use_of,
-                                         use_appearance=use_app))
+    ctl = RudderController(paper_config(**PAPER, use_optic_flow=use_of,
+                                        use_appearance=use_app))
     assert (feed(ctl, 0.0, **values).event is not None) == turns
 
 
 def test_appearance_only_needs_no_optic_flow_topics():
-    ctl = RudderController(ControlConfig(**PAPER, use_optic_flow=False))
+    ctl = RudderController(paper_config(**PAPER, use_optic_flow=False))
     ctl.update_entropy(0.0, 1.0)
     d = ctl.step(0.0)
     assert d.command == -0.8 and math.isnan(d.event.values['tau'])
@@ -125,14 +127,14 @@ def test_appearance_only_needs_no_optic_flow_topics():
 
 
 def test_nan_cues_never_trigger():
-    ctl = RudderController(ControlConfig(**PAPER))
+    ctl = RudderController(paper_config(**PAPER))
     for k in range(100):
         d = feed(ctl, k / 30, tau=NAN, tau_sigma=NAN, entropy=NAN, yaw_rate=NAN)
         assert d.command == 0.0 and d.event is None
 
 
 def test_stale_inputs_stop_commands_and_abort_the_turn():
-    ctl = RudderController(ControlConfig(**PAPER))
+    ctl = RudderController(paper_config(**PAPER))
     assert ctl.step(0.0).command is None                 # nothing received yet
     feed(ctl, 0.0, entropy=1.0)                          # turn starts at 0
     assert ctl.step(0.5).command == -0.8                 # 0.5 s: still fresh
@@ -143,15 +145,15 @@ def test_stale_inputs_stop_commands_and_abort_the_turn():
     assert ctl.step(0.6).command is None
     d = feed(ctl, 0.7)
     assert d.command == 0.0 and d.state == 'straight'    # the aborted turn is not resumed
-    ctl2 = RudderController(ControlConfig(**PAPER, use_optic_flow=False))
+    ctl2 = RudderController(paper_config(**PAPER, use_optic_flow=False))
     ctl2.update_entropy(0.0, 4.0)
     ctl2.update_flow(-10.0, 1.0, 0.5, 0.0)               # stale but not required
     assert ctl2.step(0.1).command == 0.0
 
 
 def test_sequence_parameter_and_validation():
-    cfg = ControlConfig(turn_commands=(-1.0, 0.5, 0.0), turn_durations=(0.5, 0.25, 0.25),
-                        input_timeout=10.0)
+    cfg = paper_config(turn_commands=(-1.0, 0.5, 0.0), turn_durations=(0.5, 0.25, 0.25),
+                       input_timeout=10.0)
     ctl = RudderController(cfg)
     feed(ctl, 0.0, tau=1.0, tau_sigma=0.1)
     ctl.update_flow(0.05, 5.0, 0.5, 0.0)
@@ -161,11 +163,11 @@ def test_sequence_parameter_and_validation():
                 {'turn_commands': (-1.5,)}, {'turn_durations': (0.0,)},
                 {'use_optic_flow': False, 'use_appearance': False}):
         with pytest.raises(ValueError):
-            RudderController(ControlConfig(**bad))
+            RudderController(paper_config(**bad))
 
 
 def test_event_names_cues_and_values():
-    ctl = RudderController(ControlConfig(**PAPER))
+    ctl = RudderController(paper_config(**PAPER))
     d = feed(ctl, 3.0, tau=1.25, tau_sigma=0.5, entropy=2.0, yaw_rate=0.1)
     e = d.event.as_dict()
     assert e['cues'] == ['optic_flow', 'appearance']
@@ -175,9 +177,9 @@ def test_event_names_cues_and_values():
 
 @pytest.mark.faults
 def test_a_running_turn_keeps_the_sequence_it_started_with():
-    ctl = RudderController(ControlConfig(**PAPER))
+    ctl = RudderController(paper_config(**PAPER))
     assert feed(ctl, 0.0, entropy=1.0).event is not None          # -0.8 for 1.5 s
-    ctl.config = ControlConfig(**PAPER, turn_commands=(0.6,), turn_durations=(0.2,))
+    ctl.config = paper_config(**PAPER, turn_commands=(0.6,), turn_durations=(0.2,))
     for t in (0.3, 1.0, 1.49):
         d = feed(ctl, t, entropy=1.0)
         assert (d.state, d.command) == ('turning', -0.8), t
@@ -189,14 +191,14 @@ def test_a_running_turn_keeps_the_sequence_it_started_with():
 
 @pytest.mark.faults
 def test_a_jump_back_in_time_ends_the_turn_and_says_so():
-    ctl = RudderController(ControlConfig(**PAPER))
+    ctl = RudderController(paper_config(**PAPER))
     assert feed(ctl, 100.0, entropy=1.0).event is not None
     assert feed(ctl, 100.3, entropy=1.0).command == -0.8
     # ros2 bag play --loop: time jumps back by 100 s in the middle of the turn
     d = ctl.step(0.5)
     assert d.command is None and d.state == 'stale'                # old cues are "future"
     assert 'time jumped back 99.8' in d.note and 'turn ended' in d.note
-    assert ctl.time_jumps == 1
+    assert ctl.sync.time_jumps == 1
     d = feed(ctl, 0.6)                                             # fresh cues: straight
     assert (d.state, d.command) == ('straight', 0.0)
 
@@ -204,7 +206,7 @@ def test_a_jump_back_in_time_ends_the_turn_and_says_so():
 @pytest.mark.faults
 def test_turn_sequences_are_bounded():
     from delfly_avoid import params as P
-    spec = P.spec('rudder_controller', 'turn_sequence')
+    spec = P.spec('rudder_controller', 'paper.turn_sequence')
     assert P.validate(spec, [-0.8, 1e300]) is not None
     assert P.validate(spec, [-0.8, 10.0]) is None and P.validate(spec, [-0.8, 10.1])
     assert P.validate(spec, [-0.8, 0.1] * 16) is None
@@ -213,7 +215,7 @@ def test_turn_sequences_are_bounded():
 
 
 def test_one_decision_per_image():
-    ctl = RudderController(ControlConfig(**PAPER))
+    ctl = RudderController(paper_config(**PAPER))
     feed(ctl, 0.0)
     ctl.update_flow(0.1, 1.0, 0.5, math.radians(20.0))      # fires, but the MAV yaws
     d = ctl.step(0.1)
@@ -223,14 +225,14 @@ def test_one_decision_per_image():
         assert (d.command, d.detections, d.blocked_by_gate) == (0.0, [], False)
     assert ctl.gate_blocks == 1
     ctl.update_flow(0.05, 1.0, 0.5, 0.0)                    # older than one decided: late
-    assert ctl.step(0.14).event is None and ctl.late_images == 1
+    assert ctl.step(0.14).event is None and ctl.sync.late_images == 1
     ctl.update_flow(0.15, 1.0, 0.5, 0.0)
     d = ctl.step(0.15)
     assert d.event is not None and d.event.stamp == 0.15 and d.stamp == 0.15
 
 
 def test_the_entropy_of_a_later_image_is_not_used():
-    ctl = RudderController(ControlConfig(**PAPER))
+    ctl = RudderController(paper_config(**PAPER))
     ctl.update_entropy(1.0, 4.0)
     ctl.update_entropy(1.2, 1.0)          # a later image shows a wall ...
     ctl.update_flow(1.1, 5.0, 0.5, 0.0)   # ... but this image's newest entropy is 4.0
@@ -239,7 +241,7 @@ def test_the_entropy_of_a_later_image_is_not_used():
     ctl.update_flow(1.2, 5.0, 0.5, 0.0)
     d = ctl.step(1.2)
     assert d.event is not None and d.event.values['entropy'] == 1.0
-    ctl2 = RudderController(ControlConfig(**PAPER))
+    ctl2 = RudderController(paper_config(**PAPER))
     ctl2.update_entropy(0.0, 1.0)         # too old for the image of 0.6 s
     ctl2.update_entropy(0.7, 4.0)
     ctl2.update_flow(0.6, 5.0, 0.5, 0.0)
@@ -264,7 +266,7 @@ def test_reordered_and_dropped_cues_never_mix_images():
         if rng.random() < 0.5:
             deliveries.append((t + rng.uniform(0, 0.1), 'entropy', t))
     deliveries.sort()
-    ctl = RudderController(ControlConfig(**PAPER, turn_durations=(0.2,)))
+    ctl = RudderController(paper_config(**PAPER, turn_durations=(0.2,)))
     seen_entropy, decisions = [], 0
     for now, kind, t in deliveries:
         v = images[t]
@@ -279,16 +281,16 @@ def test_reordered_and_dropped_cues_never_mix_images():
         decisions += 1
         img = images[d.stamp]
         # the optic-flow rule and the gate: that image's own values only
-        own = detect(ctl.config, img['tau'], img['tau_sigma'], math.inf)
+        own = detect(ctl.policy.rule, img['tau'], img['tau_sigma'], math.inf)
         used = [s for s in seen_entropy if s <= d.stamp and d.stamp - s <= 0.5]
         entropy = images[max(used)]['entropy'] if used else math.nan
-        assert d.detections == detect(ctl.config, img['tau'], img['tau_sigma'], entropy)
+        assert d.detections == detect(ctl.policy.rule, img['tau'], img['tau_sigma'], entropy)
         assert ('optic_flow' in d.detections) == bool(own)
         gate = abs(math.degrees(img['yaw_rate'])) >= 12.0
         assert d.blocked_by_gate == gate and (d.event is not None) == (not gate)
         if d.event is not None:
             assert d.event.values == {**img, 'entropy': entropy} or math.isnan(entropy)
-    assert decisions > 300 and ctl.late_images > 50 and ctl.turns > 100
+    assert decisions > 300 and ctl.sync.late_images > 50 and ctl.turns > 100
 
 
 def _flight_of_cues(n=1200, seed=3):
@@ -306,7 +308,7 @@ def _flight_of_cues(n=1200, seed=3):
 
 def _events(images, rate, entropy_first):
     """Decide every image as a node would (a step on each arrival); return the events."""
-    ctl = RudderController(ControlConfig(**PAPER, appearance_rate_hz=rate))
+    ctl = RudderController(paper_config(**PAPER, appearance_rate_hz=rate))
     events = []
     for t, tau, sigma, yaw, h in images:
         arrivals = [('flow', (t, tau, sigma, yaw))] + ([('h', (t, h))] if h is not None else [])
@@ -325,8 +327,8 @@ def test_waiting_for_the_due_entropy_makes_decisions_independent_of_arrival_orde
     assert first == later and len(first) > 10
     due = sum(h is not None for *_, h in images)
     # every due image waited but the first, when no entropy had come yet (inputs stale)
-    assert ctl.appearance_waits == 0 and ctl2.appearance_waits == due - 1
-    assert ctl2.appearance_given_up == 0
+    assert ctl.sync.appearance_waits == 0 and ctl2.sync.appearance_waits == due - 1
+    assert ctl2.sync.appearance_given_up == 0
     # without the wait the order changes what is decided: the test above can fail
     plain_first, _ = _events(images, 0.0, entropy_first=True)
     plain_later, _ = _events(images, 0.0, entropy_first=False)
@@ -334,14 +336,14 @@ def test_waiting_for_the_due_entropy_makes_decisions_independent_of_arrival_orde
 
 
 def test_an_entropy_that_never_comes_is_given_up_at_the_next_image():
-    ctl = RudderController(ControlConfig(**PAPER, appearance_rate_hz=13.0))
+    ctl = RudderController(paper_config(**PAPER, appearance_rate_hz=13.0))
     ctl.update_entropy(0.9, 4.0)
     ctl.update_flow(1.0, 1.0, 0.5, 0.0)       # due, and its entropy is lost
     d = ctl.step(1.0)
-    assert d.event is None and d.stamp is None and ctl.appearance_waits == 1
+    assert d.event is None and d.stamp is None and ctl.sync.appearance_waits == 1
     ctl.update_flow(1.0 + 1 / 30, 1.0, 0.5, 0.0)   # not due: decided with the older entropy
     d = ctl.step(1.0 + 1 / 30)
-    assert d.event.stamp == 1.0 + 1 / 30 and ctl.appearance_given_up == 1
+    assert d.event.stamp == 1.0 + 1 / 30 and ctl.sync.appearance_given_up == 1
     assert d.event.values['entropy'] == 4.0
 
 
@@ -349,8 +351,8 @@ def test_the_gate_replica_keeps_texton_entropys_phase_when_the_first_flows_are_l
     """Lock-step start: the controller may miss an image's optic flow, never its entropy."""
     images = _flight_of_cues(n=300, seed=5)
     for lost in (1, 2, 5):
-        ctl = RudderController(ControlConfig(**PAPER, use_optic_flow=False,
-                                             appearance_rate_hz=13.0))
+        ctl = RudderController(paper_config(**PAPER, use_optic_flow=False,
+                                            appearance_rate_hz=13.0))
         for k, (t, tau, sigma, yaw, h) in enumerate(images):
             if k >= lost:
                 ctl.update_flow(t, tau, sigma, yaw)
@@ -360,5 +362,5 @@ def test_the_gate_replica_keeps_texton_entropys_phase_when_the_first_flows_are_l
                 ctl.step(t)
         due_after = sum(h is not None for *_, h in images[lost:])
         # every later image with an entropy coming waited for it; none waited in vain
-        assert ctl.appearance_given_up == 0, lost
-        assert ctl.appearance_waits == due_after, lost
+        assert ctl.sync.appearance_given_up == 0, lost
+        assert ctl.sync.appearance_waits == due_after, lost

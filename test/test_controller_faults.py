@@ -26,7 +26,7 @@ from delfly_avoid import topics as T
 from delfly_avoid.nodes.messages import stamp_seconds
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Vector3Stamped
-from harness import cue_msg, diagnostic_values, NodeProcess, RosTester
+from harness import cue_msg, diagnostic_values, NodeProcess, paper_params
 import pytest
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
@@ -36,12 +36,6 @@ SAFE = (6.0, 0.5, 0.0, 4.0)            # tau, sigma, yaw rate, entropy: nothing 
 NEAR = (6.0, 0.5, 0.0, 1.5)            # entropy 1.5 < 2.2: the appearance rule fires
 
 
-@pytest.fixture
-def tester():
-    with RosTester('controller_faults') as t:
-        yield t
-
-
 def publish_cues(tester, t, cues):
     tau, sigma, yaw, entropy = cues
     tester.publish(T.FLOW, cue_msg(t, tau, sigma, yaw))
@@ -49,8 +43,8 @@ def publish_cues(tester, t, cues):
 
 
 def start(tester, **params):
-    node = NodeProcess('rudder_controller', params={'controller': 'paper',
-                                                    'entropy_threshold': 2.2, **params})
+    node = NodeProcess('rudder_controller', params={'controller': 'paper', **paper_params(
+        entropy_threshold=2.2, **params)})
     ev = tester.collect(T.EVENT, String)
     cmd = tester.collect(T.RUDDER, Vector3Stamped)
     return node, cmd, ev
@@ -70,7 +64,7 @@ def test_a_turn_sequence_set_mid_turn_applies_from_the_next_turn(tester):
         tester.spin(0.3)
         changed = time.monotonic()
         assert tester.set_parameters('/rudder_controller',
-                                     {'turn_sequence': [0.6, 0.3]}) == [(True, '')]
+                                     {'paper.turn_sequence': [0.6, 0.3]}) == [(True, '')]
         assert tester.until(lambda: publish_cues(tester, tester.now(), SAFE),
                             lambda: cmd.values()[-1] == 0.0, 10)
         turn = [round(m.vector.x, 3) for m in cmd.msgs

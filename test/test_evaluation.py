@@ -207,7 +207,8 @@ def test_evaluate_cues_cli_writes_every_output_and_calibrates(tmp_path, capsys):
     params = yaml.safe_load((out / 'calibrated_params.yaml').read_text())
     got = params['/**/rudder_controller']['ros__parameters']
     record = TextonDictionary.load(str(out / 'textons_calibrated.json')).calibration
-    assert record['thresholds'] == got and record['tau_star'] == pytest.approx(4 / 3)
+    assert {f'paper.{k}': v for k, v in record['thresholds'].items()} == got
+    assert record['tau_star'] == pytest.approx(4 / 3)
     assert record['operating_point']['fpr'] <= 0.2
     assert set(record['auc']) == set(E.RULES)
     # what the file says is what the core picks from the same frames (frames.csv keeps

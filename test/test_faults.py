@@ -26,11 +26,11 @@ import time
 
 from delfly_avoid import params as P
 from delfly_avoid import topics as T
-from delfly_avoid.tools import bench_pipeline, demo
+from delfly_avoid.tools import demo
+from delfly_avoid.tools.bench import pipeline as bench_pipeline
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped
-from harness import (cue_msg, diagnostic_values, image_msg, NodeProcess, probe_image_nodes,
-                     RosTester)
+from harness import cue_msg, diagnostic_values, image_msg, NodeProcess, probe_image_nodes
 import numpy as np
 import pytest
 from rclpy.qos import qos_profile_sensor_data
@@ -39,12 +39,6 @@ from sensor_msgs.msg import Image
 pytestmark = pytest.mark.faults
 N = int(os.environ.get('DELFLY_FAULTS_N', '200'))
 LONG = N > 1000                      # make faults: every node killed, not only optic_flow
-
-
-@pytest.fixture
-def tester():
-    with RosTester('faults') as t:
-        yield t
 
 
 def fuzzed_image(rng, t):

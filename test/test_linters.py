@@ -156,3 +156,18 @@ def test_the_header_check_refuses_what_ament_copyright_refuses():
     assert header_problem(cut) == 'license=<unknown>'
     shuffled = good.replace('# Licensed under', '# Licensed  under')     # whitespace only
     assert header_problem(shuffled) == ''
+
+
+def test_no_function_in_the_package_is_longer_than_60_lines():
+    """A function that does one job fits on a screen (docstring included)."""
+    import ast
+    long = []
+    for folder, _dirs, files in os.walk(os.path.join(ROOT, 'delfly_avoid')):
+        for name in files:
+            if name.endswith('.py'):
+                path = os.path.join(folder, name)
+                tree = ast.parse(open(path, encoding='utf-8').read())
+                long += [(os.path.relpath(path, ROOT), n.name, n.end_lineno - n.lineno + 1)
+                         for n in ast.walk(tree) if isinstance(n, ast.FunctionDef) and
+                         n.end_lineno - n.lineno + 1 > 60]
+    assert not long, long

@@ -21,17 +21,11 @@ import tty
 
 from delfly_avoid import topics as T
 from diagnostic_msgs.msg import DiagnosticArray
-from harness import cue_msg, NodeProcess, RosTester
+from harness import cue_msg, NodeProcess
 from mav_peer import free_port, FullBacklog, Peer
 import pytest
 
 RC = 'RC_CHANNELS_OVERRIDE'
-
-
-@pytest.fixture
-def tester():
-    with RosTester('bridge_test') as t:
-        yield t
 
 
 def chan(m, k):

@@ -21,19 +21,13 @@ from delfly_avoid.optic_flow import FlowConfig, OpticFlow
 from delfly_avoid.params import defaults
 from delfly_avoid.sim.sequences import wall_approach
 from geometry_msgs.msg import Vector3Stamped
-from harness import image_msg, NodeProcess, probe_image_nodes, replay_bag, RosTester, write_bag
+from harness import image_msg, NodeProcess, probe_image_nodes, replay_bag, write_bag
 import numpy as np
 import pytest
 from rclpy.qos import qos_profile_sensor_data
 
 TOPIC = T.CAMERA
 KEYS = ('tau', 'tau_sigma', 'yaw_rate')       # vector.x, .y, .z of optic_flow/cues
-
-
-@pytest.fixture
-def tester():
-    with RosTester('flow_test') as t:
-        yield t
 
 
 def outputs(tester):

@@ -29,8 +29,7 @@ import os
 import random
 
 from cue_streams import CONFIGS, deliveries, digest, replay
-from delfly_avoid.control import (AdaptiveConfig, ControlConfig, detect, ImageSync,
-                                  RudderController)
+from delfly_avoid.control import ControlConfig, detect, RudderController
 from delfly_avoid.optic_flow import OpticFlow
 import numpy as np
 import pytest
@@ -47,12 +46,11 @@ AS_PAPER = {'turn_direction': 'right', 'turn_min_s': 1.5, 'turn_max_s': 1.5,
 
 
 def paper(**kw):
-    return ControlConfig(controller='paper', **kw)
+    return ControlConfig.of('paper', **kw)
 
 
 def adaptive(base=None, **kw):
-    return ControlConfig(controller='adaptive', adaptive=AdaptiveConfig(**{**AS_PAPER, **kw}),
-                         **(base or {}))
+    return ControlConfig.of('adaptive', **{**AS_PAPER, **kw}, **(base or {}))
 
 
 def test_the_stream_is_the_recorded_one():
@@ -68,7 +66,7 @@ def test_the_paper_policy_decides_as_fig_6_did_before_the_split(name):
     assert digest(decisions) == rec['decisions']
     for counter in ('turns', 'gate_blocks', 'late_images', 'time_jumps', 'appearance_waits',
                     'appearance_given_up'):
-        assert getattr(ctl, counter) == rec[counter], counter
+        assert ctl.counters()[counter] == rec[counter], counter
 
 
 @pytest.mark.parametrize('name', ['paper', 'lockstep'])
@@ -112,7 +110,7 @@ def test_reordered_and_dropped_cues_never_mix_images_under_either_policy(cfg):
                 arrivals.append((t + rng.uniform(0, 0.1), kind, t))
     arrivals.sort()
     ctl = RudderController(cfg)
-    rule = ctl.policy.rule if cfg.controller == 'adaptive' else cfg
+    rule = ctl.policy.rule
     seen_entropy, decisions = [], 0
     for now, kind, t in arrivals:
         v = images[t]
@@ -170,7 +168,7 @@ def test_an_image_waits_for_its_halves_so_the_side_never_depends_on_arrival_orde
     # every turn goes away from the nearer half of its own image
     assert all(d == ('left' if round((s - 1.0) / 0.2) % 2 == 0 else 'right')
                for s, d in first)
-    assert c1.sides_waits == 0 and c2.sides_waits >= len(first)
+    assert c1.sync.sides_waits == 0 and c2.sync.sides_waits >= len(first)
 
 
 def test_halves_never_received_are_not_waited_for():
@@ -180,19 +178,6 @@ def test_halves_never_received_are_not_waited_for():
     ctl.update_flow(1.0, 1.0, 0.5, 0.0)
     d = ctl.step(1.0)
     assert d.event is not None and d.event.side_from == 'tie' and d.command == -0.8
-
-
-def test_the_sync_gives_each_stamp_once_and_knows_nothing_of_policies():
-    sync = ImageSync(paper())
-    sync.update_entropy(1.0, 2.0)
-    sync.update_flow(1.0, 1.0, 0.5, 0.0)
-    sync.update_sides(1.0, 2.0, 3.0)
-    img = sync.next_image(1.0)
-    assert (img.stamp, img.tau, img.entropy, img.tau_left, img.tau_right) == (
-        1.0, 1.0, 2.0, 2.0, 3.0)
-    assert sync.next_image(1.1) is None                  # decided once
-    sync.update_flow(0.9, 1.0, 0.5, 0.0)                 # older than one decided
-    assert sync.next_image(1.1) is None and sync.late_images == 1
 
 
 # ----------------------------------------------------------------- adaptive known answers

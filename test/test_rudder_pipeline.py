@@ -22,19 +22,13 @@ from delfly_avoid import params as P
 from delfly_avoid import topics as T
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped
-from harness import cue_msg, diagnostic_values, NodeProcess, RosTester
+from harness import cue_msg, diagnostic_values, NodeProcess, paper_params
 from mav_peer import free_port, Peer
 import pytest
 from std_msgs.msg import String
 
 SAFE = {'tau': 6.0, 'tau_sigma': 0.5, 'yaw_rate': 0.0, 'entropy': 4.0}
 RC = 'RC_CHANNELS_OVERRIDE'
-
-
-@pytest.fixture
-def tester():
-    with RosTester('rudder_test') as t:
-        yield t
 
 
 def send_flow(tester, t, tau, tau_sigma, yaw_rate):
@@ -70,8 +64,8 @@ def controller(tester, env=None, **params):
     These are fig. 6's tests through the node: the paper's controller, unless a test
     names another.
     """
-    node = NodeProcess('rudder_controller', params={'controller': 'paper', **params},
-                       env=env)
+    node = NodeProcess('rudder_controller', params={'controller': 'paper',
+                                                    **paper_params(**params)}, env=env)
     # the event collector first: discovery announces our readers in creation order, so
     # once the node's commands reach us it has matched the event reader too
     ev = tester.collect(T.EVENT, String)
@@ -140,21 +134,22 @@ def test_controller_parameters_live(tester):
     node, cmd, ev = controller(tester)
     with node:
         name = '/rudder_controller'
-        assert tester.set_parameters(name, {'entropy_threshold': 4.5}) == [(True, '')]
+        assert tester.set_parameters(name, {'paper.entropy_threshold': 4.5}) == [(True, '')]
         cues(tester, 0.3)                                 # entropy 4.0 < 4.5 now fires
         assert tester.wait_for(lambda: len(ev) == 1, 10)
         # like `ros2 param set`, the service takes the parameters one at a time
         assert tester.set_parameters(name, {'use_optic_flow': False}) == [(True, '')]
-        for change in ({'tau_max': -1.0}, {'turn_sequence': [-0.8, 0.2, 0.1]},
-                       {'use_appearance': False}, {'turn_sequence': [-2.0, 1.0]},
-                       {'turn_sequence': [-0.8, -1.0]}, {'input_timeout': 'x'}):
+        for change in ({'paper.tau_max': -1.0}, {'paper.turn_sequence': [-0.8, 0.2, 0.1]},
+                       {'use_appearance': False}, {'paper.turn_sequence': [-2.0, 1.0]},
+                       {'paper.turn_sequence': [-0.8, -1.0]}, {'input_timeout': 'x'}):
             (ok, reason), = tester.set_parameters(name, change)
             assert not ok and reason, change
-        got = tester.get_parameters(name, ['tau_max', 'turn_sequence', 'use_appearance'])
-        assert got == {'tau_max': P.defaults('rudder_controller')['tau_max'],
-                       'turn_sequence': [-0.8, 1.5], 'use_appearance': True}
-        ok = tester.set_parameters(name, {'turn_sequence': [0.6, 0.2, -0.3, 0.2],
-                                          'entropy_threshold': 2.2, 'use_optic_flow': True})
+        got = tester.get_parameters(name, ['paper.tau_max', 'paper.turn_sequence',
+                                           'use_appearance'])
+        assert got == {'paper.tau_max': P.defaults('rudder_controller')['paper.tau_max'],
+                       'paper.turn_sequence': [-0.8, 1.5], 'use_appearance': True}
+        ok = tester.set_parameters(name, {'paper.turn_sequence': [0.6, 0.2, -0.3, 0.2],
+                                          'paper.entropy_threshold': 2.2, 'use_optic_flow': True})
         assert all(o for o, _ in ok)
         assert tester.until(lambda: cues(tester, 0.1, entropy=1.0),
                             lambda: -0.3 in [round(c, 3) for c in cmd.values()], 10)
@@ -269,8 +264,8 @@ def test_no_decision_mixes_images_reordered_or_dropped(tester):
 
 
 def test_the_plumbing_benchmark_carries_every_frame_to_the_vehicle_end():
-    """bench_plumbing (issue 11's lower bound) flies its graph and counts what it measures."""
-    from delfly_avoid.tools import bench_plumbing
+    """bench.plumbing (issue 11's lower bound) flies its graph and counts what it measures."""
+    from delfly_avoid.tools.bench import plumbing as bench_plumbing
     r = bench_plumbing.main(['--duration', '3', '--warm-up', '2'])
     # 30 Hz frames over 3 s, each answered by one packet; a loaded machine may lose a few
     # best-effort frames, never most of them

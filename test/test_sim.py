@@ -128,7 +128,7 @@ def test_first_order_yaw_response():
 
 
 def test_builtin_rooms_render_frames_of_the_camera_size():
-    """Rendering speed is a figure of `make bench` (tools/bench_sim.py), not a test."""
+    """Rendering speed is a figure of `make bench` (tools/bench/sim.py), not a test."""
     assert {'office', 'plain', 'bookshelf'} <= set(builtin_rooms())
     office = load_room('office')
     xs = office.segments[:, [0, 2]]

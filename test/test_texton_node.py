@@ -23,18 +23,12 @@ from delfly_avoid.sim import textures
 from delfly_avoid.sim.approach import zoom_approach
 from delfly_avoid.timing import RateGate
 from geometry_msgs.msg import Vector3Stamped
-from harness import image_msg, NodeProcess, probe_image_nodes, replay_bag, RosTester, write_bag
+from harness import image_msg, NodeProcess, probe_image_nodes, replay_bag, write_bag
 import numpy as np
 import pytest
 from rclpy.qos import qos_profile_sensor_data
 
 TOPIC = topics.CAMERA
-
-
-@pytest.fixture
-def tester():
-    with RosTester('texton_test') as t:
-        yield t
 
 
 def start(tester, **params):

@@ -16,24 +16,30 @@
 Rudder control: when to decide (:mod:`.sync`) apart from what to decide (the policies).
 
 * :mod:`.sync`: which image is decided, and when (stamps, staleness, lock-step waits);
-* :mod:`.paper`: the paper's fig. 6 policy, exactly;
+* :mod:`.policy`: what a policy is (the :class:`Policy` protocol, its :class:`Plugin`);
+* :mod:`.registry`: the policies ``controller`` chooses from, one line each;
+* :mod:`.paper`: the paper's fig. 6 policy, exactly (and the paper's literal values);
 * :mod:`.adaptive`: the policy beyond it (side, length, gate);
-* :mod:`.controller`: :class:`RudderController`, the two put together;
-* :mod:`.config`: :class:`ControlConfig`, the thresholds and the turns of both.
+* :mod:`.controller`: :class:`RudderController`, the synchroniser and a policy together;
+* :mod:`.config`: :class:`ControlConfig`, the shared settings and every policy's config.
 
 No rclpy.
 """
 
-from .adaptive import AdaptivePolicy, nearness
-from .config import (ADAPTIVE, AdaptiveConfig, check_turn_sequence, ControlConfig, CONTROLLERS,
-                     DIRECTIONS, TIME_EPS, TURN_MAX_STEP_S, TURN_MAX_STEPS)
-from .controller import POLICIES, RudderController
+from .adaptive import AdaptiveConfig, AdaptivePolicy, DIRECTIONS, nearness
+from .config import ControlConfig
+from .controller import RudderController
 from .decisions import CUES, Decision, direction_of, Event, Image
-from .paper import detect, gate_blocks, PaperPolicy, turn_command
+from .paper import (check_turn_sequence, detect, gate_blocks, LITERAL, PaperConfig,
+                    PaperPolicy, Rule, turn_command)
+from .policy import (HALF_CUES, Plugin, Policy, PolicyBase, Range, STRAIGHT, TIME_EPS,
+                     TURN_MAX_STEP_S, TURN_MAX_STEPS, TURNING)
+from .registry import DEFAULT, POLICIES, register, unregister
 from .sync import ImageSync
 
-__all__ = ['ADAPTIVE', 'AdaptiveConfig', 'AdaptivePolicy', 'check_turn_sequence',
-           'CONTROLLERS', 'ControlConfig', 'CUES', 'Decision', 'detect', 'DIRECTIONS',
-           'direction_of', 'Event', 'gate_blocks', 'Image', 'ImageSync', 'nearness',
-           'PaperPolicy', 'POLICIES', 'RudderController', 'TIME_EPS', 'turn_command',
-           'TURN_MAX_STEP_S', 'TURN_MAX_STEPS']
+__all__ = ['AdaptiveConfig', 'AdaptivePolicy', 'check_turn_sequence', 'ControlConfig',
+           'CUES', 'Decision', 'DEFAULT', 'detect', 'DIRECTIONS', 'direction_of', 'Event',
+           'gate_blocks', 'HALF_CUES', 'Image', 'ImageSync', 'LITERAL', 'nearness',
+           'PaperConfig', 'PaperPolicy', 'Plugin', 'Policy', 'PolicyBase', 'POLICIES',
+           'Range', 'register', 'Rule', 'RudderController', 'STRAIGHT', 'TIME_EPS',
+           'turn_command', 'TURN_MAX_STEP_S', 'TURN_MAX_STEPS', 'TURNING', 'unregister']

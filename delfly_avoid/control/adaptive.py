@@ -42,12 +42,114 @@ With ``turn_direction = 'right'``, ``turn_min_s = turn_max_s = 1.5``, ``chain_wi
 0`` and ``turn_command = 0.8`` it turns as fig. 6 does. No rclpy.
 """
 
-import dataclasses
+from dataclasses import dataclass
+from functools import partial
 import math
 
-from .config import TIME_EPS
 from .decisions import Decision, direction_of, Event
-from .paper import detect, gate_blocks, STRAIGHT, TURNING
+from .paper import detect, gate_blocks, PaperConfig, Rule
+from .policy import (HALF_CUES, Plugin, PolicyBase, Range, STRAIGHT, TIME_EPS, TURN_MAX_STEP_S,
+                     TURNING)
+from ..configs import field_default
+from ..spec import Param
+
+# the turn directions: away from the nearer image half (optic flow), or always to the
+# right as the paper's c = -0.8
+DIRECTIONS = ('away', 'right')
+
+
+@dataclass
+class AdaptiveConfig:
+    """
+    The adaptive policy's own thresholds and turn (the ``adaptive.*`` parameters).
+
+    It detects with the paper's rule on thresholds of its own, so that the paper's
+    controller keeps its calibrated ones when ``controller`` switches; the defaults are
+    the tuned values (``tune_controller``, training seeds only). See
+    :mod:`delfly_avoid.control.adaptive` for what each one does.
+    """
+
+    tau_max: float = 2.775
+    tau_sigma_max: float = 2.541
+    entropy_threshold: float = 0.914
+    yaw_rate_gate_deg_s: float = 34.08
+    turn_command: float = 0.813          # |command| of a turn (the paper: 0.8)
+    turn_direction: str = 'right'        # away from the nearer half, or always right
+    side_margin: float = 0.172           # 1/s: nearness difference below which it is a tie
+    side_tau_max: float = 0.753          # s: the halves choose only when one is this near
+    half_tau_max: float = 1.19           # s: a half nearer than this fires too (0 = never)
+    half_entropy_threshold: float = 0.4  # bit: a half plainer than this fires (0 = never)
+    side_entropy_margin: float = 2.0     # bit: ... when the other half has this much more
+    flow_lost_s: float = 0.133           # s: no optic-flow estimate this long fires (0 = never)
+    side_memory_s: float = 1.073         # s: a turn this soon after the last keeps its side
+    turn_min_s: float = 0.533            # s: every turn lasts at least this ...
+    turn_max_s: float = 0.941            # s: ... and at most this, while still detected
+    chain_window_s: float = 0.0          # s: this soon after a turn, the gate is waived
+
+    def check(self):
+        """Return None when consistent, else the reason."""
+        if self.turn_direction not in DIRECTIONS:
+            return (f'adaptive.turn_direction must be one of {list(DIRECTIONS)}, '
+                    f'not {self.turn_direction!r}')
+        if not 0 < self.turn_command <= 1:
+            return 'adaptive.turn_command must lie in (0, 1]'
+        if not 0 < self.turn_min_s <= self.turn_max_s <= TURN_MAX_STEP_S:
+            return (f'the adaptive turn needs 0 < turn_min_s <= turn_max_s <= '
+                    f'{TURN_MAX_STEP_S} s, not {self.turn_min_s} and {self.turn_max_s}')
+        return None
+
+
+_default = partial(field_default, AdaptiveConfig)
+
+PARAMS = (
+    Param('tau_max', _default('tau_max'),
+          'Adaptive: detection when 0 <= tau_OF < this and sigma_OF < adaptive.tau_sigma_max '
+          '(the paper rule on thresholds of its own).', lo=0.0, hi=100.0, unit='s'),
+    Param('tau_sigma_max', _default('tau_sigma_max'),
+          'Adaptive: ... and sigma_OF below this.', lo=0.0, hi=100.0, unit='s'),
+    Param('entropy_threshold', _default('entropy_threshold'),
+          'Adaptive: detection when TMG entropy is below this.', lo=0.0, hi=32.0, unit='bit'),
+    Param('yaw_rate_gate_deg_s', _default('yaw_rate_gate_deg_s'),
+          'Adaptive: a detection starts a turn only when |yaw rate| is below this, or '
+          'within adaptive.chain_window_s after a turn.', lo=0.0, hi=1000.0, unit='deg/s'),
+    Param('half_tau_max', _default('half_tau_max'),
+          "Adaptive: detection also when the nearer image half's time-to-impact is below "
+          'this (a wall beside the path); 0 = off.', lo=0.0, hi=100.0, unit='s'),
+    Param('half_entropy_threshold', _default('half_entropy_threshold'),
+          'Adaptive: detection also when the TMG entropy of an image half (appearance/sides) '
+          "is below this and below the other half's by adaptive.side_entropy_margin (a "
+          'plain surface close up on one side); 0 = off.', lo=0.0, hi=32.0, unit='bit'),
+    Param('flow_lost_s', _default('flow_lost_s'),
+          'Adaptive: detection also when the optic flow has given no estimate (too few '
+          'features tracked: a textureless surface filling the view) for this long, on '
+          "the images' capture stamps; 0 = off.", lo=0.0, hi=10.0, unit='s'),
+    Param('turn_direction', _default('turn_direction'),
+          'Adaptive: away = turn away from the nearer image half; right = always right, as '
+          'the paper.', choices=DIRECTIONS),
+    Param('side_tau_max', _default('side_tau_max'),
+          'Adaptive: the halves choose the side only when the nearer one is nearer than '
+          'this; else the turn keeps the last side.', lo=0.0, hi=1000.0, unit='s'),
+    Param('side_margin', _default('side_margin'),
+          'Adaptive: the halves choose the side only when their nearness (1 / tau) differs '
+          'by more than this.', lo=0.0, hi=100.0, unit='1/s'),
+    Param('side_entropy_margin', _default('side_entropy_margin'),
+          'Adaptive: appearance halves that differ by more than this: the plainer one can '
+          'fire (adaptive.half_entropy_threshold) and, where the optic-flow halves do not '
+          'choose, the turn goes away from it.', lo=0.0, hi=32.0, unit='bit'),
+    Param('side_memory_s', _default('side_memory_s'),
+          "Adaptive: a turn that starts within this of the last one's end keeps its side.",
+          lo=0.0, hi=60.0, unit='s'),
+    Param('turn_command', _default('turn_command'),
+          'Adaptive: |rudder command| of a turn (paper: 0.8).', lo=0.01, hi=1.0),
+    Param('turn_min_s', _default('turn_min_s'),
+          'Adaptive: every turn lasts at least this ...', lo=0.01, hi=10.0, unit='s'),
+    Param('turn_max_s', _default('turn_max_s'),
+          'Adaptive: ... and goes on while its images still fire, up to this (>= '
+          'adaptive.turn_min_s).', lo=0.01, hi=10.0, unit='s'),
+    Param('chain_window_s', _default('chain_window_s'),
+          'Adaptive: a detection this soon after a turn starts the next one to the same side '
+          'whatever the yaw rate; 0 = the gate always holds.', lo=0.0, hi=10.0, unit='s'),
+)
 
 
 def nearer_half(image):
@@ -97,44 +199,39 @@ def nearness(tau):
     return 1.0 / tau if tau > 0 else 0.0
 
 
-class AdaptivePolicy:
+class AdaptivePolicy(PolicyBase):
     """STRAIGHT -> TURNING (a side, a length) -> STRAIGHT; see the module docstring."""
 
+    name = 'adaptive'
+
     def __init__(self, config):
-        self.config = config
-        self.state = STRAIGHT
         self.turn_start = None
         self.turn = None               # the running turn's (min s, max s, command)
         self.persists = False          # the newest image decided in the turn still fires
         self._extending = False        # the running turn has gone on past turn_min_s
         self.last_sign = 0             # -1 right, +1 left: the last turn's side
         self.turn_end = None           # when the last turn ended
-        self.turns = 0
-        self.gate_blocks = 0
         self.chained = 0               # turns started in the chain window, past the gate
         self.extended = 0              # turns that went on past turn_min_s
         self.lost_since = None         # stamp of the first of the images without optic flow
+        super().__init__(config)
+
+    def configured(self):
+        """Take the thresholds into use: the paper's rule on the adaptive ones."""
+        self.rule = Rule.of(self.config, self.own)
 
     @property
-    def config(self):
-        """Return the controller's configuration."""
-        return self._config
-
-    @config.setter
-    def config(self, cfg):
-        self._config = cfg
-        a = cfg.adaptive
-        # the paper's rule and gate on the adaptive thresholds
-        self.rule = dataclasses.replace(
-            cfg, tau_max=a.tau_max, tau_sigma_max=a.tau_sigma_max,
-            entropy_threshold=a.entropy_threshold, yaw_rate_gate_deg_s=a.yaw_rate_gate_deg_s)
-
-    @property
-    def needs_sides(self):
-        """Return True when the side or a detection comes from the image halves."""
-        a = self.config.adaptive
-        return a.turn_direction == 'away' or a.half_tau_max > 0 or \
+    def needs(self):
+        """Return the image halves when the side or a detection comes from them."""
+        a = self.own
+        halves = a.turn_direction == 'away' or a.half_tau_max > 0 or \
             a.half_entropy_threshold > 0
+        return frozenset(HALF_CUES) if halves else frozenset()
+
+    def counters(self):
+        """Return the turns started, the gate's blocks, chained and extended turns."""
+        return {**super().counters(), 'chained_turns': self.chained,
+                'extended_turns': self.extended}
 
     def abort(self):
         """End a running turn at once (stale inputs, time running backwards)."""
@@ -151,7 +248,7 @@ class AdaptivePolicy:
         (within side_memory_s of the last turn), 'halves' (the nearer optic-flow half),
         'appearance halves' (the plainer appearance half), 'tie'.
         """
-        cfg = self.config.adaptive
+        cfg = self.own
         if cfg.turn_direction == 'right':
             return -1, 'fixed'
         if self.last_sign and chained:
@@ -199,7 +296,7 @@ class AdaptivePolicy:
         image arrive and however late the clock is. Between images the command holds;
         stale inputs (no image for input_timeout) end a running turn.
         """
-        cfg = self.config.adaptive
+        cfg = self.own
         if self.state == TURNING:
             t_min, t_max, c = self.turn
             if image is None:
@@ -239,3 +336,77 @@ class AdaptivePolicy:
                   'entropy_left': image.entropy_left, 'entropy_right': image.entropy_right}
         event = Event(t, fired, values, image.stamp, direction_of(c), why)
         return Decision(c, TURNING, event=event, detections=fired)
+
+
+# the tuner's search space; turn_max_s is searched as turn_min_s + turn_extra_s, so that
+# it is never below it (resolve_searched)
+SPACE = {
+    'tau_max': Range(1.5, 3.5),
+    'tau_sigma_max': Range(0.5, 4.0),
+    'entropy_threshold': Range(0.0, 1.5),
+    'yaw_rate_gate_deg_s': Range(6.0, 40.0),
+    'turn_command': Range(0.6, 1.0),
+    'turn_min_s': Range(0.5, 2.0),
+    'turn_extra_s': Range(0.0, 2.0),
+    'chain_window_s': Range(0.0, 1.5),
+    'half_tau_max': Range(0.0, 2.5),
+    'half_entropy_threshold': Range(0.0, 1.5),
+    'side_entropy_margin': Range(0.2, 3.0),
+    'flow_lost_s': Range(0.0, 0.5),
+    'side_tau_max': Range(0.5, 5.0),
+    'side_margin': Range(0.0, 0.5),
+    'side_memory_s': Range(0.0, 3.0),
+    'turn_direction': Range(choices=DIRECTIONS),
+}
+THRESHOLDS = ('tau_max', 'tau_sigma_max', 'entropy_threshold', 'yaw_rate_gate_deg_s')
+
+
+def resolve_searched(values):
+    """Return parameter values from searched ones (turn_extra_s -> turn_max_s)."""
+    out = {k: v for k, v in values.items() if k != 'turn_extra_s'}
+    if 'turn_extra_s' in values:
+        out['turn_max_s'] = out.get('turn_min_s', AdaptiveConfig.turn_min_s) + \
+            values['turn_extra_s']
+    return out
+
+
+def searched_value(cfg, name):
+    """Return the searched quantity ``name`` of a config (turn_extra_s included)."""
+    if name == 'turn_extra_s':
+        return cfg.turn_max_s - cfg.turn_min_s
+    return getattr(cfg, name)
+
+
+def variants(cfg):
+    """
+    Return the ablation's [(label, {parameter: value})]: one ingredient changed at a time.
+
+    The other side than ``cfg``'s, a fixed turn, the other side of the gate waiver, no
+    near half, no plain half, no flow lost, and fig. 6's thresholds.
+    """
+    other_side = next(x for x in DIRECTIONS if x != cfg.turn_direction)
+    if cfg.chain_window_s > 0:
+        gate = ('without gate waiver (chain_window_s 0)', {'chain_window_s': 0.0})
+    else:
+        gate = (f'gate waived for {cfg.turn_min_s:g} s after a turn',
+                {'chain_window_s': cfg.turn_min_s})
+    paper = PaperConfig()
+    return [
+        (f'turn_direction {other_side}', {'turn_direction': other_side}),
+        ('without length (a fixed turn)', {'turn_max_s': cfg.turn_min_s}),
+        gate,
+        ('without half (half_tau_max 0)', {'half_tau_max': 0.0}),
+        ('without half appearance (half_entropy_threshold 0)',
+         {'half_entropy_threshold': 0.0}),
+        ('without flow lost (flow_lost_s 0)', {'flow_lost_s': 0.0}),
+        ("with fig. 6's thresholds", {k: getattr(paper, k) for k in THRESHOLDS}),
+    ]
+
+
+PLUGIN = Plugin(
+    name='adaptive', policy=AdaptivePolicy, config=AdaptiveConfig, params=PARAMS,
+    summary='the same cues on thresholds of its own, more detections (a near or a plain '
+            'image half, optic flow lost) and a turn that lasts while detected; its side is '
+            'fixed (turn_direction right, as shipped) or away from the nearer image half; '
+            'the adaptive.* parameters, tuned in closed loop (docs/control.md)',
+    space=SPACE, variants=variants, resolve=resolve_searched, searched=searched_value)

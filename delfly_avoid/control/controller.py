@@ -18,22 +18,19 @@ The rudder controller: the synchroniser (which image, when) and a policy (what t
 :class:`RudderController` takes the cues as they come (:meth:`update_flow`,
 :meth:`update_sides`, :meth:`update_entropy`) and, at :meth:`step`, asks its
 :class:`~delfly_avoid.control.sync.ImageSync` for the image to decide and hands it to
-the policy that ``config.controller`` names: ``'paper'`` (fig. 6,
-:class:`~delfly_avoid.control.paper.PaperPolicy`) or ``'adaptive'``
-(:class:`~delfly_avoid.control.adaptive.AdaptivePolicy`). The synchronisation is the
-same for both. Stale inputs give command None (send nothing: the bridge hands the rudder
-back) and end a running turn. A decision is never timed before the image it decides (a
-simulated clock arrives on its own topic and may lag the cues by a message). Time is
-always given by the caller. No rclpy.
+the policy that ``config.controller`` names in the registry
+(:mod:`~delfly_avoid.control.registry`: ``'paper'``, fig. 6, or ``'adaptive'``, or any
+policy registered there). The synchronisation is the same for all; the policy says
+which of the image halves' cues it needs (``Policy.needs``). Stale inputs give command
+None (send nothing: the bridge hands the rudder back) and end a running turn. A decision
+is never timed before the image it decides (a simulated clock arrives on its own topic
+and may lag the cues by a message). Time is always given by the caller. No rclpy.
 """
 
-from .adaptive import AdaptivePolicy
+from . import registry
 from .config import ControlConfig
 from .decisions import Decision
-from .paper import PaperPolicy, turn_command
 from .sync import ImageSync
-
-POLICIES = {'paper': PaperPolicy, 'adaptive': AdaptivePolicy}
 
 
 class RudderController:
@@ -42,8 +39,8 @@ class RudderController:
 
     Setting :attr:`config` changes the thresholds at once, while a running turn keeps the
     shape it started with; a change of ``controller`` starts the new policy flying
-    straight. The counters of both parts (``turns``, ``gate_blocks``, ``late_images``,
-    ``appearance_waits`` ...) read through.
+    straight. :meth:`counters` gives the counters of both parts (``turns``,
+    ``gate_blocks``, ``late_images``, ``appearance_waits`` ...).
     """
 
     STRAIGHT, TURNING, STALE = 'straight', 'turning', 'stale'
@@ -67,23 +64,35 @@ class RudderController:
     def config(self, cfg):
         self._config = cfg
         self.sync.config = cfg
-        if self.policy is None or not isinstance(self.policy, POLICIES[cfg.controller]):
-            self.policy = POLICIES[cfg.controller](cfg)
+        kind = registry.plugin(cfg.controller).policy
+        if self.policy is None or type(self.policy) is not kind:
+            self.policy = kind(cfg)
         self.policy.config = cfg
-        self.sync.needs_sides = getattr(self.policy, 'needs_sides', False)
+        self.sync.needs = self.policy.needs
 
     @property
     def state(self):
         """Return 'stale', else what the policy is doing: 'straight' or 'turning'."""
         return self.STALE if self._stale else self.policy.state
 
-    def __getattr__(self, name):
-        # the counters and the newest cues of the synchroniser and the policy read through
-        for part in ('sync', 'policy'):
-            obj = self.__dict__.get(part)
-            if obj is not None and hasattr(obj, name):
-                return getattr(obj, name)
-        raise AttributeError(name)
+    @property
+    def turns(self):
+        """Return the turns the policy started."""
+        return self.policy.turns
+
+    @property
+    def gate_blocks(self):
+        """Return the detections the yaw-rate gate kept from starting a turn."""
+        return self.policy.gate_blocks
+
+    @property
+    def values(self):
+        """Return the newest value of every cue (NaN when none)."""
+        return self.sync.values
+
+    def counters(self):
+        """Return the synchroniser's and the policy's counters, by name."""
+        return {**self.sync.counters(), **self.policy.counters()}
 
     def update_flow(self, stamp, tau, tau_sigma, yaw_rate):
         """Record one image's optic-flow cues (NaN = no estimate); stamp in s."""
@@ -104,11 +113,6 @@ class RudderController:
     def entropy_for(self, stamp):
         """Return the newest entropy with a stamp in [stamp - input_timeout, stamp]."""
         return self.sync.entropy_for(stamp)
-
-    def turn_command(self, elapsed, steps=None):
-        """Return the paper turn's command after ``elapsed`` s (default: the config's)."""
-        cfg = self.config
-        return turn_command(steps or (cfg.turn_commands, cfg.turn_durations), elapsed)
 
     def step(self, t):
         """Advance to time t and return the Decision (a new detection only on a new image)."""

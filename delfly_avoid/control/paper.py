@@ -21,30 +21,165 @@ A detection starts a turn only when |yaw rate| < the gate, so the MAV does not s
 down. A turn is an open-loop sequence of (command, duration) steps that always runs to
 its end before anything new is accepted. The policy sees one image's cues at a time
 (the synchroniser, :mod:`delfly_avoid.control.sync`, says which and when) and the time.
-No rclpy.
+Its parameters are ``paper.*`` on the rudder_controller node. No rclpy.
 """
 
+from dataclasses import dataclass
+from functools import partial
 import math
 
-from .config import TIME_EPS
 from .decisions import Decision, direction_of, Event
+from .policy import (Plugin, PolicyBase, STRAIGHT, TIME_EPS, TURN_MAX_STEP_S, TURN_MAX_STEPS,
+                     TURNING)
+from ..configs import config_from, field_default
+from ..spec import Param
 
-STRAIGHT, TURNING = 'straight', 'turning'
+# The paper's literal values (sec. 4): its thresholds hold for its own dictionary and
+# camera only; config/paper.yaml holds them in params-file form.
+LITERAL = {'tau_max': 2.0, 'tau_sigma_max': 2.0, 'entropy_threshold': 2.2,
+           'yaw_rate_gate_deg_s': 12.0, 'turn_sequence': [-0.8, 1.5]}
 
 
-def detect(cfg, tau, tau_sigma, entropy):
-    """Return the cues whose condition holds (NaN never holds)."""
+def check_turn_sequence(value):
+    """Return None when ``value`` is a valid [c1, d1, c2, d2, ...] turn, else the reason."""
+    if len(value) == 0 or len(value) % 2:
+        return 'turn_sequence needs (command, duration) pairs: an even, non-zero length'
+    if len(value) > 2 * TURN_MAX_STEPS:
+        return f'turn_sequence has {len(value) // 2} steps; at most {TURN_MAX_STEPS}'
+    commands, durations = value[0::2], value[1::2]
+    if any(abs(c) > 1 for c in commands):
+        return 'turn_sequence commands must lie in [-1, 1]'
+    if any(d < 0 for d in durations) or sum(durations) <= 0:
+        return 'turn_sequence durations must be >= 0 s with a positive total'
+    if any(d > TURN_MAX_STEP_S for d in durations):
+        return f'turn_sequence: a step lasts at most {TURN_MAX_STEP_S} s'
+    return None
+
+
+@dataclass
+class PaperConfig:
+    """
+    Fig. 6's thresholds and turn (the ``paper.*`` parameters).
+
+    The paper's values (:data:`LITERAL`), apart from two thresholds calibrated together
+    for the packaged dictionary and the simulated DelFly camera (the dictionary's
+    calibration record): ``entropy_threshold`` 1.023 bits (the paper's 2.2 bits holds for
+    its own dictionary only) and ``tau_max`` 2.216 s (the paper: 2 s).
+    """
+
+    tau_max: float = 2.216             # s
+    tau_sigma_max: float = 2.0         # s
+    entropy_threshold: float = 1.023   # bit
+    yaw_rate_gate_deg_s: float = 12.0
+    turn_commands: tuple = (-0.8,)
+    turn_durations: tuple = (1.5,)
+
+    @property
+    def turn_sequence(self):
+        """Return the turn as the parameter holds it: [c1, d1, c2, d2, ...]."""
+        return [v for pair in zip(self.turn_commands, self.turn_durations) for v in pair]
+
+    @classmethod
+    def from_params(cls, values):
+        """Build from the policy's parameters (turn_sequence split into its two lists)."""
+        cfg = config_from(cls, values)
+        seq = values.get('turn_sequence')
+        if seq is not None:                   # [c1, d1, c2, d2, ...]
+            cfg.turn_commands = tuple(float(c) for c in seq[0::2])
+            cfg.turn_durations = tuple(float(d) for d in seq[1::2])
+        return cfg
+
+    def check(self):
+        """Return None when consistent, else the reason."""
+        if len(self.turn_commands) != len(self.turn_durations):
+            return (f'turn_commands has {len(self.turn_commands)} steps but turn_durations '
+                    f'has {len(self.turn_durations)}')
+        if not self.turn_commands:
+            return 'the turn needs at least one step'
+        if any(abs(c) > 1 for c in self.turn_commands):
+            return 'turn commands must lie in [-1, 1]'
+        if any(d < 0 for d in self.turn_durations) or sum(self.turn_durations) <= 0:
+            return 'turn durations must be >= 0 with a positive total'
+        return None
+
+
+_default = partial(field_default, PaperConfig)
+
+PARAMS = (
+    Param('tau_max', _default('tau_max'),
+          'Detection when 0 <= tau_OF < tau_max ... The default is calibrated with '
+          'entropy_threshold (the calibration record: tau* = 2 s, FPR <= 0.25, sigma held at '
+          "the paper's 2 s); the paper: 2 s (config/paper.yaml).", lo=0.0,
+          hi=100.0, unit='s'),
+    Param('tau_sigma_max', _default('tau_sigma_max'),
+          '... and sigma_OF < tau_sigma_max (paper: 2 s).', lo=0.0,
+          hi=100.0, unit='s'),
+    Param('entropy_threshold', _default('entropy_threshold'),
+          'Detection when TMG entropy < entropy_threshold. '
+          'The default is calibrated for the packaged dictionary, with tau_max (its calibration '
+          "record: tau* = 2 s, FPR <= 0.25 on simulated approaches); the paper's 2.2 bits "
+          'holds for its own dictionary only (config/paper.yaml).', lo=0.0, hi=32.0, unit='bit'),
+    Param('yaw_rate_gate_deg_s', _default('yaw_rate_gate_deg_s'),
+          'A detection starts a turn only when |yaw rate| is '
+          'below this (paper: 12 deg/s).', lo=0.0, hi=1000.0, unit='deg/s'),
+    Param('turn_sequence', PaperConfig().turn_sequence,
+          'Open-loop turn as (command, duration) pairs: '
+          '[c1, d1, c2, d2, ...], commands in [-1, 1], durations in s (paper: -0.8 for '
+          '~1.5 s). One parameter, so `ros2 param set` changes it in one step.',
+          check=check_turn_sequence),
+)
+
+
+@dataclass(frozen=True)
+class Rule:
+    """Fig. 6's detection rule and yaw gate on one set of thresholds, with the cues in use."""
+
+    tau_max: float
+    tau_sigma_max: float
+    entropy_threshold: float
+    yaw_rate_gate_deg_s: float
+    use_optic_flow: bool = True
+    use_appearance: bool = True
+
+    @classmethod
+    def of(cls, control, thresholds):
+        """Return the rule of a policy's ``thresholds`` under the controller's cues."""
+        return cls(thresholds.tau_max, thresholds.tau_sigma_max, thresholds.entropy_threshold,
+                   thresholds.yaw_rate_gate_deg_s, control.use_optic_flow,
+                   control.use_appearance)
+
+
+def detect(rule, tau, tau_sigma, entropy):
+    """
+    Return the cues whose condition holds (NaN never holds).
+
+    Parameters
+    ----------
+    rule : Rule
+        Thresholds and the cues in use.
+    tau, tau_sigma : float
+        tau_OF and sigma_OF of the image (s).
+    entropy : float
+        TMG of the image (bit).
+
+    Returns
+    -------
+    list of str
+        'optic_flow' and/or 'appearance'.
+
+    """
     fired = []
-    if cfg.use_optic_flow and tau >= 0 and tau < cfg.tau_max and tau_sigma < cfg.tau_sigma_max:
+    if rule.use_optic_flow and tau >= 0 and tau < rule.tau_max and \
+            tau_sigma < rule.tau_sigma_max:
         fired.append('optic_flow')      # comparisons with NaN are False
-    if cfg.use_appearance and entropy < cfg.entropy_threshold:
+    if rule.use_appearance and entropy < rule.entropy_threshold:
         fired.append('appearance')
     return fired
 
 
-def gate_blocks(cfg, yaw_rate):
-    """Return True when |yaw rate| is at or above the gate (an unknown yaw never blocks)."""
-    return math.isfinite(yaw_rate) and abs(math.degrees(yaw_rate)) >= cfg.yaw_rate_gate_deg_s
+def gate_blocks(rule, yaw_rate):
+    """Return True when |yaw rate| (rad/s) is at or above the gate (unknown never blocks)."""
+    return math.isfinite(yaw_rate) and abs(math.degrees(yaw_rate)) >= rule.yaw_rate_gate_deg_s
 
 
 def turn_command(steps, elapsed):
@@ -61,7 +196,7 @@ def turn_command(steps, elapsed):
     return None
 
 
-class PaperPolicy:
+class PaperPolicy(PolicyBase):
     """
     Fig. 6: STRAIGHT -> TURNING -> STRAIGHT.
 
@@ -71,15 +206,16 @@ class PaperPolicy:
     still fires starts the next turn at once ("subsequent open loop turns", sec. 4).
     """
 
-    needs_sides = False
+    name = 'paper'
 
     def __init__(self, config):
-        self.config = config
-        self.state = STRAIGHT
         self.turn_start = None
         self.turn_steps = None         # the running turn's (commands, durations)
-        self.turns = 0
-        self.gate_blocks = 0
+        super().__init__(config)
+
+    def configured(self):
+        """Take the thresholds into use (a running turn keeps its sequence)."""
+        self.rule = Rule.of(self.config, self.own)
 
     def abort(self):
         """End a running turn at once (stale inputs, time running backwards)."""
@@ -89,7 +225,6 @@ class PaperPolicy:
 
     def decide(self, t, image):
         """Advance to time t with the image due now, or None; return the Decision."""
-        cfg = self.config
         if self.state == TURNING:
             # the running turn keeps the sequence it started with; an image that arrives
             # while it runs is not decided
@@ -99,16 +234,22 @@ class PaperPolicy:
             self.abort()
         if image is None:
             return Decision(0.0, STRAIGHT)
-        fired = detect(cfg, image.tau, image.tau_sigma, image.entropy)
+        fired = detect(self.rule, image.tau, image.tau_sigma, image.entropy)
         if not fired:
             return Decision(0.0, STRAIGHT)
-        if gate_blocks(cfg, image.yaw_rate):
+        if gate_blocks(self.rule, image.yaw_rate):
             self.gate_blocks += 1
             return Decision(0.0, STRAIGHT, detections=fired, blocked_by_gate=True)
+        own = self.own
         self.state, self.turn_start = TURNING, t
-        self.turn_steps = (tuple(cfg.turn_commands), tuple(cfg.turn_durations))
+        self.turn_steps = (tuple(own.turn_commands), tuple(own.turn_durations))
         self.turns += 1
-        first = next((c for c in cfg.turn_commands if c != 0), 0.0)
+        first = next((c for c in own.turn_commands if c != 0), 0.0)
         event = Event(t, fired, image.values, image.stamp, direction_of(first))
         return Decision(turn_command(self.turn_steps, 0.0), TURNING, event=event,
                         detections=fired)
+
+
+PLUGIN = Plugin(
+    name='paper', policy=PaperPolicy, config=PaperConfig, params=PARAMS,
+    summary='fig. 6 exactly: the thresholds and the open-loop turn_sequence of paper.*')

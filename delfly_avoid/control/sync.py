@@ -26,9 +26,10 @@ Staleness is judged by stamps against the time given, on one clock.
 
 With ``appearance_rate_hz`` > 0, the decision of an optic-flow image waits for that
 image's own entropy when texton_entropy processes it: the same RateGate on the same
-stamps says which images those are. When the policy needs the image halves, it waits for
-the image's optic-flow halves (optic_flow/sides) and for the appearance halves of the
-entropy it is decided with (appearance/sides) too, each once one has come (a node that
+stamps says which images those are. For the half cues in :attr:`ImageSync.needs` (set
+from the policy's declaration), it waits for the image's optic-flow halves
+(``tau_halves``: optic_flow/sides) and for the appearance halves of the entropy it is
+decided with (``entropy_halves``: appearance/sides), each once one has come (a node that
 sends none leaves those halves unknown, NaN). Decisions then depend on the stamps only,
 never on which message arrives first (lock-step simulation, replay at any speed). An
 image still waiting when a newer one arrives is given up (``appearance_given_up``).
@@ -51,7 +52,7 @@ class ImageSync:
 
     def __init__(self, config):
         self.config = config
-        self.needs_sides = False       # set by the controller from its policy
+        self.needs = frozenset()       # HALF_CUES to wait for (the policy's)
         self.flow = None               # (stamp, tau, tau_sigma, yaw_rate) of the newest image
         self.entropies = []            # [(stamp, entropy)], in stamp order
         self.sides = {}                # stamp -> (tau_left, tau_right)
@@ -68,6 +69,13 @@ class ImageSync:
         self._sides_seen = False       # until the first sides message, none is awaited
         self._entropy_sides_seen = False
         self._last_t = None
+
+    def counters(self):
+        """Return the synchroniser's counters, by name."""
+        return {'time_jumps': self.time_jumps, 'late_images': self.late_images,
+                'appearance_waits': self.appearance_waits,
+                'appearance_given_up': self.appearance_given_up,
+                'sides_waits': self.sides_waits}
 
     @property
     def values(self):
@@ -201,9 +209,9 @@ class ImageSync:
         missing = []
         if due and not any(s == stamp for s, _ in self.entropies):
             missing.append('entropy')
-        if self.needs_sides and self._sides_seen and stamp not in self.sides:
+        if 'tau_halves' in self.needs and self._sides_seen and stamp not in self.sides:
             missing.append('sides')
-        if self.needs_sides and self._entropy_sides_seen:
+        if 'entropy_halves' in self.needs and self._entropy_sides_seen:
             used = (stamp, None) if due else self._entropy_sample(stamp)
             if used is not None and used[0] not in self.entropy_sides:
                 missing.append('entropy sides')

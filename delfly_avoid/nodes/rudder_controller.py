@@ -120,7 +120,7 @@ class RudderControllerNode(Node):
         """Record an image's two halves (left in vector.x, right in vector.y)."""
         self.stats.count(counter)
         update(self._stamp(msg), msg.vector.x, msg.vector.y)
-        if self.controller.sync.needs_sides:   # an image may be waiting for them
+        if self.controller.sync.needs:   # an image may be waiting for its halves
             self._decide(immediate=True)
 
     def _on_appearance(self, msg):
@@ -172,6 +172,7 @@ class RudderControllerNode(Node):
         d = self.last
         c = self.stats.counts
         still = self._clock_still()
+        sync = self.controller.sync
         if d is None or d.command is None:
             level = Diagnostics.WARN
             text = 'inputs stale: not commanding the rudder' + (
@@ -182,14 +183,14 @@ class RudderControllerNode(Node):
             level = Diagnostics.WARN
             text = ('the node clock stands still (use_sim_time without /clock?): ' + text)
         values = {'state': d.state if d else 'starting', 'clock_stands_still': still,
-                  'time_jumps_back': self.controller.time_jumps,
+                  'time_jumps_back': sync.time_jumps,
                   'turns': self.controller.turns,
                   'detections_blocked_by_yaw_gate': self.controller.gate_blocks,
-                  'late_images': self.controller.late_images,
-                  'appearance_waits': self.controller.appearance_waits,
-                  'appearance_given_up': self.controller.appearance_given_up,
+                  'late_images': sync.late_images,
+                  'appearance_waits': sync.appearance_waits,
+                  'appearance_given_up': sync.appearance_given_up,
                   'controller': self.controller.config.controller,
-                  'sides_waits': self.controller.sides_waits,
+                  'sides_waits': sync.sides_waits,
                   'sides_received': c.get('sides_received', 0),
                   'appearance_sides_received': c.get('appearance_sides_received', 0),
                   'repeats_answered': c.get('repeats_answered', 0),

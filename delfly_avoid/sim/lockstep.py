@@ -33,11 +33,10 @@ from .mav_vehicle import over_the_radio
 from .metrics import FreeFloor, turning_fraction
 from .vehicle import VehicleConfig
 from .world import load_room, World
-from .. import params as P
 from ..control import ControlConfig, RudderController
 from ..optic_flow import FlowConfig, OpticFlow
 from ..system import RULES
-from ..textons import default_dictionary_path, TextonDictionary, TextonEntropy
+from ..textons import default_dictionary_path, TextonConfig, TextonDictionary, TextonEntropy
 from ..timing import RateGate
 
 
@@ -54,7 +53,7 @@ class FlightConfig:
     vehicle: VehicleConfig = field(default_factory=VehicleConfig)
     control: dict = field(default_factory=dict)       # overrides of rudder_controller params
     flow: dict = field(default_factory=dict)          # overrides of optic_flow params
-    samples: int = 100
+    samples: int = TextonConfig.samples
 
 
 @dataclass
@@ -109,21 +108,29 @@ def cached_room(name_or_path):
     return _room(name_or_path, stamp)
 
 
+def cue_cores(cfg):
+    """
+    Return the cores a flight runs, as the nodes would with their defaults and ``cfg``.
+
+    (optic flow, texton entropy, texton_entropy's rate gate, side samples, the rudder
+    controller or None when the rule flies without one).
+    """
+    flow = OpticFlow(FlowConfig.from_params(cfg.flow))
+    tex_cfg = TextonConfig()
+    tex = TextonEntropy(TextonDictionary.load(default_dictionary_path()), cfg.samples,
+                        tex_cfg.image_width, tex_cfg.image_height, seed=cfg.seed)
+    ctl = None
+    if RULES[cfg.rule] is not None:
+        ctl = RudderController(ControlConfig.from_params({**RULES[cfg.rule], **cfg.control}))
+    return flow, tex, RateGate(tex_cfg.rate_hz), tex_cfg.side_samples, ctl
+
+
 def fly(cfg):
     """Fly one seeded flight in lock-step; return a Flight."""
     room = cached_room(cfg.room)
     world = World(room, cfg.vehicle, seed=cfg.seed, degradation=cfg.degradation, fps=cfg.fps)
     vehicle = world.vehicle
-    flow = OpticFlow(FlowConfig.from_params({**P.defaults('optic_flow'), **cfg.flow}))
-    tex_p = P.defaults('texton_entropy')
-    tex = TextonEntropy(TextonDictionary.load(default_dictionary_path()), cfg.samples,
-                        tex_p['image_width'], tex_p['image_height'], seed=cfg.seed)
-    gate = RateGate(tex_p['rate_hz'])
-    side_samples = tex_p['side_samples']
-    ctl = None
-    if RULES[cfg.rule] is not None:
-        cp = {**P.defaults('rudder_controller'), **RULES[cfg.rule], **cfg.control}
-        ctl = RudderController(ControlConfig.from_params(cp))
+    flow, tex, gate, side_samples, ctl = cue_cores(cfg)
     dt = 1.0 / cfg.fps
     n = int(round(cfg.duration * cfg.fps))
     keys = ('t', 'x', 'y', 'yaw', 'yaw_rate_true', 'tti_true', 'distance_ahead', 'clearance',

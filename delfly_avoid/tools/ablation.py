@@ -19,9 +19,9 @@ Ablation of the adaptive controller: each of its ingredients off in turn, side b
         [--duration 60] [--jobs 2] [--output ablation_output]
 
 Flies, in-process (``sim/lockstep.py``, the batch's ``--engine inprocess``), the package's
-adaptive controller as shipped, then with one ingredient at a time switched back to what
-fig. 6 does (or, for the side and the gate, to the other setting), and fig. 6 itself, on
-the same seeds in every room:
+default policy as shipped, then with one ingredient at a time changed (the variants its
+module declares to the registry), and every other policy (fig. 6) as shipped, on the
+same seeds in every room. The adaptive policy's variants:
 
 * ``side``: the other turn_direction than the shipped one (``away`` from the nearer half
   when the default is ``right``, always ``right`` when it is ``away``);
@@ -44,48 +44,35 @@ import csv
 import os
 import sys
 
-import numpy as np
-
 from . import cli
 from .cli import rooms as room_arg, seed_range, seeds as seeds_arg
 from .pool import fly_on_pool, WorkerInterrupt
-from .. import params as P
-from ..control.config import DIRECTIONS
+from ..control import registry
 from ..sim.lockstep import FlightConfig, fly
-
-THRESHOLDS = ('tau_max', 'tau_sigma_max', 'entropy_threshold', 'yaw_rate_gate_deg_s')
+from ..tuning import totals
 
 
 def variants():
-    """Return [(label, rudder_controller parameters)]: shipped, each ingredient changed, fig. 6."""
-    d = P.defaults('rudder_controller')
-    other_side = next(x for x in DIRECTIONS if x != d['adaptive.turn_direction'])
-    if d['adaptive.chain_window_s'] > 0:
-        gate = ('adaptive without gate waiver (chain_window_s 0)',
-                {'adaptive.chain_window_s': 0.0})
-    else:
-        gate = (f'adaptive, gate waived for {d["adaptive.turn_min_s"]:g} s after a turn',
-                {'adaptive.chain_window_s': d['adaptive.turn_min_s']})
-    changed = [
-        (f'adaptive, turn_direction {other_side}', {'adaptive.turn_direction': other_side}),
-        ('adaptive without length (a fixed turn)',
-         {'adaptive.turn_max_s': d['adaptive.turn_min_s']}),
-        gate,
-        ('adaptive without half (half_tau_max 0)', {'adaptive.half_tau_max': 0.0}),
-        ('adaptive without half appearance (half_entropy_threshold 0)',
-         {'adaptive.half_entropy_threshold': 0.0}),
-        ('adaptive without flow lost (flow_lost_s 0)', {'adaptive.flow_lost_s': 0.0}),
-        ("adaptive with fig. 6's thresholds",
-         {f'adaptive.{k}': d[k] for k in THRESHOLDS}),
-    ]
-    out = [('adaptive, as shipped', {'controller': 'adaptive'})]
-    out += [(label, {'controller': 'adaptive', **v}) for label, v in changed]
-    return out + [('paper (fig. 6)', {'controller': 'paper'})]
+    """
+    Return [(label, rudder_controller parameters)] to fly, side by side.
+
+    The default policy as shipped, with each of its ingredients changed (its Plugin's
+    variants), then every other policy as shipped.
+    """
+    default = registry.DEFAULT
+    plugin = registry.plugin(default)
+    out = [(f'{default}, as shipped', {'controller': default})]
+    for label, changed in (plugin.variants(plugin.make_config()) if plugin.variants else ()):
+        out.append((f'{default}: {label}', {
+            'controller': default, **{f'{default}.{k}': v for k, v in changed.items()}}))
+    return out + [(f'{name}, as shipped', {'controller': name})
+                  for name in registry.POLICIES if name != default]
 
 
 def _fly(work):
-    label, room, source, seed, duration, control = work
-    s = fly(FlightConfig(room=source, seed=seed, duration=duration, control=control)).summary()
+    label, room, source, seed, duration, degradation, control = work
+    s = fly(FlightConfig(room=source, seed=seed, duration=duration, degradation=degradation,
+                         control=control)).summary()
     return label, room, seed, s
 
 
@@ -95,14 +82,15 @@ def main(argv=None):
     ap = cli.ArgumentParser('ablation', description=__doc__)
     ap.add_argument('--seeds', type=seeds_arg, default=seeds_arg('9-16'))
     ap.add_argument('--rooms', nargs='+', default=['office', 'plain', 'bookshelf'])
-    ap.add_argument('--duration', type=cli.positive_float, default=60.0)
+    cli.flight_arguments(ap)
     ap.add_argument('--jobs', type=cli.positive_int, default=2)
     ap.add_argument('--output', default='ablation_output')
     args = ap.parse_args(argv)
     room_map = room_arg(args.rooms)
     os.makedirs(args.output, exist_ok=True)
     rows = variants()
-    work = [(label, room, source, seed, args.duration, control) for label, control in rows
+    work = [(label, room, source, seed, args.duration, args.degradation, control)
+            for label, control in rows
             for room, source in room_map.items() for seed in args.seeds]
     flights = []
     with open(os.path.join(args.output, 'ablation.csv'), 'w', newline='') as f:
@@ -126,11 +114,12 @@ def main(argv=None):
     for label, _control in rows:
         cells = []
         for room in names:
-            ss = [s for lab, r, s in flights if lab == label and r == room]
-            minutes = sum(s['flight_time_s'] for s in ss) / 60.0
-            cells.append(f'{sum(s["collisions"] for s in ss) / max(minutes, 1e-9):.2f} / '
-                         f'{np.mean([s["turning_fraction"] for s in ss]):.3f} / '
-                         f'{np.mean([s["coverage"] for s in ss]):.3f}')
+            flown = [s for lab, r, s in flights if lab == label and r == room]
+            if not flown:                       # (stopped before any finished)
+                cells.append('-')
+                continue
+            collisions, turning, coverage = totals(flown)
+            cells.append(f'{collisions:.2f} / {turning:.3f} / {coverage:.3f}')
         print(f'| {label} | ' + ' | '.join(cells) + ' |')
     return 130 if interrupted else 0
 

@@ -225,9 +225,7 @@ def parser():
                          "the package's)")
     ap.add_argument('--seeds', type=seeds_arg, default=seeds_arg('5'),
                     help='a count N (seeds 1..N) or a range such as 9-16 (default: 1-5)')
-    ap.add_argument('--duration', type=cli.positive_float, default=60.0,
-                    help='seconds per flight (default 60)')
-    ap.add_argument('--degradation', type=cli.non_negative_float, default=0.5)
+    cli.flight_arguments(ap)
     ap.add_argument('--jobs', type=cli.positive_int, default=2,
                     help='flights flown at once (processes)')
     ap.add_argument('--output', default='batch_output')
@@ -236,7 +234,7 @@ def parser():
                          'inprocess: the same cores without ROS, faster')
     ap.add_argument('--set', nargs='+', default=[], metavar='NAME=VALUE',
                     help='rudder_controller parameters for every flight, e.g. '
-                         'controller=paper or entropy_threshold=1.5 (default: the package '
+                         'controller=paper or paper.entropy_threshold=1.5 (default: the package '
                          'defaults)')
     return ap
 

@@ -183,6 +183,23 @@ def rooms(names):
     return out
 
 
+def flight_arguments(ap, per='flight'):
+    """
+    Add the options every flying tool shares: ``--duration`` and ``--degradation``.
+
+    Their defaults are the simulated flight's (``sim.lockstep.FlightConfig``): 60 s, and
+    the DelFly image degradation 0.5.
+    """
+    from ..sim.lockstep import FlightConfig
+    ap.add_argument('--duration', type=positive_float, default=FlightConfig.duration,
+                    help=f'seconds per {per} (default {FlightConfig.duration:g})')
+    ap.add_argument('--degradation', type=non_negative_float,
+                    default=FlightConfig.degradation,
+                    help='strength of the DelFly image degradations, 0 = clean (default '
+                         f'{FlightConfig.degradation:g})')
+    return ap
+
+
 def controller_settings(items, option='--set'):
     """
     Return {name: value} of NAME=VALUE items: rudder_controller parameters, validated.

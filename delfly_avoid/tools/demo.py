@@ -303,11 +303,8 @@ def parser():
     ap = cli.ArgumentParser('demo', description=__doc__)
     ap.add_argument('--room', type=cli.room, default='office',
                     help='built-in room or a room JSON file')
-    ap.add_argument('--duration', type=cli.positive_float, default=60.0,
-                    help='seconds of flight')
+    cli.flight_arguments(ap)
     ap.add_argument('--seed', type=cli.non_negative_int, default=1)
-    ap.add_argument('--degradation', type=cli.non_negative_float, default=0.5,
-                    help='DelFly image degradation strength (0 = clean)')
     ap.add_argument('--rule', default='paper', choices=sorted(system.RULES))
     ap.add_argument('--output', default='demo_output')
     ap.add_argument('--set', nargs='+', default=[], metavar='NAME=VALUE',

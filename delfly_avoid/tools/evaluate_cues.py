@@ -56,9 +56,9 @@ import numpy as np
 from . import cli
 from .. import evaluation as E
 from .. import topics as T
+from ..control.paper import LITERAL
 from ..images import ImageError
 from ..optic_flow import FlowConfig
-from ..params import defaults, PAPER_THRESHOLDS
 from ..textons import default_dictionary_path, DictionaryError, TextonDictionary
 
 
@@ -176,7 +176,7 @@ def k_seed(name):
 def compute(opts, dictionary):
     """Run the cores over every sequence; return the frame table and per-sequence info."""
     from tqdm import tqdm
-    flow_cfg = FlowConfig.from_params(defaults('optic_flow'))
+    flow_cfg = FlowConfig()
     tables, info, bar = [], [], None
     for seq in sequences(opts):
         if bar is None:         # from the first sequence on: a bad source is one line
@@ -301,15 +301,15 @@ def calibrate(opts, table, dictionary, dict_path, sources):
         'operating_point': {'max_fpr': opts.max_fpr, 'tpr': round(cal.tpr, 4),
                             'fpr': round(cal.fpr, 4), 'n_pos': cal.n_pos,
                             'n_neg': cal.n_neg},
-        'thresholds': cal.params(), 'fixed': fixed,
-        'paper_thresholds': dict(PAPER_THRESHOLDS),
+        'thresholds': cal.thresholds(), 'fixed': fixed,
+        'paper_thresholds': {k: LITERAL[k] for k in E.CALIBRATED},
         'auc': aucs,
     }
     comment = (f'evaluate_cues --calibrate, {record["date"]}: tau* = {opts.tau_star:.4g} s, '
                f'the most true positives at FPR <= {opts.max_fpr}\n'
                f'(TPR {cal.tpr:.3f}, FPR {cal.fpr:.3f}) on {record["frames"]} frames of '
                f'{", ".join(sources)}\ndictionary: {dict_path}; the paper\'s values: '
-               f'{PAPER_THRESHOLDS}')
+               f'{ {k: LITERAL[k] for k in E.CALIBRATED} }')
     params = os.path.join(opts.out, 'calibrated_params.yaml')
     with open(params, 'w', encoding='utf-8') as f:
         f.write(E.params_yaml(cal, comment))

@@ -24,9 +24,11 @@ detection condition, black crosses at y = 0 where a turn started and red lines a
 collisions; the legend sits beside the panel, off the data.
 """
 
+import math
+
 import numpy as np
 
-from .. import params as P
+from ..control import ControlConfig
 
 CUE_COLOURS = {'optic_flow': 'tab:blue', 'appearance': 'tab:green',
                'optic_flow+appearance': 'tab:purple', 'half': 'tab:cyan',
@@ -39,12 +41,12 @@ Y_RANGE = (-1.0, 6.0)          # the lower panel: tau_OF and TMG stay readable
 
 
 def thresholds_of(params):
-    """Return the detection thresholds in use: the paper's, or the adaptive policy's."""
-    th = dict(P.defaults('rudder_controller'), **(params or {}))
-    if th.get('controller') == 'adaptive':
-        for key in ('tau_max', 'tau_sigma_max', 'entropy_threshold', 'yaw_rate_gate_deg_s'):
-            th[key] = th[f'adaptive.{key}']
-    return th
+    """Return the detection thresholds of the policy in use (NaN where it has none)."""
+    cfg = ControlConfig.from_params(params or {})
+    own = cfg.policies[cfg.controller]
+    return {'controller': cfg.controller, **{
+        key: getattr(own, key, math.nan)
+        for key in ('tau_max', 'tau_sigma_max', 'entropy_threshold', 'yaw_rate_gate_deg_s')}}
 
 
 def turn_groups(turns):
@@ -76,22 +78,8 @@ def flight_segments(t, relaunch_times):
     return np.split(np.arange(len(t)), cuts)
 
 
-def plot_flight(room, series, turns, collisions, path, title='', thresholds=None, t0=None):
-    """
-    Write the figure to ``path`` (PNG).
-
-    ``series`` maps 'pose' -> (t, x, y[, yaw]) and 'tau', 'tau_sigma', 'entropy',
-    'yaw_rate', 'command' -> (t, values); ``turns`` and ``collisions`` are dicts with t, x,
-    y (and 'cues', 'direction' for turns). ``thresholds`` are rudder_controller parameters
-    (the controller's thresholds are drawn). The time axis starts at ``t0`` (default: the
-    first cue or command), so that times printed with the same ``t0`` match the figure.
-    """
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-    th = thresholds_of(thresholds)
-    fig = plt.figure(figsize=(11, 10))
-    ax = fig.add_axes([0.07, 0.47, 0.70, 0.48])
+def _floor_plan(ax, room, series, turns, collisions, title):
+    """Draw the room, the trajectory, the turns and the collisions (the upper panel)."""
     for x1, y1, x2, y2 in room.segments:
         ax.plot([x1, x2], [y1, y2], color='k', lw=2)
     tp, xp, yp = (np.asarray(a) for a in series['pose'][:3])
@@ -113,6 +101,46 @@ def plot_flight(room, series, turns, collisions, path, title='', thresholds=None
     ax.set_ylabel('y (m)')
     ax.set_title(title or f'DelFly flight in the {room.name} room')
     ax.legend(loc='upper left', bbox_to_anchor=(1.02, 1.0), fontsize=8)   # off the room
+
+
+def _detections(bx, th, tau_series, sigma_series, entropy_series):
+    """Draw the thresholds and a cross where each cue meets its condition (lower panel)."""
+    (t, tau), (ts, sig), (te, ent) = tau_series, sigma_series, entropy_series
+    for value, colour, text in (
+            (th['tau_max'], 'navy', f'tau_max = {th["tau_max"]:.3g} s'),
+            (th['tau_sigma_max'], 'red', f'tau_sigma_max = {th["tau_sigma_max"]:.3g} s'),
+            (th['entropy_threshold'], 'green',
+             f'entropy threshold = {th["entropy_threshold"]:.3g} bits'),
+            (0.1 * th['yaw_rate_gate_deg_s'], 'deepskyblue',
+             f'yaw gate = {th["yaw_rate_gate_deg_s"]:.3g} deg/s (x 0.1)')):
+        bx.axhline(value, color=colour, ls=':', lw=0.9, label=text)
+    n = min(len(tau), len(sig))
+    with np.errstate(invalid='ignore'):
+        ok_tau = (tau[:n] >= 0) & (tau[:n] < th['tau_max'])
+        ok_sig = sig[:n] < th['tau_sigma_max']
+        ok_ent = ent < th['entropy_threshold']
+    bx.plot(t[:n][ok_tau], tau[:n][ok_tau], 'x', color='navy', ms=3, zorder=4)
+    bx.plot(ts[:n][ok_sig], sig[:n][ok_sig], 'x', color='red', ms=3, zorder=1)
+    bx.plot(te[ok_ent], ent[ok_ent], 'x', color='green', ms=3, zorder=4)
+
+
+def plot_flight(room, series, turns, collisions, path, title='', thresholds=None, t0=None):
+    """
+    Write the figure to ``path`` (PNG).
+
+    ``series`` maps 'pose' -> (t, x, y[, yaw]) and 'tau', 'tau_sigma', 'entropy',
+    'yaw_rate', 'command' -> (t, values); ``turns`` and ``collisions`` are dicts with t, x,
+    y (and 'cues', 'direction' for turns). ``thresholds`` are rudder_controller parameters
+    (the controller's thresholds are drawn). The time axis starts at ``t0`` (default: the
+    first cue or command), so that times printed with the same ``t0`` match the figure.
+    """
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    th = thresholds_of(thresholds)
+    fig = plt.figure(figsize=(11, 10))
+    ax = fig.add_axes([0.07, 0.47, 0.70, 0.48])
+    _floor_plan(ax, room, series, turns, collisions, title)
 
     bx = fig.add_axes([0.07, 0.05, 0.70, 0.34])
     t_all = np.concatenate([np.asarray(series[k][0]) for k in ('tau', 'entropy', 'command')
@@ -136,22 +164,7 @@ def plot_flight(room, series, turns, collisions, path, title='', thresholds=None
     curve('yaw_rate', color='deepskyblue', lw=0.8, ls='--',
           label='|yaw rate| x 0.1 (deg/s)', zorder=2)
     curve('command', color='purple', lw=1.5, label='rudder command c', zorder=2)
-    for value, colour, text in (
-            (th['tau_max'], 'navy', f'tau_max = {th["tau_max"]:.3g} s'),
-            (th['tau_sigma_max'], 'red', f'tau_sigma_max = {th["tau_sigma_max"]:.3g} s'),
-            (th['entropy_threshold'], 'green',
-             f'entropy threshold = {th["entropy_threshold"]:.3g} bits'),
-            (0.1 * th['yaw_rate_gate_deg_s'], 'deepskyblue',
-             f'yaw gate = {th["yaw_rate_gate_deg_s"]:.3g} deg/s (x 0.1)')):
-        bx.axhline(value, color=colour, ls=':', lw=0.9, label=text)
-    n = min(len(tau), len(sig))
-    with np.errstate(invalid='ignore'):
-        ok_tau = (tau[:n] >= 0) & (tau[:n] < th['tau_max'])
-        ok_sig = sig[:n] < th['tau_sigma_max']
-        ok_ent = ent < th['entropy_threshold']
-    bx.plot(t[:n][ok_tau], tau[:n][ok_tau], 'x', color='navy', ms=3, zorder=4)
-    bx.plot(ts[:n][ok_sig], sig[:n][ok_sig], 'x', color='red', ms=3, zorder=1)
-    bx.plot(te[ok_ent], ent[ok_ent], 'x', color='green', ms=3, zorder=4)
+    _detections(bx, th, (t, tau), (ts, sig), (te, ent))
     if turns:
         bx.plot([tr['t'] - t0 for tr in turns], [0.0] * len(turns), 'kx', ms=9, mew=2,
                 label='turn started', zorder=5)

@@ -19,7 +19,7 @@ Tune the rudder controller in closed loop: an Optuna study over simulated flight
         [--duration 60] [--workers 2 | --scheduler tcp://HOST:8786] [--seed 0]
         [--heldout-seeds 9-16] [--output tune_output]
 
-Every trial draws the adaptive controller's parameters (``tuning.SPACE``) with a seeded
+Every trial draws the default policy's parameters (``tuning.space()``) with a seeded
 TPE sampler and flies them on the training seeds in every room, in-process
 (``sim/lockstep.py``). The flights are mapped over a Dask ``distributed.Client``: a
 ``LocalCluster`` of ``--workers`` processes on this machine (on 127.0.0.1), or the
@@ -158,7 +158,7 @@ def trial_rows(study):
 def write_trials(study, path):
     """Write trials.csv: every finished trial, its figures (also per room), its parameters."""
     from .. import tuning
-    names = list(tuning.SPACE)
+    names = list(tuning.space())
     rows = trial_rows(study)
     rooms = sorted({k for r in rows for k in r if ':' in k})
     columns = TRIAL_COLUMNS + tuple(rooms)
@@ -277,9 +277,7 @@ def parser():
     ap.add_argument('--no-heldout', action='store_true', help='skip the held-out table')
     ap.add_argument('--rooms', nargs='+', default=['office', 'plain', 'bookshelf'],
                     help='built-in rooms or room JSON files')
-    ap.add_argument('--duration', type=cli.positive_float, default=60.0,
-                    help='seconds per flight')
-    ap.add_argument('--degradation', type=cli.non_negative_float, default=0.5)
+    cli.flight_arguments(ap)
     ap.add_argument('--workers', type=cli.positive_int, default=2,
                     help='LocalCluster worker processes')
     ap.add_argument('--scheduler', default='', help='an existing Dask scheduler, e.g. '
@@ -333,7 +331,7 @@ def main(argv=None):
         if not rows:
             raise SystemExit('no trial finished')
         best = min(rows, key=lambda r: r['score'])
-        params = tuning.controller_params({**tuning.FIXED, **study.best_params})
+        params = tuning.controller_params(study.best_params)
         comment = (f'tune_controller: best of {len(rows)} trials (trial {best["trial"]}, '
                    f'score {best["score"]:.4f})\non seeds {seed_range(args.seeds)} in '
                    f'{", ".join(args.room_map)}, {args.duration:g} s flights')

@@ -15,7 +15,7 @@
 """
 Benchmark the texton cue: per-frame time for s = 100 and for all positions.
 
-    python -m delfly_avoid.tools.bench_textons [--frames 2000]
+    python -m delfly_avoid.tools.bench.textons [--frames 2000]
 
 Prints the median and the 90th percentile over many 160 x 120 frames, for the entropy
 alone (frame already 160 x 120 gray) and including the resize from 320 x 240.
@@ -27,9 +27,9 @@ import time
 
 import numpy as np
 
-from ..sim import textures
-from ..sim.approach import zoom_approach
-from ..textons import default_dictionary_path, TextonDictionary, TextonEntropy
+from ...sim import textures
+from ...sim.approach import zoom_approach
+from ...textons import default_dictionary_path, TextonDictionary, TextonEntropy
 
 
 def measure(fn, frames, repeat):

@@ -15,10 +15,10 @@
 """
 Timing of the rudder path: cue -> controller -> bridge -> MAVLink packet, and the release.
 
-    python -m delfly_avoid.tools.bench_latency [--cycles 60]
+    python -m delfly_avoid.tools.bench.latency [--cycles 60]
 
 Starts the installed rudder_controller and mavlink_bridge (loopback discovery, a domain
-of its own, MAVLink on 127.0.0.1) and tools/latency_probe.py; prints median and p99 of
+of its own, MAVLink on 127.0.0.1) and tools/bench/latency_probe.py; prints median and p99 of
 the latencies, of the release after the last command and of the heartbeat interval, and
 the command rate. These figures are measured here, not asserted by the test suite.
 """
@@ -30,7 +30,7 @@ import sys
 
 import numpy as np
 
-from .demo import executable, free_udp_port, run_env
+from ..demo import executable, free_udp_port, run_env
 
 
 def main(argv=None):
@@ -42,14 +42,14 @@ def main(argv=None):
     env = run_env()
     procs = [
         subprocess.Popen([executable('rudder_controller'), '--ros-args', '-p',
-                          'turn_sequence:=[-0.8, 0.05]'], env=env,
+                          'paper.turn_sequence:=[-0.8, 0.05]'], env=env,
                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL),
         subprocess.Popen([executable('mavlink_bridge'), '--ros-args', '-p',
                           f'connection:=udpout:127.0.0.1:{port}'], env=env,
                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL),
     ]
     try:
-        out = subprocess.run([sys.executable, '-m', 'delfly_avoid.tools.latency_probe',
+        out = subprocess.run([sys.executable, '-m', 'delfly_avoid.tools.bench.latency_probe',
                               '--port', str(port), '--cycles', str(args.cycles)],
                              env=env, capture_output=True, text=True, timeout=600)
     finally:

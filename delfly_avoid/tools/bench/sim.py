@@ -15,7 +15,7 @@
 """
 Benchmark the simulator: ray-cast render, degradation, and a whole lock-step frame.
 
-    python -m delfly_avoid.tools.bench_sim
+    python -m delfly_avoid.tools.bench.sim
 """
 
 import math
@@ -24,9 +24,9 @@ import time
 
 import numpy as np
 
-from ..sim.camera import Camera, Degradation
-from ..sim.lockstep import FlightConfig, fly
-from ..sim.world import builtin_rooms, load_room
+from ...sim.camera import Camera, Degradation
+from ...sim.lockstep import FlightConfig, fly
+from ...sim.world import builtin_rooms, load_room
 
 
 def main(argv=None):

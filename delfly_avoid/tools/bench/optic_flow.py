@@ -15,7 +15,7 @@
 """
 Benchmark the optic-flow core: per-frame time on rendered 160 x 120 approach frames.
 
-    python -m delfly_avoid.tools.bench_optic_flow [--repeat 5]
+    python -m delfly_avoid.tools.bench.optic_flow [--repeat 5]
 """
 
 import argparse
@@ -25,8 +25,8 @@ import time
 import cv2
 import numpy as np
 
-from ..optic_flow import FlowConfig, OpticFlow
-from ..sim.sequences import wall_approach
+from ...optic_flow import FlowConfig, OpticFlow
+from ...sim.sequences import wall_approach
 
 
 def main(argv=None):

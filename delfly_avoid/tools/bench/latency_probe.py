@@ -15,7 +15,7 @@
 """
 Latency probe: cue messages in, MAVLink packets out, timed on one monotonic clock.
 
-Run by ``python -m delfly_avoid.tools.bench_latency``, which starts rudder_controller and
+Run by ``python -m delfly_avoid.tools.bench.latency``, which starts rudder_controller and
 mavlink_bridge next to it. The probe publishes safe cues, then an obstacle (tau_OF 0.8 s)
 and times until the vehicle end (a pymavlink udpin socket on 127.0.0.1 in this process)
 receives the turn's RC_CHANNELS_OVERRIDE; then the same for rudder/command -> packet.
@@ -31,9 +31,9 @@ import rclpy
 from rclpy.node import Node
 from std_msgs.msg import Header
 
-from .. import topics as T
-from ..mavlink_link import mavutil_v2
-from ..nodes.messages import cue_message
+from ... import topics as T
+from ...mavlink_link import mavutil_v2
+from ...nodes.messages import cue_message
 
 SAFE = {'tau': 6.0, 'tau_sigma': 0.5, 'yaw_rate': 0.0, 'entropy': 4.0}
 

@@ -15,7 +15,7 @@
 """
 What the ROS plumbing of the pipeline costs alone: latency and CPU with no algorithm.
 
-    python3 -m delfly_avoid.tools.bench_plumbing [--duration 30] [--busy-ms 0] [--one-process]
+    python3 -m delfly_avoid.tools.bench.plumbing [--duration 30] [--busy-ms 0] [--one-process]
         [--executor single|events]
 
 The same graph as the pipeline, with the same message types, QoS and rates, but nodes
@@ -27,14 +27,14 @@ answers every flow message with a command (keep-alive timer restarted by each, a
 rudder_controller does), and a
 bridge that encodes each command as MAVLink RC_CHANNELS_OVERRIDE and writes it to
 127.0.0.1, timing image stamp -> packet (the monotonic clock is the same in every
-process). A probe subscribes rudder/command, as in ``bench_pipeline``. Each node is a
+process). A probe subscribes rudder/command, as in ``bench.pipeline``. Each node is a
 process of its own on the executor the nodes use (``--executor``: rclpy's
 SingleThreadedExecutor or EventsExecutor, as ``nodes/common.run`` picks), or with
 ``--one-process`` the four share one process and one executor (the camera stays apart,
 as the simulator does).
 
 It prints image -> packet median and p99 and the CPU of the four nodes (psutil, % of one
-core). This is a lower bound for the real pipeline (``bench_pipeline``): the real nodes
+core). This is a lower bound for the real pipeline (``bench.pipeline``): the real nodes
 add their algorithms, diagnostics and parameter services. ``--busy-ms X`` makes the flow
 node spin for X ms per frame, standing in for the optic-flow core (about 2.1 ms here).
 """
@@ -47,9 +47,10 @@ import time
 
 import numpy as np
 
-from . import demo
-from .bench_pipeline import cpu_seconds
-from .. import topics as T
+from .pipeline import cpu_seconds
+from .. import demo
+from ... import topics as T
+from ...textons import TextonConfig
 
 ROLES = ('appearance', 'flow', 'controller', 'bridge')
 WARM_UP = 5.0
@@ -61,9 +62,9 @@ def _make(role, node, opts, latencies):
     from sensor_msgs.msg import Image
     from std_msgs.msg import Header
 
-    from ..images import fill_image_msg, to_gray
-    from ..nodes.messages import cue_message, sensor_qos, stamp_seconds
-    from ..timing import RateGate
+    from ...images import fill_image_msg, to_gray
+    from ...nodes.messages import cue_message, sensor_qos, stamp_seconds
+    from ...timing import RateGate
 
     if role == 'camera':
         pub = node.create_publisher(Image, T.CAMERA, sensor_qos(5))
@@ -78,7 +79,7 @@ def _make(role, node, opts, latencies):
         pub = node.create_publisher(Vector3Stamped, topic, 10)
         sides = node.create_publisher(
             Vector3Stamped, T.APPEARANCE_SIDES if role == 'appearance' else T.FLOW_SIDES, 10)
-        gate = RateGate(13.0) if role == 'appearance' else None
+        gate = RateGate(TextonConfig.rate_hz) if role == 'appearance' else None
         busy = opts['busy_ms'] * 1e-3 if role == 'flow' else 0.0
 
         def on_image(msg):
@@ -105,7 +106,7 @@ def _make(role, node, opts, latencies):
             node.create_subscription(Vector3Stamped, topic, lambda msg: None, 10)
     elif role == 'bridge':
         os.environ['MAVLINK20'] = '1'
-        from ..mavlink_link import LinkConfig, MavLink
+        from ...mavlink_link import LinkConfig, MavLink
         link = MavLink(LinkConfig(connection=f'udpout:127.0.0.1:{opts["port"]}'))
         timer = node.create_timer(0.1, lambda: None)
 
@@ -128,7 +129,7 @@ def _process(roles, ready, out, opts):
     import rclpy
     from rclpy.executors import ExternalShutdownException
 
-    from ..nodes.common import make_executor
+    from ...nodes.common import make_executor
 
     rclpy.init()
     executor = make_executor(opts['executor'])
@@ -153,8 +154,24 @@ def _process(roles, ready, out, opts):
         rclpy.try_shutdown()
 
 
-def main(argv=None):
-    """Command-line entry point."""
+def report(lat, rate, cpu):
+    """Print and return the figures: latencies (ms), the packet rate, CPU by node."""
+    if len(lat):
+        print(f'\nimage -> MAVLink packet: n {len(lat)}, median {np.median(lat):.2f} ms, '
+              f'p99 {np.percentile(lat, 99):.2f} ms; packets at the vehicle end {rate:.1f} Hz')
+    else:
+        print('\nno packet in the measured window')
+    print('CPU, % of one core:')
+    for r in cpu:
+        print(f'  {r:<12}{cpu[r]:6.1f}')
+    print(f'  {"together":<12}{sum(cpu.values()):6.1f}')
+    return {'n': len(lat), 'median_ms': float(np.median(lat)) if len(lat) else np.nan,
+            'p99_ms': float(np.percentile(lat, 99)) if len(lat) else np.nan,
+            'packets_hz': rate, 'cpu': cpu}
+
+
+def parser():
+    """Return the command line's parser."""
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument('--duration', type=float, default=30.0, help='seconds measured')
@@ -165,7 +182,27 @@ def main(argv=None):
                     help='CPU time the flow node spends per frame (the optic-flow core)')
     ap.add_argument('--executor', default='single', choices=('single', 'events'),
                     help="the nodes' executor (nodes/common.run)")
-    opts = ap.parse_args(argv)
+    return ap
+
+
+def start_processes(one_process, conf):
+    """Start the node processes (and the camera's); return them by name and the queue."""
+    ctx = mp.get_context('spawn')
+    out = ctx.Queue()
+    groups = ([('four nodes', ROLES)] if one_process else [(r, (r,)) for r in ROLES]) \
+        + [('camera', ('camera',))]
+    procs = {}
+    for name, roles in groups:
+        ready = ctx.Event()
+        procs[name] = ctx.Process(target=_process, args=(roles, ready, out, conf), daemon=True)
+        procs[name].start()
+        ready.wait(60)
+    return procs, out
+
+
+def main(argv=None):
+    """Command-line entry point."""
+    opts = parser().parse_args(argv)
     env = demo.run_env()
     os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE',
                                            'MAVLINK20')})
@@ -174,16 +211,7 @@ def main(argv=None):
     sink.setblocking(False)
     conf = {'busy_ms': opts.busy_ms, 'port': sink.getsockname()[1],
             'executor': opts.executor}
-    ctx = mp.get_context('spawn')
-    out = ctx.Queue()
-    groups = ([('four nodes', ROLES)] if opts.one_process else [(r, (r,)) for r in ROLES]) \
-        + [('camera', ('camera',))]
-    procs = {}
-    for name, roles in groups:
-        ready = ctx.Event()
-        procs[name] = ctx.Process(target=_process, args=(roles, ready, out, conf), daemon=True)
-        procs[name].start()
-        ready.wait(60)
+    procs, out = start_processes(opts.one_process, conf)
     import rclpy
     from geometry_msgs.msg import Vector3Stamped
     rclpy.init()
@@ -223,19 +251,7 @@ def main(argv=None):
             p.join(10)
         probe.destroy_node()
         rclpy.try_shutdown()
-    lat = np.asarray([ms for t, ms in lat if t0 <= t < t0 + wall], float)
-    if len(lat):
-        print(f'\nimage -> MAVLink packet: n {len(lat)}, median {np.median(lat):.2f} ms, '
-              f'p99 {np.percentile(lat, 99):.2f} ms; packets at the vehicle end {rate:.1f} Hz')
-    else:
-        print('\nno packet in the measured window')
-    print('CPU, % of one core:')
-    for r in cpu:
-        print(f'  {r:<12}{cpu[r]:6.1f}')
-    print(f'  {"together":<12}{sum(cpu.values()):6.1f}')
-    return {'n': len(lat), 'median_ms': float(np.median(lat)) if len(lat) else np.nan,
-            'p99_ms': float(np.percentile(lat, 99)) if len(lat) else np.nan,
-            'packets_hz': rate, 'cpu': cpu}
+    return report(np.asarray([ms for t, ms in lat if t0 <= t < t0 + wall], float), rate, cpu)
 
 
 if __name__ == '__main__':

@@ -15,7 +15,7 @@
 """
 The pipeline in real time: image -> rudder command -> MAVLink packet latency, and CPU.
 
-    python3 -m delfly_avoid.tools.bench_pipeline [--duration 60] [--window 30] [--room office]
+    python3 -m delfly_avoid.tools.bench.pipeline [--duration 60] [--window 30] [--room office]
         [--executor single|events]
 
 Flies the simulator (30 Hz camera) through the four pipeline nodes and MAVLink on
@@ -45,8 +45,8 @@ import time
 import numpy as np
 import psutil
 
-from . import demo
-from .. import topics as T
+from .. import demo
+from ... import topics as T
 
 PIPELINE = ('texton_entropy', 'optic_flow', 'rudder_controller', 'mavlink_bridge')
 WARM_UP = 5.0
@@ -73,31 +73,14 @@ def figures(lat, cpu_start, cpu_end, wall):
     return out
 
 
-def main(argv=None):
-    """Command-line entry point."""
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument('--duration', type=float, default=60.0, help='seconds measured')
-    ap.add_argument('--window', type=float, default=0.0, help='report every S seconds')
-    ap.add_argument('--room', default='office')
-    ap.add_argument('--seed', type=int, default=1)
-    ap.add_argument('--output', default='/tmp/delfly_bench_pipeline',
-                    help='node logs (in DIR/logs)')
-    ap.add_argument('--executor', default='single', choices=('single', 'events'),
-                    help="the nodes' executor (nodes/common.run)")
-    opts = ap.parse_args(argv)
-    os.environ['DELFLY_AVOID_EXECUTOR'] = opts.executor      # the nodes' (nodes/common.run)
-    env = demo.run_env()
-    os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
+def probe_node():
+    """Return a node that records (when, ms) of every decision and the bridge's figures."""
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import Vector3Stamped
-    from ..nodes.messages import stamp_seconds
-    rclpy.init()
+    from ...nodes.messages import stamp_seconds
     node = rclpy.create_node('bench_pipeline')
-    commands, bridge = [], {}
-
-    answered = set()
+    commands, bridge, answered = [], {}, set()
 
     def on_command(msg):
         now = time.time()
@@ -113,6 +96,55 @@ def main(argv=None):
                 bridge.update({kv.key: kv.value for kv in st.values})
     node.create_subscription(Vector3Stamped, T.RUDDER, on_command, 100)
     node.create_subscription(DiagnosticArray, T.DIAGNOSTICS, on_diagnostics, 10)
+    return node, commands, bridge
+
+
+def report(f, bridge, soak):
+    """Print the figures of the run, the bridge's own and the soak windows'."""
+    print(f'\n{"path":<44}{"n":>6}{"median ms":>11}{"p99 ms":>9}')
+    print(f'{"image -> rudder/command":<44}{f["n"]:>6}{f["median_ms"]:>11.2f}'
+          f'{f["p99_ms"]:>9.2f}')
+    if bridge:
+        print(f'{"image -> MAVLink packet (bridge, whole run)":<44}'
+              f'{bridge.get("image_to_packet_samples", "?"):>6}'
+              f'{float(bridge.get("image_to_packet_ms_median", "nan")):>11.2f}'
+              f'{float(bridge.get("image_to_packet_ms_p99", "nan")):>9.2f}')
+    print('\nCPU, % of one core:')
+    for k in PIPELINE:
+        print(f'  {k:<20}{f["cpu"][k]:6.1f}')
+    print(f'  {"together":<20}{f["cpu_total"]:6.1f}')
+    if len(soak) >= 2:
+        (rss0, med0), (rss1, med1) = soak[0], soak[-1]
+        print(f'\nsoak over {len(soak)} windows: RSS {rss0:.1f} -> {rss1:.1f} MB '
+              f'({100 * (rss1 - rss0) / rss0:+.1f} %, floor +5 %); median image -> command '
+              f'{med0:.2f} -> {med1:.2f} ms, windows {min(m for _, m in soak):.2f}-'
+              f'{max(m for _, m in soak):.2f} ms')
+
+
+def parser():
+    """Return the command line's parser."""
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument('--duration', type=float, default=60.0, help='seconds measured')
+    ap.add_argument('--window', type=float, default=0.0, help='report every S seconds')
+    ap.add_argument('--room', default='office')
+    ap.add_argument('--seed', type=int, default=1)
+    ap.add_argument('--output', default='/tmp/delfly_bench_pipeline',
+                    help='node logs (in DIR/logs)')
+    ap.add_argument('--executor', default='single', choices=('single', 'events'),
+                    help="the nodes' executor (nodes/common.run)")
+    return ap
+
+
+def main(argv=None):
+    """Command-line entry point."""
+    opts = parser().parse_args(argv)
+    os.environ['DELFLY_AVOID_EXECUTOR'] = opts.executor      # the nodes' (nodes/common.run)
+    env = demo.run_env()
+    os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
+    import rclpy
+    rclpy.init()
+    node, commands, bridge = probe_node()
     flight = demo.parser().parse_args(['--room', opts.room, '--seed', str(opts.seed),
                                        '--rule', 'paper', '--degradation', '0.5'])
     procs = demo.start_nodes(flight, opts.output, env, skip=('bag_recorder',))
@@ -150,25 +182,7 @@ def main(argv=None):
         demo.stop_nodes(procs)
         node.destroy_node()
         rclpy.try_shutdown()
-    f = figures([v for t, v in commands if t >= t0], cpu0, cpu1, wall)
-    print(f'\n{"path":<44}{"n":>6}{"median ms":>11}{"p99 ms":>9}')
-    print(f'{"image -> rudder/command":<44}{f["n"]:>6}{f["median_ms"]:>11.2f}'
-          f'{f["p99_ms"]:>9.2f}')
-    if bridge:
-        print(f'{"image -> MAVLink packet (bridge, whole run)":<44}'
-              f'{bridge.get("image_to_packet_samples", "?"):>6}'
-              f'{float(bridge.get("image_to_packet_ms_median", "nan")):>11.2f}'
-              f'{float(bridge.get("image_to_packet_ms_p99", "nan")):>9.2f}')
-    print('\nCPU, % of one core:')
-    for k in PIPELINE:
-        print(f'  {k:<20}{f["cpu"][k]:6.1f}')
-    print(f'  {"together":<20}{f["cpu_total"]:6.1f}')
-    if len(soak) >= 2:
-        (rss0, med0), (rss1, med1) = soak[0], soak[-1]
-        print(f'\nsoak over {len(soak)} windows: RSS {rss0:.1f} -> {rss1:.1f} MB '
-              f'({100 * (rss1 - rss0) / rss0:+.1f} %, floor +5 %); median image -> command '
-              f'{med0:.2f} -> {med1:.2f} ms, windows {min(m for _, m in soak):.2f}-'
-              f'{max(m for _, m in soak):.2f} ms')
+    report(figures([v for t, v in commands if t >= t0], cpu0, cpu1, wall), bridge, soak)
     return 0
 
 

@@ -1,0 +1,136 @@
+# Copyright 2026 delfly_avoid developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+What a policy is: the protocol every avoidance policy keeps, and its plug-in record.
+
+A policy decides what to do with one image's cues (:class:`~.decisions.Image`) at a time;
+the synchroniser (:mod:`.sync`) says which image and when, and knows no policy. A policy
+module holds four things: its config dataclass (the defaults), its parameter rows
+(:class:`~delfly_avoid.spec.Param`, names without the policy's prefix), the policy class,
+and a :class:`Plugin` that ties them together. One line in :mod:`.registry` then makes
+it a choice of the ``controller`` parameter: its parameters appear on the node as
+``<name>.<parameter>``, in ``config/delfly_avoid.yaml`` and in docs/nodes.md, and the
+tuner and the ablation find its search space and its variants there. No rclpy.
+"""
+
+from dataclasses import dataclass, field
+from typing import Callable, Optional, Protocol
+
+from ..configs import config_from
+
+STRAIGHT, TURNING = 'straight', 'turning'
+TURN_MAX_STEPS = 16        # a turn is at most 16 (command, duration) steps ...
+TURN_MAX_STEP_S = 10.0     # ... of at most 10 s each: no turn can run away
+TIME_EPS = 1e-6            # s: a turn step ends at its duration, whatever the float rounding
+# the cues beyond an image's own (tau, sigma, yaw rate, TMG) a policy may need: the
+# optic-flow time-to-impact of the image halves (optic_flow/sides) and the TMG of the
+# halves (appearance/sides); the synchroniser waits for the ones the policy names
+HALF_CUES = ('tau_halves', 'entropy_halves')
+
+
+class Policy(Protocol):
+    """
+    The protocol of an avoidance policy.
+
+    Constructed with the controller's :class:`~.config.ControlConfig` (its own section is
+    ``config.policies[name]``); :attr:`config` may be set again at any time (a running
+    turn keeps the shape it started with).
+    """
+
+    state: str            # STRAIGHT or TURNING
+    turns: int            # turns started
+    gate_blocks: int      # detections the yaw-rate gate kept from starting a turn
+
+    @property
+    def needs(self) -> frozenset:
+        """Return the HALF_CUES this policy decides on, as it is configured now."""
+
+    def abort(self) -> bool:
+        """End a running turn at once; return whether one was running."""
+
+    def decide(self, t, image):
+        """Return the Decision at time t (s) for the image due now, or None if none is."""
+
+    def counters(self) -> dict:
+        """Return the policy's counters by name (``turns`` and ``gate_blocks`` at least)."""
+
+
+class PolicyBase:
+    """
+    What the shipped policies share: the ``config`` property, their own section, counters.
+
+    A subclass names itself (``name``, its registry name), gets its own config as
+    ``self.own`` each time ``config`` is set, and may refine :meth:`configured`.
+    """
+
+    name = ''
+    needs = frozenset()
+
+    def __init__(self, config):
+        self.state, self.turns, self.gate_blocks = STRAIGHT, 0, 0
+        self.config = config
+
+    @property
+    def config(self):
+        """Return the controller's configuration."""
+        return self._config
+
+    @config.setter
+    def config(self, cfg):
+        self._config, self.own = cfg, cfg.policies[self.name]
+        self.configured()
+
+    def configured(self):
+        """Take a new configuration into use (called each time ``config`` is set)."""
+
+    def counters(self):
+        """Return the turns started and the detections the gate blocked."""
+        return {'turns': self.turns, 'gate_blocks': self.gate_blocks}
+
+
+@dataclass(frozen=True)
+class Range:
+    """A searched parameter of the tuner: [lo, hi] (float), or one of ``choices``."""
+
+    lo: float = 0.0
+    hi: float = 1.0
+    choices: tuple = ()
+
+
+@dataclass(frozen=True)
+class Plugin:
+    """
+    One avoidance policy, as the registry holds it.
+
+    ``params`` are its parameter rows without the prefix; ``space`` ({parameter: Range},
+    the tuner's) and ``variants`` (a callable of its config giving [(label, {parameter:
+    value})], the ablation's) may be empty; ``resolve`` maps searched values to parameter
+    values when a searched quantity is not a parameter itself.
+    """
+
+    name: str
+    policy: type
+    config: type
+    params: tuple
+    summary: str                              # one line, for the controller parameter
+    space: dict = field(default_factory=dict)
+    variants: Optional[Callable] = None
+    resolve: Optional[Callable] = None
+    searched: Optional[Callable] = None
+
+    def make_config(self, values=None):
+        """Return the policy's config from its parameter dict (names without the prefix)."""
+        build = getattr(self.config, 'from_params', None)
+        return build(values or {}) if build else config_from(self.config, values or {})
