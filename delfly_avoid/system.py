@@ -24,20 +24,35 @@ closed-loop tests start the same list as processes. No rclpy, no launch.
 """
 
 from dataclasses import dataclass, field
+import warnings
 
 from .textons import TextonConfig
 from .topics import CAMERA
 
 PACKAGE = 'delfly_avoid'
 
-# the rudder_controller parameters of each rule; None = no controller and no bridge: the
-# rudder stays with the pilot, who flies straight
-RULES = {
-    'paper': {'use_optic_flow': True, 'use_appearance': True},
+# the cue selections: the rudder_controller parameters of each (which cues the policy
+# uses); None = no controller and no bridge: the rudder stays with the pilot, who flies
+# straight. Which policy flies is the controller parameter, apart from this.
+CUES = {
+    'both': {'use_optic_flow': True, 'use_appearance': True},
     'optic_flow': {'use_optic_flow': True, 'use_appearance': False},
     'appearance': {'use_optic_flow': False, 'use_appearance': True},
     'none': None,
 }
+# the old spellings, accepted for one release with a warning
+OLD_CUES = {'paper': 'both'}
+
+
+def cue_selection(name):
+    """Return the cue selection ``name`` names (an old spelling warns), else ValueError."""
+    if name in OLD_CUES:
+        warnings.warn(f'the cue selection {name!r} is now {OLD_CUES[name]!r}; the old name '
+                      'goes in the next release', FutureWarning, stacklevel=2)
+        name = OLD_CUES[name]
+    if name not in CUES:
+        raise ValueError(f'no cue selection {name!r}; the selections: {list(CUES)}')
+    return name
 
 
 @dataclass(frozen=True)
@@ -49,7 +64,7 @@ class NodeSpec:
     launch_parameters: dict = field(default_factory=dict)   # parameter -> launch argument
     remappings: tuple = ()                                  # (from, to)
     launch_remappings: tuple = ()                           # (from, launch argument)
-    rules: tuple = ()           # the rules under which it runs (empty: always)
+    cues: tuple = ()            # the cue selections under which it runs (empty: always)
     enabled_by: str = ''        # a launch argument: runs only when it is not empty
 
     @property
@@ -80,7 +95,8 @@ SIM_ARGUMENTS = {
     'seed': ('1', 'Random seed of the flight.'),
     'duration': ('60.0', 'Seconds after which the launch shuts down.'),
     'degradation': ('0.5', 'DelFly image degradation (0 = clean).'),
-    'rule': ('paper', 'paper, optic_flow, appearance or none (rudder released).'),
+    'cues': ('both', 'The cues the controller flies with: both, optic_flow, appearance or '
+             'none (no controller: the rudder stays with the pilot).'),
     'output': ('demo_output/bag', 'The recorded rosbag2 bag (a new folder).'),
     'bridge_connection': ('udpout:127.0.0.1:14550', 'MAVLink: the bridge end (loopback).'),
     'vehicle_connection': ('udpin:127.0.0.1:14550', 'MAVLink: the simulated vehicle end.'),
@@ -120,18 +136,18 @@ def simulation():
     """
     Return the simulation: the recorder, the pipeline and the simulated DelFly.
 
-    The controller and the bridge run under every rule but ``none``; the controller's
-    rule parameters come from :data:`RULES` (the launch file passes them through
-    ``config/rules/<rule>.yaml``).
+    The controller and the bridge run under every cue selection but ``none``; its
+    parameters come from :data:`CUES` (the launch file passes them through
+    ``config/cues/<cues>.yaml``).
     """
-    controlled = tuple(r for r, p in RULES.items() if p is not None)
+    controlled = tuple(r for r, p in CUES.items() if p is not None)
     return [
         NodeSpec('bag_recorder', launch_parameters={'output': 'output'}),
         NodeSpec('texton_entropy'),
         NodeSpec('optic_flow'),
-        NodeSpec('rudder_controller', rules=controlled),
+        NodeSpec('rudder_controller', cues=controlled),
         NodeSpec('mavlink_bridge', launch_parameters={'connection': 'bridge_connection'},
-                 rules=controlled),
+                 cues=controlled),
         NodeSpec('delfly_sim', parameters={'start_delay': 2.0},
                  launch_parameters={'room': 'room', 'seed': 'seed',
                                     'degradation': 'degradation',
@@ -140,7 +156,7 @@ def simulation():
     ]
 
 
-def lockstep(executable, arguments, rule):
+def lockstep(executable, arguments, cues):
     """
     Return the extra parameters of a node in a lock-step (sim-time) flight.
 
@@ -152,15 +168,15 @@ def lockstep(executable, arguments, rule):
     extra = {**LOCKSTEP['/**'], **LOCKSTEP.get(executable, {})}
     if executable == 'delfly_sim':
         extra.update(stop_after=float(arguments['duration']),
-                     lockstep_answer='rudder' if RULES.get(rule) is not None else 'optic_flow')
+                     lockstep_answer='rudder' if CUES.get(cues) is not None else 'optic_flow')
     if executable == 'texton_entropy':
         extra['random_seed'] = int(arguments['seed'])
     return extra
 
 
-def runs(spec, rule):
-    """Return whether a node of the simulation runs under a rule."""
-    return not spec.rules or rule in spec.rules
+def runs(spec, cues):
+    """Return whether a node of the simulation runs under a cue selection."""
+    return not spec.cues or cues in spec.cues
 
 
 def udp_connections(port):
@@ -169,16 +185,16 @@ def udp_connections(port):
             'vehicle_connection': f'udpin:127.0.0.1:{port}'}
 
 
-def resolve(spec, arguments, rule=None):
+def resolve(spec, arguments, cues=None):
     """
     Return the parameters of a node for concrete launch-argument values (the demo, tests).
 
-    ``arguments`` maps launch argument -> value; the rule adds the controller's rule
-    parameters.
+    ``arguments`` maps launch argument -> value; the cue selection adds the controller's
+    use_* parameters.
     """
     params = dict(spec.parameters)
     params.update({p: arguments[a] for p, a in spec.launch_parameters.items()
                    if a in arguments})
-    if spec.executable == 'rudder_controller' and rule is not None and RULES.get(rule):
-        params.update(RULES[rule])
+    if spec.executable == 'rudder_controller' and cues is not None and CUES.get(cues):
+        params.update(CUES[cues])
     return params

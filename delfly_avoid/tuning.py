@@ -13,26 +13,26 @@
 # limitations under the License.
 
 """
-Closed-loop tuning of the controller: an objective over flights, flown on a Dask client.
+Closed-loop tuning of the controller: an objective over flights and a search space.
 
 The pieces, in the way of Optuna's examples (a plain objective, the study outside it):
 
-* :func:`fly_summary` flies one in-process lock-step flight (``sim/lockstep.py``) and
-  returns its summary: the unit of work that a Dask worker runs;
 * :func:`score` turns the summaries of one trial's flights into one number to minimise:
   collisions first, then time spent turning, then the room left unvisited;
 * :func:`space` is the searched parameters of a policy, each with its range, from the
   policy registry: only general ones, no room-specific constant;
-* :func:`suggest` draws a trial's parameters from an Optuna trial;
-* :func:`fly_all` maps flights over a ``distributed.Client`` and yields the summaries as
-  they finish.
+* :func:`suggest` draws a trial's parameters from an Optuna trial.
 
-Optuna and Dask are an optional extra (``pip install .[tune]``); nothing here imports
-them at module level, and the flight nodes never import this module. No rclpy.
+The flights themselves are flight jobs (``tools/flights.py``: one function flies them on
+a process pool or a ``distributed.Client``).
+
+Optuna is an optional extra (``pip install .[tune]``); nothing here imports it at module
+level, and the flight nodes never import this module. No rclpy.
 """
 
-from dataclasses import dataclass
 import math
+
+from .sim.metrics import per_room, rates
 
 # the weights of the objective: a controller that turns all the time (turning fraction 1,
 # coverage ~0.1) scores about 2 x 1 + 2 x 0.9 = 3.8, worse than the paper's controller
@@ -47,17 +47,14 @@ TURNING_SLACK, COVERAGE_SHARE, FLOOR_WEIGHT = 0.05, 0.9, 10.0
 
 def totals(summaries):
     """Return collisions a minute, the mean turning fraction and the mean coverage."""
-    minutes = sum(s['flight_time_s'] for s in summaries) / 60.0
-    n = max(len(summaries), 1)
-    return (sum(s['collisions'] for s in summaries) / max(minutes, 1e-9),
-            sum(s['turning_fraction'] for s in summaries) / n,
-            sum(s['coverage'] for s in summaries) / n)
+    r = rates(summaries)
+    return r['collisions_per_min'], r['turning_fraction'], r['coverage']
 
 
 def reference_floors(summaries):
     """Return {room: (turning fraction, coverage)} of the reference controller's flights."""
-    rooms = sorted({s['room'] for s in summaries})
-    return {r: totals([s for s in summaries if s['room'] == r])[1:] for r in rooms}
+    rooms = per_room(summaries)
+    return {r: (rooms[r]['turning_fraction'], rooms[r]['coverage']) for r in sorted(rooms)}
 
 
 def floor_misses(summaries, floors):
@@ -154,34 +151,3 @@ def controller_params(searched):
     own = {k[len(policy) + 1:]: v for k, v in searched.items() if k != 'controller'}
     own = plugin.resolve(own) if plugin.resolve else own
     return {'controller': policy, **{f'{policy}.{k}': v for k, v in own.items()}}
-
-
-@dataclass(frozen=True)
-class Flight:
-    """One flight of a study: where, which seed, how long, with which controller."""
-
-    room: str
-    seed: int
-    duration: float
-    control: dict
-    degradation: float = 0.5
-
-
-def fly_summary(flight):
-    """Fly one in-process lock-step flight; return its summary (the work of a worker)."""
-    from .sim.lockstep import fly, FlightConfig
-    f = fly(FlightConfig(room=flight.room, seed=flight.seed, duration=flight.duration,
-                         degradation=flight.degradation, control=dict(flight.control),
-                         rule='paper'))
-    s = f.summary()
-    s['seed'] = flight.seed
-    return s
-
-
-def fly_all(client, flights):
-    """Map ``flights`` over a distributed.Client; yield (index, summary) as each finishes."""
-    from distributed import as_completed
-    futures = client.map(fly_summary, list(flights), pure=False)
-    index = {f.key: k for k, f in enumerate(futures)}
-    for future in as_completed(futures):
-        yield index[future.key], future.result()

@@ -18,12 +18,12 @@ The simulation: delfly_sim, the four pipeline nodes and bag_recorder.
 They talk over MAVLink on 127.0.0.1; the launch shuts down after ``duration`` seconds.
 
     ros2 launch delfly_avoid sim.launch.py [room:=office] [seed:=1] [duration:=60.0] \
-        [degradation:=0.5] [rule:=paper|optic_flow|appearance|none] \
+        [degradation:=0.5] [cues:=both|optic_flow|appearance|none] \
         [output:=demo_output/bag] [lockstep:=false|true] [stop_after:=0.0]
 
-A thin loop over delfly_avoid.system.simulation(). Under rule ``none`` the controller and
-the bridge do not run (the pilot flies straight); the other rules set the controller's
-cues through config/rules/<rule>.yaml. ``lockstep:=true`` adds config/lockstep/true.yaml:
+A thin loop over delfly_avoid.system.simulation(). Under ``cues:=none`` the controller and
+the bridge do not run (the pilot flies straight); the other selections set the controller's
+cues through config/cues/<cues>.yaml. ``lockstep:=true`` adds config/lockstep/true.yaml:
 delfly_sim becomes the clock and waits for the pipeline's answer to every frame, every
 node runs on /clock; with ``stop_after:=60.0`` the flight ends after 60 s of sim time.
 Written for the public API of Jazzy's first launch and launch_ros releases (3.4.x,
@@ -50,10 +50,10 @@ def generate_launch_description():
                               description=description)
         for name, (default, description) in system.SIM_ARGUMENTS.items()
     ]
-    rule = LaunchConfiguration('rule')
+    cues = LaunchConfiguration('cues')
     # a parameter file as a flat list of text and substitutions, joined end to end: what
     # Jazzy's first launch release (3.4) takes (no list nested in a substitution list)
-    rule_file = [os.path.join(share, 'config', 'rules', ''), rule, '.yaml']
+    cues_file = [os.path.join(share, 'config', 'cues', ''), cues, '.yaml']
     lockstep_file = [os.path.join(share, 'config', 'lockstep', ''),
                      LaunchConfiguration('lockstep'), '.yaml']
     nodes = [
@@ -64,13 +64,13 @@ def generate_launch_description():
             namespace=LaunchConfiguration('namespace'),
             parameters=[
                 LaunchConfiguration('params_file'),
-                rule_file,
+                cues_file,
                 spec.parameters,
                 lockstep_file,
                 {p: LaunchConfiguration(a) for p, a in spec.launch_parameters.items()},
             ],
             remappings=list(spec.remappings),
-            condition=UnlessCondition(EqualsSubstitution(rule, 'none')) if spec.rules
+            condition=UnlessCondition(EqualsSubstitution(cues, 'none')) if spec.cues
             else None,
             output='screen',
         )

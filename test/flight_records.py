@@ -38,7 +38,7 @@ def record(room, controller):
     f = fly(FlightConfig(room=room, seed=SEED, duration=DURATION,
                          control={'controller': controller}))
     summary = f.summary()
-    summary.pop('rule', None)            # the cue selection's name is not behaviour
+    summary.pop('cues', None)            # the cue selection's name is not behaviour
     return {'summary': summary, 'turns': f.turns, 'collisions': f.collisions,
             'commands': digest([round(float(c), 9) for c in f.rows['command']])}
 

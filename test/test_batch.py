@@ -57,20 +57,20 @@ def test_batch_writes_a_summary_csv(tmp_path, engine):
     # start now waits for the recorder (truth_subscribers)
     out = tmp_path / 'batch'
     lab = room_file(tmp_path, 'lab')                  # a room file by path, not a name
-    assert batch.main(['--rooms', lab, '--rules', 'paper', 'none', '--seeds', '3-4',
+    assert batch.main(['--rooms', lab, '--cues', 'both', 'none', '--seeds', '3-4',
                        '--duration', '2', '--jobs', '2', '--engine', engine,
                        '--set', 'controller=paper', '--output', str(out)]) == 0
     got = rows(out)
     assert list(got[0]) == list(batch.SUMMARY_COLUMNS)
-    assert sorted((r['room'], r['label'], r['controller'], r['rule'], r['seed'])
+    assert sorted((r['room'], r['label'], r['controller'], r['cues'], r['seed'])
                   for r in got) == [('lab', 'none', 'paper', 'none', '3'),
                                     ('lab', 'none', 'paper', 'none', '4'),
-                                    ('lab', 'paper', 'paper', 'paper', '3'),
-                                    ('lab', 'paper', 'paper', 'paper', '4')]
+                                    ('lab', 'paper', 'paper', 'both', '3'),
+                                    ('lab', 'paper', 'paper', 'both', '4')]
     assert all(float(r['duration_s']) == 2.0 and float(r['closest_m']) > 0 for r in got)
     assert all(0.0 <= float(r['turning_fraction']) <= 1.0 and 0.0 < float(r['coverage']) < 1.0
                for r in got)
-    assert all(float(r['turning_fraction']) == 0.0 for r in got if r['rule'] == 'none')
+    assert all(float(r['turning_fraction']) == 0.0 for r in got if r['cues'] == 'none')
     if engine == 'nodes':                             # flight folders by the room's name
         assert sorted(p.name for p in (out / 'flights').iterdir()) == [
             'lab_none_3', 'lab_none_4', 'lab_paper_3', 'lab_paper_4']
@@ -88,14 +88,14 @@ def test_two_rooms_with_one_name_are_refused(tmp_path):
 
 def test_every_controller_and_rule_are_rows_and_the_table_says_so(tmp_path, capsys):
     out = tmp_path / 'b'
-    assert batch.main(['--rooms', 'plain', '--rules', 'paper', 'optic_flow', 'none',
+    assert batch.main(['--rooms', 'plain', '--cues', 'both', 'optic_flow', 'none',
                        '--controllers', 'paper', 'adaptive', '--seeds', '1',
                        '--duration', '2', '--engine', 'inprocess', '--output',
                        str(out)]) == 0
     labels = sorted({r['label'] for r in rows(out)})
     assert labels == ['adaptive', 'adaptive, optic_flow', 'none', 'paper',
                       'paper, optic_flow']
-    assert len(rows(out)) == 5                  # rule none once, whatever the controller
+    assert len(rows(out)) == 5                  # cues none once, whatever the controller
     table = capsys.readouterr().out
     for label in labels:
         assert f'| plain | {label} |' in table
@@ -113,7 +113,7 @@ ORIGINAL = batch._one_inprocess
 def test_an_interrupted_batch_keeps_every_flight_flown(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(batch, '_one_inprocess', _fails_on_seed_2)
     out = tmp_path / 'b'
-    assert batch.main(['--rooms', 'plain', '--rules', 'paper', '--seeds', '1,2,3',
+    assert batch.main(['--rooms', 'plain', '--cues', 'both', '--seeds', '1,2,3',
                        '--duration', '2', '--jobs', '1', '--engine', 'inprocess',
                        '--output', str(out)]) == 130
     got = rows(out)
@@ -131,7 +131,7 @@ def test_ctrl_c_stops_the_batch_at_once_and_keeps_every_finished_flight(tmp_path
     import psutil
     from harness import exe_path, ros_env
     out = tmp_path / 'batch'
-    cmd = [exe_path('batch'), '--rooms', 'plain', '--rules', 'paper', '--seeds', '1-4',
+    cmd = [exe_path('batch'), '--rooms', 'plain', '--cues', 'both', '--seeds', '1-4',
            '--duration', '4', '--jobs', '1', '--engine', 'nodes', '--output', str(out)]
     log = open(tmp_path / 'batch.log', 'w+')
     # a terminal's foreground job: SIGINT at its default (a background shell ignores it)

@@ -26,9 +26,9 @@ import pytest
 ROOM, SEED, SECONDS = 'plain', 2, 20.0
 
 
-def flight(tmp_path, name, rule, controller=None):
+def flight(tmp_path, name, cues, controller=None):
     sets = ['--set', f'controller={controller}'] if controller else []
-    opts = demo.parser().parse_args(['--room', ROOM, '--seed', str(SEED), '--rule', rule,
+    opts = demo.parser().parse_args(['--room', ROOM, '--seed', str(SEED), '--cues', cues,
                                      '--duration', str(SECONDS),
                                      '--output', str(tmp_path / name), *sets])
     return demo.run(opts)
@@ -39,8 +39,8 @@ def flights(tmp_path_factory):
     base = tmp_path_factory.mktemp('closed_loop')
     # fig. 6's controller and the package's default (adaptive); the released rudder flies
     # in lock-step (test_lockstep_nodes.py: it hits a wall, and its relaunches)
-    return {name: flight(base, name, rule, controller) for name, rule, controller in (
-        ('paper', 'paper', 'paper'), ('adaptive', 'paper', None))}
+    return {name: flight(base, name, cues, controller) for name, cues, controller in (
+        ('paper', 'both', 'paper'), ('adaptive', 'both', None))}
 
 
 @pytest.mark.parametrize('name', ['paper', 'adaptive'])

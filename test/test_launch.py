@@ -217,18 +217,18 @@ def test_sim_launch_is_the_system_description(monkeypatch):
         k = node.kwargs
         assert {p: c.args[0] for p, c in k['parameters'][4].items()} == \
             spec.launch_parameters
-        rules, lockstep = k['parameters'][1], k['parameters'][3]
-        # config/rules/<rule>.yaml and config/lockstep/<lockstep>.yaml, as flat lists
-        assert rules[0].endswith(os.path.join('config', 'rules', ''))
-        assert rules[1].args == ('rule',) and rules[2] == '.yaml'
+        cues, lockstep = k['parameters'][1], k['parameters'][3]
+        # config/cues/<cues>.yaml and config/lockstep/<lockstep>.yaml, as flat lists
+        assert cues[0].endswith(os.path.join('config', 'cues', ''))
+        assert cues[1].args == ('cues',) and cues[2] == '.yaml'
         assert lockstep[0].endswith(os.path.join('config', 'lockstep', ''))
         assert lockstep[1].args == ('lockstep',) and lockstep[2] == '.yaml'
         assert used_arguments(k) <= set(declared)
-        # controller and bridge only under a rule that has them
-        assert (k['condition'] is not None) == bool(spec.rules), spec.executable
+        # controller and bridge only under a cue selection that has them
+        assert (k['condition'] is not None) == bool(spec.cues), spec.executable
     cond = nodes[3].kwargs['condition']
     assert type(cond).__name__ == 'UnlessCondition'
-    assert cond.args[0].args[0].args == ('rule',) and cond.args[0].args[1] == 'none'
+    assert cond.args[0].args[0].args == ('cues',) and cond.args[0].args[1] == 'none'
     timer = [a for a in actions if type(a).__name__ == 'TimerAction']
     assert len(timer) == 1 and timer[0].kwargs['period'].args == ('duration',)
 
@@ -239,19 +239,32 @@ def test_the_stand_ins_refuse_a_list_nested_in_a_substitution_list(monkeypatch):
     join = mods['launch.substitutions'].LaunchConfiguration
     path = mods['launch.substitutions'].PathJoinSubstitution
     with pytest.raises(TypeError, match="Failed to normalize given item of type '<class 'list'>'"):
-        path(['/share', 'config', 'rules', [join('rule'), '.yaml']])
-    path(['/share', 'config', 'rules', join('rule')])              # flat: accepted
+        path(['/share', 'config', 'cues', [join('cues'), '.yaml']])
+    path(['/share', 'config', 'cues', join('cues')])              # flat: accepted
     node = mods['launch_ros.actions'].Node
     with pytest.raises(TypeError, match='Failed to normalize'):
-        node(package='p', executable='e', parameters=[['/a/', [join('rule'), '.yaml']]])
-    node(package='p', executable='e', parameters=[['/a/', join('rule'), '.yaml'], {'x': 1}])
+        node(package='p', executable='e', parameters=[['/a/', [join('cues'), '.yaml']]])
+    node(package='p', executable='e', parameters=[['/a/', join('cues'), '.yaml'], {'x': 1}])
 
 
-def test_every_rule_has_its_params_file():
+def test_every_cue_selection_has_its_params_file_and_the_old_names_still_work(capsys):
     import yaml
-    for rule, params in system.RULES.items():
-        doc = yaml.safe_load(open(os.path.join(ROOT, 'config', 'rules', f'{rule}.yaml')))
-        assert doc['/**/rudder_controller']['ros__parameters'] == (params or {}), rule
+    from delfly_avoid.tools import batch, demo
+    names = {**{n: n for n in system.CUES}, **system.OLD_CUES}
+    for name, new in names.items():
+        doc = yaml.safe_load(open(os.path.join(ROOT, 'config', 'cues', f'{name}.yaml')))
+        assert doc['/**/rudder_controller']['ros__parameters'] == (system.CUES[new] or {})
+    assert demo.parser().parse_args([]).cues == 'both'
+    assert 'warning' not in capsys.readouterr().err
+    assert demo.parser().parse_args(['--rule', 'paper']).cues == 'both'
+    err = capsys.readouterr().err
+    assert '--rule is now --cues' in err and "'paper' is now 'both'" in err
+    assert batch.parser().parse_args(['--rules', 'paper', 'none']).cues == ['both', 'none']
+    assert batch.parser().parse_args([]).cues == list(system.CUES)
+    with pytest.warns(FutureWarning, match="'paper' is now 'both'"):
+        assert system.cue_selection('paper') == 'both'
+    with pytest.raises(ValueError, match='no cue selection'):
+        system.cue_selection('tau')
 
 
 def test_the_lockstep_files_are_the_demos_lockstep_parameters():
@@ -264,28 +277,28 @@ def test_the_lockstep_files_are_the_demos_lockstep_parameters():
     for spec in system.simulation():
         section = on.get(f'/**/{spec.executable}', {}).get('ros__parameters', {})
         expected = {**on['/**']['ros__parameters'], **section}
-        demo_values = system.lockstep(spec.executable, args, 'paper')
+        demo_values = system.lockstep(spec.executable, args, 'both')
         assert {k: demo_values[k] for k in expected} == expected, spec.executable
     # the controller waits on texton_entropy's own rate gate
     assert on['/**/rudder_controller']['ros__parameters']['appearance_rate_hz'] == \
         defaults('texton_entropy')['rate_hz']
-    none = yaml.safe_load(open(os.path.join(ROOT, 'config', 'rules', 'none.yaml')))
+    none = yaml.safe_load(open(os.path.join(ROOT, 'config', 'cues', 'none.yaml')))
     assert none['/**/delfly_sim']['ros__parameters'] == {
         'lockstep_answer': system.lockstep('delfly_sim', args, 'none')['lockstep_answer']}
 
 
 def test_the_demo_starts_the_system_description():
     from delfly_avoid.tools import demo
-    opts = demo.parser().parse_args(['--room', 'plain', '--seed', '3', '--rule', 'paper'])
+    opts = demo.parser().parse_args(['--room', 'plain', '--seed', '3', '--cues', 'both'])
     plan = dict(demo.plan(opts, '/tmp/out', 14999))
     assert list(plan) == [s.executable for s in system.simulation()]
-    assert plan['rudder_controller'] == system.RULES['paper']
+    assert plan['rudder_controller'] == system.CUES['both']
     assert plan['mavlink_bridge'] == {'connection': 'udpout:127.0.0.1:14999'}
     # the real-time flight lasts its duration after the 2 s the pilot holds the DelFly
     assert plan['delfly_sim'] == {'start_delay': 2.0, 'room': 'plain', 'seed': 3,
                                   'degradation': 0.5, 'stop_after': 62.0,
                                   'mavlink_connection': 'udpin:127.0.0.1:14999'}
     assert plan['bag_recorder'] == {'output': '/tmp/out/bag'}
-    opts = demo.parser().parse_args(['--rule', 'none'])
+    opts = demo.parser().parse_args(['--cues', 'none'])
     assert [e for e, _ in demo.plan(opts, '/tmp/out', 1)] == [
         'bag_recorder', 'texton_entropy', 'optic_flow', 'delfly_sim']

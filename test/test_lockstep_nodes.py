@@ -38,9 +38,9 @@ import pytest
 ROOM, SEED, SECONDS = 'office', 1, 20.0
 
 
-def lockstep_flight(out, rule, controller=None):
+def lockstep_flight(out, cues, controller=None):
     sets = ['--set', f'controller={controller}'] if controller else []
-    opts = demo.parser().parse_args(['--room', ROOM, '--seed', str(SEED), '--rule', rule,
+    opts = demo.parser().parse_args(['--room', ROOM, '--seed', str(SEED), '--cues', cues,
                                      '--duration', str(SECONDS), '--lockstep',
                                      '--output', str(out), *sets])
     try:
@@ -50,16 +50,16 @@ def lockstep_flight(out, rule, controller=None):
         # fly once more, and say so (the notes of issue 11)
         if 'the bag was not closed' not in str(e):
             raise
-        print(f'\nbag_recorder did not close its bag; flying {rule} again: {e}')
+        print(f'\nbag_recorder did not close its bag; flying {cues} again: {e}')
         summary = demo.run(opts)
     data, turns, collisions, _ = read_flight(os.path.join(str(out), 'bag'))
     return summary, np.array(data['pose']), turns, collisions
 
 
 def _fly(item):
-    out, rule, controller, executor = item
+    out, cues, controller, executor = item
     os.environ['DELFLY_AVOID_EXECUTOR'] = executor       # this worker's nodes run on it
-    return lockstep_flight(out, rule, controller)
+    return lockstep_flight(out, cues, controller)
 
 
 @pytest.fixture(scope='module')
@@ -71,9 +71,9 @@ def flights(tmp_path_factory):
     # the package's controller (adaptive), twice, the second time with every node on
     # rclpy's EventsExecutor (so one pair shows both: one seed, one flight, whatever the
     # executor); fig. 6's; each cue alone; none
-    plan = (('paper', 'paper', None, 'single'), ('again', 'paper', None, 'events'),
+    plan = (('paper', 'both', None, 'single'), ('again', 'both', None, 'events'),
             ('none', 'none', None, 'single'), ('appearance', 'appearance', None, 'single'),
-            ('fig6', 'paper', 'paper', 'single'))
+            ('fig6', 'both', 'paper', 'single'))
     # two at a time, as the batch flies them: each worker in a domain of its own (this
     # run's id + 2 and + 3; + 1 is conftest's live node), so the flights never meet; a
     # lock-step flight is the same however loaded the machine is
@@ -108,13 +108,13 @@ def test_the_same_seed_gives_the_same_flight_bit_for_bit(flights):
     assert all(code == 0 for code in s2['exit_codes'].values()), s2['exit_codes']
 
 
-@pytest.mark.parametrize('name, rule, controller', [
-    ('paper', 'paper', 'adaptive'), ('appearance', 'appearance', 'adaptive'),
-    ('fig6', 'paper', 'paper')])
-def test_the_nodes_fly_the_in_process_runners_turns(flights, name, rule, controller):
+@pytest.mark.parametrize('name, cues, controller', [
+    ('paper', 'both', 'adaptive'), ('appearance', 'appearance', 'adaptive'),
+    ('fig6', 'both', 'paper')])
+def test_the_nodes_fly_the_in_process_runners_turns(flights, name, cues, controller):
     s, pose, turns, collisions = flights[name]
     assert s['frames_without_answer'] == 0, sim_log(s)[-2000:]
-    f = fly(FlightConfig(room=ROOM, rule=rule, seed=SEED, duration=SECONDS,
+    f = fly(FlightConfig(room=ROOM, cues=cues, seed=SEED, duration=SECONDS,
                          control={'controller': controller}))
     assert [(round(t['stamp'] - LOCKSTEP_EPOCH, 6), t['cues'], t['direction'])
             for t in turns] == \

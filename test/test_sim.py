@@ -209,7 +209,7 @@ def test_lockstep_is_deterministic_and_the_rule_avoids_walls():
     for k in a.rows:
         assert np.array_equal(a.rows[k], b.rows[k], equal_nan=True), k
     assert a.turns == b.turns and a.collisions == b.collisions
-    released = fly(FlightConfig(room='office', duration=20.0, seed=4, rule='none'))
+    released = fly(FlightConfig(room='office', duration=20.0, seed=4, cues='none'))
     assert len(released.collisions) >= 1 and not released.turns
     assert len(a.turns) >= 1
     s = a.summary()

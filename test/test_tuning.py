@@ -21,6 +21,7 @@ on 127.0.0.1, and that its files are written.
 """
 
 import csv
+import math
 import os
 import socket
 import subprocess
@@ -35,9 +36,22 @@ pytest.importorskip('optuna')
 pytest.importorskip('distributed')
 
 
-def flight(collisions=0, turning=0.0, coverage=0.5, seconds=60.0):
+def flight(collisions=0, turning=0.0, coverage=0.5, seconds=60.0, turns=0, closest=0.5):
     return {'flight_time_s': seconds, 'collisions': collisions, 'turning_fraction': turning,
-            'coverage': coverage}
+            'coverage': coverage, 'turns': turns, 'closest_approach_m': closest}
+
+
+def test_the_rates_of_flights_are_counts_over_their_time_and_means():
+    from delfly_avoid.sim.metrics import per_room, rates
+    got = rates([flight(collisions=1, turns=3, turning=0.2, coverage=0.4, closest=0.3),
+                 flight(collisions=2, turns=6, turning=0.4, coverage=0.2, seconds=120.0,
+                        closest=0.1)])
+    assert got == pytest.approx({'collisions_per_min': 1.0, 'turns_per_min': 3.0,
+                                 'turning_fraction': 0.3, 'coverage': 0.3, 'closest_m': 0.1,
+                                 'flights': 2})
+    rooms = per_room([{**flight(collisions=1), 'room': 'b'}, {**flight(), 'room': 'a'}])
+    assert list(rooms) == ['b', 'a'] and rooms['b']['collisions_per_min'] == 1.0
+    assert math.isnan(rates([])['closest_m']) and rates([])['flights'] == 0
 
 
 def test_the_objective_ranks_a_circling_flight_below_one_that_flies_straight():

@@ -35,7 +35,7 @@ from .vehicle import VehicleConfig
 from .world import load_room, World
 from ..control import ControlConfig, RudderController
 from ..optic_flow import FlowConfig, OpticFlow
-from ..system import RULES
+from ..system import CUES
 from ..textons import default_dictionary_path, TextonConfig, TextonDictionary, TextonEntropy
 from ..timing import RateGate
 
@@ -48,7 +48,7 @@ class FlightConfig:
     duration: float = 60.0
     seed: int = 1
     degradation: float = 0.5
-    rule: str = 'paper'
+    cues: str = 'both'                                 # system.CUES
     fps: float = 30.0
     vehicle: VehicleConfig = field(default_factory=VehicleConfig)
     control: dict = field(default_factory=dict)       # overrides of rudder_controller params
@@ -75,7 +75,7 @@ class Flight:
             key = '+'.join(turn['cues'])
             by_cue[key] = by_cue.get(key, 0) + 1
         return {
-            'room': self.room.name, 'rule': self.config.rule, 'seed': self.config.seed,
+            'room': self.room.name, 'cues': self.config.cues, 'seed': self.config.seed,
             'flight_time_s': round(float(r['t'][-1]) if len(r['t']) else 0.0, 2),
             'collisions': len(self.collisions), 'turns': len(self.turns),
             'turns_by_cue': by_cue,
@@ -113,15 +113,15 @@ def cue_cores(cfg):
     Return the cores a flight runs, as the nodes would with their defaults and ``cfg``.
 
     (optic flow, texton entropy, texton_entropy's rate gate, side samples, the rudder
-    controller or None when the rule flies without one).
+    controller or None when the cue selection flies without one).
     """
     flow = OpticFlow(FlowConfig.from_params(cfg.flow))
     tex_cfg = TextonConfig()
     tex = TextonEntropy(TextonDictionary.load(default_dictionary_path()), cfg.samples,
                         tex_cfg.image_width, tex_cfg.image_height, seed=cfg.seed)
     ctl = None
-    if RULES[cfg.rule] is not None:
-        ctl = RudderController(ControlConfig.from_params({**RULES[cfg.rule], **cfg.control}))
+    if CUES[cfg.cues] is not None:
+        ctl = RudderController(ControlConfig.from_params({**CUES[cfg.cues], **cfg.control}))
     return flow, tex, RateGate(tex_cfg.rate_hz), tex_cfg.side_samples, ctl
 
 

@@ -20,7 +20,8 @@ that visible. ``turning_fraction`` is the share of the flight's frames with a no
 rudder command. ``coverage`` is the share of the room's free floor, in square cells of
 ``CELL`` m, that the flight visited: a cell is free floor when its centre lies farther
 than the half-span from every wall and can be reached from the room's start pose without
-crossing one. Works on any room file. No rclpy.
+crossing one. Works on any room file. :func:`rates` turns the summaries of many flights
+into the figures every table reports (the batch, the ablation, the tuner). No rclpy.
 """
 
 from collections import deque
@@ -31,6 +32,41 @@ import numpy as np
 from .vehicle import HALF_SPAN
 
 CELL = 0.5      # m
+
+
+def rates(summaries):
+    """
+    Return what a set of flights did, as every table of the package reports it.
+
+    Parameters
+    ----------
+    summaries : list of dict
+        Flight summaries (``sim.lockstep.Flight.summary`` or the node engine's), each with
+        ``flight_time_s``, ``collisions``, ``turns``, ``turning_fraction``, ``coverage``
+        and ``closest_approach_m``.
+
+    Returns
+    -------
+    dict
+        ``collisions_per_min`` and ``turns_per_min`` (the counts over the total flight
+        time, 1/min), ``turning_fraction`` and ``coverage`` (means over the flights),
+        ``closest_m`` (the least closest approach, m; NaN without flights) and ``flights``.
+
+    """
+    minutes = max(sum(s['flight_time_s'] for s in summaries) / 60.0, 1e-9)
+    n = max(len(summaries), 1)
+    return {'collisions_per_min': sum(s['collisions'] for s in summaries) / minutes,
+            'turns_per_min': sum(s['turns'] for s in summaries) / minutes,
+            'turning_fraction': sum(s['turning_fraction'] for s in summaries) / n,
+            'coverage': sum(s['coverage'] for s in summaries) / n,
+            'closest_m': min((s['closest_approach_m'] for s in summaries), default=math.nan),
+            'flights': len(summaries)}
+
+
+def per_room(summaries, key='room'):
+    """Return {room: :func:`rates` of its flights}, rooms in the order first flown."""
+    rooms = dict.fromkeys(s[key] for s in summaries)
+    return {r: rates([s for s in summaries if s[key] == r]) for r in rooms}
 
 
 def turning_fraction(commands):

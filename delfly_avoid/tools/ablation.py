@@ -39,17 +39,15 @@ the seeds) and writes ``ablation.csv`` (a row per flight) as flights finish; Ctr
 it at once and the table holds the flights that finished.
 """
 
-from concurrent.futures import ProcessPoolExecutor
 import csv
 import os
 import sys
 
 from . import cli
 from .cli import rooms as room_arg, seed_range, seeds as seeds_arg
-from .pool import fly_on_pool, WorkerInterrupt
+from .flights import FlightJob, fly_job, fly_many
 from ..control import registry
-from ..sim.lockstep import FlightConfig, fly
-from ..tuning import totals
+from ..sim.metrics import rates
 
 
 def variants():
@@ -69,11 +67,8 @@ def variants():
                   for name in registry.POLICIES if name != default]
 
 
-def _fly(work):
-    label, room, source, seed, duration, degradation, control = work
-    s = fly(FlightConfig(room=source, seed=seed, duration=duration, degradation=degradation,
-                         control=control)).summary()
-    return label, room, seed, s
+def _fly(item):
+    return fly_job(item[2])
 
 
 @cli.entry_point('ablation')
@@ -89,7 +84,7 @@ def main(argv=None):
     room_map = room_arg(args.rooms)
     os.makedirs(args.output, exist_ok=True)
     rows = variants()
-    work = [(label, room, source, seed, args.duration, args.degradation, control)
+    work = [(label, room, FlightJob(source, seed, args.duration, control, args.degradation))
             for label, control in rows
             for room, source in room_map.items() for seed in args.seeds]
     flights = []
@@ -98,14 +93,14 @@ def main(argv=None):
         w.writerow(['variant', 'room', 'seed', 'collisions', 'collisions_per_min',
                     'turning_fraction', 'coverage', 'closest_m'])
 
-        def record(_item, result):
-            label, room, seed, s = result
+        def record(k, s):
+            label, room, job = work[k]
             flights.append((label, room, s))
-            w.writerow([label, room, seed, s['collisions'], s['collisions_per_min'],
+            w.writerow([label, room, job.seed, s['collisions'], s['collisions_per_min'],
                         s['turning_fraction'], s['coverage'], s['closest_approach_m']])
             f.flush()
-        pool = ProcessPoolExecutor(args.jobs, initializer=WorkerInterrupt.install)
-        interrupted = fly_on_pool(pool, _fly, work, record, 'ablation flights')
+        interrupted = fly_many(_fly, work, record, workers=args.jobs,
+                               desc='ablation flights')
     names = list(room_map)
     print(f'\nin-process, seeds {seed_range(args.seeds)}, {args.duration:g} s flights: '
           'collisions a minute / turning fraction / coverage\n')
@@ -118,8 +113,9 @@ def main(argv=None):
             if not flown:                       # (stopped before any finished)
                 cells.append('-')
                 continue
-            collisions, turning, coverage = totals(flown)
-            cells.append(f'{collisions:.2f} / {turning:.3f} / {coverage:.3f}')
+            r = rates(flown)
+            cells.append(f'{r["collisions_per_min"]:.2f} / {r["turning_fraction"]:.3f} / '
+                         f'{r["coverage"]:.3f}')
         print(f'| {label} | ' + ' | '.join(cells) + ' |')
     return 130 if interrupted else 0
 

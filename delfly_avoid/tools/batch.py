@@ -16,13 +16,13 @@
 Batch mode: many seeded lock-step flights, faster than real time -> a table.
 
     ros2 run delfly_avoid batch [--rooms office plain bookshelf | my/lab.json ...]
-        [--rules paper optic_flow appearance none] [--controllers paper adaptive]
+        [--cues both optic_flow appearance none] [--controllers paper adaptive]
         [--seeds 8 | --seeds 9-16] [--duration 60] [--degradation 0.5] [--jobs 2]
         [--engine nodes|inprocess] [--set NAME=VALUE ...] [--output batch_output]
 
 By default it flies every room under the package's controller (``--controllers``) with
-each of the four cue selections (``--rules``: ``paper`` both cues, ``optic_flow``,
-``appearance``, ``none`` the pilot alone), seeds 1-5, 60 s each.
+each of the four cue selections (``--cues``: ``both``, ``optic_flow``, ``appearance``,
+``none`` the pilot alone), seeds 1-5, 60 s each.
 
 By default (``--engine nodes``) every flight runs through the real node processes, the
 code users run: ``demo --lockstep``, with delfly_sim publishing /clock and waiting for the
@@ -33,12 +33,12 @@ test shows that it gives the same turns as the nodes for the same seed.
 
 ``--rooms`` takes built-in names and room files alike; rows and folders carry the room's
 name. ``--seeds`` is a count N (seeds 1..N) or a range such as 9-16. ``--controllers``
-flies each rule under each controller (default: the package's); ``--set`` sets
+flies each cue selection under each controller (default: the package's); ``--set`` sets
 rudder_controller parameters for every flight (``--set controller=paper`` flies the
 paper's controller), with either engine.
 
 Results are written as flights finish: summary.csv (one row per flight: room, label,
-controller, rule, seed, duration_s, collisions, collisions_per_min, turns_per_min,
+controller, cues, seed, duration_s, collisions, collisions_per_min, turns_per_min,
 turning_fraction, coverage, closest_m) and events.csv (one row per started turn: room,
 label, seed, t in sim time, direction, the cues that fired and their values) grow row by
 row, so an error keeps every flight flown; the table (mean and range over the seeds),
@@ -47,7 +47,6 @@ queued flights, stops the running ones (and the node processes they started), an
 writes the table of every flight that finished (exit code 130).
 """
 
-from concurrent.futures import ProcessPoolExecutor
 import contextlib
 import csv
 import json
@@ -62,14 +61,17 @@ import numpy as np
 
 from . import cli
 from .cli import controller_settings, rooms as room_arg, seed_range, seeds as seeds_arg
+from .flights import fly_many
 from .plot import flight_series, plot_flight
-from .pool import fly_on_pool, WorkerInterrupt
+from .pool import WorkerInterrupt
 from .. import params as P
-from ..sim.lockstep import FlightConfig, fly, RULES
+from ..sim.lockstep import FlightConfig, fly
+from ..sim.metrics import rates
+from ..system import CUES
 
 EVENT_COLUMNS = ('room', 'label', 'seed', 't', 'direction', 'cues', 'tau', 'tau_sigma',
                  'yaw_rate', 'entropy', 'tau_left', 'tau_right')
-SUMMARY_COLUMNS = ('room', 'label', 'controller', 'rule', 'seed', 'duration_s', 'collisions',
+SUMMARY_COLUMNS = ('room', 'label', 'controller', 'cues', 'seed', 'duration_s', 'collisions',
                    'collisions_per_min', 'turns_per_min', 'turning_fraction', 'coverage',
                    'closest_m')
 
@@ -81,27 +83,27 @@ def _per_minute(summary):
     return summary
 
 
-def label(controller, rule):
-    """Return a row's name: the controller, and the rule when it is not both cues."""
-    if RULES[rule] is None:
+def label(controller, cues):
+    """Return a row's name: the controller, and the cues when they are not both."""
+    if CUES[cues] is None:
         return 'none'
-    return controller if rule == 'paper' else f'{controller}, {rule}'
+    return controller if cues == 'both' else f'{controller}, {cues}'
 
 
 class Work:
-    """One flight of the batch: room (name, what to load), controller, rule, seed."""
+    """One flight of the batch: room (name, what to load), controller, cues, seed."""
 
-    def __init__(self, room, source, controller, rule, seed, args, control, out):
-        self.room, self.source, self.controller, self.rule = room, source, controller, rule
+    def __init__(self, room, source, controller, cues, seed, args, control, out):
+        self.room, self.source, self.controller, self.cues = room, source, controller, cues
         self.seed, self.duration, self.degradation = seed, args.duration, args.degradation
         self.control = {**control, 'controller': controller}
-        self.label = label(controller, rule)
+        self.label = label(controller, cues)
         self.folder = os.path.join(out, 'flights',
                                    f'{room}_{self.label.replace(", ", "_")}_{seed}')
 
 
 def _one_inprocess(w):
-    f = fly(FlightConfig(room=w.source, rule=w.rule, seed=w.seed, duration=w.duration,
+    f = fly(FlightConfig(room=w.source, cues=w.cues, seed=w.seed, duration=w.duration,
                          degradation=w.degradation, control=w.control))
     s = f.summary()
     s['events'] = [{**e, 't': e['stamp']} for e in f.turns]   # sim time from 0
@@ -125,7 +127,7 @@ def _one_nodes(w):
     sets = [f'{k}={json.dumps(v) if isinstance(v, (list, bool)) else v}'
             for k, v in w.control.items()]
     opts = demo.parser().parse_args([
-        '--room', w.source, '--rule', w.rule, '--seed', str(w.seed),
+        '--room', w.source, '--cues', w.cues, '--seed', str(w.seed),
         '--duration', str(w.duration), '--degradation', str(w.degradation),
         '--output', w.folder, '--lockstep', '--set', *sets])
     errors = []
@@ -168,10 +170,10 @@ class Results:
 
     def add(self, w, s):
         """Record one finished flight (its summary ``s``)."""
-        s.update(room=w.room, label=w.label, controller=w.controller, rule=w.rule,
+        s.update(room=w.room, label=w.label, controller=w.controller, cues=w.cues,
                  seed=w.seed)
         self.flights.append(s)
-        self._sw.writerow([w.room, w.label, w.controller, w.rule, w.seed, f'{w.duration:g}',
+        self._sw.writerow([w.room, w.label, w.controller, w.cues, w.seed, f'{w.duration:g}',
                            s['collisions'], s['collisions_per_min'], s['turns_per_min'],
                            s['turning_fraction'], s['coverage'], s['closest_approach_m']])
         for e in s['events']:
@@ -187,7 +189,7 @@ class Results:
 
 
 def table(flights, rooms, labels):
-    """Return the Markdown table rows (mean and range over seeds) and their numbers."""
+    """Return the Markdown table rows (the set's rates, the range over seeds), and numbers."""
     lines = ['| room | controller | collisions / min | turns / min | turning fraction | '
              'coverage | closest approach (m, median) | seeds |',
              '|---|---|---|---|---|---|---|---|']
@@ -197,15 +199,17 @@ def table(flights, rooms, labels):
             rs = [r for r in flights if r['room'] == room and r['label'] == name]
             if not rs:                  # nothing flown (yet) for this row
                 continue
-            c, t, tf, cov, a = (np.array([r[k] for r in rs], float) for k in (
-                'collisions_per_min', 'turns_per_min', 'turning_fraction', 'coverage',
-                'closest_approach_m'))
-            rows.append({'room': room, 'label': name, 'collisions_per_min': c.mean(),
-                         'turns_per_min': t.mean(), 'turning_fraction': tf.mean(),
-                         'coverage': cov.mean(), 'seeds': len(rs)})
-            lines.append(f'| {room} | {name} | {c.mean():.2f} ({c.min():.1f}-{c.max():.1f}) | '
-                         f'{t.mean():.1f} ({t.min():.1f}-{t.max():.1f}) | {tf.mean():.3f} | '
-                         f'{cov.mean():.3f} | {np.median(a):.2f} | {len(rs)} |')
+            # the figures of the set (sim.metrics.rates), and the range over the seeds
+            r = rates(rs)
+            c, t, a = (np.array([f[k] for f in rs], float) for k in (
+                'collisions_per_min', 'turns_per_min', 'closest_approach_m'))
+            rows.append({'room': room, 'label': name, 'seeds': len(rs), **{
+                k: r[k] for k in ('collisions_per_min', 'turns_per_min', 'turning_fraction',
+                                  'coverage')}})
+            lines.append(f'| {room} | {name} | {r["collisions_per_min"]:.2f} '
+                         f'({c.min():.1f}-{c.max():.1f}) | {r["turns_per_min"]:.1f} '
+                         f'({t.min():.1f}-{t.max():.1f}) | {r["turning_fraction"]:.3f} | '
+                         f'{r["coverage"]:.3f} | {np.median(a):.2f} | {len(rs)} |')
     return lines, rows
 
 
@@ -214,14 +218,10 @@ def parser():
     ap = cli.ArgumentParser('batch', description=__doc__)
     ap.add_argument('--rooms', nargs='+', default=['office', 'plain', 'bookshelf'],
                     help='built-in rooms or room JSON files (default: the three built-in)')
-    ap.add_argument('--rules', nargs='+', default=['paper', 'optic_flow', 'appearance', 'none'],
-                    choices=sorted(RULES),
-                    help='the cues each controller flies with; default: all four, paper '
-                         '(both cues), optic_flow, appearance and none (no controller: the '
-                         'pilot flies straight)')
+    cli.cues_argument(ap, many=True)
     ap.add_argument('--controllers', nargs='+', default=None,
                     choices=P.spec('rudder_controller', 'controller').choices,
-                    help="each rule under each of these controllers (default: --set's or "
+                    help="each cue selection under each of these controllers (default: --set's or "
                          "the package's)")
     ap.add_argument('--seeds', type=seeds_arg, default=seeds_arg('5'),
                     help='a count N (seeds 1..N) or a range such as 9-16 (default: 1-5)')
@@ -240,13 +240,13 @@ def parser():
 
 
 def plan_work(args, room_map, controllers, control, out):
-    """Return the flights of the batch, one per room, controller, rule and seed."""
+    """Return the flights of the batch, one per room, controller, cue selection and seed."""
     work, seen = [], set()
     for room, source in room_map.items():
         for controller in controllers:
-            for rule in args.rules:
-                for seed in args.seeds:       # rule none: one row, whatever the controller
-                    w = Work(room, source, controller, rule, seed, args, control, out)
+            for cues in args.cues:
+                for seed in args.seeds:       # cues none: one row, whatever the controller
+                    w = Work(room, source, controller, cues, seed, args, control, out)
                     if (room, w.label, seed) not in seen:
                         seen.add((room, w.label, seed))
                         work.append(w)
@@ -277,15 +277,6 @@ def main(argv=None):
                   time.perf_counter() - t0, interrupted)
 
 
-def _pool(args):
-    if args.engine == 'nodes':
-        base = int(os.environ.get('ROS_DOMAIN_ID') or random.randint(1, 101))
-        return ProcessPoolExecutor(max_workers=args.jobs, initializer=_worker_domain,
-                                   initargs=(multiprocessing.Value('i', 0), base)), _one_nodes
-    return ProcessPoolExecutor(max_workers=args.jobs,
-                               initializer=WorkerInterrupt.install), _one_inprocess
-
-
 def fly_all(args, work, results):
     """
     Fly every flight on a process pool, recording each as it finishes.
@@ -295,19 +286,26 @@ def fly_all(args, work, results):
     failed : list of (Work, list of str)
         The flights that failed, with why.
     interrupted : bool
-        True when Ctrl-C stopped the batch (:func:`.pool.fly_on_pool`).
+        True when Ctrl-C stopped the batch (:func:`.flights.fly_many`).
 
     """
-    executor, one = _pool(args)
     failed = []
 
-    def record(w, s):
+    def record(k, s):
         if 'error' in s:
-            failed.append((w, s['error']))
+            failed.append((work[k], s['error']))
         else:
-            results.add(w, s)
+            results.add(work[k], s)
 
-    interrupted = fly_on_pool(executor, one, work, record, f'{args.engine} flights')
+    if args.engine == 'nodes':
+        base = int(os.environ.get('ROS_DOMAIN_ID') or random.randint(1, 101))
+        interrupted = fly_many(_one_nodes, work, record, workers=args.jobs,
+                               initializer=_worker_domain,
+                               initargs=(multiprocessing.Value('i', 0), base),
+                               desc='nodes flights')
+    else:
+        interrupted = fly_many(_one_inprocess, work, record, workers=args.jobs,
+                               desc='inprocess flights')
     return failed, interrupted
 
 
@@ -349,14 +347,14 @@ def figures(args, flights, room_map, labels, control):
         if not flown:
             continue
         if args.engine == 'nodes':
-            w = Work(room, source, flown[0]['controller'], flown[0]['rule'], seed, args,
+            w = Work(room, source, flown[0]['controller'], flown[0]['cues'], seed, args,
                      control, os.path.abspath(args.output))
             figure = os.path.join(w.folder, 'flight.png')
             if os.path.exists(figure):
                 shutil.copyfile(figure, path)
         else:
             r = flown[0]
-            f = fly(FlightConfig(room=source, rule=r['rule'], seed=seed,
+            f = fly(FlightConfig(room=source, cues=r['cues'], seed=seed,
                                  duration=args.duration, degradation=args.degradation,
                                  control={**control, 'controller': r['controller']}))
             s = f.summary()

@@ -200,6 +200,43 @@ def flight_arguments(ap, per='flight'):
     return ap
 
 
+class _Cues(argparse.Action):
+    """--cues NAME [NAME ...]; the old option and the old names warn and still work."""
+
+    OLD = ('--rule', '--rules')
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from ..system import CUES, OLD_CUES
+        if option_string in self.OLD:
+            print(f'{parser.prog}: warning: {option_string} is now --cues (the old name goes '
+                  'in the next release)', file=sys.stderr)
+        names = values if isinstance(values, list) else [values]
+        for old in sorted(set(names) & set(OLD_CUES)):
+            print(f'{parser.prog}: warning: the cue selection {old!r} is now '
+                  f'{OLD_CUES[old]!r}', file=sys.stderr)
+        names = [OLD_CUES.get(n, n) for n in names]
+        assert all(n in CUES for n in names)            # (argparse checked the choices)
+        setattr(namespace, self.dest, names if isinstance(values, list) else names[0])
+
+
+def cues_argument(ap, many=False):
+    """
+    Add ``--cues``: which cues the controller flies with (both, optic_flow, appearance, none).
+
+    ``many``: several (default: all four), as the batch flies them; else one (default:
+    both). ``--rule``/``--rules`` and the selection ``paper`` (now ``both``) are
+    deprecated aliases, for one release.
+    """
+    from ..system import CUES, OLD_CUES
+    ap.add_argument('--cues', '--rules' if many else '--rule', dest='cues', action=_Cues,
+                    nargs='+' if many else None, choices=list(CUES) + list(OLD_CUES),
+                    default=list(CUES) if many else 'both', metavar='CUES',
+                    help='the cues the controller flies with: both, optic_flow, appearance '
+                         'or none (no controller: the pilot flies straight); default: ' +
+                         ('all four' if many else 'both'))
+    return ap
+
+
 def controller_settings(items, option='--set'):
     """
     Return {name: value} of NAME=VALUE items: rudder_controller parameters, validated.

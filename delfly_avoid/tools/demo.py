@@ -16,12 +16,12 @@
 The main job: a closed-loop DelFly flight in a simulated room, through ROS and MAVLink.
 
     ros2 run delfly_avoid demo [--room office] [--duration 60] [--seed 1]
-        [--degradation 0.5] [--rule paper|optic_flow|appearance|none] [--output DIR]
+        [--degradation 0.5] [--cues both|optic_flow|appearance|none] [--output DIR]
         [--lockstep] [--set controller=paper ...]
 
 Starts delfly_sim, texton_entropy, optic_flow, rudder_controller and mavlink_bridge as
 separate processes (the installed executables, what ``ros2 run`` starts), talking over
-topics and over MAVLink on 127.0.0.1, plus bag_recorder. With ``--rule none`` no bridge
+topics and over MAVLink on 127.0.0.1, plus bag_recorder. With ``--cues none`` no bridge
 runs: the rudder stays with the simulated pilot, who flies straight. At the end it prints
 a summary and writes into the output folder: ``bag/`` (rosbag2, MCAP, every topic),
 ``flight.png`` (like the paper's fig. 7), ``summary.json`` and ``logs/``; the bag's
@@ -97,12 +97,12 @@ def plan(opts, out_dir, port):
                  'duration': float(opts.duration), **system.udp_connections(port)}
     out = []
     for spec in system.simulation():
-        if system.runs(spec, opts.rule):
-            params = system.resolve(spec, arguments, opts.rule)
+        if system.runs(spec, opts.cues):
+            params = system.resolve(spec, arguments, opts.cues)
             if spec.executable == 'rudder_controller':
                 params.update(controller_settings(getattr(opts, 'set', None) or []))
             if getattr(opts, 'lockstep', False):
-                params.update(system.lockstep(spec.executable, arguments, opts.rule))
+                params.update(system.lockstep(spec.executable, arguments, opts.cues))
             elif spec.executable == 'delfly_sim':
                 # the simulator ends the flight `duration` s after the pilot lets go
                 params['stop_after'] = float(opts.duration) + params.get('start_delay', 0.0)
@@ -269,7 +269,7 @@ def run(opts):
         raise RuntimeError(f'the bag was not closed (exit codes {codes}):\n' +
                            _log(out_dir, 'bag_recorder')[-3000:])
     params = dict(plan(opts, out_dir, 0))
-    summary = analyse(bag, room, out_dir, opts.rule, opts.seed, opts.degradation,
+    summary = analyse(bag, room, out_dir, opts.cues, opts.seed, opts.degradation,
                       controls=params.get('rudder_controller'),
                       start_delay=params['delfly_sim'].get('start_delay', 0.0))
     summary['exit_codes'] = codes
@@ -290,11 +290,11 @@ def run(opts):
 
 def flown_by(opts):
     """Return what steers the flight: the controller and its cues, or the pilot alone."""
-    if system.RULES[opts.rule] is None:
+    if system.CUES[opts.cues] is None:
         return 'no controller: the pilot flies straight'
     chosen = controller_settings(getattr(opts, 'set', None) or []).get('controller')
     controller = chosen or P.defaults('rudder_controller')['controller']
-    cues = {'paper': 'both cues'}.get(opts.rule, f'{opts.rule} cue only')
+    cues = {'both': 'both cues'}.get(opts.cues, f'{opts.cues} cue only')
     return f'{controller} controller, {cues}'
 
 
@@ -305,7 +305,7 @@ def parser():
                     help='built-in room or a room JSON file')
     cli.flight_arguments(ap)
     ap.add_argument('--seed', type=cli.non_negative_int, default=1)
-    ap.add_argument('--rule', default='paper', choices=sorted(system.RULES))
+    cli.cues_argument(ap)
     ap.add_argument('--output', default='demo_output')
     ap.add_argument('--set', nargs='+', default=[], metavar='NAME=VALUE',
                     help='rudder_controller parameters, e.g. controller=paper or '

@@ -80,7 +80,7 @@ def read_flight(bag_path):
     return data, turns, collisions, counts
 
 
-def summarise(room, data, turns, collisions, counts, rule='', seed=None, degradation=None,
+def summarise(room, data, turns, collisions, counts, cues='', seed=None, degradation=None,
               start_delay=0.0):
     """Build the summary dict and the plotting series (flight time after start_delay)."""
     pose = np.array(data.get('pose', []), float).reshape(-1, 4)
@@ -103,7 +103,7 @@ def summarise(room, data, turns, collisions, counts, rule='', seed=None, degrada
     flight_time = max(float(pose[-1, 0] - pose[0, 0]) - start_delay, 0.0) \
         if len(pose) > 1 else 0.0
     summary = {
-        'room': room.name, 'rule': rule, 'seed': seed,
+        'room': room.name, 'cues': cues, 'seed': seed,
         'degradation': degradation, 'flight_time_s': round(flight_time, 2),
         'collisions': len(collisions), 'turns': len(turns), 'turns_by_cue': by_cue,
         'closest_approach_m': round(float(np.nanmin(clearance)), 3),
@@ -117,8 +117,8 @@ def summarise(room, data, turns, collisions, counts, rule='', seed=None, degrada
 
 def print_summary(s, turns, t0):
     """Print the flight summary."""
-    print(f'\nflight in the {s["room"]} room, {s.get("controller", "")} controller, rule '
-          f'{s["rule"]}, seed {s["seed"]}, degradation {s["degradation"]}')
+    print(f'\nflight in the {s["room"]} room, {s.get("controller", "")} controller, cues '
+          f'{s["cues"]}, seed {s["seed"]}, degradation {s["degradation"]}')
     print(f'  flight time        {s["flight_time_s"]:.1f} s')
     print(f'  collisions         {s["collisions"]}')
     print(f'  turns              {s["turns"]}  ' +
@@ -138,7 +138,7 @@ def _value(v):
     return 'no estimate' if v is None else f'{v:g}'
 
 
-def analyse(bag, room, out_dir, rule='', seed=None, degradation=None, controls=None,
+def analyse(bag, room, out_dir, cues='', seed=None, degradation=None, controls=None,
             start_delay=0.0):
     """
     Read ``bag``, print the summary, write flight.png into ``out_dir``; return it.
@@ -148,7 +148,7 @@ def analyse(bag, room, out_dir, rule='', seed=None, degradation=None, controls=N
     ``start_delay`` after the first pose (the pilot holds the DelFly at launch until then).
     """
     data, turns, collisions, counts = read_flight(bag)
-    summary, series = summarise(room, data, turns, collisions, counts, rule, seed,
+    summary, series = summarise(room, data, turns, collisions, counts, cues, seed,
                                 degradation, start_delay)
     summary['controller'] = thresholds_of(controls)['controller']
     # times from the launch: the first pose, plus the pilot's hold
@@ -156,9 +156,9 @@ def analyse(bag, room, out_dir, rule='', seed=None, degradation=None, controls=N
     print_summary(summary, turns, t0)
     summary['figure'] = plot_flight(
         room, series, turns, collisions, os.path.join(out_dir, 'flight.png'),
-        title=f'{room.name} room, {summary["controller"]} controller, {rule or "recorded"} '
-              f'rule, seed {seed}: {summary["turns"]} turns, {summary["collisions"]} '
-              f'collisions', thresholds=controls, t0=t0)
+        title=f'{room.name} room, {summary["controller"]} controller, cues '
+              f'{cues or "recorded"}, seed {seed}: {summary["turns"]} turns, '
+              f'{summary["collisions"]} collisions', thresholds=controls, t0=t0)
     return summary
 
 

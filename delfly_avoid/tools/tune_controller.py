@@ -51,6 +51,8 @@ import time
 
 from . import cli
 from .cli import rooms as room_arg, seed_range, seeds as seeds_arg
+from .flights import FlightJob, fly_job, fly_many
+from ..sim.metrics import per_room
 from ..tuning import totals
 
 PIP = 'python3 -m pip install "optuna>=4" "dask[distributed]>=2024.1"'
@@ -171,6 +173,23 @@ def write_trials(study, path):
     return rows
 
 
+def fly_all(client, jobs, bar=None):
+    """
+    Fly the jobs on the client; return their summaries in job order, whatever order they end.
+
+    Ctrl-C (KeyboardInterrupt) stops the flights and goes on up to the study.
+    """
+    done = [None] * len(jobs)
+
+    def record(k, summary):
+        done[k] = summary
+        if bar is not None:
+            bar.update(1)
+    if fly_many(fly_job, jobs, record, client=client):
+        raise KeyboardInterrupt
+    return done
+
+
 def reference(args, client, study):
     """
     Return the floors of the score: fig. 6's turning and coverage on the training flights.
@@ -182,13 +201,9 @@ def reference(args, client, study):
     if args.against == 'none':
         return None
     if 'floors' not in study.user_attrs:
-        flights = [tuning.Flight(room, seed, args.duration, {'controller': 'paper'},
-                                 args.degradation)
-                   for room in args.room_map.values() for seed in args.seeds]
-        done = [None] * len(flights)
-        for i, s in tuning.fly_all(client, flights):
-            done[i] = s
-        floors = tuning.reference_floors(done)
+        jobs = [FlightJob(room, seed, args.duration, {'controller': 'paper'}, args.degradation)
+                for room in args.room_map.values() for seed in args.seeds]
+        floors = tuning.reference_floors(fly_all(client, jobs))
         study.set_user_attr('floors', {r: list(v) for r, v in floors.items()})
         print('against fig. 6 on the training flights: ' + ', '.join(
             f'{r} turning {t:.3f}, coverage {c:.3f}' for r, (t, c) in floors.items()),
@@ -206,19 +221,14 @@ def run_study(args, client, study, flights_bar=None):
     while done < args.trials:
         batch = [study.ask() for _ in range(min(args.trials_at_once, args.trials - done))]
         params = [tuning.suggest(trial) for trial in batch]
-        flights, owner = [], []
+        jobs, owner = [], []
         for k, p in enumerate(params):
             for room in rooms:
                 for seed in args.seeds:
-                    flights.append(tuning.Flight(room, seed, args.duration, p,
-                                                 args.degradation))
+                    jobs.append(FlightJob(room, seed, args.duration, p, args.degradation))
                     owner.append(k)
         t0 = time.perf_counter()
-        done_flights = [None] * len(flights)
-        for i, s in tuning.fly_all(client, flights):
-            done_flights[i] = s
-            if flights_bar is not None:
-                flights_bar.update(1)
+        done_flights = fly_all(client, jobs, flights_bar)
         # in flight order, whatever order they finished in: the same sums every run
         results = [[s for s, o in zip(done_flights, owner) if o == k]
                    for k in range(len(batch))]
@@ -244,22 +254,14 @@ def run_study(args, client, study, flights_bar=None):
 
 def heldout(args, client, params):
     """Fly ``params`` and the paper's controller on the held-out seeds; return the rows."""
-    from .. import tuning
     rows = []
     for label, control in (('paper', {'controller': 'paper'}), ('tuned', params)):
-        flights = [tuning.Flight(room, seed, args.duration, control, args.degradation)
-                   for room in args.room_map.values() for seed in args.heldout_seeds]
-        results = [None] * len(flights)
-        for i, s in tuning.fly_all(client, flights):
-            results[i] = s
-        for name in args.room_map:
-            rs = [s for s in results if s['room'] == name]
-            coll, turning, cov = totals(rs)
-            minutes = sum(s['flight_time_s'] for s in rs) / 60.0
-            rows.append({'room': name, 'controller': label, 'collisions_per_min': coll,
-                         'turns_per_min': sum(s['turns'] for s in rs) / max(minutes, 1e-9),
-                         'turning_fraction': turning, 'coverage': cov,
-                         'closest_m': min(s['closest_approach_m'] for s in rs),
+        jobs = [FlightJob(room, seed, args.duration, control, args.degradation)
+                for room in args.room_map.values() for seed in args.heldout_seeds]
+        for name, r in per_room(fly_all(client, jobs)).items():
+            rows.append({'room': name, 'controller': label,
+                         **{k: r[k] for k in ('collisions_per_min', 'turns_per_min',
+                                              'turning_fraction', 'coverage', 'closest_m')},
                          'seeds': seed_range(args.heldout_seeds)})
     return rows
 

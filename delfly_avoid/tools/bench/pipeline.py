@@ -146,7 +146,7 @@ def main(argv=None):
     rclpy.init()
     node, commands, bridge = probe_node()
     flight = demo.parser().parse_args(['--room', opts.room, '--seed', str(opts.seed),
-                                       '--rule', 'paper', '--degradation', '0.5'])
+                                       '--cues', 'both', '--degradation', '0.5'])
     procs = demo.start_nodes(flight, opts.output, env, skip=('bag_recorder',))
     pids = {name: p.pid for name, p in procs if name in PIPELINE}
     print(f'ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}: the simulator ({opts.room}, 30 Hz) and '

@@ -1,4 +1,4 @@
-# the "none" rule: no rudder_controller and no mavlink_bridge run; the pilot flies straight
+# cues:=none: no rudder_controller and no mavlink_bridge run; the pilot flies straight
 /**/rudder_controller:
   ros__parameters: {}
 /**/delfly_sim:

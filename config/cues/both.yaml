@@ -1,0 +1,5 @@
+# rudder_controller under cues:=both of launch/sim.launch.py (delfly_avoid.system.CUES)
+/**/rudder_controller:
+  ros__parameters:
+    use_optic_flow: true
+    use_appearance: true

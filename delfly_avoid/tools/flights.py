@@ -1,0 +1,114 @@
+# Copyright 2026 delfly_avoid developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Flying many flights, one way for every tool: flight jobs on processes or on Dask.
+
+* :class:`FlightJob` is one in-process flight to fly: room, seed, duration, the
+  rudder_controller parameters, the cues, the degradation;
+* :func:`fly_job` flies one (``sim/lockstep.py``) and returns its summary: the unit of
+  work a process-pool worker or a Dask worker runs;
+* :func:`fly_many` flies a list of items with a function of one item, on a process pool
+  here (``workers`` processes, Ctrl-C stops them at once and keeps what finished:
+  :mod:`.pool`) or on a ``distributed.Client`` when one is given (a ``LocalCluster`` on
+  127.0.0.1, or a real cluster's scheduler), and hands each result to ``record`` as it
+  finishes.
+
+``batch`` (both engines), ``ablation`` and ``tune_controller`` fly their flights through
+:func:`fly_many`; the figures of a set of flights are ``sim.metrics.rates`` and
+``per_room``. Dask is imported only when a client is given.
+"""
+
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+import functools
+
+from .pool import fly_on_pool, WorkerInterrupt
+from ..sim.lockstep import FlightConfig
+
+
+@dataclass(frozen=True)
+class FlightJob:
+    """One in-process flight: where (a room name or file), which seed, how, flown by what."""
+
+    room: str
+    seed: int
+    duration: float = FlightConfig.duration            # s
+    control: dict = field(default_factory=dict)        # rudder_controller parameters
+    degradation: float = FlightConfig.degradation
+    cues: str = FlightConfig.cues                      # system.CUES
+
+
+def fly_job(job):
+    """Fly one job in-process (lock-step); return its summary, the seed included."""
+    from ..sim.lockstep import fly
+    f = fly(FlightConfig(room=job.room, seed=job.seed, duration=job.duration,
+                         degradation=job.degradation, control=dict(job.control),
+                         cues=job.cues))
+    return {**f.summary(), 'seed': job.seed}
+
+
+def _indexed(one, pair):
+    k, item = pair
+    return k, one(item)
+
+
+def fly_many(one, items, record, client=None, workers=2, initializer=None, initargs=(),
+             desc='flights'):
+    """
+    Fly ``one(item)`` for every item; call ``record(k, result)`` as each one finishes.
+
+    Parameters
+    ----------
+    one : callable
+        A picklable (module-level) function of one item.
+    items : list
+        What to fly; ``k`` in ``record`` is an item's index in it.
+    record : callable
+        Called in this process with (index, result) for every finished flight.
+    client : distributed.Client, optional
+        Fly on its workers (results in the order they finish); else on a process pool.
+    workers : int
+        The process pool's size.
+    initializer, initargs
+        The pool workers' initializer (default: :meth:`WorkerInterrupt.install`).
+    desc : str
+        The progress bar's label (the process pool's).
+
+    Returns
+    -------
+    bool
+        True when Ctrl-C stopped it (the flights that finished were recorded).
+
+    """
+    items = list(items)
+    if client is not None:
+        return _fly_on_client(client, one, items, record)
+    pool = ProcessPoolExecutor(workers, initializer=initializer or WorkerInterrupt.install,
+                               initargs=initargs)
+    return fly_on_pool(pool, functools.partial(_indexed, one), list(enumerate(items)),
+                       lambda _pair, result: record(*result), desc)
+
+
+def _fly_on_client(client, one, items, record):
+    from distributed import as_completed
+    futures = client.map(one, items, pure=False)
+    index = {f.key: k for k, f in enumerate(futures)}
+    try:
+        for future in as_completed(futures):
+            record(index[future.key], future.result())
+    except KeyboardInterrupt:
+        client.cancel(futures)
+        return True
+    return False
