@@ -185,7 +185,24 @@ class OpticFlow:
         return p0[ok].astype(np.float64), p1[ok].astype(np.float64)
 
     def update(self, gray, t=None):
-        """Process the frame taken at time t (s); return a FlowEstimate."""
+        """
+        Track the features into a new frame and estimate the optic-flow cues.
+
+        Parameters
+        ----------
+        gray : ndarray
+            The frame (uint8 gray, any size: resized to the configured width x height).
+        t : float, optional
+            Its capture time (s); None = the previous one + 1 / nominal_rate_hz.
+
+        Returns
+        -------
+        FlowEstimate
+            tau_OF and sigma_OF (s), the yaw rate (rad/s, REP 103), the halves' tau (s);
+            NaN with the reason when there is no estimate (the first frame, too few
+            vectors).
+
+        """
         c = self.config
         cur = resize_gray(np.asarray(gray, np.uint8), c.image_width, c.image_height)
         prev, prev_t = self._prev, self._prev_t
@@ -227,7 +244,21 @@ class OpticFlow:
         self._prev, self._prev_t, self._pts, self._prev_mean = cur, t, pts, mean
 
     def estimate(self, p0, p1, dt):
-        """Turn matched points of two frames dt apart into tau_OF, sigma_OF, yaw rate."""
+        """
+        Turn matched points of two frames into tau_OF, sigma_OF and the yaw rate.
+
+        Parameters
+        ----------
+        p0, p1 : ndarray, shape (k, 2)
+            The points (px, x right, y down) in the earlier and the later frame.
+        dt : float
+            The time between the frames (s).
+
+        Returns
+        -------
+        FlowEstimate
+
+        """
         c = self.config
         n = len(p0)
         if n < c.min_vectors:

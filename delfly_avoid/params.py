@@ -36,6 +36,7 @@ from .control import ControlConfig, registry
 from .mavlink_link import check_connection, LinkConfig
 from .optic_flow import FlowConfig
 from .sim import mav_vehicle
+from .sim.lockstep import FlightConfig
 from .sim.vehicle import VehicleConfig
 from .spec import MAX_LIST, MAX_STRING, Param, prefixed, RATE, validate  # noqa: F401
 from .textons import TextonConfig
@@ -61,6 +62,7 @@ _control = partial(field_default, ControlConfig)
 _texton = partial(field_default, TextonConfig)
 _link = partial(field_default, LinkConfig)
 _vehicle = partial(field_default, VehicleConfig)
+_flight = partial(field_default, FlightConfig)      # the simulated flight's
 
 TEXTON_ENTROPY = (
     Param('rate_hz', _texton('rate_hz'), 'Processing rate of the appearance cue (paper: 13 '
@@ -215,14 +217,15 @@ MAVLINK_BRIDGE = (
 )
 
 DELFLY_SIM = (
-    Param('room', 'office', 'Built-in room name or path of a room JSON file.'),
+    Param('room', _flight('room'), 'Built-in room name or path of a room JSON file.'),
     Param('speed', _vehicle('speed'),
           'Forward speed of the DelFly (indoor cruise ~0.5-1 m/s).', lo=0.0,
           hi=10.0, unit='m/s'),
-    Param('camera_rate_hz', 30.0, 'Camera frame rate.', **RATE),
-    Param('degradation', 0.5, 'Strength of the DelFly image degradations (0 = clean).',
-          lo=0.0, hi=3.0),
-    Param('seed', 1, 'Random seed of drafts, noise and start pose.', lo=0, hi=2 ** 31 - 1),
+    Param('camera_rate_hz', _flight('fps'), 'Camera frame rate.', **RATE),
+    Param('degradation', _flight('degradation'), 'Strength of the DelFly image degradations '
+          '(0 = clean).', lo=0.0, hi=3.0),
+    Param('seed', _flight('seed'), 'Random seed of drafts, noise and start pose.', lo=0,
+          hi=2 ** 31 - 1),
     Param('yaw_time_constant', _vehicle('yaw_time_constant'),
           'First-order time constant of the yaw response.',
           lo=0.01, hi=10.0, unit='s'),

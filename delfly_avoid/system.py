@@ -26,6 +26,7 @@ closed-loop tests start the same list as processes. No rclpy, no launch.
 from dataclasses import dataclass, field
 import warnings
 
+from .sim.lockstep import FlightConfig
 from .textons import TextonConfig
 from .topics import CAMERA
 
@@ -91,10 +92,10 @@ GROUND_STATION_ARGUMENTS = {
 SIM_ARGUMENTS = {
     'namespace': ('', 'Namespace of the vehicle.'),
     'params_file': (None, 'Params file (default: the installed config/delfly_avoid.yaml).'),
-    'room': ('office', 'Built-in room (office, plain, bookshelf) or a room JSON file.'),
-    'seed': ('1', 'Random seed of the flight.'),
-    'duration': ('60.0', 'Seconds after which the launch shuts down.'),
-    'degradation': ('0.5', 'DelFly image degradation (0 = clean).'),
+    'room': (FlightConfig.room, 'Built-in room (office, plain, bookshelf) or a room file.'),
+    'seed': (str(FlightConfig.seed), 'Random seed of the flight.'),
+    'duration': (str(FlightConfig.duration), 'Seconds after which the launch shuts down.'),
+    'degradation': (str(FlightConfig.degradation), 'DelFly image degradation (0 = clean).'),
     'cues': ('both', 'The cues the controller flies with: both, optic_flow, appearance or '
              'none (no controller: the rudder stays with the pilot).'),
     'output': ('demo_output/bag', 'The recorded rosbag2 bag (a new folder).'),

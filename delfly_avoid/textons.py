@@ -191,7 +191,20 @@ HALF_STREAM = 1          # the seed sequence of the halves' sample generator
 
 
 def entropy_bits(counts):
-    """Shannon entropy in bits of a histogram: H = -sum p log2 p, p = g / s."""
+    """
+    Return the Shannon entropy of a histogram: H = -sum p log2 p, p = g / s.
+
+    Parameters
+    ----------
+    counts : array_like of int
+        The texton histogram g (one count per texton); s is its sum.
+
+    Returns
+    -------
+    float
+        H in bits; 0 for an empty histogram or a single texton.
+
+    """
     g = np.asarray(counts, dtype=np.float64)
     s = g.sum()
     if s <= 0:
@@ -282,7 +295,22 @@ class TextonEntropy:
         return np.bincount(labels.ravel(), minlength=self.dictionary.n)
 
     def entropy(self, gray, samples=None):
-        """Return the appearance variation of a frame: the texton-histogram entropy in bits."""
+        """
+        Return the appearance variation (TMG) of a frame: its texton-histogram entropy.
+
+        Parameters
+        ----------
+        gray : ndarray
+            The frame (uint8 gray, any size: resized to width x height first).
+        samples : int, optional
+            Random 5 x 5 samples (default: this engine's; 0 = every position).
+
+        Returns
+        -------
+        float
+            The entropy in bits, from 0 (one texton everywhere) to log2(n).
+
+        """
         return entropy_bits(self.histogram(gray, samples))
 
     def half_entropies(self, gray, samples):
@@ -340,9 +368,32 @@ def _linear_init(x, rows, cols):
 def learn_som(patches, n=30, iterations=30000, seed=0, lr_start=0.5, lr_end=0.01,
               sigma_start=None, sigma_end=0.5):
     """
-    Learn n textons from patches (m x w*h gray levels) with a Kohonen SOM.
+    Learn n textons from patches with a Kohonen self-organising map (paper sec. 2.1).
 
-    Returns (textons (n x w*h float), info dict with lattice, errors, iterations).
+    Parameters
+    ----------
+    patches : ndarray, shape (m, w*h)
+        Gray-level patches (0-255), one per row.
+    n : int
+        Textons to learn (the paper: 30), on a near-square lattice.
+    iterations : int
+        Training steps, one random patch each.
+    seed : int
+        Seed of the patch order and the initial textons.
+    lr_start, lr_end : float
+        Learning rate, decayed exponentially from the first to the second.
+    sigma_start, sigma_end : float
+        Neighbourhood width in lattice units (default start: half the lattice's larger
+        side), decayed likewise.
+
+    Returns
+    -------
+    textons : ndarray, shape (n, w*h)
+        The learned textons (float gray levels).
+    info : dict
+        ``lattice`` (rows, columns), ``errors`` (quantisation error during training)
+        and ``iterations``.
+
     """
     x = np.asarray(patches, dtype=np.float64)
     if x.ndim != 2 or len(x) < n:
@@ -429,7 +480,25 @@ def extract_patches(gray_images, w=5, h=5, width=160, height=120, crops_per_imag
 
 def learn_dictionary(gray_images, n=30, w=5, h=5, iterations=30000, seed=0, sources=None,
                      command=None):
-    """Learn a TextonDictionary from gray images; record how it was made."""
+    """
+    Learn a TextonDictionary from gray images, recording how it was made.
+
+    Parameters
+    ----------
+    gray_images : list of ndarray
+        Gray images (uint8, H x W), the patches' source.
+    n, w, h : int
+        Textons, and their width and height (px; the paper: 30 of 5 x 5).
+    iterations, seed : int
+        Of :func:`learn_som`.
+    sources, command : optional
+        What the images were and the command that ran, kept in ``made_by``.
+
+    Returns
+    -------
+    TextonDictionary
+
+    """
     patches = extract_patches(gray_images, w, h, seed=seed)
     textons, info = learn_som(patches, n=n, iterations=iterations, seed=seed)
     info.update({

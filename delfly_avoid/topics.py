@@ -28,7 +28,7 @@ FLOW = 'optic_flow/cues'
 # and with the same header: x = time-to-impact of the left image half (s), y = of the right
 # half (s; negative = receding, NaN = too few vectors there), z = horizontal position of
 # the Focus of Expansion, -1 (left edge) .. +1 (right edge), NaN = none. The adaptive
-# controller turns away from the nearer half.
+# controller detects a near half with it, and with turn_direction away turns from it.
 FLOW_SIDES = 'optic_flow/sides'
 # geometry_msgs/Vector3Stamped, one per processed frame (rate_hz), stamped with that
 # frame's capture stamp: x = TMG entropy (bit), y = samples (0 = all positions),

@@ -16,9 +16,10 @@
 Recorded lock-step flights: the event streams and summaries of seeded in-process flights.
 
 test/data/lockstep_flights.json holds what the package flew before the policies became
-plug-ins (every shipped room, both policies, a held-out seed); test_policy_registry.py
-flies the same flights and compares. ``python test/flight_records.py`` rewrites the file
-(only when a change of behaviour is meant).
+plug-ins (every shipped room, both policies, a held-out seed), and the batch table of
+those flights (``batch_table``: by room, each policy and both together); test_policy_registry.py
+flies the same flights, makes the same table and compares. ``python test/flight_records.py``
+rewrites the file (only when a change of behaviour is meant).
 """
 
 import json
@@ -43,8 +44,21 @@ def record(room, controller):
             'commands': digest([round(float(c), 9) for c in f.rows['command']])}
 
 
+def batch_table(records):
+    """Return the batch's table lines of the recorded flights: each policy, and both."""
+    from delfly_avoid.tools import batch
+    flights = []
+    for room, controller in FLIGHTS:
+        summary = records[f'{room}/{controller}']['summary']
+        flights += [{**summary, 'room': room, 'label': controller},
+                    {**summary, 'room': room, 'label': 'both policies'}]
+    rooms = list(dict.fromkeys(room for room, _ in FLIGHTS))
+    return batch.table(flights, rooms, ['paper', 'adaptive', 'both policies'])[0]
+
+
 if __name__ == '__main__':
     out = {f'{room}/{controller}': record(room, controller) for room, controller in FLIGHTS}
+    out['batch_table'] = batch_table(out)
     with open(PATH, 'w') as fh:
         json.dump(out, fh, indent=1, sort_keys=True)
         fh.write('\n')

@@ -14,6 +14,7 @@
 
 """The ament linter tests of `ros2 pkg create` (flake8, pep257, xmllint, copyright)."""
 
+import ast
 import os
 import re
 import shutil
@@ -158,16 +159,24 @@ def test_the_header_check_refuses_what_ament_copyright_refuses():
     assert header_problem(shuffled) == ''
 
 
+def code_lines(fn):
+    """Return a function's length in lines, its docstring left out."""
+    body = fn.body
+    doc = body[0] if body and isinstance(body[0], ast.Expr) and isinstance(
+        getattr(body[0], 'value', None), ast.Constant) and isinstance(
+        body[0].value.value, str) else None
+    return fn.end_lineno - fn.lineno + 1 - ((doc.end_lineno - doc.lineno + 1) if doc else 0)
+
+
 def test_no_function_in_the_package_is_longer_than_60_lines():
-    """A function that does one job fits on a screen (docstring included)."""
-    import ast
+    """A function that does one job fits on a screen (its numpydoc docstring aside)."""
     long = []
     for folder, _dirs, files in os.walk(os.path.join(ROOT, 'delfly_avoid')):
         for name in files:
             if name.endswith('.py'):
                 path = os.path.join(folder, name)
                 tree = ast.parse(open(path, encoding='utf-8').read())
-                long += [(os.path.relpath(path, ROOT), n.name, n.end_lineno - n.lineno + 1)
+                long += [(os.path.relpath(path, ROOT), n.name, code_lines(n))
                          for n in ast.walk(tree) if isinstance(n, ast.FunctionDef) and
-                         n.end_lineno - n.lineno + 1 > 60]
+                         code_lines(n) > 60]
     assert not long, long

@@ -35,7 +35,7 @@ from delfly_avoid.configs import field_default
 from delfly_avoid.control import (ControlConfig, Decision, Event, Plugin, register,
                                   RudderController, STRAIGHT, TURNING, unregister)
 from delfly_avoid.spec import Param
-from flight_records import FLIGHTS, PATH, record
+from flight_records import batch_table, FLIGHTS, PATH, record
 import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -137,10 +137,16 @@ def test_the_lockstep_flights_are_the_recorded_ones(room, controller):
     assert got['commands'] == want['commands'] and got['summary'] == want['summary']
 
 
+def test_the_batch_table_of_the_recorded_flights_is_the_recorded_one():
+    assert batch_table(RECORDED) == RECORDED['batch_table']
+    assert len(RECORDED['batch_table']) == 2 + 3 * 3
+
+
 def test_the_recorded_streams_hold_turns_of_both_policies():
-    assert sum(len(v['turns']) for k, v in RECORDED.items() if k.endswith('/paper')) >= 5
-    assert sum(len(v['turns']) for k, v in RECORDED.items() if k.endswith('/adaptive')) >= 10
-    assert len({v['commands'] for v in RECORDED.values()}) == len(RECORDED)
+    flights = {k: v for k, v in RECORDED.items() if '/' in k}
+    assert sum(len(v['turns']) for k, v in flights.items() if k.endswith('/paper')) >= 5
+    assert sum(len(v['turns']) for k, v in flights.items() if k.endswith('/adaptive')) >= 10
+    assert len({v['commands'] for v in flights.values()}) == len(flights) == 6
 
 
 # ------------------------------------------------------------------------------- layers
@@ -205,11 +211,12 @@ def owners():
     from delfly_avoid.control import registry
     from delfly_avoid.mavlink_link import LinkConfig
     from delfly_avoid.optic_flow import FlowConfig
+    from delfly_avoid.sim.lockstep import FlightConfig
     from delfly_avoid.sim.vehicle import VehicleConfig
     from delfly_avoid.textons import TextonConfig
     out = [('texton_entropy', '', TextonConfig), ('optic_flow', '', FlowConfig),
            ('rudder_controller', '', ControlConfig), ('mavlink_bridge', '', LinkConfig),
-           ('delfly_sim', '', VehicleConfig)]
+           ('delfly_sim', '', VehicleConfig), ('delfly_sim', '', FlightConfig)]
     return out + [('rudder_controller', f'{n}.', p.config) for n, p in registry.POLICIES.items()]
 
 

@@ -30,6 +30,7 @@ and may lag the cues by a message). Time is always given by the caller. No rclpy
 from . import registry
 from .config import ControlConfig
 from .decisions import Decision
+from .policy import STRAIGHT, TURNING
 from .sync import ImageSync
 
 
@@ -43,7 +44,7 @@ class RudderController:
     ``gate_blocks``, ``late_images``, ``appearance_waits`` ...).
     """
 
-    STRAIGHT, TURNING, STALE = 'straight', 'turning', 'stale'
+    STRAIGHT, TURNING, STALE = STRAIGHT, TURNING, 'stale'     # the states a decision has
 
     def __init__(self, config=None):
         config = config or ControlConfig()
@@ -115,7 +116,21 @@ class RudderController:
         return self.sync.entropy_for(stamp)
 
     def step(self, t):
-        """Advance to time t and return the Decision (a new detection only on a new image)."""
+        """
+        Advance to time t and decide (a new detection only on a new image).
+
+        Parameters
+        ----------
+        t : float
+            The time now (s), on the clock of the cues' stamps.
+
+        Returns
+        -------
+        Decision
+            The rudder command in [-1, 1] (positive = left, REP 103; None = stale inputs:
+            send nothing), the state, and the event of a turn that starts now.
+
+        """
         sync, note = self.sync, ''
         back = sync.jumped_back(t)
         if back:

@@ -62,6 +62,27 @@ def calibrate(table, tau_star=4 / 3, max_fpr=0.05, entropy='entropy_s100', level
     The operating point: the most true positives among the combinations on the grids
     whose false-positive rate is at most ``max_fpr``; ties go to fewer false positives,
     then to the first combination in grid order (tau, sigma, TMG ascending).
+
+    Parameters
+    ----------
+    table : dict of ndarray
+        The frames table (FRAME_COLUMNS).
+    tau_star : float
+        A frame is positive when its true time-to-contact is below this (s).
+    max_fpr : float
+        The highest false-positive rate allowed, in [0, 1].
+    entropy : str
+        The TMG column the rule uses.
+    levels : int
+        Quantile levels of each cue's grid (when ``grids`` is None).
+    grids : dict of ndarray, optional
+        The candidate thresholds of ``tau``, ``sigma`` (s) and ``tmg`` (bit).
+
+    Returns
+    -------
+    Calibration
+        The thresholds (s, s, bit), the operating point and the counts.
+
     """
     cues = cue_values(table, entropy)
     grids = grids or default_grids(cues, levels)

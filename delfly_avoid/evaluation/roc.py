@@ -39,7 +39,23 @@ RULE_CUES = {'tau': ('tau',), 'tmg': ('tmg',), 'tau_and_sigma': ('tau', 'sigma')
 
 
 def entropy_slopes(table, column='entropy_all'):
-    """Return one row per sequence: source, sequence, frames, slope (bit/s), intercept."""
+    """
+    Fit the TMG of every sequence against time: the paper's sec. 2.3.
+
+    Parameters
+    ----------
+    table : dict of ndarray
+        The frames table (FRAME_COLUMNS).
+    column : str
+        The entropy column fitted.
+
+    Returns
+    -------
+    list of dict
+        One row per sequence: source, sequence, frames, slope (bit/s) and intercept
+        (bit) of the least-squares line; a falling TMG has a negative slope.
+
+    """
     rows = []
     seqs = np.asarray(table['sequence'])
     for name in dict.fromkeys(seqs.tolist()):
@@ -116,7 +132,26 @@ def rule_score(rule, cues):
 
 
 def roc(rule, cues, y):
-    """Return (fpr, tpr, auc) of a rule's equal-quantile sweep (scikit-learn)."""
+    """
+    Return the ROC of a rule's equal-quantile sweep (scikit-learn's ``roc_curve``).
+
+    Parameters
+    ----------
+    rule : str
+        One of RULES.
+    cues : dict of ndarray
+        ``tau``, ``sigma`` (s) and ``tmg`` (bit) per frame (:func:`cue_values`).
+    y : ndarray of bool
+        The frames that are positive (true time-to-contact below tau*).
+
+    Returns
+    -------
+    fpr, tpr : ndarray
+        The curve.
+    auc : float
+        The area under it.
+
+    """
     from sklearn.metrics import auc, roc_curve
     score = rule_score(rule, cues)
     # a frame that can never fire is ranked below every frame that can
@@ -212,7 +247,28 @@ def default_grids(cues, levels=24):
 
 
 def auc_table(table, tau_stars=TAU_STARS, rules=RULES, entropy='entropy_s100', levels=24):
-    """Return rows: rule, tau_star, auc (equal-quantile sweep), auc_envelope, n_pos, n_neg."""
+    """
+    Return the AUC of every rule at every tau*: the paper's sec. 3.2 table.
+
+    Parameters
+    ----------
+    table : dict of ndarray
+        The frames table (FRAME_COLUMNS).
+    tau_stars : sequence of float
+        The times-to-contact (s) below which a frame is positive.
+    rules : sequence of str
+        Of RULES.
+    entropy : str
+        The TMG column the rules use.
+    levels : int
+        Quantile levels of each cue's threshold grid (the envelope).
+
+    Returns
+    -------
+    list of dict
+        rule, tau_star (s), auc (equal-quantile sweep), auc_envelope, n_pos, n_neg.
+
+    """
     cues = cue_values(table, entropy)
     grids = default_grids(cues, levels)
     rows = []

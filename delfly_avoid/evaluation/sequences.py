@@ -260,10 +260,28 @@ def bag_sequences(bag, topic=T.CAMERA, ttc_topic=T.SIM_TIME_TO_IMPACT,
 
 def compute_cues(seq, dictionary, flow_config=None, samples=100, seed=0):
     """
-    Run the cores on one sequence; return a dict of per-frame arrays (FRAME_COLUMNS).
+    Run the cores on one sequence: the cues of every frame.
 
     Optic flow runs over the sequence in order (tracking starts at its first frame); the
     entropy is computed on every frame with all positions and with ``samples`` random ones.
+
+    Parameters
+    ----------
+    seq : Sequence
+        The frames, their times (s) and true time-to-contact (s).
+    dictionary : TextonDictionary
+        The textons of the TMG.
+    flow_config : FlowConfig, optional
+        The optic flow's settings (default: the package's).
+    samples, seed : int
+        The TMG's random samples per frame (the paper: 100) and their seed.
+
+    Returns
+    -------
+    dict of ndarray
+        Per-frame arrays by FRAME_COLUMNS: t, ttc_true, tau, tau_sigma (s), yaw_rate
+        (rad/s), entropy_all, entropy_s100 (bit).
+
     """
     from ..optic_flow import OpticFlow
     from ..textons import TextonEntropy

@@ -28,12 +28,14 @@ import sys
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
+from ..interrupts import FirstSignal
+
 
 class StartupError(Exception):
     """A node that cannot start as configured; its message is the one line the user sees."""
 
 
-class Interrupts:
+class Interrupts(FirstSignal):
     """
     SIGINT and SIGTERM: the first one stops the node, every later one is ignored.
 
@@ -41,41 +43,13 @@ class Interrupts:
     SIGINT again, so a node gets two; the second must not land inside ``destroy_node()``
     as a KeyboardInterrupt. Installed before ``rclpy.init``: rclpy's own handlers (which
     wake the executor and shut the context down) chain to this one, and it is what stays
-    when rclpy uninstalls them at shutdown.
+    when rclpy uninstalls them at shutdown. On the EventsExecutor, which catches an
+    exception raised in a callback and logs it as FATAL, ``raising`` is False: rclpy's
+    own handler (the context shut down, the executor woken) ends the spin.
     """
 
     def __init__(self):
-        self.stopping = False
-        # the EventsExecutor catches an exception raised in a callback and logs it as
-        # FATAL: on it, rclpy's own handler (the context shut down, the executor woken)
-        # ends the spin, and this one raises nothing
-        self.raising = True
-
-    def install(self):
-        """Make this the Python handler of SIGINT and SIGTERM."""
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, self)
-
-    def __call__(self, signum, frame):
-        """Raise KeyboardInterrupt once; ignore the signal once shutdown has begun."""
-        if self.stopping:
-            return
-        self.stopping = True
-        if self.raising:
-            raise KeyboardInterrupt
-
-    def ignore(self):
-        """
-        From here on SIGINT and SIGTERM change nothing, to the end of the process.
-
-        SIG_IGN, not a Python handler: the interpreter's finalization resets every signal
-        with a Python handler to SIG_DFL (``_PySignal_Fini``) while DDS still tears down,
-        and a second Ctrl-C then killed the node (exit code -2); an ignored one stays
-        ignored.
-        """
-        self.stopping = True
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, signal.SIG_IGN)
+        super().__init__((signal.SIGINT, signal.SIGTERM))
 
 
 EXECUTORS = ('single', 'events')

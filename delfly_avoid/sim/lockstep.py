@@ -35,7 +35,6 @@ from .vehicle import VehicleConfig
 from .world import load_room, World
 from ..control import ControlConfig, RudderController
 from ..optic_flow import FlowConfig, OpticFlow
-from ..system import CUES
 from ..textons import default_dictionary_path, TextonConfig, TextonDictionary, TextonEntropy
 from ..timing import RateGate
 
@@ -119,6 +118,7 @@ def cue_cores(cfg):
     tex_cfg = TextonConfig()
     tex = TextonEntropy(TextonDictionary.load(default_dictionary_path()), cfg.samples,
                         tex_cfg.image_width, tex_cfg.image_height, seed=cfg.seed)
+    from ..system import CUES        # (system.py takes the flight defaults from here)
     ctl = None
     if CUES[cfg.cues] is not None:
         ctl = RudderController(ControlConfig.from_params({**CUES[cfg.cues], **cfg.control}))
@@ -126,7 +126,22 @@ def cue_cores(cfg):
 
 
 def fly(cfg):
-    """Fly one seeded flight in lock-step; return a Flight."""
+    """
+    Fly one seeded flight in lock-step, without ROS.
+
+    Parameters
+    ----------
+    cfg : FlightConfig
+        The room, duration (s), seed, degradation, cue selection, frame rate (Hz) and
+        the overrides of the rudder_controller and optic_flow parameters.
+
+    Returns
+    -------
+    Flight
+        Per-frame rows (time s, pose m and rad, cues, command), the turns started and the
+        collisions; the same seed gives the same flight.
+
+    """
     room = cached_room(cfg.room)
     world = World(room, cfg.vehicle, seed=cfg.seed, degradation=cfg.degradation, fps=cfg.fps)
     vehicle = world.vehicle

@@ -63,7 +63,7 @@ from . import cli
 from .cli import controller_settings, rooms as room_arg, seed_range, seeds as seeds_arg
 from .flights import fly_many
 from .plot import flight_series, plot_flight
-from .pool import WorkerInterrupt
+from .pool import install_worker, WORKER
 from .. import params as P
 from ..sim.lockstep import FlightConfig, fly
 from ..sim.metrics import rates
@@ -112,7 +112,7 @@ def _one_inprocess(w):
 
 def _worker_domain(counter, base):
     """Give this worker its own ROS_DOMAIN_ID (1-101): concurrent flights never meet."""
-    WorkerInterrupt.install()
+    install_worker()
     with counter.get_lock():
         index = counter.value
         counter.value += 1
@@ -139,7 +139,7 @@ def _one_nodes(w):
                     contextlib.redirect_stdout(log):
                 s = demo.run(opts)
         except RuntimeError as e:
-            if WorkerInterrupt.interrupted:   # its nodes got the Ctrl-C too: no retry
+            if WORKER.interrupted:   # its nodes got the Ctrl-C too: no retry
                 raise KeyboardInterrupt from None
             errors.append(f'attempt {attempt}: {e}')
             continue

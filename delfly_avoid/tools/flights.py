@@ -34,7 +34,7 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 import functools
 
-from .pool import fly_on_pool, WorkerInterrupt
+from .pool import fly_on_pool, install_worker
 from ..sim.lockstep import FlightConfig
 
 
@@ -82,7 +82,7 @@ def fly_many(one, items, record, client=None, workers=2, initializer=None, inita
     workers : int
         The process pool's size.
     initializer, initargs
-        The pool workers' initializer (default: :meth:`WorkerInterrupt.install`).
+        The pool workers' initializer (default: :func:`.pool.install_worker`).
     desc : str
         The progress bar's label (the process pool's).
 
@@ -95,7 +95,7 @@ def fly_many(one, items, record, client=None, workers=2, initializer=None, inita
     items = list(items)
     if client is not None:
         return _fly_on_client(client, one, items, record)
-    pool = ProcessPoolExecutor(workers, initializer=initializer or WorkerInterrupt.install,
+    pool = ProcessPoolExecutor(workers, initializer=initializer or install_worker,
                                initargs=initargs)
     return fly_on_pool(pool, functools.partial(_indexed, one), list(enumerate(items)),
                        lambda _pair, result: record(*result), desc)

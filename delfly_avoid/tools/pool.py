@@ -16,7 +16,7 @@
 Flights on a process pool that Ctrl-C stops at once, keeping every flight that finished.
 
 :func:`fly_on_pool` flies ``one(item)`` for every item on a ``ProcessPoolExecutor``
-whose workers run :meth:`WorkerInterrupt.install`, and hands each result to ``record``
+whose workers run :func:`install_worker`, and hands each result to ``record``
 as it arrives. On Ctrl-C (KeyboardInterrupt in the main process) it cancels the queued
 flights, sends SIGINT to every worker (the running flight ends; a node-engine flight
 stops its node processes first), records what finished meanwhile, and terminates a
@@ -32,51 +32,56 @@ import time
 
 from tqdm import tqdm
 
+from ..interrupts import FirstSignal
 
-class WorkerInterrupt:
+
+class WorkerInterrupt(FirstSignal):
     """
     SIGINT in a worker process: stop the flight it is flying, once; never an idle worker.
 
     A terminal's Ctrl-C reaches the tool, its workers and their node processes at once,
     and the tool sends SIGINT to its workers again: the first one ends the running
     flight (KeyboardInterrupt, so the flight stops its node processes), any later one is
-    ignored, and a worker that waits for work stays until the pool shuts down.
+    ignored, and a worker that waits for work stays until the pool shuts down. One per
+    worker process (:data:`WORKER`); it raises only while a flight runs.
     """
 
-    busy = False
-    interrupted = False
+    def __init__(self):
+        super().__init__((signal.SIGINT,), raising=False)
 
-    @classmethod
-    def install(cls):
-        """Make this the worker's SIGINT handler (a pool's ``initializer``)."""
-        signal.signal(signal.SIGINT, cls.handle)
+    @property
+    def interrupted(self):
+        """Return whether the worker got its Ctrl-C."""
+        return self.stopping
+
+    def install(self):
+        """Make this the worker's SIGINT handler; SIGUSR1 prints its Python stacks."""
+        super().install()
         # SIGUSR1: the worker's Python stacks to stderr (sent before a stuck one is killed)
         with contextlib.suppress(OSError, ValueError, AttributeError):   # no stderr fd
             faulthandler.register(signal.SIGUSR1, all_threads=True)
 
-    @classmethod
-    def handle(cls, signum, frame):
-        """Raise KeyboardInterrupt in a busy worker, the first time only."""
-        if cls.interrupted:
-            return
-        cls.interrupted = True
-        if cls.busy:
-            raise KeyboardInterrupt
-
-    @classmethod
-    def call(cls, one, item):
+    def call(self, one, item):
         """Return ``one(item)``, unless the tool was interrupted before it began."""
-        if cls.interrupted:
+        if self.stopping:
             raise KeyboardInterrupt
-        cls.busy = True
+        self.raising = True               # a signal now ends the running flight
         try:
             return one(item)
         finally:
-            cls.busy = False
+            self.raising = False
+
+
+WORKER = WorkerInterrupt()
+
+
+def install_worker():
+    """Install this worker process's :data:`WORKER` (a pool's ``initializer``)."""
+    WORKER.install()
 
 
 def _call(one, item):
-    return WorkerInterrupt.call(one, item)
+    return WORKER.call(one, item)
 
 
 def fly_on_pool(executor, one, items, record, desc, grace=60.0):
@@ -86,7 +91,7 @@ def fly_on_pool(executor, one, items, record, desc, grace=60.0):
     Parameters
     ----------
     executor : concurrent.futures.ProcessPoolExecutor
-        Its workers installed :meth:`WorkerInterrupt.install`; shut down on return.
+        Its workers installed :func:`install_worker`; shut down on return.
     one : callable
         A picklable function of one item.
     items : list
