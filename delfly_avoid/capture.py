@@ -195,7 +195,25 @@ class FolderSource(FrameSource):
 
 
 def open_source(source, width=0, height=0, fps=0.0, folder_rate=DEFAULT_FOLDER_RATE):
-    """Return the FrameSource of a source string; raise SourceError when it cannot be."""
+    """
+    Return the FrameSource of a source string; raise SourceError when it cannot be.
+
+    Parameters
+    ----------
+    source : str
+        A camera index or device (0, /dev/video0), a video file or an image folder.
+    width, height : int
+        Camera: the frame size to request (px; 0 = the device's).
+    fps : float
+        Camera: the frame rate to request (Hz; 0 = the device's).
+    folder_rate : float
+        Folder: frames a second (Hz).
+
+    Returns
+    -------
+    FrameSource
+
+    """
     kind = source_kind(source)
     if kind == 'device':
         return DeviceSource(source, width, height, fps)

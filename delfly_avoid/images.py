@@ -72,7 +72,24 @@ def _pixels(msg):
 
 
 def to_gray(msg):
-    """Return the message as a 2-D uint8 gray image (a copy, safe to keep)."""
+    """
+    Return the message as a 2-D uint8 gray image (a copy, safe to keep).
+
+    Parameters
+    ----------
+    msg : sensor_msgs.msg.Image
+        mono8, mono16, rgb8, bgr8, rgba8, bgra8, yuv422 or yuv422_yuy2.
+
+    Returns
+    -------
+    ndarray, shape (height, width), uint8
+
+    Raises
+    ------
+    ImageError
+        An encoding it does not know, or a size that does not match the data.
+
+    """
     enc, px = _pixels(msg)
     if enc in ('mono8', '8uc1'):
         return np.array(px, dtype=np.uint8)

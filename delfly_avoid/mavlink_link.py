@@ -130,7 +130,24 @@ def load_signing_key(path):
 
 
 def command_to_pwm(command, center=1500, half_range=500, reverse=False):
-    """Map a rudder command in [-1, 1] (clamped) to a PWM pulse width in us."""
+    """
+    Map a rudder command in [-1, 1] (clamped) to a PWM pulse width in us.
+
+    Parameters
+    ----------
+    command : float
+        The rudder command, positive to the left (REP 103); clamped to [-1, 1].
+    center, half_range : int
+        PWM for command 0, and the change for +-1 (us).
+    reverse : bool
+        Reverse the direction.
+
+    Returns
+    -------
+    int
+        The pulse width (us).
+
+    """
     c = max(-1.0, min(1.0, float(command)))
     if reverse:
         c = -c
@@ -347,7 +364,20 @@ class MavLink:
             mavlink.MAV_STATE_ACTIVE))
 
     def send_command(self, command):
-        """Send one rudder command in the configured output form."""
+        """
+        Send one rudder command in the configured output form.
+
+        Parameters
+        ----------
+        command : float
+            The rudder command in [-1, 1] (positive = left, REP 103).
+
+        Returns
+        -------
+        bool
+            Whether a frame went out (False while the link is down).
+
+        """
         cfg = self.config
         if cfg.output == 'manual_control':
             x, y, z, r = manual_control_axes(-command if cfg.reverse else command)

@@ -317,6 +317,21 @@ def half_taus(x, rates, width):
     the taus, because a far or receding point has a rate near or below 0 and a tau that
     jumps between +-inf. Negative = the half recedes; NaN = fewer than HALF_MIN_VECTORS
     vectors there. Where a wall is nearer on one side, that half expands faster.
+
+    Parameters
+    ----------
+    x : ndarray
+        The vectors' columns (px).
+    rates : ndarray
+        Their expansion rates (1/s).
+    width : int
+        The image width (px).
+
+    Returns
+    -------
+    tuple of float
+        tau of the left and of the right half (s).
+
     """
     out = []
     for half in (x < width / 2, x >= width / 2):

@@ -321,6 +321,19 @@ class TextonEntropy:
         drawn from a generator of their own, so that the whole frame's TMG is the same
         with or without the halves. A surface that fills one side of the view close up
         has little appearance variation on that side, whatever the other side shows.
+
+        Parameters
+        ----------
+        gray : ndarray
+            The frame (uint8 gray, resized to width x height first).
+        samples : int
+            Random patches in each half.
+
+        Returns
+        -------
+        tuple of float
+            The entropy (bit) of the left and of the right half.
+
         """
         img = self.prepare(gray)
         s, half = int(samples), (self.width - self.dictionary.w) // 2 + 1

@@ -37,7 +37,20 @@ class RateGate:
         self._next = None
 
     def due(self, t):
-        """Return True when the frame at time t (s) should be processed."""
+        """
+        Return True when the frame at time t (s) should be processed.
+
+        Parameters
+        ----------
+        t : float
+            The frame's time (s); a time before the last one seen, or one more than a
+            period past the next due time, restarts the gate at it.
+
+        Returns
+        -------
+        bool
+
+        """
         if self._next is None or (self._last is not None and t < self._last) \
                 or t - self._next > self.period:
             self._next = t

@@ -275,3 +275,27 @@ def test_a_replay_without_a_subscriber_starts_after_its_timeout(tmp_path):
         out = cs.output()
     assert 'no subscriber on /camera/image_raw after 0.5 s: starting anyway' in out, out
     assert 'after 3 frames' in out, out
+
+
+def test_the_calibration_path_from_videos_to_a_running_controller(approach, tester, tmp_path):
+    """docs/evaluation.md's path: approaches on video, the contact, calibrate, --params-file."""
+    import yaml
+    from delfly_avoid.sim.sequences import wall_approach
+    from delfly_avoid.textons import TextonDictionary
+    from delfly_avoid.tools import evaluate_cues
+    _, video, _ = approach
+    other = wall_approach(tau_start=3.0, tau_end=0.3, speed=1.0, degradation=0.5, seed=7)
+    second = write_video(tmp_path / 'second.avi', other['frames'], fps=30.0)
+    out = tmp_path / 'calibration'
+    assert evaluate_cues.main(['--out', str(out), '--video', video, second,
+                               '--contact-time', '3.0', '--calibrate', '--max-fpr', '0.2',
+                               '--quiet']) == 0
+    path = out / 'calibrated_params.yaml'
+    section = yaml.safe_load(path.read_text())['/**/rudder_controller']['ros__parameters']
+    record = TextonDictionary.load(str(out / 'textons_calibrated.json')).calibration
+    assert section == {'paper': record['thresholds'], 'adaptive': record['thresholds']}
+    assert record['operating_point']['fpr'] <= 0.2 and record['operating_point']['tpr'] > 0.5
+    names = [f'{p}.{k}' for p in section for k in section[p]]
+    with NodeProcess('rudder_controller', params_file=str(path)):
+        got = tester.get_parameters('/rudder_controller', names)
+    assert got == {f'{p}.{k}': v for p in section for k, v in section[p].items()}

@@ -207,14 +207,14 @@ def test_evaluate_cues_cli_writes_every_output_and_calibrates(tmp_path, capsys):
     params = yaml.safe_load((out / 'calibrated_params.yaml').read_text())
     got = params['/**/rudder_controller']['ros__parameters']
     record = TextonDictionary.load(str(out / 'textons_calibrated.json')).calibration
-    assert {f'paper.{k}': v for k, v in record['thresholds'].items()} == got
+    assert got == {'paper': record['thresholds'], 'adaptive': record['thresholds']}
     assert record['tau_star'] == pytest.approx(4 / 3)
     assert record['operating_point']['fpr'] <= 0.2
     assert set(record['auc']) == set(E.RULES)
     # what the file says is what the core picks from the same frames (frames.csv keeps
     # 6 significant digits)
     cal = E.calibrate(frames, 4 / 3, 0.2)
-    assert cal.params() == pytest.approx(got, rel=1e-5)
+    assert cal.thresholds() == pytest.approx(got['paper'], rel=1e-5)
     json.dumps(record)
 
 

@@ -208,3 +208,14 @@ def test_a_flickering_gain_is_not_an_expansion(seed):
     assert fired == 0
     assert np.mean([math.isfinite(e.tau) for e in est]) > 0.9
     assert fires(False)[0] >= 3
+
+
+def test_tau_of_holds_at_the_frame_rates_a_real_link_gives():
+    """5-30 fps and dropped frames: the core compares frames on their stamps."""
+    from delfly_avoid.tools.bench.flow_rates import tau_errors
+    err = {fps: np.median(tau_errors(fps, seeds=2)) for fps in (30.0, 10.0, 5.0)}
+    dropped = np.median(tau_errors(30.0, seeds=2, drop=1 / 3))
+    assert err[10.0] <= 1.5 * err[30.0], err          # the issue's floor
+    assert max(err.values()) < 0.05 and dropped < 0.05, (err, dropped)
+    # on a nominal 30 Hz clock instead of the stamps, 10 fps would read tau a third of
+    # the truth: an error of about 0.67, not a few percent

@@ -228,7 +228,21 @@ class ImageSync:
         return None
 
     def next_image(self, t):
-        """Return the Image to decide at time t, or None; it is marked decided."""
+        """
+        Return the Image to decide at time t, or None; it is marked decided.
+
+        Parameters
+        ----------
+        t : float
+            The time now (s), on the cues' clock.
+
+        Returns
+        -------
+        Image or None
+            The cues of the image due (tau, sigma s; yaw rate rad/s; entropy bit; the halves),
+            or None when no new image is complete.
+
+        """
         cfg = self.config
         if cfg.use_optic_flow or (self.flow is not None and
                                   t - self.flow[0] <= cfg.input_timeout):

@@ -17,7 +17,8 @@ The calibration of the flight rule's thresholds at a documented operating point.
 
 :func:`calibrate` picks (tau_max, tau_sigma_max, entropy_threshold) of ``(tau_OF and
 sigma_OF) or TMG`` with the most true positives at a false-positive rate of at most
-``max_fpr``; :func:`params_yaml` writes them as the paper policy's parameters. No rclpy.
+``max_fpr``; :func:`params_yaml` writes them as the thresholds of the policies named (by
+default the paper's). No rclpy.
 """
 
 from dataclasses import dataclass
@@ -49,9 +50,9 @@ class Calibration:
         return {'tau_max': float(self.tau_max), 'tau_sigma_max': float(self.tau_sigma_max),
                 'entropy_threshold': float(self.entropy_threshold)}
 
-    def params(self, policy='paper'):
-        """Return the rudder_controller parameters: the thresholds of ``policy``."""
-        return {f'{policy}.{k}': v for k, v in self.thresholds().items()}
+    def params(self, policies=('paper',)):
+        """Return the rudder_controller parameters: the thresholds of each policy named."""
+        return {f'{p}.{k}': v for p in policies for k, v in self.thresholds().items()}
 
 
 def calibrate(table, tau_star=4 / 3, max_fpr=0.05, entropy='entropy_s100', levels=24,
@@ -102,9 +103,16 @@ def calibrate(table, tau_star=4 / 3, max_fpr=0.05, entropy='entropy_s100', level
                        n_pos=n_pos, n_neg=n_neg)
 
 
-def params_yaml(cal, comment=''):
-    """Return a params file with the calibrated rudder_controller section (any namespace)."""
+def params_yaml(cal, comment='', policies=('paper',)):
+    """
+    Return a params file with the calibrated rudder_controller section (any namespace).
+
+    The three thresholds go to each of ``policies`` (its ``<policy>:`` mapping, as ROS 2
+    params files nest dotted names).
+    """
     lines = [f'# {c}' for c in comment.splitlines()] if comment else []
     lines += ['/**/rudder_controller:', '  ros__parameters:']
-    lines += [f'    {k}: {v!r}' for k, v in cal.params().items()]
+    for policy in policies:
+        lines.append(f'    {policy}:')
+        lines += [f'      {k}: {v!r}' for k, v in cal.thresholds().items()]
     return '\n'.join(lines) + '\n'

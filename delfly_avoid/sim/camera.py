@@ -84,7 +84,22 @@ class Camera:
         return depth, what, (dx, dy, s_wall, seg)
 
     def render(self, x, y, z, yaw):
-        """Return a float32 (H, W) gray image in [0, 255]."""
+        """
+        Return a float32 (H, W) gray image in [0, 255].
+
+        Parameters
+        ----------
+        x, y, z : float
+            The camera's position (m, room frame; z = height).
+        yaw : float
+            Its heading (rad, REP 103: counter-clockwise from +x).
+
+        Returns
+        -------
+        ndarray, shape (H, W), float32
+            Gray levels in [0, 255], before the DelFly degradations.
+
+        """
         depth, what, (dx, dy, s_wall, seg) = self.depth(x, y, z, yaw)
         room = self.room
         h, w = depth.shape
@@ -137,7 +152,21 @@ class Degradation:
         self.phase = self.rng.uniform(0, 2 * math.pi)
 
     def apply(self, img, t):
-        """Degrade a float or uint8 frame taken at time t (s); return uint8."""
+        """
+        Degrade a float or uint8 frame taken at time t (s); return uint8.
+
+        Parameters
+        ----------
+        img : ndarray, shape (H, W)
+            The rendered frame (float or uint8 gray levels).
+        t : float
+            Its time (s): the flapping phase of the read-out deformation.
+
+        Returns
+        -------
+        ndarray, shape (H, W), uint8
+
+        """
         k = self.strength
         img = np.asarray(img, np.float32)
         if k <= 0:

@@ -83,7 +83,21 @@ class Vehicle:
         return VehicleState(pose[0], pose[1], math.radians(pose[2]), z=self.config.height)
 
     def step(self, command, dt):
-        """Advance by dt with a rudder command in [-1, 1] (positive = turn left)."""
+        """
+        Advance by dt with a rudder command in [-1, 1] (positive = turn left).
+
+        Parameters
+        ----------
+        command : float
+            The rudder command in [-1, 1] (positive = turn left, REP 103).
+        dt : float
+            The time step (s).
+
+        Notes
+        -----
+        Updates ``state`` in place: the pose (m, rad) and the yaw rate (rad/s).
+
+        """
         c = self.config
         s = self.state
         command = max(-1.0, min(1.0, float(command)))

@@ -288,6 +288,18 @@ class World:
 
         After a collision the vehicle is launched again (caught by the pilot), and the
         new frame shows the launch pose.
+
+        Parameters
+        ----------
+        command : float
+            The rudder command in [-1, 1] applied over this frame (positive = left).
+
+        Returns
+        -------
+        dict or None
+            ``{'t', 'x', 'y'}`` (s, m) of a collision (the DelFly is then launched again), or
+            None.
+
         """
         v = self.vehicle
         if self.t >= self.start_delay:

@@ -41,7 +41,8 @@ auc.csv, roc.png (fig. 5) and prints tables like the paper's tables 1-2. With --
 it also picks tau_max, tau_sigma_max and entropy_threshold of (tau_OF and sigma_OF) or
 TMG: the most true positives at a false-positive rate <= --max-fpr, at tau* =
 --tau-star; it writes
-calibrated_params.yaml (for --params-file) and a copy of the dictionary carrying the
+calibrated_params.yaml (for --params-file: the thresholds of --policies, by default the
+paper's and the default controller's) and a copy of the dictionary carrying the
 calibration record (or, with --in-place, records it in --dictionary itself).
 """
 
@@ -56,6 +57,7 @@ import numpy as np
 from . import cli
 from .. import evaluation as E
 from .. import topics as T
+from ..control import DEFAULT, POLICIES
 from ..control.paper import LITERAL
 from ..images import ImageError
 from ..optic_flow import FlowConfig
@@ -67,6 +69,12 @@ def _fraction(text):
         a, b = text.split('/')
         return float(a) / float(b)
     return float(text)
+
+
+# the policies whose configs carry the three calibrated thresholds
+THRESHOLD_POLICIES = tuple(name for name, p in POLICIES.items()
+                           if {'tau_max', 'tau_sigma_max', 'entropy_threshold'} <=
+                           set(p.config.__dataclass_fields__))
 
 
 def parser():
@@ -106,6 +114,10 @@ def parser():
     ap.add_argument('--fix', nargs='+', default=[], metavar='NAME=VALUE',
                     help='keep thresholds fixed while calibrating the others, e.g. '
                          'tau_max=2.0 tau_sigma_max=2.0')
+    ap.add_argument('--policies', nargs='+', choices=THRESHOLD_POLICIES,
+                    default=list(dict.fromkeys(('paper', DEFAULT))),
+                    help='the policies whose thresholds calibrated_params.yaml sets '
+                         '(default: paper and the default controller)')
     ap.add_argument('--in-place', action='store_true',
                     help='write the calibration record into --dictionary itself')
     ap.add_argument('--quiet', action='store_true', help='no progress bar')
@@ -312,12 +324,13 @@ def calibrate(opts, table, dictionary, dict_path, sources):
                f'{ {k: LITERAL[k] for k in E.CALIBRATED} }')
     params = os.path.join(opts.out, 'calibrated_params.yaml')
     with open(params, 'w', encoding='utf-8') as f:
-        f.write(E.params_yaml(cal, comment))
+        f.write(E.params_yaml(cal, comment, opts.policies))
     dictionary.calibration = record
     out = dict_path if opts.in_place else os.path.join(opts.out, 'textons_calibrated.json')
     dictionary.save(out)
     print(f'\ncalibrated at tau* = {opts.tau_star:.4g} s, FPR <= {opts.max_fpr}: '
-          f'{json.dumps(cal.params())} (TPR {cal.tpr:.3f}, FPR {cal.fpr:.3f})')
+          f'{json.dumps(cal.thresholds())} (TPR {cal.tpr:.3f}, FPR {cal.fpr:.3f}), for '
+          f'{", ".join(opts.policies)}')
     print(f'  params file: {params}\n  dictionary with its calibration record: {out}')
 
 
