@@ -200,6 +200,22 @@ def start_processes(one_process, conf):
     return procs, out
 
 
+def join_or_kill(procs, grace=10.0):
+    """
+    Wait for the stopped node processes; SIGKILL one still there after ``grace`` s.
+
+    A process can hang in its own teardown: Fast DDS 2.14 has been seen spinning in
+    ``DomainParticipant::set_listener`` inside ``destroy_node`` for good, and a child
+    left alive would then hold up the interpreter's exit (multiprocessing joins it).
+    """
+    for p in procs:
+        p.join(grace)
+        if p.is_alive():
+            print(f'{p.name} did not exit {grace:g} s after SIGTERM: killed', flush=True)
+            p.kill()
+            p.join(5.0)
+
+
 def main(argv=None):
     """Command-line entry point."""
     opts = parser().parse_args(argv)
@@ -247,8 +263,7 @@ def main(argv=None):
         for p in procs.values():
             p.terminate()
         lat = out.get(timeout=30)
-        for p in procs.values():
-            p.join(10)
+        join_or_kill(procs.values())
         probe.destroy_node()
         rclpy.try_shutdown()
     return report(np.asarray([ms for t, ms in lat if t0 <= t < t0 + wall], float), rate, cpu)
