@@ -47,7 +47,7 @@ def flights(tmp_path_factory):
 # between the frames changes with the machine's load, so one seed flies a slightly
 # different track every run (the exact flights are pinned in lock-step, in
 # test_lockstep_nodes.py). Fig. 6 hits this room's walls 0.13 times a minute on held-out
-# seeds, and this flight's track touched a wall once in 3 of 19 runs of it (two
+# seeds, and this flight's track touched a wall once in 3 of 22 runs of it (two
 # sessions, most with a core busy); the released rudder hits them about 3 times in 20 s.
 # The flight time is measured on the pose stamps, on the wall clock, while the simulator
 # stops after its frames' 20 s: with a core kept busy its 30 Hz timer ran 1 % late (20.2 s).
