@@ -38,7 +38,7 @@ from .optic_flow import FlowConfig
 from .sim import mav_vehicle
 from .sim.lockstep import FlightConfig
 from .sim.vehicle import VehicleConfig
-from .spec import MAX_LIST, MAX_STRING, Param, prefixed, RATE, validate  # noqa: F401
+from .spec import Param, prefixed, RATE, validate  # noqa: F401 (validate: P.validate)
 from .textons import TextonConfig
 
 

@@ -45,12 +45,6 @@ COVERAGE_WEIGHT = 2.0
 TURNING_SLACK, COVERAGE_SHARE, FLOOR_WEIGHT = 0.05, 0.9, 10.0
 
 
-def totals(summaries):
-    """Return collisions a minute, the mean turning fraction and the mean coverage."""
-    r = rates(summaries)
-    return r['collisions_per_min'], r['turning_fraction'], r['coverage']
-
-
 def reference_floors(summaries):
     """Return {room: (turning fraction, coverage)} of the reference controller's flights."""
     rooms = per_room(summaries)
@@ -61,9 +55,9 @@ def floor_misses(summaries, floors):
     """Return the sum over rooms of the turning above and the coverage below the floors."""
     missed = 0.0
     for room, (turning_ref, coverage_ref) in floors.items():
-        _, turning, coverage = totals([s for s in summaries if s['room'] == room])
-        missed += max(0.0, turning - turning_ref - TURNING_SLACK)
-        missed += max(0.0, COVERAGE_SHARE * coverage_ref - coverage)
+        r = rates([s for s in summaries if s['room'] == room])
+        missed += max(0.0, r['turning_fraction'] - turning_ref - TURNING_SLACK)
+        missed += max(0.0, COVERAGE_SHARE * coverage_ref - r['coverage'])
     return missed
 
 
@@ -83,8 +77,9 @@ def score(summaries, turning_weight=TURNING_WEIGHT, coverage_weight=COVERAGE_WEI
     """
     if not summaries:
         return math.inf
-    collisions, turning, coverage = totals(summaries)
-    value = collisions + turning_weight * turning + coverage_weight * (1.0 - coverage)
+    r = rates(summaries)
+    value = (r['collisions_per_min'] + turning_weight * r['turning_fraction'] +
+             coverage_weight * (1.0 - r['coverage']))
     if floors:
         value += FLOOR_WEIGHT * floor_misses(summaries, floors)
     return value

@@ -24,17 +24,12 @@ owns its defaults, in the policy's own module. No rclpy.
 
 from dataclasses import dataclass, field, fields, replace
 
-from .policy import TIME_EPS, TURN_MAX_STEP_S, TURN_MAX_STEPS  # noqa: F401 (re-exported)
 from ..configs import config_from
 
 
 def _registry():
     from . import registry       # (the policies import this module's neighbours)
     return registry
-
-
-def _default_policies():
-    return {name: p.make_config() for name, p in _registry().POLICIES.items()}
 
 
 def _default_controller():
@@ -59,7 +54,10 @@ class ControlConfig:
     policies: dict = field(default_factory=dict)
 
     def __post_init__(self):
-        self.policies = {**_default_policies(), **self.policies}
+        given = self.policies           # the registered ones not given: their defaults
+        self.policies = {name: given[name] if name in given else p.make_config()
+                         for name, p in _registry().POLICIES.items()}
+        self.policies.update(given)
 
     def __getattr__(self, name):
         policies = self.__dict__.get('policies')

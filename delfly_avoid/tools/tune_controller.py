@@ -52,10 +52,11 @@ import time
 from . import cli
 from .cli import rooms as room_arg, seed_range, seeds as seeds_arg
 from .flights import FlightJob, fly_job, fly_many
-from ..sim.metrics import per_room
-from ..tuning import totals
+from ..sim.metrics import per_room, rates
 
 PIP = 'python3 -m pip install "optuna>=4" "dask[distributed]>=2024.1"'
+# the figures of a set of flights (sim.metrics.rates) a trial keeps, also per room
+FIGURES = ('collisions_per_min', 'turning_fraction', 'coverage')
 TRIAL_COLUMNS = ('trial', 'score', 'collisions_per_min', 'turning_fraction', 'coverage',
                  'flights', 'seconds')
 
@@ -233,16 +234,12 @@ def run_study(args, client, study, flights_bar=None):
         results = [[s for s, o in zip(done_flights, owner) if o == k]
                    for k in range(len(batch))]
         for trial, res in zip(batch, results):
-            coll, turning, cov = totals(res)
-            for key, value in (('collisions_per_min', coll), ('turning_fraction', turning),
-                               ('coverage', cov), ('flights', len(res)),
-                               ('seconds', time.perf_counter() - t0)):
-                trial.set_user_attr(key, value)
-            for name in args.room_map:              # and per room, for the floors
-                c, tf, cv = totals([s for s in res if s['room'] == name])
-                trial.set_user_attr(f'{name}:collisions_per_min', c)
-                trial.set_user_attr(f'{name}:turning_fraction', tf)
-                trial.set_user_attr(f'{name}:coverage', cv)
+            for room in [None, *args.room_map]:    # all flights, then per room (the floors)
+                r = rates([s for s in res if room is None or s['room'] == room])
+                for key in FIGURES:
+                    trial.set_user_attr(key if room is None else f'{room}:{key}', r[key])
+            trial.set_user_attr('flights', len(res))
+            trial.set_user_attr('seconds', time.perf_counter() - t0)
             study.tell(trial, tuning.score(res, args.turning_weight, args.coverage_weight,
                                            floors))
             done += 1
