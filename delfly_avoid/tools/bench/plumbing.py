@@ -129,6 +129,7 @@ def _process(roles, ready, out, opts):
     import rclpy
     from rclpy.executors import ExternalShutdownException
 
+    from ...interrupts import FirstSignal
     from ...nodes.common import make_executor
 
     rclpy.init()
@@ -138,11 +139,11 @@ def _process(roles, ready, out, opts):
         nodes.append(rclpy.create_node(f'plumbing_{role}'))
         _make(role, nodes[-1], opts, latencies)
         executor.add_node(nodes[-1])
-    stop = []
-    signal.signal(signal.SIGTERM, lambda *a: stop.append(1))
+    stop = FirstSignal((signal.SIGTERM,), raising=False)    # the loop ends at SIGTERM
+    stop.install()
     ready.set()
     try:
-        while not stop:
+        while not stop.stopping:
             executor.spin_once(timeout_sec=0.05)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
