@@ -45,11 +45,19 @@ CUES = {
 OLD_CUES = {'paper': 'both'}
 
 
-def cue_selection(name):
-    """Return the cue selection ``name`` names (an old spelling warns), else ValueError."""
+def cue_selection(name, warn=None):
+    """
+    Return the cue selection ``name`` names, else ValueError.
+
+    An old spelling is passed to ``warn`` with the message (default: a FutureWarning).
+    """
     if name in OLD_CUES:
-        warnings.warn(f'the cue selection {name!r} is now {OLD_CUES[name]!r}; the old name '
-                      'goes in the next release', FutureWarning, stacklevel=2)
+        message = (f'the cue selection {name!r} is now {OLD_CUES[name]!r}; the old name '
+                   'goes in the next release')
+        if warn is None:
+            warnings.warn(message, FutureWarning, stacklevel=2)
+        else:
+            warn(message)
         name = OLD_CUES[name]
     if name not in CUES:
         raise ValueError(f'no cue selection {name!r}; the selections: {list(CUES)}')

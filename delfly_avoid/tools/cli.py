@@ -206,16 +206,14 @@ class _Cues(argparse.Action):
     OLD = ('--rule', '--rules')
 
     def __call__(self, parser, namespace, values, option_string=None):
-        from ..system import CUES, OLD_CUES
+        from ..system import cue_selection
+
+        def warn(message):
+            print(f'{parser.prog}: warning: {message}', file=sys.stderr)
         if option_string in self.OLD:
-            print(f'{parser.prog}: warning: {option_string} is now --cues (the old name goes '
-                  'in the next release)', file=sys.stderr)
+            warn(f'{option_string} is now --cues (the old name goes in the next release)')
         names = values if isinstance(values, list) else [values]
-        for old in sorted(set(names) & set(OLD_CUES)):
-            print(f'{parser.prog}: warning: the cue selection {old!r} is now '
-                  f'{OLD_CUES[old]!r}', file=sys.stderr)
-        names = [OLD_CUES.get(n, n) for n in names]
-        assert all(n in CUES for n in names)            # (argparse checked the choices)
+        names = [cue_selection(n, warn) for n in names]   # (argparse checked the choices)
         setattr(namespace, self.dest, names if isinstance(values, list) else names[0])
 
 
