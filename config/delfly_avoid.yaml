@@ -94,12 +94,12 @@
     # The avoidance policy: paper = fig. 6 exactly: the thresholds and the open-loop turn_sequence of paper.*; adaptive = the same cues on thresholds of its own, more detections (a near or a plain image half, optic flow lost) and a turn that lasts while detected; its side is fixed (turn_direction right, as shipped) or away from the nearer image half; the adaptive.* parameters, tuned in closed loop (docs/control.md).
     controller: "adaptive"
     paper:
-      # Detection when 0 <= tau_OF < tau_max ... The default is calibrated with entropy_threshold (the calibration record: tau* = 2 s, FPR <= 0.25, sigma held at the paper's 2 s); the paper: 2 s (config/paper.yaml). [s]
-      tau_max: 2.216
+      # Detection when 0 <= tau_OF < tau_max ... The default is calibrated with entropy_threshold (the calibration record: tau* = 2 s, FPR <= 0.2, sigma held at the paper's 2 s); the paper: 2 s (config/paper.yaml). [s]
+      tau_max: 2.722
       # ... and sigma_OF < tau_sigma_max (paper: 2 s). [s]
       tau_sigma_max: 2.0
-      # Detection when TMG entropy < entropy_threshold. The default is calibrated for the packaged dictionary, with tau_max (its calibration record: tau* = 2 s, FPR <= 0.25 on simulated approaches); the paper's 2.2 bits holds for its own dictionary only (config/paper.yaml). [bit]
-      entropy_threshold: 1.023
+      # Detection when TMG entropy < entropy_threshold. The default is calibrated for the packaged dictionary, with tau_max (its calibration record: tau* = 2 s, FPR <= 0.2 on simulated approaches); the paper's 2.2 bits holds for its own dictionary only (config/paper.yaml). [bit]
+      entropy_threshold: 2.557
       # A detection starts a turn only when |yaw rate| is below this (paper: 12 deg/s). [deg/s]
       yaw_rate_gate_deg_s: 12.0
       # Open-loop turn as (command, duration) pairs: [c1, d1, c2, d2, ...], commands in [-1, 1], durations in s (paper: -0.8 for ~1.5 s). One parameter, so `ros2 param set` changes it in one step.
@@ -110,13 +110,13 @@
       # Adaptive: ... and sigma_OF below this. [s]
       tau_sigma_max: 2.541
       # Adaptive: detection when TMG entropy is below this. [bit]
-      entropy_threshold: 0.914
+      entropy_threshold: 2.557
       # Adaptive: a detection starts a turn only when |yaw rate| is below this, or within adaptive.chain_window_s after a turn. [deg/s]
       yaw_rate_gate_deg_s: 34.08
       # Adaptive: detection also when the nearer image half's time-to-impact is below this (a wall beside the path); 0 = off. [s]
       half_tau_max: 1.19
       # Adaptive: detection also when the TMG entropy of an image half (appearance/sides) is below this and below the other half's by adaptive.side_entropy_margin (a plain surface close up on one side); 0 = off. [bit]
-      half_entropy_threshold: 0.4
+      half_entropy_threshold: 0.0
       # Adaptive: detection also when the optic flow has given no estimate (too few features tracked: a textureless surface filling the view) for this long, on the images' capture stamps; 0 = off. [s]
       flow_lost_s: 0.133
       # Adaptive: away = turn away from the nearer image half; right = always right, as the paper.

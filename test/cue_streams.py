@@ -29,11 +29,14 @@ import random
 
 from delfly_avoid.timing import RateGate
 
+# the thresholds the package shipped when test/data/paper_decisions.json was recorded
+# (calibrated on the renders before issue 28); the record pins fig. 6's decisions on them
+RECORDED = {'tau_max': 2.216, 'entropy_threshold': 1.023}
 CONFIGS = {
-    'paper': {},
+    'paper': {**RECORDED},
     'literal': {'tau_max': 2.0, 'entropy_threshold': 2.2},
-    'lockstep': {'appearance_rate_hz': 13.0},
-    'sequence': {'turn_commands': (-1.0, 0.4), 'turn_durations': (0.6, 0.3)},
+    'lockstep': {**RECORDED, 'appearance_rate_hz': 13.0},
+    'sequence': {**RECORDED, 'turn_commands': (-1.0, 0.4), 'turn_durations': (0.6, 0.3)},
 }
 
 

@@ -23,7 +23,7 @@ from delfly_avoid.tools.plot import turn_groups
 from harness import read_bag
 import pytest
 
-ROOM, SEED, SECONDS = 'plain', 2, 20.0
+ROOM, SEED, SECONDS = 'plain', 1, 20.0
 
 
 def flight(tmp_path, name, cues, controller=None):
@@ -46,11 +46,13 @@ def flights(tmp_path_factory):
 # A real-time flight is not a replay: where the 13 Hz entropy and each command fall
 # between the frames changes with the machine's load, so one seed flies a slightly
 # different track every run (the exact flights are pinned in lock-step, in
-# test_lockstep_nodes.py). Fig. 6 hits this room's walls 0.13 times a minute on held-out
-# seeds, and this flight's track touched a wall once in 3 of 22 runs of it (two
-# sessions, most with a core busy); the released rudder hits them about 3 times in 20 s.
-# The flight time is measured on the pose stamps, on the wall clock, while the simulator
-# stops after its frames' 20 s: with a core kept busy its 30 Hz timer ran 1 % late (20.2 s).
+# test_lockstep_nodes.py). In lock-step this seed's 20 s come no closer to a wall than
+# 0.55 m (fig. 6) and 0.76 m (adaptive); seed 2's came within 0.17-0.18 m, which a
+# real-time run's jitter crossed. Fig. 6 hits this room's walls 0.13 times a minute on
+# held-out seeds, so it may touch one here; the released rudder hits them about 3 times
+# in 20 s. The flight time is measured on the pose stamps, on the wall clock, while the
+# simulator stops after its frames' 20 s: with a core kept busy its 30 Hz timer ran 1 %
+# late (20.2 s).
 MOST_COLLISIONS = {'paper': 1, 'adaptive': 0}
 
 

@@ -111,9 +111,12 @@ def test_the_params_file_applies_in_a_namespace(tmp_path):
     changed = tmp_path / 'params.yaml'
     text = open(CONFIG, encoding='utf-8').read()
     assert text.count('    rate_hz: 13.0\n') == 1
-    changed.write_text(text.replace('    rate_hz: 13.0\n', '    rate_hz: 7.0\n')
-                       .replace('      entropy_threshold: 1.023\n',
-                                '      entropy_threshold: 1.5\n'))
+    paper = text.index('    paper:\n')               # the paper policy's section
+    value = P.defaults('rudder_controller')['paper.entropy_threshold']
+    old = f'      entropy_threshold: {value}\n'
+    at = text.index(old, paper)
+    text = text[:at] + '      entropy_threshold: 1.5\n' + text[at + len(old):]
+    changed.write_text(text.replace('    rate_hz: 13.0\n', '    rate_hz: 7.0\n'))
     with RosTester('ns_test') as tester, \
             NodeProcess('texton_entropy', namespace='/delfly', params_file=str(changed)), \
             NodeProcess('rudder_controller', namespace='/delfly', params_file=str(changed)):

@@ -61,7 +61,10 @@ def test_labelled_folder(tmp_path):
     assert list(seq.ttc) == [3.0, 2.5] and list(seq.t) == [0.0, 0.5]
     (tmp_path / 'plain.csv').write_text('t,ttc\n0,3\n1,2\n2,1\n')
     seq = E.labelled_folder(str(tmp_path), str(tmp_path / 'plain.csv'))
-    assert list(seq.ttc) == [3.0, 2.0, 1.0]
+    assert list(seq.ttc) == [3.0, 2.0, 1.0] and np.all(np.isnan(seq.distance))
+    (tmp_path / 'stereo.csv').write_text('t,ttc,distance\n0,3,3.1\n1,2,\n2,1,0.9\n')
+    seq = E.labelled_folder(str(tmp_path), str(tmp_path / 'stereo.csv'))
+    assert seq.distance[[0, 2]].tolist() == [3.1, 0.9] and math.isnan(seq.distance[1])
     (tmp_path / 'bad.csv').write_text('time,contact\n0,3\n')
     with pytest.raises(ValueError):
         E.labelled_folder(str(tmp_path), str(tmp_path / 'bad.csv'))
@@ -165,6 +168,19 @@ def test_frames_csv_round_trip(tmp_path):
     back = E.read_frames_csv(str(tmp_path / 'frames.csv'))
     assert math.isnan(back['tau'][0]) and list(back['tau'][1:]) == [1, 2, 3, 4]
     assert np.allclose(back['ttc_true'], tab['ttc_true'])
+    assert np.all(np.isnan(back['distance']))          # a table without distances
+
+
+def test_entropy_by_distance_known_answer():
+    d = np.array([0.5, 1.0, 1.4, 2.0, 4.0, 4.5, 6.0, np.nan])
+    tab = {'distance': d, 'entropy_s100': np.array([1.0, 2.0, 3.0, 2.5, 3.0, 3.4, 3.5, 0.0])}
+    rows = E.entropy_by_distance(tab, thresholds=[2.5, 3.2])
+    assert [(r['lo'], r['frames'], r['median']) for r in rows] == \
+        [(0.0, 3, 2.0), (1.5, 1, 2.5), (3.0, 2, 3.2), (5.0, 1, 3.5)]
+    assert rows[0]['below'] == pytest.approx([2 / 3, 1.0]) and rows[2]['below'] == [0.0, 0.5]
+    assert rows[0]['p10'] == pytest.approx(1.2) and rows[0]['p90'] == pytest.approx(2.8)
+    text = E.format_distance_table(rows, [2.5, 3.2])
+    assert '0-1.5' in text and '>= 5' in text and '66.7%' in text
 
 
 def test_photo_approach_stops_at_native_resolution_and_labels_a_constant_pace():
@@ -218,6 +234,23 @@ def test_evaluate_cues_cli_writes_every_output_and_calibrates(tmp_path, capsys):
     json.dumps(record)
 
 
+def test_evaluate_cues_sim_writes_tmg_by_distance(tmp_path, capsys):
+    import csv
+    from delfly_avoid.tools import evaluate_cues
+    out = tmp_path / 'out'
+    assert evaluate_cues.main(['--out', str(out), '--sim', 'plain', '--seeds', '7',
+                               '--approaches', '1', '--start-distance', '3.2',
+                               '--quiet']) == 0
+    text = capsys.readouterr().out
+    assert 'by distance to the wall ahead' in text
+    assert 'paper.entropy_threshold/adaptive.entropy_threshold' in text
+    rows = list(csv.DictReader(open(out / 'distance.csv', encoding='utf-8')))
+    assert [(r['lo'], r['hi']) for r in rows] == [('0', '1.5'), ('1.5', '3'), ('3', '5')]
+    frames = E.read_frames_csv(str(out / 'frames.csv'))
+    assert frames['distance'][0] == pytest.approx(3.2)
+    assert sum(int(r['frames']) for r in rows) == len(frames['t'])
+
+
 def test_bag_sequences_label_each_image_with_the_newest_ttc_and_split_at_jumps(tmp_path):
     from harness import image_msg, write_bag
     from std_msgs.msg import Float32
@@ -243,7 +276,8 @@ def test_room_approaches_fly_straight_at_a_wall_with_true_ttc():
     again = room_approaches('plain', seed=5, count=1, degradation=0.0)[0]
     assert np.array_equal(a.frames[10], again.frames[10])              # seeded
     for s in (a, b):
-        assert s.ttc[0] == pytest.approx(3.5 / 0.6)                     # 3.5 m at 0.6 m/s
+        assert s.ttc[0] == pytest.approx(5.5 / 0.6)                     # 5.5 m at 0.6 m/s
+        assert np.allclose(s.distance, 0.6 * s.ttc)                     # m to the wall ahead
         assert np.allclose(np.diff(s.ttc), -1 / 30.0, atol=1e-9)        # straight, no yaw
         assert 0 < s.ttc[-1] < s.ttc[0] and len(s.frames) > 100
         assert s.frames[0].shape == (120, 160)

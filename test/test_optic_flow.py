@@ -21,12 +21,17 @@ from delfly_avoid.sim.sequences import wall_approach
 import numpy as np
 import pytest
 
-# 'DelFly' = noise, blur, flicker and the line-by-line deformation of paper fig. 2;
-# 'noise+blur' = the same without the deformation (rows not shifted).
+# 'DelFly' = noise, blur, flicker and the line-by-line deformation of paper fig. 2, at
+# full strength, on the sensor model before issue 28 (noise 5, no contrast loss, no JPEG):
+# the floors of the estimator itself; 'noise+blur' = the same without the deformation
+# (rows not shifted); 'camera' = the flights' DelFly camera (the default degradation at
+# the flights' strength 0.5: contrast loss, more noise, line blur, JPEG as well).
+LEGACY_SENSOR = {'noise_sd': 5.0, 'contrast_loss': 0.0, 'line_blur': 0.0, 'jpeg_quality': 0}
 CONDITIONS = {
     'clean': {'degradation': 0.0},
-    'noise+blur': {'degradation': 1.0, 'shift_px': 0.0},
-    'DelFly': {'degradation': 1.0},
+    'noise+blur': {'degradation': 1.0, 'shift_px': 0.0, **LEGACY_SENSOR},
+    'DelFly': {'degradation': 1.0, **LEGACY_SENSOR},
+    'camera': {'degradation': 0.5},
 }
 _cache = {}
 
@@ -73,7 +78,7 @@ def test_error_table(capsys):
         if model == 'row_corrected':
             assert e <= (0.10 if cond == 'clean' else 0.25) and ok >= 0.8, (cond, yaw, e, ok)
             # the wing-beat wobble of the DelFly's read-out: about 1 deg/s at every yaw rate
-            assert ye <= (2.0 if cond == 'DelFly' else 1.0), (cond, yaw, ye)
+            assert ye <= (2.0 if cond in ('DelFly', 'camera') else 1.0), (cond, yaw, ye)
     # ... and why it is the default: on DelFly frames the paper's plain fit is far worse
     for yaw in (0.0, 10.0, 20.0, 30.0):
         paper, ours = table['DelFly', yaw, 'paper'][0], table['DelFly', yaw, 'row_corrected'][0]
@@ -85,14 +90,14 @@ def test_clean_approach_within_10_percent():
     assert e <= 0.10 and valid > 0.9
 
 
-@pytest.mark.parametrize('condition', ['noise+blur', 'DelFly'])
+@pytest.mark.parametrize('condition', ['noise+blur', 'DelFly', 'camera'])
 def test_degraded_approach_within_25_percent(condition):
     e, _, valid, _ = errors(condition)
     assert e <= 0.25 and valid > 0.8
 
 
 @pytest.mark.parametrize('yaw', [10.0, 20.0, 30.0])
-@pytest.mark.parametrize('condition', ['clean', 'noise+blur', 'DelFly'])
+@pytest.mark.parametrize('condition', ['clean', 'noise+blur', 'DelFly', 'camera'])
 def test_with_constant_yaw_tau_within_25_percent(condition, yaw):
     e, _, valid, _ = errors(condition, yaw)
     assert e <= 0.25 and valid > 0.8

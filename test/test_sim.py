@@ -57,35 +57,68 @@ def test_wall_spans_the_expected_pixels_at_its_exact_depth(distance, half_width)
     assert np.allclose(depth[floor], z / vv[floor])
 
 
-def test_a_plain_wall_fills_the_view_from_2_8_m_and_then_shows_no_variation():
+def test_the_rendered_plain_wall_has_the_appearance_variation_of_a_real_painted_wall():
     """
-    Why the plain room turns so often (issue 9): the geometry of its walls' appearance.
+    Known answer (issue 28): TMG of the plain room's walls, head on, by distance.
 
     At 1.2 m above the floor the 46 deg vertical view loses the floor at 1.2 / tan 23 deg =
-    2.83 m from a wall straight ahead (the ceiling, 1.4 m above, already at 3.30 m). From
-    there on a plain wall is the whole image, and with the default dictionary every patch
-    of it, clean or degraded, is the same texton: 0 bits at 2.7 m as at 0.6 m. Farther
-    away the floor and the ceiling are in view, and the entropy is not 0.
+    2.83 m from a wall straight ahead: nearer, the wall is the whole image. A real painted
+    wall there still has 1.7-2.9 bits (real corridor approaches: median 2.40 under 1.5 m,
+    3.19 at 3-5 m); a uniform wall would have 0. The lamps' light, the lens's vignetting,
+    the wall's details (sockets, a switch, marks, doors) and the DelFly camera's noise give
+    the rendered wall that variation (degradation 0.5, the flights' default; s = 100).
     """
     from delfly_avoid.textons import default_dictionary_path, TextonDictionary, TextonEntropy
     room = load_room('plain')
     cam = Camera(room)
-    tmg = TextonEntropy(TextonDictionary.load(default_dictionary_path()), samples=0)
+    tmg = TextonEntropy(TextonDictionary.load(default_dictionary_path()), samples=100)
     z, half_v = 1.2, math.radians(46.0) / 2
     assert z / math.tan(half_v) == pytest.approx(2.827, abs=1e-3)
-    for dist in (0.6, 1.0, 1.5, 2.0, 2.5, 2.7):
-        for y in (2.0, 3.0, 4.0):              # facing the wall x = 6 m, head on
+    near, far = [], []
+    for k, y in enumerate((1.5, 2.25, 3.0, 3.75, 4.5)):        # facing the wall x = 6 m
+        deg = Degradation(0.5, seed=k)
+        for dist in (0.6, 0.9, 1.2, 1.4):
             depth, what, _ = cam.depth(6.0 - dist, y, z, 0.0)
-            assert np.all(what == what[0, 0]) and np.allclose(depth, depth[0, 0], rtol=0.2)
-            frame = cam.render(6.0 - dist, y, z, 0.0)
-            for k, deg in enumerate((0.0, 0.5, 1.0)):
-                img = Degradation(deg, seed=k).apply(frame, 0.0)
-                assert tmg.entropy(img) == 0.0, (dist, y, deg)
-    for dist in (2.9, 4.0):                    # the floor in view: not all one surface
-        _, what, _ = cam.depth(6.0 - dist, 3.0, z, 0.0)
-        assert len(np.unique(what)) > 1
-    far = cam.render(2.0, 3.0, z, 0.0)          # 4 m away
-    assert tmg.entropy(Degradation(0.0).apply(far, 0.0)) > 0.5
+            assert np.all(what == 0)                          # the wall is the whole view
+            near.append(tmg.entropy(deg.apply(cam.render(6.0 - dist, y, z, 0.0), k / 30)))
+        for dist in (3.0, 3.5, 4.0, 4.5):
+            far.append(tmg.entropy(deg.apply(cam.render(6.0 - dist, y, z, 0.0), k / 30)))
+    assert 1.9 <= np.median(near) <= 2.9 and min(near) > 1.0, near
+    assert 2.8 <= np.median(far) <= 3.7, far
+    assert np.median(far) > np.median(near) + 0.4           # the cue: lower near the wall
+    # without the camera's degradations a plain wall is still not one texton
+    clean = [tmg.entropy(Degradation(0.0).apply(cam.render(5.0, y, z, 0.0), 0.0))
+             for y in (2.0, 3.0, 4.0)]
+    assert min(clean) > 1.0, clean
+
+
+def test_photometry_known_answers():
+    """The lamps' inverse-square law, the vignetting profile and the auto-exposure."""
+    from delfly_avoid.sim.lighting import lamp_grid, Lighting
+    light = Lighting([[0.0, 0.0]], height=3.02, ambient=0.5)      # lamp plane at z = 3 m
+    up = (np.zeros(3), np.zeros(3), np.ones(3))
+    e = light.irradiance(np.zeros(3), np.zeros(3), np.array([2.0, 1.0, 0.0]), *up)
+    assert e == pytest.approx(np.array([1.5, 0.5 + 0.25, 0.5 + 1 / 9]) / 1.5)
+    # a wall point level with the lamp, facing it: cos of the lamp's own angle is 0
+    assert light.irradiance(np.array([1.0]), 0.0, 3.0, -1.0, 0.0, 0.0)[0] == \
+        pytest.approx(0.5 / 1.5)
+    assert light.panels(np.array([0.1, 0.2]), np.array([0.0, 0.0])).tolist() == [True, False]
+    assert lamp_grid([[0, 0, 5, 0], [5, 0, 5, 5]], 2.5).tolist() == \
+        [[1.25, 1.25], [1.25, 3.75], [3.75, 1.25], [3.75, 3.75]]
+    assert len(lamp_grid([[3, -20, 3, 20]])) == 0           # one wall, no room: no lamps
+    # a uniform wall, evenly lit: the lens's vignetting alone, the mean at the exposure
+    room = Room({'name': 'grey', 'height': 20.0, 'lighting': {'lamps': []},
+                 'baseboard': {'height': 0.0},
+                 'walls': [{'from': [2.0, 20.0], 'to': [2.0, -20.0], 'texture': 'checker',
+                            'seed': 0, 'scale': 0.001}]})
+    cam = Camera(room, vignetting=0.4, exposure=None)
+    img = cam.render(0.0, 0.0, 10.0, 0.0)
+    albedo = cam.albedo(0.0, 0.0, 10.0, 0.0)[0]
+    profile = img / albedo
+    assert profile[0, 0] / profile[59:61, 79:81].mean() == pytest.approx(
+        (1 - 0.4) / (1 - 0.4 * cam.vignette_r2[59:61, 79:81].mean()), rel=1e-3)
+    assert Camera(room, exposure=120.0).render(0.0, 0.0, 10.0, 0.0).mean() == \
+        pytest.approx(120.0, abs=0.5)
 
 
 def test_depth_under_yaw_and_the_heading_distance():
@@ -142,7 +175,8 @@ def test_builtin_rooms_render_frames_of_the_camera_size():
 
 def test_degradation_shifts_rows_and_is_seeded():
     img = np.tile(np.arange(160, dtype=np.float32), (120, 1))   # a horizontal ramp
-    d1 = Degradation(1.0, seed=3, noise_sd=0.0, blur_sigma=0.0, flicker=0.0)
+    d1 = Degradation(1.0, seed=3, noise_sd=0.0, blur_sigma=0.0, flicker=0.0,
+                     contrast_loss=0.0, line_blur=0.0, row_noise_sd=0.0, jpeg_quality=0)
     out = d1.apply(img, 0.0).astype(float)
     shift = (img - out)[:, 40:120].mean(axis=1)                # per-row sideways shift
     # the wing beat (12 Hz) during the read-out of 120 rows in 1/30 s: a sinusoid over rows
@@ -155,6 +189,23 @@ def test_degradation_shifts_rows_and_is_seeded():
     a = Degradation(1.0, seed=9).apply(img, 0.5)
     b = Degradation(1.0, seed=9).apply(img, 0.5)
     assert np.array_equal(a, b)
+
+
+def test_degradation_contrast_loss_and_line_noise_known_answers():
+    img = np.tile(np.linspace(60, 200, 160, dtype=np.float32), (120, 1))
+    quiet = {'shift_px': 0.0, 'noise_sd': 0.0, 'blur_sigma': 0.0, 'flicker': 0.0,
+             'line_blur': 0.0, 'row_noise_sd': 0.0, 'jpeg_quality': 0}
+    out = Degradation(1.0, contrast_loss=0.5, **quiet).apply(img, 0.0).astype(float)
+    assert out == pytest.approx(np.round(130 + 0.5 * (img - 130)), abs=1.0)
+    # half strength: half the loss
+    out = Degradation(0.5, contrast_loss=0.5, **quiet).apply(img, 0.0).astype(float)
+    assert out == pytest.approx(np.round(130 + 0.75 * (img - 130)), abs=1.0)
+    flat = np.full((120, 160), 128.0, np.float32)
+    rows = Degradation(1.0, contrast_loss=0.0, **{**quiet, 'row_noise_sd': 4.0}).apply(flat, 0)
+    assert np.all(rows.std(axis=1) < 0.6)                    # one offset per row
+    assert 3.0 < rows.mean(axis=1).std() < 5.0
+    jpeg = Degradation(1.0, contrast_loss=0.0, **{**quiet, 'jpeg_quality': 30}).apply(img, 0)
+    assert 0 < np.abs(jpeg - np.round(img)).mean() < 3.0     # compressed, nearly the same
 
 
 def test_vehicle_end_of_mavlink():

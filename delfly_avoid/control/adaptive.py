@@ -65,20 +65,22 @@ class AdaptiveConfig:
 
     It detects with the paper's rule on thresholds of its own, so that the paper's
     controller keeps its calibrated ones when ``controller`` switches; the defaults are
-    the tuned values (``tune_controller``, training seeds only). See
+    the tuned values (``tune_controller``, training seeds only), with the entropy
+    threshold and the half appearance chosen again on training seeds for the realistic
+    renders (docs/control.md). See
     :mod:`delfly_avoid.control.adaptive` for what each one does.
     """
 
     tau_max: float = 2.775
     tau_sigma_max: float = 2.541
-    entropy_threshold: float = 0.914
+    entropy_threshold: float = 2.557     # bit: the calibrated one of the paper policy
     yaw_rate_gate_deg_s: float = 34.08
     turn_command: float = 0.813          # |command| of a turn (the paper: 0.8)
     turn_direction: str = 'right'        # away from the nearer half, or always right
     side_margin: float = 0.172           # 1/s: nearness difference below which it is a tie
     side_tau_max: float = 0.753          # s: the halves choose only when one is this near
     half_tau_max: float = 1.19           # s: a half nearer than this fires too (0 = never)
-    half_entropy_threshold: float = 0.4  # bit: a half plainer than this fires (0 = never)
+    half_entropy_threshold: float = 0.0  # bit: a half plainer than this fires (0 = never)
     side_entropy_margin: float = 2.0     # bit: ... when the other half has this much more
     flow_lost_s: float = 0.133           # s: no optic-flow estimate this long fires (0 = never)
     side_memory_s: float = 1.073         # s: a turn this soon after the last keeps its side
@@ -343,14 +345,14 @@ class AdaptivePolicy(PolicyBase):
 SPACE = {
     'tau_max': Range(1.5, 3.5),
     'tau_sigma_max': Range(0.5, 4.0),
-    'entropy_threshold': Range(0.0, 1.5),
+    'entropy_threshold': Range(1.5, 3.2),
     'yaw_rate_gate_deg_s': Range(6.0, 40.0),
     'turn_command': Range(0.6, 1.0),
     'turn_min_s': Range(0.5, 2.0),
     'turn_extra_s': Range(0.0, 2.0),
     'chain_window_s': Range(0.0, 1.5),
     'half_tau_max': Range(0.0, 2.5),
-    'half_entropy_threshold': Range(0.0, 1.5),
+    'half_entropy_threshold': Range(0.0, 3.0),
     'side_entropy_margin': Range(0.2, 3.0),
     'flow_lost_s': Range(0.0, 0.5),
     'side_tau_max': Range(0.5, 5.0),
@@ -382,7 +384,8 @@ def variants(cfg):
     Return the ablation's [(label, {parameter: value})]: one ingredient changed at a time.
 
     The other side than ``cfg``'s, a fixed turn, the other side of the gate waiver, no
-    near half, no plain half, no flow lost, and fig. 6's thresholds.
+    near half, the plain half switched the other way, no flow lost, and fig. 6's
+    thresholds.
     """
     other_side = next(x for x in DIRECTIONS if x != cfg.turn_direction)
     if cfg.chain_window_s > 0:
@@ -391,15 +394,21 @@ def variants(cfg):
         gate = (f'gate waived for {cfg.turn_min_s:g} s after a turn',
                 {'chain_window_s': cfg.turn_min_s})
     paper = PaperConfig()
+    if cfg.half_entropy_threshold > 0:
+        half_appearance = ('without half appearance (half_entropy_threshold 0)',
+                           {'half_entropy_threshold': 0.0})
+    else:
+        half_appearance = ('with half appearance (half_entropy_threshold 2, margin 0.5)',
+                           {'half_entropy_threshold': 2.0, 'side_entropy_margin': 0.5})
     return [
         (f'turn_direction {other_side}', {'turn_direction': other_side}),
         ('without length (a fixed turn)', {'turn_max_s': cfg.turn_min_s}),
         gate,
         ('without half (half_tau_max 0)', {'half_tau_max': 0.0}),
-        ('without half appearance (half_entropy_threshold 0)',
-         {'half_entropy_threshold': 0.0}),
+        half_appearance,
         ('without flow lost (flow_lost_s 0)', {'flow_lost_s': 0.0}),
-        ("with fig. 6's thresholds", {k: getattr(paper, k) for k in THRESHOLDS}),
+        ("with fig. 6's thresholds", {k: getattr(paper, k) for k in THRESHOLDS
+                                      if getattr(paper, k) != getattr(cfg, k)}),
     ]
 
 

@@ -63,13 +63,13 @@ class PaperConfig:
 
     The paper's values (:data:`LITERAL`), apart from two thresholds calibrated together
     for the packaged dictionary and the simulated DelFly camera (the dictionary's
-    calibration record): ``entropy_threshold`` 1.023 bits (the paper's 2.2 bits holds for
-    its own dictionary only) and ``tau_max`` 2.216 s (the paper: 2 s).
+    calibration record): ``entropy_threshold`` 2.557 bits (the paper: 2.2 bits, with its
+    own dictionary) and ``tau_max`` 2.722 s (the paper: 2 s).
     """
 
-    tau_max: float = 2.216             # s
+    tau_max: float = 2.722             # s
     tau_sigma_max: float = 2.0         # s
-    entropy_threshold: float = 1.023   # bit
+    entropy_threshold: float = 2.557   # bit
     yaw_rate_gate_deg_s: float = 12.0
     turn_commands: tuple = (-0.8,)
     turn_durations: tuple = (1.5,)
@@ -108,7 +108,7 @@ _default = partial(field_default, PaperConfig)
 PARAMS = (
     Param('tau_max', _default('tau_max'),
           'Detection when 0 <= tau_OF < tau_max ... The default is calibrated with '
-          'entropy_threshold (the calibration record: tau* = 2 s, FPR <= 0.25, sigma held at '
+          'entropy_threshold (the calibration record: tau* = 2 s, FPR <= 0.2, sigma held at '
           "the paper's 2 s); the paper: 2 s (config/paper.yaml).", lo=0.0,
           hi=100.0, unit='s'),
     Param('tau_sigma_max', _default('tau_sigma_max'),
@@ -117,7 +117,7 @@ PARAMS = (
     Param('entropy_threshold', _default('entropy_threshold'),
           'Detection when TMG entropy < entropy_threshold. '
           'The default is calibrated for the packaged dictionary, with tau_max (its calibration '
-          "record: tau* = 2 s, FPR <= 0.25 on simulated approaches); the paper's 2.2 bits "
+          "record: tau* = 2 s, FPR <= 0.2 on simulated approaches); the paper's 2.2 bits "
           'holds for its own dictionary only (config/paper.yaml).', lo=0.0, hi=32.0, unit='bit'),
     Param('yaw_rate_gate_deg_s', _default('yaw_rate_gate_deg_s'),
           'A detection starts a turn only when |yaw rate| is '

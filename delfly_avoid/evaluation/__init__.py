@@ -19,7 +19,8 @@ The paper's evaluation (secs. 2.3 and 3.2) and the calibration of the thresholds
   time-to-contact, from an image folder, a video or a rosbag2 bag (the simulator's
   sources live in ``sim/`` and give the same :class:`Sequence`); :func:`compute_cues`,
   per frame tau_OF, sigma_OF, yaw rate and the TMG entropy (all positions and s = 100).
-* :mod:`.roc`: sec. 2.3, :func:`entropy_slopes`, one least-squares line per sequence;
+* :mod:`.roc`: sec. 2.3, :func:`entropy_slopes`, one least-squares line per sequence,
+  and :func:`entropy_by_distance`, TMG by the distance to the wall;
   sec. 3.2, :func:`roc` and :func:`auc_table` for the paper's five rules at the six tau*.
 * :mod:`.calibration`: :func:`calibrate`, the thresholds of the flight rule at a
   documented operating point.
@@ -45,8 +46,9 @@ No rclpy in this package.
 """
 
 from .calibration import (calibrate, CALIBRATED, Calibration, params_yaml)
-from .roc import (auc_table, cue_values, default_grids, entropy_slopes, envelope,
-                  format_auc_table, LABEL_EPS, labels, negative_share, ranks, roc, RULE_CUES,
+from .roc import (auc_table, cue_values, default_grids, DISTANCE_BINS, entropy_by_distance,
+                  entropy_slopes, envelope, format_auc_table, format_distance_table,
+                  LABEL_EPS, labels, negative_share, ranks, roc, RULE_CUES,
                   RULE_LABELS, rule_points, rule_score, RULE_SHORT, RULES, TAU_STAR_NAMES,
                   TAU_STARS, threshold_grid)
 from .sequences import (bag_sequences, check_contact, compute_cues, concat, FRAME_COLUMNS,
@@ -56,7 +58,8 @@ from .sequences import (bag_sequences, check_contact, compute_cues, concat, FRAM
 
 __all__ = ['auc_table', 'bag_sequences', 'calibrate', 'CALIBRATED', 'Calibration',
            'check_contact', 'compute_cues', 'concat', 'cue_values', 'default_grids',
-           'entropy_slopes', 'envelope', 'format_auc_table', 'FRAME_COLUMNS', 'frame_numbers',
+           'DISTANCE_BINS', 'entropy_by_distance', 'entropy_slopes', 'envelope',
+           'format_auc_table', 'format_distance_table', 'FRAME_COLUMNS', 'frame_numbers',
            'IMAGE_EXTENSIONS', 'image_files', 'images_folder', 'LABEL_EPS', 'labelled_folder',
            'labels', 'natural_key', 'negative_share', 'params_yaml', 'ranks', 'read_frames_csv',
            'read_gray', 'roc', 'RULE_CUES', 'RULE_LABELS', 'rule_points', 'rule_score',

@@ -76,6 +76,58 @@ def negative_share(slopes):
     return float(np.mean([r['slope'] < 0 for r in slopes])) if slopes else math.nan
 
 
+DISTANCE_BINS = ((0.0, 1.5), (1.5, 3.0), (3.0, 5.0), (5.0, math.inf))   # m
+
+
+def entropy_by_distance(table, column='entropy_s100', bins=DISTANCE_BINS, thresholds=()):
+    """
+    Summarise the TMG of the frames by their distance to the wall ahead.
+
+    Parameters
+    ----------
+    table : dict of ndarray
+        The frames table (FRAME_COLUMNS); frames without a distance (NaN) are left out.
+    column : str
+        The entropy column.
+    bins : sequence of (float, float)
+        Distance bins [lo, hi) in m.
+    thresholds : sequence of float
+        Entropy thresholds (bit): each row gives the share of its frames below each.
+
+    Returns
+    -------
+    list of dict
+        One row per bin with frames: lo, hi (m), frames, median, p10, p90 (bit) and
+        ``below`` (a list: the share of frames below each threshold).
+
+    """
+    d = np.asarray(table['distance'], np.float64)
+    h = np.asarray(table[column], np.float64)
+    rows = []
+    for lo, hi in bins:
+        sel = (d >= lo) & (d < hi) & np.isfinite(h)
+        if not sel.any():
+            continue
+        x = h[sel]
+        rows.append({'lo': lo, 'hi': hi, 'frames': int(sel.sum()),
+                     'median': float(np.median(x)), 'p10': float(np.percentile(x, 10)),
+                     'p90': float(np.percentile(x, 90)),
+                     'below': [float(np.mean(x < t)) for t in thresholds]})
+    return rows
+
+
+def format_distance_table(rows, thresholds=()):
+    """Return a text table of :func:`entropy_by_distance` rows."""
+    head = (f'{"distance (m)":>13}{"frames":>8}{"median":>8}{"p10":>7}{"p90":>7}' +
+            ''.join(f'{f"< {t:.3g}":>9}' for t in thresholds))
+    lines = [head]
+    for r in rows:
+        span = f'{r["lo"]:g}-{r["hi"]:g}' if math.isfinite(r['hi']) else f'>= {r["lo"]:g}'
+        lines.append(f'{span:>13}{r["frames"]:>8}{r["median"]:>8.2f}{r["p10"]:>7.2f}'
+                     f'{r["p90"]:>7.2f}' + ''.join(f'{100 * b:>8.1f}%' for b in r['below']))
+    return '\n'.join(lines)
+
+
 # ------------------------------------------------------------------- sec. 3.2 ROC / AUC
 def cue_values(table, entropy='entropy_s100'):
     """Return the thresholded cue arrays; a value at which the cue cannot fire is NaN."""

@@ -34,8 +34,8 @@ import numpy as np
 
 from .. import topics as T
 
-FRAME_COLUMNS = ('source', 'sequence', 'frame', 'file', 't', 'ttc_true', 'tau', 'tau_sigma',
-                 'yaw_rate', 'entropy_all', 'entropy_s100')
+FRAME_COLUMNS = ('source', 'sequence', 'frame', 'file', 't', 'ttc_true', 'distance', 'tau',
+                 'tau_sigma', 'yaw_rate', 'entropy_all', 'entropy_s100')
 TEXT_COLUMNS = ('source', 'sequence', 'file')
 VIDEO_EXTENSIONS = ('.avi', '.mp4', '.mkv', '.mov', '.webm', '.mpg', '.mpeg', '.m4v')
 IMAGE_EXTENSIONS = ('.png', '.jpg', '.jpeg', '.bmp', '.tif', '.tiff', '.pgm', '.ppm')
@@ -53,6 +53,7 @@ class Sequence:
     info: dict = field(default_factory=dict)
     numbers: list = None          # each frame's number (the labels' numbering); default 0..
     files: list = None            # each frame's file name, where it has one
+    distance: np.ndarray = None   # m, each frame's distance to the wall ahead (NaN: unknown)
 
     def __post_init__(self):
         self.t = np.asarray(self.t, np.float64)
@@ -64,6 +65,11 @@ class Sequence:
             self.numbers = list(range(len(self.frames)))
         if self.files is None:
             self.files = [''] * len(self.frames)
+        self.distance = (np.full(len(self.frames), np.nan) if self.distance is None else
+                         np.asarray(self.distance, np.float64))
+        if len(self.distance) != len(self.frames):
+            raise ValueError(f'{self.name}: {len(self.frames)} frames, '
+                             f'{len(self.distance)} distances')
 
 
 def natural_key(name):
@@ -186,7 +192,8 @@ def labelled_folder(folder, labels_csv, source=None):
     Read an approach from an image folder and a CSV with columns t and ttc (s) per frame.
 
     With a ``file`` column each row names its image; without, rows follow the images in
-    natural name order.
+    natural name order. An optional ``distance`` column (m, to the wall ahead, e.g. from
+    stereo) goes into frames.csv and the TMG-by-distance table.
     """
     if not os.path.isfile(labels_csv):
         raise ValueError(f'no labels file {labels_csv!r} (a CSV with columns t and ttc, '
@@ -203,9 +210,11 @@ def labelled_folder(folder, labels_csv, source=None):
             raise ValueError(f'{len(names)} images but {len(rows)} label rows')
     frames = [read_gray(os.path.join(folder, n)) for n in names]
     name = os.path.basename(os.path.normpath(folder))
+    dist = ([float(r['distance']) if r['distance'] not in ('', None) else math.nan
+             for r in rows] if 'distance' in rows[0] else None)
     return Sequence(source or name, name, frames, [float(r['t']) for r in rows],
                     [float(r['ttc']) for r in rows], {'files': len(names)},
-                    frame_numbers(names), names)
+                    frame_numbers(names), names, dist)
 
 
 def bag_sequences(bag, topic=T.CAMERA, ttc_topic=T.SIM_TIME_TO_IMPACT,
@@ -279,8 +288,8 @@ def compute_cues(seq, dictionary, flow_config=None, samples=100, seed=0):
     Returns
     -------
     dict of ndarray
-        Per-frame arrays by FRAME_COLUMNS: t, ttc_true, tau, tau_sigma (s), yaw_rate
-        (rad/s), entropy_all, entropy_s100 (bit).
+        Per-frame arrays by FRAME_COLUMNS: t, ttc_true (s), distance (m, NaN where not
+        known), tau, tau_sigma (s), yaw_rate (rad/s), entropy_all, entropy_s100 (bit).
 
     """
     from ..optic_flow import OpticFlow
@@ -299,18 +308,21 @@ def compute_cues(seq, dictionary, flow_config=None, samples=100, seed=0):
     n = len(seq.frames)
     return {'source': [seq.source] * n, 'sequence': [seq.name] * n,
             'frame': np.asarray(seq.numbers), 'file': list(seq.files), 't': seq.t,
-            'ttc_true': seq.ttc, **cols}
+            'ttc_true': seq.ttc, 'distance': seq.distance, **cols}
+
+
+def column(table, k):
+    """Return a table's column ``k``; a numeric column it lacks (distance) is NaN."""
+    if k in table:
+        return np.asarray(table[k])
+    return np.full(len(table['t']), np.nan)
 
 
 def concat(tables):
     """Join per-sequence cue tables into one."""
     if not tables:
         return {k: np.array([]) for k in FRAME_COLUMNS}
-    out = {}
-    for k in FRAME_COLUMNS:
-        parts = [np.asarray(t[k]) for t in tables]
-        out[k] = np.concatenate(parts)
-    return out
+    return {k: np.concatenate([column(t, k) for t in tables]) for k in FRAME_COLUMNS}
 
 
 def write_frames_csv(path, table):
@@ -318,7 +330,7 @@ def write_frames_csv(path, table):
     with open(path, 'w', newline='', encoding='utf-8') as f:
         w = csv.writer(f)
         w.writerow(FRAME_COLUMNS)
-        for row in zip(*(table[k] for k in FRAME_COLUMNS)):
+        for row in zip(*(column(table, k) for k in FRAME_COLUMNS)):
             w.writerow([_cell(v) for v in row])
 
 

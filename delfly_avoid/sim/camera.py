@@ -20,6 +20,13 @@ intersected once per column (W x walls); every pixel of a column then hits that 
 the floor or the ceiling. Textures are sampled bilinearly from a mip-map level chosen by
 the pixel footprint, so distant walls do not alias. The ray parameter is the depth along
 the optical axis, so the wall hit of a column is exactly the depth of its pixels.
+
+The textures are albedos; what the camera sees is albedo times light: the room's lamps
+(:mod:`.lighting`, computed on a coarse grid of the image and interpolated: light varies
+slowly), a baseboard along the foot of every wall, lamp panels on the ceiling, the lens's
+vignetting, and a camera's auto-exposure (the frame's mean at ``exposure``; None keeps
+the albedos' own mean). :class:`Degradation` then adds what the DelFly's sensor and
+analog link do to the image.
 """
 
 import math
@@ -27,19 +34,42 @@ import math
 import cv2
 import numpy as np
 
+from .lighting import Lighting
+
 FOV_H_DEG = 61.3      # MO-S588 camera of the DelFly II (paper sec. 4)
 FOV_V_DEG = 46.0
+VIGNETTING = 0.45     # relative light lost in the image corners (a small, cheap lens)
+LIGHT_GRID = 4        # px: the lighting is computed every LIGHT_GRID pixels
+EXPOSURE = 120.0      # gray level the auto-exposure puts the frame's mean at
+GAIN_RANGE = (0.5, 3.0)   # the auto-exposure's range of gains
+BASEBOARD = {'height': 0.08, 'level': 70.0}     # m, gray level of its albedo
 
 
 class Camera:
     """Render gray frames of a Room from a pose (x, y, z, yaw)."""
 
-    def __init__(self, room, width=160, height=120, fov_h_deg=FOV_H_DEG, fov_v_deg=FOV_V_DEG):
+    def __init__(self, room, width=160, height=120, fov_h_deg=FOV_H_DEG, fov_v_deg=FOV_V_DEG,
+                 vignetting=VIGNETTING, lighting=None, exposure=EXPOSURE):
         self.room, self.width, self.height = room, int(width), int(height)
         self.fx = (width / 2) / math.tan(math.radians(fov_h_deg) / 2)
         self.fy = (height / 2) / math.tan(math.radians(fov_v_deg) / 2)
         self.u = (np.arange(width) + 0.5 - width / 2) / self.fx          # right +
         self.v = (np.arange(height) + 0.5 - height / 2) / self.fy        # down +
+        self.lighting = Lighting.of_room(room) if lighting is None else lighting
+        self.exposure = exposure
+        # the squared distance from the image centre, 1 in the corners
+        self.vignette_r2 = ((self.u[None, :] ** 2 + self.v[:, None] ** 2) /
+                            (self.u[0] ** 2 + self.v[0] ** 2)).astype(np.float32)
+        self.vignette = 1.0 - np.float32(vignetting) * self.vignette_r2
+        g = LIGHT_GRID
+        self._gy, self._gx = np.arange(g // 2, height, g), np.arange(g // 2, width, g)
+        base = room.doc.get('baseboard', BASEBOARD)
+        self.baseboard_height = float(base.get('height', 0.0))
+        self.baseboard_level = np.float32(base.get('level', BASEBOARD['level']))
+        segs = room.segments
+        e = segs[:, 2:] - segs[:, :2]
+        self._normals = np.stack([e[:, 1], -e[:, 0]], 1) / np.maximum(
+            np.hypot(e[:, 0], e[:, 1]), 1e-12)[:, None]
         self._build_mipmaps()
 
     def _build_mipmaps(self):
@@ -100,6 +130,45 @@ class Camera:
             Gray levels in [0, 255], before the DelFly degradations.
 
         """
+        albedo, depth, what, (dx, dy, seg) = self.albedo(x, y, z, yaw)
+        light = self.light(x, y, z, depth, what, dx, dy, seg) * self.vignette
+        out = albedo * light
+        mean = max(float(out.mean()), 1e-6)
+        gain = (1.0 / max(float(light.mean()), 1e-6) if self.exposure is None else
+                np.clip(self.exposure / mean, *GAIN_RANGE))
+        out *= np.float32(gain)
+        if len(self.lighting.lamps):
+            rows, cols = np.nonzero(what == 2)              # the ceiling's pixels only
+            d = depth[rows, cols]
+            on = self.lighting.panels(x + d * dx[cols], y + d * dy[cols])
+            out[rows[on], cols[on]] = 255.0
+        return np.minimum(out, 255.0, out=out)
+
+    def light(self, x, y, z, depth, what, dx, dy, seg):
+        """Return the lamps' irradiance of the pixels, computed on a coarse grid."""
+        lighting = self.lighting
+        if not len(lighting.lamps):
+            return np.ones(depth.shape, np.float32)
+        gy, gx = self._gy, self._gx
+        d = depth[np.ix_(gy, gx)]
+        d = np.where(np.isfinite(d), d, 1e3)
+        w = what[np.ix_(gy, gx)]
+        px = x + d * dx[None, gx]
+        py = y + d * dy[None, gx]
+        pz = z - self.v[gy, None] * d
+        n = self._normals[seg[gx]]
+        # a wall's normal faces the camera
+        a = self.room.segments[seg[gx], :2]
+        flip = np.where(((x - a[:, 0]) * n[:, 0] + (y - a[:, 1]) * n[:, 1]) < 0, -1.0, 1.0)
+        wall = w == 0
+        nx = np.where(wall, (n[:, 0] * flip)[None, :], 0.0)
+        ny = np.where(wall, (n[:, 1] * flip)[None, :], 0.0)
+        nz = np.where(wall, 0.0, np.where(w == 1, 1.0, -1.0))
+        e = lighting.irradiance(px, py, pz, nx, ny, nz)
+        return cv2.resize(e, (self.width, self.height), interpolation=cv2.INTER_LINEAR)
+
+    def albedo(self, x, y, z, yaw):
+        """Return the textures' gray level of every pixel, the depth, what is hit and rays."""
         depth, what, (dx, dy, s_wall, seg) = self.depth(x, y, z, yaw)
         room = self.room
         h, w = depth.shape
@@ -130,7 +199,10 @@ class Camera:
         tex = self._tex
         top = tex[off + v0 * size + u0] * (1 - wu) + tex[off + v0 * size + u1] * wu
         bot = tex[off + v1 * size + u0] * (1 - wu) + tex[off + v1 * size + u1] * wu
-        return top * (1 - wv) + bot * wv
+        img = top * (1 - wv) + bot * wv
+        if self.baseboard_height > 0:
+            img[(what == 0) & (z_hit < self.baseboard_height)] = self.baseboard_level
+        return img, depth, what, (dx, dy, seg)
 
 
 class Degradation:
@@ -139,16 +211,25 @@ class Degradation:
 
     * line-by-line deformation: rows are read out one after another while the wings beat,
       so each row is shifted sideways by the body oscillation at its read-out time,
-    * sensor noise, blur (analog transmission), brightness flicker.
+    * the small sensor's limited dynamic range (contrast pulled toward the frame's mean),
+    * blur (optics and the analog link's bandwidth, more along the lines), brightness
+      flicker, sensor noise, and the analog link's line noise (a gray offset per row;
+      off by default: it breaks the optic-flow halves' side choice, docs/simulator.md),
+    * JPEG compression of the grabbed frame (``jpeg_quality``, 0 = none).
+
+    Every effect grows with ``strength`` (JPEG: applied when strength > 0).
     """
 
     def __init__(self, strength=1.0, seed=0, flap_hz=12.0, frame_rate=30.0,
-                 shift_px=2.5, noise_sd=5.0, blur_sigma=0.7, flicker=0.05):
+                 shift_px=2.5, noise_sd=8.0, blur_sigma=0.7, flicker=0.05,
+                 contrast_loss=0.85, line_blur=1.0, row_noise_sd=0.0, jpeg_quality=60):
         self.strength = float(strength)
         self.rng = np.random.default_rng(seed)
         self.flap_hz, self.frame_rate = flap_hz, frame_rate
         self.shift_px, self.noise_sd = shift_px, noise_sd
         self.blur_sigma, self.flicker = blur_sigma, flicker
+        self.contrast_loss, self.line_blur = float(contrast_loss), float(line_blur)
+        self.row_noise_sd, self.jpeg_quality = float(row_noise_sd), int(jpeg_quality)
         self.phase = self.rng.uniform(0, 2 * math.pi)
 
     def apply(self, img, t):
@@ -179,8 +260,19 @@ class Degradation:
         map_x = (np.arange(w, dtype=np.float32)[None, :] - shift[:, None]).astype(np.float32)
         map_y = np.broadcast_to(rows[:, None], (h, w)).astype(np.float32)
         out = cv2.remap(img, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REFLECT)
-        if self.blur_sigma * k > 0.05:
-            out = cv2.GaussianBlur(out, (0, 0), self.blur_sigma * k)
+        c = min(k * self.contrast_loss, 0.9)
+        if c > 0:
+            mean = np.float32(out.mean())
+            out = mean + (out - mean) * np.float32(1.0 - c)
+        sx, sy = self.blur_sigma * k + self.line_blur * k, self.blur_sigma * k
+        if max(sx, sy) > 0.05:
+            out = cv2.GaussianBlur(out, (0, 0), sigmaX=max(sx, 0.05), sigmaY=max(sy, 0.05))
         out = out * (1 + k * self.flicker * self.rng.standard_normal())
         out += self.rng.normal(0, k * self.noise_sd, out.shape).astype(np.float32)
-        return np.clip(np.round(out), 0, 255).astype(np.uint8)
+        if self.row_noise_sd > 0:
+            out += self.rng.normal(0, k * self.row_noise_sd, (h, 1)).astype(np.float32)
+        out = np.clip(np.round(out), 0, 255).astype(np.uint8)
+        if self.jpeg_quality > 0:
+            ok, buf = cv2.imencode('.jpg', out, [cv2.IMWRITE_JPEG_QUALITY, self.jpeg_quality])
+            out = cv2.imdecode(buf, cv2.IMREAD_GRAYSCALE)
+        return out

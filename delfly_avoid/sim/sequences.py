@@ -72,7 +72,7 @@ def wall_approach(tau_start=3.0, tau_end=0.3, speed=1.0, yaw_rate_deg_s=0.0,
 
 
 def room_approaches(room, seed, count=4, degradation=0.5, speed=0.6, fps=30.0,
-                    start_distance=3.5, half_span=0.14, height=1.2):
+                    start_distance=5.5, half_span=0.14, height=1.2):
     """
     Straight flights at the walls of a room, labelled for the evaluation (sec. 3.2).
 
@@ -80,7 +80,8 @@ def room_approaches(room, seed, count=4, degradation=0.5, speed=0.6, fps=30.0,
     ``start_distance`` away (moved forward so that it is exactly that far), and flies
     straight at ``speed`` until the body is within ``half_span`` of a wall. The true
     time-to-contact of a frame is the distance ahead along the heading over the speed, as
-    the simulator's sim/time_to_impact. Returns a list of evaluation.Sequence.
+    the simulator's sim/time_to_impact, and its distance is that distance ahead. Returns a
+    list of evaluation.Sequence.
     """
     from ..evaluation import Sequence
     from .world import load_room
@@ -101,16 +102,18 @@ def room_approaches(room, seed, count=4, degradation=0.5, speed=0.6, fps=30.0,
         x += (d - start_distance) * math.cos(yaw)
         y += (d - start_distance) * math.sin(yaw)
         deg = Degradation(degradation, seed=seed * 1000 + k, frame_rate=fps)
-        frames, t, ttc = [], [], []
+        frames, t, ttc, dist = [], [], [], []
         dt = 1.0 / fps
         while room.clearance(x, y) >= half_span and len(frames) < 100000:
             tk = len(frames) * dt
             frames.append(deg.apply(cam.render(x, y, height, yaw), tk))
             t.append(tk)
-            ttc.append(room.distance_ahead(x, y, yaw) / speed)
+            dist.append(room.distance_ahead(x, y, yaw))
+            ttc.append(dist[-1] / speed)
             x += speed * dt * math.cos(yaw)
             y += speed * dt * math.sin(yaw)
         out.append(Sequence(f'sim:{room.name}:deg{degradation:g}',
-                            f'{room.name}:seed{seed}:{k}', frames, t, ttc,
-                            {'start': [round(x, 3), round(y, 3), round(math.degrees(yaw), 1)]}))
+                            f'{room.name}:deg{degradation:g}:seed{seed}:{k}', frames, t, ttc,
+                            {'start': [round(x, 3), round(y, 3), round(math.degrees(yaw), 1)]},
+                            distance=dist))
     return out

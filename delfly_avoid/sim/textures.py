@@ -46,11 +46,56 @@ def _to_u8(x):
 
 
 def plain(size, seed, level=None, grain=6.0):
-    """Make a nearly uniform painted wall: low-frequency shading plus fine grain."""
+    """
+    Make a painted wall as a camera sees one: never a constant.
+
+    Uneven paint and dirt (low-frequency shading), fine grain, and the details of real
+    walls, placed for a tile of 2.5 m on a 2.6 m high wall (the texture's top row is the
+    ceiling): sockets near the floor, a light switch at 1.1 m, scuff marks, nail holes
+    and, on some tiles, a door in its frame.
+    """
     rng = np.random.default_rng(seed)
     level = 130 + (seed * 37) % 90 if level is None else level
-    shade = (_noise(size, seed, octaves=2, base=2) - 0.5) * 18
-    return _to_u8(level + shade + rng.normal(0, grain, (size, size)))
+    m = size / 2.5                                        # px per metre
+    shade = (_noise(size, seed, octaves=3, base=2) - 0.5) * 40
+    img = level + shade + rng.normal(0, grain, (size, size))
+    img = img.astype(np.float32)
+
+    def row(z):                 # height above the floor (m) -> row; the tile spans 0.1-2.6
+        return int(np.clip(round((2.6 - max(z, 0.1)) * m), 0, size))
+
+    def rect(x0, z0, w, h, value):
+        r0, r1 = row(z0 + h), row(z0)
+        c0, c1 = int(x0 * m) % size, int((x0 + w) * m) % size
+        if r1 > r0 and c1 > c0:
+            img[r0:r1, c0:c1] = value
+    if rng.random() < 0.4:                                # a door in its frame
+        x0 = rng.uniform(0.3, 1.3)
+        door = float(np.clip(level + rng.choice([-70, -40, 40]), 30, 235))
+        rect(x0 - 0.07, 0.0, 1.04, 2.07, level - 45)
+        rect(x0, 0.0, 0.9, 2.0, door)
+        r0, r1, c0 = row(2.0), row(0.0), int(x0 * m)
+        c1 = min(c0 + int(0.9 * m), size)
+        img[r0:r1, c0:c1] += (_noise(size, seed + 3, base=8)[r0:r1, :c1 - c0] - .5) * 12
+        rect(x0 + 0.75, 0.98, 0.1, 0.03, 40)              # the handle
+    for _ in range(int(rng.integers(1, 3))):              # sockets
+        x0 = rng.uniform(0.1, 2.3)
+        rect(x0, 0.25, 0.08, 0.08, level + 25)
+        rect(x0 + 0.02, 0.28, 0.01, 0.02, 35)
+        rect(x0 + 0.05, 0.28, 0.01, 0.02, 35)
+    x0 = rng.uniform(0.1, 2.3)                            # a switch
+    rect(x0, 1.05, 0.08, 0.08, level + 25)
+    rect(x0 + 0.03, 1.07, 0.02, 0.04, level - 20)
+    marks = np.zeros((size, size), np.float32)            # scuffs and dirt
+    for _ in range(int(rng.integers(4, 10))):
+        x, y = (int(v) for v in rng.integers(0, size, 2))
+        cv2.ellipse(marks, (x, y), (int(rng.integers(3, 30)), int(rng.integers(2, 8))),
+                    float(rng.uniform(0, 180)), 0, 360, float(rng.uniform(8, 30)), -1)
+    for _ in range(int(rng.integers(3, 8))):              # nail holes
+        x, y = (int(v) for v in rng.integers(0, size, 2))
+        cv2.circle(marks, (x, y), 1, 60.0, -1)
+    img -= cv2.GaussianBlur(marks, (0, 0), 2.0)
+    return _to_u8(img)
 
 
 def bricks(size, seed, rows=8):
@@ -62,7 +107,7 @@ def bricks(size, seed, rows=8):
     bw = 2 * bh
     shift = (row % 2) * bw / 2
     col = ((x + shift) // bw).astype(int)
-    shade = rng.uniform(90, 170, (rows + 1, int(size / bw) + 3))[row, col]
+    shade = rng.uniform(100, 160, (rows + 1, int(size / bw) + 3))[row, col]
     mortar = ((y % bh) < bh * 0.1) | (((x + shift) % bw) < bh * 0.1)
     img = np.where(mortar, 215, shade) + (_noise(size, seed + 7, base=16) - 0.5) * 40
     return _to_u8(img)
@@ -76,10 +121,16 @@ def wood(size, seed):
     return _to_u8(120 + 45 * rings + (_noise(size, seed + 1, base=32) - 0.5) * 30)
 
 
-def carpet(size, seed):
-    """Fine isotropic noise (floor)."""
+def carpet(size, seed, tiles=2):
+    """Carpet tiles (floor): fine isotropic noise, a shade per tile, seams between them."""
     rng = np.random.default_rng(seed)
-    return _to_u8(110 + rng.normal(0, 25, (size, size)) + (_noise(size, seed) - 0.5) * 50)
+    y, x = np.mgrid[0:size, 0:size]
+    t = size / tiles
+    shade = rng.uniform(-18, 18, (tiles, tiles))[(y // t).astype(int), (x // t).astype(int)]
+    seam = ((y % t) < 2) | ((x % t) < 2)
+    img = (110 + shade + rng.normal(0, 25, (size, size)) + (_noise(size, seed) - 0.5) * 50
+           - 35 * seam)
+    return _to_u8(img)
 
 
 def ceiling(size, seed, tiles=6):
@@ -92,22 +143,28 @@ def ceiling(size, seed, tiles=6):
 
 
 def bookshelf(size, seed, shelves=5):
-    """Shelves of book spines of varied width, shade and lettering: richly detailed."""
+    """Shelves of book spines of varied width, shade and lettering, in the shelves' shade."""
     rng = np.random.default_rng(seed)
-    img = np.zeros((size, size), np.float32)
+    img = np.full((size, size), 45.0, np.float32)         # the shadowed back of the shelves
     sh = size // shelves
     for s in range(shelves):
         x = 0
         while x < size:
+            if x == 0 or rng.random() < 0.08:     # a run of books alike (a series, a colour)
+                run = rng.normal(110, 35)
             bw = int(rng.integers(max(3, size // 80), max(6, size // 25)))
             top = int(sh * rng.uniform(0.05, 0.3))
-            img[s * sh + top:(s + 1) * sh - 4, x:x + bw] = rng.uniform(20, 235)
+            spine = float(np.clip(run + rng.normal(0, 12), 25, 220))
+            img[s * sh + top:(s + 1) * sh - 4, x:x + bw] = spine
             # lettering bands on the spine
             for _k in range(int(rng.integers(0, 4))):
                 yy = s * sh + int(rng.uniform(top + 2, sh - 10))
-                img[yy:yy + 3, x + 1:x + bw - 1] = rng.uniform(0, 255)
-            x += bw
-        img[(s + 1) * sh - 4:(s + 1) * sh] = 60
+                img[yy:yy + 3, x + 1:x + bw - 1] = spine + rng.uniform(-50, 50)
+            x += bw + int(rng.integers(0, 2))
+        img[(s + 1) * sh - 4:(s + 1) * sh] = 150                  # the shelf's front edge
+    # light from above: each shelf is darker toward its top, under the shelf above
+    y = np.arange(size, dtype=np.float32) % sh / sh
+    img *= (0.75 + 0.25 * y)[:, None]
     return _to_u8(img + rng.normal(0, 6, img.shape))
 
 

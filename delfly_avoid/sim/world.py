@@ -24,7 +24,12 @@ A room file (JSON) looks like::
                 "scale": 2.5}, ...],
      "boxes": [{"center": [2, 3], "size": [1.6, 0.8], "yaw_deg": 0,
                 "texture": "wood", "seed": 6, "scale": 1.0}],
-     "start": {"pose": [3.0, 1.0, 90.0], "spread": [0.5, 0.5, 30.0]}}
+     "start": {"pose": [3.0, 1.0, 90.0], "spread": [0.5, 0.5, 30.0]},
+     "lighting": {"lamps": [[3.0, 2.0], [3.0, 5.0]], "ambient": 0.35},
+     "baseboard": {"height": 0.08, "level": 70}}
+
+``lighting`` and ``baseboard`` are optional (default: lamps on a 2.5 m grid, a dark 8 cm
+baseboard; see :mod:`.lighting` and :mod:`.camera`).
 
 :class:`World` is one simulated flight in a room: the vehicle, its camera and the image
 degradation, stepped one camera frame at a time (the node ``delfly_sim`` and the lock-step
@@ -139,7 +144,7 @@ class RoomError(ValueError):
 
 
 MAX_ROOM_FILE_BYTES = 1 << 20       # a room is a few kB of JSON
-MAX_WALLS, MAX_BOXES, MAX_SURFACES = 1000, 200, 32
+MAX_WALLS, MAX_BOXES, MAX_SURFACES, MAX_LAMPS = 1000, 200, 32, 100
 MAX_COORD = 1000.0                  # m
 
 
@@ -199,6 +204,23 @@ def check_room(doc):
         _number(b.get('yaw_deg', 0.0), f'boxes[{k}].yaw_deg', -360.0, 360.0)
     if len(surfaces) > MAX_SURFACES:
         raise RoomError(f'{len(surfaces)} different wall surfaces; at most {MAX_SURFACES}')
+    lighting = doc.get('lighting', {})
+    if not isinstance(lighting, dict):
+        raise RoomError(f'lighting must be an object, not {quote(lighting)}')
+    lamps = lighting.get('lamps', [])
+    if not isinstance(lamps, list) or len(lamps) > MAX_LAMPS:
+        raise RoomError(f'lighting.lamps must be a list of at most {MAX_LAMPS} points')
+    for k, lamp in enumerate(lamps):
+        _point(lamp, f'lighting.lamps[{k}]')
+    for key, lo, hi in (('ambient', 0.0, 10.0), ('panel', 0.0, 5.0), ('spacing', 0.5, 50.0)):
+        if key in lighting:
+            _number(lighting[key], f'lighting.{key}', lo, hi)
+    base = doc.get('baseboard', {})
+    if not isinstance(base, dict):
+        raise RoomError(f'baseboard must be an object, not {quote(base)}')
+    for key, lo, hi in (('height', 0.0, 1.0), ('level', 0.0, 255.0)):
+        if key in base:
+            _number(base[key], f'baseboard.{key}', lo, hi)
     start = doc.get('start', {})
     if not isinstance(start, dict):
         raise RoomError(f'start must be an object, not {quote(start)}')
@@ -248,7 +270,7 @@ def builtin_rooms():
 
 def single_wall(distance=3.0, texture='noise', seed=5, scale=2.0, width=40.0, height=6.0):
     """Return a room with one wide wall across x = distance (for exact approach tests)."""
-    return Room({'name': 'wall', 'height': height,
+    return Room({'name': 'wall', 'height': height, 'lighting': {'lamps': []},
                  'floor': {'texture': 'carpet', 'seed': 1, 'scale': 2.0},
                  'ceiling': {'texture': 'ceiling', 'seed': 2, 'scale': 2.0},
                  'walls': [{'from': [distance, width / 2], 'to': [distance, -width / 2],

@@ -36,8 +36,10 @@ Sources (any mix; every result is given pooled and per source):
 
 A contact before a sequence's last image is refused with the reason (its last frames would
 get a negative time-to-contact). Writes into DIR: frames.csv (one row per frame: source,
-sequence, frame, file, t, ttc_true and the cues), slopes.csv, slopes.png (fig. 4),
-auc.csv, roc.png (fig. 5) and prints tables like the paper's tables 1-2. With --calibrate
+sequence, frame, file, t, ttc_true, distance and the cues), slopes.csv, slopes.png
+(fig. 4), distance.csv (TMG by distance to the wall, where frames have one: --sim, or a
+distance column in --labels), auc.csv, roc.png (fig. 5) and prints tables like the
+paper's tables 1-2. With --calibrate
 it also picks tau_max, tau_sigma_max and entropy_threshold of (tau_OF and sigma_OF) or
 TMG: the most true positives at a false-positive rate <= --max-fpr, at tau* =
 --tau-star; it writes
@@ -102,6 +104,8 @@ def parser():
     ap.add_argument('--degradation', nargs='+', type=cli.non_negative_float,
                     default=[0.5])
     ap.add_argument('--approaches', type=cli.positive_int, default=4, help='sim flights per seed')
+    ap.add_argument('--start-distance', type=cli.positive_float, default=5.5,
+                    help='m: the sim flights start this far from the wall ahead')
     ap.add_argument('--frames', nargs='+', default=[], metavar='CSV',
                     help='frames.csv files to evaluate instead of computing cues')
     ap.add_argument('--dictionary', default='', help='texton dictionary (default: packaged)')
@@ -167,7 +171,8 @@ def sequences(opts):
     for room in opts.sim:
         for deg in opts.degradation:
             for seed in opts.seeds:
-                yield from room_approaches(room, seed, opts.approaches, degradation=deg)
+                yield from room_approaches(room, seed, opts.approaches, degradation=deg,
+                                           start_distance=opts.start_distance)
 
 
 def each(values, sources, option):
@@ -258,6 +263,7 @@ def main(argv=None):
         rows = E.entropy_slopes(tab)
         print(f'  {name:<28} {len(rows):>4} sequences, {100 * E.negative_share(rows):5.1f} % '
               'negative slopes (paper: 80 % phone videos, 90 % zoomed photos)')
+    distance_table(opts, groups)
     zooms = [r['zoom'] for r in slopes if 'zoom' in r]
     if zooms:
         print(f'  zoom reached in the photo approaches: {min(zooms):.1f}x-{max(zooms):.1f}x '
@@ -279,6 +285,32 @@ def main(argv=None):
     if opts.calibrate:
         calibrate(opts, table, dictionary, dict_path, sources)
     return 0
+
+
+def distance_table(opts, groups):
+    """TMG by distance to the wall, with the shipped thresholds' firing shares."""
+    thresholds = {}                  # value -> the policies' names (one column a value)
+    for name in opts.policies:
+        value = float(POLICIES[name].config().entropy_threshold)
+        thresholds[value] = '/'.join(filter(None, [thresholds.get(value),
+                                                   f'{name}.entropy_threshold']))
+    thresholds = {v: k for k, v in thresholds.items()}
+    rows = []
+    for name, tab in groups:
+        found = E.entropy_by_distance(tab, opts.entropy, thresholds=list(thresholds.values()))
+        if not found:
+            continue
+        if not rows:
+            print(f'\nTMG ({opts.entropy}) by distance to the wall ahead; % of frames below '
+                  f'the shipped {", ".join(f"{k} ({v:.3g} bit)" for k, v in thresholds.items())}:')
+        print(f'  {name}:')
+        print('\n'.join('  ' + line for line in E.format_distance_table(
+            found, list(thresholds.values())).splitlines()))
+        rows += [{'source': name, 'lo': r['lo'], 'hi': r['hi'], 'frames': r['frames'],
+                  'median': r['median'], 'p10': r['p10'], 'p90': r['p90'],
+                  **{f'below_{k}': b for k, b in zip(thresholds, r['below'])}} for r in found]
+    if rows:
+        write_csv(os.path.join(opts.out, 'distance.csv'), rows, list(rows[0]))
 
 
 def figures(opts, table, groups, slopes):
