@@ -35,15 +35,17 @@ import math
 import numpy as np
 
 
+AMBIENT, PANEL, SPACING = 0.35, 0.3, 2.5    # relative; m; m
+
+
 class Lighting:
     """Irradiance (relative) of surface points from ceiling lamps and ambient light."""
 
-    def __init__(self, lamps, height, ambient=0.35, panel=0.3, spacing=2.5):
+    def __init__(self, lamps, height, ambient=AMBIENT, panel=PANEL):
         self.lamps = np.asarray(lamps, np.float64).reshape(-1, 2)
         self.height = float(height)
         self.ambient = float(ambient)
         self.panel = float(panel)           # m: side of a lamp's bright panel
-        self.spacing = float(spacing)
         self.z = self.height - 0.02          # the emitting surface, just under the ceiling
         # a lamp 1 m above a floor point: the reference irradiance (factor 1)
         self._ref = self.ambient + 1.0
@@ -52,13 +54,11 @@ class Lighting:
     def of_room(cls, room):
         """Return the lighting a room file asks for (a lamp grid by default)."""
         spec = room.doc.get('lighting', {})
-        ambient = float(spec.get('ambient', 0.35))
-        panel = float(spec.get('panel', 0.3))
-        spacing = float(spec.get('spacing', 2.5))
         lamps = spec.get('lamps')
         if lamps is None:
-            lamps = lamp_grid(room.segments, spacing)
-        return cls(lamps, room.height, ambient, panel, spacing)
+            lamps = lamp_grid(room.segments, float(spec.get('spacing', SPACING)))
+        return cls(lamps, room.height, float(spec.get('ambient', AMBIENT)),
+                   float(spec.get('panel', PANEL)))
 
     def irradiance(self, px, py, pz, nx, ny, nz):
         """
@@ -96,7 +96,7 @@ class Lighting:
         return on
 
 
-def lamp_grid(segments, spacing=2.5):
+def lamp_grid(segments, spacing=SPACING):
     """Return lamp positions on a grid about ``spacing`` m apart over the walls' bounds."""
     segments = np.asarray(segments, np.float64).reshape(-1, 4)
     if not len(segments):

@@ -289,12 +289,11 @@ def main(argv=None):
 
 def distance_table(opts, groups):
     """TMG by distance to the wall, with the shipped thresholds' firing shares."""
-    thresholds = {}                  # value -> the policies' names (one column a value)
+    names = {}                       # one column a value, named by the policies that hold it
     for name in opts.policies:
         value = float(POLICIES[name].config().entropy_threshold)
-        thresholds[value] = '/'.join(filter(None, [thresholds.get(value),
-                                                   f'{name}.entropy_threshold']))
-    thresholds = {v: k for k, v in thresholds.items()}
+        names.setdefault(value, []).append(f'{name}.entropy_threshold')
+    thresholds = {'/'.join(n): value for value, n in names.items()}
     rows = []
     for name, tab in groups:
         found = E.entropy_by_distance(tab, opts.entropy, thresholds=list(thresholds.values()))
