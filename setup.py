@@ -62,6 +62,7 @@ setup(
             'learn_textons = delfly_avoid.tools.learn_textons:main',
             'evaluate_cues = delfly_avoid.tools.evaluate_cues:main',
             'tune_controller = delfly_avoid.tools.tune_controller:main',
+            'generate_rooms = delfly_avoid.tools.generate_rooms:main',
         ],
     },
 )

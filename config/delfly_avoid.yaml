@@ -119,7 +119,7 @@
       half_entropy_threshold: 0.0
       # Adaptive: detection also when the optic flow has given no estimate (too few features tracked: a textureless surface filling the view) for this long, on the images' capture stamps; 0 = off. [s]
       flow_lost_s: 0.133
-      # Adaptive: away = turn away from the nearer image half; right = always right, as the paper.
+      # Adaptive: away = turn away from the nearer image half; right = always right, as the paper; open = to the side that has looked more open (both cues, averaged over adaptive.side_window_s).
       turn_direction: "right"
       # Adaptive: the halves choose the side only when the nearer one is nearer than this; else the turn keeps the last side. [s]
       side_tau_max: 0.753
@@ -129,6 +129,10 @@
       side_entropy_margin: 2.0
       # Adaptive: a turn that starts within this of the last one's end keeps its side. [s]
       side_memory_s: 1.073
+      # Adaptive, turn_direction open: the time constant of the average of the side evidence over the recent images. [s]
+      side_window_s: 1.0
+      # Adaptive, turn_direction open: the weight of the TMG difference of the halves against their nearness difference; 0 = optic flow alone. [1/(s bit)]
+      side_entropy_weight: 0.5
       # Adaptive: |rudder command| of a turn (paper: 0.8).
       turn_command: 0.813
       # Adaptive: every turn lasts at least this ... [s]

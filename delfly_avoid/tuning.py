@@ -52,9 +52,17 @@ def reference_floors(summaries):
 
 
 def floor_misses(summaries, floors):
-    """Return the sum over rooms of the turning above and the coverage below the floors."""
+    """
+    Return the sum over rooms of the turning above and the coverage below the floors.
+
+    Only the rooms flown count (a trial that flies a sample of the rooms is held to the
+    floors of its sample).
+    """
     missed = 0.0
+    flown = {s['room'] for s in summaries}
     for room, (turning_ref, coverage_ref) in floors.items():
+        if room not in flown:
+            continue
         r = rates([s for s in summaries if s['room'] == room])
         missed += max(0.0, r['turning_fraction'] - turning_ref - TURNING_SLACK)
         missed += max(0.0, COVERAGE_SHARE * coverage_ref - r['coverage'])

@@ -64,6 +64,21 @@ def mapped_shm_files(pid='[0-9]*'):
     return names
 
 
+def mappers(names):
+    """Return {pid: command line} of the live processes that map any of these files."""
+    import glob
+    out = {}
+    for maps in glob.glob('/proc/[0-9]*/maps'):
+        pid = maps.split('/')[2]
+        if mapped_shm_files(pid) & set(names):
+            try:
+                with open(f'/proc/{pid}/cmdline', 'rb') as f:
+                    out[int(pid)] = f.read().replace(b'\0', b' ').decode(errors='replace')[:200]
+            except OSError:
+                continue
+    return out
+
+
 KILLED = set()      # Fast DDS files of processes the tests killed, not yet removed
 
 

@@ -166,3 +166,28 @@ def test_ctrl_c_stops_the_batch_at_once_and_keeps_every_finished_flight(tmp_path
     left = [q.info['cmdline'] for q in psutil.process_iter(['cmdline'])
             if any(str(out) in part for part in (q.info['cmdline'] or []))]
     assert not left, left
+
+
+def _flight(room, family, collisions, label='adaptive', turning=0.2, coverage=0.3):
+    return {'room': room, 'family': family, 'label': label, 'flight_time_s': 60.0,
+            'collisions': collisions, 'collisions_per_min': float(collisions), 'turns': 10,
+            'turning_fraction': turning, 'coverage': coverage, 'closest_approach_m': 0.2}
+
+
+def test_generated_sets_get_a_row_per_family_with_the_distribution_over_rooms():
+    flights = [_flight(f'box_{k}', 'box', c) for k, c in enumerate((0, 0, 1, 3, 0))]
+    flights += [_flight('corridor_7', 'corridor', 2), _flight('corridor_9', 'corridor', 4)]
+    lines, rows = batch.family_table(flights, ['adaptive'])
+    by = {r['family']: r for r in rows}
+    assert list(by) == ['box', 'corridor', 'all']
+    # box rooms 0, 0, 1, 3, 0 a minute: mean 0.8, median 0, 90th percentile 2.2, worst 3
+    assert by['box']['collisions_per_min'] == pytest.approx(0.8)
+    assert (by['box']['room_median'], by['box']['room_p90'], by['box']['room_worst']) == \
+        pytest.approx((0.0, 2.2, 3.0))
+    assert by['all']['rooms'] == 7 and by['all']['collisions_per_min'] == pytest.approx(10 / 7)
+    assert lines[2].startswith('| box | adaptive | 5 | 0.80 | 0.00 / 2.20 / 3.00 |')
+    # one room per family (the shipped rooms): no family table
+    assert batch.family_table([_flight('office', 'office', 1)], ['adaptive']) == ([], [])
+    assert batch.family_of('office', 'office') == 'office'
+    assert batch.family_of('hall_3', 'generated:3') == 'hall'
+    assert batch.family_of('box_3', 'generated:box:3') == 'box'

@@ -136,6 +136,7 @@ PARSERS = {
     'delfly_avoid.tools.demo': 'parser', 'delfly_avoid.tools.batch': 'parser',
     'delfly_avoid.tools.tune_controller': 'parser',
     'delfly_avoid.tools.evaluate_cues': 'parser',
+    'delfly_avoid.tools.generate_rooms': 'parser',
 }
 SCRIPT_MODULES = {'evaluate_cues': 'delfly_avoid.tools.evaluate_cues',
                   'tune_controller': 'delfly_avoid.tools.tune_controller'}

@@ -423,3 +423,52 @@ def test_switching_the_controller_starts_the_new_policy_straight():
     ctl.config = adaptive()
     assert ctl.step(0.1).state == 'straight' and type(ctl.policy).__name__ == 'AdaptivePolicy'
     assert np.isfinite(ctl.values['tau'])                   # the cues in hand stay
+
+
+def _open_side(approach, seconds=2.0):
+    """Fly a cue stream: ``approach(t)`` gives (tau_left, tau_right, H_left, H_right)."""
+    ctl = RudderController(adaptive(turn_direction='open', side_window_s=0.5,
+                                    side_entropy_weight=0.5, side_margin=0.05))
+    for t in np.arange(int(seconds * 30) + 1) / 30:
+        tau_l, tau_r, h_l, h_r = approach(t)
+        ctl.update_sides(t, tau_l, tau_r)
+        ctl.update_entropy_sides(t, h_l, h_r)
+        near = t >= seconds                         # the wall ahead fires at the end
+        ctl.update_flow(t, 1.0 if near else 9.0, 0.3, 0.0)
+        ctl.update_entropy(t, 3.0)
+        d = ctl.step(t)
+        if d.event is not None:
+            return d.event.direction, d.event.side_from, d.event.values['side_evidence']
+    return None
+
+
+@pytest.mark.parametrize('wall_on, turn', [('left', 'right'), ('right', 'left')])
+def test_open_turns_away_from_a_wall_that_has_been_nearer_on_one_side(wall_on, turn):
+    def approach(t):
+        near, far = 4.0 - t, 12.0                    # the side wall closes in
+        taus = (near, far) if wall_on == 'left' else (far, near)
+        return (*taus, 3.0, 3.0)
+    direction, why, evidence = _open_side(approach)
+    # the nearness difference 1/(4 - t) - 1/12 (0.42 1/s at t = 2 s), averaged with a
+    # 0.5 s time constant: e^(-(2 - u)/0.5) / 0.5 du, integrated
+    u = np.linspace(0.0, 2.0, 20001)
+    weights = np.exp(-(2.0 - u) / 0.5) / 0.5
+    expected = np.trapezoid((1 / (4.0 - u) - 1 / 12.0) * weights, u)
+    assert (direction, why) == (turn, 'open')
+    assert abs(evidence) == pytest.approx(expected, abs=0.01)
+
+
+@pytest.mark.parametrize('plain_on, turn', [('left', 'right'), ('right', 'left')])
+def test_open_turns_away_from_the_plainer_half_when_optic_flow_has_no_halves(plain_on, turn):
+    def approach(t):
+        h = (2.0, 3.2) if plain_on == 'left' else (3.2, 2.0)
+        return (math.nan, math.nan, *h)
+    direction, why, evidence = _open_side(approach)
+    assert (direction, why) == (turn, 'open')
+    # weight x 1.2 bits, reached to 1 - e^(-2 s / 0.5 s)
+    assert abs(evidence) == pytest.approx(0.5 * 1.2 * (1 - math.exp(-4.0)), abs=0.005)
+
+
+def test_open_keeps_the_last_side_when_nothing_tells_the_sides_apart():
+    direction, why, evidence = _open_side(lambda t: (5.0, 5.0, 3.0, 3.0))
+    assert (direction, why, evidence) == ('right', 'tie', 0.0)

@@ -25,6 +25,7 @@ and the bridge still hands the rudder back to the pilot on the way out.
 import contextlib
 import os
 import signal
+import threading
 import time
 
 import cv2
@@ -53,8 +54,33 @@ def station(tmp_path):
 
 
 def released(peer):
-    """Return whether the radio saw the rudder handed back to the pilot (PWM 0)."""
-    return bool(peer.wait_for(lambda m: m.get_type() == RC and m.chan4_raw == 0, 5.0))
+    """Return whether the radio's last override handed the rudder back to the pilot (PWM 0)."""
+    peer.pump(0.2)                            # what is still on its way
+    overrides = [m for _t, m in peer.received if m.get_type() == RC]
+    return bool(overrides) and overrides[-1].chan4_raw == 0
+
+
+@contextlib.contextmanager
+def listening(peer):
+    """
+    Keep reading the radio's socket meanwhile.
+
+    The bridge streams its overrides at the repeat rate; unread, they fill the socket's
+    receive buffer (about 256 datagrams) within seconds, and the kernel drops what comes
+    after: the release that the bridge sends last.
+    """
+    stop = threading.Event()
+
+    def pump():
+        while not stop.is_set():
+            peer.pump(0.02)
+    reader = threading.Thread(target=pump, daemon=True)
+    reader.start()
+    try:
+        yield
+    finally:
+        stop.set()
+        reader.join()
 
 
 def nodes(tmp_path, bridge_port):
@@ -101,11 +127,13 @@ def assert_clean_exits(procs, timeout=30.0):
 
 def test_every_node_exits_0_without_a_traceback_on_two_sigints(tmp_path):
     with station(tmp_path) as (tester, peer, every, procs):
-        procs.update({exe: NodeProcess(exe, params=params) for exe, params in every.items()})
-        wait_until_up(tester, procs)
-        for p in procs.values():
-            twice(lambda: p.proc.send_signal(signal.SIGINT))
-        assert_clean_exits(procs)
+        with listening(peer):
+            procs.update({exe: NodeProcess(exe, params=params)
+                          for exe, params in every.items()})
+            wait_until_up(tester, procs)
+            for p in procs.values():
+                twice(lambda: p.proc.send_signal(signal.SIGINT))
+            assert_clean_exits(procs)
         assert released(peer)                 # the bridge's last word: back to the pilot
 
 
@@ -133,6 +161,7 @@ def test_a_launched_group_stops_cleanly_on_a_double_ctrl_c(tmp_path, executor):
             for p in procs.values():
                 if p.alive():
                     p.proc.send_signal(signal.SIGINT)
-        twice(ctrl_c)
-        assert_clean_exits(procs)
+        with listening(peer):
+            twice(ctrl_c)
+            assert_clean_exits(procs)
         assert released(peer)

@@ -182,3 +182,31 @@ def test_the_floors_make_a_room_that_turns_more_than_the_reference_pay():
               {**flight(turning=0.40, coverage=0.20), 'room': 'b'}]     # 0.07 under
     assert tuning.score(beyond, floors=floors) == pytest.approx(
         tuning.score(beyond) + tuning.FLOOR_WEIGHT * (0.05 + 0.07))
+
+
+def test_a_study_over_generated_rooms_flies_a_fresh_sample_each_trial(tmp_path):
+    from argparse import Namespace
+    from delfly_avoid.tools import cli, tune_controller
+    _, rows, out = tune(tmp_path, 'generated', '--workers', '2', '--rooms', 'generated:0-9',
+                        '--sample-rooms', '2', '--heldout-rooms', 'generated:20000-20001',
+                        '--seeds', '1')
+    args = Namespace(room_map=cli.rooms(['generated:0-9']), sample_rooms=2, seed=5)
+    samples = [tune_controller.rooms_of_trial(args, int(r['trial'])) for r in rows]
+    assert len(rows) == 3 and len({tuple(s) for s in samples}) > 1, samples
+    assert all(int(r['flights']) == 2 for r in rows)             # 2 rooms x 1 seed
+    for r, sample in zip(rows, samples):                         # per family, its sample's
+        families = {name.split('_')[0] for name in sample}
+        filled = {k.split(':')[0] for k, v in r.items() if k.endswith(':coverage') and v}
+        assert filled == families, (filled, sample)
+    held = list(csv.DictReader(open(out / 'heldout.csv')))
+    assert [(h['room'], h['controller']) for h in held] == [
+        ('box_20000', 'paper'), ('corridor_20001', 'paper'),
+        ('box_20000', 'tuned'), ('corridor_20001', 'tuned')]
+
+
+def test_a_trial_is_held_to_the_floors_of_the_rooms_it_flew():
+    floors = {'a': (0.3, 0.4), 'b': (0.4, 0.3)}
+    only_a = [{**flight(turning=0.3, coverage=0.4), 'room': 'a'}]
+    assert tuning.floor_misses(only_a, floors) == 0.0
+    assert tuning.floor_misses([{**flight(turning=0.45, coverage=0.4), 'room': 'a'}],
+                               floors) == pytest.approx(0.1)

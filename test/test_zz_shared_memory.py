@@ -25,13 +25,18 @@ memory only when they kill a process, and only the files proven to be that proce
 import os
 import time
 
-from harness import fastdds_shm_files, kill_and_clean, mapped_shm_files, NodeProcess
+from harness import fastdds_shm_files, kill_and_clean, mapped_shm_files, mappers, NodeProcess
 
 
 def test_a_killed_node_leaves_no_shared_memory_and_nothing_else_is_removed():
     # Fast DDS shares memory with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST whatever
-    # FASTDDS_BUILTIN_TRANSPORTS says (rmw_fastrtps sets the transports itself)
-    with NodeProcess('texton_entropy') as node:
+    # FASTDDS_BUILTIN_TRANSPORTS says (rmw_fastrtps sets the transports itself). The node
+    # runs alone in a domain of its own (neither the run's nor the live node's): a peer
+    # maps a node's files until it stops, so a peer would keep them (the sweep after the
+    # test takes them then), and this test is about the files of a node without one
+    run = int(os.environ['ROS_DOMAIN_ID'])
+    alone = str((run + 49) % 101 + 1)
+    with NodeProcess('texton_entropy', env={'ROS_DOMAIN_ID': alone}) as node:
         end = time.monotonic() + 30
         while 'textons from' not in node.output() and time.monotonic() < end:
             time.sleep(0.05)                  # up: it logs its dictionary once running
@@ -41,7 +46,7 @@ def test_a_killed_node_leaves_no_shared_memory_and_nothing_else_is_removed():
         removed = kill_and_clean(node.proc)
     companions = own | {f'{n}_el' for n in own} | {f'sem.{n}_mutex' for n in own}
     # its own files and their lock files are gone; nothing that was not its own was touched
-    assert removed and set(removed) <= companions & before, (removed, own)
+    assert removed and set(removed) <= companions & before, (removed, own, mappers(own))
     assert any(name.endswith('_el') for name in removed), removed
     assert not set(removed) & fastdds_shm_files()
 

@@ -27,7 +27,15 @@ three ways, each of which one parameter switches back to the paper's behaviour:
   the right half is, and to the side of the last turn on a tie (to the right at first).
   A turn that starts within ``side_memory_s`` of the last one's end keeps its side, so
   that in a corner the MAV does not swing back into the wall it just turned from.
-  ``'right'`` turns right always, as the paper's c = -0.8.
+  ``'right'`` turns right always, as the paper's c = -0.8. ``'open'`` turns to the side
+  that has looked more open over the last ``side_window_s``: every image adds its
+  evidence, the halves' nearness difference (left - right, 1/s) plus
+  ``side_entropy_weight`` x their TMG difference (right - left, bits: a plainer half is a
+  nearer surface), to an exponential average with that time constant (on the capture
+  stamps); the turn goes right when the left has been nearer by more than
+  ``side_margin``, left when the right has, and keeps the last side on a tie. A wall
+  approached at a shallow angle is nearer on its side for seconds before it fires, so
+  the average sees it where one image's halves are noise.
 * **Length**: a turn lasts at least ``turn_min_s`` and goes on while the images decided
   during it still fire, up to ``turn_max_s``; it always ends by that bound, and the image
   decided at its end never starts the next one. Both are judged on the images' capture
@@ -53,9 +61,9 @@ from .policy import (HALF_CUES, Plugin, PolicyBase, Range, STRAIGHT, TIME_EPS, T
 from ..configs import field_default
 from ..spec import Param
 
-# the turn directions: away from the nearer image half (optic flow), or always to the
-# right as the paper's c = -0.8
-DIRECTIONS = ('away', 'right')
+# the turn directions: away from the nearer image half (optic flow), always to the right
+# as the paper's c = -0.8, or to the side that has looked more open (both cues, averaged)
+DIRECTIONS = ('away', 'right', 'open')
 
 
 @dataclass
@@ -84,6 +92,8 @@ class AdaptiveConfig:
     side_entropy_margin: float = 2.0     # bit: ... when the other half has this much more
     flow_lost_s: float = 0.133           # s: no optic-flow estimate this long fires (0 = never)
     side_memory_s: float = 1.073         # s: a turn this soon after the last keeps its side
+    side_window_s: float = 1.0           # s: 'open': the time constant of the side evidence
+    side_entropy_weight: float = 0.5     # 1/s per bit: 'open': TMG halves against nearness
     turn_min_s: float = 0.533            # s: every turn lasts at least this ...
     turn_max_s: float = 0.941            # s: ... and at most this, while still detected
     chain_window_s: float = 0.0          # s: this soon after a turn, the gate is waived
@@ -127,7 +137,8 @@ PARAMS = (
           "the images' capture stamps; 0 = off.", lo=0.0, hi=10.0, unit='s'),
     Param('turn_direction', _default('turn_direction'),
           'Adaptive: away = turn away from the nearer image half; right = always right, as '
-          'the paper.', choices=DIRECTIONS),
+          'the paper; open = to the side that has looked more open (both cues, averaged '
+          'over adaptive.side_window_s).', choices=DIRECTIONS),
     Param('side_tau_max', _default('side_tau_max'),
           'Adaptive: the halves choose the side only when the nearer one is nearer than '
           'this; else the turn keeps the last side.', lo=0.0, hi=1000.0, unit='s'),
@@ -141,6 +152,13 @@ PARAMS = (
     Param('side_memory_s', _default('side_memory_s'),
           "Adaptive: a turn that starts within this of the last one's end keeps its side.",
           lo=0.0, hi=60.0, unit='s'),
+    Param('side_window_s', _default('side_window_s'),
+          'Adaptive, turn_direction open: the time constant of the average of the side '
+          'evidence over the recent images.', lo=0.01, hi=60.0, unit='s'),
+    Param('side_entropy_weight', _default('side_entropy_weight'),
+          'Adaptive, turn_direction open: the weight of the TMG difference of the halves '
+          'against their nearness difference; 0 = optic flow alone.', lo=0.0, hi=100.0,
+          unit='1/(s bit)'),
     Param('turn_command', _default('turn_command'),
           'Adaptive: |rudder command| of a turn (paper: 0.8).', lo=0.01, hi=1.0),
     Param('turn_min_s', _default('turn_min_s'),
@@ -201,6 +219,37 @@ def nearness(tau):
     return 1.0 / tau if tau > 0 else 0.0
 
 
+class SideEvidence:
+    """
+    Which side has looked nearer, averaged over the recent images (turn_direction open).
+
+    :attr:`value` > 0: the left has been nearer (turn right); < 0: the right (turn left).
+    Each image's evidence is (nearness left - right, 1/s) + weight x (TMG right - left,
+    bits), either part left out where a half has none; the average is exponential with
+    time constant ``window`` s on the images' capture stamps.
+    """
+
+    def __init__(self):
+        self.value = 0.0
+        self.stamp = None
+
+    def add(self, image, window, entropy_weight):
+        """Add one image's evidence; an image older than the last one is ignored."""
+        parts = []
+        left, right = nearness(image.tau_left), nearness(image.tau_right)
+        if math.isfinite(left) and math.isfinite(right):
+            parts.append(left - right)
+        h_left, h_right = image.entropy_left, image.entropy_right
+        if entropy_weight > 0 and math.isfinite(h_left) and math.isfinite(h_right):
+            parts.append(entropy_weight * (h_right - h_left))
+        if not parts or (self.stamp is not None and image.stamp <= self.stamp):
+            return
+        dt = 1.0 / 30 if self.stamp is None else image.stamp - self.stamp
+        a = 1.0 - math.exp(-dt / window)
+        self.value += a * (sum(parts) - self.value)
+        self.stamp = image.stamp
+
+
 class AdaptivePolicy(PolicyBase):
     """STRAIGHT -> TURNING (a side, a length) -> STRAIGHT; see the module docstring."""
 
@@ -216,6 +265,7 @@ class AdaptivePolicy(PolicyBase):
         self.chained = 0               # turns started in the chain window, past the gate
         self.extended = 0              # turns that went on past turn_min_s
         self.lost_since = None         # stamp of the first of the images without optic flow
+        self.evidence = SideEvidence()
         super().__init__(config)
 
     def configured(self):
@@ -226,7 +276,7 @@ class AdaptivePolicy(PolicyBase):
     def needs(self):
         """Return the image halves when the side or a detection comes from them."""
         a = self.own
-        halves = a.turn_direction == 'away' or a.half_tau_max > 0 or \
+        halves = a.turn_direction != 'right' or a.half_tau_max > 0 or \
             a.half_entropy_threshold > 0
         return frozenset(HALF_CUES) if halves else frozenset()
 
@@ -239,6 +289,7 @@ class AdaptivePolicy(PolicyBase):
         """End a running turn at once (stale inputs, time running backwards)."""
         ended = self.state == TURNING
         self.lost_since = None
+        self.evidence = SideEvidence()
         self.state, self.turn_start, self.turn = STRAIGHT, None, None
         return ended
 
@@ -248,7 +299,7 @@ class AdaptivePolicy(PolicyBase):
 
         'fixed' (turn_direction right), 'chain' (a chained turn keeps the side), 'kept'
         (within side_memory_s of the last turn), 'halves' (the nearer optic-flow half),
-        'appearance halves' (the plainer appearance half), 'tie'.
+        'appearance halves' (the plainer appearance half), 'open' (the side evidence), 'tie'.
         """
         cfg = self.own
         if cfg.turn_direction == 'right':
@@ -258,6 +309,10 @@ class AdaptivePolicy(PolicyBase):
         if self.last_sign and cfg.side_memory_s > 0 and self.turn_end is not None and \
                 t - self.turn_end <= cfg.side_memory_s:
             return self.last_sign, 'kept'
+        if cfg.turn_direction == 'open':
+            if abs(self.evidence.value) > cfg.side_margin:
+                return (-1 if self.evidence.value > 0 else 1), 'open'
+            return (self.last_sign or -1), 'tie'
         left, right = nearness(image.tau_left), nearness(image.tau_right)
         if math.isfinite(left) and math.isfinite(right) and \
                 abs(left - right) > cfg.side_margin and nearer_half(image) < cfg.side_tau_max:
@@ -299,6 +354,8 @@ class AdaptivePolicy(PolicyBase):
         stale inputs (no image for input_timeout) end a running turn.
         """
         cfg = self.own
+        if image is not None and cfg.turn_direction == 'open':
+            self.evidence.add(image, cfg.side_window_s, cfg.side_entropy_weight)
         if self.state == TURNING:
             t_min, t_max, c = self.turn
             if image is None:
@@ -336,6 +393,8 @@ class AdaptivePolicy(PolicyBase):
         self.chained += chained
         values = {**image.values, 'tau_left': image.tau_left, 'tau_right': image.tau_right,
                   'entropy_left': image.entropy_left, 'entropy_right': image.entropy_right}
+        if cfg.turn_direction == 'open':
+            values['side_evidence'] = self.evidence.value
         event = Event(t, fired, values, image.stamp, direction_of(c), why)
         return Decision(c, TURNING, event=event, detections=fired)
 
@@ -358,6 +417,8 @@ SPACE = {
     'side_tau_max': Range(0.5, 5.0),
     'side_margin': Range(0.0, 0.5),
     'side_memory_s': Range(0.0, 3.0),
+    'side_window_s': Range(0.2, 4.0),
+    'side_entropy_weight': Range(0.0, 2.0),
     'turn_direction': Range(choices=DIRECTIONS),
 }
 THRESHOLDS = ('tau_max', 'tau_sigma_max', 'entropy_threshold', 'yaw_rate_gate_deg_s')

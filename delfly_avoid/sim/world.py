@@ -46,7 +46,7 @@ import os
 
 import numpy as np
 
-from . import textures
+from . import generator, textures
 from .camera import Camera, Degradation
 from .vehicle import Vehicle
 from ..configs import quote
@@ -232,14 +232,22 @@ def check_room(doc):
 
 def load_room(name_or_path):
     """
-    Load a built-in room by name, or a room JSON file by path.
+    Load a built-in room by name, a room JSON file by path, or a generated room.
 
-    The file is size-capped before it is read, parsed defensively and checked against the
+    ``generated:SEED`` and ``generated:FAMILY:SEED`` are rooms of :mod:`.generator`. A
+    file is size-capped before it is read, parsed defensively and checked against the
     schema (:func:`check_room`) before a Room is built; anything wrong is a RoomError
     (a ValueError) that says why.
     """
     if not isinstance(name_or_path, str) or not name_or_path or len(name_or_path) > 4096:
         raise RoomError(f'a room is a built-in name or a file path, not {quote(name_or_path)}')
+    if name_or_path.startswith(generator.PREFIX):
+        try:
+            doc = generator.generate(*generator.parse_spec(name_or_path))
+        except ValueError as e:
+            raise RoomError(str(e)) from None
+        check_room(doc)
+        return Room(doc)
     path = name_or_path
     if not os.path.isfile(path):
         path = config_path('rooms', f'{name_or_path}.json')

@@ -31,15 +31,18 @@ flight's bag, logs, figure and summary stay under ``OUTPUT/flights/``. ``--engin
 inprocess`` flies the same cores without ROS (sim/lockstep.py), several times faster; a
 test shows that it gives the same turns as the nodes for the same seed.
 
-``--rooms`` takes built-in names and room files alike; rows and folders carry the room's
-name. ``--seeds`` is a count N (seeds 1..N) or a range such as 9-16. ``--controllers``
-flies each cue selection under each controller (default: the package's); ``--set`` sets
-rudder_controller parameters for every flight (``--set controller=paper`` flies the
-paper's controller), with either engine.
+``--rooms`` takes built-in names, room files and generated rooms alike
+(``generated:20000-20059``: 60 rooms of the test range, every family; see
+``sim.generator``); rows and folders carry the room's name, and a set with several
+rooms of a family adds a table per family with the median, 90th-percentile and worst
+room (families.md). ``--seeds`` is a count N (seeds 1..N) or a range such as 9-16.
+``--controllers`` flies each cue selection under each controller (default: the
+package's); ``--set`` sets rudder_controller parameters for every flight (``--set
+controller=paper`` flies the paper's controller), with either engine.
 
 Results are written as flights finish: summary.csv (one row per flight: room, label,
 controller, cues, seed, duration_s, collisions, collisions_per_min, turns_per_min,
-turning_fraction, coverage, closest_m) and events.csv (one row per started turn: room,
+turning_fraction, coverage, closest_m, family) and events.csv (one row per started turn: room,
 label, seed, t in sim time, direction, the cues that fired and their values) grow row by
 row, so an error keeps every flight flown; the table (mean and range over the seeds),
 batch.json and one figure per room are made from what is there. Ctrl-C cancels the
@@ -65,6 +68,7 @@ from .flights import fly_many
 from .plot import flight_series, plot_flight
 from .pool import install_worker, WORKER
 from .. import params as P
+from ..sim import generator, metrics
 from ..sim.lockstep import FlightConfig, fly
 from ..sim.metrics import rates
 from ..system import CUES
@@ -73,7 +77,7 @@ EVENT_COLUMNS = ('room', 'label', 'seed', 't', 'direction', 'cues', 'tau', 'tau_
                  'yaw_rate', 'entropy', 'tau_left', 'tau_right')
 SUMMARY_COLUMNS = ('room', 'label', 'controller', 'cues', 'seed', 'duration_s', 'collisions',
                    'collisions_per_min', 'turns_per_min', 'turning_fraction', 'coverage',
-                   'closest_m')
+                   'closest_m', 'family')
 
 
 def _per_minute(summary):
@@ -98,8 +102,17 @@ class Work:
         self.seed, self.duration, self.degradation = seed, args.duration, args.degradation
         self.control = {**control, 'controller': controller}
         self.label = label(controller, cues)
+        self.family = family_of(room, source)
         self.folder = os.path.join(out, 'flights',
                                    f'{room}_{self.label.replace(", ", "_")}_{seed}')
+
+
+def family_of(room, source):
+    """Return a room's family: a generated room's (sim.generator), else the room itself."""
+    if str(source).startswith(generator.PREFIX):
+        seed, family = generator.parse_spec(source)
+        return family or generator.family_of(seed)
+    return room
 
 
 def _one_inprocess(w):
@@ -171,11 +184,12 @@ class Results:
     def add(self, w, s):
         """Record one finished flight (its summary ``s``)."""
         s.update(room=w.room, label=w.label, controller=w.controller, cues=w.cues,
-                 seed=w.seed)
+                 seed=w.seed, family=w.family)
         self.flights.append(s)
         self._sw.writerow([w.room, w.label, w.controller, w.cues, w.seed, f'{w.duration:g}',
                            s['collisions'], s['collisions_per_min'], s['turns_per_min'],
-                           s['turning_fraction'], s['coverage'], s['closest_approach_m']])
+                           s['turning_fraction'], s['coverage'], s['closest_approach_m'],
+                           w.family])
         for e in s['events']:
             self._ew.writerow([w.room, w.label, w.seed, f'{e["t"]:.6f}',
                                e.get('direction', ''), '+'.join(e['cues'])] +
@@ -210,6 +224,43 @@ def table(flights, rooms, labels):
                          f'({c.min():.1f}-{c.max():.1f}) | {r["turns_per_min"]:.1f} '
                          f'({t.min():.1f}-{t.max():.1f}) | {r["turning_fraction"]:.3f} | '
                          f'{r["coverage"]:.3f} | {np.median(a):.2f} | {len(rs)} |')
+    return lines, rows
+
+
+def family_table(flights, labels):
+    """
+    Return the Markdown rows per room family, with the distribution over its rooms.
+
+    For each family (and ``all`` of them, when there are several) and label: the set's
+    figures (sim.metrics.rates) and, over the family's rooms, the median, 90th
+    percentile and worst room's collisions a minute. Empty when no family has two rooms.
+    """
+    seen = list(dict.fromkeys(r['family'] for r in flights))
+    families = sorted(seen, key=lambda f: (generator.FAMILIES.index(f)
+                                           if f in generator.FAMILIES else 99, seen.index(f)))
+    many = [f for f in families if len({r['room'] for r in flights if r['family'] == f}) > 1]
+    if not many:
+        return [], []
+    lines = ['| family | controller | rooms | collisions / min | room median / p90 / worst '
+             '| turning fraction | coverage | closest (m) |',
+             '|---|---|---|---|---|---|---|---|']
+    rows = []
+    for family in many + (['all'] if len(families) > 1 else []):
+        for name in labels:
+            rs = [r for r in flights if r['label'] == name and family in ('all', r['family'])]
+            if not rs:
+                continue
+            r = rates(rs)
+            per_room = [v['collisions_per_min'] for v in metrics.per_room(rs).values()]
+            med, p90, worst = np.median(per_room), np.percentile(per_room, 90), max(per_room)
+            rows.append({'family': family, 'label': name, 'rooms': len(per_room),
+                         'room_median': med, 'room_p90': p90, 'room_worst': worst,
+                         **{k: r[k] for k in ('collisions_per_min', 'turning_fraction',
+                                              'coverage', 'closest_m')}})
+            lines.append(f'| {family} | {name} | {len(per_room)} | '
+                         f'{r["collisions_per_min"]:.2f} | {med:.2f} / {p90:.2f} / '
+                         f'{worst:.2f} | {r["turning_fraction"]:.3f} | {r["coverage"]:.3f} | '
+                         f'{r["closest_m"]:.2f} |')
     return lines, rows
 
 
@@ -326,9 +377,17 @@ def report(args, flights, failed, work, labels, room_map, control, wall, interru
           f'with {args.jobs} processes ({flown / max(wall, 1e-9):.1f}x real time)\n')
     lines, rows = table(flights, list(room_map), labels)
     print('\n'.join(lines))
+    family_lines, family_rows = family_table(flights, labels)
+    if family_lines:
+        print('\nper room family (collisions a minute of the median, 90th-percentile and '
+              'worst room):\n')
+        print('\n'.join(family_lines))
+        with open(os.path.join(args.output, 'families.md'), 'w') as f:
+            f.write('\n'.join(family_lines) + '\n')
     with open(os.path.join(args.output, 'batch.json'), 'w') as f:
         json.dump({'args': dict(vars(args)), 'set': control,
-                   'wall_time_s': round(wall, 1), 'flights': flights, 'table': rows},
+                   'wall_time_s': round(wall, 1), 'flights': flights, 'table': rows,
+                   'families': family_rows},
                   f, indent=1, default=float)
     if not interrupted:
         figures(args, flights, room_map, labels, control)
@@ -338,9 +397,18 @@ def report(args, flights, failed, work, labels, room_map, control, wall, interru
 
 
 def figures(args, flights, room_map, labels, control):
-    """One figure per room: the first label (the first controller), the first seed."""
+    """
+    One figure per room (of a generated set: its first room of each family).
+
+    The first label (the first controller), the first seed.
+    """
     name, seed = labels[0], args.seeds[0]
+    drawn = set()
     for room, source in room_map.items():
+        family = family_of(room, source)
+        if family in drawn:
+            continue
+        drawn.add(family)
         path = os.path.join(args.output, f'lockstep_{room}.png')
         flown = [r for r in flights if r['room'] == room and r['label'] == name and
                  r['seed'] == seed]
@@ -354,13 +422,14 @@ def figures(args, flights, room_map, labels, control):
                 shutil.copyfile(figure, path)
         else:
             r = flown[0]
+            flown_with = {**control, 'controller': r['controller']}
             f = fly(FlightConfig(room=source, cues=r['cues'], seed=seed,
                                  duration=args.duration, degradation=args.degradation,
-                                 control={**control, 'controller': r['controller']}))
+                                 control=flown_with))
             s = f.summary()
             plot_flight(f.room, flight_series(f), f.turns, f.collisions, path,
                         title=f'lock-step, {room} room, {name}, seed {seed}: {s["turns"]} '
-                              f'turns, {s["collisions"]} collisions')
+                              f'turns, {s["collisions"]} collisions', thresholds=flown_with)
         print(f'figure: {path}')
 
 

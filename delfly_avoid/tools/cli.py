@@ -164,23 +164,45 @@ def seed_range(values):
 
 def rooms(names):
     """
-    Return {room name: what to load} for built-in names and room files alike.
+    Return {room name: what to load} for built-in names, room files and generated rooms.
 
     Results and folders carry the room's name (the file's ``name``); two rooms with the
     same name are refused, since their rows could not be told apart. A room that cannot
-    be loaded is refused with the loader's reason.
+    be loaded is refused with the loader's reason. ``generated:[FAMILY:]SEEDS`` stands for
+    the generated rooms of those seeds (SEEDS as ``--seeds`` takes them: ``0-199``,
+    ``3,7``; one seed is one room), named ``FAMILY_SEED`` (:mod:`..sim.generator`).
     """
     out = {}
     for given in names:
-        try:
-            name = load_room(given).name
-        except RoomError as e:
-            raise SystemExit(f'--rooms: {e}') from None
-        if name in out:
-            raise SystemExit(f'--rooms: {given!r} and {out[name]!r} are both called '
-                             f'{name!r}; give each room file its own "name"')
-        out[name] = given
+        for spec, name in _expand(given):
+            if name in out:
+                raise SystemExit(f'--rooms: {spec!r} and {out[name]!r} are both called '
+                                 f'{name!r}; give each room file its own "name"')
+            out[name] = spec
     return out
+
+
+def _expand(given):
+    """Yield (what to load, room name) of one ``--rooms`` word."""
+    from ..sim import generator
+    if str(given).startswith(generator.PREFIX):
+        head, _, tail = str(given).rpartition(':')
+        try:
+            numbers = [int(tail)] if tail.isdigit() else seeds(tail)
+        except argparse.ArgumentTypeError:
+            raise SystemExit(f'--rooms: {given!r}: generated rooms are generated:[FAMILY:]SEEDS'
+                             ', SEEDS a range such as 0-199 or a list such as 3,7') from None
+        for seed in numbers:
+            try:
+                seed, family = generator.parse_spec(f'{head}:{seed}')
+            except ValueError as e:
+                raise SystemExit(f'--rooms: {e}') from None
+            yield generator.spec(seed, family), generator.name(seed, family)
+        return
+    try:
+        yield given, load_room(given).name
+    except RoomError as e:
+        raise SystemExit(f'--rooms: {e}') from None
 
 
 def flight_arguments(ap, per='flight'):

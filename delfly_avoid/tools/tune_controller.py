@@ -16,18 +16,25 @@
 Tune the rudder controller in closed loop: an Optuna study over simulated flights.
 
     tune_controller [--trials 60] [--seeds 8] [--rooms office plain bookshelf]
-        [--duration 60] [--workers 2 | --scheduler tcp://HOST:8786] [--seed 0]
-        [--heldout-seeds 9-16] [--output tune_output]
+        [--sample-rooms K] [--duration 60] [--workers 2 | --scheduler tcp://HOST:8786]
+        [--seed 0] [--heldout-seeds 9-16] [--heldout-rooms ROOM ...]
+        [--output tune_output]
 
 Every trial draws the default policy's parameters (``tuning.space()``) with a seeded
 TPE sampler and flies them on the training seeds in every room, in-process
-(``sim/lockstep.py``). The flights are mapped over a Dask ``distributed.Client``: a
-``LocalCluster`` of ``--workers`` processes on this machine (on 127.0.0.1), or the
-cluster whose scheduler ``--scheduler`` names. The objective (``tuning.score``):
-collisions a minute first, then twice the turning fraction, then twice the room left
-unvisited; with ``--against paper``, fig. 6's controller is flown on the training
-flights first, and every room that turns more than it plus 5 points, or covers
-less than 0.9 of its floor, pays ten times the amount missed. ``--trials-at-once K`` asks
+(``sim/lockstep.py``). Over a distribution of rooms, ``--rooms generated:0-199
+--sample-rooms 12`` flies each trial on a fresh sample of 12 of those generated rooms
+(drawn from the trial's number and ``--seed``), so that no trial is tuned to a few
+rooms; generated rooms of the test range (``sim.generator.SPLITS``) are refused here,
+they are for reports. ``--heldout-rooms`` (default: ``--rooms``) are the rooms of the
+final table, flown on ``--heldout-seeds``. The flights are mapped over a Dask
+``distributed.Client``: a ``LocalCluster`` of ``--workers`` processes on this machine
+(on 127.0.0.1), or the cluster whose scheduler ``--scheduler`` names. The objective
+(``tuning.score``): collisions a minute first, then twice the turning fraction, then
+twice the room left unvisited; with ``--against paper``, fig. 6's controller is flown
+on the training flights first (of a room sampled, when a trial first flies it), and
+every room that turns more than it plus 5 points, or covers less than 0.9 of its
+floor, pays ten times the amount missed. ``--trials-at-once K`` asks
 K trials before telling any, so a large cluster flies K trials' flights together.
 
 Written as they come, into ``--output``: ``trials.csv`` (one row per finished trial: its
@@ -52,6 +59,7 @@ import time
 from . import cli
 from .cli import rooms as room_arg, seed_range, seeds as seeds_arg
 from .flights import FlightJob, fly_job, fly_many
+from ..sim import generator
 from ..sim.metrics import per_room, rates
 
 PIP = 'python3 -m pip install "optuna>=4" "dask[distributed]>=2024.1"'
@@ -59,6 +67,13 @@ PIP = 'python3 -m pip install "optuna>=4" "dask[distributed]>=2024.1"'
 FIGURES = ('collisions_per_min', 'turning_fraction', 'coverage')
 TRIAL_COLUMNS = ('trial', 'score', 'collisions_per_min', 'turning_fraction', 'coverage',
                  'flights', 'seconds')
+
+
+def _test_range(spec):
+    """Return True for a generated room of the test range."""
+    if not str(spec).startswith(generator.PREFIX):
+        return False
+    return generator.split_or_none(generator.parse_spec(spec)[0]) == 'test'
 
 
 def need_extra():
@@ -191,42 +206,65 @@ def fly_all(client, jobs, bar=None):
     return done
 
 
-def reference(args, client, study):
+def reference(args, client, study, rooms=None):
     """
     Return the floors of the score: fig. 6's turning and coverage on the training flights.
 
-    Flown once, at the study's start, and kept with the study (a study that goes on from
-    its storage reuses them); None with ``--against none``.
+    Flown once per room (``rooms``: names of args.room_map, default all), when a trial
+    first flies it, and kept with the study (a study that goes on from its storage
+    reuses them); None with ``--against none``.
     """
     from .. import tuning
     if args.against == 'none':
         return None
-    if 'floors' not in study.user_attrs:
-        jobs = [FlightJob(room, seed, args.duration, {'controller': 'paper'}, args.degradation)
-                for room in args.room_map.values() for seed in args.seeds]
+    kept = dict(study.user_attrs.get('floors', {}))
+    todo = [r for r in (rooms or list(args.room_map)) if r not in kept]
+    if todo:
+        jobs = [FlightJob(args.room_map[room], seed, args.duration, {'controller': 'paper'},
+                          args.degradation) for room in todo for seed in args.seeds]
         floors = tuning.reference_floors(fly_all(client, jobs))
-        study.set_user_attr('floors', {r: list(v) for r, v in floors.items()})
+        kept.update({r: list(v) for r, v in floors.items()})
+        study.set_user_attr('floors', kept)
         print('against fig. 6 on the training flights: ' + ', '.join(
             f'{r} turning {t:.3f}, coverage {c:.3f}' for r, (t, c) in floors.items()),
             flush=True)
-    return {r: tuple(v) for r, v in study.user_attrs['floors'].items()}
+    return {r: tuple(v) for r, v in kept.items()}
+
+
+def rooms_of_trial(args, number):
+    """Return the names of the rooms trial ``number`` flies: all, or its seeded sample."""
+    names = list(args.room_map)
+    if not args.sample_rooms or args.sample_rooms >= len(names):
+        return names
+    import random
+    return sorted(random.Random(f'{args.seed}:{number}').sample(names, args.sample_rooms),
+                  key=names.index)
+
+
+def group_of(args, room):
+    """Return the column group of a room in trials.csv: its family when sampling, else it."""
+    if not args.sample_rooms:
+        return room
+    from .batch import family_of
+    return family_of(room, args.room_map[room])
 
 
 def run_study(args, client, study, flights_bar=None):
     """Run args.trials more trials; trials.csv is rewritten as each one ends."""
     from .. import tuning
-    rooms = list(args.room_map.values())
     path = os.path.join(args.output, 'trials.csv')
-    floors = reference(args, client, study)
     done = 0
     while done < args.trials:
         batch = [study.ask() for _ in range(min(args.trials_at_once, args.trials - done))]
         params = [tuning.suggest(trial) for trial in batch]
+        flown = [rooms_of_trial(args, trial.number) for trial in batch]
+        floors = reference(args, client, study, sorted({r for f in flown for r in f}))
         jobs, owner = [], []
         for k, p in enumerate(params):
-            for room in rooms:
+            for room in flown[k]:
                 for seed in args.seeds:
-                    jobs.append(FlightJob(room, seed, args.duration, p, args.degradation))
+                    jobs.append(FlightJob(args.room_map[room], seed, args.duration, p,
+                                          args.degradation))
                     owner.append(k)
         t0 = time.perf_counter()
         done_flights = fly_all(client, jobs, flights_bar)
@@ -234,10 +272,12 @@ def run_study(args, client, study, flights_bar=None):
         results = [[s for s, o in zip(done_flights, owner) if o == k]
                    for k in range(len(batch))]
         for trial, res in zip(batch, results):
-            for room in [None, *args.room_map]:    # all flights, then per room (the floors)
-                r = rates([s for s in res if room is None or s['room'] == room])
+            groups = dict.fromkeys(group_of(args, s['room']) for s in res)
+            for group in [None, *groups]:      # all flights, then per room (or family)
+                r = rates([s for s in res if group is None or
+                           group_of(args, s['room']) == group])
                 for key in FIGURES:
-                    trial.set_user_attr(key if room is None else f'{room}:{key}', r[key])
+                    trial.set_user_attr(key if group is None else f'{group}:{key}', r[key])
             trial.set_user_attr('flights', len(res))
             trial.set_user_attr('seconds', time.perf_counter() - t0)
             study.tell(trial, tuning.score(res, args.turning_weight, args.coverage_weight,
@@ -254,13 +294,24 @@ def heldout(args, client, params):
     rows = []
     for label, control in (('paper', {'controller': 'paper'}), ('tuned', params)):
         jobs = [FlightJob(room, seed, args.duration, control, args.degradation)
-                for room in args.room_map.values() for seed in args.heldout_seeds]
+                for room in args.heldout_map.values() for seed in args.heldout_seeds]
         for name, r in per_room(fly_all(client, jobs)).items():
             rows.append({'room': name, 'controller': label,
                          **{k: r[k] for k in ('collisions_per_min', 'turns_per_min',
                                               'turning_fraction', 'coverage', 'closest_m')},
                          'seeds': seed_range(args.heldout_seeds)})
     return rows
+
+
+def print_heldout(table):
+    """Print the held-out rows as a Markdown table."""
+    print('| room | controller | collisions / min | turns / min | turning fraction '
+          '| coverage | closest (m) |')
+    print('|---|---|---|---|---|---|---|')
+    for r in table:
+        print(f'| {r["room"]} | {r["controller"]} | {r["collisions_per_min"]:.2f} | '
+              f'{r["turns_per_min"]:.1f} | {r["turning_fraction"]:.3f} | '
+              f'{r["coverage"]:.3f} | {r["closest_m"]:.2f} |')
 
 
 def parser():
@@ -275,7 +326,13 @@ def parser():
                     help='seeds the tuning never sees, for the final table')
     ap.add_argument('--no-heldout', action='store_true', help='skip the held-out table')
     ap.add_argument('--rooms', nargs='+', default=['office', 'plain', 'bookshelf'],
-                    help='built-in rooms or room JSON files')
+                    help='built-in rooms, room JSON files or generated rooms '
+                         '(generated:0-199; never of the test range)')
+    ap.add_argument('--sample-rooms', type=cli.non_negative_int, default=0, metavar='K',
+                    help='each trial flies a fresh seeded sample of K of the rooms '
+                         '(default 0: every room)')
+    ap.add_argument('--heldout-rooms', nargs='+', default=None,
+                    help='the rooms of the held-out table (default: --rooms)')
     cli.flight_arguments(ap)
     ap.add_argument('--workers', type=cli.positive_int, default=2,
                     help='LocalCluster worker processes')
@@ -299,6 +356,17 @@ def parser():
     return ap
 
 
+def room_sets(args):
+    """Set args.room_map and args.heldout_map; refuse rooms of the test range to tune on."""
+    args.room_map = room_arg(args.rooms)
+    args.heldout_map = room_arg(args.heldout_rooms) if args.heldout_rooms else args.room_map
+    tested = [r for r, spec in args.room_map.items() if _test_range(spec)]
+    if tested:
+        raise SystemExit(f'--rooms: {", ".join(tested[:3])} are of the generated test range '
+                         f'{generator.SPLITS["test"]}, which no choice is made on: tune on '
+                         'the training range, report on the test range (--heldout-rooms)')
+
+
 @cli.entry_point('tune_controller')
 def main(argv=None):
     """Command-line entry point."""
@@ -306,14 +374,15 @@ def main(argv=None):
     need_extra()
     from tqdm import tqdm
     from .. import tuning
-    args.room_map = room_arg(args.rooms)
+    room_sets(args)
     overlap = sorted(set(args.seeds) & set(args.heldout_seeds))
     if overlap and not args.no_heldout:
         raise SystemExit(f'--seeds and --heldout-seeds share {overlap}: held-out seeds '
                          'must be seeds the tuning never saw')
     os.makedirs(args.output, exist_ok=True)
-    n = args.trials * len(args.room_map) * len(args.seeds)
-    print(f'{args.trials} trials x {len(args.room_map)} rooms x {len(args.seeds)} seeds '
+    per_trial = len(rooms_of_trial(args, 0))
+    n = args.trials * per_trial * len(args.seeds)
+    print(f'{args.trials} trials x {per_trial} rooms x {len(args.seeds)} seeds '
           f'({seed_range(args.seeds)}) x {args.duration:g} s = {n} flights', flush=True)
     study = make_study(args)
     interrupted = False
@@ -333,7 +402,9 @@ def main(argv=None):
         params = tuning.controller_params(study.best_params)
         comment = (f'tune_controller: best of {len(rows)} trials (trial {best["trial"]}, '
                    f'score {best["score"]:.4f})\non seeds {seed_range(args.seeds)} in '
-                   f'{", ".join(args.room_map)}, {args.duration:g} s flights')
+                   f'{" ".join(args.rooms)}'
+                   f'{f" (samples of {args.sample_rooms})" if args.sample_rooms else ""}, '
+                   f'{args.duration:g} s flights')
         with open(os.path.join(args.output, 'tuned_params.yaml'), 'w') as f:
             f.write(params_yaml(params, comment))
         plot_study(rows, os.path.join(args.output, 'study.png'))
@@ -349,13 +420,7 @@ def main(argv=None):
                 w.writeheader()
                 w.writerows(table)
             print(f'\nheld-out seeds {seed_range(args.heldout_seeds)}:\n')
-            print('| room | controller | collisions / min | turns / min | turning fraction '
-                  '| coverage | closest (m) |')
-            print('|---|---|---|---|---|---|---|')
-            for r in table:
-                print(f'| {r["room"]} | {r["controller"]} | {r["collisions_per_min"]:.2f} | '
-                      f'{r["turns_per_min"]:.1f} | {r["turning_fraction"]:.3f} | '
-                      f'{r["coverage"]:.3f} | {r["closest_m"]:.2f} |')
+            print_heldout(table)
     print(f'output: {args.output}/ trials.csv, tuned_params.yaml, study.png'
           + ('' if args.no_heldout or interrupted else ', heldout.csv'))
     return 130 if interrupted else 0

@@ -1,0 +1,406 @@
+# Copyright 2026 delfly_avoid developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Indoor rooms that a DelFly meets, generated from a seed (plain functions, no rclpy).
+
+:func:`generate` returns a room document (a valid room file, :func:`.world.check_room`)
+of one of the :data:`FAMILIES`:
+
+* ``box``: a room of 3 x 3 to 12 x 12 m, sometimes with a recess in one wall;
+* ``corridor``: 2.4-4 m wide and 6-20 m long, door recesses in the side walls;
+* ``junction``: an L- or T-shaped meeting of two corridors;
+* ``hall``: 8 x 8 to 12 x 12 m with pillars;
+* ``cluttered``: 4-7 m with cupboards against the walls and boxes on the floor.
+
+Walls are split into pieces of 1.5-4 m with textures drawn from a palette of the
+simulator's generators and bundled wall photographs (painted walls, the most common, come
+with sockets, switches, scuffs and doors; see :mod:`.textures`); ceiling lamps hang over
+every part of the floor plan; the baseboard, the ambient light and the ceiling height vary.
+The start pose lies on free floor at least :data:`START_CLEARANCE` m from every wall.
+
+Seeds are split three ways (:data:`SPLITS`): choices are made on the training and
+validation ranges, results reported on the test range. The family of ``generate(seed)``
+is ``FAMILIES[seed % 5]``, so any 5 consecutive seeds hold every family. A room is named
+by a spec that :func:`.world.load_room` reads like a file name: ``generated:SEED`` or
+``generated:FAMILY:SEED``.
+"""
+
+import math
+
+import numpy as np
+
+FAMILIES = ('box', 'corridor', 'junction', 'hall', 'cluttered')
+# [first, last] seed of each range: training (choices), validation, test (reports only)
+SPLITS = {'train': (0, 9999), 'validation': (10000, 19999), 'test': (20000, 29999)}
+PREFIX = 'generated:'
+START_CLEARANCE = 0.9      # m from the start pose's centre to the nearest wall
+START_SPREAD = 0.3         # m: the start position varies by this much in x and y
+PASSAGE = 0.9              # m: the least gap between two obstacles, or an obstacle and a wall
+CLEARING = 1.2             # m: a cluttered room keeps a clearing this wide around a point
+
+# wall textures: (texture, scale in m, weight); photographs are the bundled wall photos
+WALL_TEXTURES = (('plain', 2.5, 6.0), ('bricks', 1.5, 1.0), ('wood', 1.5, 1.0),
+                 ('bookshelf', 2.0, 1.0), ('poster', 1.5, 0.7), ('cupboard', 2.2, 1.0),
+                 ('sklearn:china', 2.0, 0.3), ('sklearn:flower', 2.0, 0.3),
+                 ('matplotlib:grace_hopper', 1.5, 0.3), ('skimage:page', 1.0, 0.3),
+                 ('skimage:immunohistochemistry', 1.5, 0.3))
+OBSTACLE_TEXTURES = (('cupboard', 1.8, 2.0), ('wood', 1.0, 2.0), ('plain', 1.5, 1.0),
+                     ('poster', 1.0, 0.5), ('bookshelf', 1.5, 0.5))
+
+
+def split_of(seed):
+    """Return the split (``train``, ``validation``, ``test``) that a seed belongs to."""
+    for name, (lo, hi) in SPLITS.items():
+        if lo <= seed <= hi:
+            return name
+    raise ValueError(f'seed {seed} is outside every split {SPLITS}')
+
+
+def family_of(seed):
+    """Return the family that ``generate(seed)`` builds."""
+    return FAMILIES[int(seed) % len(FAMILIES)]
+
+
+def spec(seed, family=None):
+    """Return the room spec that :func:`.world.load_room` reads for this room."""
+    return f'{PREFIX}{family}:{seed}' if family else f'{PREFIX}{seed}'
+
+
+def name(seed, family=None):
+    """Return the name of the generated room (``FAMILY_SEED``), without generating it."""
+    return f'{family or family_of(seed)}_{int(seed)}'
+
+
+def parse_spec(text):
+    """
+    Return (seed, family or None) of ``generated:SEED`` or ``generated:FAMILY:SEED``.
+
+    Raises ValueError with the reason for anything else.
+    """
+    parts = str(text)[len(PREFIX):].split(':') if str(text).startswith(PREFIX) else []
+    family = parts[0] if len(parts) == 2 else None
+    if len(parts) not in (1, 2) or (family is not None and family not in FAMILIES) or \
+            not parts[-1].isdigit() or len(parts[-1]) > 9:
+        raise ValueError(f'a generated room is generated:SEED or generated:FAMILY:SEED with '
+                         f'FAMILY one of {", ".join(FAMILIES)}, not {str(text)[:60]!r}')
+    return int(parts[-1]), family
+
+
+def generate(seed, family=None):
+    """
+    Return the room document of a generated room.
+
+    Parameters
+    ----------
+    seed : int
+        The room's seed (0 <= seed < 10^9); the same seed gives the same room.
+    family : str, optional
+        One of :data:`FAMILIES`; by default :func:`family_of` the seed.
+
+    Returns
+    -------
+    dict
+        A room document (``name``, ``size``, ``height``, ``walls``, ``boxes``, ``start``,
+        ``lighting``, ``baseboard``, ``generated``) that :func:`.world.check_room` accepts.
+
+    """
+    seed = int(seed)
+    family = family or family_of(seed)
+    if family not in FAMILIES:
+        raise ValueError(f'unknown room family {family!r}; one of {", ".join(FAMILIES)}')
+    rng = np.random.default_rng([seed, FAMILIES.index(family)])
+    rects, outline, boxes = _LAYOUTS[family](rng)
+    outline, rects, boxes = _turn(outline, rects, boxes, int(rng.integers(4)))
+    start = _start(rng, outline, boxes)
+    height = float(rng.uniform(3.0, 4.5) if family == 'hall' else rng.uniform(2.4, 3.2))
+    surfaces = _Surfaces(rng, seed)
+    walls = [dict(zip(('from', 'to'), piece), **surfaces.wall())
+             for edge in zip(outline, outline[1:] + outline[:1])
+             for piece in _pieces(rng, *edge)]
+    xs, ys = [p[0] for p in outline], [p[1] for p in outline]
+    baseboard = {'height': float(rng.choice([0.0, 0.06, 0.08, 0.1, 0.12])),
+                 'level': float(rng.uniform(45, 110))}
+    return {
+        'name': name(seed, family),
+        'description': f'A generated {family} room (seed {seed}, {split_or_none(seed)} '
+                       'range); sim.generator.',
+        'generated': {'family': family, 'seed': seed},
+        'size': [_r(max(xs) - min(xs)), _r(max(ys) - min(ys))],
+        'height': _r(height),
+        'floor': surfaces.floor(),
+        'ceiling': {'texture': 'ceiling', 'seed': seed % 1000 + 2, 'scale': 3.6},
+        'walls': walls,
+        'boxes': [dict(b, **surfaces.obstacle(b)) for b in boxes],
+        'start': {'pose': [_r(start[0]), _r(start[1]), _r(float(rng.uniform(-180, 180)))],
+                  'spread': [START_SPREAD, START_SPREAD, 180.0]},
+        'lighting': {'lamps': _lamps(rects, boxes),
+                     'ambient': _r(float(rng.uniform(0.25, 0.5)))},
+        'baseboard': baseboard,
+    }
+
+
+def split_or_none(seed):
+    """Return the split of a seed, or 'no' outside them."""
+    try:
+        return split_of(seed)
+    except ValueError:
+        return 'no'
+
+
+def _r(x):
+    return round(float(x), 3)
+
+
+# -- layouts: (rectangles of the floor plan, outline CCW, boxes) ---------------------------
+
+def _box(rng):
+    w, d = rng.uniform(3.0, 12.0, 2)
+    outline = [(0.0, 0.0), (w, 0.0), (w, d), (0.0, d)]
+    rects = [(0.0, 0.0, w, d)]
+    if w > 4.0 and rng.random() < 0.5:          # a recess in the wall y = 0
+        rw, rd = rng.uniform(1.2, min(3.0, w - 2.0)), rng.uniform(0.4, 1.2)
+        a = rng.uniform(0.8, w - rw - 0.8)
+        outline = [(0.0, 0.0), (a, 0.0), (a, -rd), (a + rw, -rd), (a + rw, 0.0),
+                   (w, 0.0), (w, d), (0.0, d)]
+        rects.append((a, -rd, a + rw, 0.0))
+    return rects, outline, []
+
+
+def _corridor(rng):
+    w, length = rng.uniform(2.4, 4.0), rng.uniform(6.0, 20.0)
+    bottom, top = [(0.0, 0.0)], [(length, w)]
+    rects = [(0.0, 0.0, length, w)]
+    for side in (0, 1):                         # door recesses, 0.2-0.4 m deep
+        x = rng.uniform(1.0, 3.0)
+        while x < length - 2.0:
+            if rng.random() < 0.4:
+                dw, dd = rng.uniform(0.9, 1.4), rng.uniform(0.2, 0.4)
+                if side == 0:
+                    bottom += [(x, 0.0), (x, -dd), (x + dw, -dd), (x + dw, 0.0)]
+                    rects.append((x, -dd, x + dw, 0.0))
+                else:
+                    top += [(length - x, w), (length - x, w + dd),
+                            (length - x - dw, w + dd), (length - x - dw, w)]
+                    rects.append((length - x - dw, w, length - x, w + dd))
+                x += dw
+            x += rng.uniform(1.5, 4.0)
+    outline = bottom + [(length, 0.0)] + top + [(0.0, w)]
+    return rects, outline, []
+
+
+def _junction(rng):
+    w1, w2 = rng.uniform(2.4, 4.0, 2)
+    a = rng.uniform(w2 + 3.0, 12.0)             # the bar: the stem and 1.5 m either side
+    b = rng.uniform(4.0, 10.0)                  # the stem
+    if rng.random() < 0.5:                      # L: bar along x, stem up at x = 0
+        outline = [(0.0, 0.0), (a, 0.0), (a, w1), (w2, w1), (w2, w1 + b), (0.0, w1 + b)]
+        rects = [(0.0, 0.0, a, w1), (0.0, w1, w2, w1 + b)]
+    else:                                       # T: the stem from the bar's middle
+        c = rng.uniform(w2 / 2 + 1.0, a - w2 / 2 - 1.0)
+        outline = [(0.0, 0.0), (a, 0.0), (a, w1), (c + w2 / 2, w1), (c + w2 / 2, w1 + b),
+                   (c - w2 / 2, w1 + b), (c - w2 / 2, w1), (0.0, w1)]
+        rects = [(0.0, 0.0, a, w1), (c - w2 / 2, w1, c + w2 / 2, w1 + b)]
+    return rects, outline, []
+
+
+def _hall(rng):
+    w, d = rng.uniform(8.0, 12.0, 2)
+    nx, ny = int(rng.integers(2, 4)), int(rng.integers(1, 3))
+    side = float(rng.uniform(0.3, 0.6))
+    boxes = [{'center': [_r(w * (i + 1) / (nx + 1)), _r(d * (j + 1) / (ny + 1))],
+              'size': [_r(side), _r(side)], 'yaw_deg': 0.0}
+             for i in range(nx) for j in range(ny)]
+    if rng.random() < 0.5:                      # a bench or a counter along one wall
+        length = rng.uniform(1.5, 3.0)
+        x = rng.uniform(1.0, w - length - 1.0)
+        boxes.append({'center': [_r(x + length / 2), 0.35], 'size': [_r(length), 0.7],
+                      'yaw_deg': 0.0})
+    return [(0.0, 0.0, w, d)], [(0.0, 0.0), (w, 0.0), (w, d), (0.0, d)], boxes
+
+
+def _cluttered(rng):
+    w, d = rng.uniform(4.0, 7.0, 2)
+    boxes = []
+    # a clearing for the start, kept free of boxes
+    clearing = (rng.uniform(CLEARING, w - CLEARING), rng.uniform(CLEARING, d - CLEARING))
+    for _ in range(int(rng.integers(3, 8))):
+        for _try in range(30):
+            if rng.random() < 0.5:              # a cupboard against a wall
+                length, depth = rng.uniform(0.8, 2.2), rng.uniform(0.4, 0.7)
+                wall = int(rng.integers(4))
+                along = w if wall in (0, 2) else d
+                if along < length + 0.2:
+                    continue
+                s = rng.uniform(0.0, along - length)
+                if wall in (0, 2):
+                    cx, cy = s + length / 2, depth / 2 if wall == 0 else d - depth / 2
+                    sx, sy = length, depth
+                else:
+                    cx, cy = depth / 2 if wall == 3 else w - depth / 2, s + length / 2
+                    sx, sy = depth, length
+            else:                               # a box or a stack on the floor
+                sx, sy = rng.uniform(0.4, 1.2, 2)
+                cx = rng.uniform(sx / 2 + PASSAGE, w - sx / 2 - PASSAGE)
+                cy = rng.uniform(sy / 2 + PASSAGE, d - sy / 2 - PASSAGE)
+            off = max(abs(cx - clearing[0]) - sx / 2, abs(cy - clearing[1]) - sy / 2)
+            if off >= CLEARING and all(_apart((cx, cy, sx, sy), b) for b in boxes):
+                boxes.append({'center': [_r(cx), _r(cy)], 'size': [_r(sx), _r(sy)],
+                              'yaw_deg': 0.0})
+                break
+    return [(0.0, 0.0, w, d)], [(0.0, 0.0), (w, 0.0), (w, d), (0.0, d)], boxes
+
+
+def _apart(a, b):
+    """Return True when box a (cx, cy, sx, sy) and box b leave a passage between them."""
+    (bx, by), (bsx, bsy) = b['center'], b['size']
+    gap_x = abs(a[0] - bx) - (a[2] + bsx) / 2
+    gap_y = abs(a[1] - by) - (a[3] + bsy) / 2
+    return max(gap_x, gap_y) >= PASSAGE
+
+
+_LAYOUTS = {'box': _box, 'corridor': _corridor, 'junction': _junction, 'hall': _hall,
+            'cluttered': _cluttered}
+
+
+def _turn(outline, rects, boxes, quarter):
+    """Rotate the plan by quarter x 90 deg and shift it to start at (0, 0)."""
+    c, s = [(1, 0), (0, 1), (-1, 0), (0, -1)][quarter]
+
+    def rot(x, y):
+        return c * x - s * y, s * x + c * y
+    pts = [rot(*p) for p in outline]
+    x0, y0 = min(p[0] for p in pts), min(p[1] for p in pts)
+    outline = [(_r(x - x0), _r(y - y0)) for x, y in pts]
+    turned = []
+    for x1, y1, x2, y2 in rects:
+        (a, b), (e, f) = rot(x1, y1), rot(x2, y2)
+        turned.append((min(a, e) - x0, min(b, f) - y0, max(a, e) - x0, max(b, f) - y0))
+    out_boxes = []
+    for box in boxes:
+        cx, cy = rot(*box['center'])
+        sx, sy = box['size'] if quarter % 2 == 0 else box['size'][::-1]
+        out_boxes.append(dict(box, center=[_r(cx - x0), _r(cy - y0)], size=[sx, sy]))
+    return outline, turned, out_boxes
+
+
+def _pieces(rng, a, b):
+    """Split the edge a -> b into wall pieces of 1.5-4 m: a list of (from, to)."""
+    length = math.hypot(b[0] - a[0], b[1] - a[1])
+    cuts = [0.0]
+    while length - cuts[-1] > 4.0:
+        cuts.append(cuts[-1] + rng.uniform(1.5, 4.0))
+    cuts.append(length)
+    return [([_r(a[0] + (b[0] - a[0]) * u / length), _r(a[1] + (b[1] - a[1]) * u / length)],
+             [_r(a[0] + (b[0] - a[0]) * v / length), _r(a[1] + (b[1] - a[1]) * v / length)])
+            for u, v in zip(cuts, cuts[1:]) if v - u > 1e-6]
+
+
+class _Surfaces:
+    """The room's palette: a few wall surfaces, reused from one wall piece to the next."""
+
+    def __init__(self, rng, seed):
+        self.rng, self.seed = rng, seed
+        p = np.array([t[2] for t in WALL_TEXTURES])
+        k = rng.choice(len(WALL_TEXTURES), size=int(rng.integers(2, 6)), p=p / p.sum())
+        self.palette = [self._surface(*WALL_TEXTURES[i][:2], i) for i in k]
+        self.last = self.palette[0]
+
+    def _surface(self, texture, scale, salt):
+        return {'texture': texture, 'seed': int((self.seed * 7 + int(salt) * 131) % 2 ** 31),
+                'scale': _r(scale * self.rng.uniform(0.8, 1.25))}
+
+    def wall(self):
+        """Return the surface of the next wall piece (the last one again, often)."""
+        if self.rng.random() > 0.6:
+            self.last = self.palette[int(self.rng.integers(len(self.palette)))]
+        return dict(self.last)
+
+    def obstacle(self, box):
+        """Return the surface of a box."""
+        p = np.array([t[2] for t in OBSTACLE_TEXTURES])
+        i = int(self.rng.choice(len(OBSTACLE_TEXTURES), p=p / p.sum()))
+        return self._surface(*OBSTACLE_TEXTURES[i][:2], 50 + i)
+
+    def floor(self):
+        """Return the floor's surface: carpet tiles or boards."""
+        if self.rng.random() < 0.7:
+            return self._surface('carpet', 1.5, 90)
+        return self._surface('wood', 2.0, 91)
+
+
+def _inside(outline, x, y):
+    """Return True where the points (x, y) lie inside the polygon (crossing number)."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    inside = np.zeros(np.broadcast(x, y).shape, bool)
+    for (x1, y1), (x2, y2) in zip(outline, outline[1:] + outline[:1]):
+        crosses = (y1 > y) != (y2 > y)
+        with np.errstate(divide='ignore', invalid='ignore'):
+            xc = x1 + (y - y1) * (x2 - x1) / (y2 - y1)
+        inside ^= crosses & (x < xc)
+    return inside
+
+
+def _in_box(boxes, x, y, margin=0.0):
+    out = np.zeros(np.broadcast(x, y).shape, bool)
+    for b in boxes:
+        (cx, cy), (sx, sy) = b['center'], b['size']
+        out |= (np.abs(x - cx) < sx / 2 + margin) & (np.abs(y - cy) < sy / 2 + margin)
+    return out
+
+
+def _clearance(outline, boxes, x, y):
+    """Return the distance of the points (x, y) to the nearest wall or box edge."""
+    segs = list(zip(outline, outline[1:] + outline[:1]))
+    for b in boxes:
+        (cx, cy), (sx, sy) = b['center'], b['size']
+        c = [(cx - sx / 2, cy - sy / 2), (cx + sx / 2, cy - sy / 2),
+             (cx + sx / 2, cy + sy / 2), (cx - sx / 2, cy + sy / 2)]
+        segs += list(zip(c, c[1:] + c[:1]))
+    a = np.array([s[0] for s in segs], float)
+    e = np.array([s[1] for s in segs], float) - a
+    px, py = np.asarray(x, float)[..., None] - a[:, 0], np.asarray(y, float)[..., None] - a[:, 1]
+    t = np.clip((px * e[:, 0] + py * e[:, 1]) / np.maximum((e * e).sum(1), 1e-12), 0, 1)
+    return np.hypot(px - t * e[:, 0], py - t * e[:, 1]).min(-1)
+
+
+def _start(rng, outline, boxes):
+    """Return a start position on free floor, START_CLEARANCE m from every wall."""
+    xs, ys = [p[0] for p in outline], [p[1] for p in outline]
+    gx, gy = np.meshgrid(np.arange(min(xs), max(xs), 0.25), np.arange(min(ys), max(ys), 0.25))
+    gx, gy = gx.ravel(), gy.ravel()
+    ok = _inside(outline, gx, gy) & ~_in_box(boxes, gx, gy)
+    ok &= _clearance(outline, boxes, gx, gy) >= START_CLEARANCE
+    k = np.flatnonzero(ok)
+    if not len(k):
+        raise RuntimeError('no free start position: a generator bug')   # pragma: no cover
+    i = int(rng.choice(k))
+    return float(gx[i]), float(gy[i])
+
+
+def _lamps(rects, boxes, spacing=2.5):
+    """Return ceiling lamps on a grid over every rectangle of the floor plan."""
+    lamps = []
+    for x1, y1, x2, y2 in rects:
+        if min(x2 - x1, y2 - y1) < 1.5:          # a recess: lit from the room
+            continue
+        nx = max(1, int(math.floor((x2 - x1) / spacing + 0.5)))
+        ny = max(1, int(math.floor((y2 - y1) / spacing + 0.5)))
+        for i in range(nx):
+            for j in range(ny):
+                x, y = x1 + (i + 0.5) * (x2 - x1) / nx, y1 + (j + 0.5) * (y2 - y1) / ny
+                if not _in_box(boxes, x, y) and \
+                        all(math.hypot(x - a, y - b) > 1.0 for a, b in lamps):
+                    lamps.append([_r(x), _r(y)])
+    return lamps

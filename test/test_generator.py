@@ -1,0 +1,135 @@
+# Copyright 2026 delfly_avoid developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The room generator: valid rooms of every family, seeded, with a free start."""
+
+import json
+import math
+
+from delfly_avoid.sim import generator as G
+from delfly_avoid.sim.metrics import FreeFloor
+from delfly_avoid.sim.vehicle import HALF_SPAN, Vehicle
+from delfly_avoid.sim.world import check_room, load_room, Room, RoomError
+from delfly_avoid.tools import cli, generate_rooms
+import numpy as np
+import pytest
+
+SEEDS = range(20, 35)           # three rooms of each family
+
+
+@pytest.fixture(scope='module')
+def docs():
+    return {seed: G.generate(seed) for seed in SEEDS}
+
+
+def crossings(room, x, y, direction=0.123):
+    """Walls crossed by a ray from (x, y) to far away: odd inside the outline, off boxes."""
+    a = room.segments[:, :2]
+    e = room.segments[:, 2:] - a
+    d = np.array([math.cos(direction), math.sin(direction)])
+    den = d[0] * e[:, 1] - d[1] * e[:, 0]
+    r = a - [x, y]
+    with np.errstate(divide='ignore', invalid='ignore'):
+        t = (r[:, 0] * e[:, 1] - r[:, 1] * e[:, 0]) / den
+        u = (r[:, 0] * d[1] - r[:, 1] * d[0]) / den
+    return int(np.sum((np.abs(den) > 1e-12) & (t > 0) & (u >= 0) & (u < 1)))
+
+
+def test_every_family_gives_valid_rooms_of_its_kind(docs):
+    assert {G.family_of(s) for s in SEEDS} == set(G.FAMILIES)
+    for seed, doc in docs.items():
+        check_room(json.loads(json.dumps(doc)))          # a room file, as JSON
+        family = doc['generated']['family']
+        assert family == G.FAMILIES[seed % 5] and doc['name'] == f'{family}_{seed}'
+        w, d = sorted(doc['size'])
+        if family == 'box':
+            assert 3.0 <= w and d <= 12.0 + 1.2
+        elif family == 'corridor':
+            assert 2.4 <= w <= 4.0 + 0.8 and 6.0 <= d <= 20.0
+        elif family == 'hall':
+            assert 8.0 <= w and d <= 12.0 and len(doc['boxes']) >= 2       # pillars
+        elif family == 'cluttered':
+            assert 4.0 <= w and d <= 7.0 and doc['boxes']
+        else:                                            # an L or a T: 6 or 8 corners
+            assert len({tuple(x['from']) for x in doc['walls']}) >= 6
+        room = Room(doc)
+        assert 1 <= len(room.surfaces) <= 32 and doc['lighting']['lamps']
+        textures = {x['texture'] for x in doc['walls']}
+        assert textures and all(isinstance(x['seed'], int) for x in doc['walls'])
+
+
+def test_walls_form_one_closed_outline(docs):
+    for doc in docs.values():
+        ends = {}
+        for x in doc['walls']:
+            for p in (tuple(x['from']), tuple(x['to'])):
+                ends[p] = ends.get(p, 0) + 1
+        assert all(n == 2 for n in ends.values()), doc['name']   # every corner joins two
+
+
+def test_the_start_is_free_floor_inside_the_room_and_off_every_box(docs):
+    for doc in docs.values():
+        room = Room(doc)
+        x, y, _ = room.start_pose
+        assert room.clearance(x, y) >= G.START_CLEARANCE - 1e-3, doc['name']
+        assert crossings(room, x, y) % 2 == 1 and crossings(room, x, y, 2.0) % 2 == 1
+        floor = FreeFloor(room)
+        assert floor.free[floor.index(x, y)] and floor.cells >= 20
+        v = Vehicle(room, seed=3)                          # launches within the spread
+        for _ in range(20):
+            s = v.launch()
+            assert room.clearance(s.x, s.y) > 3 * HALF_SPAN and crossings(room, s.x, s.y) % 2
+
+
+def test_a_seed_is_one_room_and_another_seed_another(docs):
+    assert G.generate(23) == docs[23]
+    assert G.generate(23)['walls'] != G.generate(28)['walls']        # both halls
+    assert G.generate(23, 'corridor')['generated'] == {'family': 'corridor', 'seed': 23}
+    assert G.split_of(0) == 'train' and G.split_of(10000) == 'validation'
+    assert G.split_of(29999) == 'test'
+
+
+def test_a_generated_room_loads_by_its_spec_and_a_bad_spec_is_refused(docs):
+    room = load_room('generated:24')
+    assert room.name == 'cluttered_24' and room.doc == docs[24]
+    assert load_room('generated:corridor:24').name == 'corridor_24'
+    for bad in ('generated:lab:1', 'generated:x', 'generated:1:2:3', 'generated:-4'):
+        with pytest.raises(RoomError, match='generated:SEED or generated:FAMILY:SEED'):
+            load_room(bad)
+
+
+def test_rooms_takes_a_generated_range_beside_files():
+    rooms = cli.rooms(['plain', 'generated:20-22', 'generated:hall:7,9'])
+    assert rooms == {'plain': 'plain', 'box_20': 'generated:20', 'corridor_21': 'generated:21',
+                     'junction_22': 'generated:22', 'hall_7': 'generated:hall:7',
+                     'hall_9': 'generated:hall:9'}
+    with pytest.raises(SystemExit, match='SEEDS a range'):
+        cli.rooms(['generated:9-3'])
+
+
+def test_generate_rooms_writes_room_files_that_fly(tmp_path, capsys):
+    assert generate_rooms.main(['--family', 'corridor', '--seeds', '3-4',
+                                '--out', str(tmp_path)]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['corridor_3.json', 'corridor_4.json']
+    assert '2 rooms' in capsys.readouterr().out
+    room = load_room(str(tmp_path / 'corridor_3.json'))
+    assert room.doc == G.generate(3, 'corridor')
+
+
+def test_hundreds_of_seeds_in_every_split_give_valid_rooms():
+    for lo in (0, 10000, 20000):
+        for seed in range(lo, lo + 100):
+            doc = G.generate(seed, G.FAMILIES[seed // 20 % 5] if seed % 2 else None)
+            check_room(doc)
+            assert G.split_of(seed) in doc['description']
