@@ -283,9 +283,9 @@ class TextonEntropy:
         k = self.rng.integers(0, self.positions, size=s)
         return np.divmod(k, self.out_w)
 
-    def histogram(self, gray, samples=None):
+    def histogram(self, gray, samples=None, prepared=None):
         """Return the texton histogram g of a frame (s samples, or all positions if 0)."""
-        img = self.prepare(gray)
+        img = self.prepare(gray) if prepared is None else prepared
         s = self.samples if samples is None else int(samples)
         if s == 0:
             labels = self.labels_all(img)
@@ -335,7 +335,9 @@ class TextonEntropy:
             The entropy (bit) of the left and of the right half.
 
         """
-        img = self.prepare(gray)
+        return self._halves(self.prepare(gray), samples)
+
+    def _halves(self, img, samples):
         s, half = int(samples), (self.width - self.dictionary.w) // 2 + 1
         out = []
         for lo, hi in ((0, half), (half, self.out_w)):
@@ -344,6 +346,23 @@ class TextonEntropy:
             labels = self.labels_at(img, ys, xs)
             out.append(entropy_bits(np.bincount(labels, minlength=self.dictionary.n)))
         return tuple(out)
+
+    def appearance(self, gray, side_samples=0):
+        """
+        Return a frame's TMG and, with ``side_samples``, its halves', resizing it once.
+
+        The same numbers as :meth:`entropy` and :meth:`half_entropies` called one after
+        the other (each draws from a generator of its own).
+
+        Returns
+        -------
+        tuple
+            (entropy in bits, (left, right) in bits or None without side samples).
+
+        """
+        img = self.prepare(gray)
+        h = entropy_bits(self.histogram(gray, prepared=img))
+        return h, (self._halves(img, side_samples) if side_samples > 0 else None)
 
 
 # ----------------------------------------------------------------------------- learning

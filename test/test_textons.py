@@ -109,6 +109,16 @@ def test_random_samples_count_s_and_are_seeded(dictionary):
     assert T.TextonEntropy(dictionary, samples=1).entropy(img) == 0.0
 
 
+def test_one_resize_gives_the_frame_and_its_halves_the_numbers_of_two_calls(dictionary):
+    img = textures.make('poster', 300, seed=902)           # 300 x 300: resized to 160 x 120
+    a = T.TextonEntropy(dictionary, samples=100, seed=5)
+    b = T.TextonEntropy(dictionary, samples=100, seed=5)
+    for _ in range(3):
+        h, halves = a.appearance(img, 50)
+        assert h == b.entropy(img) and halves == b.half_entropies(img, 50)
+    assert a.appearance(img, 0)[1] is None and 0 < h <= math.log2(30)
+
+
 def test_entropy_formula():
     assert T.entropy_bits([5, 5]) == 1.0
     assert T.entropy_bits([1, 1, 2]) == pytest.approx(1.5)

@@ -189,7 +189,7 @@ def test_a_study_over_generated_rooms_flies_a_fresh_sample_each_trial(tmp_path):
     from delfly_avoid.tools import cli, tune_controller
     _, rows, out = tune(tmp_path, 'generated', '--workers', '2', '--rooms', 'generated:0-9',
                         '--sample-rooms', '2', '--heldout-rooms', 'generated:20000-20001',
-                        '--seeds', '1')
+                        '--seeds', '1', '--heldout-seeds', '1')   # other rooms: seed 1 again
     args = Namespace(room_map=cli.rooms(['generated:0-9']), sample_rooms=2, seed=5)
     samples = [tune_controller.rooms_of_trial(args, int(r['trial'])) for r in rows]
     assert len(rows) == 3 and len({tuple(s) for s in samples}) > 1, samples

@@ -66,13 +66,12 @@ class TextonEntropyNode(Node):
 
     def _on_frame(self, gray, t, msg):
         t0 = time.perf_counter()
-        h = self.engine.entropy(gray)
+        side = self.params['side_samples']
+        h, halves = self.engine.appearance(gray, side)
         header = image_header(msg, t)
         answers = []
-        side = self.params['side_samples']
-        if side > 0:            # the halves first: a controller that waits has them in time
-            answers.append((self.pub_sides, cue_message(
-                header, *self.engine.half_entropies(gray, side), side)))
+        if halves is not None:  # the halves first: a controller that waits has them in time
+            answers.append((self.pub_sides, cue_message(header, *halves, side)))
         answers.append((self.pub, cue_message(header, h, self.params['samples'],
                                               math.log2(self.engine.dictionary.n))))
         self.input.answer(*answers)

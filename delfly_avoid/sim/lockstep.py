@@ -163,9 +163,8 @@ def fly(cfg):
         est = flow.update(gray, t)
         fresh_entropy = gate.due(t)
         if fresh_entropy:
-            entropy = tex.entropy(gray)
-            if side_samples:
-                halves = tex.half_entropies(gray, side_samples)
+            entropy, fresh_halves = tex.appearance(gray, side_samples)
+            halves = fresh_halves or halves
         rows_k = {'t': t, 'x': s.x, 'y': s.y, 'yaw': s.yaw,
                   'yaw_rate_true': vehicle.total_yaw_rate(), 'tti_true': vehicle.time_to_impact(),
                   'distance_ahead': vehicle.distance_ahead(),

@@ -376,9 +376,11 @@ def main(argv=None):
     from .. import tuning
     room_sets(args)
     overlap = sorted(set(args.seeds) & set(args.heldout_seeds))
-    if overlap and not args.no_heldout:
-        raise SystemExit(f'--seeds and --heldout-seeds share {overlap}: held-out seeds '
-                         'must be seeds the tuning never saw')
+    shared = set(args.room_map.values()) & set(args.heldout_map.values())
+    if overlap and shared and not args.no_heldout:
+        raise SystemExit(f'--seeds and --heldout-seeds share {overlap} in the rooms both '
+                         'fly: held-out flights must be flights the tuning never saw (other '
+                         'seeds, or other --heldout-rooms)')
     os.makedirs(args.output, exist_ok=True)
     per_trial = len(rooms_of_trial(args, 0))
     n = args.trials * per_trial * len(args.seeds)
