@@ -83,6 +83,14 @@ def name(seed, family=None):
     return f'{family or family_of(seed)}_{int(seed)}'
 
 
+def of_spec(text):
+    """Return (seed, family) of a generated room's spec, None for any other room."""
+    if not str(text).startswith(PREFIX):
+        return None
+    seed, family = parse_spec(text)
+    return seed, family or family_of(seed)
+
+
 def parse_spec(text):
     """
     Return (seed, family or None) of ``generated:SEED`` or ``generated:FAMILY:SEED``.

@@ -109,10 +109,8 @@ class Work:
 
 def family_of(room, source):
     """Return a room's family: a generated room's (sim.generator), else the room itself."""
-    if str(source).startswith(generator.PREFIX):
-        seed, family = generator.parse_spec(source)
-        return family or generator.family_of(seed)
-    return room
+    generated = generator.of_spec(source)
+    return generated[1] if generated else room
 
 
 def _one_inprocess(w):

@@ -71,9 +71,8 @@ TRIAL_COLUMNS = ('trial', 'score', 'collisions_per_min', 'turning_fraction', 'co
 
 def _test_range(spec):
     """Return True for a generated room of the test range."""
-    if not str(spec).startswith(generator.PREFIX):
-        return False
-    return generator.split_or_none(generator.parse_spec(spec)[0]) == 'test'
+    generated = generator.of_spec(spec)
+    return generated is not None and generator.split_or_none(generated[0]) == 'test'
 
 
 def need_extra():
@@ -243,10 +242,8 @@ def rooms_of_trial(args, number):
 
 def group_of(args, room):
     """Return the column group of a room in trials.csv: its family when sampling, else it."""
-    if not args.sample_rooms:
-        return room
-    from .batch import family_of
-    return family_of(room, args.room_map[room])
+    generated = generator.of_spec(args.room_map[room]) if args.sample_rooms else None
+    return generated[1] if generated else room
 
 
 def run_study(args, client, study, flights_bar=None):
