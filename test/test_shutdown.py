@@ -25,6 +25,7 @@ and the bridge still hands the rudder back to the pilot on the way out.
 import contextlib
 import os
 import signal
+import subprocess
 import threading
 import time
 
@@ -119,7 +120,12 @@ def twice(send):
 def assert_clean_exits(procs, timeout=30.0):
     end = time.monotonic() + timeout
     for name, p in procs.items():
-        p.proc.wait(max(end - time.monotonic(), 1.0))
+        try:
+            p.proc.wait(max(end - time.monotonic(), 1.0))
+        except subprocess.TimeoutExpired:
+            p.proc.send_signal(signal.SIGUSR1)    # the node's faulthandler: where it waits
+            time.sleep(1.0)
+            raise AssertionError(f'{name} did not exit:\n{p.output()[-4000:]}') from None
         out = p.output()
         assert p.proc.returncode == 0, f'{name} exit code {p.proc.returncode}:\n{out[-2000:]}'
         assert 'Traceback' not in out and 'KeyboardInterrupt' not in out, f'{name}:\n{out}'
