@@ -98,6 +98,7 @@ def test_a_seed_is_one_room_and_another_seed_another(docs):
     assert G.generate(23, 'corridor')['generated'] == {'family': 'corridor', 'seed': 23}
     assert G.split_of(0) == 'train' and G.split_of(10000) == 'validation'
     assert G.split_of(29999) == 'test'
+    assert G.split_of(30000) is None and G.split_of(-1) is None
 
 
 def test_a_generated_room_loads_by_its_spec_and_a_bad_spec_is_refused(docs):

@@ -61,6 +61,9 @@ class Camera:
         self.vignette_r2 = ((self.u[None, :] ** 2 + self.v[:, None] ** 2) /
                             (self.u[0] ** 2 + self.v[0] ** 2)).astype(np.float32)
         self.vignette = 1.0 - np.float32(vignetting) * self.vignette_r2
+        # the floor's and ceiling's footprint of a pixel grows with the obliqueness of its ray
+        self._obliqueness = (np.sqrt(1 + self.u[None, :] ** 2 + self.v[:, None] ** 2) /
+                             np.maximum(np.abs(self.v[:, None]), 1e-3))
         g = LIGHT_GRID
         self._gy, self._gx = np.arange(g // 2, height, g), np.arange(g // 2, width, g)
         base = room.doc.get('baseboard', BASEBOARD)
@@ -93,6 +96,13 @@ class Camera:
         self._off = np.array([o[:self.levels] for o in offsets], np.intp)
         self._size = np.array([z[:self.levels] for z in sizes], np.intp)
         self._scale = np.array([s.scale for s in self.room.surfaces])
+        # round(log2(footprint)) >= k where footprint >= 2 ** (k - 0.5), k = 1 .. levels - 1
+        self._level_bounds = 2.0 ** (np.arange(1, self.levels) - 0.5)
+        # power-of-two sizes wrap with a mask, the same numbers as the modulo
+        if np.all(self._size & (self._size - 1) == 0):
+            self._wrap = lambda i, size: i & (size - 1)
+        else:
+            self._wrap = np.mod
 
     def column_rays(self, x, y, yaw):
         """Return the horizontal ray directions (dx, dy) of every column (forward part = 1)."""
@@ -171,37 +181,36 @@ class Camera:
         """Return the textures' gray level of every pixel, the depth, what is hit and rays."""
         depth, what, (dx, dy, s_wall, seg) = self.depth(x, y, z, yaw)
         room = self.room
-        h, w = depth.shape
-        dxx = np.broadcast_to(dx[None, :], (h, w))
-        dyy = np.broadcast_to(dy[None, :], (h, w))
+        wall = what == 0
         fin = np.where(np.isfinite(depth), depth, 1e3)
         z_hit = z - self.v[:, None] * fin
         # texture coordinates in metres on each surface
-        tu = np.where(what == 0, np.broadcast_to(s_wall[None, :], (h, w)), x + fin * dxx)
-        tv = np.where(what == 0, room.height - z_hit, y + fin * dyy)
-        sid = np.where(what == 0, room.surface_of[np.broadcast_to(seg[None, :], (h, w))],
+        tu = np.where(wall, s_wall[None, :], x + fin * dx[None, :])
+        tv = np.where(wall, room.height - z_hit, y + fin * dy[None, :])
+        sid = np.where(wall, room.surface_of[seg][None, :],
                        np.where(what == 1, room.floor, room.ceiling))
         scale = self._scale[sid]
         # footprint of one pixel (m), with obliqueness for floor and ceiling
-        obl = np.where(what == 0, 1.0, np.sqrt(1 + self.u[None, :] ** 2 + self.v[:, None] ** 2)
-                       / np.maximum(np.abs(self.v[:, None]), 1e-3))
-        size0 = self._size[sid, 0]
-        lod = np.log2(np.maximum(fin / self.fx * obl * size0 / scale, 1.0))
-        level = np.clip(np.round(lod).astype(np.intp), 0, self.levels - 1)
-        size = self._size[sid, level]
-        off = self._off[sid, level]
+        obl = np.where(wall, 1.0, self._obliqueness)
+        footprint = fin / self.fx * obl * self._size[sid, 0] / scale
+        # the mip level round(log2(footprint)), clipped to the levels there are
+        level = np.searchsorted(self._level_bounds, footprint.ravel(), side='right')
+        flat = sid.ravel() * self.levels + level
+        size = self._size.ravel()[flat].reshape(sid.shape)
+        off = self._off.ravel()[flat].reshape(sid.shape)
         fu = tu / scale * size - 0.5
         fv = tv / scale * size - 0.5
         u0, v0 = np.floor(fu), np.floor(fv)
         wu, wv = (fu - u0).astype(np.float32), (fv - v0).astype(np.float32)
-        u0, v0 = u0.astype(np.intp) % size, v0.astype(np.intp) % size
-        u1, v1 = (u0 + 1) % size, (v0 + 1) % size
+        u0, v0 = self._wrap(u0.astype(np.intp), size), self._wrap(v0.astype(np.intp), size)
+        u1, v1 = self._wrap(u0 + 1, size), self._wrap(v0 + 1, size)
+        row0, row1 = off + v0 * size, off + v1 * size
         tex = self._tex
-        top = tex[off + v0 * size + u0] * (1 - wu) + tex[off + v0 * size + u1] * wu
-        bot = tex[off + v1 * size + u0] * (1 - wu) + tex[off + v1 * size + u1] * wu
+        top = tex[row0 + u0] * (1 - wu) + tex[row0 + u1] * wu
+        bot = tex[row1 + u0] * (1 - wu) + tex[row1 + u1] * wu
         img = top * (1 - wv) + bot * wv
         if self.baseboard_height > 0:
-            img[(what == 0) & (z_hit < self.baseboard_height)] = self.baseboard_level
+            img[wall & (z_hit < self.baseboard_height)] = self.baseboard_level
         return img, depth, what, (dx, dy, seg)
 
 

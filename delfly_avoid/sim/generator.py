@@ -41,6 +41,8 @@ import math
 
 import numpy as np
 
+from .geometry import box_walls, distance_to_segments
+
 FAMILIES = ('box', 'corridor', 'junction', 'hall', 'cluttered')
 # [first, last] seed of each range: training (choices), validation, test (reports only)
 SPLITS = {'train': (0, 9999), 'validation': (10000, 19999), 'test': (20000, 29999)}
@@ -61,11 +63,11 @@ OBSTACLE_TEXTURES = (('cupboard', 1.8, 2.0), ('wood', 1.0, 2.0), ('plain', 1.5, 
 
 
 def split_of(seed):
-    """Return the split (``train``, ``validation``, ``test``) that a seed belongs to."""
+    """Return the split (``train``, ``validation``, ``test``) of a seed, None outside them."""
     for name, (lo, hi) in SPLITS.items():
         if lo <= seed <= hi:
             return name
-    raise ValueError(f'seed {seed} is outside every split {SPLITS}')
+    return None
 
 
 def family_of(seed):
@@ -142,7 +144,7 @@ def generate(seed, family=None):
                  'level': float(rng.uniform(45, 110))}
     return {
         'name': name(seed, family),
-        'description': f'A generated {family} room (seed {seed}, {split_or_none(seed)} '
+        'description': f'A generated {family} room (seed {seed}, {split_of(seed) or "no"} '
                        'range); sim.generator.',
         'generated': {'family': family, 'seed': seed},
         'size': [_r(max(xs) - min(xs)), _r(max(ys) - min(ys))],
@@ -157,14 +159,6 @@ def generate(seed, family=None):
                      'ambient': _r(float(rng.uniform(0.25, 0.5)))},
         'baseboard': baseboard,
     }
-
-
-def split_or_none(seed):
-    """Return the split of a seed, or 'no' outside them."""
-    try:
-        return split_of(seed)
-    except ValueError:
-        return 'no'
 
 
 def _r(x):
@@ -370,17 +364,10 @@ def _in_box(boxes, x, y, margin=0.0):
 
 def _clearance(outline, boxes, x, y):
     """Return the distance of the points (x, y) to the nearest wall or box edge."""
-    segs = list(zip(outline, outline[1:] + outline[:1]))
+    walls = [[*p, *q] for p, q in zip(outline, outline[1:] + outline[:1])]
     for b in boxes:
-        (cx, cy), (sx, sy) = b['center'], b['size']
-        c = [(cx - sx / 2, cy - sy / 2), (cx + sx / 2, cy - sy / 2),
-             (cx + sx / 2, cy + sy / 2), (cx - sx / 2, cy + sy / 2)]
-        segs += list(zip(c, c[1:] + c[:1]))
-    a = np.array([s[0] for s in segs], float)
-    e = np.array([s[1] for s in segs], float) - a
-    px, py = np.asarray(x, float)[..., None] - a[:, 0], np.asarray(y, float)[..., None] - a[:, 1]
-    t = np.clip((px * e[:, 0] + py * e[:, 1]) / np.maximum((e * e).sum(1), 1e-12), 0, 1)
-    return np.hypot(px - t * e[:, 0], py - t * e[:, 1]).min(-1)
+        walls += box_walls(b['center'], b['size'])
+    return distance_to_segments(walls, x, y)
 
 
 def _start(rng, outline, boxes):

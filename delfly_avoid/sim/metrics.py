@@ -87,7 +87,8 @@ class FreeFloor:
         ny = max(1, int(math.ceil((ys.max() - ys.min()) / cell)))
         cx = self.origin[0] + (np.arange(nx) + 0.5) * cell
         cy = self.origin[1] + (np.arange(ny) + 0.5) * cell
-        clear = np.array([[room.clearance(x, y) > margin for y in cy] for x in cx])
+        gx, gy = np.meshgrid(cx, cy, indexing='ij')
+        clear = room.clearance(gx, gy) > margin
         self.free = np.zeros((nx, ny), bool)
         start = self.index(*room.start_pose[:2])
         if start is None or not clear[start]:

@@ -48,6 +48,7 @@ import numpy as np
 
 from . import generator, textures
 from .camera import Camera, Degradation
+from .geometry import box_walls, distance_to_segments
 from .vehicle import Vehicle
 from ..configs import quote
 from ..paths import config_path
@@ -77,16 +78,9 @@ class Room:
             segs.append([*w['from'], *w['to']])
             sid.append(self._surface(w))
         for b in doc.get('boxes', []):
-            cx, cy = b['center']
-            sx, sy = b['size']
-            a = math.radians(b.get('yaw_deg', 0.0))
-            c, s = math.cos(a), math.sin(a)
-            corners = [(cx + c * dx - s * dy, cy + s * dx + c * dy)
-                       for dx, dy in ((-sx / 2, -sy / 2), (sx / 2, -sy / 2),
-                                      (sx / 2, sy / 2), (-sx / 2, sy / 2))]
             k = self._surface(b)
-            for i in range(4):
-                segs.append([*corners[i], *corners[(i + 1) % 4]])
+            for wall in box_walls(b['center'], b['size'], b.get('yaw_deg', 0.0)):
+                segs.append(wall)
                 sid.append(k)
         self.segments = np.array(segs, np.float64).reshape(-1, 4)
         self.surface_of = np.array(sid, np.intp)
@@ -131,12 +125,13 @@ class Room:
         return float(t[0])
 
     def clearance(self, x, y):
-        """Return the distance (m) from (x, y) to the nearest wall segment."""
-        a = self.segments[:, :2]
-        e = self.segments[:, 2:] - a
-        p = np.array([x, y]) - a
-        s = np.clip((p * e).sum(1) / np.maximum((e * e).sum(1), 1e-12), 0, 1)
-        return float(np.min(np.hypot(*(p - s[:, None] * e).T)))
+        """
+        Return the distance (m) from (x, y) to the nearest wall segment.
+
+        A float for one point; arrays of points give an array of their shape.
+        """
+        d = distance_to_segments(self.segments, x, y)
+        return float(d) if d.ndim == 0 else d
 
 
 class RoomError(ValueError):

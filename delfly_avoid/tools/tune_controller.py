@@ -72,7 +72,7 @@ TRIAL_COLUMNS = ('trial', 'score', 'collisions_per_min', 'turning_fraction', 'co
 def _test_range(spec):
     """Return True for a generated room of the test range."""
     generated = generator.of_spec(spec)
-    return generated is not None and generator.split_or_none(generated[0]) == 'test'
+    return generated is not None and generator.split_of(generated[0]) == 'test'
 
 
 def need_extra():
