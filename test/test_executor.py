@@ -21,6 +21,7 @@ release) and test_shutdown.py (a clean double Ctrl-C).
 
 import time
 
+from delfly_avoid.nodes import common
 from delfly_avoid.nodes.common import executor_name, StartupError
 from harness import NodeProcess, RosTester
 import psutil
@@ -29,7 +30,8 @@ import pytest
 
 def test_the_executor_comes_from_the_command_line_then_the_environment(monkeypatch):
     monkeypatch.delenv('DELFLY_AVOID_EXECUTOR', raising=False)
-    assert executor_name(['texton_entropy']) == 'single'
+    assert executor_name(['texton_entropy']) == 'events'          # the default
+    assert executor_name(['x', '--executor', 'single']) == 'single'
     monkeypatch.setenv('DELFLY_AVOID_EXECUTOR', 'events')
     assert executor_name(['texton_entropy', '--ros-args', '-p', 'a:=1']) == 'events'
     assert executor_name(['x', '--executor', 'single', '--ros-args']) == 'single'
@@ -39,6 +41,16 @@ def test_the_executor_comes_from_the_command_line_then_the_environment(monkeypat
     monkeypatch.setenv('DELFLY_AVOID_EXECUTOR', 'fast')
     with pytest.raises(StartupError, match="executor 'fast' is not one of"):
         executor_name(['x'])
+
+
+def test_a_jazzy_rclpy_without_the_events_executor_runs_the_nodes_on_the_single(monkeypatch):
+    """The first Jazzy releases (rclpy before 7.1.4) have no rclpy.experimental.EventsExecutor."""
+    monkeypatch.delenv('DELFLY_AVOID_EXECUTOR', raising=False)
+    monkeypatch.setattr(common, 'events_available', lambda: False)
+    assert executor_name(['texton_entropy']) == 'single'
+    assert executor_name(['x', '--executor', 'events']) == 'events'     # asked for: said why
+    with pytest.raises(StartupError, match=r'rclpy 7\.1\.4 or newer.*--executor single'):
+        common.make_executor('events')
 
 
 def test_an_idle_node_on_the_events_executor_does_not_spin():

@@ -54,25 +54,44 @@ class Interrupts(FirstSignal):
 
 EXECUTORS = ('single', 'events')
 EXECUTOR_ENV = 'DELFLY_AVOID_EXECUTOR'
+# rclpy's EventsExecutor came to Jazzy with rclpy 7.1.4 (ros2/rclpy#1435); on an older
+# Jazzy install the default is the SingleThreadedExecutor
+EVENTS_SINCE = 'rclpy 7.1.4'
+
+
+def events_available():
+    """Return True when this rclpy has ``rclpy.experimental.EventsExecutor``."""
+    try:
+        from rclpy.experimental import EventsExecutor  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def default_executor():
+    """Return the executor a node runs on unless told: ``events`` where rclpy has it."""
+    return 'events' if events_available() else 'single'
 
 
 def executor_name(argv=None):
     """
-    Return the executor a node runs on: ``single`` (the default) or ``events``.
+    Return the executor a node runs on: ``events`` (the default) or ``single``.
 
     ``--executor NAME`` on the command line (before ``--ros-args``) wins over the
     environment variable ``DELFLY_AVOID_EXECUTOR``, which reaches every node of a
-    ``ros2 launch`` at once.
+    ``ros2 launch`` at once; without either, :func:`default_executor`.
     """
     argv = list(sys.argv if argv is None else argv)
     if '--ros-args' in argv:
         argv = argv[:argv.index('--ros-args')]
-    name = os.environ.get(EXECUTOR_ENV, '') or 'single'
+    name = os.environ.get(EXECUTOR_ENV, '') or None
     for k, word in enumerate(argv):
         if word == '--executor' and k + 1 < len(argv):
             name = argv[k + 1]
         elif word.startswith('--executor='):
             name = word.split('=', 1)[1]
+    if name is None:
+        return default_executor()
     if name not in EXECUTORS:
         raise StartupError(f'executor {name!r} is not one of {list(EXECUTORS)} '
                            f'(--executor or ${EXECUTOR_ENV})')
@@ -82,6 +101,10 @@ def executor_name(argv=None):
 def make_executor(name):
     """Return a new executor of that name for the default context."""
     if name == 'events':
+        if not events_available():
+            raise StartupError(f'executor events needs rclpy.experimental.EventsExecutor '
+                               f'({EVENTS_SINCE} or newer), which this rclpy does not have: '
+                               f'use --executor single (or {EXECUTOR_ENV}=single)')
         from rclpy.experimental import EventsExecutor
         return EventsExecutor()
     return SingleThreadedExecutor()

@@ -131,14 +131,17 @@ def parser():
     ap.add_argument('--seed', type=int, default=1)
     ap.add_argument('--output', default='/tmp/delfly_bench_pipeline',
                     help='node logs (in DIR/logs)')
-    ap.add_argument('--executor', default='single', choices=('single', 'events'),
-                    help="the nodes' executor (nodes/common.run)")
+    ap.add_argument('--executor', choices=('single', 'events'),
+                    help="the nodes' executor (nodes/common.run; default: theirs)")
     return ap
 
 
 def main(argv=None):
     """Command-line entry point."""
     opts = parser().parse_args(argv)
+    if opts.executor is None:
+        from ...nodes.common import default_executor
+        opts.executor = default_executor()
     os.environ['DELFLY_AVOID_EXECUTOR'] = opts.executor      # the nodes' (nodes/common.run)
     env = demo.run_env()
     os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})

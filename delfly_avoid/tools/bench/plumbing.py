@@ -181,8 +181,8 @@ def parser():
                     help='the four nodes in one process, on one executor')
     ap.add_argument('--busy-ms', type=float, default=0.0,
                     help='CPU time the flow node spends per frame (the optic-flow core)')
-    ap.add_argument('--executor', default='single', choices=('single', 'events'),
-                    help="the nodes' executor (nodes/common.run)")
+    ap.add_argument('--executor', choices=('single', 'events'),
+                    help="the nodes' executor (nodes/common.run; default: theirs)")
     return ap
 
 
@@ -220,6 +220,9 @@ def join_or_kill(procs, grace=10.0):
 def main(argv=None):
     """Command-line entry point."""
     opts = parser().parse_args(argv)
+    if opts.executor is None:
+        from ...nodes.common import default_executor
+        opts.executor = default_executor()
     env = demo.run_env()
     os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE',
                                            'MAVLINK20')})
