@@ -139,9 +139,9 @@ def parser():
 def main(argv=None):
     """Command-line entry point."""
     opts = parser().parse_args(argv)
-    if opts.executor is None:
-        from ...nodes.common import default_executor
-        opts.executor = default_executor()
+    if opts.executor is None:               # what the nodes would pick: $DELFLY_AVOID_EXECUTOR
+        from ...nodes.common import executor_name
+        opts.executor = executor_name([])
     os.environ['DELFLY_AVOID_EXECUTOR'] = opts.executor      # the nodes' (nodes/common.run)
     env = demo.run_env()
     os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
