@@ -252,3 +252,30 @@ def test_the_first_lockstep_frame_waits_for_the_truth_subscribers():
             getattr(node, 'on_shutdown', lambda: None)()
             node.destroy_node()
         rclpy.try_shutdown()
+
+
+def test_a_mavlink_port_taken_before_the_simulator_binds_it_starts_the_flight_again(
+        tmp_path, monkeypatch, capsys):
+    import socket
+    taken = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    taken.bind(('127.0.0.1', 0))                  # another process's socket on "the" port
+    ports = [taken.getsockname()[1]]
+    monkeypatch.setattr(demo, 'free_udp_port', lambda: ports.pop() if ports else _free())
+    try:
+        opts = demo.parser().parse_args(['--room', ROOM, '--seed', str(SEED), '--cues',
+                                         'none', '--duration', '2', '--lockstep',
+                                         '--output', str(tmp_path / 'flight')])
+        summary = demo.run(opts)
+    finally:
+        taken.close()
+    out = capsys.readouterr().out
+    assert out.count('its MAVLink port was taken before it bound it') == 1, out
+    assert summary['flight_time_s'] == pytest.approx(2 - 1 / 30, abs=0.01)
+    assert all(code == 0 for code in summary['exit_codes'].values())
+
+
+def _free():
+    import socket
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(('127.0.0.1', 0))
+        return s.getsockname()[1]

@@ -232,21 +232,10 @@ def _fly_real_time(procs, out_dir, duration, hold=2.0):
     return None
 
 
-def run(opts):
-    """Fly once; return the summary dict."""
-    out_dir = os.path.abspath(opts.output)
-    os.makedirs(out_dir, exist_ok=True)
-    bag = os.path.join(out_dir, 'bag')
-    if os.path.exists(bag):
-        shutil.rmtree(bag)
-    room = load_room(opts.room)
-    env = run_env()
-    mode = 'lock-step, sim time' if opts.lockstep else 'real time'
-    print(f'ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}, discovery on localhost; flying '
-          f'{opts.duration:.0f} s in the {room.name} room ({flown_by(opts)}, {mode}) ...',
-          flush=True)
+def _fly_once(opts, out_dir, env):
+    """Start the processes, fly, stop them; return (the process that died, codes, wall s)."""
     procs = start_nodes(opts, out_dir, env)
-    died = None
+    died, wall = None, 0.0
     try:
         # the flight is counted from the simulator's first frame, not from the start of the
         # processes: on a loaded machine starting them can take seconds
@@ -262,6 +251,35 @@ def run(opts):
         wall = time.monotonic() - start
     finally:
         codes = stop_nodes(procs)
+    return died, codes, wall
+
+
+PORT_TAKEN = 'Address already in use'
+PORT_ATTEMPTS = 3
+
+
+def run(opts):
+    """Fly once; return the summary dict."""
+    out_dir = os.path.abspath(opts.output)
+    os.makedirs(out_dir, exist_ok=True)
+    bag = os.path.join(out_dir, 'bag')
+    room = load_room(opts.room)
+    env = run_env()
+    mode = 'lock-step, sim time' if opts.lockstep else 'real time'
+    print(f'ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}, discovery on localhost; flying '
+          f'{opts.duration:.0f} s in the {room.name} room ({flown_by(opts)}, {mode}) ...',
+          flush=True)
+    for attempt in range(1, PORT_ATTEMPTS + 1):
+        if os.path.exists(bag):
+            shutil.rmtree(bag)
+        died, codes, wall = _fly_once(opts, out_dir, env)
+        # the simulator's MAVLink port is picked free, and another process may take it
+        # before the simulator binds it (a socket of a flight beside this one): fly again
+        # on a new port, since nothing of this flight has flown yet
+        if not (died and PORT_TAKEN in _log(out_dir, died)) or attempt == PORT_ATTEMPTS:
+            break
+        print(f'  {died}: its MAVLink port was taken before it bound it; starting again '
+              'on another', flush=True)
     if died:
         log = open(os.path.join(out_dir, 'logs', f'{died}.log')).read()
         raise RuntimeError(f'{died} exited early ({codes[died]}):\n{log[-3000:]}')
