@@ -63,6 +63,7 @@ setup(
             'evaluate_cues = delfly_avoid.tools.evaluate_cues:main',
             'tune_controller = delfly_avoid.tools.tune_controller:main',
             'generate_rooms = delfly_avoid.tools.generate_rooms:main',
+            'train_detector = delfly_avoid.tools.train_detector:main',
         ],
     },
 )

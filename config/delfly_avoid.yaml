@@ -133,6 +133,10 @@
       side_window_s: 1.0
       # Adaptive, turn_direction open: the weight of the TMG difference of the halves against their nearness difference; 0 = optic flow alone. [1/(s bit)]
       side_entropy_weight: 0.5
+      # Adaptive: a fused detector's file (train_detector; 'default' = the packaged one): detection also when its probability of a wall within its horizon is at least adaptive.detector_threshold; '' = off.
+      detector_file: ""
+      # Adaptive: the fused detector's probability threshold; 0 = the file's own.
+      detector_threshold: 0.0
       # Adaptive: |rudder command| of a turn (paper: 0.8).
       turn_command: 0.813
       # Adaptive: every turn lasts at least this ... [s]

@@ -137,6 +137,7 @@ PARSERS = {
     'delfly_avoid.tools.tune_controller': 'parser',
     'delfly_avoid.tools.evaluate_cues': 'parser',
     'delfly_avoid.tools.generate_rooms': 'parser',
+    'delfly_avoid.tools.train_detector': 'parser',
 }
 SCRIPT_MODULES = {'evaluate_cues': 'delfly_avoid.tools.evaluate_cues',
                   'tune_controller': 'delfly_avoid.tools.tune_controller'}

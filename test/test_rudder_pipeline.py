@@ -130,6 +130,9 @@ def test_slow_images_get_the_keep_alive_at_rate_hz(tester):
         assert len(set(stamps)) <= 5 and len(stamps) - len(set(stamps)) >= 6
 
 
+MISSING_FILE = '/no/such/delfly_detector.json'
+
+
 def test_controller_parameters_live(tester):
     node, cmd, ev = controller(tester)
     with node:
@@ -144,6 +147,12 @@ def test_controller_parameters_live(tester):
                        {'paper.turn_sequence': [-0.8, -1.0]}, {'input_timeout': 'x'}):
             (ok, reason), = tester.set_parameters(name, change)
             assert not ok and reason, change
+        (ok, reason), = tester.set_parameters(name, {'adaptive.detector_file': MISSING_FILE})
+        assert not ok and reason.startswith('adaptive.detector_file: cannot read detector')
+        assert tester.set_parameters(name, {'adaptive.detector_file': 'default'}) == \
+            [(True, '')]
+        assert tester.get_parameters(name, ['adaptive.detector_file']) == \
+            {'adaptive.detector_file': 'default'}
         got = tester.get_parameters(name, ['paper.tau_max', 'paper.turn_sequence',
                                            'use_appearance'])
         assert got == {'paper.tau_max': P.defaults('rudder_controller')['paper.tau_max'],

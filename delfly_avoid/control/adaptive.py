@@ -16,9 +16,10 @@
 The adaptive avoidance policy: fig. 6's detection, a turn that picks its side and length.
 
 It detects with the paper's rule (:func:`delfly_avoid.control.paper.detect`, on thresholds
-of its own), and also on a near image half, a plain image half and optic flow lost
-(:func:`detect_adaptive`; each one a parameter, 0 = off). Its turn goes beyond fig. 6 in
-three ways, each of which one parameter switches back to the paper's behaviour:
+of its own), and also on a near image half, a plain image half, optic flow lost and a
+fused detector's file (:func:`detect_adaptive`; each one a parameter, 0 or '' = off; the
+detector: :mod:`.detector`). Its turn goes beyond fig. 6 in three ways, each of which one
+parameter switches back to the paper's behaviour:
 
 * **Side** (``turn_direction = 'away'``): the turn goes away from the nearer image half.
   Each half's optic-flow time-to-impact (``Image.tau_left``, ``tau_right``) gives its
@@ -55,6 +56,7 @@ from functools import partial
 import math
 
 from .decisions import Decision, direction_of, Event
+from .detector import CueHistory, DetectorError, load_cached
 from .paper import detect, gate_blocks, PaperConfig, Rule
 from .policy import (HALF_CUES, Plugin, PolicyBase, Range, STRAIGHT, TIME_EPS, TURN_MAX_STEP_S,
                      TURNING)
@@ -97,9 +99,16 @@ class AdaptiveConfig:
     turn_min_s: float = 0.533            # s: every turn lasts at least this ...
     turn_max_s: float = 0.941            # s: ... and at most this, while still detected
     chain_window_s: float = 0.0          # s: this soon after a turn, the gate is waived
+    detector_file: str = ''              # a fused detector's file ('default', a path; '' off)
+    detector_threshold: float = 0.0      # its probability threshold (0 = the file's)
 
     def check(self):
         """Return None when consistent, else the reason."""
+        if self.detector_file:
+            try:
+                load_cached(self.detector_file)
+            except DetectorError as e:
+                return f'adaptive.detector_file: {e}'
         if self.turn_direction not in DIRECTIONS:
             return (f'adaptive.turn_direction must be one of {list(DIRECTIONS)}, '
                     f'not {self.turn_direction!r}')
@@ -159,6 +168,13 @@ PARAMS = (
           'Adaptive, turn_direction open: the weight of the TMG difference of the halves '
           'against their nearness difference; 0 = optic flow alone.', lo=0.0, hi=100.0,
           unit='1/(s bit)'),
+    Param('detector_file', _default('detector_file'),
+          "Adaptive: a fused detector's file (train_detector; 'default' = the packaged "
+          'one): detection also when its probability of a wall within its horizon is at '
+          "least adaptive.detector_threshold; '' = off.", max_len=4096),
+    Param('detector_threshold', _default('detector_threshold'),
+          "Adaptive: the fused detector's probability threshold; 0 = the file's own.",
+          lo=0.0, hi=0.999),
     Param('turn_command', _default('turn_command'),
           'Adaptive: |rudder command| of a turn (paper: 0.8).', lo=0.01, hi=1.0),
     Param('turn_min_s', _default('turn_min_s'),
@@ -191,16 +207,18 @@ def plain_half(image, margin):
     return min(h_left, h_right) if abs(h_left - h_right) > margin else math.nan
 
 
-def detect_adaptive(rule, cfg, image, flow_lost_for=0.0):
+def detect_adaptive(rule, cfg, image, flow_lost_for=0.0, learned=False):
     """
     Return the cues that fire: the paper's rule on the adaptive thresholds, and more.
 
     'half' for a near image half (optic flow), 'half_appearance' for one half plainer
     than the other (appearance variation), 'flow_lost' when the optic flow has given no
     estimate for ``flow_lost_for`` s (capture stamps) up to this image, at least
-    ``cfg.flow_lost_s``.
+    ``cfg.flow_lost_s``, 'learned' when the fused detector fired on it (``learned``).
     """
     fired = detect(rule, image.tau, image.tau_sigma, image.entropy)
+    if learned:
+        fired.append('learned')
     if rule.use_optic_flow and nearer_half(image) < cfg.half_tau_max:
         fired.append('half')
     if rule.use_optic_flow and cfg.flow_lost_s > 0 and \
@@ -266,18 +284,29 @@ class AdaptivePolicy(PolicyBase):
         self.extended = 0              # turns that went on past turn_min_s
         self.lost_since = None         # stamp of the first of the images without optic flow
         self.evidence = SideEvidence()
+        self.history = CueHistory()    # the fused detector's features ...
+        self.probability = math.nan    # ... and its probability for the newest image
         super().__init__(config)
 
     def configured(self):
-        """Take the thresholds into use: the paper's rule on the adaptive ones."""
+        """Take the thresholds and the fused detector (if any) into use."""
         self.rule = Rule.of(self.config, self.own)
+        self.detector = load_cached(self.own.detector_file) if self.own.detector_file \
+            else None
+
+    def learned(self, image):
+        """Return whether the fused detector fires on this image (False without one)."""
+        if self.detector is None:
+            return False
+        self.probability = float(self.detector.probability(self.history.add(image)))
+        return self.probability >= (self.own.detector_threshold or self.detector.threshold)
 
     @property
     def needs(self):
         """Return the image halves when the side or a detection comes from them."""
         a = self.own
         halves = a.turn_direction != 'right' or a.half_tau_max > 0 or \
-            a.half_entropy_threshold > 0
+            a.half_entropy_threshold > 0 or bool(a.detector_file)
         return frozenset(HALF_CUES) if halves else frozenset()
 
     def counters(self):
@@ -290,6 +319,7 @@ class AdaptivePolicy(PolicyBase):
         ended = self.state == TURNING
         self.lost_since = None
         self.evidence = SideEvidence()
+        self.history.reset()
         self.state, self.turn_start, self.turn = STRAIGHT, None, None
         return ended
 
@@ -356,12 +386,13 @@ class AdaptivePolicy(PolicyBase):
         cfg = self.own
         if image is not None and cfg.turn_direction == 'open':
             self.evidence.add(image, cfg.side_window_s, cfg.side_entropy_weight)
+        learned = image is not None and self.learned(image)
         if self.state == TURNING:
             t_min, t_max, c = self.turn
             if image is None:
                 return Decision(c, TURNING)
             self.persists = bool(detect_adaptive(self.rule, cfg, image,
-                                                 self.flow_lost_for(image)))
+                                                 self.flow_lost_for(image), learned))
             elapsed = image.stamp - self.turn_start
             if elapsed < t_min - TIME_EPS:
                 return Decision(c, TURNING)
@@ -374,7 +405,7 @@ class AdaptivePolicy(PolicyBase):
             return Decision(0.0, STRAIGHT)     # the image at a turn's end starts none
         if image is None:
             return Decision(0.0, STRAIGHT)
-        fired = detect_adaptive(self.rule, cfg, image, self.flow_lost_for(image))
+        fired = detect_adaptive(self.rule, cfg, image, self.flow_lost_for(image), learned)
         if not fired:
             return Decision(0.0, STRAIGHT)
         s = image.stamp
@@ -395,6 +426,8 @@ class AdaptivePolicy(PolicyBase):
                   'entropy_left': image.entropy_left, 'entropy_right': image.entropy_right}
         if cfg.turn_direction == 'open':
             values['side_evidence'] = self.evidence.value
+        if self.detector is not None:
+            values['probability'] = self.probability
         event = Event(t, fired, values, image.stamp, direction_of(c), why)
         return Decision(c, TURNING, event=event, detections=fired)
 
