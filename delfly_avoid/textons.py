@@ -32,14 +32,13 @@ No rclpy in this module.
 
 from dataclasses import dataclass
 import datetime
-import json
 import math
-import os
 
 import numpy as np
 
 from .configs import quote
 from .images import resize_gray
+from .jsonfiles import read_capped, write_atomic
 from .paths import config_path
 
 FORMAT = 'delfly_avoid/texton-dictionary'
@@ -109,11 +108,7 @@ class TextonDictionary:
 
     def save(self, path):
         """Write the dictionary file atomically (temp file, then rename)."""
-        tmp = f'{path}.tmp{os.getpid()}'
-        with open(tmp, 'w', encoding='utf-8') as f:
-            json.dump(self.to_json(), f, indent=1)
-            f.write('\n')
-        os.replace(tmp, path)
+        write_atomic(path, self.to_json())
 
     @classmethod
     def load(cls, path):
@@ -125,19 +120,7 @@ class TextonDictionary:
         (types, ranges, shapes) before anything is built from it.
         """
         name = quote(str(path))
-        try:
-            full = os.path.expanduser(path)
-            size = os.path.getsize(full)
-            if size > MAX_FILE_BYTES:
-                raise DictionaryError(f'{name}: {size} bytes, more than the '
-                                      f'{MAX_FILE_BYTES} a dictionary file may have')
-            with open(full, encoding='utf-8') as f:
-                doc = json.loads(f.read(MAX_FILE_BYTES + 1), parse_constant=_no_constant)
-        except DictionaryError:
-            raise
-        except (OSError, ValueError, RecursionError, MemoryError) as e:
-            raise DictionaryError(f'cannot read dictionary {name}: '
-                                  f'{quote(str(e))}') from None
+        doc = read_capped(path, MAX_FILE_BYTES, DictionaryError, 'dictionary')
         _check_schema(doc, name)
         textons = np.asarray(doc['textons'], dtype=np.float64)
         if textons.shape != (doc['n'], doc['w'] * doc['h']):
@@ -145,10 +128,6 @@ class TextonDictionary:
                                   f'header says {doc["n"]} x {doc["w"] * doc["h"]}')
         return cls(textons, doc['w'], doc['h'], doc.get('made_by'), doc.get('lattice'),
                    doc.get('calibration'))
-
-
-def _no_constant(name):
-    raise ValueError(f'{name} is not a number a dictionary file may hold')
 
 
 def _int_in(doc, key, lo, hi):

@@ -28,13 +28,13 @@ from it (:class:`DetectorError` says why not). No rclpy.
 """
 
 from dataclasses import dataclass, field
-import json
 import math
 import os
 
 import numpy as np
 
 from ..configs import quote
+from ..jsonfiles import read_capped, write_atomic
 from ..paths import config_path
 
 FORMAT = 'delfly_avoid.fused_detector'
@@ -208,11 +208,7 @@ class FusedDetector:
 
     def save(self, path):
         """Write the file atomically (temp file, then rename)."""
-        tmp = f'{path}.tmp{os.getpid()}'
-        with open(tmp, 'w', encoding='utf-8') as f:
-            json.dump(self.to_json(), f, indent=1)
-            f.write('\n')
-        os.replace(tmp, path)
+        write_atomic(path, self.to_json())
 
     @classmethod
     def from_json(cls, doc, name='the document'):
@@ -251,24 +247,8 @@ class FusedDetector:
     @classmethod
     def load(cls, path):
         """Read and check a detector file; raise DetectorError when unusable."""
-        name = quote(str(path))
-        try:
-            full = os.path.expanduser(path)
-            size = os.path.getsize(full)
-            if size > MAX_FILE_BYTES:
-                raise DetectorError(f'{name}: {size} bytes, more than the {MAX_FILE_BYTES} '
-                                    'a detector file may have')
-            with open(full, encoding='utf-8') as f:
-                doc = json.loads(f.read(MAX_FILE_BYTES + 1), parse_constant=_no_constant)
-        except DetectorError:
-            raise
-        except (OSError, ValueError, RecursionError, MemoryError) as e:
-            raise DetectorError(f'cannot read detector {name}: {quote(str(e))}') from None
-        return cls.from_json(doc, name)
-
-
-def _no_constant(name):
-    raise ValueError(f'{name} is not a number a detector file may hold')
+        doc = read_capped(path, MAX_FILE_BYTES, DetectorError, 'detector')
+        return cls.from_json(doc, quote(str(path)))
 
 
 def resolve(path):
