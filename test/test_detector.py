@@ -211,6 +211,14 @@ def test_the_tool_refuses_the_test_range(capsys):
     assert 'test range' in capsys.readouterr().err
 
 
+def test_flights_too_short_for_both_labels_are_refused_without_a_file(tmp_path, capsys):
+    out = tmp_path / 'd.json'
+    assert train_detector.main(['--rooms', 'plain', '--duration', '0.5', '--cues', 'none',
+                                '--jobs', '1', '--out', str(out)]) == 1
+    assert 'labelled images of one label or none' in capsys.readouterr().err
+    assert not out.exists()
+
+
 def test_the_tool_fits_on_flights_and_writes_a_file_the_controller_takes(tmp_path, capsys):
     out = tmp_path / 'fused.json'
     assert train_detector.main(['--rooms', 'plain', '--cues', 'none', '--duration', '12',

@@ -25,12 +25,11 @@ a wall less than ``--horizon`` s ahead (1), more than ``--far`` s ahead (0), the
 between left out. A logistic regression (scikit-learn, balanced classes) is fitted on
 them, and its threshold set where ``--false-alarm`` of the far images fire. The file
 records the rooms, seeds and scores (``made_by``); with ``--validation ROOMS`` it is
-scored on those too. Fly it with ``--set adaptive.detector_file=FILE``. Choose on the
-training range (generated seeds 0-9999), check on validation (10000-19999); the test range
-(20000-29999) is refused.
+scored on those too. Ctrl-C fits on the flights that finished (exit code 130). Fly it
+with ``--set adaptive.detector_file=FILE``. Choose on the training range (generated seeds
+0-9999), check on validation (10000-19999); the test range (20000-29999) is refused.
 """
 
-import math
 import sys
 
 import numpy as np
@@ -88,17 +87,21 @@ def flight_data(job):
 
 
 def collect(jobs, workers=2, desc='flights'):
-    """Return (features, time-to-impact) of all jobs' images, in job order."""
+    """
+    Return (features, time-to-impact, stopped) of the jobs' images, in job order.
+
+    ``stopped``: Ctrl-C ended it; the flights that finished are in the arrays.
+    """
     results = [None] * len(jobs)
 
     def record(k, result):
         results[k] = result
     stopped = fly_many(flight_data, jobs, record, workers=workers, desc=desc)
     done = [r for r in results if r is not None]
-    if stopped or not done:
-        raise KeyboardInterrupt
+    if not done:
+        return np.empty((0, len(FEATURES))), np.empty(0), stopped
     return (np.vstack([r['features'] for r in done]).astype(float),
-            np.concatenate([r['tti'] for r in done]).astype(float))
+            np.concatenate([r['tti'] for r in done]).astype(float), stopped)
 
 
 def fit(features, y, false_alarm=0.05, c=1.0, made_by=None, horizon_s=2.0):
@@ -125,7 +128,8 @@ def fit(features, y, false_alarm=0.05, c=1.0, made_by=None, horizon_s=2.0):
     keep = y >= 0
     x, y = features[keep], y[keep]
     if len(np.unique(y)) < 2:
-        raise ValueError('the flights gave images of one label only; fly more rooms')
+        raise ValueError(f'the flights gave {len(y)} labelled images of one label or none; '
+                         'fly more rooms or longer')
     mean = np.nanmean(x, axis=0)
     mean = np.where(np.isfinite(mean), mean, 0.0)
     scale = np.nanstd(x, axis=0)
@@ -204,26 +208,35 @@ def main(argv=None):
     train, valid = cli.rooms(args.rooms), cli.rooms(args.validation)
     _refuse_test_range(train, '--rooms')
     _refuse_test_range(valid, '--validation')
-    x, tti = collect(_jobs(train, args.seeds, args.cues, args.duration), args.jobs,
-                     'training flights')
+    jobs = _jobs(train, args.seeds, args.cues, args.duration)
+    x, tti, stopped = collect(jobs, args.jobs, 'training flights')
     y = labels(tti, args.horizon, args.far)
     made_by = {'tool': 'train_detector', 'rooms': args.rooms,
                'seeds': cli.seed_range(args.seeds), 'cues': args.cues,
                'duration_s': args.duration, 'far_s': args.far,
                'false_alarm': args.false_alarm}
-    det = fit(x, y, args.false_alarm, made_by=made_by, horizon_s=args.horizon)
+    if stopped:                  # Ctrl-C: fit on the flights that finished, and say so
+        if not len(y):
+            print('train_detector: interrupted before a flight finished', file=sys.stderr)
+            return 130
+        made_by['stopped_after_images'] = int(len(y))
+    try:
+        det = fit(x, y, args.false_alarm, made_by=made_by, horizon_s=args.horizon)
+    except ValueError as e:
+        raise cli.UsageError(str(e)) from None
     made_by = det.made_by                   # (the file's own copy, filled in below)
     made_by['training'] = scores(det, x, y)
-    if valid:
-        xv, tv = collect(_jobs(valid, [1], args.cues, args.duration), args.jobs,
-                         'validation flights')
-        made_by['validation_rooms'] = args.validation
-        made_by['validation'] = scores(det, xv, labels(tv, args.horizon, args.far))
+    if valid and not stopped:
+        xv, tv, stopped = collect(_jobs(valid, [1], args.cues, args.duration), args.jobs,
+                                  'validation flights')
+        if len(tv):
+            made_by['validation_rooms'] = args.validation
+            made_by['validation'] = scores(det, xv, labels(tv, args.horizon, args.far))
     det.save(args.out)
     print(f'{args.out}: threshold {det.threshold:.3f}; ' + '; '.join(
         f'{k} ' + ', '.join(f'{n} {v}' for n, v in made_by[k].items())
         for k in ('training', 'validation') if k in made_by))
-    return 0 if all(math.isfinite(w) for w in det.weights) else 1
+    return 130 if stopped else 0
 
 
 if __name__ == '__main__':
