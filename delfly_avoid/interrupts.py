@@ -23,6 +23,7 @@ first one started. No rclpy.
 """
 
 import signal
+import sys
 
 
 class FirstSignal:
@@ -66,5 +67,37 @@ class FirstSignal:
         then kill the process; an ignored one stays ignored.
         """
         self.stopping = True
+        quiet_signal_races(self.signals)
         for sig in self.signals:
             signal.signal(sig, signal.SIG_IGN)
+
+
+class _QuietRaces:
+    """sys.unraisablehook: drop the interpreter's report of a signal it was told to ignore."""
+
+    def __init__(self, previous, signals):
+        self.previous = previous
+        self.texts = {f'Signal {int(s)} ignored due to race condition' for s in signals}
+
+    def __call__(self, unraisable):
+        e = unraisable.exc_value
+        if isinstance(e, OSError) and str(e) in self.texts:
+            return                           # ignored, as asked: nothing to report
+        self.previous(unraisable)
+
+
+def quiet_signal_races(signals):
+    """
+    Keep the interpreter quiet about a signal that came as its handler became SIG_IGN.
+
+    A signal that trips the C handler just before :meth:`FirstSignal.ignore` sets SIG_IGN
+    is handled by the interpreter with no Python handler left, which it reports through
+    ``sys.unraisablehook`` as a traceback ending in "OSError: Signal 2 ignored due to race
+    condition" (seen on a double Ctrl-C). The signal is ignored, as asked; only that
+    report is dropped, every other one still goes to the hook there was.
+    """
+    hook = sys.unraisablehook
+    if isinstance(hook, _QuietRaces):
+        hook.texts |= {f'Signal {int(s)} ignored due to race condition' for s in signals}
+        return
+    sys.unraisablehook = _QuietRaces(hook, signals)
