@@ -23,12 +23,14 @@ recovering the one feature that separates synthetic near and far images.
 
 import json
 import math
+import subprocess
 
 from delfly_avoid.control import ControlConfig, RudderController
 from delfly_avoid.control.decisions import Image
 from delfly_avoid.control.detector import (CueHistory, DetectorError, FEATURES, FusedDetector,
                                            load_cached, nearness, resolve)
 from delfly_avoid.tools import train_detector
+from harness import exe_path, ros_env
 import numpy as np
 import pytest
 
@@ -211,19 +213,25 @@ def test_the_tool_refuses_the_test_range(capsys):
     assert 'test range' in capsys.readouterr().err
 
 
-def test_flights_too_short_for_both_labels_are_refused_without_a_file(tmp_path, capsys):
+def test_flights_too_short_for_both_labels_are_refused_without_a_file(tmp_path):
     out = tmp_path / 'd.json'
-    assert train_detector.main(['--rooms', 'plain', '--duration', '0.5', '--cues', 'none',
-                                '--jobs', '1', '--out', str(out)]) == 1
-    assert 'labelled images of one label or none' in capsys.readouterr().err
+    p = subprocess.run([exe_path('train_detector'), '--rooms', 'plain', '--duration', '0.5',
+                        '--cues', 'none', '--jobs', '1', '--out', str(out)],
+                       capture_output=True, text=True, env=ros_env(), cwd=str(tmp_path),
+                       timeout=170, stdin=subprocess.DEVNULL)
+    assert p.returncode == 1 and 'labelled images of one label or none' in p.stderr
     assert not out.exists()
 
 
-def test_the_tool_fits_on_flights_and_writes_a_file_the_controller_takes(tmp_path, capsys):
+def test_the_tool_fits_on_flights_and_writes_a_file_the_controller_takes(tmp_path):
+    # as a user runs it, in a process of its own (this one has run scikit-learn's fit, and
+    # a worker forked from it can hang in BLAS or OpenMP)
     out = tmp_path / 'fused.json'
-    assert train_detector.main(['--rooms', 'plain', '--cues', 'none', '--duration', '12',
-                                '--validation', 'office', '--jobs', '1',
-                                '--out', str(out)]) == 0
+    p = subprocess.run([exe_path('train_detector'), '--rooms', 'plain', '--cues', 'none',
+                        '--duration', '12', '--validation', 'office', '--jobs', '1',
+                        '--out', str(out)], capture_output=True, text=True, env=ros_env(),
+                       cwd=str(tmp_path), timeout=170, stdin=subprocess.DEVNULL)
+    assert p.returncode == 0, p.stderr[-2000:]
     det = FusedDetector.load(str(out))
     made = det.made_by
     assert made['rooms'] == ['plain'] and made['seeds'] == '1,' and made['cues'] == ['none']
@@ -231,4 +239,4 @@ def test_the_tool_fits_on_flights_and_writes_a_file_the_controller_takes(tmp_pat
     assert made['training']['near'] > 30 and made['training']['auc'] > 0.8
     assert made['training']['false_alarm_rate'] <= 0.06 and 'validation' in made
     assert ControlConfig.of('adaptive', detector_file=str(out)).check() is None
-    assert 'threshold' in capsys.readouterr().out
+    assert 'threshold' in p.stdout

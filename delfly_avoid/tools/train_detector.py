@@ -208,8 +208,14 @@ def main(argv=None):
     train, valid = cli.rooms(args.rooms), cli.rooms(args.validation)
     _refuse_test_range(train, '--rooms')
     _refuse_test_range(valid, '--validation')
-    jobs = _jobs(train, args.seeds, args.cues, args.duration)
-    x, tti, stopped = collect(jobs, args.jobs, 'training flights')
+    # every flight before the fit: a worker forked after scikit-learn's fit (its BLAS and
+    # OpenMP threads) can hang
+    x, tti, stopped = collect(_jobs(train, args.seeds, args.cues, args.duration), args.jobs,
+                              'training flights')
+    xv = tv = None
+    if valid and not stopped:
+        xv, tv, stopped = collect(_jobs(valid, [1], args.cues, args.duration), args.jobs,
+                                  'validation flights')
     y = labels(tti, args.horizon, args.far)
     made_by = {'tool': 'train_detector', 'rooms': args.rooms,
                'seeds': cli.seed_range(args.seeds), 'cues': args.cues,
@@ -226,12 +232,9 @@ def main(argv=None):
         raise cli.UsageError(str(e)) from None
     made_by = det.made_by                   # (the file's own copy, filled in below)
     made_by['training'] = scores(det, x, y)
-    if valid and not stopped:
-        xv, tv, stopped = collect(_jobs(valid, [1], args.cues, args.duration), args.jobs,
-                                  'validation flights')
-        if len(tv):
-            made_by['validation_rooms'] = args.validation
-            made_by['validation'] = scores(det, xv, labels(tv, args.horizon, args.far))
+    if tv is not None and len(tv):
+        made_by['validation_rooms'] = args.validation
+        made_by['validation'] = scores(det, xv, labels(tv, args.horizon, args.far))
     det.save(args.out)
     print(f'{args.out}: threshold {det.threshold:.3f}; ' + '; '.join(
         f'{k} ' + ', '.join(f'{n} {v}' for n, v in made_by[k].items())
