@@ -93,6 +93,12 @@ def of_spec(text):
     return seed, family or family_of(seed)
 
 
+def in_test_range(text):
+    """Return True for the spec of a generated room of the test range (no choice is made on)."""
+    parsed = of_spec(text)
+    return parsed is not None and split_of(parsed[0]) == 'test'
+
+
 def parse_spec(text):
     """
     Return (seed, family or None) of ``generated:SEED`` or ``generated:FAMILY:SEED``.

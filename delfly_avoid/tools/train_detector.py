@@ -190,8 +190,7 @@ def _jobs(rooms, seeds, cues, duration):
 
 def _refuse_test_range(rooms, option):
     for spec in rooms.values():
-        parsed = generator.of_spec(spec)
-        if parsed and generator.split_of(parsed[0]) == 'test':
+        if generator.in_test_range(spec):
             raise cli.UsageError(f'{option}: {spec} is in the test range (seeds '
                                  f'{generator.SPLITS["test"][0]}-{generator.SPLITS["test"][1]})'
                                  ', which no choice is made on')

@@ -69,12 +69,6 @@ TRIAL_COLUMNS = ('trial', 'score', 'collisions_per_min', 'turning_fraction', 'co
                  'flights', 'seconds')
 
 
-def _test_range(spec):
-    """Return True for a generated room of the test range."""
-    generated = generator.of_spec(spec)
-    return generated is not None and generator.split_of(generated[0]) == 'test'
-
-
 def need_extra():
     """Import optuna and distributed, or exit with the one command that brings them."""
     try:
@@ -357,7 +351,7 @@ def room_sets(args):
     """Set args.room_map and args.heldout_map; refuse rooms of the test range to tune on."""
     args.room_map = room_arg(args.rooms)
     args.heldout_map = room_arg(args.heldout_rooms) if args.heldout_rooms else args.room_map
-    tested = [r for r, spec in args.room_map.items() if _test_range(spec)]
+    tested = [r for r, spec in args.room_map.items() if generator.in_test_range(spec)]
     if tested:
         raise SystemExit(f'--rooms: {", ".join(tested[:3])} are of the generated test range '
                          f'{generator.SPLITS["test"]}, which no choice is made on: tune on '
