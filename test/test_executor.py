@@ -19,6 +19,8 @@ The pipeline on either is in test_rudder_pipeline.py (the same commands, turn an
 release) and test_shutdown.py (a clean double Ctrl-C).
 """
 
+import subprocess
+import sys
 import time
 
 from delfly_avoid.nodes import common
@@ -66,3 +68,28 @@ def test_an_idle_node_on_the_events_executor_does_not_spin():
         assert busy < 0.3, f'{100 * busy:.0f} % of a core with no input'
         assert node.alive()
     assert node.proc.returncode == 0, node.output()
+
+
+def test_the_nodes_run_opencv_on_one_thread_unless_opencv_is_told(monkeypatch):
+    """The idle worker threads of OpenCV spin after each call: one thread, same results."""
+    import cv2
+    before = cv2.getNumThreads()
+    try:
+        monkeypatch.delenv(common.OPENCV_THREADS_ENV, raising=False)
+        cv2.setNumThreads(2)
+        common.one_opencv_thread()
+        assert cv2.getNumThreads() == 1
+        monkeypatch.setenv(common.OPENCV_THREADS_ENV, '2')        # OpenCV's own setting
+        cv2.setNumThreads(2)
+        common.one_opencv_thread()
+        assert cv2.getNumThreads() == 2
+    finally:
+        cv2.setNumThreads(before)
+
+
+def test_a_node_without_opencv_does_not_import_it_for_the_thread_setting():
+    code = ('import sys; from delfly_avoid.nodes.common import one_opencv_thread; '
+            'one_opencv_thread(); print("cv2" in sys.modules)')
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                         timeout=60, check=True)
+    assert out.stdout.strip() == 'False'

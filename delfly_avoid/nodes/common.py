@@ -110,6 +110,25 @@ def make_executor(name):
     return SingleThreadedExecutor()
 
 
+OPENCV_THREADS_ENV = 'OPENCV_FOR_THREADS_NUM'
+
+
+def one_opencv_thread():
+    """
+    Run OpenCV on the calling thread only, unless ``OPENCV_FOR_THREADS_NUM`` says otherwise.
+
+    OpenCV's worker threads keep spinning for a while after every parallel call; at 30
+    frames a second that idle spinning cost optic_flow 4-10 % of a core on top of its
+    13-16 %, for a fraction of a millisecond of latency (docs/results.md, "Speed and
+    CPU"). Every OpenCV call the nodes make gives the same result on any number of
+    threads. A process that has not imported OpenCV is left alone (it would not use it);
+    ``OPENCV_FOR_THREADS_NUM`` set in the environment is OpenCV's own setting and is kept.
+    """
+    cv2 = sys.modules.get('cv2')
+    if cv2 is not None and not os.environ.get(OPENCV_THREADS_ENV):
+        cv2.setNumThreads(1)
+
+
 def spin(executor, name):
     """
     Spin until the context shuts down.
@@ -134,6 +153,7 @@ def run(node_factory, args=None):
     SIGINT / SIGTERM (for example to hand the rudder back to the pilot). However many
     signals arrive during shutdown, the node exits 0 without a traceback. A
     :class:`StartupError` from the factory is logged as one line and gives exit code 1.
+    OpenCV runs on one thread (:func:`one_opencv_thread`).
 
     Returns
     -------
@@ -152,6 +172,7 @@ def run(node_factory, args=None):
         name = executor_name(args)
         interrupts.raising = name != 'events'
         executor = make_executor(name)
+        one_opencv_thread()
         node = node_factory()
         executor.add_node(node)
         spin(executor, name)

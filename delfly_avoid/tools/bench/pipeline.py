@@ -28,7 +28,10 @@ Flies the simulator (30 Hz camera) through the four pipeline nodes and MAVLink o
   packet to the link, from the bridge's own count (``image_to_packet_ms_*`` on
   /diagnostics, all commands since it started);
 * the CPU of texton_entropy, optic_flow, rudder_controller and mavlink_bridge, as % of
-  one core (psutil: user + system time over the wall time).
+  one core (psutil: user + system time over the wall time);
+* the wall time texton_entropy and optic_flow spend on one image in their callback (the
+  core's work and the publishes; ``processing_ms_mean`` of their /diagnostics), to set
+  beside the plumbing floor's ``--busy-ms`` (``bench.plumbing``).
 
 With ``--window S`` it also prints the figures of every S-second window, with the resident
 memory (RSS) of the four nodes, and at the end the RSS growth from the first window to the
@@ -49,6 +52,7 @@ from .. import demo
 from ... import topics as T
 
 PIPELINE = ('texton_entropy', 'optic_flow', 'rudder_controller', 'mavlink_bridge')
+IMAGE_NODES = ('texton_entropy', 'optic_flow')
 WARM_UP = 5.0
 
 
@@ -81,6 +85,7 @@ def probe_node():
     from ...nodes.messages import stamp_seconds
     node = rclpy.create_node('bench_pipeline')
     commands, bridge, answered = [], {}, set()
+    callback_ms = {name: [] for name in IMAGE_NODES}     # (when, processing_ms_mean)
 
     def on_command(msg):
         now = time.time()
@@ -92,15 +97,21 @@ def probe_node():
 
     def on_diagnostics(msg):
         for st in msg.status:
-            if st.name.rsplit('/', 1)[-1] == 'mavlink_bridge':
-                bridge.update({kv.key: kv.value for kv in st.values})
+            name = st.name.rsplit('/', 1)[-1]
+            values = {kv.key: kv.value for kv in st.values}
+            if name == 'mavlink_bridge':
+                bridge.update(values)
+            elif name in callback_ms and 'processing_ms_mean' in values:
+                ms = float(values['processing_ms_mean'])
+                if ms == ms:
+                    callback_ms[name].append((time.monotonic(), ms))
     node.create_subscription(Vector3Stamped, T.RUDDER, on_command, 100)
     node.create_subscription(DiagnosticArray, T.DIAGNOSTICS, on_diagnostics, 10)
-    return node, commands, bridge
+    return node, commands, bridge, callback_ms
 
 
-def report(f, bridge, soak):
-    """Print the figures of the run, the bridge's own and the soak windows'."""
+def report(f, bridge, soak, callback_ms=None):
+    """Print the figures of the run, the bridge's own, the image callbacks' and the soak's."""
     print(f'\n{"path":<44}{"n":>6}{"median ms":>11}{"p99 ms":>9}')
     print(f'{"image -> rudder/command":<44}{f["n"]:>6}{f["median_ms"]:>11.2f}'
           f'{f["p99_ms"]:>9.2f}')
@@ -113,6 +124,11 @@ def report(f, bridge, soak):
     for k in PIPELINE:
         print(f'  {k:<20}{f["cpu"][k]:6.1f}')
     print(f'  {"together":<20}{f["cpu_total"]:6.1f}')
+    if callback_ms:
+        print('\nwall time of one image in the node callback (processing_ms_mean of its '
+              '/diagnostics, median of the 1 s windows), ms:')
+        for k, ms in callback_ms.items():
+            print(f'  {k:<20}{np.median(ms) if ms else np.nan:6.2f}')
     if len(soak) >= 2:
         (rss0, med0), (rss1, med1) = soak[0], soak[-1]
         print(f'\nsoak over {len(soak)} windows: RSS {rss0:.1f} -> {rss1:.1f} MB '
@@ -147,7 +163,7 @@ def main(argv=None):
     os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
     import rclpy
     rclpy.init()
-    node, commands, bridge = probe_node()
+    node, commands, bridge, callback_ms = probe_node()
     flight = demo.parser().parse_args(['--room', opts.room, '--seed', str(opts.seed),
                                        '--cues', 'both', '--degradation', '0.5'])
     procs = demo.start_nodes(flight, opts.output, env, skip=('bag_recorder',))
@@ -185,7 +201,8 @@ def main(argv=None):
         demo.stop_nodes(procs)
         node.destroy_node()
         rclpy.try_shutdown()
-    report(figures([v for t, v in commands if t >= t0], cpu0, cpu1, wall), bridge, soak)
+    report(figures([v for t, v in commands if t >= t0], cpu0, cpu1, wall), bridge, soak,
+           {k: [ms for t, ms in v if t >= t0] for k, v in callback_ms.items()})
     return 0
 
 
