@@ -1,0 +1,181 @@
+# Copyright 2026 delfly_avoid developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+What perfect perception reaches: the package's vehicle flown on the simulator's truth.
+
+    python3 -m delfly_avoid.tools.bench.oracle [--rooms generated:30-89] [--seeds 1]
+        [--duration 60]
+
+No camera and no cue: each frame the oracle knows the true time-to-impact along the
+heading (``Vehicle.time_to_impact``) and the free distance along any bearing (the
+room's ray cast). It detects a wall when that time-to-impact is below ``detect_s``, and
+turns to the side whose free distance at +-``look_deg`` is larger (``look_deg`` 0 =
+always right, as the paper's c = -0.8), with the shipped adaptive controller's turn
+(at least ``turn_min_s``, on while detected, at most ``turn_max_s``, |command| 0.813) or
+until the way ahead is clear (``until_clear``). The same vehicle model, drafts, start
+poses and collision rule as every flight (:mod:`delfly_avoid.sim.vehicle`).
+
+It prints, per oracle, collisions a minute (mean over the flights, 90th-percentile and
+worst room), turning fraction and coverage: a bound on what a controller of that form
+can reach with cues that were never wrong. The camera sees +-30.65 deg (61.3 deg
+horizontal field of view): ``look_deg`` 30 is the most a side judged from the image of
+the moment can know, 60 needs what was seen before. Nothing is asserted here; the
+figures are in docs/results.md.
+"""
+
+import argparse
+from dataclasses import dataclass
+import math
+import sys
+
+import numpy as np
+
+from ..cli import rooms as room_specs, seeds as seed_list
+from ...control.adaptive import AdaptiveConfig
+from ...sim.lockstep import cached_room
+from ...sim.metrics import FreeFloor, turning_fraction
+from ...sim.vehicle import Vehicle, VehicleConfig
+
+_SHIPPED = AdaptiveConfig()
+
+
+@dataclass
+class Oracle:
+    """One oracle controller: when it detects, which side it takes, how it turns."""
+
+    detect_s: float = 2.0                 # s: true time-to-impact that starts a turn
+    look_deg: float = 30.0                # deg: the bearings compared; 0 = always right
+    until_clear: bool = False             # turn until the way ahead is clear (else shipped)
+    command: float = _SHIPPED.turn_command
+    turn_min_s: float = _SHIPPED.turn_min_s
+    turn_max_s: float = _SHIPPED.turn_max_s
+    side_memory_s: float = 0.0            # s: a turn this soon after the last keeps its side
+
+    def side(self, room, state):
+        """Return -1 (right) or +1 (left): the freer of the bearings +-look_deg."""
+        if self.look_deg <= 0:
+            return -1
+        a = math.radians(self.look_deg)
+        left = room.distance_ahead(state.x, state.y, state.yaw + a)
+        right = room.distance_ahead(state.x, state.y, state.yaw - a)
+        return 1 if left > right else -1
+
+
+ORACLES = {
+    'always right, shipped turn, detect 2 s': Oracle(look_deg=0.0),
+    'in view (+-30 deg), shipped turn, detect 2 s': Oracle(),
+    'in view, shipped turn, detect 2 s, side memory 1.07 s': Oracle(
+        side_memory_s=_SHIPPED.side_memory_s),
+    'in view, until clear at 1.0, detect 2.5 s': Oracle(detect_s=2.5, until_clear=True,
+                                                        command=1.0),
+    'in view, until clear at 1.0, detect 3.5 s': Oracle(detect_s=3.5, until_clear=True,
+                                                        command=1.0),
+    'out of view (+-60 deg), shipped turn, detect 2.5 s': Oracle(detect_s=2.5, look_deg=60.0),
+}
+
+
+def fly(room, seed, oracle, duration=60.0, fps=30.0):
+    """
+    Fly one seeded flight under an oracle; return collisions, turning fraction, coverage.
+
+    Parameters
+    ----------
+    room : Room
+        The room (:func:`delfly_avoid.sim.world.load_room`).
+    seed : int
+        The vehicle's seed (start pose, drafts), as in every flight of that seed.
+    oracle : Oracle
+        The controller.
+    duration, fps : float
+        Flight time (s) and control rate (Hz).
+
+    Returns
+    -------
+    dict
+        ``collisions``, ``collisions_per_min``, ``turning_fraction``, ``coverage`` and
+        the ``commands`` of every frame.
+
+    """
+    vehicle = Vehicle(room, VehicleConfig(), seed=seed)
+    dt = 1.0 / fps
+    n = int(round(duration * fps))
+    xs, ys, commands = np.empty(n), np.empty(n), np.empty(n)
+    collisions, turn_start, turn_end, sign = 0, None, -math.inf, -1
+    for k in range(n):
+        t, s = k * dt, vehicle.state
+        detected = vehicle.time_to_impact() < oracle.detect_s
+        if turn_start is None and detected:
+            if not (oracle.side_memory_s > 0 and t - turn_end <= oracle.side_memory_s):
+                sign = oracle.side(room, s)
+            turn_start = t
+        elif turn_start is not None:
+            elapsed = t - turn_start
+            done = not detected and elapsed >= oracle.turn_min_s - 1e-9
+            if not oracle.until_clear:
+                done = done or elapsed >= oracle.turn_max_s - 1e-9
+            if done:
+                turn_start, turn_end = None, t
+        command = sign * oracle.command if turn_start is not None else 0.0
+        xs[k], ys[k], commands[k] = s.x, s.y, command
+        vehicle.step(command, dt)
+        if vehicle.collided():                    # caught and launched again, as World does
+            collisions += 1
+            vehicle.state = vehicle.launch()
+            turn_start = None
+    return {'collisions': collisions, 'collisions_per_min': collisions / (duration / 60.0),
+            'turning_fraction': turning_fraction(commands),
+            'coverage': FreeFloor(room).coverage(xs, ys), 'commands': commands}
+
+
+def table(rooms, seeds, oracles=None, duration=60.0):
+    """Return one row per oracle: collisions a minute (mean, p90 and worst room), etc."""
+    rows = []
+    for label, oracle in (oracles or ORACLES).items():
+        per_room, turning, coverage = [], [], []
+        for spec in rooms:
+            room = cached_room(spec)
+            flights = [fly(room, s, oracle, duration) for s in seeds]
+            per_room.append(np.mean([f['collisions_per_min'] for f in flights]))
+            turning += [f['turning_fraction'] for f in flights]
+            coverage += [f['coverage'] for f in flights]
+        rows.append({'oracle': label, 'collisions_per_min': float(np.mean(per_room)),
+                     'p90_room': float(np.percentile(per_room, 90)),
+                     'worst_room': float(np.max(per_room)),
+                     'turning_fraction': float(np.mean(turning)),
+                     'coverage': float(np.mean(coverage))})
+    return rows
+
+
+def main(argv=None):
+    """Command-line entry point."""
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument('--rooms', nargs='+', default=['generated:30-89'])
+    ap.add_argument('--seeds', type=seed_list, default=[1])
+    ap.add_argument('--duration', type=float, default=60.0)
+    args = ap.parse_args(argv)
+    rooms = list(room_specs(args.rooms).values())
+    print(f'{len(rooms)} rooms x seeds {args.seeds}, {args.duration:.0f} s each\n')
+    print('| oracle | collisions / min | p90 room | worst room | turning | coverage |')
+    print('|---|---|---|---|---|---|')
+    for r in table(rooms, args.seeds, duration=args.duration):
+        print(f'| {r["oracle"]} | {r["collisions_per_min"]:.2f} | {r["p90_room"]:.2f} | '
+              f'{r["worst_room"]:.2f} | {r["turning_fraction"]:.3f} | {r["coverage"]:.3f} |',
+              flush=True)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
