@@ -50,3 +50,23 @@ def test_the_oracle_turns_to_the_freer_bearing_or_always_right():
     assert Oracle(look_deg=30.0).side(room, heading_left) == 1
     assert Oracle(look_deg=30.0).side(room, heading_right) == -1
     assert Oracle(look_deg=0.0).side(room, heading_left) == -1
+
+
+def test_the_path_of_the_body_sees_a_wall_end_that_the_centre_line_misses():
+    room = single_wall(3.0, width=1.0)              # the wall spans y = -0.5 .. 0.5 m
+    beside = VehicleState(1.0, 0.6, 0.0)            # its centre line passes 0.1 m beyond it
+    speed = VehicleConfig().speed
+    assert Oracle(width_m=0.0).time_to_impact(room, beside, speed) == math.inf
+    assert Oracle(width_m=0.25).time_to_impact(room, beside, speed) == pytest.approx(2.0 / speed)
+
+
+def test_a_turn_until_the_path_is_clear_runs_past_the_shipped_turns_longest():
+    room = single_wall(3.0)
+    out = fly(room, 1, Oracle(look_deg=0.0, detect_s=2.0, clear_s=3.0, command=1.0),
+              duration=10.0, fps=FPS)
+    turning = np.flatnonzero(out['commands'])
+    assert out['commands'][turning[0]] == -1.0
+    # one turn, on until the path ahead is free for 3 s (1.8 m at 0.6 m/s)
+    assert np.all(np.diff(turning) == 1)
+    assert len(turning) / FPS > Oracle().turn_max_s
+    assert out['collisions'] == 0

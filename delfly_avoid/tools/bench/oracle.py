@@ -19,13 +19,15 @@ What perfect perception reaches: the package's vehicle flown on the simulator's 
         [--duration 60]
 
 No camera and no cue: each frame the oracle knows the true time-to-impact along the
-heading (``Vehicle.time_to_impact``) and the free distance along any bearing (the
-room's ray cast). It detects a wall when that time-to-impact is below ``detect_s``, and
-turns to the side whose free distance at +-``look_deg`` is larger (``look_deg`` 0 =
-always right, as the paper's c = -0.8), with the shipped adaptive controller's turn
-(at least ``turn_min_s``, on while detected, at most ``turn_max_s``, |command| 0.813) or
-until the way ahead is clear (``until_clear``). The same vehicle model, drafts, start
-poses and collision rule as every flight (:mod:`delfly_avoid.sim.vehicle`).
+heading and the free distance along any bearing (the room's ray cast). It detects a wall
+when the time-to-impact is below ``detect_s`` (with ``width_m``, the least of three
+parallel rays, the centre's and two ``width_m`` to either side: the body's path, not
+only its centre line), and turns to the side whose free distance at +-``look_deg`` is
+larger (``look_deg`` 0 = always right, as the paper's c = -0.8): with the shipped
+adaptive controller's turn (at least ``turn_min_s``, on while detected, at most
+``turn_max_s``, |command| 0.813), or with ``clear_s`` at ``command`` until the path ahead
+is free for ``clear_s`` of flight. The same vehicle model, drafts, start poses and
+collision rule as every flight (:mod:`delfly_avoid.sim.vehicle`).
 
 It prints, per oracle, collisions a minute (mean over the flights, 90th-percentile and
 worst room), turning fraction and coverage: a bound on what a controller of that form
@@ -57,7 +59,8 @@ class Oracle:
 
     detect_s: float = 2.0                 # s: true time-to-impact that starts a turn
     look_deg: float = 30.0                # deg: the bearings compared; 0 = always right
-    until_clear: bool = False             # turn until the way ahead is clear (else shipped)
+    width_m: float = 0.0                  # m: the side rays' offset (0 = the centre ray only)
+    clear_s: float = 0.0                  # s: turn until the path is free this long (0 = shipped)
     command: float = _SHIPPED.turn_command
     turn_min_s: float = _SHIPPED.turn_min_s
     turn_max_s: float = _SHIPPED.turn_max_s
@@ -72,17 +75,28 @@ class Oracle:
         right = room.distance_ahead(state.x, state.y, state.yaw - a)
         return 1 if left > right else -1
 
+    def time_to_impact(self, room, state, speed):
+        """Return the true time-to-impact (s) of the centre line, or of the body's path."""
+        d = room.distance_ahead(state.x, state.y, state.yaw)
+        if self.width_m > 0:
+            ox, oy = -math.sin(state.yaw) * self.width_m, math.cos(state.yaw) * self.width_m
+            d = min(d, room.distance_ahead(state.x + ox, state.y + oy, state.yaw),
+                    room.distance_ahead(state.x - ox, state.y - oy, state.yaw))
+        return d / speed
 
+
+# the detection and clear times of the last three were chosen on generated:30-89 (seed 1)
+_UNTIL_CLEAR = {'command': 1.0, 'width_m': 0.25}
 ORACLES = {
     'always right, shipped turn, detect 2 s': Oracle(look_deg=0.0),
-    'in view (+-30 deg), shipped turn, detect 2 s': Oracle(),
-    'in view, shipped turn, detect 2 s, side memory 1.07 s': Oracle(
-        side_memory_s=_SHIPPED.side_memory_s),
-    'in view, until clear at 1.0, detect 2.5 s': Oracle(detect_s=2.5, until_clear=True,
-                                                        command=1.0),
-    'in view, until clear at 1.0, detect 3.5 s': Oracle(detect_s=3.5, until_clear=True,
-                                                        command=1.0),
-    'out of view (+-60 deg), shipped turn, detect 2.5 s': Oracle(detect_s=2.5, look_deg=60.0),
+    'side from +-30 deg (in view), shipped turn, 2 s': Oracle(),
+    'the same, on the path of the body (+-0.25 m)': Oracle(width_m=0.25),
+    'in view, path, full rudder until 3 s are free, detect 3 s': Oracle(
+        detect_s=3.0, clear_s=3.0, **_UNTIL_CLEAR),
+    'in view, path, full rudder until 5 s are free, detect 3 s': Oracle(
+        detect_s=3.0, clear_s=5.0, **_UNTIL_CLEAR),
+    'side from +-60 deg (out of view), path, until 4 s free, 2.5 s': Oracle(
+        detect_s=2.5, look_deg=60.0, clear_s=4.0, **_UNTIL_CLEAR),
 }
 
 
@@ -109,22 +123,26 @@ def fly(room, seed, oracle, duration=60.0, fps=30.0):
 
     """
     vehicle = Vehicle(room, VehicleConfig(), seed=seed)
+    speed = vehicle.config.speed
     dt = 1.0 / fps
     n = int(round(duration * fps))
     xs, ys, commands = np.empty(n), np.empty(n), np.empty(n)
     collisions, turn_start, turn_end, sign = 0, None, -math.inf, -1
     for k in range(n):
         t, s = k * dt, vehicle.state
-        detected = vehicle.time_to_impact() < oracle.detect_s
+        tti = oracle.time_to_impact(room, s, speed)
+        detected = tti < oracle.detect_s
         if turn_start is None and detected:
             if not (oracle.side_memory_s > 0 and t - turn_end <= oracle.side_memory_s):
                 sign = oracle.side(room, s)
             turn_start = t
         elif turn_start is not None:
             elapsed = t - turn_start
-            done = not detected and elapsed >= oracle.turn_min_s - 1e-9
-            if not oracle.until_clear:
-                done = done or elapsed >= oracle.turn_max_s - 1e-9
+            if oracle.clear_s > 0:
+                done = tti > oracle.clear_s
+            else:
+                done = (not detected and elapsed >= oracle.turn_min_s - 1e-9) or \
+                    elapsed >= oracle.turn_max_s - 1e-9
             if done:
                 turn_start, turn_end = None, t
         command = sign * oracle.command if turn_start is not None else 0.0
