@@ -299,7 +299,7 @@ class AdaptivePolicy(PolicyBase):
         if self.detector is None:
             return False
         self.probability = float(self.detector.probability(self.history.add(image)))
-        return self.probability >= (self.own.detector_threshold or self.detector.threshold)
+        return self.probability >= self.detector.threshold_of(self.own.detector_threshold)
 
     @property
     def needs(self):

@@ -132,6 +132,12 @@ class CueHistory:
         ])
 
 
+def standardise(features, mean, scale):
+    """Return (features - mean) / scale, a missing (non-finite) feature at 0: its mean."""
+    z = (np.asarray(features, dtype=float) - mean) / scale
+    return np.where(np.isfinite(z), z, 0.0)
+
+
 @dataclass(frozen=True)
 class FusedDetector:
     """
@@ -184,13 +190,16 @@ class FusedDetector:
             The probability of a wall within ``horizon_s``, per row.
 
         """
-        z = (np.asarray(features, dtype=float) - self._m) / self._s
-        z = np.where(np.isfinite(z), z, 0.0)
+        z = standardise(features, self._m, self._s)
         return 1.0 / (1.0 + np.exp(-(z @ self._w + self.bias)))
+
+    def threshold_of(self, threshold=0.0):
+        """Return the probability threshold in use: ``threshold``, or the file's when 0."""
+        return threshold or self.threshold
 
     def fires(self, features, threshold=0.0):
         """Return whether p >= threshold (0 = the file's) for one feature vector."""
-        return bool(self.probability(features) >= (threshold or self.threshold))
+        return bool(self.probability(features) >= self.threshold_of(threshold))
 
     def to_json(self):
         """Return the file's document."""

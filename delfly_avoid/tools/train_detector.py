@@ -37,7 +37,7 @@ import numpy as np
 from . import cli
 from .flights import fly_many
 from ..control.decisions import Image
-from ..control.detector import CueHistory, FEATURES, FusedDetector
+from ..control.detector import CueHistory, FEATURES, FusedDetector, standardise
 from ..sim import generator
 
 IMAGE_KEYS = ('tau', 'tau_sigma', 'yaw_rate', 'entropy', 'tau_left', 'tau_right',
@@ -134,8 +134,7 @@ def fit(features, y, false_alarm=0.05, c=1.0, made_by=None, horizon_s=2.0):
     mean = np.where(np.isfinite(mean), mean, 0.0)
     scale = np.nanstd(x, axis=0)
     scale = np.where(np.isfinite(scale) & (scale > 1e-9), scale, 1.0)
-    z = (x - mean) / scale
-    z = np.where(np.isfinite(z), z, 0.0)
+    z = standardise(x, mean, scale)
     model = LogisticRegression(C=c, class_weight='balanced', max_iter=5000).fit(z, y)
     det = FusedDetector(tuple(model.coef_[0]), float(model.intercept_[0]), tuple(mean),
                         tuple(scale), 0.5, horizon_s)
