@@ -100,7 +100,7 @@ ORACLES = {
 }
 
 
-def fly(room, seed, oracle, duration=60.0, fps=30.0):
+def fly(room, seed, oracle, duration=60.0, fps=30.0, floor=None):
     """
     Fly one seeded flight under an oracle; return collisions, turning fraction, coverage.
 
@@ -114,6 +114,8 @@ def fly(room, seed, oracle, duration=60.0, fps=30.0):
         The controller.
     duration, fps : float
         Flight time (s) and control rate (Hz).
+    floor : FreeFloor, optional
+        The room's free floor for the coverage (built here when not given).
 
     Returns
     -------
@@ -154,17 +156,18 @@ def fly(room, seed, oracle, duration=60.0, fps=30.0):
             turn_start = None
     return {'collisions': collisions, 'collisions_per_min': collisions / (duration / 60.0),
             'turning_fraction': turning_fraction(commands),
-            'coverage': FreeFloor(room).coverage(xs, ys), 'commands': commands}
+            'coverage': (floor or FreeFloor(room)).coverage(xs, ys), 'commands': commands}
 
 
 def table(rooms, seeds, oracles=None, duration=60.0):
     """Return one row per oracle: collisions a minute (mean, p90 and worst room), etc."""
+    rooms = [cached_room(spec) for spec in rooms]
+    floors = [FreeFloor(room) for room in rooms]        # one per room, for every flight
     rows = []
     for label, oracle in (oracles or ORACLES).items():
         per_room, turning, coverage = [], [], []
-        for spec in rooms:
-            room = cached_room(spec)
-            flights = [fly(room, s, oracle, duration) for s in seeds]
+        for room, floor in zip(rooms, floors):
+            flights = [fly(room, s, oracle, duration, floor=floor) for s in seeds]
             per_room.append(np.mean([f['collisions_per_min'] for f in flights]))
             turning += [f['turning_fraction'] for f in flights]
             coverage += [f['coverage'] for f in flights]

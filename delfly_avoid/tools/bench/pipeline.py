@@ -103,7 +103,7 @@ def probe_node():
                 bridge.update(values)
             elif name in callback_ms and 'processing_ms_mean' in values:
                 ms = float(values['processing_ms_mean'])
-                if ms == ms:
+                if np.isfinite(ms):                 # NaN: a window without an image
                     callback_ms[name].append((time.monotonic(), ms))
     node.create_subscription(Vector3Stamped, T.RUDDER, on_command, 100)
     node.create_subscription(DiagnosticArray, T.DIAGNOSTICS, on_diagnostics, 10)
