@@ -91,7 +91,7 @@
     input_timeout: 0.5
     # texton_entropy's rate_hz, for runs that must not depend on message order (the lock-step simulator, replay): the decision of an image waits for that image's own entropy when texton_entropy processes it (the same rate gate on the same stamps). 0 = decide at once on the entropy in hand (real time). [Hz]
     appearance_rate_hz: 0.0
-    # The avoidance policy: paper = fig. 6 exactly: the thresholds and the open-loop turn_sequence of paper.*; adaptive = the same cues on thresholds of its own, more detections (a near or a plain image half, optic flow lost) and a turn that lasts while detected; its side is fixed (turn_direction right, as shipped) or away from the nearer image half; the adaptive.* parameters, tuned in closed loop (docs/control.md).
+    # The avoidance policy: paper = fig. 6 exactly: the thresholds and the open-loop turn_sequence of paper.*; adaptive = the same cues on thresholds of its own, more detections (a near or a plain image half, optic flow lost) and a full-rudder turn that lasts while the view is not clear, away from the side seen nearer at the headings of the last seconds (turn_direction memory, as shipped), or fixed, or away from the nearer image half; the adaptive.* parameters (docs/control.md).
     controller: "adaptive"
     paper:
       # Detection when 0 <= tau_OF < tau_max ... The default is calibrated with entropy_threshold (the calibration record: tau* = 2 s, FPR <= 0.2, sigma held at the paper's 2 s); the paper: 2 s (config/paper.yaml). [s]
@@ -119,12 +119,12 @@
       half_entropy_threshold: 0.0
       # Adaptive: detection also when the optic flow has given no estimate (too few features tracked: a textureless surface filling the view) for this long, on the images' capture stamps; 0 = off. [s]
       flow_lost_s: 0.133
-      # Adaptive: away = turn away from the nearer image half; right = always right, as the paper; open = to the side that has looked more open (both cues, averaged over adaptive.side_window_s).
-      turn_direction: "right"
+      # Adaptive: away = turn away from the nearer image half; right = always right, as the paper; open = to the side that has looked more open (both cues, averaged over adaptive.side_window_s); memory = away from the side seen nearer at the headings of the last adaptive.memory_s (out of view too).
+      turn_direction: "memory"
       # Adaptive: the halves choose the side only when the nearer one is nearer than this; else the turn keeps the last side. [s]
       side_tau_max: 0.753
       # Adaptive: the halves choose the side only when their nearness (1 / tau) differs by more than this. [1/s]
-      side_margin: 0.172
+      side_margin: 0.1
       # Adaptive: appearance halves that differ by more than this: the plainer one can fire (adaptive.half_entropy_threshold) and, where the optic-flow halves do not choose, the turn goes away from it. [bit]
       side_entropy_margin: 2.0
       # Adaptive: a turn that starts within this of the last one's end keeps its side. [s]
@@ -133,16 +133,24 @@
       side_window_s: 1.0
       # Adaptive, turn_direction open: the weight of the TMG difference of the halves against their nearness difference; 0 = optic flow alone. [1/(s bit)]
       side_entropy_weight: 0.5
+      # Adaptive, turn_direction memory: how long the image halves' nearness is kept by the heading they looked at (the yaw rate integrated on the capture stamps). [s]
+      memory_s: 4.0
+      # Adaptive, turn_direction memory: the turn goes away from the side whose headings, up to this far off the heading of now, were seen nearer (mean nearness, by more than adaptive.side_margin); else as away. [deg]
+      memory_sector_deg: 90.0
       # Adaptive: a fused detector's file (train_detector; 'default' = the packaged one): detection also when its probability of a wall within its horizon is at least adaptive.detector_threshold; '' = off.
       detector_file: ""
       # Adaptive: the fused detector's probability threshold; 0 = the file's own.
       detector_threshold: 0.0
       # Adaptive: |rudder command| of a turn (paper: 0.8).
-      turn_command: 0.813
+      turn_command: 1.0
       # Adaptive: every turn lasts at least this ... [s]
       turn_min_s: 0.533
       # Adaptive: ... and goes on while its images still fire, up to this (>= adaptive.turn_min_s). [s]
-      turn_max_s: 0.941
+      turn_max_s: 3.0
+      # Adaptive: while a turn runs, TMG entropy below this still counts as detected, so that the turn goes on (up to adaptive.turn_max_s) until the view looks open: hysteresis above adaptive.entropy_threshold; 0 = the detection threshold. [bit]
+      clear_entropy_threshold: 2.9
+      # Adaptive: while a turn runs, 0 <= tau_OF below this (and sigma_OF below adaptive.tau_sigma_max) still counts as detected; 0 = adaptive.tau_max. [s]
+      clear_tau_max: 0.0
       # Adaptive: a detection this soon after a turn starts the next one to the same side whatever the yaw rate; 0 = the gate always holds. [s]
       chain_window_s: 0.0
 

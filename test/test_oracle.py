@@ -60,7 +60,7 @@ def test_the_path_of_the_body_sees_a_wall_end_that_the_centre_line_misses():
     assert Oracle(width_m=0.25).time_to_impact(room, beside, speed) == pytest.approx(2.0 / speed)
 
 
-def test_a_turn_until_the_path_is_clear_runs_past_the_shipped_turns_longest():
+def test_a_turn_until_the_path_is_clear_runs_past_the_short_turns_longest():
     room = single_wall(3.0)
     out = fly(room, 1, Oracle(look_deg=0.0, detect_s=2.0, clear_s=3.0, command=1.0),
               duration=10.0, fps=FPS)

@@ -368,6 +368,24 @@ def test_a_turn_ends_at_its_minimum_once_the_cue_clears():
     assert last == pytest.approx(0.5 - 1 / 30, abs=1e-6) and ctl.policy.extended == 0
 
 
+@pytest.mark.parametrize('clear, last', [(0.0, 0.5), (3.0, 1.2)])
+def test_a_clear_threshold_keeps_the_turn_going_until_the_view_looks_open(clear, last):
+    # TMG 2.0 at the start fires (threshold 2.2); it rises to 2.6 at 0.2 s, above the
+    # detection threshold but below a clear one of 3.0, and to 3.4 at 1.2 s
+    ctl = RudderController(adaptive(turn_min_s=0.5, turn_max_s=2.0, entropy_threshold=2.2,
+                                    clear_entropy_threshold=clear))
+    commands = []
+    for t in np.arange(90) / 30:
+        tmg = 2.0 if t < 0.2 else 2.6 if t < 1.2 - 1e-9 else 3.4
+        ctl.update_flow(t, 9.0, 0.3, 0.0)
+        ctl.update_entropy(t, tmg)
+        commands.append((t, ctl.step(t).command))
+    turning = [t for t, c in commands if c != 0.0]
+    assert ctl.turns == 1 and turning[0] == 0.0
+    assert turning[-1] == pytest.approx(last - 1 / 30, abs=1e-6)   # the image at the end
+    assert ctl.policy.extended == (clear > 0)                       # is straight
+
+
 def test_the_chain_window_lets_a_wall_still_ahead_start_the_next_turn_to_the_same_side():
     def run(chain):
         ctl = RudderController(adaptive(turn_direction='away', turn_min_s=0.5,

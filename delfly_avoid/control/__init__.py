@@ -20,16 +20,18 @@ Rudder control: when to decide (:mod:`.sync`) apart from what to decide (the pol
 * :mod:`.registry`: the policies ``controller`` chooses from, one line each;
 * :mod:`.paper`: the paper's fig. 6 policy, exactly (and the paper's literal values);
 * :mod:`.adaptive`: the policy beyond it (side, length, gate);
+* :mod:`.memory`: what the image halves saw at each heading (the adaptive side);
 * :mod:`.controller`: :class:`RudderController`, the synchroniser and a policy together;
 * :mod:`.config`: :class:`ControlConfig`, the shared settings and every policy's config.
 
 No rclpy.
 """
 
-from .adaptive import AdaptiveConfig, AdaptivePolicy, DIRECTIONS, nearness
+from .adaptive import AdaptiveConfig, AdaptivePolicy, DIRECTIONS
 from .config import ControlConfig
 from .controller import RudderController
 from .decisions import CUES, Decision, direction_of, Event, Image
+from .memory import HeadingMemory, nearness
 from .paper import (check_turn_sequence, detect, gate_blocks, LITERAL, PaperConfig,
                     PaperPolicy, Rule, turn_command)
 from .policy import (HALF_CUES, Plugin, Policy, PolicyBase, Range, STRAIGHT, TIME_EPS,
@@ -39,7 +41,7 @@ from .sync import ImageSync
 
 __all__ = ['AdaptiveConfig', 'AdaptivePolicy', 'check_turn_sequence', 'ControlConfig',
            'CUES', 'Decision', 'DEFAULT', 'detect', 'DIRECTIONS', 'direction_of', 'Event',
-           'gate_blocks', 'HALF_CUES', 'Image', 'ImageSync', 'LITERAL', 'nearness',
-           'PaperConfig', 'PaperPolicy', 'Plugin', 'Policy', 'PolicyBase', 'POLICIES',
+           'gate_blocks', 'HALF_CUES', 'HeadingMemory', 'Image', 'ImageSync', 'LITERAL',
+           'nearness', 'PaperConfig', 'PaperPolicy', 'Plugin', 'Policy', 'PolicyBase', 'POLICIES',
            'Range', 'register', 'Rule', 'RudderController', 'STRAIGHT', 'TIME_EPS',
            'turn_command', 'TURN_MAX_STEP_S', 'TURN_MAX_STEPS', 'TURNING', 'unregister']

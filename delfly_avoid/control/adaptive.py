@@ -36,10 +36,19 @@ parameter switches back to the paper's behaviour:
   stamps); the turn goes right when the left has been nearer by more than
   ``side_margin``, left when the right has, and keeps the last side on a tie. A wall
   approached at a shallow angle is nearer on its side for seconds before it fires, so
-  the average sees it where one image's halves are noise.
+  the average sees it where one image's halves are noise. ``'memory'`` turns away from
+  the side that was seen nearer at the headings of the last ``memory_s`` (each half's
+  nearness kept at the heading it looked at, up to ``memory_sector_deg`` off the heading
+  of now: :class:`~.memory.HeadingMemory`), so that a wall just turned away from, now
+  out of view, still counts; where the memory has too little on either side it turns as
+  ``'away'``.
 * **Length**: a turn lasts at least ``turn_min_s`` and goes on while the images decided
   during it still fire, up to ``turn_max_s``; it always ends by that bound, and the image
-  decided at its end never starts the next one. Both are judged on the images' capture
+  decided at its end never starts the next one. While it runs, an image fires on the
+  looser *clear* thresholds where they are set (``clear_entropy_threshold``,
+  ``clear_tau_max``; 0 = the detection's own): hysteresis, so that a turn started at a
+  wall goes on until the view looks open again, not only until the wall is out of the
+  detection's reach. Both are judged on the images' capture
   stamps (the first image at or past the bound ends it), so the turns are the same
   whatever the order in which an image's messages arrive. ``turn_min_s = turn_max_s =
   1.5`` is the paper's open-loop turn, to the frame.
@@ -51,12 +60,13 @@ With ``turn_direction = 'right'``, ``turn_min_s = turn_max_s = 1.5``, ``chain_wi
 0`` and ``turn_command = 0.8`` it turns as fig. 6 does. No rclpy.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import partial
 import math
 
 from .decisions import Decision, direction_of, Event
 from .detector import CueHistory, DetectorError, load_cached
+from .memory import HeadingMemory, nearness
 from .paper import detect, gate_blocks, PaperConfig, Rule
 from .policy import (HALF_CUES, Plugin, PolicyBase, Range, STRAIGHT, TIME_EPS, TURN_MAX_STEP_S,
                      TURNING)
@@ -64,8 +74,9 @@ from ..configs import field_default
 from ..spec import Param
 
 # the turn directions: away from the nearer image half (optic flow), always to the right
-# as the paper's c = -0.8, or to the side that has looked more open (both cues, averaged)
-DIRECTIONS = ('away', 'right', 'open')
+# as the paper's c = -0.8, to the side that has looked more open (both cues, averaged), or
+# away from the side that was nearer at the headings seen over the last seconds (memory)
+DIRECTIONS = ('away', 'right', 'open', 'memory')
 
 
 @dataclass
@@ -77,7 +88,8 @@ class AdaptiveConfig:
     controller keeps its calibrated ones when ``controller`` switches; the defaults are
     the tuned values (``tune_controller``, training seeds only), with the entropy
     threshold and the half appearance chosen again on training seeds for the realistic
-    renders (docs/control.md). See
+    renders, and the turn (its command, length, clear threshold and side) chosen on
+    generated training rooms and the shipped rooms' training seeds (docs/results.md). See
     :mod:`delfly_avoid.control.adaptive` for what each one does.
     """
 
@@ -85,9 +97,9 @@ class AdaptiveConfig:
     tau_sigma_max: float = 2.541
     entropy_threshold: float = 2.557     # bit: the calibrated one of the paper policy
     yaw_rate_gate_deg_s: float = 34.08
-    turn_command: float = 0.813          # |command| of a turn (the paper: 0.8)
-    turn_direction: str = 'right'        # away from the nearer half, or always right
-    side_margin: float = 0.172           # 1/s: nearness difference below which it is a tie
+    turn_command: float = 1.0            # |command| of a turn (the paper: 0.8)
+    turn_direction: str = 'memory'       # away from the side seen nearer (DIRECTIONS)
+    side_margin: float = 0.1             # 1/s: nearness difference below which it is a tie
     side_tau_max: float = 0.753          # s: the halves choose only when one is this near
     half_tau_max: float = 1.19           # s: a half nearer than this fires too (0 = never)
     half_entropy_threshold: float = 0.0  # bit: a half plainer than this fires (0 = never)
@@ -96,8 +108,12 @@ class AdaptiveConfig:
     side_memory_s: float = 1.073         # s: a turn this soon after the last keeps its side
     side_window_s: float = 1.0           # s: 'open': the time constant of the side evidence
     side_entropy_weight: float = 0.5     # 1/s per bit: 'open': TMG halves against nearness
+    memory_s: float = 4.0                # s: 'memory': how long what was seen is kept ...
+    memory_sector_deg: float = 90.0      # deg: ... and how far off the heading it counts
     turn_min_s: float = 0.533            # s: every turn lasts at least this ...
-    turn_max_s: float = 0.941            # s: ... and at most this, while still detected
+    turn_max_s: float = 3.0              # s: ... and at most this, while still detected
+    clear_entropy_threshold: float = 2.9  # bit: in a turn, TMG below this still fires (0 = off)
+    clear_tau_max: float = 0.0           # s: in a turn, tau_OF below this still fires (0 = off)
     chain_window_s: float = 0.0          # s: this soon after a turn, the gate is waived
     detector_file: str = ''              # a fused detector's file ('default', a path; '' off)
     detector_threshold: float = 0.0      # its probability threshold (0 = the file's)
@@ -147,7 +163,8 @@ PARAMS = (
     Param('turn_direction', _default('turn_direction'),
           'Adaptive: away = turn away from the nearer image half; right = always right, as '
           'the paper; open = to the side that has looked more open (both cues, averaged '
-          'over adaptive.side_window_s).', choices=DIRECTIONS),
+          'over adaptive.side_window_s); memory = away from the side seen nearer at the '
+          'headings of the last adaptive.memory_s (out of view too).', choices=DIRECTIONS),
     Param('side_tau_max', _default('side_tau_max'),
           'Adaptive: the halves choose the side only when the nearer one is nearer than '
           'this; else the turn keeps the last side.', lo=0.0, hi=1000.0, unit='s'),
@@ -168,6 +185,15 @@ PARAMS = (
           'Adaptive, turn_direction open: the weight of the TMG difference of the halves '
           'against their nearness difference; 0 = optic flow alone.', lo=0.0, hi=100.0,
           unit='1/(s bit)'),
+    Param('memory_s', _default('memory_s'),
+          "Adaptive, turn_direction memory: how long the image halves' nearness is kept by "
+          'the heading they looked at (the yaw rate integrated on the capture stamps).',
+          lo=0.1, hi=60.0, unit='s'),
+    Param('memory_sector_deg', _default('memory_sector_deg'),
+          'Adaptive, turn_direction memory: the turn goes away from the side whose '
+          'headings, up to this far off the heading of now, were seen nearer (mean '
+          'nearness, by more than adaptive.side_margin); else as away.',
+          lo=1.0, hi=180.0, unit='deg'),
     Param('detector_file', _default('detector_file'),
           "Adaptive: a fused detector's file (train_detector; 'default' = the packaged "
           'one): detection also when its probability of a wall within its horizon is at '
@@ -182,6 +208,15 @@ PARAMS = (
     Param('turn_max_s', _default('turn_max_s'),
           'Adaptive: ... and goes on while its images still fire, up to this (>= '
           'adaptive.turn_min_s).', lo=0.01, hi=10.0, unit='s'),
+    Param('clear_entropy_threshold', _default('clear_entropy_threshold'),
+          'Adaptive: while a turn runs, TMG entropy below this still counts as detected, so '
+          'that the turn goes on (up to adaptive.turn_max_s) until the view looks open: '
+          'hysteresis above adaptive.entropy_threshold; 0 = the detection threshold.',
+          lo=0.0, hi=32.0, unit='bit'),
+    Param('clear_tau_max', _default('clear_tau_max'),
+          'Adaptive: while a turn runs, 0 <= tau_OF below this (and sigma_OF below '
+          'adaptive.tau_sigma_max) still counts as detected; 0 = adaptive.tau_max.',
+          lo=0.0, hi=100.0, unit='s'),
     Param('chain_window_s', _default('chain_window_s'),
           'Adaptive: a detection this soon after a turn starts the next one to the same side '
           'whatever the yaw rate; 0 = the gate always holds.', lo=0.0, hi=10.0, unit='s'),
@@ -230,11 +265,10 @@ def detect_adaptive(rule, cfg, image, flow_lost_for=0.0, learned=False):
     return fired
 
 
-def nearness(tau):
-    """Return 1 / tau (1/s) of an approaching half, 0 for a receding one, NaN if unknown."""
-    if math.isnan(tau):
-        return math.nan
-    return 1.0 / tau if tau > 0 else 0.0
+def clear_rule(rule, cfg):
+    """Return the rule a running turn goes on by: the clear thresholds where set."""
+    return replace(rule, tau_max=cfg.clear_tau_max or rule.tau_max,
+                   entropy_threshold=cfg.clear_entropy_threshold or rule.entropy_threshold)
 
 
 class SideEvidence:
@@ -284,6 +318,7 @@ class AdaptivePolicy(PolicyBase):
         self.extended = 0              # turns that went on past turn_min_s
         self.lost_since = None         # stamp of the first of the images without optic flow
         self.evidence = SideEvidence()
+        self.memory = HeadingMemory(AdaptiveConfig.memory_s)
         self.history = CueHistory()    # the fused detector's features ...
         self.probability = math.nan    # ... and its probability for the newest image
         super().__init__(config)
@@ -291,6 +326,8 @@ class AdaptivePolicy(PolicyBase):
     def configured(self):
         """Take the thresholds and the fused detector (if any) into use."""
         self.rule = Rule.of(self.config, self.own)
+        self.clear_rule = clear_rule(self.rule, self.own)
+        self.memory.horizon = self.own.memory_s
         self.detector = load_cached(self.own.detector_file) if self.own.detector_file \
             else None
 
@@ -319,6 +356,7 @@ class AdaptivePolicy(PolicyBase):
         ended = self.state == TURNING
         self.lost_since = None
         self.evidence = SideEvidence()
+        self.memory.reset()
         self.history.reset()
         self.state, self.turn_start, self.turn = STRAIGHT, None, None
         return ended
@@ -329,7 +367,8 @@ class AdaptivePolicy(PolicyBase):
 
         'fixed' (turn_direction right), 'chain' (a chained turn keeps the side), 'kept'
         (within side_memory_s of the last turn), 'halves' (the nearer optic-flow half),
-        'appearance halves' (the plainer appearance half), 'open' (the side evidence), 'tie'.
+        'appearance halves' (the plainer appearance half), 'open' (the side evidence),
+        'memory' (the headings seen), 'tie'.
         """
         cfg = self.own
         if cfg.turn_direction == 'right':
@@ -343,6 +382,12 @@ class AdaptivePolicy(PolicyBase):
             if abs(self.evidence.value) > cfg.side_margin:
                 return (-1 if self.evidence.value > 0 else 1), 'open'
             return (self.last_sign or -1), 'tie'
+        if cfg.turn_direction == 'memory':
+            sector = math.radians(cfg.memory_sector_deg)
+            left, right = self.memory.sides(0.0, sector)
+            if math.isfinite(left) and math.isfinite(right) and \
+                    abs(left - right) > cfg.side_margin:
+                return (-1 if left > right else 1), 'memory'
         left, right = nearness(image.tau_left), nearness(image.tau_right)
         if math.isfinite(left) and math.isfinite(right) and \
                 abs(left - right) > cfg.side_margin and nearer_half(image) < cfg.side_tau_max:
@@ -386,12 +431,14 @@ class AdaptivePolicy(PolicyBase):
         cfg = self.own
         if image is not None and cfg.turn_direction == 'open':
             self.evidence.add(image, cfg.side_window_s, cfg.side_entropy_weight)
+        if image is not None and cfg.turn_direction == 'memory':
+            self.memory.add(image)
         learned = image is not None and self.learned(image)
         if self.state == TURNING:
             t_min, t_max, c = self.turn
             if image is None:
                 return Decision(c, TURNING)
-            self.persists = bool(detect_adaptive(self.rule, cfg, image,
+            self.persists = bool(detect_adaptive(self.clear_rule, cfg, image,
                                                  self.flow_lost_for(image), learned))
             elapsed = image.stamp - self.turn_start
             if elapsed < t_min - TIME_EPS:
@@ -426,6 +473,9 @@ class AdaptivePolicy(PolicyBase):
                   'entropy_left': image.entropy_left, 'entropy_right': image.entropy_right}
         if cfg.turn_direction == 'open':
             values['side_evidence'] = self.evidence.value
+        if cfg.turn_direction == 'memory':
+            values['memory_left'], values['memory_right'] = self.memory.sides(
+                0.0, math.radians(cfg.memory_sector_deg))
         if self.detector is not None:
             values['probability'] = self.probability
         event = Event(t, fired, values, image.stamp, direction_of(c), why)
@@ -441,7 +491,8 @@ SPACE = {
     'yaw_rate_gate_deg_s': Range(6.0, 40.0),
     'turn_command': Range(0.6, 1.0),
     'turn_min_s': Range(0.5, 2.0),
-    'turn_extra_s': Range(0.0, 2.0),
+    'turn_extra_s': Range(0.0, 4.0),
+    'clear_entropy_threshold': Range(0.0, 3.5),
     'chain_window_s': Range(0.0, 1.5),
     'half_tau_max': Range(0.0, 2.5),
     'half_entropy_threshold': Range(0.0, 3.0),
@@ -452,6 +503,8 @@ SPACE = {
     'side_memory_s': Range(0.0, 3.0),
     'side_window_s': Range(0.2, 4.0),
     'side_entropy_weight': Range(0.0, 2.0),
+    'memory_s': Range(1.0, 10.0),
+    'memory_sector_deg': Range(30.0, 150.0),
     'turn_direction': Range(choices=DIRECTIONS),
 }
 THRESHOLDS = ('tau_max', 'tau_sigma_max', 'entropy_threshold', 'yaw_rate_gate_deg_s')
@@ -477,11 +530,11 @@ def variants(cfg):
     """
     Return the ablation's [(label, {parameter: value})]: one ingredient changed at a time.
 
-    The other side than ``cfg``'s, a fixed turn, the other side of the gate waiver, no
-    near half, the plain half switched the other way, no flow lost, and fig. 6's
-    thresholds.
+    The fixed side (``right``; ``away`` when that is ``cfg``'s), a fixed turn, no clear
+    threshold (when it has one), the other side of the gate waiver, no near half, the
+    plain half switched the other way, no flow lost, and fig. 6's thresholds.
     """
-    other_side = next(x for x in DIRECTIONS if x != cfg.turn_direction)
+    other_side = 'right' if cfg.turn_direction != 'right' else 'away'
     if cfg.chain_window_s > 0:
         gate = ('without gate waiver (chain_window_s 0)', {'chain_window_s': 0.0})
     else:
@@ -494,9 +547,12 @@ def variants(cfg):
     else:
         half_appearance = ('with half appearance (half_entropy_threshold 2, margin 0.5)',
                            {'half_entropy_threshold': 2.0, 'side_entropy_margin': 0.5})
+    clear = [('without the clear threshold (clear_entropy_threshold 0)',
+              {'clear_entropy_threshold': 0.0})] if cfg.clear_entropy_threshold > 0 else []
     return [
         (f'turn_direction {other_side}', {'turn_direction': other_side}),
         ('without length (a fixed turn)', {'turn_max_s': cfg.turn_min_s}),
+        *clear,
         gate,
         ('without half (half_tau_max 0)', {'half_tau_max': 0.0}),
         half_appearance,
@@ -509,7 +565,8 @@ def variants(cfg):
 PLUGIN = Plugin(
     name='adaptive', policy=AdaptivePolicy, config=AdaptiveConfig, params=PARAMS,
     summary='the same cues on thresholds of its own, more detections (a near or a plain '
-            'image half, optic flow lost) and a turn that lasts while detected; its side is '
-            'fixed (turn_direction right, as shipped) or away from the nearer image half; '
-            'the adaptive.* parameters, tuned in closed loop (docs/control.md)',
+            'image half, optic flow lost) and a full-rudder turn that lasts while the view '
+            'is not clear, away from the side seen nearer at the headings of the last '
+            'seconds (turn_direction memory, as shipped), or fixed, or away from the nearer '
+            'image half; the adaptive.* parameters (docs/control.md)',
     space=SPACE, variants=variants, resolve=resolve_searched, searched=searched_value)

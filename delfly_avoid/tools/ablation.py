@@ -23,9 +23,11 @@ default policy as shipped, then with one ingredient at a time changed (the varia
 module declares to the registry), and every other policy (fig. 6) as shipped, on the
 same seeds in every room. The adaptive policy's variants:
 
-* ``side``: the other turn_direction than the shipped one (``away`` from the nearer half
-  when the default is ``right``, always ``right`` when it is ``away``);
+* ``side``: the fixed side, always ``right`` as the paper, when the shipped
+  turn_direction chooses a side (``away`` from the nearer half when it is ``right``);
 * ``length``: turn_max_s = turn_min_s (a fixed turn) instead of lasting while detected;
+* ``clear``: clear_entropy_threshold = 0 (the turn goes on by the detection's own
+  thresholds), when the shipped one is set;
 * ``gate``: the other side of the gate waiver: chain_window_s = 0 (the yaw gate always
   holds) when the shipped window is open, a window of turn_min_s when it is closed;
 * ``half``: half_tau_max = 0 (no detection by the nearer half's optic flow);

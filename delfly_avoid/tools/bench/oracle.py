@@ -23,11 +23,12 @@ heading and the free distance along any bearing (the room's ray cast). It detect
 when the time-to-impact is below ``detect_s`` (with ``width_m``, the least of three
 parallel rays, the centre's and two ``width_m`` to either side: the body's path, not
 only its centre line), and turns to the side whose free distance at +-``look_deg`` is
-larger (``look_deg`` 0 = always right, as the paper's c = -0.8): with the shipped
-adaptive controller's turn (at least ``turn_min_s``, on while detected, at most
-``turn_max_s``, |command| 0.813), or with ``clear_s`` at ``command`` until the path ahead
-is free for ``clear_s`` of flight. The same vehicle model, drafts, start poses and
-collision rule as every flight (:mod:`delfly_avoid.sim.vehicle`).
+larger (``look_deg`` 0 = always right, as the paper's c = -0.8): with the short turn
+that the study on the three shipped rooms found (at least ``turn_min_s`` 0.533 s, on
+while detected, at most ``turn_max_s`` 0.941 s, |command| 0.813), or with ``clear_s`` at
+``command`` until the path ahead is free for ``clear_s`` of flight. The same vehicle
+model, drafts, start poses and collision rule as every flight
+(:mod:`delfly_avoid.sim.vehicle`).
 
 It prints, per oracle, collisions a minute (mean over the flights, 90th-percentile and
 worst room), turning fraction and coverage: a bound on what a controller of that form
@@ -45,12 +46,12 @@ import sys
 import numpy as np
 
 from ..cli import rooms as room_specs, seeds as seed_list
-from ...control.adaptive import AdaptiveConfig
 from ...sim.lockstep import cached_room
 from ...sim.metrics import FreeFloor, turning_fraction
 from ...sim.vehicle import Vehicle, VehicleConfig
 
-_SHIPPED = AdaptiveConfig()
+# the short turn of tune_controller's study on the three shipped rooms
+SHORT_TURN = {'command': 0.813, 'turn_min_s': 0.533, 'turn_max_s': 0.941}
 
 
 @dataclass
@@ -60,10 +61,10 @@ class Oracle:
     detect_s: float = 2.0                 # s: true time-to-impact that starts a turn
     look_deg: float = 30.0                # deg: the bearings compared; 0 = always right
     width_m: float = 0.0                  # m: the side rays' offset (0 = the centre ray only)
-    clear_s: float = 0.0                  # s: turn until the path is free this long (0 = shipped)
-    command: float = _SHIPPED.turn_command
-    turn_min_s: float = _SHIPPED.turn_min_s
-    turn_max_s: float = _SHIPPED.turn_max_s
+    clear_s: float = 0.0                  # s: turn until the path is free this long (0 = short)
+    command: float = SHORT_TURN['command']
+    turn_min_s: float = SHORT_TURN['turn_min_s']
+    turn_max_s: float = SHORT_TURN['turn_max_s']
     side_memory_s: float = 0.0            # s: a turn this soon after the last keeps its side
 
     def side(self, room, state):
@@ -88,8 +89,8 @@ class Oracle:
 # the detection and clear times of the last three were chosen on generated:30-89 (seed 1)
 _UNTIL_CLEAR = {'command': 1.0, 'width_m': 0.25}
 ORACLES = {
-    'always right, shipped turn, detect 2 s': Oracle(look_deg=0.0),
-    'side from +-30 deg (in view), shipped turn, 2 s': Oracle(),
+    'always right, short turn, detect 2 s': Oracle(look_deg=0.0),
+    'side from +-30 deg (in view), short turn, 2 s': Oracle(),
     'the same, on the path of the body (+-0.25 m)': Oracle(width_m=0.25),
     'in view, path, full rudder until 3 s are free, detect 3 s': Oracle(
         detect_s=3.0, clear_s=3.0, **_UNTIL_CLEAR),
