@@ -361,9 +361,12 @@ class AdaptivePolicy(PolicyBase):
         self.state, self.turn_start, self.turn = STRAIGHT, None, None
         return ended
 
-    def side(self, t, image, chained, fired=()):
+    def side(self, t, image, chained, fired=(), remembered=(math.nan, math.nan)):
         """
         Return the sign of the new turn's command (-1 right, +1 left) and where it came from.
+
+        ``remembered``: the heading memory's (left, right) nearness (1/s; turn_direction
+        memory, :meth:`~.memory.HeadingMemory.sides`).
 
         'fixed' (turn_direction right), 'chain' (a chained turn keeps the side), 'kept'
         (within side_memory_s of the last turn), 'halves' (the nearer optic-flow half),
@@ -383,8 +386,7 @@ class AdaptivePolicy(PolicyBase):
                 return (-1 if self.evidence.value > 0 else 1), 'open'
             return (self.last_sign or -1), 'tie'
         if cfg.turn_direction == 'memory':
-            sector = math.radians(cfg.memory_sector_deg)
-            left, right = self.memory.sides(0.0, sector)
+            left, right = remembered
             if math.isfinite(left) and math.isfinite(right) and \
                     abs(left - right) > cfg.side_margin:
                 return (-1 if left > right else 1), 'memory'
@@ -461,7 +463,9 @@ class AdaptivePolicy(PolicyBase):
         if gate_blocks(self.rule, image.yaw_rate) and not chained:
             self.gate_blocks += 1
             return Decision(0.0, STRAIGHT, detections=fired, blocked_by_gate=True)
-        sign, why = self.side(s, image, chained, fired)
+        remembered = self.memory.sides(0.0, math.radians(cfg.memory_sector_deg)) \
+            if cfg.turn_direction == 'memory' else (math.nan, math.nan)
+        sign, why = self.side(s, image, chained, fired, remembered)
         c = sign * cfg.turn_command
         self.state, self.turn_start = TURNING, s
         self.turn = (cfg.turn_min_s, cfg.turn_max_s, c)
@@ -474,8 +478,7 @@ class AdaptivePolicy(PolicyBase):
         if cfg.turn_direction == 'open':
             values['side_evidence'] = self.evidence.value
         if cfg.turn_direction == 'memory':
-            values['memory_left'], values['memory_right'] = self.memory.sides(
-                0.0, math.radians(cfg.memory_sector_deg))
+            values['memory_left'], values['memory_right'] = remembered
         if self.detector is not None:
             values['probability'] = self.probability
         event = Event(t, fired, values, image.stamp, direction_of(c), why)
