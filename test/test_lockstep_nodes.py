@@ -275,7 +275,16 @@ def test_a_mavlink_port_taken_before_the_simulator_binds_it_starts_the_flight_ag
 
 
 def _free():
+    # a port below the ephemeral range and the DDS ports (7400 and up): no bind(0) of
+    # another process (the flight's own DDS sockets among them) can take it before the
+    # simulator binds it, so the retry the test asks for is the only one
+    import random
     import socket
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(('127.0.0.1', 0))
-        return s.getsockname()[1]
+    for port in random.Random().sample(range(2000, 7400), 500):
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+            try:
+                s.bind(('127.0.0.1', port))
+            except OSError:
+                continue
+            return port
+    raise RuntimeError('no free UDP port in 2000-7399')

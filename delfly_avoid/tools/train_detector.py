@@ -86,22 +86,34 @@ def flight_data(job):
             'tti': np.asarray(f.rows['tti_true'], dtype=np.float32)}
 
 
-def collect(jobs, workers=2, desc='flights'):
+def collect(jobs, workers=2, desc='flights', groups=None):
     """
     Return (features, time-to-impact, stopped) of the jobs' images, in job order.
 
     ``stopped``: Ctrl-C ended it; the flights that finished are in the arrays.
+    ``groups``: a label per job; then features and time-to-impact are dicts by label (every
+    label a key, empty where none of its flights finished), all flown on one process pool.
     """
     results = [None] * len(jobs)
 
     def record(k, result):
         results[k] = result
     stopped = fly_many(flight_data, jobs, record, workers=workers, desc=desc)
+    if groups is None:
+        x, tti = _stack(results)
+        return x, tti, stopped
+    xs, ts = {}, {}
+    for g in dict.fromkeys(groups):
+        xs[g], ts[g] = _stack([r for r, h in zip(results, groups) if h == g])
+    return xs, ts, stopped
+
+
+def _stack(results):
     done = [r for r in results if r is not None]
     if not done:
-        return np.empty((0, len(FEATURES))), np.empty(0), stopped
+        return np.empty((0, len(FEATURES))), np.empty(0)
     return (np.vstack([r['features'] for r in done]).astype(float),
-            np.concatenate([r['tti'] for r in done]).astype(float), stopped)
+            np.concatenate([r['tti'] for r in done]).astype(float))
 
 
 def fit(features, y, false_alarm=0.05, c=1.0, made_by=None, horizon_s=2.0):
@@ -206,14 +218,17 @@ def main(argv=None):
     train, valid = cli.rooms(args.rooms), cli.rooms(args.validation)
     _refuse_test_range(train, '--rooms')
     _refuse_test_range(valid, '--validation')
-    # every flight before the fit: a worker forked after scikit-learn's fit (its BLAS and
-    # OpenMP threads) can hang
-    x, tti, stopped = collect(_jobs(train, args.seeds, args.cues, args.duration), args.jobs,
-                              'training flights')
-    xv = tv = None
-    if valid and not stopped:
-        xv, tv, stopped = collect(_jobs(valid, [1], args.cues, args.duration), args.jobs,
-                                  'validation flights')
+    # every flight before the fit, training and validation on one pool: a worker forked
+    # after scikit-learn's fit (its BLAS and OpenMP threads), or from a process whose
+    # earlier pool and progress bar left threads behind, can hang
+    jobs = _jobs(train, args.seeds, args.cues, args.duration)
+    groups = ['training'] * len(jobs)
+    if valid:
+        more = _jobs(valid, [1], args.cues, args.duration)
+        jobs, groups = jobs + more, groups + ['validation'] * len(more)
+    xs, ts, stopped = collect(jobs, args.jobs, 'flights', groups)
+    x, tti = xs['training'], ts['training']
+    xv, tv = xs.get('validation'), ts.get('validation')
     y = labels(tti, args.horizon, args.far)
     made_by = {'tool': 'train_detector', 'rooms': args.rooms,
                'seeds': cli.seed_range(args.seeds), 'cues': args.cues,
