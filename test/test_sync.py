@@ -111,6 +111,39 @@ def test_the_half_cues_are_waited_for_only_when_named_and_once_seen():
     assert set(HALF_CUES) == {'tau_halves', 'entropy_halves'}
 
 
+def test_lockstep_the_first_image_waits_for_its_halves_whichever_message_comes_first():
+    # the same image decided with the same halves, the flow message first or the sides'
+    for flow_first in (True, False):
+        s = sync(appearance_rate_hz=13.0)
+        s.needs = frozenset({'tau_halves'})
+        if not flow_first:
+            s.update_sides(1.0, 2.0, 3.0)
+        s.update_flow(1.0, 1.0, 0.5, 0.0)
+        if flow_first:
+            assert s.next_image(1.0) is None and s.sides_waits == 1
+            s.update_sides(1.0, 2.0, 3.0)
+        img = s.next_image(1.0)
+        assert (img.stamp, img.tau_left, img.tau_right) == (1.0, 2.0, 3.0)
+
+
+def test_lockstep_halves_that_never_come_are_given_up_after_a_few_images():
+    s = sync(appearance_rate_hz=13.0)
+    s.needs = frozenset({'tau_halves'})
+    decided = []
+    for k in range(6):
+        t = round(1.0 + k / 30, 6)
+        s.update_flow(t, 1.0, 0.5, 0.0)
+        img = s.next_image(t)
+        decided.append(img is not None)
+    g = ImageSync.HALVES_GIVE_UP
+    assert decided == [False] * g + [True] * (6 - g)       # a node that sends none
+    assert s.appearance_given_up == g
+    real_time = sync()                                      # real time: never awaited
+    real_time.needs = frozenset({'tau_halves'})
+    real_time.update_flow(1.0, 1.0, 0.5, 0.0)
+    assert math.isnan(real_time.next_image(1.0).tau_left)
+
+
 def test_the_counters_are_by_name():
     s = sync()
     s.update_flow(1.0, 1.0, 0.5, 0.0)

@@ -30,7 +30,9 @@ stamps says which images those are. For the half cues in :attr:`ImageSync.needs`
 from the policy's declaration), it waits for the image's optic-flow halves
 (``tau_halves``: optic_flow/sides) and for the appearance halves of the entropy it is
 decided with (``entropy_halves``: appearance/sides), each once one has come (a node that
-sends none leaves those halves unknown, NaN). Decisions then depend on the stamps only,
+sends none leaves those halves unknown, NaN; with ``appearance_rate_hz`` > 0 they are
+awaited from the first image on, until :attr:`ImageSync.HALVES_GIVE_UP` images were
+given up with none of them heard of). Decisions then depend on the stamps only,
 never on which message arrives first (lock-step simulation, replay at any speed). An
 image still waiting when a newer one arrives is given up (``appearance_given_up``).
 No rclpy.
@@ -49,6 +51,9 @@ class ImageSync:
 
     ENTROPY_HISTORY = 64           # recent entropy samples kept for reordered delivery
     SIDES_HISTORY = 16             # recent side cues kept, by stamp
+    # lock-step: images given up for half cues never heard of before the node is taken to
+    # send none (until then the first images wait for them too, whatever arrives first)
+    HALVES_GIVE_UP = 3
 
     def __init__(self, config):
         self.config = config
@@ -68,6 +73,8 @@ class ImageSync:
         self._waiting = None           # stamp of the image waiting for a part
         self._sides_seen = False       # until the first sides message, none is awaited
         self._entropy_sides_seen = False
+        self._waiting_unseen = False   # the waiting image waits for halves never heard of
+        self._unseen_given_up = 0      # images given up so
         self._last_t = None
 
     def counters(self):
@@ -127,6 +134,7 @@ class ImageSync:
             return
         if self._waiting is not None:
             self.appearance_given_up += 1
+            self._unseen_given_up += self._waiting_unseen
             self._waiting = None
         self.flow = (stamp, float(tau), float(tau_sigma), float(yaw_rate))
         self._flow_due = self._entropy_due(stamp)
@@ -204,17 +212,32 @@ class ImageSync:
         return max([t] + ([self.flow[0]] if self.flow else []) +
                    ([self.entropies[-1][0]] if self.entropies else []))
 
+    def _expected(self, seen):
+        """
+        Return whether half cues are on the way: once one has come, or in lock-step.
+
+        With ``appearance_rate_hz`` > 0 (lock-step, replay) the first images wait for them
+        as well, so that whichever message of an image arrives first its decision is the
+        same, until HALVES_GIVE_UP images were given up without any (a node sends none).
+        """
+        return seen or (self.config.appearance_rate_hz > 0 and
+                        self._unseen_given_up < self.HALVES_GIVE_UP)
+
     def _missing(self, stamp, due):
         """Return the parts of the image of ``stamp`` still on the way (empty: complete)."""
         missing = []
         if due and not any(s == stamp for s, _ in self.entropies):
             missing.append('entropy')
-        if 'tau_halves' in self.needs and self._sides_seen and stamp not in self.sides:
+        self._waiting_unseen = False
+        if 'tau_halves' in self.needs and self._expected(self._sides_seen) and \
+                stamp not in self.sides:
             missing.append('sides')
-        if 'entropy_halves' in self.needs and self._entropy_sides_seen:
+            self._waiting_unseen |= not self._sides_seen
+        if 'entropy_halves' in self.needs and self._expected(self._entropy_sides_seen):
             used = (stamp, None) if due else self._entropy_sample(stamp)
             if used is not None and used[0] not in self.entropy_sides:
                 missing.append('entropy sides')
+                self._waiting_unseen |= not self._entropy_sides_seen
         return missing
 
     def _wait(self, stamp, missing):
