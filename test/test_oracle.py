@@ -70,3 +70,33 @@ def test_a_turn_until_the_path_is_clear_runs_past_the_short_turns_longest():
     assert np.all(np.diff(turning) == 1)
     assert len(turning) / FPS > Oracle().turn_max_s
     assert out['collisions'] == 0
+
+
+def test_cues_made_true_are_the_simulators_truth_image_by_image():
+    import argparse
+    from delfly_avoid.sim.lockstep import cached_room, FlightConfig, fly as fly_cues
+    from delfly_avoid.tools.bench.truth_cues import truth_set
+    room = cached_room('office')
+    true = fly_cues(FlightConfig(room='office', seed=3, duration=4.0,
+                                 truth_cues=('halves', 'tau', 'yaw'))).rows
+    speed, half = VehicleConfig().speed, math.radians(61.3) / 4
+    for k in range(0, len(true['t']), 7):
+        x, y, yaw = true['x'][k], true['y'][k], true['yaw'][k]
+        ox, oy = -math.sin(yaw) * 0.25, math.cos(yaw) * 0.25
+        path = min(room.distance_ahead(x + a * ox, y + a * oy, yaw) for a in (-1, 0, 1))
+        assert true['tau'][k] == pytest.approx(path / speed, rel=1e-9)
+        assert true['tau'][k] <= true['tti_true'][k] + 1e-9       # the path, not the line
+        assert true['tau_left'][k] == pytest.approx(
+            room.distance_ahead(x, y, yaw + half) * math.cos(half) / speed, rel=1e-9)
+        assert true['tau_right'][k] == pytest.approx(
+            room.distance_ahead(x, y, yaw - half) * math.cos(half) / speed, rel=1e-9)
+    assert np.all(true['tau_sigma'] == 0.0)
+    assert np.array_equal(true['yaw_rate'], true['yaw_rate_true'])
+    # only what is named is replaced: the yaw rate alone leaves tau_OF the camera's
+    yaw_only = fly_cues(FlightConfig(room='office', seed=3, duration=4.0,
+                                     truth_cues=('yaw',))).rows
+    assert np.array_equal(yaw_only['yaw_rate'], yaw_only['yaw_rate_true'])
+    assert not np.allclose(yaw_only['tau'], true['tau'], equal_nan=True)
+    assert truth_set('none') == () and truth_set('yaw,tau') == ('tau', 'yaw')
+    with pytest.raises(argparse.ArgumentTypeError):
+        truth_set('tau,depth')

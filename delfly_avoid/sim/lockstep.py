@@ -22,7 +22,7 @@ and faster than real time; it gives the same turns as the nodes in lock-step (a 
 No rclpy.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 import functools
 import math
 import os
@@ -53,6 +53,9 @@ class FlightConfig:
     control: dict = field(default_factory=dict)       # overrides of rudder_controller params
     flow: dict = field(default_factory=dict)          # overrides of optic_flow params
     samples: int = TextonConfig.samples
+    # a probe, never a flight mode: these optic-flow cues replaced by the simulator's truth
+    # (TRUTH_CUES; tools/bench/truth_cues.py measures what each cue's errors cost)
+    truth_cues: tuple = ()
 
 
 @dataclass
@@ -105,6 +108,38 @@ def cached_room(name_or_path):
     except (OSError, TypeError, ValueError):
         stamp = None                      # a built-in name
     return _room(name_or_path, stamp)
+
+
+TRUTH_CUES = ('tau', 'halves', 'yaw')
+PATH_HALF_WIDTH = 0.25         # m: the body's path, the side rays' offset (bench.oracle's)
+HALF_BEARING = math.radians(61.3) / 4      # rad: the centre of an image half off the axis
+
+
+def true_cues(room, vehicle, which):
+    """
+    Return the simulator's truth for the optic-flow cues named in ``which`` (TRUTH_CUES).
+
+    'tau': tau_OF = the time-to-impact of the body's path (the least of three parallel
+    rays, the centre line and PATH_HALF_WIDTH to either side; s) and sigma_OF = 0;
+    'halves': each half's time-to-impact, the distance along the bearing of the half's
+    centre (+-HALF_BEARING) times its cosine over the speed (s); 'yaw': the true yaw
+    rate (rad/s). A dict of the replaced ones (tau, tau_sigma, tau_left, tau_right,
+    yaw_rate).
+    """
+    s, v = vehicle.state, vehicle.config.speed
+    out = {}
+    if 'tau' in which:
+        ox, oy = -math.sin(s.yaw) * PATH_HALF_WIDTH, math.cos(s.yaw) * PATH_HALF_WIDTH
+        d = min(room.distance_ahead(s.x + dx, s.y + dy, s.yaw)
+                for dx, dy in ((0.0, 0.0), (ox, oy), (-ox, -oy)))
+        out['tau'], out['tau_sigma'] = d / v, 0.0
+    if 'halves' in which:
+        out['tau_left'], out['tau_right'] = (
+            room.distance_ahead(s.x, s.y, s.yaw + sign * HALF_BEARING) *
+            math.cos(HALF_BEARING) / v for sign in (1.0, -1.0))
+    if 'yaw' in which:
+        out['yaw_rate'] = vehicle.total_yaw_rate()
+    return out
 
 
 def cue_cores(cfg):
@@ -161,6 +196,8 @@ def fly(cfg):
         s = vehicle.state
         gray = world.frame
         est = flow.update(gray, t)
+        if cfg.truth_cues:
+            est = replace(est, **true_cues(room, vehicle, cfg.truth_cues))
         fresh_entropy = gate.due(t)
         if fresh_entropy:
             entropy, fresh_halves = tex.appearance(gray, side_samples)
