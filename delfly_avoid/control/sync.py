@@ -74,7 +74,7 @@ class ImageSync:
         self._sides_seen = False       # until the first sides message, none is awaited
         self._entropy_sides_seen = False
         self._waiting_unseen = False   # the waiting image waits for halves never heard of
-        self._unseen_given_up = 0      # images given up so
+        self._unseen_given_up = 0      # images given up while they waited for such halves
         self._last_t = None
 
     def counters(self):

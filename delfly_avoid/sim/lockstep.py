@@ -34,6 +34,7 @@ from .metrics import FreeFloor, turning_fraction
 from .vehicle import VehicleConfig
 from .world import load_room, World
 from ..control import ControlConfig, RudderController
+from ..control.memory import HALF_OFFSET
 from ..optic_flow import FlowConfig, OpticFlow
 from ..textons import default_dictionary_path, TextonConfig, TextonDictionary, TextonEntropy
 from ..timing import RateGate
@@ -111,32 +112,42 @@ def cached_room(name_or_path):
 
 
 TRUTH_CUES = ('tau', 'halves', 'yaw')
-PATH_HALF_WIDTH = 0.25         # m: the body's path, the side rays' offset (bench.oracle's)
-HALF_BEARING = math.radians(61.3) / 4      # rad: the centre of an image half off the axis
+PATH_HALF_WIDTH = 0.25         # m: the body's path, the side rays' offset
+
+
+def path_distance(room, state, half_width=PATH_HALF_WIDTH):
+    """
+    Return the free distance (m) along the heading of the body's path, not its centre line.
+
+    The least of three parallel rays: the centre line and ``half_width`` m to either side
+    (0: the centre line only).
+    """
+    d = room.distance_ahead(state.x, state.y, state.yaw)
+    if half_width > 0:
+        ox, oy = -math.sin(state.yaw) * half_width, math.cos(state.yaw) * half_width
+        d = min(d, room.distance_ahead(state.x + ox, state.y + oy, state.yaw),
+                room.distance_ahead(state.x - ox, state.y - oy, state.yaw))
+    return d
 
 
 def true_cues(room, vehicle, which):
     """
     Return the simulator's truth for the optic-flow cues named in ``which`` (TRUTH_CUES).
 
-    'tau': tau_OF = the time-to-impact of the body's path (the least of three parallel
-    rays, the centre line and PATH_HALF_WIDTH to either side; s) and sigma_OF = 0;
-    'halves': each half's time-to-impact, the distance along the bearing of the half's
-    centre (+-HALF_BEARING) times its cosine over the speed (s); 'yaw': the true yaw
-    rate (rad/s). A dict of the replaced ones (tau, tau_sigma, tau_left, tau_right,
-    yaw_rate).
+    'tau': tau_OF = the time-to-impact of the body's path (:func:`path_distance`, s) and
+    sigma_OF = 0; 'halves': each half's time-to-impact, the distance along the bearing of
+    the half's centre (+-HALF_OFFSET) times its cosine over the speed (s); 'yaw': the
+    true yaw rate (rad/s). A dict of the replaced ones (tau, tau_sigma, tau_left,
+    tau_right, yaw_rate).
     """
     s, v = vehicle.state, vehicle.config.speed
     out = {}
     if 'tau' in which:
-        ox, oy = -math.sin(s.yaw) * PATH_HALF_WIDTH, math.cos(s.yaw) * PATH_HALF_WIDTH
-        d = min(room.distance_ahead(s.x + dx, s.y + dy, s.yaw)
-                for dx, dy in ((0.0, 0.0), (ox, oy), (-ox, -oy)))
-        out['tau'], out['tau_sigma'] = d / v, 0.0
+        out['tau'], out['tau_sigma'] = path_distance(room, s) / v, 0.0
     if 'halves' in which:
         out['tau_left'], out['tau_right'] = (
-            room.distance_ahead(s.x, s.y, s.yaw + sign * HALF_BEARING) *
-            math.cos(HALF_BEARING) / v for sign in (1.0, -1.0))
+            room.distance_ahead(s.x, s.y, s.yaw + sign * HALF_OFFSET) *
+            math.cos(HALF_OFFSET) / v for sign in (1.0, -1.0))
     if 'yaw' in which:
         out['yaw_rate'] = vehicle.total_yaw_rate()
     return out

@@ -46,7 +46,7 @@ import sys
 import numpy as np
 
 from ..cli import rooms as room_specs, seeds as seed_list
-from ...sim.lockstep import cached_room
+from ...sim.lockstep import cached_room, path_distance
 from ...sim.metrics import FreeFloor, turning_fraction
 from ...sim.vehicle import Vehicle, VehicleConfig
 
@@ -78,12 +78,7 @@ class Oracle:
 
     def time_to_impact(self, room, state, speed):
         """Return the true time-to-impact (s) of the centre line, or of the body's path."""
-        d = room.distance_ahead(state.x, state.y, state.yaw)
-        if self.width_m > 0:
-            ox, oy = -math.sin(state.yaw) * self.width_m, math.cos(state.yaw) * self.width_m
-            d = min(d, room.distance_ahead(state.x + ox, state.y + oy, state.yaw),
-                    room.distance_ahead(state.x - ox, state.y - oy, state.yaw))
-        return d / speed
+        return path_distance(room, state, self.width_m) / speed
 
 
 # the detection and clear times of the last three were chosen on generated:30-89 (seed 1)
@@ -180,6 +175,17 @@ def table(rooms, seeds, oracles=None, duration=60.0):
     return rows
 
 
+def markdown(rows, label, title=None):
+    """Return the lines of a Markdown table of ``rows`` (:func:`table`'s), by ``label``."""
+    lines = [f'| {title or label} | collisions / min | p90 room | worst room | turning | '
+             'coverage |', '|---|---|---|---|---|---|']
+    for r in rows:
+        lines.append(f'| {r[label]} | {r["collisions_per_min"]:.2f} | {r["p90_room"]:.2f} | '
+                     f'{r["worst_room"]:.2f} | {r["turning_fraction"]:.3f} | '
+                     f'{r["coverage"]:.3f} |')
+    return lines
+
+
 def main(argv=None):
     """Command-line entry point."""
     ap = argparse.ArgumentParser(description=__doc__,
@@ -190,12 +196,8 @@ def main(argv=None):
     args = ap.parse_args(argv)
     rooms = list(room_specs(args.rooms).values())
     print(f'{len(rooms)} rooms x seeds {args.seeds}, {args.duration:.0f} s each\n')
-    print('| oracle | collisions / min | p90 room | worst room | turning | coverage |')
-    print('|---|---|---|---|---|---|')
-    for r in table(rooms, args.seeds, duration=args.duration):
-        print(f'| {r["oracle"]} | {r["collisions_per_min"]:.2f} | {r["p90_room"]:.2f} | '
-              f'{r["worst_room"]:.2f} | {r["turning_fraction"]:.3f} | {r["coverage"]:.3f} |',
-              flush=True)
+    for line in markdown(table(rooms, args.seeds, duration=args.duration), 'oracle'):
+        print(line, flush=True)
     return 0
 
 

@@ -35,6 +35,7 @@ import sys
 import numpy as np
 
 from ..cli import controller_settings, rooms as room_specs, seeds as seed_list
+from .oracle import markdown
 from ..flights import fly_many
 from ...sim.lockstep import FlightConfig, fly, TRUTH_CUES
 
@@ -99,12 +100,8 @@ def main(argv=None):
     print(f'{len(rooms)} rooms x seeds {args.seeds}, {args.duration:.0f} s each'
           + (f', {control}' if control else '') + '\n')
     rows = table(rooms, args.seeds, args.truth, control, args.duration, args.jobs)
-    print('| cues made true | collisions / min | p90 room | worst room | turning | coverage |')
-    print('|---|---|---|---|---|---|')
-    for r in rows:
-        print(f'| {r["truth"]} | {r["collisions_per_min"]:.2f} | {r["p90_room"]:.2f} | '
-              f'{r["worst_room"]:.2f} | {r["turning_fraction"]:.3f} | {r["coverage"]:.3f} |',
-              flush=True)
+    for line in markdown(rows, 'truth', 'cues made true'):
+        print(line, flush=True)
     return 0
 
 
