@@ -34,8 +34,8 @@ import sys
 
 import numpy as np
 
-from ..cli import controller_settings, rooms as room_specs, seeds as seed_list
 from .oracle import markdown
+from ..cli import controller_settings, rooms as room_specs, seeds as seed_list
 from ..flights import fly_many
 from ...sim.lockstep import FlightConfig, fly, TRUTH_CUES
 
