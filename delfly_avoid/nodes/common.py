@@ -21,6 +21,7 @@ binding parameters), ``diagnostics`` (counters, /diagnostics, throttled errors) 
 """
 
 import faulthandler
+import gc
 import os
 import signal
 import sys
@@ -50,6 +51,20 @@ class Interrupts(FirstSignal):
 
     def __init__(self):
         super().__init__((signal.SIGINT, signal.SIGTERM))
+
+    def __call__(self, signum, frame):
+        """Stop the node on the first signal (see the class); from then on, no automatic GC."""
+        # a garbage collection that runs while rclpy tears its entities down can hang in a
+        # finalizer (seen once: mavlink_bridge on the EventsExecutor, stuck in
+        # "Garbage-collecting" inside an event handler's __exit__ after a double Ctrl-C);
+        # the process ends in a moment and needs no cycle collector any more
+        gc.disable()
+        super().__call__(signum, frame)
+
+    def ignore(self):
+        """Ignore its signals from here on, and run no automatic GC (shutdown)."""
+        gc.disable()
+        super().ignore()
 
 
 EXECUTORS = ('single', 'events')
