@@ -38,6 +38,7 @@ from .oracle import markdown
 from ..cli import controller_settings, rooms as room_specs, seeds as seed_list
 from ..flights import fly_many
 from ...sim.lockstep import FlightConfig, fly, TRUTH_CUES
+from ...sim.metrics import per_room, rates
 
 
 def truth_set(text):
@@ -52,9 +53,8 @@ def truth_set(text):
 
 def _fly(job):
     spec, seed, truth, control, duration = job
-    s = fly(FlightConfig(room=spec, seed=seed, duration=duration, control=control,
-                         truth_cues=truth)).summary()
-    return {k: s[k] for k in ('collisions_per_min', 'turning_fraction', 'coverage')}
+    return fly(FlightConfig(room=spec, seed=seed, duration=duration, control=control,
+                            truth_cues=truth)).summary()
 
 
 def table(rooms, seeds, truths, control=None, duration=60.0, jobs=2):
@@ -70,14 +70,14 @@ def table(rooms, seeds, truths, control=None, duration=60.0, jobs=2):
     rows, per = [], len(rooms) * len(seeds)
     for i, truth in enumerate(truths):
         mine = results[i * per:(i + 1) * per]
-        room = np.array([r['collisions_per_min'] for r in mine]).reshape(
-            len(rooms), len(seeds)).mean(axis=1)
+        room = np.array([r['collisions_per_min'] for r in per_room(mine).values()])
+        every = rates(mine)
         rows.append({'truth': ','.join(truth) or 'none',
                      'collisions_per_min': float(room.mean()),
                      'p90_room': float(np.percentile(room, 90)),
                      'worst_room': float(room.max()),
-                     'turning_fraction': float(np.mean([r['turning_fraction'] for r in mine])),
-                     'coverage': float(np.mean([r['coverage'] for r in mine]))})
+                     'turning_fraction': every['turning_fraction'],
+                     'coverage': every['coverage']})
     return rows
 
 
