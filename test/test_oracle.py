@@ -100,3 +100,43 @@ def test_cues_made_true_are_the_simulators_truth_image_by_image():
     assert truth_set('none') == () and truth_set('yaw,tau') == ('tau', 'yaw')
     with pytest.raises(argparse.ArgumentTypeError):
         truth_set('tau,depth')
+
+
+def test_the_halves_probe_counts_agreement_with_the_true_halves_and_bearings():
+    from delfly_avoid.control.memory import HALF_OFFSET
+    from delfly_avoid.sim.lockstep import Flight, FlightConfig
+    from delfly_avoid.tools.bench.halves import free_distances, markdown, measure
+    room = single_wall(3.0)
+    speed = VehicleConfig().speed
+    # 0.6 m from the wall, heading 45 deg to it: the right half (bearing 29.7 deg) sees
+    # the wall 0.69 m away, the left one (60.3 deg) 1.21 m: true nearness 0.90 and 0.51 1/s
+    x, y, yaw = 2.4, 0.0, math.radians(45.0)
+    got = free_distances(room, x, y, yaw, [HALF_OFFSET, -HALF_OFFSET])
+    assert got == pytest.approx([0.6 / math.cos(yaw + HALF_OFFSET),
+                                 0.6 / math.cos(yaw - HALF_OFFSET)], rel=1e-9)
+    tau = got * math.cos(HALF_OFFSET) / speed
+    n = 20
+    command = np.r_[np.zeros(8), np.full(12, -1.0)]   # 8 images straight, 12 in a turn
+
+    def flight(tau_left, tau_right, turns=()):
+        rows = {'x': np.full(n, x), 'y': np.full(n, y), 'yaw': np.full(n, yaw),
+                'tau_left': np.full(n, tau_left), 'tau_right': np.full(n, tau_right),
+                'command': command}
+        return Flight(room, rows, list(turns), [], FlightConfig(fps=30.0))
+    right = measure(flight(*tau))                        # the camera's halves are the truth
+    assert (right['straight'], right['turning']) == ((8, 8), (12, 12))
+    swapped = measure(flight(*tau[::-1]))                # ... or say the other half
+    assert (swapped['straight'], swapped['turning']) == ((0, 8), (0, 12))
+    unknown = measure(flight(math.nan, tau[1]))          # a half without a tau: not judged
+    assert (unknown['straight'], unknown['turning']) == ((0, 0), (0, 0))
+    # a turn at image 5, facing the wall at 45 deg: the freer side at +-60 deg is the left
+    # (105 deg: no wall; -15 deg: 0.62 m), as at every narrower bearing; a turn facing the
+    # wall square (image 9: 0 deg) has both sides alike and is not judged
+    rows_yaw = np.full(n, yaw)
+    rows_yaw[9] = 0.0
+    f = flight(*tau, turns=[{'stamp': 5 / 30}, {'stamp': 9 / 30}])
+    f.rows['yaw'] = rows_yaw
+    counts = measure(f)
+    assert all(counts[b] == (1, 1) for b in (15.3, 23.0, 30.0, 45.0, 60.0))
+    text = '\n'.join(markdown(counts))
+    assert '| straight | 1.00 | 8 |' in text and '| 45 | 1.00 | 1 |' in text
