@@ -34,13 +34,12 @@ and measures two things on those flights:
 A probe of the simulator's truth, never a flight mode. The figures are in docs/results.md.
 """
 
-import argparse
 import math
 import sys
 
 import numpy as np
 
-from ..cli import controller_settings, rooms as room_specs, seeds as seed_list
+from .truth_cues import flight_arguments, flights_of
 from ..flights import fly_many
 from ...control.memory import HALF_OFFSET
 from ...sim.lockstep import FlightConfig, fly
@@ -141,19 +140,8 @@ def markdown(total):
 
 def main(argv=None):
     """Command-line entry point."""
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument('--rooms', nargs='+', default=['generated:30-59'])
-    ap.add_argument('--seeds', type=seed_list, default=[1])
-    ap.add_argument('--set', nargs='+', default=[], metavar='NAME=VALUE',
-                    help='rudder_controller parameters for every flight')
-    ap.add_argument('--duration', type=float, default=60.0)
-    ap.add_argument('--jobs', type=int, default=2)
-    args = ap.parse_args(argv)
-    rooms = list(room_specs(args.rooms).values())
-    control = controller_settings(args.set)
-    print(f'{len(rooms)} rooms x seeds {args.seeds}, {args.duration:.0f} s each'
-          + (f', {control}' if control else '') + '\n')
+    args = flight_arguments(__doc__).parse_args(argv)
+    rooms, control = flights_of(args)
     for line in markdown(table(rooms, args.seeds, control, args.duration, args.jobs)):
         print(line, flush=True)
     return 0

@@ -81,24 +81,36 @@ def table(rooms, seeds, truths, control=None, duration=60.0, jobs=2):
     return rows
 
 
-def main(argv=None):
-    """Command-line entry point."""
-    ap = argparse.ArgumentParser(description=__doc__,
+def flight_arguments(description):
+    """Return a parser with the flights' options: rooms, seeds, --set, duration, jobs."""
+    ap = argparse.ArgumentParser(description=description,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument('--rooms', nargs='+', default=['generated:30-59'])
     ap.add_argument('--seeds', type=seed_list, default=[1])
-    ap.add_argument('--truth', nargs='+', type=truth_set,
-                    default=[(), ('tau',), ('halves', 'yaw'), ('halves', 'tau', 'yaw')],
-                    help='truth sets: none, or comma lists of tau, halves, yaw')
     ap.add_argument('--set', nargs='+', default=[], metavar='NAME=VALUE',
                     help='rudder_controller parameters for every flight')
     ap.add_argument('--duration', type=float, default=60.0)
     ap.add_argument('--jobs', type=int, default=2)
-    args = ap.parse_args(argv)
+    return ap
+
+
+def flights_of(args):
+    """Return the rooms and the controller settings of parsed flight options; print them."""
     rooms = list(room_specs(args.rooms).values())
     control = controller_settings(args.set)
     print(f'{len(rooms)} rooms x seeds {args.seeds}, {args.duration:.0f} s each'
           + (f', {control}' if control else '') + '\n')
+    return rooms, control
+
+
+def main(argv=None):
+    """Command-line entry point."""
+    ap = flight_arguments(__doc__)
+    ap.add_argument('--truth', nargs='+', type=truth_set,
+                    default=[(), ('tau',), ('halves', 'yaw'), ('halves', 'tau', 'yaw')],
+                    help='truth sets: none, or comma lists of tau, halves, yaw')
+    args = ap.parse_args(argv)
+    rooms, control = flights_of(args)
     rows = table(rooms, args.seeds, args.truth, control, args.duration, args.jobs)
     for line in markdown(rows, 'truth', 'cues made true'):
         print(line, flush=True)
