@@ -130,13 +130,25 @@ def path_distance(room, state, half_width=PATH_HALF_WIDTH):
     return d
 
 
+def true_halves(room, x, y, yaw, speed):
+    """
+    Return the true time-to-impact (s) of the left and the right image half at a pose.
+
+    The free distance along each half's centre bearing (yaw +- HALF_OFFSET, one ray cast)
+    times the bearing's cosine (the depth along the optical axis), over the speed.
+    """
+    bearings = (yaw + HALF_OFFSET, yaw - HALF_OFFSET)
+    t, _, _ = room.ray_hits(x, y, [math.cos(b) for b in bearings],
+                            [math.sin(b) for b in bearings])
+    return tuple(float(d) * math.cos(HALF_OFFSET) / speed for d in t)
+
+
 def true_cues(room, vehicle, which):
     """
     Return the simulator's truth for the optic-flow cues named in ``which`` (TRUTH_CUES).
 
     'tau': tau_OF = the time-to-impact of the body's path (:func:`path_distance`, s) and
-    sigma_OF = 0; 'halves': each half's time-to-impact, the distance along the bearing of
-    the half's centre (+-HALF_OFFSET) times its cosine over the speed (s); 'yaw': the
+    sigma_OF = 0; 'halves': each half's time-to-impact (:func:`true_halves`, s); 'yaw': the
     true yaw rate (rad/s). A dict of the replaced ones (tau, tau_sigma, tau_left,
     tau_right, yaw_rate).
     """
@@ -145,9 +157,7 @@ def true_cues(room, vehicle, which):
     if 'tau' in which:
         out['tau'], out['tau_sigma'] = path_distance(room, s) / v, 0.0
     if 'halves' in which:
-        out['tau_left'], out['tau_right'] = (
-            room.distance_ahead(s.x, s.y, s.yaw + sign * HALF_OFFSET) *
-            math.cos(HALF_OFFSET) / v for sign in (1.0, -1.0))
+        out['tau_left'], out['tau_right'] = true_halves(room, s.x, s.y, s.yaw, v)
     if 'yaw' in which:
         out['yaw_rate'] = vehicle.total_yaw_rate()
     return out

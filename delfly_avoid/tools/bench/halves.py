@@ -22,10 +22,10 @@ Flies the shipped controller in-process (the flights of ``batch --engine inproce
 and measures two things on those flights:
 
 * **The halves against their truth.** On the images where the true halves' nearness
-  (the speed over the depth at the halves' centre bearings, +-HALF_OFFSET, 1/s) differs
-  by more than DIFFERENCE and the nearer half is within NEAR_S, the share of images where
-  the camera's halves (``tau_left``, ``tau_right``) call the same half nearer, in straight
-  flight and in turns (rudder over).
+  (1 / their time-to-impact, :func:`~delfly_avoid.sim.lockstep.true_halves`, 1/s)
+  differs by more than DIFFERENCE and the nearer half is within NEAR_S, the share of
+  images where the camera's halves (``tau_left``, ``tau_right``) call the same half
+  nearer, in straight flight and in turns (rudder over).
 * **What a bearing tells of the side.** At every turn start where the true free distance
   at +-SIDE_BEARING_DEG differs by at least SIDE_DIFFERENCE_M (the out-of-view oracle's
   side), the share of turns where the true free distance at +-b deg is larger on the
@@ -34,15 +34,13 @@ and measures two things on those flights:
 A probe of the simulator's truth, never a flight mode. The figures are in docs/results.md.
 """
 
-import math
 import sys
 
 import numpy as np
 
 from .truth_cues import flight_arguments, flights_of
 from ..flights import fly_many
-from ...control.memory import HALF_OFFSET
-from ...sim.lockstep import FlightConfig, fly
+from ...sim.lockstep import FlightConfig, fly, true_halves
 
 DIFFERENCE = 0.3            # 1/s: true halves that differ by more than this ...
 NEAR_S = 2.0                # s: ... with the nearer within this: the images judged
@@ -59,7 +57,7 @@ def free_distances(room, x, y, yaw, bearings):
 
 
 def nearness(tau):
-    """Return 1 / tau (1/s) of approaching halves, 0 of receding ones, NaN where unknown."""
+    """Return 1 / tau (1/s) of approaching halves, 0 of receding, NaN of unknown (on arrays)."""
     tau = np.asarray(tau, float)
     with np.errstate(divide='ignore', invalid='ignore'):
         return np.where(tau > 0, 1.0 / tau, np.where(np.isnan(tau), np.nan, 0.0))
@@ -74,10 +72,8 @@ def measure(flight):
     """
     room, r = flight.room, flight.rows
     speed = flight.config.vehicle.speed
-    half = np.array([HALF_OFFSET, -HALF_OFFSET])
-    depth = np.array([free_distances(room, x, y, yaw, half)
-                      for x, y, yaw in zip(r['x'], r['y'], r['yaw'])]) * math.cos(HALF_OFFSET)
-    true = speed / np.maximum(depth, 1e-9)                    # (n, 2): left, right, 1/s
+    true = nearness([true_halves(room, x, y, yaw, speed)          # (n, 2): left, right
+                     for x, y, yaw in zip(r['x'], r['y'], r['yaw'])])
     seen = np.column_stack([nearness(r['tau_left']), nearness(r['tau_right'])])
     d_true, d_seen = true[:, 0] - true[:, 1], seen[:, 0] - seen[:, 1]
     judged = (np.abs(d_true) > DIFFERENCE) & (true.max(1) > 1.0 / NEAR_S) & np.isfinite(d_seen)
@@ -90,9 +86,9 @@ def measure(flight):
     dt = 1.0 / flight.config.fps
     for b in bearings:
         out[b] = (0, 0)
+    rad = np.radians(np.repeat(bearings, 2) * np.tile([1.0, -1.0], len(bearings)))
     for turn in flight.turns:
         k = int(round(turn['stamp'] / dt))
-        rad = np.radians(np.repeat(bearings, 2) * np.tile([1.0, -1.0], len(bearings)))
         free = free_distances(room, r['x'][k], r['y'][k], r['yaw'][k], rad).reshape(-1, 2)
         side = free[-1, 0] - free[-1, 1]
         if abs(side) < SIDE_DIFFERENCE_M:
