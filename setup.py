@@ -34,6 +34,10 @@ setup(
         (os.path.join('share', package_name, 'config', 'lockstep'),
          glob('config/lockstep/*.yaml')),
         (os.path.join('share', package_name, 'launch'), glob('launch/*.launch.py')),
+        # layouts for RViz 2 and Foxglove (docs/nodes.md, "What the pilot sees")
+        (os.path.join('share', package_name, 'config', 'rviz'), glob('config/rviz/*.rviz')),
+        (os.path.join('share', package_name, 'config', 'foxglove'),
+         glob('config/foxglove/*.json')),
     ],
     install_requires=['setuptools'],
     # closed-loop tuning (tune_controller) only: no rosdep key exists for these, so they

@@ -78,6 +78,14 @@
     nominal_rate_hz: 30.0
     # Match each frame's mean brightness to the previous frame's before tracking: a flickering gain otherwise reads as an expansion on low-texture walls (false: the plain Lucas-Kanade of the paper).
     brightness_compensation: true
+    # Rate of ~/overlay (optic_flow/overlay, bgr8): the camera image with the flow vectors, the FoE, tau_OF, sigma_OF, the halves, the TMG and its threshold, the state, the turn and the rudder command; 0 = off (nothing drawn and nothing subscribed for it). [Hz]
+    overlay_rate_hz: 0.0
+    # The overlay is this many times the flow's W x H, with a 52 px text band below.
+    overlay_scale: 2
+    # The TMG threshold the overlay draws (the shipped controller's by default; set it to the one your controller flies). [bit]
+    overlay_entropy_threshold: 2.557
+    # The tau_OF threshold the overlay draws (as overlay_entropy_threshold). [s]
+    overlay_tau_max: 2.775
 
 /**/rudder_controller:
   ros__parameters:

@@ -87,6 +87,9 @@ class FlowEstimate:
     dt: float = NAN
     reason: str = ''
     taus: np.ndarray = field(default_factory=lambda: np.empty(0), repr=False)
+    # the tracked points (px, k x 2) in the earlier and in this frame: what the overlay draws
+    p0: np.ndarray = field(default=None, repr=False, compare=False)
+    p1: np.ndarray = field(default=None, repr=False, compare=False)
 
     @property
     def valid(self):
@@ -235,10 +238,16 @@ class OpticFlow:
         p0, p1 = self._track(prev, seen, pts)
         self._store(cur, t, p1.astype(np.float32), mean)
         est = self.estimate(p0, p1, dt)
+        est.p0, est.p1 = p0, p1
         if math.isfinite(est.yaw_rate):
             self._yaws.append(est.yaw_rate)
             est.yaw_rate = float(np.mean(self._yaws))
         return est
+
+    @property
+    def frame(self):
+        """Return the newest frame as tracked (W x H uint8), None before the first."""
+        return self._prev
 
     def _store(self, cur, t, pts, mean=None):
         self._prev, self._prev_t, self._pts, self._prev_mean = cur, t, pts, mean

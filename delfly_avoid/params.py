@@ -35,6 +35,7 @@ from .configs import field_default, quote
 from .control import ControlConfig, registry
 from .mavlink_link import check_connection, LinkConfig
 from .optic_flow import FlowConfig
+from .overlay import PARAMS as OVERLAY
 from .sim import mav_vehicle
 from .sim.lockstep import FlightConfig
 from .sim.vehicle import VehicleConfig
@@ -132,7 +133,7 @@ OPTIC_FLOW = (
           "Match each frame's mean brightness to the "
           "previous frame's before tracking: a flickering gain otherwise reads as an "
           'expansion on low-texture walls (false: the plain Lucas-Kanade of the paper).'),
-)
+) + OVERLAY
 
 # what the synchroniser and every policy share; then ``controller`` and each policy's rows
 RUDDER_SHARED = (

@@ -82,6 +82,8 @@ class NodeSpec:
         return self.executable
 
 
+SIM_OVERLAY_RATE_HZ = 10.0     # Hz: the simulation's optic_flow/overlay (and its video)
+
 # launch argument -> (default, description); a default of None is filled in by the launch
 # file (the installed params file)
 GROUND_STATION_ARGUMENTS = {
@@ -153,7 +155,8 @@ def simulation():
     return [
         NodeSpec('bag_recorder', launch_parameters={'output': 'output'}),
         NodeSpec('texton_entropy'),
-        NodeSpec('optic_flow'),
+        # the overlay on, so the flight's bag holds what the pilot would have seen
+        NodeSpec('optic_flow', parameters={'overlay_rate_hz': SIM_OVERLAY_RATE_HZ}),
         NodeSpec('rudder_controller', cues=controlled),
         NodeSpec('mavlink_bridge', launch_parameters={'connection': 'bridge_connection'},
                  cues=controlled),

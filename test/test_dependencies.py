@@ -30,7 +30,8 @@ KEYS = {
     'serial': 'python3-serial', 'psutil': 'python3-psutil',
 }
 ROS = {'rclpy', 'std_msgs', 'sensor_msgs', 'geometry_msgs', 'diagnostic_msgs',
-       'rcl_interfaces', 'rosgraph_msgs', 'builtin_interfaces', 'ament_index_python'}
+       'rcl_interfaces', 'rosgraph_msgs', 'builtin_interfaces', 'ament_index_python',
+       'nav_msgs', 'visualization_msgs'}
 # needed at run time though no module of ours imports it: pymavlink opens serial radios
 # (/dev/ttyUSB0) with pyserial
 INDIRECT = {'python3-serial'}

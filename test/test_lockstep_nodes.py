@@ -23,6 +23,7 @@ simulator says so, the fault test waits for what the logs say.
 """
 
 import json
+import math
 import os
 import signal
 
@@ -31,7 +32,7 @@ from delfly_avoid.sim.lockstep import FlightConfig, fly
 from delfly_avoid.tools import demo
 from delfly_avoid.tools.flight_analysis import read_flight
 from delfly_avoid.tools.plot import flight_segments
-from harness import kill_and_clean, mapped_shm_files, sweep_killed
+from harness import kill_and_clean, mapped_shm_files, read_bag, sweep_killed
 import numpy as np
 import pytest
 
@@ -288,3 +289,87 @@ def _free():
                 continue
             return port
     raise RuntimeError('no free UDP port in 2000-7399')
+
+
+def bag_of(summary):
+    return os.path.join(os.path.dirname(summary['figure']), 'bag')
+
+
+def newest(bag, topic):
+    """Return the last message recorded on ``topic`` (rclpy), and how many there were."""
+    found = [msg for name, _t, msg in read_bag(bag) if name == topic]
+    return (found[-1] if found else None), len(found)
+
+
+def test_the_room_markers_are_the_room_file(flights):
+    from delfly_avoid.sim.world import load_room
+    doc = load_room(ROOM).doc
+    markers, _n = newest(bag_of(flights['paper'][0]), '/sim/room')
+    assert markers is not None
+    cubes = [m for m in markers.markers if m.action == m.ADD]
+    walls = sorted((m for m in cubes if m.ns == 'walls'), key=lambda m: m.id)
+    boxes = sorted((m for m in cubes if m.ns == 'boxes'), key=lambda m: m.id)
+    assert len(walls) == len(doc['walls']) and len(boxes) == len(doc['boxes'])
+    for m, w in zip(walls, doc['walls']):
+        assert m.header.frame_id == 'map' and m.type == m.CUBE
+        yaw = 2 * math.atan2(m.pose.orientation.z, m.pose.orientation.w)
+        half = np.array([math.cos(yaw), math.sin(yaw)]) * m.scale.x / 2
+        centre = np.array([m.pose.position.x, m.pose.position.y])
+        ends = sorted([tuple(np.round(centre - half, 9)), tuple(np.round(centre + half, 9))])
+        assert np.allclose(ends, sorted([tuple(w['from']), tuple(w['to'])]), atol=1e-9), w
+        assert m.scale.z == pytest.approx(doc.get('height', 2.6))
+    for m, b in zip(boxes, doc['boxes']):
+        assert (m.pose.position.x, m.pose.position.y) == pytest.approx(tuple(b['center']))
+        assert (m.scale.x, m.scale.y) == pytest.approx(tuple(b['size']))
+        yaw = 2 * math.atan2(m.pose.orientation.z, m.pose.orientation.w)
+        assert yaw == pytest.approx(math.radians(b.get('yaw_deg', 0.0)))
+
+
+def test_the_path_is_the_flights_poses(flights):
+    s, pose, _turns, _collisions = flights['paper']
+    path, n = newest(bag_of(s), '/sim/path')
+    assert n >= SECONDS / 0.5 - 1           # every 0.5 s of sim time, and at the end
+    assert path.header.frame_id == 'map'
+    got = np.array([(p.header.stamp.sec + p.header.stamp.nanosec * 1e-9, p.pose.position.x,
+                     p.pose.position.y, 2 * math.atan2(p.pose.orientation.z,
+                                                       p.pose.orientation.w))
+                    for p in path.poses])
+    # the last path holds the whole flight: every pose of sim/pose, in order
+    assert got.shape == pose.shape
+    assert np.array_equal(got[:, :3], pose[:, :3])
+    assert np.allclose(got[:, 3], pose[:, 3], atol=1e-12)
+
+
+def test_the_collision_markers_are_the_collisions(flights):
+    s, _pose, _turns, collisions = flights['none']
+    markers, _n = newest(bag_of(s), '/sim/collision_markers')
+    assert len(collisions) >= 1 and markers is not None
+    got = np.array([(m.pose.position.x, m.pose.position.y) for m in markers.markers])
+    want = np.array([(c['x'], c['y']) for c in collisions])
+    assert got.shape == want.shape and np.allclose(got, want, atol=1e-3)   # JSON: 3 places
+
+
+def test_the_flight_video_has_the_flights_frames_size_and_duration(flights):
+    import cv2
+    s = flights['paper'][0]
+    video = s['video']
+    assert video['path'].endswith('flight.mp4')
+    cap = cv2.VideoCapture(video['path'])
+    try:
+        frames = 0
+        while True:
+            ok, frame = cap.read()
+            if not ok:
+                break
+            if frames == 0:
+                first = frame
+            frames += 1
+        fps = cap.get(cv2.CAP_PROP_FPS)
+    finally:
+        cap.release()
+    assert fps == pytest.approx(video['fps'])
+    assert frames == video['frames'] == round(s['flight_time_s'] * fps)
+    assert frames / fps == pytest.approx(s['flight_time_s'], abs=1.0 / fps)
+    assert first.shape[1::-1] == tuple(video['size'])
+    # the overlay (2 x 160 px wide, 2 x 120 + 52 high) beside a square top view
+    assert tuple(video['size']) == (320 + 292, 292)

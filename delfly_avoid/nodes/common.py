@@ -160,6 +160,39 @@ def spin(executor, name):
         executor.spin()
 
 
+def help_text(name, doc=''):
+    """
+    Return a node's ``--help``: what it does, its topics with each field's meaning, its parameters.
+
+    The topics come from :data:`delfly_avoid.topics.NODE_TOPICS` (the cue topics' fields
+    from ``topics.FIELDS``), the parameters from :data:`delfly_avoid.params.NODES`: the
+    same tables docs/nodes.md shows.
+    """
+    from .. import params as P
+    from .. import topics as T
+    lines = [f'usage: ros2 run delfly_avoid {name} [--executor single|events] '
+             '[--ros-args -p NAME:=VALUE ...]', '', (doc or '').strip(), '', 'topics:']
+    for direction, topic, kind, text in T.NODE_TOPICS.get(name, ()):
+        lines.append(f'  {direction:<4} {topic} ({kind})')
+        lines.append(f'         {text}')
+        if direction == 'sub':        # a published cue's row says its fields already
+            lines += [f'         {field} = {meaning}' for field, meaning in
+                      T.FIELDS.get(topic, ())]
+    if name in P.NODES:
+        lines += ['', 'parameters (ros2 param set; config/delfly_avoid.yaml):']
+        for s in P.NODES[name]:
+            lines.append(f'  {s.name} = {s.default!r}' + (f' [{s.unit}]' if s.unit else ''))
+            lines.append(f'         {s.description}')
+    return '\n'.join(lines)
+
+
+def _asks_for_help(args):
+    argv = list(sys.argv[1:] if args is None else args)
+    if '--ros-args' in argv:
+        argv = argv[:argv.index('--ros-args')]
+    return '--help' in argv or '-h' in argv
+
+
 def run(node_factory, args=None):
     """
     Run one node: the Jazzy idiom (spin, ExternalShutdownException, try_shutdown).
@@ -168,7 +201,8 @@ def run(node_factory, args=None):
     SIGINT / SIGTERM (for example to hand the rudder back to the pilot). However many
     signals arrive during shutdown, the node exits 0 without a traceback. A
     :class:`StartupError` from the factory is logged as one line and gives exit code 1.
-    OpenCV runs on one thread (:func:`one_opencv_thread`).
+    OpenCV runs on one thread (:func:`one_opencv_thread`). ``--help`` (before
+    ``--ros-args``) prints :func:`help_text` and starts nothing.
 
     Returns
     -------
@@ -176,6 +210,11 @@ def run(node_factory, args=None):
         The process exit code, for ``sys.exit(main())`` of the console script.
 
     """
+    if _asks_for_help(args):
+        module = sys.modules.get(node_factory.__module__)
+        print(help_text(node_factory.__module__.rsplit('.', 1)[-1],
+                        getattr(module, '__doc__', '')))
+        return 0
     # SIGUSR1 dumps every thread's Python stack to stderr: a node that will not stop can
     # say where it hangs (the demo sends it before it kills a process)
     faulthandler.register(signal.SIGUSR1, all_threads=True)

@@ -23,20 +23,24 @@ override with that command received), or after ``lockstep_timeout``. A frame wit
 answer is sent again every RESEND s, so a message lost while the nodes start costs nothing.
 """
 
+from collections import deque
 import json
 import math
 import sys
 import time
 
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
+from nav_msgs.msg import Path
 from rclpy.clock import Clock
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import Image
 from std_msgs.msg import Float32, String
+from visualization_msgs.msg import MarkerArray
 
 from .common import run
 from .diagnostics import Diagnostics, Stats, STEADY, throttled_error
+from .markers import collision_markers, path_message, room_markers
 from .messages import history_qos, sensor_qos, stamp_seconds, time_msg
 from .parameters import Parameters
 from .. import topics as T
@@ -51,6 +55,8 @@ FLIGHT_OVER = 'flight over: stop_after reached'
 LOCKSTEP_EPOCH = 1.0       # s: sim time of the first lock-step frame (0 means "unset")
 RUDDER_FROM = 'the rudder is now with the'
 RESEND = 0.25              # s (wall clock): a lock-step frame not yet answered goes again
+PATH_PERIOD = 0.5          # s (sim time): sim/path goes out this often, and at the end
+PATH_POSES = 18000         # the newest poses sim/path holds (10 min at 30 Hz)
 
 
 class DelflySimNode(Node):
@@ -72,6 +78,14 @@ class DelflySimNode(Node):
         self.pub_dist = truth(Float32, T.SIM_DISTANCE_AHEAD)
         self.pub_collision = truth(String, T.SIM_COLLISION)
         self.pub_rudder = truth(Float32, T.SIM_RUDDER)
+        # what a viewer draws: the room (latched), the path flown, the collisions
+        self.pub_room = truth(MarkerArray, T.SIM_ROOM)
+        self.pub_path = truth(Path, T.SIM_PATH)
+        self.pub_collision_markers = truth(MarkerArray, T.SIM_COLLISION_MARKERS)
+        self._path = deque(maxlen=PATH_POSES)
+        self._path_sent = -math.inf
+        self._collisions_at = []
+        self._publish_room()
         self._rudder_from = 'pilot'
         steady = Clock(clock_type=STEADY)
         self.lockstep = v['lockstep']
@@ -108,7 +122,12 @@ class DelflySimNode(Node):
             world.vehicle.collisions = old.vehicle.collisions
             world.frames = round(old.t / world.dt)
             world.t = world.frames * world.dt
+        new_room = old.room.name != world.room.name
         self.world = world
+        if new_room:
+            self._path.clear()
+            self._collisions_at = []
+            self._publish_room()
         if 'mavlink_connection' in changed:
             self.link.close()
             self.link = VehicleLink(v['mavlink_connection'])
@@ -123,6 +142,7 @@ class DelflySimNode(Node):
         if stop <= 0 or self.world.t < stop - 1e-9:
             return False
         self.timer.cancel()
+        self._publish_path()                 # the whole flight, before the end is said
         self.get_logger().info(
             f'{FLIGHT_OVER} ({self.world.t:.2f} s, {self.world.vehicle.collisions} '
             f'collisions, {self.stats.counts.get("lockstep_timeouts", 0)} frames without '
@@ -153,6 +173,9 @@ class DelflySimNode(Node):
             doc = {k: round(v, 3) if isinstance(v, float) else v for k, v in collision.items()}
             doc['stamp'] = stamp_seconds(stamp_of_next())
             self.pub_collision.publish(String(data=json.dumps(doc)))
+            self._collisions_at.append((collision['x'], collision['y']))
+            self.pub_collision_markers.publish(collision_markers(
+                self._collisions_at, self.world.vehicle.state.z, stamp_of_next()))
             self.get_logger().warning(f'collision {collision["count"]} at '
                                       f'({collision["x"]:.2f}, {collision["y"]:.2f})')
 
@@ -251,6 +274,9 @@ class DelflySimNode(Node):
         pose.pose.orientation.z = math.sin(s.yaw / 2)
         pose.pose.orientation.w = math.cos(s.yaw / 2)
         self.pub_pose.publish(pose)
+        self._path.append(pose)
+        if world.t - self._path_sent >= PATH_PERIOD - 1e-9:
+            self._publish_path()
         self.pub_tti.publish(Float32(data=world.vehicle.time_to_impact()))
         self.pub_dist.publish(Float32(data=world.vehicle.distance_ahead()))
         self.pub_rudder.publish(Float32(data=rudder))
@@ -259,6 +285,14 @@ class DelflySimNode(Node):
             self._rudder_from = source
             self.get_logger().info(f'{RUDDER_FROM} {source} (sim time {world.t:.3f} s)')
         return img
+
+    def _publish_room(self):
+        self.pub_room.publish(room_markers(self.world.room, self.get_clock().now().to_msg()))
+
+    def _publish_path(self):
+        if self._path:
+            self.pub_path.publish(path_message(self._path, self._path[-1].header.stamp))
+        self._path_sent = self.world.t
 
     def on_shutdown(self):
         """Close the vehicle's MAVLink socket."""

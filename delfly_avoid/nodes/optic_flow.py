@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Node optic_flow: tau_OF, sigma_OF and yaw rate from every camera frame."""
+"""Node optic_flow: tau_OF, sigma_OF and yaw rate from every camera frame; the overlay."""
 
 import math
 import sys
@@ -24,9 +24,13 @@ from rclpy.node import Node
 from .common import run
 from .diagnostics import Diagnostics, Stats
 from .messages import cue_message, image_header, ImageInput
+from .overlay import CueOverlay
 from .parameters import Parameters
 from .. import topics as T
 from ..optic_flow import FlowConfig, OpticFlow
+from ..overlay import config_of, PARAMS as OVERLAY_PARAMS
+
+OVERLAY_NAMES = frozenset(p.name for p in OVERLAY_PARAMS)
 
 
 class OpticFlowNode(Node):
@@ -34,6 +38,7 @@ class OpticFlowNode(Node):
     Publish tau_OF, sigma_OF (s) and the yaw rate (rad/s) of every frame, as one message.
 
     Before it, the time-to-impact of the frame's two halves and the FoE (optic_flow/sides).
+    When ``overlay_rate_hz`` > 0, after them, the frame with its cues drawn (``~/overlay``).
     """
 
     def __init__(self):
@@ -41,20 +46,26 @@ class OpticFlowNode(Node):
         self.stats = Stats()
         self.last = None
         self.params = Parameters(self, 'optic_flow', self._prepare, self._apply)
-        self.flow = self.params.prepared
+        self.flow = OpticFlow(self.params.prepared[0])
         self.pub = self.create_publisher(Vector3Stamped, T.FLOW, 10)
         self.pub_sides = self.create_publisher(Vector3Stamped, T.FLOW_SIDES, 10)
         self.input = ImageInput(self, self.stats, self._on_frame)
+        self.overlay = CueOverlay(self, self.params.prepared[1])
         self.diagnostics = Diagnostics(self, self._status)
 
     @staticmethod
     def _prepare(v):
         if v['min_features'] > v['max_features']:
             raise ValueError('min_features must not exceed max_features')
-        return OpticFlow(FlowConfig.from_params(v))
+        cfg = FlowConfig.from_params(v)
+        OpticFlow(cfg)                      # a config the estimator refuses is refused here
+        return cfg, config_of(v)
 
-    def _apply(self, flow, changed):
-        self.flow = flow                    # a new config restarts tracking
+    def _apply(self, prepared, changed):
+        cfg, overlay = prepared
+        if changed - OVERLAY_NAMES:
+            self.flow = OpticFlow(cfg)      # a new config restarts tracking
+        self.overlay.configure(overlay)     # the overlay alone changes nothing of the cues
 
     def _on_frame(self, gray, t, msg):
         t0 = time.perf_counter()
@@ -68,6 +79,7 @@ class OpticFlowNode(Node):
                           (self.pub, cue_message(header, est.tau, est.tau_sigma,
                                                  est.yaw_rate)))
         self.stats.processed(time.perf_counter() - t0)
+        self.overlay.frame(self.flow.frame, est, header, t)
         if est.reason.startswith('time jumped back'):
             self.stats.count('tracking_restarts')
             self.get_logger().warning('frame time jumped back: optic-flow tracking restarted')
@@ -94,6 +106,7 @@ class OpticFlowNode(Node):
             'frames_bad': c.get('frames_bad', 0),
             'frames_without_estimate': c.get('no_estimate', 0),
             'tracking_restarts': c.get('tracking_restarts', 0),
+            'overlay_published': self.overlay.published,
         }
 
 

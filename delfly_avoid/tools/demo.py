@@ -23,8 +23,10 @@ Starts delfly_sim, texton_entropy, optic_flow, rudder_controller and mavlink_bri
 separate processes (the installed executables, what ``ros2 run`` starts), talking over
 topics and over MAVLink on 127.0.0.1, plus bag_recorder. With ``--cues none`` no bridge
 runs: the rudder stays with the simulated pilot, who flies straight. At the end it prints
-a summary and writes into the output folder: ``bag/`` (rosbag2, MCAP, every topic),
-``flight.png`` (like the paper's fig. 7), ``summary.json`` and ``logs/``; the bag's
+a summary and writes into the output folder: ``bag/`` (rosbag2, MCAP, every topic, the
+overlay and the markers too: Foxglove opens it), ``flight.png`` (like the paper's fig. 7),
+``flight.mp4`` (the overlay beside a top view: flight_analysis --video), ``summary.json``
+and ``logs/``; the bag's
 analysis is :mod:`delfly_avoid.tools.flight_analysis`, which also runs on its own.
 Every process gets ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and this run's ROS_DOMAIN_ID.
 With ``--lockstep`` the flight runs on sim time (system.lockstep): delfly_sim publishes
@@ -49,7 +51,6 @@ from .cli import controller_settings
 from .flight_analysis import analyse
 from .. import params as P
 from .. import system
-from .. import topics as T
 from ..sim.world import load_room
 
 
@@ -101,14 +102,13 @@ def plan(opts, out_dir, port):
             params = system.resolve(spec, arguments, opts.cues)
             if spec.executable == 'rudder_controller':
                 params.update(controller_settings(getattr(opts, 'set', None) or []))
+            # a caller's own settings per executable (the benches: the overlay off)
+            params.update((getattr(opts, 'node_params', None) or {}).get(spec.executable, {}))
             if getattr(opts, 'lockstep', False):
                 params.update(system.lockstep(spec.executable, arguments, opts.cues))
             elif spec.executable == 'delfly_sim':
                 # the simulator ends the flight `duration` s after the pilot lets go
                 params['stop_after'] = float(opts.duration) + params.get('start_delay', 0.0)
-                if spec.executable == 'bag_recorder':     # no images: fast and small
-                    params['topics'] = [f'{name}:{kind}' for name, kind in T.TYPES.items()
-                                        if name != T.CAMERA]
             out.append((spec.executable, params))
     return out
 
@@ -284,12 +284,14 @@ def run(opts):
         log = open(os.path.join(out_dir, 'logs', f'{died}.log')).read()
         raise RuntimeError(f'{died} exited early ({codes[died]}):\n{log[-3000:]}')
     if not os.path.exists(os.path.join(bag, 'metadata.yaml')):
-        raise RuntimeError(f'the bag was not closed (exit codes {codes}):\n' +
+        raise RuntimeError(f'the bag was not closed (exit codes {codes}; `bag_recorder '
+                           f'--recover {bag}` makes what reached the disk readable):\n' +
                            _log(out_dir, 'bag_recorder')[-3000:])
     params = dict(plan(opts, out_dir, 0))
     summary = analyse(bag, room, out_dir, opts.cues, opts.seed, opts.degradation,
                       controls=params.get('rudder_controller'),
-                      start_delay=params['delfly_sim'].get('start_delay', 0.0))
+                      start_delay=params['delfly_sim'].get('start_delay', 0.0),
+                      video=None if opts.no_video else os.path.join(out_dir, 'flight.mp4'))
     summary['exit_codes'] = codes
     summary['mode'] = 'lockstep' if opts.lockstep else 'real time'
     summary['wall_time_s'] = round(wall, 2)
@@ -302,7 +304,8 @@ def run(opts):
               f'{opts.duration / wall:.2f}x real time')
     with open(os.path.join(out_dir, 'summary.json'), 'w') as f:
         json.dump({k: v for k, v in summary.items() if k != 'figure'}, f, indent=1)
-    print(f'  output             {out_dir}: bag/, flight.png, summary.json, logs/')
+    print(f'  output             {out_dir}: bag/, flight.png, '
+          f'{"" if opts.no_video else "flight.mp4, "}summary.json, logs/')
     return summary
 
 
@@ -328,6 +331,8 @@ def parser():
     ap.add_argument('--set', nargs='+', default=[], metavar='NAME=VALUE',
                     help='rudder_controller parameters, e.g. controller=paper or '
                          'adaptive.tau_max=2.5 (default: the installed params file)')
+    ap.add_argument('--no-video', action='store_true',
+                    help='write no flight.mp4 (the overlay beside a top view of the room)')
     ap.add_argument('--lockstep', action='store_true',
                     help='sim time: delfly_sim publishes /clock and waits for the answer to '
                          'every frame (deterministic, as fast as the pipeline)')

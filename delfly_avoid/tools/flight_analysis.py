@@ -16,10 +16,13 @@
 A recorded flight, from its bag to a summary and a figure like the paper's fig. 7.
 
     ros2 run delfly_avoid flight_analysis BAG [--room office] [--output DIR]
+        [--video flight.mp4] [--video-fps 10]
 
 Reads the bag with rosbags (no ROS needed): the ground-truth pose, the cues at their
 images' capture stamps, the turns at the stamps of the images that started them, and the
-collisions at the stamps of their relaunch frames. ``make demo`` ends with it.
+collisions at the stamps of their relaunch frames. ``make demo`` ends with it. With
+``--video`` it also writes the flight's video (:mod:`delfly_avoid.tools.video`): the
+overlay beside a top view of the room, the path and the turns, at the flight's own pace.
 """
 
 import json
@@ -139,13 +142,14 @@ def _value(v):
 
 
 def analyse(bag, room, out_dir, cues='', seed=None, degradation=None, controls=None,
-            start_delay=0.0):
+            start_delay=0.0, video=None, video_fps=10.0):
     """
     Read ``bag``, print the summary, write flight.png into ``out_dir``; return it.
 
     ``controls`` are the flight's rudder_controller parameters besides the package's
     defaults (the figure draws its thresholds); the flight time is counted from
     ``start_delay`` after the first pose (the pilot holds the DelFly at launch until then).
+    ``video``: also write the flight's video there (``summary['video']``).
     """
     data, turns, collisions, counts = read_flight(bag)
     summary, series = summarise(room, data, turns, collisions, counts, cues, seed,
@@ -159,6 +163,15 @@ def analyse(bag, room, out_dir, cues='', seed=None, degradation=None, controls=N
         title=f'{room.name} room, {summary["controller"]} controller, cues '
               f'{cues or "recorded"}, seed {seed}: {summary["turns"]} turns, '
               f'{summary["collisions"]} collisions', thresholds=controls, t0=t0)
+    if video:
+        from .video import write_video
+        pose = np.column_stack(series['pose'])
+        frames, fps, size = write_video(bag, room, video, pose, turns, collisions, t0,
+                                        fps=video_fps)
+        summary['video'] = {'path': os.path.abspath(video), 'frames': frames, 'fps': fps,
+                            'size': list(size)}
+        print(f'  video              {video}: {frames} frames at {fps:g} fps, '
+              f'{size[0]} x {size[1]}')
     return summary
 
 
@@ -171,12 +184,20 @@ def main(argv=None):
     ap.add_argument('--room', type=cli.room, default='office',
                     help='built-in room or a room JSON file')
     ap.add_argument('--output', default='.', help='folder for flight.png and summary.json')
+    ap.add_argument('--video', metavar='PATH', help='also write the flight as a video '
+                    '(mp4): the overlay beside a top view of the room, the path, the turns')
+    ap.add_argument('--video-fps', type=cli.positive_float, default=10.0,
+                    help='frames per second of flight in the video (default 10)')
     args = ap.parse_args(argv)
     if not os.path.isfile(os.path.join(args.bag, 'metadata.yaml')):
+        from ..bagfiles import needs_recovery
+        hint = (': its recorder was stopped hard; `bag_recorder --recover '
+                f'{args.bag}` makes it readable') if needs_recovery(args.bag) else ''
         raise cli.UsageError(f'{args.bag!r} is not a rosbag2 bag (a folder with '
-                             'metadata.yaml, as bag_recorder and the demo write)')
+                             f'metadata.yaml, as bag_recorder and the demo write){hint}')
     os.makedirs(args.output, exist_ok=True)
-    summary = analyse(args.bag, load_room(args.room), args.output)
+    summary = analyse(args.bag, load_room(args.room), args.output, video=args.video,
+                      video_fps=args.video_fps)
     with open(os.path.join(args.output, 'summary.json'), 'w') as f:
         json.dump({k: v for k, v in summary.items() if k != 'figure'}, f, indent=1)
     return 0

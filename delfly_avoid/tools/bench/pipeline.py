@@ -147,6 +147,9 @@ def parser():
     ap.add_argument('--seed', type=int, default=1)
     ap.add_argument('--output', default='/tmp/delfly_bench_pipeline',
                     help='node logs (in DIR/logs)')
+    ap.add_argument('--overlay', type=float, default=0.0, metavar='HZ',
+                    help="optic_flow's overlay_rate_hz (default 0: off, as on a ground "
+                         'station; the simulation draws it at 10 Hz)')
     ap.add_argument('--executor', choices=('single', 'events'),
                     help="the nodes' executor (nodes/common.run; default: theirs)")
     return ap
@@ -164,8 +167,11 @@ def main(argv=None):
     import rclpy
     rclpy.init()
     node, commands, bridge, callback_ms = probe_node()
+    # the flight outlasts the measurement (the simulator stops after its --duration)
     flight = demo.parser().parse_args(['--room', opts.room, '--seed', str(opts.seed),
-                                       '--cues', 'both', '--degradation', '0.5'])
+                                       '--cues', 'both', '--degradation', '0.5',
+                                       '--duration', str(opts.duration + WARM_UP + 10.0)])
+    flight.node_params = {'optic_flow': {'overlay_rate_hz': float(opts.overlay)}}
     procs = demo.start_nodes(flight, opts.output, env, skip=('bag_recorder',))
     pids = {name: p.pid for name, p in procs if name in PIPELINE}
     print(f'ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}: the simulator ({opts.room}, 30 Hz) and '
