@@ -51,7 +51,7 @@ def test_every_family_gives_valid_rooms_of_its_kind(docs):
     for seed, doc in docs.items():
         check_room(json.loads(json.dumps(doc)))          # a room file, as JSON
         family = doc['generated']['family']
-        assert family == G.FAMILIES[seed % 5] and doc['name'] == f'{family}_{seed}'
+        assert family == G.SHORT_FORM[seed % 5] and doc['name'] == f'{family}_{seed}'
         w, d = sorted(doc['size'])
         if family == 'box':
             assert 3.0 <= w and d <= 12.0 + 1.2
@@ -134,3 +134,71 @@ def test_hundreds_of_seeds_in_every_split_give_valid_rooms():
             doc = G.generate(seed, G.FAMILIES[seed // 20 % 5] if seed % 2 else None)
             check_room(doc)
             assert G.split_of(seed) in doc['description']
+
+
+# The content of the generated rooms behind docs/results.md: sha256 over the rooms' JSON
+# (sorted keys), in seed order. A change here changes every table that flew them.
+PINNED = {
+    'test range generated:20000-20059': (
+        [f'generated:{s}' for s in range(20000, 20060)],
+        'e3baa04f0b7f544a8cfd825c0f6bf5b8f53db5451f5a295ff52717308b1db614'),
+    'training generated:0-89 (tuning, the oracles, the fused detector, the choices)': (
+        [f'generated:{s}' for s in range(0, 90)],
+        '2ac8707f84e8901895151fed13db0de1cffb5d16a5cbb48fc320d1218699dac0'),
+    'validation generated:10000-10039': (
+        [f'generated:{s}' for s in range(10000, 10040)],
+        '58f39c6556e828fa6e658bb1bd1557fff58d96151666c1e6488d78f1a2d48647'),
+    'the long form generated:FAMILY:7': (
+        [f'generated:{f}:7' for f in G.SHORT_FORM],
+        'b1760a981e40f06ecec2cc9804896d1b362026af23367acb166093b293702f82'),
+}
+
+
+def digest(specs):
+    import hashlib
+    h = hashlib.sha256()
+    for spec in specs:
+        seed, family = G.parse_spec(spec)
+        h.update(json.dumps(G.generate(seed, family), sort_keys=True).encode())
+    return h.hexdigest()
+
+
+def toy_layout(rng):
+    """A toy family: one square room of 4-6 m, no obstacles."""
+    a = float(rng.uniform(4.0, 6.0))
+    outline = [(0.0, 0.0), (a, 0.0), (a, a), (0.0, a)]
+    return [(a / 2, a / 2, a, a)], outline, []
+
+
+@pytest.fixture
+def toy_family():
+    G.register_family(G.Family('toy', toy_layout, salt=1001))
+    yield 'toy'
+    G.unregister_family('toy')
+
+
+@pytest.mark.parametrize('what', list(PINNED))
+def test_the_rooms_behind_the_results_are_pinned(what):
+    specs, want = PINNED[what]
+    assert digest(specs) == want, f'the rooms of {what} changed'
+
+
+def test_a_new_family_changes_no_room_and_no_short_form(toy_family):
+    before = [G.family_of(s) for s in range(100)]
+    for what, (specs, want) in PINNED.items():
+        assert digest(specs) == want, what
+    assert [G.family_of(s) for s in range(100)] == before     # the short form's five
+    assert G.families() == G.FAMILIES + ('toy',)
+    doc = load_room('generated:toy:17').doc
+    assert doc['generated'] == {'family': 'toy', 'seed': 17} and doc['name'] == 'toy_17'
+    check_room(doc)
+    assert G.of_spec('generated:toy:17') == (17, 'toy')
+
+
+def test_a_family_needs_a_new_name_and_salt(toy_family):
+    with pytest.raises(ValueError, match='exists already'):
+        G.register_family(G.Family('toy', toy_layout, salt=1002))
+    with pytest.raises(ValueError, match='salt 3 is taken'):
+        G.register_family(G.Family('toy2', toy_layout, salt=3))
+    with pytest.raises(ValueError, match='shipped'):
+        G.unregister_family('hall')

@@ -31,19 +31,26 @@ every part of the floor plan; the baseboard, the ambient light and the ceiling h
 The start pose lies on free floor at least :data:`START_CLEARANCE` m from every wall.
 
 Seeds are split three ways (:data:`SPLITS`): choices are made on the training and
-validation ranges, results reported on the test range. The family of ``generate(seed)``
-is ``FAMILIES[seed % 5]``, so any 5 consecutive seeds hold every family. A room is named
-by a spec that :func:`.world.load_room` reads like a file name: ``generated:SEED`` or
-``generated:FAMILY:SEED``.
+validation ranges, results reported on the test range. A room is its family and its seed,
+named by a spec that :func:`.world.load_room` reads like a file name:
+``generated:FAMILY:SEED``. The short form ``generated:SEED`` is one of the five
+:data:`SHORT_FORM` families, ``SHORT_FORM[SEED % 5]`` (any 5 consecutive seeds hold each
+of them), and stays so: a new family is only ever named in full. Each family draws its
+rooms from a random generator seeded with (seed, the family's ``salt``), a number fixed
+for good when the family is registered (:func:`register_family`), so adding a family
+changes no other family's rooms (a test pins the content of the rooms behind the results).
 """
 
+from dataclasses import dataclass
 import math
+from typing import Callable
 
 import numpy as np
 
 from .geometry import box_walls, distance_to_segments
 
-FAMILIES = ('box', 'corridor', 'junction', 'hall', 'cluttered')
+# the families of the short form generated:SEED, SHORT_FORM[SEED % 5]: fixed for good
+SHORT_FORM = ('box', 'corridor', 'junction', 'hall', 'cluttered')
 # [first, last] seed of each range: training (choices), validation, test (reports only)
 SPLITS = {'train': (0, 9999), 'validation': (10000, 19999), 'test': (20000, 29999)}
 PREFIX = 'generated:'
@@ -70,9 +77,44 @@ def split_of(seed):
     return None
 
 
+@dataclass(frozen=True)
+class Family:
+    """A kind of room: its layout, its random generator's salt, its ceiling heights."""
+
+    name: str
+    layout: Callable     # rng -> (rects, outline, boxes): the floor plan and its obstacles
+    salt: int            # the rooms' generator is seeded with (seed, salt): never reused
+    height: tuple = (2.4, 3.2)      # m: the ceiling height is drawn from this range
+
+
+_REGISTRY = {}          # name -> Family, in the order registered
+
+
+def register_family(family):
+    """Add a room family; its name and salt must be new (ValueError says which is not)."""
+    if family.name in _REGISTRY:
+        raise ValueError(f'a room family {family.name!r} exists already')
+    if any(f.salt == family.salt for f in _REGISTRY.values()):
+        raise ValueError(f'salt {family.salt} is taken: a new family needs a salt of its own, '
+                         'or it would draw another family\'s rooms')
+    _REGISTRY[family.name] = family
+
+
+def unregister_family(name):
+    """Remove a room family (a test's own); the shipped ones stay."""
+    if name in SHORT_FORM:
+        raise ValueError(f'{name!r} is a shipped family')
+    _REGISTRY.pop(name, None)
+
+
+def families():
+    """Return the names of every registered family, the shipped ones first."""
+    return tuple(_REGISTRY)
+
+
 def family_of(seed):
-    """Return the family that ``generate(seed)`` builds."""
-    return FAMILIES[int(seed) % len(FAMILIES)]
+    """Return the family that ``generate(seed)`` builds: the short form's."""
+    return SHORT_FORM[int(seed) % len(SHORT_FORM)]
 
 
 def spec(seed, family=None):
@@ -107,10 +149,10 @@ def parse_spec(text):
     """
     parts = str(text)[len(PREFIX):].split(':') if str(text).startswith(PREFIX) else []
     family = parts[0] if len(parts) == 2 else None
-    if len(parts) not in (1, 2) or (family is not None and family not in FAMILIES) or \
+    if len(parts) not in (1, 2) or (family is not None and family not in _REGISTRY) or \
             not parts[-1].isdigit() or len(parts[-1]) > 9:
         raise ValueError(f'a generated room is generated:SEED or generated:FAMILY:SEED with '
-                         f'FAMILY one of {", ".join(FAMILIES)}, not {str(text)[:60]!r}')
+                         f'FAMILY one of {", ".join(families())}, not {str(text)[:60]!r}')
     return int(parts[-1]), family
 
 
@@ -123,7 +165,7 @@ def generate(seed, family=None):
     seed : int
         The room's seed (0 <= seed < 10^9); the same seed gives the same room.
     family : str, optional
-        One of :data:`FAMILIES`; by default :func:`family_of` the seed.
+        One of :func:`families`; by default :func:`family_of` the seed (the short form).
 
     Returns
     -------
@@ -134,13 +176,14 @@ def generate(seed, family=None):
     """
     seed = int(seed)
     family = family or family_of(seed)
-    if family not in FAMILIES:
-        raise ValueError(f'unknown room family {family!r}; one of {", ".join(FAMILIES)}')
-    rng = np.random.default_rng([seed, FAMILIES.index(family)])
-    rects, outline, boxes = _LAYOUTS[family](rng)
+    if family not in _REGISTRY:
+        raise ValueError(f'unknown room family {family!r}; one of {", ".join(families())}')
+    kind = _REGISTRY[family]
+    rng = np.random.default_rng([seed, kind.salt])
+    rects, outline, boxes = kind.layout(rng)
     outline, rects, boxes = _turn(outline, rects, boxes, int(rng.integers(4)))
     start = _start(rng, outline, boxes)
-    height = float(rng.uniform(3.0, 4.5) if family == 'hall' else rng.uniform(2.4, 3.2))
+    height = float(rng.uniform(*kind.height))
     surfaces = _Surfaces(rng, seed)
     walls = [dict(zip(('from', 'to'), piece), **surfaces.wall())
              for edge in zip(outline, outline[1:] + outline[:1])
@@ -278,8 +321,12 @@ def _apart(a, b):
     return max(gap_x, gap_y) >= PASSAGE
 
 
-_LAYOUTS = {'box': _box, 'corridor': _corridor, 'junction': _junction, 'hall': _hall,
-            'cluttered': _cluttered}
+for _family in (Family('box', _box, 0), Family('corridor', _corridor, 1),
+                Family('junction', _junction, 2), Family('hall', _hall, 3, height=(3.0, 4.5)),
+                Family('cluttered', _cluttered, 4)):
+    register_family(_family)
+# the shipped families (the registry may hold more: families())
+FAMILIES = families()
 
 
 def _turn(outline, rects, boxes, quarter):

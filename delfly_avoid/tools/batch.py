@@ -234,8 +234,9 @@ def family_table(flights, labels):
     percentile and worst room's collisions a minute. Empty when no family has two rooms.
     """
     seen = list(dict.fromkeys(r['family'] for r in flights))
-    families = sorted(seen, key=lambda f: (generator.FAMILIES.index(f)
-                                           if f in generator.FAMILIES else 99, seen.index(f)))
+    known = generator.families()
+    families = sorted(seen, key=lambda f: (known.index(f) if f in known else len(known),
+                                           seen.index(f)))
     many = [f for f in families if len({r['room'] for r in flights if r['family'] == f}) > 1]
     if not many:
         return [], []

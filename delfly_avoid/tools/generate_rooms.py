@@ -19,7 +19,8 @@ Write generated rooms as room files (``sim.generator``).
 
 One file per seed, ``OUT/FAMILY_SEED.json``, each a valid room file that ``--rooms``,
 ``delfly_sim``'s ``room`` parameter and ``demo --room`` take. Without ``--family`` a
-seed's family is ``FAMILIES[seed % 5]`` (any five seeds in a row hold every family).
+seed's family is the short form's, ``SHORT_FORM[seed % 5]`` (any five seeds in a row hold
+each of the five; every other family is named with ``--family``).
 The same rooms need no files: ``--rooms generated:0-49`` (or
 ``generated:corridor:0-49``) flies them directly. Seeds 0-9999 are the training range,
 10000-19999 validation, 20000-29999 the test range that no choice is made on.
@@ -37,7 +38,7 @@ from ..sim.world import check_room
 def parser():
     """Return the argument parser."""
     ap = cli.ArgumentParser('generate_rooms', description=__doc__)
-    ap.add_argument('--family', choices=generator.FAMILIES, default=None,
+    ap.add_argument('--family', choices=generator.families(), default=None,
                     help='one family for every seed (default: each seed its own)')
     ap.add_argument('--seeds', type=cli.seeds, required=True,
                     help='a range such as 0-49 or a list such as 3,7')
