@@ -61,7 +61,7 @@ bench: setup
 	  && python -m delfly_avoid.tools.bench.latency && python -m delfly_avoid.tools.bench.pipeline \
 	  && python -m delfly_avoid.tools.bench.plumbing && python -m delfly_avoid.tools.bench.sim
 
-# The fault suite (issue 12): every test marked `faults`, with 10000 fuzzed inputs and every
+# The fault suite: every test marked `faults`, with 10000 fuzzed inputs and every
 # node killed mid-flight, each printing its figures; `make faults SOAK=600` then soaks the
 # simulator and the pipeline for 600 s (RSS, CPU and latency every 30 s).
 faults: setup

@@ -70,7 +70,7 @@
     image_width: 160
     # Height H the frame is resized to (paper: 120). [px]
     image_height: 120
-    # row_corrected: remove yaw and the row shifts of the line-by-line read-out (a smooth fit per row) before the FoE fit; paper: the paper's plain FoE fit on the raw vectors.
+    # row_corrected: remove yaw and the row shifts of the line-by-line read-out (a smooth fit per row) before the FoE fit; raw: the paper's plain FoE fit on the raw vectors ('paper', its old name, is taken with a warning for one release).
     flow_model: "row_corrected"
     # Frames averaged into the published yaw rate: the wing-beat wobble of the read-out adds per-frame apparent yaw (1 = the paper, per frame).
     yaw_window: 5
@@ -102,11 +102,11 @@
     # The avoidance policy: paper = fig. 6 exactly: the thresholds and the open-loop turn_sequence of paper.*; adaptive = the same cues on thresholds of its own, more detections (a near or a plain image half, optic flow lost) and a full-rudder turn that lasts while the view is not clear, away from the side seen nearer at the headings of the last seconds (turn_direction memory, as shipped), or fixed, or away from the nearer image half; the adaptive.* parameters (docs/control.md).
     controller: "adaptive"
     paper:
-      # Detection when 0 <= tau_OF < tau_max ... The default is calibrated with entropy_threshold (the calibration record: tau* = 2 s, FPR <= 0.2, sigma held at the paper's 2 s); the paper: 2 s (config/paper.yaml). [s]
+      # Detection when 0 <= tau_OF < tau_max ... The default is calibrated with entropy_threshold (the calibration record: tau* = 2 s, FPR <= 0.2, sigma held at the paper's 2 s); the paper: 2 s (config/paper_literal.yaml). [s]
       tau_max: 2.722
       # ... and sigma_OF < tau_sigma_max (paper: 2 s). [s]
       tau_sigma_max: 2.0
-      # Detection when TMG entropy < entropy_threshold. The default is calibrated for the packaged dictionary, with tau_max (its calibration record: tau* = 2 s, FPR <= 0.2 on simulated approaches); the paper's 2.2 bits holds for its own dictionary only (config/paper.yaml). [bit]
+      # Detection when TMG entropy < entropy_threshold. The default is calibrated for the packaged dictionary, with tau_max (its calibration record: tau* = 2 s, FPR <= 0.2 on simulated approaches); the paper's 2.2 bits holds for its own dictionary only (config/paper_literal.yaml). [bit]
       entropy_threshold: 2.557
       # A detection starts a turn only when |yaw rate| is below this (paper: 12 deg/s). [deg/s]
       yaw_rate_gate_deg_s: 12.0

@@ -38,6 +38,7 @@ import os
 import cv2
 
 from .evaluation import image_files
+from .spec import Param
 
 DEFAULT_FOLDER_RATE = 30.0     # Hz: an image folder has no rate of its own
 
@@ -238,3 +239,36 @@ class Backoff:
     def reset(self):
         """Start again from the first delay."""
         self.delay = self.first
+
+
+def _source(value):
+    return None if value.strip() else ('source must name a camera (0, /dev/video0), a video '
+                                       'file or an image folder')
+
+
+# camera_source's parameters (delfly_avoid.params indexes them)
+PARAMS = (
+    Param('source', '0', 'What to publish: a V4L2 camera or frame grabber by index or path '
+          '(0, /dev/video0), a video file, or an image folder (natural name order).',
+          check=_source),
+    Param('width', 0, 'Camera: frame width to request (0 = the device default).', lo=0,
+          hi=8192, unit='px'),
+    Param('height', 0, 'Camera: frame height to request (0 = the device default).', lo=0,
+          hi=8192, unit='px'),
+    Param('fps', 0.0, 'Camera: frame rate to request (0 = the device default).', lo=0.0,
+          hi=1000.0, unit='Hz'),
+    Param('rate_hz', 0.0, "File or folder: publishing rate; 0 = the video's own frame "
+          'rate (a folder: 30 Hz).', lo=0.0, hi=1000.0, unit='Hz'),
+    Param('loop', False, 'File or folder: start again at the end (else stop there).'),
+    Param('encoding', 'mono8', 'Encoding of camera/image_raw (the cues use gray).',
+          choices=('mono8', 'bgr8')),
+    Param('frame_id', 'camera', 'header.frame_id of the frames.'),
+    Param('reconnect_max_interval', 5.0, 'Camera: upper bound of the backoff between tries '
+          'to open a missing or unplugged device.', lo=0.1, hi=600.0, unit='s'),
+    Param('wait_for_subscriber', True, 'File or folder: hold the first frame until '
+          'camera/image_raw has a subscriber, so a replay is whole (a camera never '
+          'waits).'),
+    Param('wait_for_subscriber_timeout', 10.0, 'File or folder: start anyway after this '
+          'long without a subscriber, and say so; 0 = wait for ever.', lo=0.0, hi=3600.0,
+          unit='s'),
+)

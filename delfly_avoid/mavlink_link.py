@@ -30,7 +30,8 @@ import threading
 import time
 from typing import Optional
 
-from .configs import config_from, quote
+from .configs import config_from, field_default, quote
+from .spec import Param, path_exists_or_empty, RATE
 
 UINT16_MAX = 65535
 INT16_MAX = 32767
@@ -69,11 +70,19 @@ def mavutil_v2():
     return mavutil
 
 
+LOOPBACK_PORT = 14550    # the usual ground-station MAVLink port
+
+
+def loopback(end, port=LOOPBACK_PORT):
+    """Return the pymavlink connection of one end of a link on 127.0.0.1 (udpout, udpin)."""
+    return f'{end}:127.0.0.1:{port}'
+
+
 @dataclass
 class LinkConfig:
     """Connection and output mapping (the defaults; the node parameters take them)."""
 
-    connection: str = 'udpout:127.0.0.1:14550'
+    connection: str = loopback('udpout')
     baudrate: int = 57600
     source_system: int = 255
     source_component: int = 190
@@ -424,3 +433,57 @@ class MavLink:
         if self.stream and self.vehicle_seen_ever and not self.vehicle_alive():
             self.vehicle_seen_ever = False
             self._down(now, ConnectionError('vehicle heartbeat lost'))
+
+
+def _default(name):
+    return field_default(LinkConfig, name)
+
+
+# mavlink_bridge's parameters (delfly_avoid.params indexes them)
+PARAMS = (
+    Param('connection', _default('connection'),
+          'pymavlink connection: udpout:HOST:PORT, '
+          'udpin:HOST:PORT, tcp:HOST:PORT or a serial device such as /dev/ttyUSB0.',
+          check=check_connection, max_len=256),
+    Param('baudrate', _default('baudrate'),
+          'Serial baud rate (57600 = the usual telemetry radio).',
+          lo=1200, hi=4000000),
+    Param('source_system', _default('source_system'),
+          'Our MAVLink system id (255 = GCS; ArduPilot takes RC '
+          'overrides only from its GCS id).', lo=1, hi=255),
+    Param('source_component', _default('source_component'),
+          'Our MAVLink component id (190 = MISSIONPLANNER/GCS).',
+          lo=0, hi=255),
+    Param('target_system', _default('target_system'),
+          'System id of the vehicle.', lo=0, hi=255),
+    Param('target_component', _default('target_component'),
+          'Component id of the autopilot.', lo=0, hi=255),
+    Param('output', _default('output'),
+          'rc_override (RC_CHANNELS_OVERRIDE) or manual_control '
+          '(MANUAL_CONTROL, r axis).', choices=('rc_override', 'manual_control')),
+    Param('rc_channel', _default('rc_channel'),
+          'RC channel of the rudder (1-18).', lo=1, hi=18),
+    Param('pwm_center', _default('pwm_center'),
+          'PWM for command 0.', lo=800, hi=2200, unit='us'),
+    Param('pwm_half_range', _default('pwm_half_range'),
+          'PWM change for command +-1.', lo=0, hi=1000, unit='us'),
+    Param('reverse', _default('reverse'),
+          'Reverse the rudder direction.'),
+    Param('send_rate_hz', 20.0, 'Rate at which the last fresh command is repeated.', **RATE),
+    Param('heartbeat_rate_hz', 1.0, 'GCS HEARTBEAT rate.', lo=0.1, hi=50.0, unit='Hz'),
+    Param('command_timeout', 0.5, 'rudder/command older than this (steady clock) releases '
+          'the rudder to the pilot.', lo=0.01, hi=60.0, unit='s'),
+    Param('heartbeat_timeout', _default('heartbeat_timeout'),
+          'Vehicle counted as lost after this long without its '
+          'HEARTBEAT.', lo=0.5, hi=600.0, unit='s'),
+    Param('reconnect_max_interval', _default('reconnect_max_interval'),
+          'Upper bound of the reconnect backoff.', lo=0.1,
+          hi=600.0, unit='s'),
+    Param('connect_timeout', _default('connect_timeout'),
+          'A TCP connect that takes longer fails (and is retried with backoff); stream links '
+          "are opened off the node's threads, so no connect ever delays a command or a "
+          'release.', lo=0.1, hi=30.0, unit='s'),
+    Param('signing_key_file', '', 'File with a 32-byte MAVLink 2 signing key or a passphrase '
+          '(SHA-256 of it); empty = no signing. The key is never logged.',
+          check=path_exists_or_empty),
+)

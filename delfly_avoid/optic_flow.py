@@ -22,7 +22,7 @@ turning left, seen from above, when the scene flows to the right). By default
 (``flow_model='row_corrected'``) the horizontal flow that is not expansion, yaw plus the
 row shifts of the DelFly's line-by-line read-out (paper fig. 2), is fitted as a smooth
 function of the row and removed before the Focus of Expansion is fitted by least squares
-(Takeda et al.: every flow vector is a line through the FoE); ``'paper'`` fits the FoE
+(Takeda et al.: every flow vector is a line through the FoE); ``'raw'`` fits the FoE
 to the raw vectors, as the paper does, letting yaw shift the FoE. Each vector gives
 tau_hat = d_e,t / delta d_e,t frames; tau_OF is the median, sigma_OF the standard
 deviation, in seconds from the real frame interval. The published yaw rate is the mean
@@ -36,14 +36,21 @@ is matched to the previous frame's (``brightness_compensation``, see
 from collections import deque
 from dataclasses import dataclass, field
 import math
+import warnings
 
 import cv2
 import numpy as np
 
-from .configs import config_from
+from .configs import config_from, field_default
 from .images import resize_gray
+from .lens import FOV_HORIZONTAL_DEG
+from .spec import Param, RATE
 
 NAN = float('nan')
+
+
+# flow_model's old spellings, taken with a FutureWarning for one release
+OLD_FLOW_MODELS = {'paper': 'raw'}
 
 
 @dataclass
@@ -58,7 +65,7 @@ class FlowConfig:
     pyramid_levels: int = 3
     fb_threshold: float = 1.0
     min_vectors: int = 8
-    fov_horizontal_deg: float = 61.3
+    fov_horizontal_deg: float = FOV_HORIZONTAL_DEG
     image_width: int = 160
     image_height: int = 120
     flow_model: str = 'row_corrected'
@@ -66,6 +73,14 @@ class FlowConfig:
     nominal_rate_hz: float = 30.0
     brightness_compensation: bool = True
     max_gap: float = 1.0          # s; a longer gap between frames restarts tracking
+
+    def __post_init__(self):
+        """Take an old spelling of ``flow_model`` with a FutureWarning (one release)."""
+        if self.flow_model in OLD_FLOW_MODELS:
+            new = OLD_FLOW_MODELS[self.flow_model]
+            warnings.warn(f'flow_model {self.flow_model!r} is now {new!r}; the old name goes '
+                          'in the next release', FutureWarning, stacklevel=3)
+            self.flow_model = new
 
     @classmethod
     def from_params(cls, values):
@@ -274,7 +289,7 @@ class OpticFlow:
             return FlowEstimate(vectors=n, dt=dt, reason=f'only {n} flow vectors')
         w, h = c.image_width, c.image_height
         fov = math.radians(c.fov_horizontal_deg)
-        if c.flow_model == 'paper':
+        if c.flow_model == 'raw':
             # paper: f_x = median horizontal flow; the FoE fit absorbs the yaw shift
             yaw_rate = float(_median(p1[:, 0] - p0[:, 0])) / w * fov / dt
             q1 = p1
@@ -398,3 +413,65 @@ def horizontal_row_field(p0, p1, w, h, max_degree=3):
     if np.ptp(yn) < 0.2:
         deg = 0
     return np.polyval(_robust_polyfit(yn, r, deg), yn)
+
+
+def _default(name):
+    return field_default(FlowConfig, name)
+
+
+def _odd(value):
+    return None if value % 2 == 1 else f'window_size must be odd, got {value}'
+
+
+# optic_flow's parameters of the estimator (the node adds the overlay's)
+PARAMS = (
+    Param('max_features', _default('max_features'),
+          'Shi-Tomasi corners detected when tracking is (re)started.',
+          lo=4, hi=5000),
+    Param('min_features', _default('min_features'),
+          'Re-detect corners when fewer tracked points survive.',
+          lo=3, hi=5000),
+    Param('quality_level', _default('quality_level'),
+          'Shi-Tomasi quality level (relative to the best corner).',
+          lo=1e-6, hi=1.0),
+    Param('min_distance', _default('min_distance'),
+          'Minimum distance between detected corners.', lo=0.0,
+          hi=100.0, unit='px'),
+    Param('window_size', _default('window_size'),
+          'Lucas-Kanade search window (odd).', lo=3, hi=101, check=_odd,
+          unit='px'),
+    Param('pyramid_levels', _default('pyramid_levels'),
+          'Lucas-Kanade pyramid levels above the base image.', lo=0,
+          hi=8),
+    Param('fb_threshold', _default('fb_threshold'),
+          'Forward-backward tracking error above which a vector is '
+          'rejected.', lo=0.01, hi=100.0, unit='px'),
+    Param('min_vectors', _default('min_vectors'),
+          'Fewest valid flow vectors for an estimate (else NaN).', lo=3,
+          hi=5000),
+    Param('fov_horizontal_deg', _default('fov_horizontal_deg'),
+          'Horizontal field of view of the camera (MO-S588: '
+          '61.3 deg).', lo=1.0, hi=179.0, unit='deg'),
+    Param('image_width', _default('image_width'),
+          'Width W the frame is resized to (paper: 160).', lo=16,
+          hi=4096, unit='px'),
+    Param('image_height', _default('image_height'),
+          'Height H the frame is resized to (paper: 120).', lo=16,
+          hi=4096, unit='px'),
+    Param('flow_model', _default('flow_model'),
+          'row_corrected: remove yaw and the row shifts of '
+          'the line-by-line read-out (a smooth fit per row) before the FoE fit; raw: '
+          "the paper's plain FoE fit on the raw vectors ('paper', its old name, is taken "
+          'with a warning for one release).', choices=('row_corrected', 'raw', 'paper')),
+    Param('yaw_window', _default('yaw_window'),
+          'Frames averaged into the published yaw rate: the wing-beat '
+          'wobble of the read-out adds per-frame apparent yaw (1 = the paper, per frame).',
+          lo=1, hi=100),
+    Param('nominal_rate_hz', _default('nominal_rate_hz'),
+          'Frame rate assumed when header stamps are missing or '
+          'equal.', **RATE),
+    Param('brightness_compensation', _default('brightness_compensation'),
+          "Match each frame's mean brightness to the "
+          "previous frame's before tracking: a flickering gain otherwise reads as an "
+          'expansion on low-texture walls (false: the plain Lucas-Kanade of the paper).'),
+)

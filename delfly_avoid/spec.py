@@ -24,6 +24,7 @@ No rclpy.
 
 from dataclasses import dataclass, replace
 import math
+import os
 from typing import Callable, Optional
 
 from .configs import quote
@@ -98,3 +99,10 @@ def validate(spec, value):
 def prefixed(prefix, rows):
     """Return ``rows`` with their names under ``prefix`` (``'adaptive'`` -> ``adaptive.x``)."""
     return tuple(replace(p, name=f'{prefix}.{p.name}') for p in rows)
+
+
+def path_exists_or_empty(value):
+    """Return None for '' or the path of a file, else the reason (a row's ``check``)."""
+    if value == '' or os.path.isfile(os.path.expanduser(value)):
+        return None
+    return f'no such file: {quote(value)}'

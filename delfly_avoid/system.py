@@ -24,44 +24,16 @@ closed-loop tests start the same list as processes. No rclpy, no launch.
 """
 
 from dataclasses import dataclass, field
-import warnings
 
+from .control.config import cue_selection, CUES, OLD_CUES  # noqa: F401 (system.CUES ...)
+from .mavlink_link import loopback
 from .sim.lockstep import FlightConfig
 from .textons import TextonConfig
 from .topics import CAMERA
 
 PACKAGE = 'delfly_avoid'
 
-# the cue selections: the rudder_controller parameters of each (which cues the policy
-# uses); None = no controller and no bridge: the rudder stays with the pilot, who flies
-# straight. Which policy flies is the controller parameter, apart from this.
-CUES = {
-    'both': {'use_optic_flow': True, 'use_appearance': True},
-    'optic_flow': {'use_optic_flow': True, 'use_appearance': False},
-    'appearance': {'use_optic_flow': False, 'use_appearance': True},
-    'none': None,
-}
-# the old spellings, accepted for one release with a warning
-OLD_CUES = {'paper': 'both'}
-
-
-def cue_selection(name, warn=None):
-    """
-    Return the cue selection ``name`` names, else ValueError.
-
-    An old spelling is passed to ``warn`` with the message (default: a FutureWarning).
-    """
-    if name in OLD_CUES:
-        message = (f'the cue selection {name!r} is now {OLD_CUES[name]!r}; the old name '
-                   'goes in the next release')
-        if warn is None:
-            warnings.warn(message, FutureWarning, stacklevel=2)
-        else:
-            warn(message)
-        name = OLD_CUES[name]
-    if name not in CUES:
-        raise ValueError(f'no cue selection {name!r}; the selections: {list(CUES)}')
-    return name
+# the cue selections (CUES, OLD_CUES, cue_selection) are the controller's: control/config.py
 
 
 @dataclass(frozen=True)
@@ -90,7 +62,7 @@ GROUND_STATION_ARGUMENTS = {
     'namespace': ('', 'Namespace of the vehicle, e.g. delfly: moves every topic and node.'),
     'params_file': (None, 'Params file with every node section (default: the installed '
                     'config/delfly_avoid.yaml).'),
-    'connection': ('udpout:127.0.0.1:14550', 'MAVLink connection of the ground-station '
+    'connection': (loopback('udpout'), 'MAVLink connection of the ground-station '
                    'radio, e.g. /dev/ttyUSB0.'),
     'baudrate': ('57600', 'Serial baud rate of the radio.'),
     'use_sim_time': ('false', 'Run on /clock (bag replay with --clock).'),
@@ -109,8 +81,8 @@ SIM_ARGUMENTS = {
     'cues': ('both', 'The cues the controller flies with: both, optic_flow, appearance or '
              'none (no controller: the rudder stays with the pilot).'),
     'output': ('demo_output/bag', 'The recorded rosbag2 bag (a new folder).'),
-    'bridge_connection': ('udpout:127.0.0.1:14550', 'MAVLink: the bridge end (loopback).'),
-    'vehicle_connection': ('udpin:127.0.0.1:14550', 'MAVLink: the simulated vehicle end.'),
+    'bridge_connection': (loopback('udpout'), 'MAVLink: the bridge end (loopback).'),
+    'vehicle_connection': (loopback('udpin'), 'MAVLink: the simulated vehicle end.'),
     'lockstep': ('false', 'true: sim time, lock-step (config/lockstep/true.yaml): delfly_sim '
                  'publishes /clock and waits for the answer to every frame; a seed gives the '
                  'same flight every time, as fast as the pipeline answers.'),
@@ -193,8 +165,8 @@ def runs(spec, cues):
 
 def udp_connections(port):
     """Return the launch arguments of a MAVLink link on 127.0.0.1:port (bridge, vehicle)."""
-    return {'bridge_connection': f'udpout:127.0.0.1:{port}',
-            'vehicle_connection': f'udpin:127.0.0.1:{port}'}
+    return {'bridge_connection': loopback('udpout', port),
+            'vehicle_connection': loopback('udpin', port)}
 
 
 def resolve(spec, arguments, cues=None):

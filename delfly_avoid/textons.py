@@ -36,10 +36,11 @@ import math
 
 import numpy as np
 
-from .configs import quote
+from .configs import field_default, quote
 from .images import resize_gray
 from .jsonfiles import read_capped, write_atomic
 from .paths import config_path
+from .spec import Param, path_exists_or_empty, RATE
 
 FORMAT = 'delfly_avoid/texton-dictionary'
 VERSION = 1
@@ -519,3 +520,28 @@ def learn_dictionary(gray_images, n=30, w=5, h=5, iterations=30000, seed=0, sour
         'patch_sampling': 'random 4:3 crops resized to 160x120, random 5x5 positions',
     })
     return TextonDictionary(textons, w, h, made_by=info, lattice=info['lattice'])
+
+
+def _default(name):
+    return field_default(TextonConfig, name)
+
+
+# texton_entropy's parameters (delfly_avoid.params indexes them)
+PARAMS = (
+    Param('rate_hz', _default('rate_hz'), 'Processing rate of the appearance cue (paper: 13 '
+          'Hz); the newest frame is used, older ones are dropped.', **RATE),
+    Param('samples', _default('samples'), 'Number of random 5x5 samples per frame (paper: '
+          '100 in flight); 0 = every position, (W-w+1)(H-h+1).', lo=0, hi=1000000),
+    Param('dictionary', '', 'Path of a texton dictionary file (JSON); empty = the packaged '
+          'default. A bad file is refused and the old dictionary stays.',
+          check=path_exists_or_empty),
+    Param('image_width', _default('image_width'), 'Width W the frame is resized to before '
+          'sampling (paper: 160).', lo=8, hi=4096, unit='px'),
+    Param('image_height', _default('image_height'), 'Height H the frame is resized to before '
+          'sampling (paper: 120).', lo=8, hi=4096, unit='px'),
+    Param('random_seed', _default('random_seed'), 'Seed of the sample-position generator; '
+          '-1 = seeded from the OS.', lo=-1, hi=2 ** 31 - 1),
+    Param('side_samples', _default('side_samples'), 'Random 5x5 samples in each image half '
+          'for the entropy of the halves (appearance/sides, for the adaptive controller), '
+          "drawn apart from the TMG's own samples; 0 = no halves.", lo=0, hi=100000),
+)

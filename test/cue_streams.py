@@ -17,9 +17,8 @@ Recorded cue streams: deliveries of optic-flow and entropy cues and decision ins
 
 Seeded and deterministic: reordered and lost cues, gaps, jumps back in time, a clock
 that lags or leads its images, images on texton_entropy's 13 Hz gate. test_policies.py
-replays them through the controller and compares its decisions with the ones the fig. 6
-controller gave before it was split into synchroniser and policy
-(test/data/paper_decisions.json).
+replays them through the controller and compares its decisions with the recorded fig. 6
+decisions (test/data/paper_decisions.json), bit for bit.
 """
 
 import hashlib
@@ -29,8 +28,8 @@ import random
 
 from delfly_avoid.timing import RateGate
 
-# the thresholds the package shipped when test/data/paper_decisions.json was recorded
-# (calibrated on the renders before issue 28); the record pins fig. 6's decisions on them
+# the thresholds test/data/paper_decisions.json was recorded with (the record pins fig.
+# 6's decisions on these, whatever thresholds the package ships)
 RECORDED = {'tau_max': 2.216, 'entropy_threshold': 1.023}
 CONFIGS = {
     'paper': {**RECORDED},

@@ -16,9 +16,8 @@
 Recorded lock-step flights: the event streams and summaries of seeded in-process flights.
 
 test/data/lockstep_flights.json holds what the package flies (every shipped room, both
-policies, a held-out seed; recorded before the policies became plug-ins and again for the
-realistic renders of issue 28), and the batch table of
-those flights (``batch_table``: by room, each policy and both together); test_policy_registry.py
+policies, a held-out seed, on the realistic renders), and the batch table of those
+flights (``batch_table``: by room, each policy and both together); test_policy_registry.py
 flies the same flights, makes the same table and compares. ``python test/flight_records.py``
 rewrites the file (only when a change of behaviour is meant).
 """

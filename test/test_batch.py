@@ -52,9 +52,8 @@ def test_seeds_are_a_count_a_range_or_a_list():
 
 @pytest.mark.parametrize('engine', ['nodes', 'inprocess'])
 def test_batch_writes_a_summary_csv(tmp_path, engine):
-    # through the nodes, 2 s flights once lost the whole ground truth of one flight (a
-    # recorder matched after the flight had ended: closest_m was NaN); the simulator's
-    # start now waits for the recorder (truth_subscribers)
+    # through the nodes, a 2 s flight is over before a slow recorder matches unless the
+    # simulator's start waits for the recorder (truth_subscribers): closest_m is NaN then
     out = tmp_path / 'batch'
     lab = room_file(tmp_path, 'lab')                  # a room file by path, not a name
     assert batch.main(['--rooms', lab, '--cues', 'both', 'none', '--seeds', '3-4',

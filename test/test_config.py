@@ -69,15 +69,16 @@ def test_paper_defaults():
     assert P.defaults('texton_entropy')['samples'] == 100
     assert P.defaults('optic_flow')['fov_horizontal_deg'] == 61.3
     c = P.defaults('rudder_controller')
-    # tau_max and entropy_threshold are calibrated (next test); the paper's are in paper.yaml
+    # tau_max and entropy_threshold are calibrated (next test); the paper's literal ones are
+    # in paper_literal.yaml
     assert (c['paper.tau_sigma_max'], c['paper.yaw_rate_gate_deg_s']) == (2.0, 12.0)
     assert c['paper.turn_sequence'] == [-0.8, 1.5]
     assert LITERAL == {'tau_max': 2.0, 'tau_sigma_max': 2.0, 'entropy_threshold': 2.2,
                        'yaw_rate_gate_deg_s': 12.0, 'turn_sequence': [-0.8, 1.5]}
 
 
-def test_paper_yaml_selects_the_papers_controller_with_its_literal_thresholds():
-    doc = yaml.safe_load(open(os.path.join(ROOT, 'config', 'paper.yaml')))
+def test_paper_literal_yaml_selects_the_papers_controller_with_its_literal_thresholds():
+    doc = yaml.safe_load(open(os.path.join(ROOT, 'config', 'paper_literal.yaml')))
     assert doc['/**/rudder_controller']['ros__parameters'] == {
         'controller': 'paper', 'paper': LITERAL}
 
@@ -137,7 +138,8 @@ def test_inputs_are_bounded_and_quoted_briefly():
     path = P.spec('texton_entropy', 'dictionary')
     assert 'more than the 4096' in P.validate(path, 'z' * 5000)
     assert len(P.validate(path, '/no/such/' + 'q' * 3000)) < 200
-    assert len(P.quote('e' * 5000)) < 150
+    from delfly_avoid.configs import quote
+    assert len(quote('e' * 5000)) < 150
 
 
 def test_two_vehicles_side_by_side_follow_only_their_own_camera():

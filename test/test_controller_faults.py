@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-rudder_controller as a process under the faults of issue 12, rows 5, 6 and 9.
+rudder_controller as a process under the faults of the fault suite (``make faults``).
 
 A backward jump of /clock mid-turn (``ros2 bag play --loop --clock``), a turn_sequence
 set mid-turn, and use_sim_time without /clock.

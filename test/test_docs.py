@@ -91,7 +91,7 @@ def test_the_nodes_tables_are_the_codes():
     body = text(os.path.join(ROOT, 'docs', 'nodes.md'))
     for node in P.NODES:
         assert tables(node) in body, f'the tables of {node} are stale in docs/nodes.md: ' \
-            'paste `python -m delfly_avoid.tools.doc_tables`'
+            'run `python -m delfly_avoid.tools.doc_tables --write docs/nodes.md`'
 
 
 def test_the_docs_read_as_facts_not_as_a_log():

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-The fault suite (issue 12): fuzzed images and cues, and kill -9 of each node mid-flight.
+The fault suite (``make faults``): fuzzed images and cues, and kill -9 of each node mid-flight.
 
 Each scenario prints its figures. ``make test`` runs them short; ``make faults`` runs every
 test marked ``faults`` with DELFLY_FAULTS_N=10000 fuzzed inputs and every node killed

@@ -164,7 +164,7 @@ def digest(specs):
 
 
 def toy_layout(rng):
-    """A toy family: one square room of 4-6 m, no obstacles."""
+    """Lay out a toy family's room: one square of 4-6 m, no obstacles."""
     a = float(rng.uniform(4.0, 6.0))
     outline = [(0.0, 0.0), (a, 0.0), (a, a), (0.0, a)]
     return [(a / 2, a / 2, a, a)], outline, []
@@ -196,7 +196,7 @@ def test_a_new_family_changes_no_room_and_no_short_form(toy_family):
 
 
 def test_a_family_needs_a_new_name_and_salt(toy_family):
-    with pytest.raises(ValueError, match='exists already'):
+    with pytest.raises(ValueError, match='registered already'):
         G.register_family(G.Family('toy', toy_layout, salt=1002))
     with pytest.raises(ValueError, match='salt 3 is taken'):
         G.register_family(G.Family('toy2', toy_layout, salt=3))

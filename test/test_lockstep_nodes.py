@@ -48,7 +48,7 @@ def lockstep_flight(out, cues, controller=None):
         summary = demo.run(opts)
     except RuntimeError as e:
         # a known, rare hang of bag_recorder at shutdown loses the bag (not the flight):
-        # fly once more, and say so (the notes of issue 11)
+        # fly once more, and say so
         if 'the bag was not closed' not in str(e):
             raise
         print(f'\nbag_recorder did not close its bag; flying {cues} again: {e}')
@@ -72,7 +72,7 @@ def flights(tmp_path_factory):
     # the package's controller (adaptive), twice, the second time with every node on
     # rclpy's EventsExecutor (so one pair shows both: one seed, one flight, whatever the
     # executor); fig. 6's; each cue alone; none
-    plan = (('paper', 'both', None, 'single'), ('again', 'both', None, 'events'),
+    plan = (('adaptive', 'both', None, 'single'), ('again', 'both', None, 'events'),
             ('none', 'none', None, 'single'), ('appearance', 'appearance', None, 'single'),
             ('fig6', 'both', 'paper', 'single'))
     # two at a time, as the batch flies them: each worker in a domain of its own (this
@@ -92,7 +92,7 @@ def sim_log(summary):
 
 def test_the_same_seed_gives_the_same_flight_bit_for_bit(flights):
     """Flown twice, the second time with every node on the EventsExecutor."""
-    (s1, pose1, turns1, coll1), (s2, pose2, turns2, coll2) = flights['paper'], flights['again']
+    (s1, pose1, turns1, coll1), (s2, pose2, turns2, coll2) = flights['adaptive'], flights['again']
     print(f'\nlock-step through the nodes: {SECONDS:.0f} s of sim time in '
           f'{s1["wall_time_s"]:.1f} / {s2["wall_time_s"]:.1f} s, real-time factor '
           f'{s1["real_time_factor"]:.2f} / {s2["real_time_factor"]:.2f}; '
@@ -110,7 +110,7 @@ def test_the_same_seed_gives_the_same_flight_bit_for_bit(flights):
 
 
 @pytest.mark.parametrize('name, cues, controller', [
-    ('paper', 'both', 'adaptive'), ('appearance', 'appearance', 'adaptive'),
+    ('adaptive', 'both', 'adaptive'), ('appearance', 'appearance', 'adaptive'),
     ('fig6', 'both', 'paper')])
 def test_the_nodes_fly_the_in_process_runners_turns(flights, name, cues, controller):
     s, pose, turns, collisions = flights[name]
@@ -134,7 +134,7 @@ def test_the_nodes_fly_the_in_process_runners_turns(flights, name, cues, control
 
 def test_the_paper_rule_has_fewer_collisions_than_the_released_rudder(flights):
     none = flights['none'][3]
-    for name in ('paper', 'fig6'):
+    for name in ('adaptive', 'fig6'):
         assert len(flights[name][3]) < len(none), (name, len(flights[name][3]), len(none))
     assert flights['none'][2] == []             # no controller: no turns
     assert 'no answer' not in sim_log(flights['none'][0])
@@ -304,7 +304,7 @@ def newest(bag, topic):
 def test_the_room_markers_are_the_room_file(flights):
     from delfly_avoid.sim.world import load_room
     doc = load_room(ROOM).doc
-    markers, _n = newest(bag_of(flights['paper'][0]), '/sim/room')
+    markers, _n = newest(bag_of(flights['adaptive'][0]), '/sim/room')
     assert markers is not None
     cubes = [m for m in markers.markers if m.action == m.ADD]
     walls = sorted((m for m in cubes if m.ns == 'walls'), key=lambda m: m.id)
@@ -326,7 +326,7 @@ def test_the_room_markers_are_the_room_file(flights):
 
 
 def test_the_path_is_the_flights_poses(flights):
-    s, pose, _turns, _collisions = flights['paper']
+    s, pose, _turns, _collisions = flights['adaptive']
     path, n = newest(bag_of(s), '/sim/path')
     assert n >= SECONDS / 0.5 - 1           # every 0.5 s of sim time, and at the end
     assert path.header.frame_id == 'map'
@@ -351,7 +351,7 @@ def test_the_collision_markers_are_the_collisions(flights):
 
 def test_the_flight_video_has_the_flights_frames_size_and_duration(flights):
     import cv2
-    s = flights['paper'][0]
+    s = flights['adaptive'][0]
     video = s['video']
     assert video['path'].endswith('flight.mp4')
     cap = cv2.VideoCapture(video['path'])

@@ -22,8 +22,8 @@ import numpy as np
 import pytest
 
 # 'DelFly' = noise, blur, flicker and the line-by-line deformation of paper fig. 2, at
-# full strength, on the sensor model before issue 28 (noise 5, no contrast loss, no JPEG):
-# the floors of the estimator itself; 'noise+blur' = the same without the deformation
+# full strength, on a plainer sensor model (noise 5, no contrast loss, no JPEG): the
+# floors of the estimator itself; 'noise+blur' = the same without the deformation
 # (rows not shifted); 'camera' = the flights' DelFly camera (the default degradation at
 # the flights' strength 0.5: contrast loss, more noise, line blur, JPEG as well).
 LEGACY_SENSOR = {'noise_sd': 5.0, 'contrast_loss': 0.0, 'line_blur': 0.0, 'jpeg_quality': 0}
@@ -64,7 +64,7 @@ def test_error_table(capsys):
     lines = [f'{"condition":<11}{"yaw deg/s":>10}{"tau err med":>12}{"yaw err":>9}'
              f'{"valid":>7}{"sigma med":>10}   model']
     table = {}
-    for model in ('row_corrected', 'paper'):
+    for model in ('row_corrected', 'raw'):
         for cond in CONDITIONS:
             for yaw in (0.0, 10.0, 20.0, 30.0):
                 e, ye, ok, sg = table[cond, yaw, model] = errors(cond, yaw, model=model)
@@ -81,7 +81,7 @@ def test_error_table(capsys):
             assert ye <= (2.0 if cond in ('DelFly', 'camera') else 1.0), (cond, yaw, ye)
     # ... and why it is the default: on DelFly frames the paper's plain fit is far worse
     for yaw in (0.0, 10.0, 20.0, 30.0):
-        paper, ours = table['DelFly', yaw, 'paper'][0], table['DelFly', yaw, 'row_corrected'][0]
+        paper, ours = table['DelFly', yaw, 'raw'][0], table['DelFly', yaw, 'row_corrected'][0]
         assert paper > 3 * ours, (yaw, paper, ours)
 
 
@@ -143,12 +143,12 @@ def test_tau_from_synthetic_vectors_is_exact():
     c = np.array([79.5, 59.5])
     z0, z1, dt = 2.0, 2.0 - 1.0 / 30, 1.0 / 30
     p1 = c + (p0 - c) * z0 / z1
-    for model in ('row_corrected', 'paper'):
+    for model in ('row_corrected', 'raw'):
         of.config.flow_model = model
         est = of.estimate(p0, p1, dt)
         assert est.tau == pytest.approx(z1 / 1.0, rel=1e-9)
         assert est.tau_sigma == pytest.approx(0.0, abs=1e-6)
-        if model == 'paper':   # psi_dot = median f_x / W * FOV_h / dt: biased by expansion
+        if model == 'raw':     # psi_dot = median f_x / W * FOV_h / dt: biased by expansion
             paper = np.median(p1[:, 0] - p0[:, 0]) / 160 * math.radians(61.3) / dt
             assert est.yaw_rate == pytest.approx(paper, rel=1e-12) and est.yaw_rate != 0
         else:                  # the row field removes expansion first: no yaw
@@ -220,7 +220,13 @@ def test_tau_of_holds_at_the_frame_rates_a_real_link_gives():
     from delfly_avoid.tools.bench.flow_rates import tau_errors
     err = {fps: np.median(tau_errors(fps, seeds=2)) for fps in (30.0, 10.0, 5.0)}
     dropped = np.median(tau_errors(30.0, seeds=2, drop=1 / 3))
-    assert err[10.0] <= 1.5 * err[30.0], err          # the issue's floor
+    assert err[10.0] <= 1.5 * err[30.0], err          # 10 fps within 1.5x of 30 fps
     assert max(err.values()) < 0.05 and dropped < 0.05, (err, dropped)
     # on a nominal 30 Hz clock instead of the stamps, 10 fps would read tau a third of
     # the truth: an error of about 0.67, not a few percent
+
+
+def test_the_old_name_of_the_raw_flow_model_warns_and_flies_the_same():
+    with pytest.warns(FutureWarning, match="'paper' is now 'raw'"):
+        old = FlowConfig(flow_model='paper')
+    assert old == FlowConfig(flow_model='raw')

@@ -15,8 +15,8 @@
 """
 The two avoidance policies behind one synchroniser.
 
-* The paper's policy gives, on recorded cue streams, the decisions the fig. 6 controller
-  gave before it was split into synchroniser and policy (test/data/paper_decisions.json).
+* The paper's policy gives, on recorded cue streams, the recorded fig. 6 decisions
+  (test/data/paper_decisions.json), bit for bit.
 * The synchroniser is tested once for both: every decision is one image's, whatever the
   order and loss of cues, and the adaptive policy's wait for an image's halves.
 * The adaptive policy's known answers: oblique walls and a corner rendered by the
@@ -29,9 +29,10 @@ import os
 import random
 
 from cue_streams import CONFIGS, deliveries, digest, replay
-from delfly_avoid.control import ControlConfig, detect, RudderController
+from delfly_avoid.control import ControlConfig, detect, RudderController, SideRule
 from delfly_avoid.control.paper import PaperConfig
 from delfly_avoid.optic_flow import OpticFlow
+from delfly_avoid.spec import Param
 import numpy as np
 import pytest
 
@@ -247,7 +248,7 @@ def test_in_a_corner_the_turn_goes_to_the_open_side(side):
 
     The geometry of the halves, on the clean camera: with the DelFly degradation (0.5)
     the two halves' tau_OF differ by less than their noise here, and the side is right on
-    4 of 12 seeded flights (8 of 12 on the renders before issue 28); clean, on 12 of 12.
+    4 of 12 seeded flights; clean, on 12 of 12.
     """
     s = 1 if side == 'left' else -1
     room = {**ROOM, 'walls': [wall(2.6, -6.0 * s, 2.6, 0.7 * s),          # ahead
@@ -490,3 +491,69 @@ def test_open_turns_away_from_the_plainer_half_when_optic_flow_has_no_halves(pla
 def test_open_keeps_the_last_side_when_nothing_tells_the_sides_apart():
     direction, why, evidence = _open_side(lambda t: (5.0, 5.0, 3.0, 3.0))
     assert (direction, why, evidence) == ('right', 'tie', 0.0)
+
+
+class TowardsBrighter(SideRule):
+    """A toy side rule: towards the image half of more texture (higher TMG), by a margin."""
+
+    name = 'toy_brighter'
+    summary = 'towards the half of more texture'
+    defaults = {'toy_margin': 0.5}
+    params = (Param('toy_margin', 0.5, 'Toy: TMG margin.', lo=0.0, hi=10.0, unit='bit'),)
+
+    def __init__(self, cfg):
+        super().__init__(cfg)
+        self.seen = 0
+
+    def observe(self, image):
+        self.seen += 1
+
+    def choose(self, image, last_sign):
+        if image.entropy_left > image.entropy_right + self.defaults['toy_margin']:
+            return 1, 'toy'
+        return None
+
+    def values(self):
+        return {'toy_seen': self.seen}
+
+    def reset(self):
+        self.seen = 0
+
+
+@pytest.fixture
+def toy_side_rule():
+    from delfly_avoid.control import register_side_rule, unregister_side_rule
+    register_side_rule(TowardsBrighter)
+    yield TowardsBrighter
+    unregister_side_rule(TowardsBrighter.name)
+
+
+def test_a_side_rule_is_one_class_registered(toy_side_rule):
+    from delfly_avoid.control import SIDE_RULES
+    assert SIDE_RULES['toy_brighter'] is TowardsBrighter
+    cfg = adaptive(turn_direction='toy_brighter', turn_min_s=0.2, turn_max_s=0.2)
+    assert cfg.adaptive.check() is None           # the registry's names are the choices
+    ctl = RudderController(cfg)
+    events = []
+    for k, (left, right) in enumerate(((3.0, 1.0), (3.0, 1.0), (1.0, 3.0))):
+        t = float(k)
+        ctl.update_sides(t, math.nan, math.nan)
+        ctl.update_entropy_sides(t, left, right)
+        ctl.update_entropy(t, 0.5)                 # plain: the appearance rule fires
+        ctl.update_flow(t, 9.0, 0.5, 0.0)
+        d = ctl.step(t)
+        ctl.step(t + 0.5)                          # the 0.2 s turn ends
+        if d.event is not None:
+            events.append((d.event.direction, d.event.side_from, d.event.values['toy_seen']))
+    # image 0: the rule's own choice; image 1 ends that turn (the image at a turn's end
+    # starts none); image 2: the rule says nothing, so the policy's fall-back turns away
+    # from the plainer appearance half; the rule saw every image decided
+    assert events == [('left', 'toy', 1), ('right', 'appearance halves', 3)]
+    with pytest.raises(ValueError, match='registered already'):
+        from delfly_avoid.control import register_side_rule
+        register_side_rule(TowardsBrighter)
+
+
+def test_an_unknown_side_rule_is_refused_with_the_names():
+    reason = adaptive(turn_direction='nowhere').adaptive.check()
+    assert 'away' in reason and 'memory' in reason and 'nowhere' in reason

@@ -16,7 +16,7 @@
 Ctrl-C as a ROS user gives it: two SIGINTs, and every node exits 0 without a traceback.
 
 A terminal's Ctrl-C signals the whole process group and ``ros2 launch`` forwards SIGINT
-to each node again, so every node gets (at least) two; the second used to land inside
+to each node again, so every node gets (at least) two; the second must not land inside
 ``destroy_node()`` or in the interpreter's finalization (exit code -2, "process has
 died"). Here every node gets two SIGINTs 50 ms apart, alone and as one launched group,
 and the bridge still hands the rudder back to the pilot on the way out.

@@ -59,7 +59,7 @@ def test_wall_spans_the_expected_pixels_at_its_exact_depth(distance, half_width)
 
 def test_the_rendered_plain_wall_has_the_appearance_variation_of_a_real_painted_wall():
     """
-    Known answer (issue 28): TMG of the plain room's walls, head on, by distance.
+    Known answer: TMG of the plain room's walls, head on, by distance.
 
     At 1.2 m above the floor the 46 deg vertical view loses the floor at 1.2 / tan 23 deg =
     2.83 m from a wall straight ahead: nearer, the wall is the whole image. A real painted

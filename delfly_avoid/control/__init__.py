@@ -18,8 +18,10 @@ Rudder control: when to decide (:mod:`.sync`) apart from what to decide (the pol
 * :mod:`.sync`: which image is decided, and when (stamps, staleness, lock-step waits);
 * :mod:`.policy`: what a policy is (the :class:`Policy` protocol, its :class:`Plugin`);
 * :mod:`.registry`: the policies ``controller`` chooses from, one line each;
+* :mod:`.rules`: fig. 6's detection rule and yaw gate, which both policies detect with;
 * :mod:`.paper`: the paper's fig. 6 policy, exactly (and the paper's literal values);
-* :mod:`.adaptive`: the policy beyond it (side, length, gate);
+* :mod:`.adaptive`: the policy beyond it (side, length, gate): its turn's state machine;
+* :mod:`.sides`: the adaptive turn's side rules, as plug-ins (a protocol and a registry);
 * :mod:`.memory`: what the image halves saw at each heading (the adaptive side);
 * :mod:`.controller`: :class:`RudderController`, the synchroniser and a policy together;
 * :mod:`.config`: :class:`ControlConfig`, the shared settings and every policy's config.
@@ -32,16 +34,18 @@ from .config import ControlConfig
 from .controller import RudderController
 from .decisions import CUES, Decision, direction_of, Event, Image
 from .memory import HeadingMemory, nearness
-from .paper import (check_turn_sequence, detect, gate_blocks, LITERAL, PaperConfig,
-                    PaperPolicy, Rule, turn_command)
+from .paper import check_turn_sequence, LITERAL, PaperConfig, PaperPolicy, turn_command
 from .policy import (HALF_CUES, Plugin, Policy, PolicyBase, Range, STRAIGHT, TIME_EPS,
                      TURN_MAX_STEP_S, TURN_MAX_STEPS, TURNING)
 from .registry import DEFAULT, POLICIES, register, unregister
+from .rules import detect, gate_blocks, Rule
+from .sides import register_side_rule, SIDE_RULES, SideRule, unregister_side_rule
 from .sync import ImageSync
 
 __all__ = ['AdaptiveConfig', 'AdaptivePolicy', 'check_turn_sequence', 'ControlConfig',
            'CUES', 'Decision', 'DEFAULT', 'detect', 'DIRECTIONS', 'direction_of', 'Event',
            'gate_blocks', 'HALF_CUES', 'HeadingMemory', 'Image', 'ImageSync', 'LITERAL',
            'nearness', 'PaperConfig', 'PaperPolicy', 'Plugin', 'Policy', 'PolicyBase', 'POLICIES',
-           'Range', 'register', 'Rule', 'RudderController', 'STRAIGHT', 'TIME_EPS',
-           'turn_command', 'TURN_MAX_STEP_S', 'TURN_MAX_STEPS', 'TURNING', 'unregister']
+           'Range', 'register', 'register_side_rule', 'Rule', 'RudderController',
+           'SIDE_RULES', 'SideRule', 'STRAIGHT', 'TIME_EPS', 'turn_command', 'TURN_MAX_STEP_S',
+           'TURN_MAX_STEPS', 'TURNING', 'unregister', 'unregister_side_rule']

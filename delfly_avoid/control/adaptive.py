@@ -66,17 +66,19 @@ import math
 
 from .decisions import Decision, direction_of, Event
 from .detector import CueHistory, DetectorError, load_cached
-from .memory import HeadingMemory, nearness
-from .paper import detect, gate_blocks, PaperConfig, Rule
+from .memory import nearness
+from .paper import PaperConfig
 from .policy import (HALF_CUES, Plugin, PolicyBase, Range, STRAIGHT, TIME_EPS, TURN_MAX_STEP_S,
                      TURNING)
+from .rules import detect, gate_blocks, Rule
+from .sides import Memory, Open, rows as side_rows, SIDE_RULES
 from ..configs import field_default
 from ..spec import Param
 
 # the turn directions: away from the nearer image half (optic flow), always to the right
 # as the paper's c = -0.8, to the side that has looked more open (both cues, averaged), or
 # away from the side that was nearer at the headings seen over the last seconds (memory)
-DIRECTIONS = ('away', 'right', 'open', 'memory')
+DIRECTIONS = tuple(SIDE_RULES)                 # the shipped side rules (control/sides.py)
 
 
 @dataclass
@@ -106,10 +108,11 @@ class AdaptiveConfig:
     side_entropy_margin: float = 2.0     # bit: ... when the other half has this much more
     flow_lost_s: float = 0.133           # s: no optic-flow estimate this long fires (0 = never)
     side_memory_s: float = 1.073         # s: a turn this soon after the last keeps its side
-    side_window_s: float = 1.0           # s: 'open': the time constant of the side evidence
-    side_entropy_weight: float = 0.5     # 1/s per bit: 'open': TMG halves against nearness
-    memory_s: float = 4.0                # s: 'memory': how long what was seen is kept ...
-    memory_sector_deg: float = 90.0      # deg: ... and how far off the heading it counts
+    # the side rules' own parameters (control/sides.py owns their defaults and rows)
+    side_window_s: float = Open.defaults['side_window_s']            # s: 'open'
+    side_entropy_weight: float = Open.defaults['side_entropy_weight']  # 1/s per bit: 'open'
+    memory_s: float = Memory.defaults['memory_s']                    # s: 'memory'
+    memory_sector_deg: float = Memory.defaults['memory_sector_deg']  # deg: 'memory'
     turn_min_s: float = 0.533            # s: every turn lasts at least this ...
     turn_max_s: float = 3.0              # s: ... and at most this, while still detected
     clear_entropy_threshold: float = 2.9  # bit: in a turn, TMG below this still fires (0 = off)
@@ -125,8 +128,8 @@ class AdaptiveConfig:
                 load_cached(self.detector_file)
             except DetectorError as e:
                 return f'adaptive.detector_file: {e}'
-        if self.turn_direction not in DIRECTIONS:
-            return (f'adaptive.turn_direction must be one of {list(DIRECTIONS)}, '
+        if self.turn_direction not in SIDE_RULES:
+            return (f'adaptive.turn_direction must be one of {list(SIDE_RULES)}, '
                     f'not {self.turn_direction!r}')
         if not 0 < self.turn_command <= 1:
             return 'adaptive.turn_command must lie in (0, 1]'
@@ -178,22 +181,7 @@ PARAMS = (
     Param('side_memory_s', _default('side_memory_s'),
           "Adaptive: a turn that starts within this of the last one's end keeps its side.",
           lo=0.0, hi=60.0, unit='s'),
-    Param('side_window_s', _default('side_window_s'),
-          'Adaptive, turn_direction open: the time constant of the average of the side '
-          'evidence over the recent images.', lo=0.01, hi=60.0, unit='s'),
-    Param('side_entropy_weight', _default('side_entropy_weight'),
-          'Adaptive, turn_direction open: the weight of the TMG difference of the halves '
-          'against their nearness difference; 0 = optic flow alone.', lo=0.0, hi=100.0,
-          unit='1/(s bit)'),
-    Param('memory_s', _default('memory_s'),
-          "Adaptive, turn_direction memory: how long the image halves' nearness is kept by "
-          'the heading they looked at (the yaw rate integrated on the capture stamps).',
-          lo=0.1, hi=60.0, unit='s'),
-    Param('memory_sector_deg', _default('memory_sector_deg'),
-          'Adaptive, turn_direction memory: the turn goes away from the side whose '
-          'headings, up to this far off the heading of now, were seen nearer (mean '
-          'nearness, by more than adaptive.side_margin); else as away.',
-          lo=1.0, hi=180.0, unit='deg'),
+    *side_rows(),
     Param('detector_file', _default('detector_file'),
           "Adaptive: a fused detector's file (train_detector; 'default' = the packaged "
           'one): detection also when its probability of a wall within its horizon is at '
@@ -271,37 +259,6 @@ def clear_rule(rule, cfg):
                    entropy_threshold=cfg.clear_entropy_threshold or rule.entropy_threshold)
 
 
-class SideEvidence:
-    """
-    Which side has looked nearer, averaged over the recent images (turn_direction open).
-
-    :attr:`value` > 0: the left has been nearer (turn right); < 0: the right (turn left).
-    Each image's evidence is (nearness left - right, 1/s) + weight x (TMG right - left,
-    bits), either part left out where a half has none; the average is exponential with
-    time constant ``window`` s on the images' capture stamps.
-    """
-
-    def __init__(self):
-        self.value = 0.0
-        self.stamp = None
-
-    def add(self, image, window, entropy_weight):
-        """Add one image's evidence; an image older than the last one is ignored."""
-        parts = []
-        left, right = nearness(image.tau_left), nearness(image.tau_right)
-        if math.isfinite(left) and math.isfinite(right):
-            parts.append(left - right)
-        h_left, h_right = image.entropy_left, image.entropy_right
-        if entropy_weight > 0 and math.isfinite(h_left) and math.isfinite(h_right):
-            parts.append(entropy_weight * (h_right - h_left))
-        if not parts or (self.stamp is not None and image.stamp <= self.stamp):
-            return
-        dt = 1.0 / 30 if self.stamp is None else image.stamp - self.stamp
-        a = 1.0 - math.exp(-dt / window)
-        self.value += a * (sum(parts) - self.value)
-        self.stamp = image.stamp
-
-
 class AdaptivePolicy(PolicyBase):
     """STRAIGHT -> TURNING (a side, a length) -> STRAIGHT; see the module docstring."""
 
@@ -317,8 +274,7 @@ class AdaptivePolicy(PolicyBase):
         self.chained = 0               # turns started in the chain window, past the gate
         self.extended = 0              # turns that went on past turn_min_s
         self.lost_since = None         # stamp of the first of the images without optic flow
-        self.evidence = SideEvidence()
-        self.memory = HeadingMemory(AdaptiveConfig.memory_s)
+        self._rules = {}               # the side rules used so far, by name (their state)
         self.history = CueHistory()    # the fused detector's features ...
         self.probability = math.nan    # ... and its probability for the newest image
         super().__init__(config)
@@ -327,7 +283,12 @@ class AdaptivePolicy(PolicyBase):
         """Take the thresholds and the fused detector (if any) into use."""
         self.rule = Rule.of(self.config, self.own)
         self.clear_rule = clear_rule(self.rule, self.own)
-        self.memory.horizon = self.own.memory_s
+        name = self.own.turn_direction
+        if name not in self._rules:
+            self._rules[name] = SIDE_RULES[name](self.own)
+        for rule in self._rules.values():
+            rule.configure(self.own)
+        self.side_rule = self._rules[name]
         self.detector = load_cached(self.own.detector_file) if self.own.detector_file \
             else None
 
@@ -342,7 +303,7 @@ class AdaptivePolicy(PolicyBase):
     def needs(self):
         """Return the image halves when the side or a detection comes from them."""
         a = self.own
-        halves = a.turn_direction != 'right' or a.half_tau_max > 0 or \
+        halves = self.side_rule.needs_halves or a.half_tau_max > 0 or \
             a.half_entropy_threshold > 0 or bool(a.detector_file)
         return frozenset(HALF_CUES) if halves else frozenset()
 
@@ -355,41 +316,34 @@ class AdaptivePolicy(PolicyBase):
         """End a running turn at once (stale inputs, time running backwards)."""
         ended = self.state == TURNING
         self.lost_since = None
-        self.evidence = SideEvidence()
-        self.memory.reset()
+        for rule in self._rules.values():
+            rule.reset()
         self.history.reset()
         self.state, self.turn_start, self.turn = STRAIGHT, None, None
         return ended
 
-    def side(self, t, image, chained, fired=(), remembered=(math.nan, math.nan)):
+    def side(self, t, image, chained, fired=()):
         """
         Return the sign of the new turn's command (-1 right, +1 left) and where it came from.
 
-        ``remembered``: the heading memory's (left, right) nearness (1/s; turn_direction
-        memory, :meth:`~.memory.HeadingMemory.sides`).
-
-        'fixed' (turn_direction right), 'chain' (a chained turn keeps the side), 'kept'
-        (within side_memory_s of the last turn), 'halves' (the nearer optic-flow half),
-        'appearance halves' (the plainer appearance half), 'open' (the side evidence),
-        'memory' (the headings seen), 'tie'.
+        The side rule (``turn_direction``, :mod:`.sides`) chooses first where it is
+        ``fixed``; then a chained turn keeps the side ('chain'), and so does a turn within
+        side_memory_s of the last one ('kept'); then the rule ('open', 'memory', or a
+        rule of one's own); where it chooses nothing, the nearer optic-flow half
+        ('halves'), the plainer appearance half ('appearance halves'), else the last side
+        ('tie'). 'fixed' is turn_direction right's.
         """
-        cfg = self.own
-        if cfg.turn_direction == 'right':
-            return -1, 'fixed'
+        cfg, rule = self.own, self.side_rule
+        if rule.fixed:
+            return rule.choose(image, self.last_sign)
         if self.last_sign and chained:
             return self.last_sign, 'chain'
         if self.last_sign and cfg.side_memory_s > 0 and self.turn_end is not None and \
                 t - self.turn_end <= cfg.side_memory_s:
             return self.last_sign, 'kept'
-        if cfg.turn_direction == 'open':
-            if abs(self.evidence.value) > cfg.side_margin:
-                return (-1 if self.evidence.value > 0 else 1), 'open'
-            return (self.last_sign or -1), 'tie'
-        if cfg.turn_direction == 'memory':
-            left, right = remembered
-            if math.isfinite(left) and math.isfinite(right) and \
-                    abs(left - right) > cfg.side_margin:
-                return (-1 if left > right else 1), 'memory'
+        chosen = rule.choose(image, self.last_sign)
+        if chosen is not None:
+            return chosen
         left, right = nearness(image.tau_left), nearness(image.tau_right)
         if math.isfinite(left) and math.isfinite(right) and \
                 abs(left - right) > cfg.side_margin and nearer_half(image) < cfg.side_tau_max:
@@ -431,10 +385,8 @@ class AdaptivePolicy(PolicyBase):
         stale inputs (no image for input_timeout) end a running turn.
         """
         cfg = self.own
-        if image is not None and cfg.turn_direction == 'open':
-            self.evidence.add(image, cfg.side_window_s, cfg.side_entropy_weight)
-        if image is not None and cfg.turn_direction == 'memory':
-            self.memory.add(image)
+        if image is not None:
+            self.side_rule.observe(image)
         learned = image is not None and self.learned(image)
         if self.state == TURNING:
             t_min, t_max, c = self.turn
@@ -463,9 +415,8 @@ class AdaptivePolicy(PolicyBase):
         if gate_blocks(self.rule, image.yaw_rate) and not chained:
             self.gate_blocks += 1
             return Decision(0.0, STRAIGHT, detections=fired, blocked_by_gate=True)
-        remembered = self.memory.sides(0.0, math.radians(cfg.memory_sector_deg)) \
-            if cfg.turn_direction == 'memory' else (math.nan, math.nan)
-        sign, why = self.side(s, image, chained, fired, remembered)
+        self.side_rule.at_turn_start()
+        sign, why = self.side(s, image, chained, fired)
         c = sign * cfg.turn_command
         self.state, self.turn_start = TURNING, s
         self.turn = (cfg.turn_min_s, cfg.turn_max_s, c)
@@ -475,10 +426,7 @@ class AdaptivePolicy(PolicyBase):
         self.chained += chained
         values = {**image.values, 'tau_left': image.tau_left, 'tau_right': image.tau_right,
                   'entropy_left': image.entropy_left, 'entropy_right': image.entropy_right}
-        if cfg.turn_direction == 'open':
-            values['side_evidence'] = self.evidence.value
-        if cfg.turn_direction == 'memory':
-            values['memory_left'], values['memory_right'] = remembered
+        values.update(self.side_rule.values())
         if self.detector is not None:
             values['probability'] = self.probability
         event = Event(t, fired, values, image.stamp, direction_of(c), why)

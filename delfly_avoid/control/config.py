@@ -23,8 +23,41 @@ owns its defaults, in the policy's own module. No rclpy.
 """
 
 from dataclasses import dataclass, field, fields, replace
+import warnings
 
 from ..configs import config_from
+
+
+# the cue selections: the rudder_controller parameters of each (which cues the policy
+# uses); None = no controller and no bridge: the rudder stays with the pilot, who flies
+# straight. Which policy flies is the controller parameter, apart from this.
+CUES = {
+    'both': {'use_optic_flow': True, 'use_appearance': True},
+    'optic_flow': {'use_optic_flow': True, 'use_appearance': False},
+    'appearance': {'use_optic_flow': False, 'use_appearance': True},
+    'none': None,
+}
+# the old spellings, accepted for one release with a warning
+OLD_CUES = {'paper': 'both'}
+
+
+def cue_selection(name, warn=None):
+    """
+    Return the cue selection ``name`` names, else ValueError.
+
+    An old spelling is passed to ``warn`` with the message (default: a FutureWarning).
+    """
+    if name in OLD_CUES:
+        message = (f'the cue selection {name!r} is now {OLD_CUES[name]!r}; the old name '
+                   'goes in the next release')
+        if warn is None:
+            warnings.warn(message, FutureWarning, stacklevel=2)
+        else:
+            warn(message)
+        name = OLD_CUES[name]
+    if name not in CUES:
+        raise ValueError(f'no cue selection {name!r}; the selections: {list(CUES)}')
+    return name
 
 
 def _registry():

@@ -33,8 +33,9 @@ import math
 import numpy as np
 
 from .decisions import NAN
+from ..lens import half_bearing
 
-HALF_OFFSET = math.radians(61.3) / 4   # rad: the centre of an image half off the axis
+HALF_OFFSET = half_bearing()   # rad: the centre of an image half off the axis (the lens's)
 MIN_SEEN = 4                           # fewer observations in a sector: its nearness is NaN
 MAX_NEARNESS = 4.0                     # 1/s: nearer than 0.25 s counts as 0.25 s (noise)
 MAX_GAP_S = 0.5                        # s: a longer gap between images ends the memory

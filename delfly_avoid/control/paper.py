@@ -26,16 +26,16 @@ Its parameters are ``paper.*`` on the rudder_controller node. No rclpy.
 
 from dataclasses import dataclass
 from functools import partial
-import math
 
 from .decisions import Decision, direction_of, Event
 from .policy import (Plugin, PolicyBase, STRAIGHT, TIME_EPS, TURN_MAX_STEP_S, TURN_MAX_STEPS,
                      TURNING)
+from .rules import detect, gate_blocks, Rule  # noqa: F401 (fig. 6's own, in rules.py)
 from ..configs import config_from, field_default
 from ..spec import Param
 
 # The paper's literal values (sec. 4): its thresholds hold for its own dictionary and
-# camera only; config/paper.yaml holds them in params-file form.
+# camera only; config/paper_literal.yaml holds them in params-file form.
 LITERAL = {'tau_max': 2.0, 'tau_sigma_max': 2.0, 'entropy_threshold': 2.2,
            'yaw_rate_gate_deg_s': 12.0, 'turn_sequence': [-0.8, 1.5]}
 
@@ -109,7 +109,7 @@ PARAMS = (
     Param('tau_max', _default('tau_max'),
           'Detection when 0 <= tau_OF < tau_max ... The default is calibrated with '
           'entropy_threshold (the calibration record: tau* = 2 s, FPR <= 0.2, sigma held at '
-          "the paper's 2 s); the paper: 2 s (config/paper.yaml).", lo=0.0,
+          "the paper's 2 s); the paper: 2 s (config/paper_literal.yaml).", lo=0.0,
           hi=100.0, unit='s'),
     Param('tau_sigma_max', _default('tau_sigma_max'),
           '... and sigma_OF < tau_sigma_max (paper: 2 s).', lo=0.0,
@@ -118,7 +118,8 @@ PARAMS = (
           'Detection when TMG entropy < entropy_threshold. '
           'The default is calibrated for the packaged dictionary, with tau_max (its calibration '
           "record: tau* = 2 s, FPR <= 0.2 on simulated approaches); the paper's 2.2 bits "
-          'holds for its own dictionary only (config/paper.yaml).', lo=0.0, hi=32.0, unit='bit'),
+          'holds for its own dictionary only (config/paper_literal.yaml).', lo=0.0, hi=32.0,
+          unit='bit'),
     Param('yaw_rate_gate_deg_s', _default('yaw_rate_gate_deg_s'),
           'A detection starts a turn only when |yaw rate| is '
           'below this (paper: 12 deg/s).', lo=0.0, hi=1000.0, unit='deg/s'),
@@ -128,58 +129,6 @@ PARAMS = (
           '~1.5 s). One parameter, so `ros2 param set` changes it in one step.',
           check=check_turn_sequence),
 )
-
-
-@dataclass(frozen=True)
-class Rule:
-    """Fig. 6's detection rule and yaw gate on one set of thresholds, with the cues in use."""
-
-    tau_max: float
-    tau_sigma_max: float
-    entropy_threshold: float
-    yaw_rate_gate_deg_s: float
-    use_optic_flow: bool = True
-    use_appearance: bool = True
-
-    @classmethod
-    def of(cls, control, thresholds):
-        """Return the rule of a policy's ``thresholds`` under the controller's cues."""
-        return cls(thresholds.tau_max, thresholds.tau_sigma_max, thresholds.entropy_threshold,
-                   thresholds.yaw_rate_gate_deg_s, control.use_optic_flow,
-                   control.use_appearance)
-
-
-def detect(rule, tau, tau_sigma, entropy):
-    """
-    Return the cues whose condition holds (NaN never holds).
-
-    Parameters
-    ----------
-    rule : Rule
-        Thresholds and the cues in use.
-    tau, tau_sigma : float
-        tau_OF and sigma_OF of the image (s).
-    entropy : float
-        TMG of the image (bit).
-
-    Returns
-    -------
-    list of str
-        'optic_flow' and/or 'appearance'.
-
-    """
-    fired = []
-    if rule.use_optic_flow and tau >= 0 and tau < rule.tau_max and \
-            tau_sigma < rule.tau_sigma_max:
-        fired.append('optic_flow')      # comparisons with NaN are False
-    if rule.use_appearance and entropy < rule.entropy_threshold:
-        fired.append('appearance')
-    return fired
-
-
-def gate_blocks(rule, yaw_rate):
-    """Return True when |yaw rate| (rad/s) is at or above the gate (unknown never blocks)."""
-    return math.isfinite(yaw_rate) and abs(math.degrees(yaw_rate)) >= rule.yaw_rate_gate_deg_s
 
 
 def turn_command(steps, elapsed):

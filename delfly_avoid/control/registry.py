@@ -24,11 +24,12 @@ space and the ablation's variants. No rclpy.
 """
 
 from . import adaptive, paper
+from ..plugins import Registry
 
-POLICIES = {plugin.name: plugin for plugin in (
-    paper.PLUGIN,        # fig. 6 exactly
-    adaptive.PLUGIN,     # the turn that picks its side and length
-)}
+POLICIES = Registry('policy')
+POLICIES.add(paper.PLUGIN.name, paper.PLUGIN)          # fig. 6 exactly
+POLICIES.add(adaptive.PLUGIN.name, adaptive.PLUGIN)    # the turn that picks its side and length
+POLICIES.ship()
 DEFAULT = 'adaptive'     # the node's and the cores' default ``controller`` (docs/control.md)
 
 
@@ -42,14 +43,9 @@ def plugin(name):
 
 def register(new):
     """Add a policy (a Plugin) at run time; return it. Its name must be new."""
-    if new.name in POLICIES:
-        raise ValueError(f'a policy called {new.name!r} is registered already')
-    POLICIES[new.name] = new
-    return new
+    return POLICIES.add(new.name, new)
 
 
 def unregister(name):
     """Remove a policy added with :func:`register` (the shipped ones stay)."""
-    if name in (paper.PLUGIN.name, adaptive.PLUGIN.name):
-        raise ValueError(f'{name!r} is a shipped policy')
-    POLICIES.pop(name, None)
+    POLICIES.remove(name)

@@ -48,7 +48,7 @@ from .diagnostics import Diagnostics, Stats, throttled_error
 from .messages import sensor_qos, time_msg
 from .parameters import Parameters
 from .. import topics as T
-from ..capture import Backoff, open_source, source_kind, SourceError
+from ..capture import Backoff, DEFAULT_FOLDER_RATE, open_source, source_kind, SourceError
 from ..images import fill_image_msg
 
 
@@ -97,7 +97,7 @@ class Capture(threading.Thread):
         while not self._halt.is_set():
             try:
                 src = open_source(v['source'], v['width'], v['height'], v['fps'],
-                                  v['rate_hz'] or 30.0)
+                                  v['rate_hz'] or DEFAULT_FOLDER_RATE)
             except SourceError as e:
                 if self.kind != 'device':
                     self.state = f'error: {e}'
@@ -163,7 +163,7 @@ class Capture(threading.Thread):
     def _playback(self, src):
         v = self.v
         self._wait_for_subscriber()
-        rate = v['rate_hz'] or src.rate or 30.0
+        rate = v['rate_hz'] or src.rate or DEFAULT_FOLDER_RATE
         own_times = not v['rate_hz']
         self.state = f'playing: {src.name} at {rate:g} Hz'
         self.node.get_logger().info(f'camera_source: playing {src.kind} {src.name!r} at '
@@ -204,7 +204,8 @@ class CameraSourceNode(Node):
         source = self.params['source']
         if source_kind(source) != 'device':
             try:                    # a file or folder that cannot be read ends the node
-                open_source(source, folder_rate=self.params['rate_hz'] or 30.0).close()
+                rate = self.params['rate_hz'] or DEFAULT_FOLDER_RATE
+                open_source(source, folder_rate=rate).close()
             except SourceError as e:
                 raise StartupError(f'camera_source: {e}') from None
         self._started = True
@@ -216,7 +217,7 @@ class CameraSourceNode(Node):
         """Refuse, once running, a change to a file or folder that cannot be read."""
         if self._started and source_kind(v['source']) != 'device':
             try:
-                open_source(v['source'], folder_rate=v['rate_hz'] or 30.0).close()
+                open_source(v['source'], folder_rate=v['rate_hz'] or DEFAULT_FOLDER_RATE).close()
             except SourceError as e:
                 raise ValueError(str(e)) from None
         return dict(v)

@@ -35,9 +35,10 @@ import cv2
 import numpy as np
 
 from .lighting import Lighting
+from ..lens import FOV_HORIZONTAL_DEG, FOV_VERTICAL_DEG
 
-FOV_H_DEG = 61.3      # MO-S588 camera of the DelFly II (paper sec. 4)
-FOV_V_DEG = 46.0
+FOV_H_DEG = FOV_HORIZONTAL_DEG      # MO-S588 camera of the DelFly II (delfly_avoid.lens)
+FOV_V_DEG = FOV_VERTICAL_DEG
 VIGNETTING = 0.45     # relative light lost in the image corners (a small, cheap lens)
 LIGHT_GRID = 4        # px: the lighting is computed every LIGHT_GRID pixels
 EXPOSURE = 120.0      # gray level the auto-exposure puts the frame's mean at

@@ -48,6 +48,7 @@ from typing import Callable
 import numpy as np
 
 from .geometry import box_walls, distance_to_segments
+from ..plugins import Registry
 
 # the families of the short form generated:SEED, SHORT_FORM[SEED % 5]: fixed for good
 SHORT_FORM = ('box', 'corridor', 'junction', 'hall', 'cluttered')
@@ -87,24 +88,20 @@ class Family:
     height: tuple = (2.4, 3.2)      # m: the ceiling height is drawn from this range
 
 
-_REGISTRY = {}          # name -> Family, in the order registered
+_REGISTRY = Registry('room family')       # name -> Family, in the order registered
 
 
 def register_family(family):
     """Add a room family; its name and salt must be new (ValueError says which is not)."""
-    if family.name in _REGISTRY:
-        raise ValueError(f'a room family {family.name!r} exists already')
     if any(f.salt == family.salt for f in _REGISTRY.values()):
         raise ValueError(f'salt {family.salt} is taken: a new family needs a salt of its own, '
-                         'or it would draw another family\'s rooms')
-    _REGISTRY[family.name] = family
+                         "or it would draw another family's rooms")
+    _REGISTRY.add(family.name, family)
 
 
 def unregister_family(name):
     """Remove a room family (a test's own); the shipped ones stay."""
-    if name in SHORT_FORM:
-        raise ValueError(f'{name!r} is a shipped family')
-    _REGISTRY.pop(name, None)
+    _REGISTRY.remove(name)
 
 
 def families():
@@ -325,6 +322,7 @@ for _family in (Family('box', _box, 0), Family('corridor', _corridor, 1),
                 Family('junction', _junction, 2), Family('hall', _hall, 3, height=(3.0, 4.5)),
                 Family('cluttered', _cluttered, 4)):
     register_family(_family)
+_REGISTRY.ship()
 # the shipped families (the registry may hold more: families())
 FAMILIES = families()
 

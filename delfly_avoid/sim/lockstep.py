@@ -34,6 +34,7 @@ from .metrics import FreeFloor, turning_fraction
 from .vehicle import VehicleConfig
 from .world import load_room, World
 from ..control import ControlConfig, RudderController
+from ..control.config import CUES
 from ..control.memory import HALF_OFFSET
 from ..optic_flow import FlowConfig, OpticFlow
 from ..textons import default_dictionary_path, TextonConfig, TextonDictionary, TextonEntropy
@@ -48,7 +49,7 @@ class FlightConfig:
     duration: float = 60.0
     seed: int = 1
     degradation: float = 0.5
-    cues: str = 'both'                                 # system.CUES
+    cues: str = 'both'                                 # control.config.CUES
     fps: float = 30.0
     vehicle: VehicleConfig = field(default_factory=VehicleConfig)
     control: dict = field(default_factory=dict)       # overrides of rudder_controller params
@@ -174,7 +175,6 @@ def cue_cores(cfg):
     tex_cfg = TextonConfig()
     tex = TextonEntropy(TextonDictionary.load(default_dictionary_path()), cfg.samples,
                         tex_cfg.image_width, tex_cfg.image_height, seed=cfg.seed)
-    from ..system import CUES        # (system.py takes the flight defaults from here)
     ctl = None
     if CUES[cfg.cues] is not None:
         ctl = RudderController(ControlConfig.from_params({**CUES[cfg.cues], **cfg.control}))

@@ -22,7 +22,7 @@ value, and falls back to the pilot (rudder 0: flying straight) when overrides st
 
 import time
 
-from ..mavlink_link import command_to_pwm, mavutil_v2
+from ..mavlink_link import command_to_pwm, loopback, mavutil_v2
 
 UINT16_MAX = 65535
 
@@ -54,7 +54,7 @@ def over_the_radio(command, center=1500, half_range=500):
 class VehicleLink:
     """Poll it every step; ``rudder()`` is what the autopilot puts on the rudder."""
 
-    def __init__(self, connection='udpin:127.0.0.1:14550', system=1, component=1,
+    def __init__(self, connection=loopback('udpin'), system=1, component=1,
                  gcs_system=255, rc_channel=4, pwm_center=1500, pwm_half_range=500,
                  override_timeout=1.0, clock=time.monotonic):
         host = connection.split(':')[1] if ':' in connection else ''

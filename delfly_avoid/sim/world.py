@@ -263,6 +263,9 @@ def load_room(name_or_path):
     return Room(doc)
 
 
+SHIPPED_ROOMS = ('office', 'plain', 'bookshelf')   # the rooms results.md reports on
+
+
 def builtin_rooms():
     """Return the names of the rooms shipped in config/rooms."""
     rooms = config_path('rooms')

@@ -50,6 +50,7 @@ from .cli import rooms as room_arg, seed_range, seeds as seeds_arg
 from .flights import FlightJob, fly_job, fly_many
 from ..control import registry
 from ..sim.metrics import rates
+from ..sim.world import SHIPPED_ROOMS
 
 
 def variants():
@@ -78,7 +79,7 @@ def main(argv=None):
     """Command-line entry point."""
     ap = cli.ArgumentParser('ablation', description=__doc__)
     ap.add_argument('--seeds', type=seeds_arg, default=seeds_arg('9-16'))
-    ap.add_argument('--rooms', nargs='+', default=['office', 'plain', 'bookshelf'])
+    ap.add_argument('--rooms', nargs='+', default=list(SHIPPED_ROOMS))
     cli.flight_arguments(ap)
     ap.add_argument('--jobs', type=cli.positive_int, default=2)
     ap.add_argument('--output', default='ablation_output')

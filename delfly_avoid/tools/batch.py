@@ -71,6 +71,7 @@ from .. import params as P
 from ..sim import generator, metrics
 from ..sim.lockstep import FlightConfig, fly
 from ..sim.metrics import rates
+from ..sim.world import SHIPPED_ROOMS
 from ..system import CUES
 
 EVENT_COLUMNS = ('room', 'label', 'seed', 't', 'direction', 'cues', 'tau', 'tau_sigma',
@@ -266,7 +267,7 @@ def family_table(flights, labels):
 def parser():
     """Return the argument parser."""
     ap = cli.ArgumentParser('batch', description=__doc__)
-    ap.add_argument('--rooms', nargs='+', default=['office', 'plain', 'bookshelf'],
+    ap.add_argument('--rooms', nargs='+', default=list(SHIPPED_ROOMS),
                     help='built-in rooms or room JSON files (default: the three built-in)')
     cli.cues_argument(ap, many=True)
     ap.add_argument('--controllers', nargs='+', default=None,

@@ -15,7 +15,7 @@
 """
 Print docs/nodes.md's topic and parameter tables of every node (from the code).
 
-    python -m delfly_avoid.tools.doc_tables
+    python -m delfly_avoid.tools.doc_tables [--write docs/nodes.md]
 
 test/test_docs.py checks that docs/nodes.md holds exactly these tables; the topics come
 from topics.NODE_TOPICS, the parameters from params.NODES.
@@ -64,8 +64,29 @@ def tables(node):
     return '\n'.join(lines)
 
 
+def rewrite(text):
+    """Return docs/nodes.md's text with every node's tables replaced by the code's."""
+    for node in P.NODES:
+        start = text.index('| direction | topic | type | meaning |', text.index(f'## `{node}`'))
+        params = text.index('| parameter | default | range | meaning |', start)
+        end = params
+        for line in text[params:].split('\n'):
+            if not line.startswith('|'):
+                break
+            end += len(line) + 1
+        text = text[:start] + tables(node) + '\n' + text[end:]
+    return text
+
+
 def main(argv=None):
-    """Print every node's tables."""
+    """Print every node's tables; ``--write PATH`` puts them into docs/nodes.md instead."""
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ['--write'] and len(argv) == 2:
+        with open(argv[1], encoding='utf-8') as f:
+            text = f.read()
+        with open(argv[1], 'w', encoding='utf-8') as f:
+            f.write(rewrite(text))
+        return 0
     for node in P.NODES:
         print(f'### `{node}`\n')
         print(tables(node))

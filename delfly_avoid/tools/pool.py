@@ -145,7 +145,7 @@ def _stop(executor, futures, done, record, grace):
     for future in futures:
         if future not in done and _finished(future):
             done.add(future)
-            record(futures[future], future.result())   # finished before it was stopped
+            record(futures[future], future.result())   # finished before the stop
     for p in workers:
         if p.is_alive():
             with contextlib.suppress(OSError):

@@ -61,6 +61,7 @@ from .cli import rooms as room_arg, seed_range, seeds as seeds_arg
 from .flights import FlightJob, fly_job, fly_many
 from ..sim import generator
 from ..sim.metrics import per_room, rates
+from ..sim.world import SHIPPED_ROOMS
 
 PIP = 'python3 -m pip install "optuna>=4" "dask[distributed]>=2024.1"'
 # the figures of a set of flights (sim.metrics.rates) a trial keeps, also per room
@@ -316,7 +317,7 @@ def parser():
     ap.add_argument('--heldout-seeds', type=seeds_arg, default=seeds_arg('9-16'),
                     help='seeds the tuning never sees, for the final table')
     ap.add_argument('--no-heldout', action='store_true', help='skip the held-out table')
-    ap.add_argument('--rooms', nargs='+', default=['office', 'plain', 'bookshelf'],
+    ap.add_argument('--rooms', nargs='+', default=list(SHIPPED_ROOMS),
                     help='built-in rooms, room JSON files or generated rooms '
                          '(generated:0-199; never of the test range)')
     ap.add_argument('--sample-rooms', type=cli.non_negative_int, default=0, metavar='K',

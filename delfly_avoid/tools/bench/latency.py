@@ -31,6 +31,7 @@ import sys
 import numpy as np
 
 from ..demo import executable, free_udp_port, run_env
+from ...mavlink_link import loopback
 
 
 def main(argv=None):
@@ -45,7 +46,7 @@ def main(argv=None):
                           'paper.turn_sequence:=[-0.8, 0.05]'], env=env,
                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL),
         subprocess.Popen([executable('mavlink_bridge'), '--ros-args', '-p',
-                          f'connection:=udpout:127.0.0.1:{port}'], env=env,
+                          f'connection:={loopback("udpout", port)}'], env=env,
                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL),
     ]
     try:

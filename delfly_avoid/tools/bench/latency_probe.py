@@ -32,7 +32,7 @@ from rclpy.node import Node
 from std_msgs.msg import Header
 
 from ... import topics as T
-from ...mavlink_link import mavutil_v2
+from ...mavlink_link import loopback, mavutil_v2
 from ...nodes.messages import cue_message
 
 SAFE = {'tau': 6.0, 'tau_sigma': 0.5, 'yaw_rate': 0.0, 'entropy': 4.0}
@@ -50,7 +50,7 @@ class LatencyProbe(Node):
         self.cmd_sub = self.create_subscription(
             Vector3Stamped, T.RUDDER, lambda _m: self.commands.append(time.monotonic()), 10)
         self.heartbeats = []                # monotonic receive times of the GCS HEARTBEAT
-        self.peer = mavutil_v2().mavlink_connection(f'udpin:127.0.0.1:{port}',
+        self.peer = mavutil_v2().mavlink_connection(loopback('udpin', port),
                                                     source_system=1)
 
     def _recv(self, blocking=False, timeout=None):

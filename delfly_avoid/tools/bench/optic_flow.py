@@ -39,7 +39,7 @@ def main(argv=None):
     for deg in (0.0, 1.0):
         s = wall_approach(degradation=deg)
         frames = s['frames']
-        for model in ('row_corrected', 'paper'):
+        for model in ('row_corrected', 'raw'):
             times, cv_times = [], []
             for _ in range(args.repeat):
                 of = OpticFlow(FlowConfig(flow_model=model))

@@ -106,8 +106,8 @@ def _make(role, node, opts, latencies):
             node.create_subscription(Vector3Stamped, topic, lambda msg: None, 10)
     elif role == 'bridge':
         os.environ['MAVLINK20'] = '1'
-        from ...mavlink_link import LinkConfig, MavLink
-        link = MavLink(LinkConfig(connection=f'udpout:127.0.0.1:{opts["port"]}'))
+        from ...mavlink_link import LinkConfig, loopback, MavLink
+        link = MavLink(LinkConfig(connection=loopback('udpout', opts['port'])))
         timer = node.create_timer(0.1, lambda: None)
 
         def on_command(msg):

@@ -4,7 +4,7 @@
 # paper's texton dictionary and its DelFly camera only; a threshold for another dictionary
 # or camera comes from `evaluate_cues --calibrate` (docs/evaluation.md). The paper's
 # controller with the calibrated thresholds is one parameter away: controller: paper.
-# Use: rudder_controller --ros-args --params-file config/paper.yaml  (any namespace)
+# Use: rudder_controller --ros-args --params-file config/paper_literal.yaml  (any namespace)
 /**/rudder_controller:
   ros__parameters:
     controller: "paper"

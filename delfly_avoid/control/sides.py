@@ -1,0 +1,231 @@
+# Copyright 2026 delfly_avoid developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The adaptive turn's side rules, as plug-ins: which way a turn goes.
+
+A side rule is a class registered under its name in :data:`SIDE_RULES`;
+``adaptive.turn_direction`` picks one. It owns its state (what it has seen) and its own
+parameter rows, which the adaptive policy puts under its namespace (``adaptive.*``; their
+values are :class:`~.adaptive.AdaptiveConfig`'s fields). The policy asks it, image by image
+and at a turn's start:
+
+* :meth:`SideRule.observe`: every image the policy decides on;
+* :meth:`SideRule.at_turn_start`: once a detection starts a turn (past the yaw gate);
+* :meth:`SideRule.choose`: the side, (sign, why) with sign -1 right / +1 left (REP 103),
+  or None for the policy's own fall-back (the nearer optic-flow half, the plainer
+  appearance half, else the last side): a rule whose :attr:`~SideRule.fixed` is True
+  chooses before a chained or kept side is considered;
+* :meth:`SideRule.values`: what the turn's avoidance/event reports of it;
+* :meth:`SideRule.reset`: stale inputs, time running backwards.
+
+A new rule is one class and one :func:`register_side_rule` line. No rclpy.
+"""
+
+import math
+
+from .memory import HeadingMemory, nearness
+from ..plugins import Registry
+from ..spec import Param
+
+
+class SideRule:
+    """The protocol, and the rule that chooses nothing of its own (``away``)."""
+
+    name = 'away'
+    summary = 'turn away from the nearer image half'
+    defaults = {}             # its own parameters' defaults (AdaptiveConfig takes them)
+    params = ()               # its own rows (Param), under the policy's namespace
+    fixed = False             # chooses before a chained or kept side
+    needs_halves = True       # the decision waits for the image halves
+
+    def __init__(self, cfg):
+        self.cfg = cfg
+
+    def configure(self, cfg):
+        """Take the policy's (new) config; what the rule has seen stays."""
+        self.cfg = cfg
+
+    def observe(self, image):
+        """See one image the policy decides on."""
+
+    def at_turn_start(self):
+        """Take what the turn's side and event need, once a turn starts."""
+
+    def choose(self, image, last_sign):
+        """Return (sign, why), or None for the policy's fall-back."""
+        return None
+
+    def values(self):
+        """Return what the turn's event reports of the rule (name -> value)."""
+        return {}
+
+    def reset(self):
+        """Forget what was seen."""
+
+
+class Right(SideRule):
+    """Always to the right, as the paper's c = -0.8."""
+
+    name = 'right'
+    summary = 'always to the right, as the paper'
+    fixed = True
+    needs_halves = False
+
+    def choose(self, image, last_sign):
+        """Return the right, always."""
+        return -1, 'fixed'
+
+
+class Open(SideRule):
+    """
+    To the side that has looked more open over the recent images.
+
+    Each image's evidence is (nearness left - right, 1/s) + ``side_entropy_weight`` x
+    (TMG right - left, bits), either part left out where a half has none; the average is
+    exponential with time constant ``side_window_s`` on the capture stamps. > 0: the
+    left has been nearer (turn right).
+    """
+
+    name = 'open'
+    summary = 'to the side that has looked more open (both cues, averaged)'
+    defaults = {'side_window_s': 1.0, 'side_entropy_weight': 0.5}
+    params = (
+        Param('side_window_s', defaults['side_window_s'],
+              'Adaptive, turn_direction open: the time constant of the average of the side '
+              'evidence over the recent images.', lo=0.01, hi=60.0, unit='s'),
+        Param('side_entropy_weight', defaults['side_entropy_weight'],
+              'Adaptive, turn_direction open: the weight of the TMG difference of the halves '
+              'against their nearness difference; 0 = optic flow alone.', lo=0.0, hi=100.0,
+              unit='1/(s bit)'),
+    )
+
+    def __init__(self, cfg):
+        super().__init__(cfg)
+        self.reset()
+
+    def reset(self):
+        """Forget the evidence."""
+        self.value, self.stamp = 0.0, None
+
+    def observe(self, image):
+        """Add one image's evidence; an image older than the last one is ignored."""
+        parts = []
+        left, right = nearness(image.tau_left), nearness(image.tau_right)
+        if math.isfinite(left) and math.isfinite(right):
+            parts.append(left - right)
+        h_left, h_right = image.entropy_left, image.entropy_right
+        weight = self.cfg.side_entropy_weight
+        if weight > 0 and math.isfinite(h_left) and math.isfinite(h_right):
+            parts.append(weight * (h_right - h_left))
+        if not parts or (self.stamp is not None and image.stamp <= self.stamp):
+            return
+        dt = 1.0 / 30 if self.stamp is None else image.stamp - self.stamp
+        a = 1.0 - math.exp(-dt / self.cfg.side_window_s)
+        self.value += a * (sum(parts) - self.value)
+        self.stamp = image.stamp
+
+    def choose(self, image, last_sign):
+        """Return the side the evidence holds nearer by more than side_margin, else a tie."""
+        if abs(self.value) > self.cfg.side_margin:
+            return (-1 if self.value > 0 else 1), 'open'
+        return (last_sign or -1), 'tie'
+
+    def values(self):
+        """Return the evidence at the turn's start."""
+        return {'side_evidence': self.value}
+
+
+class Memory(SideRule):
+    """
+    Away from the side seen nearer at the headings of the last ``memory_s``.
+
+    Each half's nearness is kept at the heading it looked at
+    (:class:`~.memory.HeadingMemory`), up to ``memory_sector_deg`` off the heading of
+    now, so a wall just turned away from, now out of view, still counts; where the memory
+    has too little on either side, or the sides differ by no more than ``side_margin``,
+    the policy's fall-back chooses (as ``away``).
+    """
+
+    name = 'memory'
+    summary = 'away from the side seen nearer at the headings of the last seconds'
+    defaults = {'memory_s': 4.0, 'memory_sector_deg': 90.0}
+    params = (
+        Param('memory_s', defaults['memory_s'],
+              "Adaptive, turn_direction memory: how long the image halves' nearness is kept "
+              'by the heading they looked at (the yaw rate integrated on the capture stamps).',
+              lo=0.1, hi=60.0, unit='s'),
+        Param('memory_sector_deg', defaults['memory_sector_deg'],
+              'Adaptive, turn_direction memory: the turn goes away from the side whose '
+              'headings, up to this far off the heading of now, were seen nearer (mean '
+              'nearness, by more than adaptive.side_margin); else as away.',
+              lo=1.0, hi=180.0, unit='deg'),
+    )
+
+    def __init__(self, cfg):
+        super().__init__(cfg)
+        self.memory = HeadingMemory(cfg.memory_s)
+        self.remembered = (math.nan, math.nan)
+
+    def configure(self, cfg):
+        """Take the config; the memory keeps what it holds, for its new horizon."""
+        super().configure(cfg)
+        self.memory.horizon = cfg.memory_s
+
+    def reset(self):
+        """Forget every heading seen."""
+        self.memory.reset()
+
+    def observe(self, image):
+        """Keep the image's halves at the headings they looked at."""
+        self.memory.add(image)
+
+    def at_turn_start(self):
+        """Read the memory's (left, right) nearness (1/s) once, for the side and the event."""
+        self.remembered = self.memory.sides(0.0, math.radians(self.cfg.memory_sector_deg))
+
+    def choose(self, image, last_sign):
+        """Return the side remembered nearer by more than side_margin, else None."""
+        left, right = self.remembered
+        if math.isfinite(left) and math.isfinite(right) and \
+                abs(left - right) > self.cfg.side_margin:
+            return (-1 if left > right else 1), 'memory'
+        return None
+
+    def values(self):
+        """Return the memory's two sides at the turn's start."""
+        return {'memory_left': self.remembered[0], 'memory_right': self.remembered[1]}
+
+
+SIDE_RULES = Registry('side rule')       # name -> SideRule class, in the order registered
+
+
+def register_side_rule(rule):
+    """Add a side rule class under its name (ValueError for a name that is taken)."""
+    return SIDE_RULES.add(rule.name, rule)
+
+
+def unregister_side_rule(name):
+    """Remove a side rule (a test's own); the shipped ones stay."""
+    SIDE_RULES.remove(name)
+
+
+for _rule in (SideRule, Right, Open, Memory):
+    register_side_rule(_rule)
+SIDE_RULES.ship()
+
+
+def rows():
+    """Return every registered rule's own rows, in the order registered."""
+    return tuple(row for rule in SIDE_RULES.values() for row in rule.params)
