@@ -23,7 +23,7 @@ The pieces, in the way of Optuna's examples (a plain objective, the study outsid
   policy registry: only general ones, no room-specific constant;
 * :func:`suggest` draws a trial's parameters from an Optuna trial.
 
-The flights themselves are flight jobs (``tools/flights.py``: one function flies them on
+The flights themselves are flight jobs (``delfly_avoid/runs``: one function flies them on
 a process pool or a ``distributed.Client``).
 
 Optuna is an optional extra (``pip install .[tune]``); nothing here imports it at module

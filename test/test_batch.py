@@ -106,11 +106,11 @@ def _fails_on_seed_2(w):
     return ORIGINAL(w)
 
 
-ORIGINAL = batch._one_inprocess
+ORIGINAL = batch.fly_job
 
 
 def test_an_interrupted_batch_keeps_every_flight_flown(tmp_path, monkeypatch, capsys):
-    monkeypatch.setattr(batch, '_one_inprocess', _fails_on_seed_2)
+    monkeypatch.setattr(batch, 'fly_job', _fails_on_seed_2)
     out = tmp_path / 'b'
     assert batch.main(['--rooms', 'plain', '--cues', 'both', '--seeds', '1,2,3',
                        '--duration', '2', '--jobs', '1', '--engine', 'inprocess',

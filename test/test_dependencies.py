@@ -39,7 +39,7 @@ INDIRECT = {'python3-serial'}
 # package.xml, and only the tuner imports them
 OPTIONAL = {'optuna', 'dask', 'distributed'}
 TUNER = {os.path.join('delfly_avoid', 'tuning.py'),
-         os.path.join('delfly_avoid', 'tools', 'flights.py'),
+         os.path.join('delfly_avoid', 'runs', 'jobs.py'),
          os.path.join('delfly_avoid', 'tools', 'tune_controller.py')}
 
 

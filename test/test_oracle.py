@@ -75,10 +75,11 @@ def test_a_turn_until_the_path_is_clear_runs_past_the_short_turns_longest():
 def test_cues_made_true_are_the_simulators_truth_image_by_image():
     import argparse
     from delfly_avoid.sim.lockstep import cached_room, FlightConfig, fly as fly_cues
+    from delfly_avoid.tools.bench.truth import TruthCues
     from delfly_avoid.tools.bench.truth_cues import truth_set
     room = cached_room('office')
-    true = fly_cues(FlightConfig(room='office', seed=3, duration=4.0,
-                                 truth_cues=('halves', 'tau', 'yaw'))).rows
+    true = fly_cues(FlightConfig(room='office', seed=3, duration=4.0),
+                    TruthCues(('halves', 'tau', 'yaw'))).rows
     speed, half = VehicleConfig().speed, math.radians(61.3) / 4
     for k in range(0, len(true['t']), 7):
         x, y, yaw = true['x'][k], true['y'][k], true['yaw'][k]
@@ -93,8 +94,8 @@ def test_cues_made_true_are_the_simulators_truth_image_by_image():
     assert np.all(true['tau_sigma'] == 0.0)
     assert np.array_equal(true['yaw_rate'], true['yaw_rate_true'])
     # only what is named is replaced: the yaw rate alone leaves tau_OF the camera's
-    yaw_only = fly_cues(FlightConfig(room='office', seed=3, duration=4.0,
-                                     truth_cues=('yaw',))).rows
+    yaw_only = fly_cues(FlightConfig(room='office', seed=3, duration=4.0),
+                        TruthCues(('yaw',))).rows
     assert np.array_equal(yaw_only['yaw_rate'], yaw_only['yaw_rate_true'])
     assert not np.allclose(yaw_only['tau'], true['tau'], equal_nan=True)
     assert truth_set('none') == () and truth_set('yaw,tau') == ('tau', 'yaw')

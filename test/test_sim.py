@@ -310,3 +310,19 @@ def test_hostile_room_files_are_refused_with_a_reason(tmp_path):
     ok = tmp_path / 'ok.json'
     ok.write_text(json.dumps(good))
     assert load_room(str(ok)).segments.shape == load_room('office').segments.shape
+
+
+def test_the_engine_bench_times_flights_and_where_their_time_goes():
+    from delfly_avoid.tools.bench import sim as bench_sim
+    wall, flown = bench_sim.measure(bench_sim.ROOT, [('office', 1, 2.0, 'paper')], 1)
+    assert flown == 2.0 and 0.0 < wall < 120.0
+    shares, wall = bench_sim.stage_shares('office', 1, 2.0, 'adaptive')
+    assert set(shares) == set(bench_sim.STAGES) | {'rest'}
+    assert all(v >= 0.0 for v in shares.values())
+    assert sum(shares.values()) == pytest.approx(1.0, abs=1e-9)
+    # every stage that a flight must run took time: the camera, the cues, the controller
+    for stage in ('render', 'degradation', 'appearance', 'optic flow', 'control', 'vehicle'):
+        assert shares[stage] > 0.0, stage
+    # the methods are the originals again once timed
+    from delfly_avoid.sim.camera import Camera
+    assert Camera.render.__name__ == 'render'

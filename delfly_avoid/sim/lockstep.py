@@ -22,7 +22,7 @@ and faster than real time; it gives the same turns as the nodes in lock-step (a 
 No rclpy.
 """
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 import functools
 import math
 import os
@@ -35,7 +35,6 @@ from .vehicle import VehicleConfig
 from .world import load_room, World
 from ..control import ControlConfig, RudderController
 from ..control.config import CUES
-from ..control.memory import HALF_OFFSET
 from ..optic_flow import FlowConfig, OpticFlow
 from ..textons import default_dictionary_path, TextonConfig, TextonDictionary, TextonEntropy
 from ..timing import RateGate
@@ -55,9 +54,6 @@ class FlightConfig:
     control: dict = field(default_factory=dict)       # overrides of rudder_controller params
     flow: dict = field(default_factory=dict)          # overrides of optic_flow params
     samples: int = TextonConfig.samples
-    # a probe, never a flight mode: these optic-flow cues replaced by the simulator's truth
-    # (TRUTH_CUES; tools/bench/truth_cues.py measures what each cue's errors cost)
-    truth_cues: tuple = ()
 
 
 @dataclass
@@ -112,58 +108,6 @@ def cached_room(name_or_path):
     return _room(name_or_path, stamp)
 
 
-TRUTH_CUES = ('tau', 'halves', 'yaw')
-PATH_HALF_WIDTH = 0.25         # m: the body's path, the side rays' offset
-
-
-def path_distance(room, state, half_width=PATH_HALF_WIDTH):
-    """
-    Return the free distance (m) along the heading of the body's path, not its centre line.
-
-    The least of three parallel rays: the centre line and ``half_width`` m to either side
-    (0: the centre line only).
-    """
-    d = room.distance_ahead(state.x, state.y, state.yaw)
-    if half_width > 0:
-        ox, oy = -math.sin(state.yaw) * half_width, math.cos(state.yaw) * half_width
-        d = min(d, room.distance_ahead(state.x + ox, state.y + oy, state.yaw),
-                room.distance_ahead(state.x - ox, state.y - oy, state.yaw))
-    return d
-
-
-def true_halves(room, x, y, yaw, speed):
-    """
-    Return the true time-to-impact (s) of the left and the right image half at a pose.
-
-    The free distance along each half's centre bearing (yaw +- HALF_OFFSET, one ray cast)
-    times the bearing's cosine (the depth along the optical axis), over the speed.
-    """
-    bearings = (yaw + HALF_OFFSET, yaw - HALF_OFFSET)
-    t, _, _ = room.ray_hits(x, y, [math.cos(b) for b in bearings],
-                            [math.sin(b) for b in bearings])
-    return tuple(float(d) * math.cos(HALF_OFFSET) / speed for d in t)
-
-
-def true_cues(room, vehicle, which):
-    """
-    Return the simulator's truth for the optic-flow cues named in ``which`` (TRUTH_CUES).
-
-    'tau': tau_OF = the time-to-impact of the body's path (:func:`path_distance`, s) and
-    sigma_OF = 0; 'halves': each half's time-to-impact (:func:`true_halves`, s); 'yaw': the
-    true yaw rate (rad/s). A dict of the replaced ones (tau, tau_sigma, tau_left,
-    tau_right, yaw_rate).
-    """
-    s, v = vehicle.state, vehicle.config.speed
-    out = {}
-    if 'tau' in which:
-        out['tau'], out['tau_sigma'] = path_distance(room, s) / v, 0.0
-    if 'halves' in which:
-        out['tau_left'], out['tau_right'] = true_halves(room, s.x, s.y, s.yaw, v)
-    if 'yaw' in which:
-        out['yaw_rate'] = vehicle.total_yaw_rate()
-    return out
-
-
 def cue_cores(cfg):
     """
     Return the cores a flight runs, as the nodes would with their defaults and ``cfg``.
@@ -181,7 +125,7 @@ def cue_cores(cfg):
     return flow, tex, RateGate(tex_cfg.rate_hz), tex_cfg.side_samples, ctl
 
 
-def fly(cfg):
+def fly(cfg, estimate_hook=None):
     """
     Fly one seeded flight in lock-step, without ROS.
 
@@ -190,6 +134,10 @@ def fly(cfg):
     cfg : FlightConfig
         The room, duration (s), seed, degradation, cue selection, frame rate (Hz) and
         the overrides of the rudder_controller and optic_flow parameters.
+    estimate_hook : callable, optional
+        A probe's hook, never a flight mode: ``estimate_hook(room, vehicle, est)`` returns
+        the optic-flow estimate the flight goes on with (the truth-cue probe,
+        ``tools/bench/truth.py``, replaces cues with the simulator's truth there).
 
     Returns
     -------
@@ -217,8 +165,8 @@ def fly(cfg):
         s = vehicle.state
         gray = world.frame
         est = flow.update(gray, t)
-        if cfg.truth_cues:
-            est = replace(est, **true_cues(room, vehicle, cfg.truth_cues))
+        if estimate_hook is not None:
+            est = estimate_hook(room, vehicle, est)
         fresh_entropy = gate.due(t)
         if fresh_entropy:
             entropy, fresh_halves = tex.appearance(gray, side_samples)

@@ -47,9 +47,8 @@ import sys
 
 from . import cli
 from .cli import rooms as room_arg, seed_range, seeds as seeds_arg
-from .flights import FlightJob, fly_job, fly_many
 from ..control import registry
-from ..sim.metrics import rates
+from ..runs import FlightJob, fly_job, fly_many, rates
 from ..sim.world import SHIPPED_ROOMS
 
 
@@ -70,10 +69,6 @@ def variants():
                   for name in registry.POLICIES if name != default]
 
 
-def _fly(item):
-    return fly_job(item[2])
-
-
 @cli.entry_point('ablation')
 def main(argv=None):
     """Command-line entry point."""
@@ -87,7 +82,8 @@ def main(argv=None):
     room_map = room_arg(args.rooms)
     os.makedirs(args.output, exist_ok=True)
     rows = variants()
-    work = [(label, room, FlightJob(source, seed, args.duration, control, args.degradation))
+    work = [FlightJob(source, seed, args.duration, control, args.degradation, name=room,
+                      label=label)
             for label, control in rows
             for room, source in room_map.items() for seed in args.seeds]
     flights = []
@@ -97,12 +93,13 @@ def main(argv=None):
                     'turning_fraction', 'coverage', 'closest_m'])
 
         def record(k, s):
-            label, room, job = work[k]
+            job = work[k]
+            label, room = job.label, job.name
             flights.append((label, room, s))
             w.writerow([label, room, job.seed, s['collisions'], s['collisions_per_min'],
                         s['turning_fraction'], s['coverage'], s['closest_approach_m']])
             f.flush()
-        interrupted = fly_many(_fly, work, record, workers=args.jobs,
+        interrupted = fly_many(fly_job, work, record, workers=args.jobs,
                                desc='ablation flights')
     names = list(room_map)
     print(f'\nin-process, seeds {seed_range(args.seeds)}, {args.duration:g} s flights: '

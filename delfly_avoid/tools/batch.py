@@ -64,13 +64,11 @@ import numpy as np
 
 from . import cli
 from .cli import controller_settings, rooms as room_arg, seed_range, seeds as seeds_arg
-from .flights import fly_many
 from .plot import flight_series, plot_flight
-from .pool import install_worker, WORKER
 from .. import params as P
+from ..runs import FlightJob, fly_job, fly_many, install_worker, rates, WORKER
 from ..sim import generator, metrics
-from ..sim.lockstep import FlightConfig, fly
-from ..sim.metrics import rates
+from ..sim.lockstep import fly
 from ..sim.world import SHIPPED_ROOMS
 from ..system import CUES
 
@@ -95,31 +93,21 @@ def label(controller, cues):
     return controller if cues == 'both' else f'{controller}, {cues}'
 
 
-class Work:
-    """One flight of the batch: room (name, what to load), controller, cues, seed."""
-
-    def __init__(self, room, source, controller, cues, seed, args, control, out):
-        self.room, self.source, self.controller, self.cues = room, source, controller, cues
-        self.seed, self.duration, self.degradation = seed, args.duration, args.degradation
-        self.control = {**control, 'controller': controller}
-        self.label = label(controller, cues)
-        self.family = family_of(room, source)
-        self.folder = os.path.join(out, 'flights',
-                                   f'{room}_{self.label.replace(", ", "_")}_{seed}')
+def job_of(room, source, controller, cues, seed, args, control, out):
+    """Return one flight of the batch: room (its name, what to load), controller, cues, seed."""
+    row = label(controller, cues)
+    return FlightJob(room=source, seed=seed, duration=args.duration,
+                     control={**control, 'controller': controller},
+                     degradation=args.degradation, cues=cues, name=room, label=row,
+                     folder=os.path.join(out, 'flights',
+                                         f'{room}_{row.replace(", ", "_")}_{seed}'),
+                     events=True)
 
 
 def family_of(room, source):
     """Return a room's family: a generated room's (sim.generator), else the room itself."""
     generated = generator.of_spec(source)
     return generated[1] if generated else room
-
-
-def _one_inprocess(w):
-    f = fly(FlightConfig(room=w.source, cues=w.cues, seed=w.seed, duration=w.duration,
-                         degradation=w.degradation, control=w.control))
-    s = f.summary()
-    s['events'] = [{**e, 't': e['stamp']} for e in f.turns]   # sim time from 0
-    return s
 
 
 def _worker_domain(counter, base):
@@ -136,12 +124,9 @@ def _one_nodes(w):
     """Fly through the node processes in lock-step (demo --lockstep); return the summary."""
     from . import demo
     from ..nodes.delfly_sim import LOCKSTEP_EPOCH
-    sets = [f'{k}={json.dumps(v) if isinstance(v, (list, bool)) else v}'
-            for k, v in w.control.items()]
-    opts = demo.parser().parse_args([
-        '--room', w.source, '--cues', w.cues, '--seed', str(w.seed),
-        '--duration', str(w.duration), '--degradation', str(w.degradation),
-        '--output', w.folder, '--lockstep', '--set', *sets])
+    opts = demo.options(room=w.room, cues=w.cues, seed=w.seed, duration=w.duration,
+                        degradation=w.degradation, output=w.folder, lockstep=True,
+                        control=w.control, no_video=True)
     errors = []
     for attempt in (1, 2):          # a flight that fails (a process died) is flown again
         shutil.rmtree(w.folder, ignore_errors=True)
@@ -181,16 +166,17 @@ class Results:
         self._events.flush()
 
     def add(self, w, s):
-        """Record one finished flight (its summary ``s``)."""
-        s.update(room=w.room, label=w.label, controller=w.controller, cues=w.cues,
-                 seed=w.seed, family=w.family)
+        """Record one finished flight (its FlightJob ``w`` and summary ``s``)."""
+        controller, family = w.control['controller'], family_of(w.name, w.room)
+        s.update(room=w.name, label=w.label, controller=controller, cues=w.cues,
+                 seed=w.seed, family=family)
         self.flights.append(s)
-        self._sw.writerow([w.room, w.label, w.controller, w.cues, w.seed, f'{w.duration:g}',
+        self._sw.writerow([w.name, w.label, controller, w.cues, w.seed, f'{w.duration:g}',
                            s['collisions'], s['collisions_per_min'], s['turns_per_min'],
                            s['turning_fraction'], s['coverage'], s['closest_approach_m'],
-                           w.family])
+                           family])
         for e in s['events']:
-            self._ew.writerow([w.room, w.label, w.seed, f'{e["t"]:.6f}',
+            self._ew.writerow([w.name, w.label, w.seed, f'{e["t"]:.6f}',
                                e.get('direction', ''), '+'.join(e['cues'])] +
                               ['' if e.get(k) is None else e[k] for k in EVENT_COLUMNS[6:]])
         self.flush()
@@ -297,7 +283,7 @@ def plan_work(args, room_map, controllers, control, out):
         for controller in controllers:
             for cues in args.cues:
                 for seed in args.seeds:       # cues none: one row, whatever the controller
-                    w = Work(room, source, controller, cues, seed, args, control, out)
+                    w = job_of(room, source, controller, cues, seed, args, control, out)
                     if (room, w.label, seed) not in seen:
                         seen.add((room, w.label, seed))
                         work.append(w)
@@ -321,20 +307,20 @@ def main(argv=None):
     t0 = time.perf_counter()
     results = Results(args.output)
     try:
-        failed, interrupted = fly_all(args, work, results)
+        failed, interrupted = fly_work(args, work, results)
     finally:
         results.close()
     return report(args, results.flights, failed, work, labels, room_map, control,
                   time.perf_counter() - t0, interrupted)
 
 
-def fly_all(args, work, results):
+def fly_work(args, work, results):
     """
     Fly every flight on a process pool, recording each as it finishes.
 
     Returns
     -------
-    failed : list of (Work, list of str)
+    failed : list of (FlightJob, list of str)
         The flights that failed, with why.
     interrupted : bool
         True when Ctrl-C stopped the batch (:func:`.flights.fly_many`).
@@ -355,7 +341,7 @@ def fly_all(args, work, results):
                                initargs=(multiprocessing.Value('i', 0), base),
                                desc='nodes flights')
     else:
-        interrupted = fly_many(_one_inprocess, work, record, workers=args.jobs,
+        interrupted = fly_many(fly_job, work, record, workers=args.jobs,
                                desc='inprocess flights')
     return failed, interrupted
 
@@ -363,7 +349,7 @@ def fly_all(args, work, results):
 def report(args, flights, failed, work, labels, room_map, control, wall, interrupted):
     """Print the outcome and the table, write batch.json and the figures; return the rc."""
     for w, error in failed:
-        print(f'FAILED: {w.room} {w.label} seed {w.seed}: {error}')
+        print(f'FAILED: {w.name} {w.label} seed {w.seed}: {error}')
     inexact = [r for r in flights if r.get('frames_without_answer')]
     for r in inexact:
         print(f'NOT EXACT: {r["room"]} {r["label"]} seed {r["seed"]}: '
@@ -415,17 +401,17 @@ def figures(args, flights, room_map, labels, control):
         if not flown:
             continue
         if args.engine == 'nodes':
-            w = Work(room, source, flown[0]['controller'], flown[0]['cues'], seed, args,
-                     control, os.path.abspath(args.output))
+            w = job_of(room, source, flown[0]['controller'], flown[0]['cues'], seed, args,
+                       control, os.path.abspath(args.output))
             figure = os.path.join(w.folder, 'flight.png')
             if os.path.exists(figure):
                 shutil.copyfile(figure, path)
         else:
             r = flown[0]
-            flown_with = {**control, 'controller': r['controller']}
-            f = fly(FlightConfig(room=source, cues=r['cues'], seed=seed,
-                                 duration=args.duration, degradation=args.degradation,
-                                 control=flown_with))
+            job = job_of(room, source, r['controller'], r['cues'], seed, args, control,
+                         os.path.abspath(args.output))
+            flown_with = job.control
+            f = fly(job.config)
             s = f.summary()
             plot_flight(f.room, flight_series(f), f.turns, f.collisions, path,
                         title=f'lock-step, {room} room, {name}, seed {seed}: {s["turns"]} '

@@ -101,7 +101,7 @@ def plan(opts, out_dir, port):
         if system.runs(spec, opts.cues):
             params = system.resolve(spec, arguments, opts.cues)
             if spec.executable == 'rudder_controller':
-                params.update(controller_settings(getattr(opts, 'set', None) or []))
+                params.update(settings_of(opts))
             # a caller's own settings per executable (the benches: the overlay off)
             params.update((getattr(opts, 'node_params', None) or {}).get(spec.executable, {}))
             if getattr(opts, 'lockstep', False):
@@ -313,10 +313,33 @@ def flown_by(opts):
     """Return what steers the flight: the controller and its cues, or the pilot alone."""
     if system.CUES[opts.cues] is None:
         return 'no controller: the pilot flies straight'
-    chosen = controller_settings(getattr(opts, 'set', None) or []).get('controller')
+    chosen = settings_of(opts).get('controller')
     controller = chosen or P.defaults('rudder_controller')['controller']
     cues = {'both': 'both cues'}.get(opts.cues, f'{opts.cues} cue only')
     return f'{controller} controller, {cues}'
+
+
+def settings_of(opts):
+    """Return the flight's rudder_controller settings: ``--set``'s, then ``opts.control``."""
+    return {**controller_settings(getattr(opts, 'set', None) or []),
+            **(getattr(opts, 'control', None) or {})}
+
+
+def options(**values):
+    """
+    Return the options of a flight as the parser gives them, with ``values`` set.
+
+    ``control`` is a dict of rudder_controller parameters (as ``--set`` gives); the rest
+    are the parser's names (room, seed, cues, duration, degradation, output, lockstep,
+    no_video). What a tool flies through the nodes without building a command line.
+    """
+    opts = parser().parse_args([])
+    unknown = set(values) - set(vars(opts)) - {'control'}
+    if unknown:
+        raise TypeError(f'no flight option {sorted(unknown)}')
+    for name, value in values.items():
+        setattr(opts, name, value)
+    return opts
 
 
 def parser():

@@ -35,9 +35,9 @@ import sys
 import numpy as np
 
 from . import cli
-from .flights import fly_many
 from ..control.decisions import Image
 from ..control.detector import CueHistory, FEATURES, FusedDetector, standardise
+from ..runs import FlightJob, fly_many
 from ..sim import generator
 
 IMAGE_KEYS = ('tau', 'tau_sigma', 'yaw_rate', 'entropy', 'tau_left', 'tau_right',
@@ -78,10 +78,9 @@ def labels(time_to_impact, horizon_s, far_s):
 
 
 def flight_data(job):
-    """Fly one (room, seed, cues) in-process; return its features and time-to-impact."""
-    from ..sim.lockstep import FlightConfig, fly
-    room, seed, cues, duration = job
-    f = fly(FlightConfig(room=room, seed=seed, cues=cues, duration=duration))
+    """Fly one FlightJob in-process; return its features and time-to-impact."""
+    from ..sim.lockstep import fly
+    f = fly(job.config)
     return {'features': features_of_rows(f.rows).astype(np.float32),
             'tti': np.asarray(f.rows['tti_true'], dtype=np.float32)}
 
@@ -195,8 +194,8 @@ def parser():
 
 
 def _jobs(rooms, seeds, cues, duration):
-    return [(spec, seed, c, duration) for spec in rooms.values() for seed in seeds
-            for c in cues]
+    return [FlightJob(spec, seed, duration, cues=c) for spec in rooms.values()
+            for seed in seeds for c in cues]
 
 
 def _refuse_test_range(rooms, option):

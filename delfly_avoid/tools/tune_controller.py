@@ -58,9 +58,8 @@ import time
 
 from . import cli
 from .cli import rooms as room_arg, seed_range, seeds as seeds_arg
-from .flights import FlightJob, fly_job, fly_many
+from ..runs import FlightJob, fly_job, fly_ordered, per_room, rates
 from ..sim import generator
-from ..sim.metrics import per_room, rates
 from ..sim.world import SHIPPED_ROOMS
 
 PIP = 'python3 -m pip install "optuna>=4" "dask[distributed]>=2024.1"'
@@ -183,21 +182,13 @@ def write_trials(study, path):
     return rows
 
 
-def fly_all(client, jobs, bar=None):
+def fly_jobs(client, jobs, bar=None):
     """
     Fly the jobs on the client; return their summaries in job order, whatever order they end.
 
     Ctrl-C (KeyboardInterrupt) stops the flights and goes on up to the study.
     """
-    done = [None] * len(jobs)
-
-    def record(k, summary):
-        done[k] = summary
-        if bar is not None:
-            bar.update(1)
-    if fly_many(fly_job, jobs, record, client=client):
-        raise KeyboardInterrupt
-    return done
+    return fly_ordered(fly_job, jobs, client=client, progress=bar)
 
 
 def reference(args, client, study, rooms=None):
@@ -216,7 +207,7 @@ def reference(args, client, study, rooms=None):
     if todo:
         jobs = [FlightJob(args.room_map[room], seed, args.duration, {'controller': 'paper'},
                           args.degradation) for room in todo for seed in args.seeds]
-        floors = tuning.reference_floors(fly_all(client, jobs))
+        floors = tuning.reference_floors(fly_jobs(client, jobs))
         kept.update({r: list(v) for r, v in floors.items()})
         study.set_user_attr('floors', kept)
         print('against fig. 6 on the training flights: ' + ', '.join(
@@ -259,7 +250,7 @@ def run_study(args, client, study, flights_bar=None):
                                           args.degradation))
                     owner.append(k)
         t0 = time.perf_counter()
-        done_flights = fly_all(client, jobs, flights_bar)
+        done_flights = fly_jobs(client, jobs, flights_bar)
         # in flight order, whatever order they finished in: the same sums every run
         results = [[s for s, o in zip(done_flights, owner) if o == k]
                    for k in range(len(batch))]
@@ -287,7 +278,7 @@ def heldout(args, client, params):
     for label, control in (('paper', {'controller': 'paper'}), ('tuned', params)):
         jobs = [FlightJob(room, seed, args.duration, control, args.degradation)
                 for room in args.heldout_map.values() for seed in args.heldout_seeds]
-        for name, r in per_room(fly_all(client, jobs)).items():
+        for name, r in per_room(fly_jobs(client, jobs)).items():
             rows.append({'room': name, 'controller': label,
                          **{k: r[k] for k in ('collisions_per_min', 'turns_per_min',
                                               'turning_fraction', 'coverage', 'closest_m')},

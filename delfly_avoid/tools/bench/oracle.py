@@ -45,8 +45,9 @@ import sys
 
 import numpy as np
 
+from .truth import path_distance
 from ..cli import rooms as room_specs, seeds as seed_list
-from ...sim.lockstep import cached_room, path_distance
+from ...sim.lockstep import cached_room
 from ...sim.metrics import FreeFloor, turning_fraction
 from ...sim.vehicle import Vehicle, VehicleConfig
 

@@ -20,10 +20,11 @@ What each cue's errors cost: the package's controller with optic-flow cues made 
 Every flight is the in-process lock-step flight of ``batch --engine inprocess`` (the
 same camera, texton entropy, controller and vehicle), except that the named optic-flow
 cues are replaced, image by image, by the simulator's truth
-(:func:`delfly_avoid.sim.lockstep.true_cues`): ``tau`` (tau_OF on the body's path,
-sigma_OF 0), ``halves`` (each image half's time-to-impact, which the side and the
-heading memory use), ``yaw`` (the yaw rate, which the gate and the memory's headings
-use); ``none`` flies the cues as they are. The TMG entropy is always the camera's.
+(:func:`delfly_avoid.tools.bench.truth.true_cues`, the flight's estimate hook):
+``tau`` (tau_OF on the body's path, sigma_OF 0), ``halves`` (each image half's
+time-to-impact, which the side and the heading memory use), ``yaw`` (the yaw rate, which
+the gate and the memory's headings use); ``none`` flies the cues as they are. The TMG
+entropy is always the camera's.
 A probe, never a flight mode: it says which cue a better estimate would pay off on.
 It prints one row per truth set: collisions a minute (mean over rooms, 90th-percentile
 and worst room), turning fraction and coverage. The figures are in docs/results.md.
@@ -35,10 +36,9 @@ import sys
 import numpy as np
 
 from .oracle import markdown
+from .truth import TRUTH_CUES, TruthCues
 from ..cli import controller_settings, rooms as room_specs, seeds as seed_list
-from ..flights import fly_many
-from ...sim.lockstep import FlightConfig, fly, TRUTH_CUES
-from ...sim.metrics import per_room, rates
+from ...runs import FlightJob, fly_job, fly_ordered, per_room, rates
 
 
 def truth_set(text):
@@ -51,22 +51,12 @@ def truth_set(text):
     return names
 
 
-def _fly(job):
-    spec, seed, truth, control, duration = job
-    return fly(FlightConfig(room=spec, seed=seed, duration=duration, control=control,
-                            truth_cues=truth)).summary()
-
-
 def table(rooms, seeds, truths, control=None, duration=60.0, jobs=2):
     """Return one row per truth set: collisions a minute (mean, p90, worst room), etc."""
-    work = [(spec, seed, truth, dict(control or {}), duration)
+    work = [FlightJob(spec, seed, duration, dict(control or {}),
+                      estimate_hook=TruthCues(truth))
             for truth in truths for spec in rooms for seed in seeds]
-    results = [None] * len(work)
-
-    def record(k, result):
-        results[k] = result
-    if fly_many(_fly, work, record, workers=jobs, desc='flights'):
-        raise KeyboardInterrupt
+    results = fly_ordered(fly_job, work, workers=jobs)
     rows, per = [], len(rooms) * len(seeds)
     for i, truth in enumerate(truths):
         mine = results[i * per:(i + 1) * per]

@@ -13,21 +13,20 @@
 # limitations under the License.
 
 """
-Flying many flights, one way for every tool: flight jobs on processes or on Dask.
+Flight jobs, and flying many of them on processes or on Dask.
 
-* :class:`FlightJob` is one in-process flight to fly: room, seed, duration, the
-  rudder_controller parameters, the cues, the degradation;
-* :func:`fly_job` flies one (``sim/lockstep.py``) and returns its summary: the unit of
-  work a process-pool worker or a Dask worker runs;
+* :class:`FlightJob` is the one record of a flight to fly: room, seed, duration, the
+  rudder_controller parameters, the cues, the degradation; what a tool calls it (its
+  room's name, its row's label, its output folder); a probe's estimate hook;
+* :func:`fly_job` flies one in-process (``sim/lockstep.py``) and returns its summary: the
+  unit of work a process-pool worker or a Dask worker runs;
 * :func:`fly_many` flies a list of items with a function of one item, on a process pool
   here (``workers`` processes, Ctrl-C stops them at once and keeps what finished:
   :mod:`.pool`) or on a ``distributed.Client`` when one is given (a ``LocalCluster`` on
   127.0.0.1, or a real cluster's scheduler), and hands each result to ``record`` as it
-  finishes.
+  finishes; :func:`fly_ordered` returns the results in the items' order.
 
-``batch`` (both engines), ``ablation`` and ``tune_controller`` fly their flights through
-:func:`fly_many`; the figures of a set of flights are ``sim.metrics.rates`` and
-``per_room``. Dask is imported only when a client is given.
+Dask is imported only when a client is given.
 """
 
 from concurrent.futures import ProcessPoolExecutor
@@ -40,23 +39,36 @@ from ..sim.lockstep import FlightConfig
 
 @dataclass(frozen=True)
 class FlightJob:
-    """One in-process flight: where (a room name or file), which seed, how, flown by what."""
+    """One flight: where (a room name or file), which seed, how, flown by what."""
 
     room: str
     seed: int
     duration: float = FlightConfig.duration            # s
     control: dict = field(default_factory=dict)        # rudder_controller parameters
     degradation: float = FlightConfig.degradation
-    cues: str = FlightConfig.cues                      # system.CUES
+    cues: str = FlightConfig.cues                      # control.config.CUES
+    name: str = ''               # the room's name in a tool's tables ('' = the room)
+    label: str = ''              # the row it belongs to (batch: controller and cues)
+    folder: str = ''             # where a flight through the nodes writes its output
+    events: bool = False         # the summary carries the turns, at sim time from 0
+    estimate_hook: object = None  # a probe's picklable hook (sim.lockstep.fly)
+
+    @property
+    def config(self):
+        """Return the in-process flight's FlightConfig."""
+        return FlightConfig(room=self.room, seed=self.seed, duration=self.duration,
+                            degradation=self.degradation, control=dict(self.control),
+                            cues=self.cues)
 
 
 def fly_job(job):
     """Fly one job in-process (lock-step); return its summary, the seed included."""
     from ..sim.lockstep import fly
-    f = fly(FlightConfig(room=job.room, seed=job.seed, duration=job.duration,
-                         degradation=job.degradation, control=dict(job.control),
-                         cues=job.cues))
-    return {**f.summary(), 'seed': job.seed}
+    f = fly(job.config, job.estimate_hook)
+    summary = {**f.summary(), 'seed': job.seed}
+    if job.events:
+        summary['events'] = [{**e, 't': e['stamp']} for e in f.turns]
+    return summary
 
 
 def _indexed(one, pair):
@@ -99,6 +111,25 @@ def fly_many(one, items, record, client=None, workers=2, initializer=None, inita
                                initargs=initargs)
     return fly_on_pool(pool, functools.partial(_indexed, one), list(enumerate(items)),
                        lambda _pair, result: record(*result), desc)
+
+
+def fly_ordered(one, items, client=None, workers=2, progress=None, desc='flights'):
+    """
+    Fly ``one(item)`` for every item; return the results in the items' order.
+
+    ``progress`` (a tqdm bar, say) gets ``update(1)`` as each one finishes. Ctrl-C stops
+    the flights and raises KeyboardInterrupt.
+    """
+    items = list(items)
+    done = [None] * len(items)
+
+    def record(k, result):
+        done[k] = result
+        if progress is not None:
+            progress.update(1)
+    if fly_many(one, items, record, client=client, workers=workers, desc=desc):
+        raise KeyboardInterrupt
+    return done
 
 
 def _fly_on_client(client, one, items, record):

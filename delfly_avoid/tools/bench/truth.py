@@ -1,0 +1,91 @@
+# Copyright 2026 delfly_avoid developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The simulator's truth for the probes, and the hook that flies on true optic-flow cues.
+
+The free distance on the body's path, the image halves' true time-to-impact.
+
+:class:`TruthCues` is the estimate hook of :func:`delfly_avoid.sim.lockstep.fly` that
+``bench.truth_cues`` flies with (a probe, never a flight mode: the core flight loop only
+calls a hook it is given); ``bench.oracle`` and ``bench.halves`` measure on the same truth.
+"""
+
+from dataclasses import dataclass, replace
+import math
+
+from ...control.memory import HALF_OFFSET
+
+
+TRUTH_CUES = ('tau', 'halves', 'yaw')
+PATH_HALF_WIDTH = 0.25         # m: the body's path, the side rays' offset
+
+
+def path_distance(room, state, half_width=PATH_HALF_WIDTH):
+    """
+    Return the free distance (m) along the heading of the body's path, not its centre line.
+
+    The least of three parallel rays: the centre line and ``half_width`` m to either side
+    (0: the centre line only).
+    """
+    d = room.distance_ahead(state.x, state.y, state.yaw)
+    if half_width > 0:
+        ox, oy = -math.sin(state.yaw) * half_width, math.cos(state.yaw) * half_width
+        d = min(d, room.distance_ahead(state.x + ox, state.y + oy, state.yaw),
+                room.distance_ahead(state.x - ox, state.y - oy, state.yaw))
+    return d
+
+
+def true_halves(room, x, y, yaw, speed):
+    """
+    Return the true time-to-impact (s) of the left and the right image half at a pose.
+
+    The free distance along each half's centre bearing (yaw +- HALF_OFFSET, one ray cast)
+    times the bearing's cosine (the depth along the optical axis), over the speed.
+    """
+    bearings = (yaw + HALF_OFFSET, yaw - HALF_OFFSET)
+    t, _, _ = room.ray_hits(x, y, [math.cos(b) for b in bearings],
+                            [math.sin(b) for b in bearings])
+    return tuple(float(d) * math.cos(HALF_OFFSET) / speed for d in t)
+
+
+def true_cues(room, vehicle, which):
+    """
+    Return the simulator's truth for the optic-flow cues named in ``which`` (TRUTH_CUES).
+
+    'tau': tau_OF = the time-to-impact of the body's path (:func:`path_distance`, s) and
+    sigma_OF = 0; 'halves': each half's time-to-impact (:func:`true_halves`, s); 'yaw': the
+    true yaw rate (rad/s). A dict of the replaced ones (tau, tau_sigma, tau_left,
+    tau_right, yaw_rate).
+    """
+    s, v = vehicle.state, vehicle.config.speed
+    out = {}
+    if 'tau' in which:
+        out['tau'], out['tau_sigma'] = path_distance(room, s) / v, 0.0
+    if 'halves' in which:
+        out['tau_left'], out['tau_right'] = true_halves(room, s.x, s.y, s.yaw, v)
+    if 'yaw' in which:
+        out['yaw_rate'] = vehicle.total_yaw_rate()
+    return out
+
+
+@dataclass(frozen=True)
+class TruthCues:
+    """The estimate hook that replaces the optic-flow cues in ``which`` by the truth."""
+
+    which: tuple
+
+    def __call__(self, room, vehicle, est):
+        """Return ``est`` with the cues named in :attr:`which` made true."""
+        return replace(est, **true_cues(room, vehicle, self.which)) if self.which else est
