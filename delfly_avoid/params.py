@@ -29,7 +29,7 @@ the two agree. No rclpy in this module.
 from collections.abc import Mapping
 import importlib
 
-from .spec import Param, prefixed, RATE, validate  # noqa: F401 (validate: P.validate)
+from .spec import validate  # noqa: F401 (P.validate: the one check of a value)
 
 # node -> the rows that make it, in order: (module, attribute); a callable attribute is
 # called (the rudder_controller's rows follow the policy registry as it is)

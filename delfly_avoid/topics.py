@@ -53,7 +53,7 @@ SIM_RUDDER = 'sim/rudder'
 # the fixed frame FIXED_FRAME, the frame of sim/pose
 OVERLAY = 'optic_flow/overlay'       # sensor_msgs/Image, bgr8: the camera with the cues drawn
 SIM_ROOM = 'sim/room'                # visualization_msgs/MarkerArray: walls and boxes, latched
-SIM_PATH = 'sim/path'                # nav_msgs/Path: the poses flown so far, at 2 Hz
+SIM_PATH = 'sim/path'                # nav_msgs/Path: the poses flown, at 10 Hz, sent at 2 Hz
 SIM_COLLISION_MARKERS = 'sim/collision_markers'   # MarkerArray: every collision so far
 FIXED_FRAME = 'map'
 
@@ -192,8 +192,9 @@ NODE_TOPICS = {
         ('pub', SIM_ROOM, 'visualization_msgs/MarkerArray', 'the room for a viewer (frame '
          'map, latched: transient local): each wall of the room file a thin CUBE (ns walls), '
          'each box a floor-to-ceiling CUBE (ns boxes)'),
-        ('pub', SIM_PATH, 'nav_msgs/Path', 'the poses flown so far (frame map), every 0.5 s '
-         'of sim time and at the end of the flight; latched'),
+        ('pub', SIM_PATH, 'nav_msgs/Path', 'the poses flown so far (frame map), one every '
+         '0.1 s of flight, the newest 5 min; sent every 0.5 s of sim time and at the end of '
+         'the flight; latched'),
         ('pub', SIM_COLLISION_MARKERS, 'visualization_msgs/MarkerArray', 'every collision so '
          'far as a red SPHERE (ns collisions, frame map), on each collision; latched'),
         ('pub', CLOCK, 'rosgraph_msgs/Clock', 'lockstep only: sim time, before each frame '

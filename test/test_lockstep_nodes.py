@@ -334,10 +334,12 @@ def test_the_path_is_the_flights_poses(flights):
                      p.pose.position.y, 2 * math.atan2(p.pose.orientation.z,
                                                        p.pose.orientation.w))
                     for p in path.poses])
-    # the last path holds the whole flight: every pose of sim/pose, in order
-    assert got.shape == pose.shape
-    assert np.array_equal(got[:, :3], pose[:, :3])
-    assert np.allclose(got[:, 3], pose[:, 3], atol=1e-12)
+    # the last path holds the whole flight at 10 Hz: every third pose of sim/pose (30 Hz),
+    # from the first, each the same pose at the same stamp
+    want = pose[::3]
+    assert got.shape == want.shape
+    assert np.array_equal(got[:, :3], want[:, :3])
+    assert np.allclose(got[:, 3], want[:, 3], atol=1e-12)
 
 
 def test_the_collision_markers_are_the_collisions(flights):

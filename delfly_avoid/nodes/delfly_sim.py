@@ -56,7 +56,8 @@ LOCKSTEP_EPOCH = 1.0       # s: sim time of the first lock-step frame (0 means "
 RUDDER_FROM = 'the rudder is now with the'
 RESEND = 0.25              # s (wall clock): a lock-step frame not yet answered goes again
 PATH_PERIOD = 0.5          # s (sim time): sim/path goes out this often, and at the end
-PATH_POSES = 18000         # the newest poses sim/path holds (10 min at 30 Hz)
+PATH_RATE_HZ = 10.0        # the poses sim/path keeps: one a 0.1 s of flight ...
+PATH_POSES = 3000          # ... the newest 3000 (5 min): a message costs ~7 ms to send then
 
 
 class DelflySimNode(Node):
@@ -274,7 +275,8 @@ class DelflySimNode(Node):
         pose.pose.orientation.z = math.sin(s.yaw / 2)
         pose.pose.orientation.w = math.cos(s.yaw / 2)
         self.pub_pose.publish(pose)
-        self._path.append(pose)
+        if world.frames % max(1, round(self.params['camera_rate_hz'] / PATH_RATE_HZ)) == 0:
+            self._path.append(pose)
         if world.t - self._path_sent >= PATH_PERIOD - 1e-9:
             self._publish_path()
         self.pub_tti.publish(Float32(data=world.vehicle.time_to_impact()))

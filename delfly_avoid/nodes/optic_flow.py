@@ -46,7 +46,7 @@ class OpticFlowNode(Node):
         self.stats = Stats()
         self.last = None
         self.params = Parameters(self, 'optic_flow', self._prepare, self._apply)
-        self.flow = OpticFlow(self.params.prepared[0])
+        self.flow = self.params.prepared[0]
         self.pub = self.create_publisher(Vector3Stamped, T.FLOW, 10)
         self.pub_sides = self.create_publisher(Vector3Stamped, T.FLOW_SIDES, 10)
         self.input = ImageInput(self, self.stats, self._on_frame)
@@ -57,14 +57,12 @@ class OpticFlowNode(Node):
     def _prepare(v):
         if v['min_features'] > v['max_features']:
             raise ValueError('min_features must not exceed max_features')
-        cfg = FlowConfig.from_params(v)
-        OpticFlow(cfg)                      # a config the estimator refuses is refused here
-        return cfg, config_of(v)
+        return OpticFlow(FlowConfig.from_params(v)), config_of(v)
 
     def _apply(self, prepared, changed):
-        cfg, overlay = prepared
+        flow, overlay = prepared
         if changed - OVERLAY_NAMES:
-            self.flow = OpticFlow(cfg)      # a new config restarts tracking
+            self.flow = flow                # a new config restarts tracking
         self.overlay.configure(overlay)     # the overlay alone changes nothing of the cues
 
     def _on_frame(self, gray, t, msg):
