@@ -326,3 +326,44 @@ def test_the_engine_bench_times_flights_and_where_their_time_goes():
     # the methods are the originals again once timed
     from delfly_avoid.sim.camera import Camera
     assert Camera.render.__name__ == 'render'
+
+
+def test_the_distance_flown_leaves_the_relaunches_out():
+    from delfly_avoid.sim.metrics import distance_flown
+    t = np.arange(0, 60, 1 / 30)
+    x = 0.6 * t                                   # 60 s at 0.6 m/s: 36 m
+    assert distance_flown(x, np.zeros_like(x)) == pytest.approx(36.0 - 0.6 / 30, rel=1e-9)
+    x2 = x.copy()
+    x2[900:] -= 5.0                               # caught and launched again 5 m back
+    assert distance_flown(x2, np.zeros_like(x)) == pytest.approx(36.0 - 2 * 0.6 / 30,
+                                                                 rel=1e-9)
+
+
+def test_circling_is_the_time_spent_within_a_metre_for_ten_seconds():
+    from delfly_avoid.sim.metrics import circling_fraction
+    t = np.arange(0, 60, 1 / 30)
+    assert circling_fraction(t, 0.6 * t, 0 * t) == 0.0                  # straight on
+    assert circling_fraction(t, 0 * t, 0 * t) == 1.0                    # held in place
+    # 30 s round a circle of 0.5 m radius, then 30 s straight out at 0.6 m/s
+    w = 0.6 / 0.5
+    circle = t < 30
+    x = np.where(circle, 0.5 * np.cos(w * t), 0.5 + 0.6 * (t - 30))
+    y = np.where(circle, 0.5 * np.sin(w * t), 0.0)
+    share = circling_fraction(t, x, y)
+    assert 0.5 <= share <= 0.5 + 1.5 / 60, share      # the circle, and at most 1.5 s more
+    # a circle of 1.5 m radius is flying round a room, not circling
+    assert circling_fraction(t, 1.5 * np.cos(0.4 * t), 1.5 * np.sin(0.4 * t)) == 0.0
+    assert circling_fraction(t[:200], 0 * t[:200], 0 * t[:200]) == 0.0  # under 10 s
+
+
+def test_a_flights_measures_and_their_rates():
+    from delfly_avoid.sim.metrics import rates
+    f = fly(FlightConfig(room='office', duration=6.0, seed=4))
+    m = f.measures()
+    assert 0.5 * 6.0 * 0.6 < m['distance_m'] <= 6.0 * VehicleConfig().speed + 1e-9
+    assert 0.0 <= m['circling_fraction'] <= 1.0
+    s = {**f.summary(), **m}
+    r = rates([s, {**s, 'collisions': s['collisions'] + 1}])
+    assert r['m_per_collision'] == pytest.approx(2 * m['distance_m'] /
+                                                 (2 * s['collisions'] + 1))
+    assert 'm_per_collision' not in rates([f.summary()])     # the tables' rates as they were

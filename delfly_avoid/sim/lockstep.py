@@ -30,7 +30,7 @@ import os
 import numpy as np
 
 from .mav_vehicle import over_the_radio
-from .metrics import FreeFloor, turning_fraction
+from .metrics import circling_fraction, distance_flown, FreeFloor, turning_fraction
 from .vehicle import VehicleConfig
 from .world import load_room, World
 from ..control import ControlConfig, RudderController
@@ -85,6 +85,12 @@ class Flight:
             'turning_fraction': round(turning_fraction(r['command']), 4),
             'coverage': round(FreeFloor(self.room).coverage(r['x'], r['y']), 4),
         }
+
+    def measures(self):
+        """Return how the flight went between collisions: metres flown and circling share."""
+        r = self.rows
+        return {'distance_m': round(distance_flown(r['x'], r['y']), 3),
+                'circling_fraction': round(circling_fraction(r['t'], r['x'], r['y']), 4)}
 
 
 @functools.lru_cache(maxsize=8)

@@ -21,7 +21,13 @@ rudder command. ``coverage`` is the share of the room's free floor, in square ce
 ``CELL`` m, that the flight visited: a cell is free floor when its centre lies farther
 than the half-span from every wall and can be reached from the room's start pose without
 crossing one. Works on any room file. :func:`rates` turns the summaries of many flights
-into the figures every table reports (the batch, the ablation, the tuner). No rclpy.
+into the figures every table reports (the batch, the ablation, the tuner).
+
+Two more say how a flight went between collisions: :func:`distance_flown` (m, relaunch
+jumps left out; the literature's metres between collisions) and
+:func:`circling_fraction`, the share of the flight spent in stretches of at least
+``CIRCLE_HOLD_S`` that stay within ``CIRCLE_RADIUS`` of their own mean position (a MAV
+circling in a corner or at the end of a corridor). No rclpy.
 """
 
 from collections import deque
@@ -32,6 +38,9 @@ import numpy as np
 from .vehicle import HALF_SPAN
 
 CELL = 0.5      # m
+JUMP_M = 0.5            # m: a step this long between two frames is a relaunch, not flight
+CIRCLE_RADIUS = 1.0     # m: a stretch that stays within this of its mean position ...
+CIRCLE_HOLD_S = 10.0    # s: ... for at least this long is circling
 
 
 def rates(summaries):
@@ -55,18 +64,72 @@ def rates(summaries):
     """
     minutes = max(sum(s['flight_time_s'] for s in summaries) / 60.0, 1e-9)
     n = max(len(summaries), 1)
-    return {'collisions_per_min': sum(s['collisions'] for s in summaries) / minutes,
-            'turns_per_min': sum(s['turns'] for s in summaries) / minutes,
-            'turning_fraction': sum(s['turning_fraction'] for s in summaries) / n,
-            'coverage': sum(s['coverage'] for s in summaries) / n,
-            'closest_m': min((s['closest_approach_m'] for s in summaries), default=math.nan),
-            'flights': len(summaries)}
+    out = {'collisions_per_min': sum(s['collisions'] for s in summaries) / minutes,
+           'turns_per_min': sum(s['turns'] for s in summaries) / minutes,
+           'turning_fraction': sum(s['turning_fraction'] for s in summaries) / n,
+           'coverage': sum(s['coverage'] for s in summaries) / n,
+           'closest_m': min((s['closest_approach_m'] for s in summaries), default=math.nan),
+           'flights': len(summaries)}
+    if summaries and all('distance_m' in s for s in summaries):   # Flight.measures()
+        collisions = sum(s['collisions'] for s in summaries)
+        distance = sum(s['distance_m'] for s in summaries)
+        out['m_per_collision'] = distance / collisions if collisions else math.inf
+    if summaries and all('circling_fraction' in s for s in summaries):
+        out['circling_fraction'] = sum(s['circling_fraction'] for s in summaries) / n
+    return out
 
 
 def per_room(summaries, key='room'):
     """Return {room: :func:`rates` of its flights}, rooms in the order first flown."""
     rooms = dict.fromkeys(s[key] for s in summaries)
     return {r: rates([s for s in summaries if s[key] == r]) for r in rooms}
+
+
+def distance_flown(x, y, jump=JUMP_M):
+    """Return the length (m) of a track of positions (m), steps longer than ``jump`` left out."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    steps = np.hypot(np.diff(x), np.diff(y))
+    return float(steps[np.isfinite(steps) & (steps <= jump)].sum())
+
+
+def circling_fraction(t, x, y, radius=CIRCLE_RADIUS, hold_s=CIRCLE_HOLD_S):
+    """
+    Return the share of a track's frames that lie in a stretch of circling.
+
+    A stretch of ``hold_s`` s (on the frames' times ``t``) circles when every position in
+    it lies within ``radius`` m of the stretch's mean position; a frame counts when any
+    such stretch holds it. A track shorter than ``hold_s`` never circles.
+
+    Parameters
+    ----------
+    t, x, y : array_like
+        The frames' times (s, evenly spaced) and positions (m).
+    radius : float
+        m.
+    hold_s : float
+        s.
+
+    Returns
+    -------
+    float
+        In [0, 1].
+
+    """
+    t, xy = np.asarray(t, float), np.column_stack([np.asarray(x, float), np.asarray(y, float)])
+    n = len(t)
+    if n < 2:
+        return 0.0
+    w = int(round(hold_s / float(np.median(np.diff(t))))) + 1     # frames in a stretch
+    if w > n:
+        return 0.0
+    windows = np.lib.stride_tricks.sliding_window_view(xy, w, axis=0)   # (n-w+1, 2, w)
+    centre = windows.mean(axis=2, keepdims=True)
+    reach = np.sqrt(((windows - centre) ** 2).sum(axis=1)).max(axis=1)
+    starts = np.flatnonzero(reach <= radius)
+    covered = np.zeros(n + 1, int)
+    np.add.at(covered, starts, 1)
+    np.add.at(covered, starts + w, -1)
+    return float((np.cumsum(covered)[:n] > 0).mean())
 
 
 def turning_fraction(commands):
