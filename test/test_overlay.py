@@ -127,10 +127,12 @@ def test_the_node_publishes_the_overlay_only_when_asked(tester):
         t0 = 20.0
         n = len(overlay)
         send(s['frames'][:6], t0)
-        assert tester.wait_for(lambda: len(overlay) >= n + 6, 10), node.output()
-        msgs = overlay.msgs[-6:]
-        # each overlay carries its camera image's stamp
         want = [image_msg(f, t0 + k / 30).header.stamp for k, f in enumerate(s['frames'][:6])]
+        assert tester.wait_for(lambda: overlay.msgs[-1].header.stamp == want[-1], 10), \
+            node.output()
+        # one overlay per frame, each with its camera image's stamp (a frame of the turn's
+        # pushes still on its way when the turn showed comes before them: left out)
+        msgs = [m for m in overlay.msgs[n:] if m.header.stamp in want]
         assert [m.header.stamp for m in msgs] == want
         m = msgs[-1]
         assert (m.encoding, m.width, m.height) == ('bgr8', 2 * W, 2 * H + BAND_HEIGHT)

@@ -52,8 +52,10 @@ class CueOverlay:
         self.command = NAN
         self.turn = None
         self.published = 0
+        # reliable, so that every viewer matches; a history of 10, so that a recorder or a
+        # viewer that is a moment late loses none (depth 2 lost one of 6 on a loaded CI run)
         self.pub = node.create_publisher(Image, '~/overlay', QoSProfile(
-            history=HistoryPolicy.KEEP_LAST, depth=2, reliability=ReliabilityPolicy.RELIABLE))
+            history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE))
         self.configure(config)
 
     @property
