@@ -108,6 +108,28 @@ def to_gray(msg):
     return np.ascontiguousarray(px.reshape(px.shape[0], -1)[:, 0::2])  # Y U Y V
 
 
+def to_bgr(msg):
+    """
+    Return the message as a BGR uint8 image (a copy): bgr8 and rgb8 in colour, the rest gray.
+
+    Parameters
+    ----------
+    msg : sensor_msgs.msg.Image
+        Any encoding :func:`to_gray` takes.
+
+    Returns
+    -------
+    ndarray, shape (height, width, 3), uint8
+
+    """
+    enc, px = _pixels(msg)
+    if enc in ('bgr8', '8uc3'):
+        return np.array(px, dtype=np.uint8)
+    if enc == 'rgb8':
+        return cv2.cvtColor(np.ascontiguousarray(px), cv2.COLOR_RGB2BGR)
+    return cv2.cvtColor(to_gray(msg), cv2.COLOR_GRAY2BGR)
+
+
 def resize_gray(gray, width, height):
     """Resize a gray image to width x height (area filter when shrinking)."""
     if gray.shape[1] == width and gray.shape[0] == height:

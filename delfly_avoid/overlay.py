@@ -34,6 +34,7 @@ import cv2
 import numpy as np
 
 from .control.adaptive import AdaptiveConfig
+from .control.memory import nearness
 from .spec import Param
 
 NAN = float('nan')
@@ -126,9 +127,10 @@ def _text(img, text, org, colour=TEXT):
 
 def _nearness_bar(img, x0, x1, tau):
     """Draw a half's nearness (1 / tau, clipped to [0, NEARNESS_MAX]) at the image's top."""
-    if tau is None or not math.isfinite(tau) or tau <= 0:
+    near = nearness(NAN if tau is None else tau)
+    if not near > 0:                     # unknown or receding: no bar
         return
-    frac = min(1.0 / tau, NEARNESS_MAX) / NEARNESS_MAX
+    frac = min(near, NEARNESS_MAX) / NEARNESS_MAX
     width = int(round((x1 - x0) * frac))
     top = BORDER + 2
     cv2.rectangle(img, (x0, top), (x0 + width, top + 5), NEAR, cv2.FILLED)

@@ -116,3 +116,17 @@ def test_a_huge_unknown_encoding_is_quoted_briefly():
     with pytest.raises(ImageError) as e:
         to_gray(msg)
     assert 'unsupported encoding' in str(e.value) and len(str(e.value)) < 400
+
+
+def test_to_bgr_keeps_colour_and_turns_the_rest_gray(gray):
+    bgr = np.random.default_rng(4).integers(0, 256, (4, 6, 3)).astype(np.uint8)
+    enc, step, data = images.from_frame(bgr, 'bgr8')
+    m = SimpleNamespace(height=4, width=6, encoding=enc, is_bigendian=0, step=step, data=data)
+    assert np.array_equal(images.to_bgr(m), bgr)
+    enc, step, data = images.from_frame(bgr, 'rgb8')
+    m = SimpleNamespace(height=4, width=6, encoding=enc, is_bigendian=0, step=step,
+                        data=np.frombuffer(data, np.uint8))      # numpy data, as rosbags gives
+    assert np.array_equal(images.to_bgr(m), bgr)
+    out = images.to_bgr(msg(gray, 'mono8', pad=6))
+    assert out.shape == gray.shape + (3,)
+    assert all(np.array_equal(out[:, :, c], gray) for c in range(3))

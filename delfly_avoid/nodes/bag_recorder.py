@@ -31,7 +31,7 @@ import sys
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
-from .common import run
+from .common import program_args, run
 from .messages import history_qos, sensor_qos
 from .. import topics as T
 from ..bagfiles import flush, recover, RecoveryError
@@ -116,8 +116,7 @@ def recover_main(path):
 
 def main(args=None):
     """Run the bag_recorder node, or ``--recover PATH``."""
-    argv = list(sys.argv if args is None else args)
-    words = argv[:argv.index('--ros-args')] if '--ros-args' in argv else argv
+    words = program_args(args)
     if '--recover' in words:
         k = words.index('--recover')
         if k + 1 >= len(words):

@@ -88,6 +88,12 @@ def default_executor():
     return 'events' if events_available() else 'single'
 
 
+def program_args(argv=None):
+    """Return the program's own arguments: those before ``--ros-args`` (default sys.argv)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    return argv[:argv.index('--ros-args')] if '--ros-args' in argv else argv
+
+
 def executor_name(argv=None):
     """
     Return the executor a node runs on: ``events`` (the default) or ``single``.
@@ -96,9 +102,7 @@ def executor_name(argv=None):
     environment variable ``DELFLY_AVOID_EXECUTOR``, which reaches every node of a
     ``ros2 launch`` at once; without either, :func:`default_executor`.
     """
-    argv = list(sys.argv if argv is None else argv)
-    if '--ros-args' in argv:
-        argv = argv[:argv.index('--ros-args')]
+    argv = program_args(argv)
     name = os.environ.get(EXECUTOR_ENV, '') or None
     for k, word in enumerate(argv):
         if word == '--executor' and k + 1 < len(argv):
@@ -187,9 +191,7 @@ def help_text(name, doc=''):
 
 
 def _asks_for_help(args):
-    argv = list(sys.argv[1:] if args is None else args)
-    if '--ros-args' in argv:
-        argv = argv[:argv.index('--ros-args')]
+    argv = program_args(args)
     return '--help' in argv or '-h' in argv
 
 

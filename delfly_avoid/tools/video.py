@@ -29,6 +29,8 @@ import cv2
 import numpy as np
 
 from .. import topics as T
+from ..images import to_bgr
+from ..sim.metrics import JUMP_M     # a longer step is a relaunch: no line drawn
 
 LEFT_TURN = (255, 120, 0)        # BGR
 RIGHT_TURN = (0, 140, 255)
@@ -37,7 +39,6 @@ PATH = (0, 200, 0)
 WALL = (230, 230, 230)
 MAV = (0, 255, 255)
 BACKGROUND = (30, 30, 30)
-JUMP_M = 0.5                     # a pose this far from the one before is a relaunch: no line
 
 
 class TopView:
@@ -91,19 +92,6 @@ class TopView:
         return img
 
 
-def image_of(msg):
-    """Return a recorded sensor_msgs/Image (rosbags) as a BGR array (bgr8, rgb8 or mono8)."""
-    data = np.frombuffer(bytes(msg.data), np.uint8)
-    h, w, step = int(msg.height), int(msg.width), int(msg.step)
-    rows = data[:h * step].reshape(h, step)
-    if msg.encoding in ('bgr8', 'rgb8'):
-        img = rows[:, :w * 3].reshape(h, w, 3)
-        return img if msg.encoding == 'bgr8' else np.ascontiguousarray(img[:, :, ::-1])
-    if msg.encoding == 'mono8':
-        return cv2.cvtColor(np.ascontiguousarray(rows[:, :w]), cv2.COLOR_GRAY2BGR)
-    raise ValueError(f'no video of {msg.encoding} images')
-
-
 def _frames(bag_path):
     """Yield (stamp s, raw) of the overlay images, else of the camera's, in the bag's order."""
     from rosbags.rosbag2 import Reader
@@ -137,7 +125,7 @@ def write_video(bag_path, room, out_path, pose, turns, collisions, t0, fps=10.0,
     n = max(int(round((end - t0) * fps)), 1)
     source = decoded()
     pending = next(source, None)
-    first = image_of(pending[1]) if pending is not None else np.zeros((240, 320, 3), np.uint8)
+    first = to_bgr(pending[1]) if pending is not None else np.zeros((240, 320, 3), np.uint8)
     h = first.shape[0] + first.shape[0] % 2
     width = first.shape[1] + h + (first.shape[1] + h) % 2
     size = (width, h)
@@ -150,7 +138,7 @@ def write_video(bag_path, room, out_path, pose, turns, collisions, t0, fps=10.0,
         for j in tqdm(range(n), desc='video', unit='frame', disable=None if progress else True):
             t = t0 + j / fps
             while pending is not None and pending[0] <= t + 1e-9:   # the newest image by t
-                panel = image_of(pending[1])
+                panel = to_bgr(pending[1])
                 pending = next(source, None)
             k = int(np.clip(np.searchsorted(pose[:, 0], t, side='right') - 1, 0,
                             max(len(pose) - 1, 0)))
