@@ -43,8 +43,8 @@
     image_height: 120
     # Seed of the sample-position generator; -1 = seeded from the OS.
     random_seed: 0
-    # Random 5x5 samples in each image half for the entropy of the halves (appearance/sides, for the adaptive controller), drawn apart from the TMG's own samples; 0 = no halves.
-    side_samples: 100
+    # Random 5x5 samples in each image half for the entropy of the halves (appearance/halves, for the adaptive controller), drawn apart from the TMG's own samples; 0 = no halves.
+    half_samples: 100
 
 /**/optic_flow:
   ros__parameters:
@@ -99,6 +99,8 @@
     input_timeout: 0.5
     # texton_entropy's rate_hz, for runs that must not depend on message order (the lock-step simulator, replay): the decision of an image waits for that image's own entropy when texton_entropy processes it (the same rate gate on the same stamps). 0 = decide at once on the entropy in hand (real time). [Hz]
     appearance_rate_hz: 0.0
+    # The camera's horizontal field of view, as optic_flow's fov_horizontal_deg: the bearings the image halves look along (the heading memory keeps them there). [deg]
+    fov_horizontal_deg: 61.3
     # The avoidance policy: paper = fig. 6 exactly: the thresholds and the open-loop turn_sequence of paper.*; adaptive = the same cues on thresholds of its own, more detections (a near or a plain image half, optic flow lost) and a full-rudder turn that lasts while the view is not clear, away from the side seen nearer at the headings of the last seconds (turn_direction memory, as shipped), or fixed, or away from the nearer image half; the adaptive.* parameters (docs/control.md).
     controller: "adaptive"
     paper:
@@ -123,7 +125,7 @@
       yaw_rate_gate_deg_s: 34.08
       # Adaptive: detection also when the nearer image half's time-to-impact is below this (a wall beside the path); 0 = off. [s]
       half_tau_max: 1.19
-      # Adaptive: detection also when the TMG entropy of an image half (appearance/sides) is below this and below the other half's by adaptive.side_entropy_margin (a plain surface close up on one side); 0 = off. [bit]
+      # Adaptive: detection also when the TMG entropy of an image half (appearance/halves) is below this and below the other half's by adaptive.side_entropy_margin (a plain surface close up on one side); 0 = off. [bit]
       half_entropy_threshold: 0.0
       # Adaptive: detection also when the optic flow has given no estimate (too few features tracked: a textureless surface filling the view) for this long, on the images' capture stamps; 0 = off. [s]
       flow_lost_s: 0.133

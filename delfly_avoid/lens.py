@@ -13,13 +13,16 @@
 # limitations under the License.
 
 """
-The DelFly's camera geometry, once: its field of view and where the image halves look.
+The DelFly's camera geometry, once: its field of view, where image halves and columns look.
 
 The renderer (``sim/camera.py``), the optic flow (``FlowConfig.fov_horizontal_deg``) and
-the heading memory (``control/memory.py``) take it from here. No rclpy.
+the controller (``ControlConfig.fov_horizontal_deg``: the heading memory keeps each half
+at :func:`half_bearing` of the lens it is given) take it from here. No rclpy.
 """
 
 import math
+
+import numpy as np
 
 FOV_HORIZONTAL_DEG = 61.3     # the MO-S588 camera of the DelFly II (paper sec. 4)
 FOV_VERTICAL_DEG = 46.0
@@ -28,3 +31,15 @@ FOV_VERTICAL_DEG = 46.0
 def half_bearing(fov_horizontal_deg=FOV_HORIZONTAL_DEG):
     """Return the bearing (rad) of an image half's centre off the optical axis: fov / 4."""
     return math.radians(fov_horizontal_deg) / 4
+
+
+def column_bearings(n, fov_horizontal_deg=FOV_HORIZONTAL_DEG):
+    """
+    Return the bearings (rad) of the centres of ``n`` equal image columns, right to left.
+
+    A pinhole lens: a column centre at normalised image position u (-1 = left edge, +1 =
+    right edge) looks along -atan(u tan(fov / 2)) off the axis (REP 103: + = left). In
+    increasing order, as a sensor_msgs/LaserScan lists its ranges from angle_min.
+    """
+    u = (2 * np.arange(n) + 1) / n - 1                          # left to right
+    return -np.arctan(u[::-1] * math.tan(math.radians(fov_horizontal_deg) / 2))

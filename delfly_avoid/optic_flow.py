@@ -42,6 +42,7 @@ import cv2
 import numpy as np
 
 from .configs import config_from, field_default
+from .cues import FlowOutput
 from .images import resize_gray
 from .lens import FOV_HORIZONTAL_DEG
 from .spec import Param, RATE
@@ -201,6 +202,14 @@ class OpticFlow:
         ok = ((st1.ravel() == 1) & (st2.ravel() == 1) & (fb < c.fb_threshold)
               & (p1[:, 0] >= 0) & (p1[:, 0] <= w - 1) & (p1[:, 1] >= 0) & (p1[:, 1] <= h - 1))
         return p0[ok].astype(np.float64), p1[ok].astype(np.float64)
+
+    def output(self, gray, estimate):
+        """
+        Return a frame's estimate as the cue table reads it (:class:`cues.FlowOutput`).
+
+        What the optic_flow node publishes and the in-process engine decides on, the same.
+        """
+        return FlowOutput(gray, estimate, self.config.image_width)
 
     def update(self, gray, t=None):
         """

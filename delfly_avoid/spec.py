@@ -46,6 +46,7 @@ class Param:
     read_only: bool = False
     unit: str = ''
     max_len: Optional[int] = None      # strings / lists; default MAX_STRING / MAX_LIST
+    old: str = ''          # the name it had: a start value under it is taken for one release
 
     @property
     def kind(self):

@@ -37,6 +37,7 @@ import math
 import numpy as np
 
 from .configs import field_default, quote
+from .cues import AppearanceOutput
 from .images import resize_gray
 from .jsonfiles import read_capped, write_atomic
 from .paths import config_path
@@ -54,7 +55,7 @@ class TextonConfig:
     The appearance cue's settings: the texton_entropy node's parameters the core uses.
 
     The paper's values: 13 Hz, s = 100 samples in flight, 160 x 120 frames. ``seed`` seeds
-    the sample positions (-1: from the OS); ``side_samples`` the samples of each image
+    the sample positions (-1: from the OS); ``half_samples`` the samples of each image
     half for the entropy of the halves (0 = none).
     """
 
@@ -63,7 +64,7 @@ class TextonConfig:
     image_width: int = 160         # px
     image_height: int = 120        # px
     random_seed: int = 0
-    side_samples: int = 100
+    half_samples: int = 100
 
 
 class DictionaryError(ValueError):
@@ -327,9 +328,9 @@ class TextonEntropy:
             out.append(entropy_bits(np.bincount(labels, minlength=self.dictionary.n)))
         return tuple(out)
 
-    def appearance(self, gray, side_samples=0):
+    def appearance(self, gray, half_samples=0):
         """
-        Return a frame's TMG and, with ``side_samples``, its halves', resizing it once.
+        Return a frame's TMG and, with ``half_samples``, its halves', resizing it once.
 
         The same numbers as :meth:`entropy` and :meth:`half_entropies` called one after
         the other (each draws from a generator of its own).
@@ -342,7 +343,18 @@ class TextonEntropy:
         """
         img = self.prepare(gray)
         h = entropy_bits(self.histogram(gray, prepared=img))
-        return h, (self._halves(img, side_samples) if side_samples > 0 else None)
+        return h, (self._halves(img, half_samples) if half_samples > 0 else None)
+
+    def output(self, gray, half_samples=0):
+        """
+        Return a frame's appearance as the cue table reads it (:class:`cues.AppearanceOutput`).
+
+        What the texton_entropy node publishes and the in-process engine decides on, one
+        call for both: :meth:`appearance`, with the samples and the dictionary's size.
+        """
+        h, halves = self.appearance(gray, half_samples)
+        return AppearanceOutput(gray, h, halves, self.samples, half_samples,
+                                math.log2(self.dictionary.n))
 
 
 # ----------------------------------------------------------------------------- learning
@@ -541,7 +553,8 @@ PARAMS = (
           'sampling (paper: 120).', lo=8, hi=4096, unit='px'),
     Param('random_seed', _default('random_seed'), 'Seed of the sample-position generator; '
           '-1 = seeded from the OS.', lo=-1, hi=2 ** 31 - 1),
-    Param('side_samples', _default('side_samples'), 'Random 5x5 samples in each image half '
-          'for the entropy of the halves (appearance/sides, for the adaptive controller), '
-          "drawn apart from the TMG's own samples; 0 = no halves.", lo=0, hi=100000),
+    Param('half_samples', _default('half_samples'), 'Random 5x5 samples in each image half '
+          'for the entropy of the halves (appearance/halves, for the adaptive controller), '
+          "drawn apart from the TMG's own samples; 0 = no halves.", lo=0, hi=100000,
+          old='side_samples'),
 )

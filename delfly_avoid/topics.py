@@ -16,28 +16,18 @@
 The topics of the pipeline and the simulator, once: names and message types.
 
 Names are relative, so they follow the node's namespace. Nodes, tools and tests import
-them from here.
+them from here; the cue topics' names, types and fields are the cue table's
+(:mod:`delfly_avoid.cues`).
 """
 
+from . import cues as C
+
 CAMERA = 'camera/image_raw'
-# geometry_msgs/Vector3Stamped, one per camera frame, stamped with that frame's capture
-# stamp: x = tau_OF (s, negative = receding), y = sigma_OF (s), z = yaw rate (rad/s,
-# REP 103); NaN = no estimate. One message, so the three values of a frame stay together.
-FLOW = 'optic_flow/cues'
-# geometry_msgs/Vector3Stamped, one per camera frame, sent just before its optic_flow/cues
-# and with the same header: x = time-to-impact of the left image half (s), y = of the right
-# half (s; negative = receding, NaN = too few vectors there), z = horizontal position of
-# the Focus of Expansion, -1 (left edge) .. +1 (right edge), NaN = none. The adaptive
-# controller detects a near half with it, and with turn_direction away turns from it.
-FLOW_SIDES = 'optic_flow/sides'
-# geometry_msgs/Vector3Stamped, one per processed frame (rate_hz), stamped with that
-# frame's capture stamp: x = TMG entropy (bit), y = samples (0 = all positions),
-# z = log2(textons), the largest entropy the dictionary allows.
-APPEARANCE = 'appearance/cues'
-# geometry_msgs/Vector3Stamped, one per processed frame, sent just before its
-# appearance/cues and with the same header: x = TMG entropy of the left image half, y = of
-# the right half (bit), z = samples per half. A surface close up on one side is plain there.
-APPEARANCE_SIDES = 'appearance/sides'
+# the cue topics, from the cue table (cues.py: each one's message, fields and meaning)
+FLOW = C.FLOW.topic                        # tau_OF, sigma_OF, yaw rate: one per frame
+FLOW_HALVES = C.FLOW_HALVES.topic          # the halves' time-to-impact, the FoE
+APPEARANCE = C.APPEARANCE.topic            # the TMG: one per processed frame
+APPEARANCE_HALVES = C.APPEARANCE_HALVES.topic   # the halves' TMG
 # geometry_msgs/Vector3Stamped: x = rudder command in [-1, 1] (y, z unused), stamped with
 # the capture stamp of the image whose decision it carries
 RUDDER = 'rudder/command'
@@ -66,10 +56,7 @@ HISTORY = {SIM_POSE: 1000, SIM_TIME_TO_IMPACT: 1000, SIM_DISTANCE_AHEAD: 1000,
 
 TYPES = {
     CAMERA: 'sensor_msgs/msg/Image',
-    FLOW: 'geometry_msgs/msg/Vector3Stamped',
-    FLOW_SIDES: 'geometry_msgs/msg/Vector3Stamped',
-    APPEARANCE: 'geometry_msgs/msg/Vector3Stamped',
-    APPEARANCE_SIDES: 'geometry_msgs/msg/Vector3Stamped',
+    **{c.topic: c.message for c in C.TABLE.values()},
     RUDDER: 'geometry_msgs/msg/Vector3Stamped',
     EVENT: 'std_msgs/msg/String',
     SIM_POSE: 'geometry_msgs/msg/PoseStamped',
@@ -84,24 +71,10 @@ TYPES = {
     SIM_COLLISION_MARKERS: 'visualization_msgs/msg/MarkerArray',
 }
 
-# The cue topics' fields: what each field of each geometry_msgs/Vector3Stamped holds, with
-# its unit. docs/nodes.md's topic tables and every node's --help read it from here.
+# What each field of the cue topics and of rudder/command holds, with its unit (the cue
+# topics' from the cue table). docs/nodes.md's topic tables and every node's --help read it.
 FIELDS = {
-    FLOW: (('vector.x', 'tau_OF, the median time-to-impact (s; negative = receding)'),
-           ('vector.y', "sigma_OF, the standard deviation of the vectors' tau (s)"),
-           ('vector.z', 'the yaw rate (rad/s, REP 103: + = left)')),
-    FLOW_SIDES: (('vector.x', 'time-to-impact of the left image half (s; negative = '
-                  'receding, NaN = too few vectors there)'),
-                 ('vector.y', 'time-to-impact of the right image half (s; as vector.x)'),
-                 ('vector.z', 'column of the Focus of Expansion, -1 (left edge) .. +1 '
-                  '(right edge); NaN = none')),
-    APPEARANCE: (('vector.x', 'TMG, the texton-histogram entropy (bit)'),
-                 ('vector.y', 'samples drawn (0 = every position)'),
-                 ('vector.z', 'log2(textons), the largest entropy the dictionary allows '
-                  '(bit)')),
-    APPEARANCE_SIDES: (('vector.x', 'TMG of the left image half (bit)'),
-                       ('vector.y', 'TMG of the right image half (bit)'),
-                       ('vector.z', 'samples per half')),
+    **{c.topic: tuple((f.path, f.meaning) for f in c.fields) for c in C.TABLE.values()},
     RUDDER: (('vector.x', 'rudder command in [-1, 1] (+ = left, REP 103)'),
              ('vector.y', 'unused (0)'), ('vector.z', 'unused (0)')),
 }
@@ -113,9 +86,31 @@ def fields_text(topic):
 
 
 # Every node's topics, for docs/nodes.md (tools/doc_tables.py) and each node's --help:
-# (direction, topic, type, what it holds); the cue topics' fields come from FIELDS.
+# (direction, topic, type, what it holds); the cue topics' rows come from the cue table.
 F32 = 'std_msgs/Float32'
 V3S = 'geometry_msgs/Vector3Stamped'
+# what the rudder_controller does with a cue, by how the synchroniser matches it
+MATCHED = {C.DECIDED: 'one decision per image',
+           C.SAMPLED: 'the newest one stamped at most input_timeout before the image decided'}
+
+
+def _short(typename):
+    return typename.replace('/msg/', '/')
+
+
+def cue_rows(source):
+    """Return the topic rows a source's node publishes, from the cue table, in order."""
+    return [('pub', c.topic, _short(c.message), f'{c.doc}: {c.fields_text()}')
+            for c in C.TABLE.values() if c.source == source]
+
+
+def controller_rows():
+    """Return the rudder_controller's subscriptions: every cue of the table."""
+    return [('sub', c.topic, _short(c.message), f'{c.per} cue {c.name}: ' + MATCHED.get(
+        c.sync, f'of the frame of {c.partner}, matched by its stamp; a decision waits '
+        'for it when the policy needs it')) for c in C.TABLE.values()]
+
+
 NODE_TOPICS = {
     'camera_source': [
         ('pub', CAMERA, 'sensor_msgs/Image', 'mono8 or bgr8, sensor-data QoS; stamped when '
@@ -128,19 +123,13 @@ NODE_TOPICS = {
     'texton_entropy': [
         ('sub', CAMERA, 'sensor_msgs/Image', 'camera frames, sensor-data QoS; '
          'mono8, mono16, rgb8, bgr8, rgba8, bgra8, yuv422 (UYVY), yuv422_yuy2 (YUYV)'),
-        ('pub', APPEARANCE, V3S, "one per processed frame, header = the frame's (stamp, "
-         'frame_id): ' + fields_text(APPEARANCE)),
-        ('pub', APPEARANCE_SIDES, V3S, 'one per processed frame, just before its '
-         'appearance/cues, same header: ' + fields_text(APPEARANCE_SIDES)),
+        *cue_rows('appearance'),
         ('pub', DIAGNOSTICS, 'diagnostic_msgs/DiagnosticArray',
          '1 Hz: rate, processing time, dropped frames'),
     ],
     'optic_flow': [
         ('sub', CAMERA, 'sensor_msgs/Image', 'as texton_entropy; every frame'),
-        ('pub', FLOW, V3S, "one per frame, header = the frame's (stamp, frame_id): "
-         + fields_text(FLOW) + '; NaN = no estimate'),
-        ('pub', FLOW_SIDES, V3S, 'one per frame, just before its optic_flow/cues, same '
-         'header: ' + fields_text(FLOW_SIDES)),
+        *cue_rows('optic_flow'),
         ('pub', OVERLAY, 'sensor_msgs/Image', 'overlay_rate_hz > 0 only (off by default): '
          "bgr8, the frame's header, reliable: the camera image with the tracked vectors "
          "(yellow), the FoE (magenta cross), the halves' nearness (orange bars), tau_OF, "
@@ -153,13 +142,7 @@ NODE_TOPICS = {
          '1 Hz: rate, processing time, tracked vectors'),
     ],
     'rudder_controller': [
-        ('sub', FLOW, V3S, 'the optic-flow cues of one image: one decision per image'),
-        ('sub', FLOW_SIDES, V3S, 'the image halves of the same image (adaptive '
-         'controller, turn_direction away: its decision waits for them)'),
-        ('sub', APPEARANCE_SIDES, V3S, 'the appearance halves of the entropy used '
-         '(adaptive controller: waited for as the halves above)'),
-        ('sub', APPEARANCE, V3S, 'the appearance cue: the newest one stamped at most '
-         'input_timeout before the image decided'),
+        *controller_rows(),
         ('pub', RUDDER, V3S, fields_text(RUDDER) + '; at once for every '
          'image decided and on every change, at least at rate_hz; header.stamp = the capture '
          'stamp of the image whose decision it carries; nothing while the inputs are stale'),

@@ -76,9 +76,9 @@ def replay(controller, stream):
     decisions, events = [], []
     for kind, args in stream:
         if kind == 'flow':
-            controller.update_flow(*args)
+            controller.update('flow', args[0], args[1:])
         elif kind == 'entropy':
-            controller.update_entropy(*args)
+            controller.update('appearance', args[0], args[1:])
         else:
             d = controller.step(args)
             decisions.append([d.command, d.state, d.stamp, d.blocked_by_gate, bool(d.note)])

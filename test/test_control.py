@@ -30,8 +30,8 @@ paper_config = partial(ControlConfig.of, 'paper')
 def feed(ctl, t, **values):
     """Deliver one image taken at t (all its cues), then decide at t."""
     v = dict(SAFE, **values)
-    ctl.update_flow(t, v['tau'], v['tau_sigma'], v['yaw_rate'])
-    ctl.update_entropy(t, v['entropy'])
+    ctl.update('flow', t, (v['tau'], v['tau_sigma'], v['yaw_rate']))
+    ctl.update('appearance', t, (v['entropy'],))
     return ctl.step(t)
 
 
@@ -78,13 +78,13 @@ def test_turn_ends_exactly_after_its_duration():
     assert (d.command, d.state, d.event) == (0.0, 'straight', None)
     d = feed(ctl, 11.52, tau=1.0, tau_sigma=0.5)      # the next image still fires: a turn
     assert d.event is not None and d.command == -0.8 and ctl.turns == 2
-    ctl.update_flow(13.01, 1.0, 0.5, 0.0)     # an image in the turn's last instant ...
+    ctl.update('flow', 13.01, (1.0, 0.5, 0.0))     # an image in the turn's last instant ...
     assert ctl.step(13.01).command == -0.8
     d = ctl.step(13.03)                       # ... is not decided once the turn is over
     assert (d.command, d.event, ctl.turns) == (0.0, None, 2)
     d = feed(ctl, 13.05, tau=5.0)
     assert (d.command, d.state, d.stamp) == (0.0, 'straight', 13.05)
-    ctl.update_flow(14.6, 1.0, 0.5, 0.0)      # a clock that lags the image it decides:
+    ctl.update('flow', 14.6, (1.0, 0.5, 0.0))      # a clock that lags the image it decides:
     d = ctl.step(14.55)                       # the turn starts at the image's stamp
     assert d.event.t == 14.6 and ctl.step(16.1 - 1e-3).command == -0.8
     assert ctl.step(16.1).command == 0.0
@@ -120,7 +120,7 @@ def test_single_cue_modes(use_of, use_app, values, turns):
 
 def test_appearance_only_needs_no_optic_flow_topics():
     ctl = RudderController(paper_config(**PAPER, use_optic_flow=False))
-    ctl.update_entropy(0.0, 1.0)
+    ctl.update('appearance', 0.0, (1.0,))
     d = ctl.step(0.0)
     assert d.command == -0.8 and math.isnan(d.event.values['tau'])
     assert d.event.stamp == 0.0
@@ -141,13 +141,13 @@ def test_stale_inputs_stop_commands_and_abort_the_turn():
     d = ctl.step(0.51)
     assert d.command is None and d.state == 'stale' and set(d.stale) == {
         'optic_flow', 'appearance'}
-    ctl.update_entropy(0.6, 4.0)                         # one cue back is not enough
+    ctl.update('appearance', 0.6, (4.0,))                         # one cue back is not enough
     assert ctl.step(0.6).command is None
     d = feed(ctl, 0.7)
     assert d.command == 0.0 and d.state == 'straight'    # the aborted turn is not resumed
     ctl2 = RudderController(paper_config(**PAPER, use_optic_flow=False))
-    ctl2.update_entropy(0.0, 4.0)
-    ctl2.update_flow(-10.0, 1.0, 0.5, 0.0)               # stale but not required
+    ctl2.update('appearance', 0.0, (4.0,))
+    ctl2.update('flow', -10.0, (1.0, 0.5, 0.0))               # stale but not required
     assert ctl2.step(0.1).command == 0.0
 
 
@@ -156,7 +156,7 @@ def test_sequence_parameter_and_validation():
                        input_timeout=10.0)
     ctl = RudderController(cfg)
     feed(ctl, 0.0, tau=1.0, tau_sigma=0.1)
-    ctl.update_flow(0.05, 5.0, 0.5, 0.0)
+    ctl.update('flow', 0.05, (5.0, 0.5, 0.0))
     assert [ctl.step(t).command for t in (0.1, 0.6, 0.8, 1.01)] == [-1.0, 0.5, 0.0, 0.0]
     assert ctl.state == 'straight'
     for bad in ({'turn_commands': (-0.8,), 'turn_durations': (1.0, 1.0)},
@@ -217,34 +217,34 @@ def test_turn_sequences_are_bounded():
 def test_one_decision_per_image():
     ctl = RudderController(paper_config(**PAPER))
     feed(ctl, 0.0)
-    ctl.update_flow(0.1, 1.0, 0.5, math.radians(20.0))      # fires, but the MAV yaws
+    ctl.update('flow', 0.1, (1.0, 0.5, math.radians(20.0)))      # fires, but the MAV yaws
     d = ctl.step(0.1)
     assert d.blocked_by_gate and d.stamp == 0.1
     for t in (0.11, 0.12, 0.13):          # no new image: no new decision, no new block
         d = ctl.step(t)
         assert (d.command, d.detections, d.blocked_by_gate) == (0.0, [], False)
     assert ctl.gate_blocks == 1
-    ctl.update_flow(0.05, 1.0, 0.5, 0.0)                    # older than one decided: late
+    ctl.update('flow', 0.05, (1.0, 0.5, 0.0))                    # older than one decided: late
     assert ctl.step(0.14).event is None and ctl.sync.late_images == 1
-    ctl.update_flow(0.15, 1.0, 0.5, 0.0)
+    ctl.update('flow', 0.15, (1.0, 0.5, 0.0))
     d = ctl.step(0.15)
     assert d.event is not None and d.event.stamp == 0.15 and d.stamp == 0.15
 
 
 def test_the_entropy_of_a_later_image_is_not_used():
     ctl = RudderController(paper_config(**PAPER))
-    ctl.update_entropy(1.0, 4.0)
-    ctl.update_entropy(1.2, 1.0)          # a later image shows a wall ...
-    ctl.update_flow(1.1, 5.0, 0.5, 0.0)   # ... but this image's newest entropy is 4.0
+    ctl.update('appearance', 1.0, (4.0,))
+    ctl.update('appearance', 1.2, (1.0,))          # a later image shows a wall ...
+    ctl.update('flow', 1.1, (5.0, 0.5, 0.0))   # ... but this image's newest entropy is 4.0
     d = ctl.step(1.2)
     assert d.event is None and d.stamp == 1.1
-    ctl.update_flow(1.2, 5.0, 0.5, 0.0)
+    ctl.update('flow', 1.2, (5.0, 0.5, 0.0))
     d = ctl.step(1.2)
     assert d.event is not None and d.event.values['entropy'] == 1.0
     ctl2 = RudderController(paper_config(**PAPER))
-    ctl2.update_entropy(0.0, 1.0)         # too old for the image of 0.6 s
-    ctl2.update_entropy(0.7, 4.0)
-    ctl2.update_flow(0.6, 5.0, 0.5, 0.0)
+    ctl2.update('appearance', 0.0, (1.0,))         # too old for the image of 0.6 s
+    ctl2.update('appearance', 0.7, (4.0,))
+    ctl2.update('flow', 0.6, (5.0, 0.5, 0.0))
     assert ctl2.step(0.7).event is None
     assert math.isnan(ctl2.entropy_for(0.6)) and ctl2.entropy_for(0.7) == 4.0
 
@@ -271,9 +271,9 @@ def test_reordered_and_dropped_cues_never_mix_images():
     for now, kind, t in deliveries:
         v = images[t]
         if kind == 'flow':
-            ctl.update_flow(t, v['tau'], v['tau_sigma'], v['yaw_rate'])
+            ctl.update('flow', t, (v['tau'], v['tau_sigma'], v['yaw_rate']))
         else:
-            ctl.update_entropy(t, v['entropy'])
+            ctl.update('appearance', t, (v['entropy'],))
             seen_entropy.append(t)
         d = ctl.step(now)
         if not d.detections:
@@ -311,9 +311,10 @@ def _events(images, rate, entropy_first):
     ctl = RudderController(paper_config(**PAPER, appearance_rate_hz=rate))
     events = []
     for t, tau, sigma, yaw, h in images:
-        arrivals = [('flow', (t, tau, sigma, yaw))] + ([('h', (t, h))] if h is not None else [])
-        for kind, args in (reversed(arrivals) if entropy_first else arrivals):
-            (ctl.update_flow if kind == 'flow' else ctl.update_entropy)(*args)
+        arrivals = [('flow', (tau, sigma, yaw))] + ([('appearance', (h,))]
+                                                    if h is not None else [])
+        for kind, values in (reversed(arrivals) if entropy_first else arrivals):
+            ctl.update(kind, t, values)
             d = ctl.step(t)
             if d.event is not None:
                 events.append((d.event.stamp, tuple(d.event.cues)))
@@ -337,11 +338,11 @@ def test_waiting_for_the_due_entropy_makes_decisions_independent_of_arrival_orde
 
 def test_an_entropy_that_never_comes_is_given_up_at_the_next_image():
     ctl = RudderController(paper_config(**PAPER, appearance_rate_hz=13.0))
-    ctl.update_entropy(0.9, 4.0)
-    ctl.update_flow(1.0, 1.0, 0.5, 0.0)       # due, and its entropy is lost
+    ctl.update('appearance', 0.9, (4.0,))
+    ctl.update('flow', 1.0, (1.0, 0.5, 0.0))       # due, and its entropy is lost
     d = ctl.step(1.0)
     assert d.event is None and d.stamp is None and ctl.sync.appearance_waits == 1
-    ctl.update_flow(1.0 + 1 / 30, 1.0, 0.5, 0.0)   # not due: decided with the older entropy
+    ctl.update('flow', 1.0 + 1 / 30, (1.0, 0.5, 0.0))   # not due: decided with the older entropy
     d = ctl.step(1.0 + 1 / 30)
     assert d.event.stamp == 1.0 + 1 / 30 and ctl.sync.appearance_given_up == 1
     assert d.event.values['entropy'] == 4.0
@@ -355,10 +356,10 @@ def test_the_gate_replica_keeps_texton_entropys_phase_when_the_first_flows_are_l
                                             appearance_rate_hz=13.0))
         for k, (t, tau, sigma, yaw, h) in enumerate(images):
             if k >= lost:
-                ctl.update_flow(t, tau, sigma, yaw)
+                ctl.update('flow', t, (tau, sigma, yaw))
                 ctl.step(t)
             if h is not None:
-                ctl.update_entropy(t, h)
+                ctl.update('appearance', t, (h,))
                 ctl.step(t)
         due_after = sum(h is not None for *_, h in images[lost:])
         # every later image with an entropy coming waited for it; none waited in vain

@@ -152,10 +152,10 @@ def fly_entropy_ramp(cfg):
     events = []
     for t in np.arange(90) / 30:
         h = 4.0 - float(t)
-        ctl.update_sides(t, 5.0, 5.0)
-        ctl.update_flow(t, 5.0, 1.0, 0.0)
-        ctl.update_entropy_sides(t, h, h)
-        ctl.update_entropy(t, h)
+        ctl.update('flow_halves', t, (5.0, 5.0))
+        ctl.update('flow', t, (5.0, 1.0, 0.0))
+        ctl.update('appearance_halves', t, (h, h))
+        ctl.update('appearance', t, (h,))
         d = ctl.step(t)
         if d.event is not None:
             events.append(d.event)
@@ -189,7 +189,7 @@ def test_the_features_of_rows_are_the_histories_image_by_image():
     rows['t'] = np.arange(20) / 30
     rows['tau'][5] = np.nan
     h = CueHistory()
-    expect = [h.add(Image(rows['t'][k], *(rows[c][k] for c in train_detector.IMAGE_KEYS)))
+    expect = [h.add(Image(rows['t'][k], **{c: rows[c][k] for c in train_detector.IMAGE_KEYS}))
               for k in range(20)]
     np.testing.assert_array_equal(train_detector.features_of_rows(rows), np.array(expect))
 

@@ -17,10 +17,13 @@
 import math
 
 from delfly_avoid.control import ControlConfig, HeadingMemory, Image, RudderController
-from delfly_avoid.control.memory import HALF_OFFSET, MAX_NEARNESS
+from delfly_avoid.control.memory import MAX_NEARNESS
+from delfly_avoid.lens import half_bearing
 import numpy as np
 import pytest
 from test_policies import AS_PAPER
+
+HALF_OFFSET = half_bearing()
 
 DEG = math.pi / 180
 
@@ -36,6 +39,18 @@ def test_the_heading_is_the_yaw_rate_integrated_on_the_stamps():
     # every left half looked at heading + HALF_OFFSET at its time
     headings = np.array([h for _, h, _ in m.seen])
     assert headings == pytest.approx(0.5 * stamps + HALF_OFFSET, abs=1e-9)
+
+
+def test_the_halves_look_where_the_lens_says():
+    """A 120 deg lens: the halves' centres at +-30 deg, from the controller's setting."""
+    m = HeadingMemory(horizon=10.0)
+    m.add(Image(0.0, fov_horizontal_deg=120.0, yaw_rate=0.0, tau_left=1.0, tau_right=2.0))
+    assert [h for _, h, _ in m.seen] == pytest.approx([30 * DEG, -30 * DEG], abs=1e-12)
+    ctl = RudderController(ControlConfig(fov_horizontal_deg=120.0))
+    ctl.update('appearance', 1.0, (4.0,))
+    ctl.update('flow', 1.0, (9.0, 0.5, 0.0))
+    assert ctl.sync.next_image(1.0).half_bearing == pytest.approx(30 * DEG, abs=1e-12)
+    assert HALF_OFFSET == pytest.approx(61.3 / 4 * DEG, abs=1e-12)     # the DelFly's lens
 
 
 def test_what_was_seen_is_kept_for_the_horizon_and_a_gap_forgets_it():
@@ -92,9 +107,9 @@ def fly_past_a_wall(direction, wall_on):
             sides = (8.0, 2.0)
         if wall_on == 'right':
             sides = sides[::-1]
-        ctl.update_sides(t, *sides)
-        ctl.update_flow(t, 1.0 if t >= 2.0 - 1e-9 else 9.0, 0.3, yaw)
-        ctl.update_entropy(t, 4.0)
+        ctl.update('flow_halves', t, tuple(sides))
+        ctl.update('flow', t, (1.0 if t >= 2.0 - 1e-9 else 9.0, 0.3, yaw))
+        ctl.update('appearance', t, (4.0,))
         d = ctl.step(t)
         if d.event is not None:
             return d.event
@@ -118,8 +133,8 @@ def test_memory_turns_away_from_a_wall_turned_away_from_before(wall_on, turn):
 
 def test_memory_with_too_little_seen_turns_as_away():
     ctl = RudderController(adaptive(turn_direction='memory', side_tau_max=100.0))
-    ctl.update_sides(0.0, 0.5, 5.0)
-    ctl.update_flow(0.0, 1.0, 0.3, 0.0)
-    ctl.update_entropy(0.0, 4.0)
+    ctl.update('flow_halves', 0.0, (0.5, 5.0))
+    ctl.update('flow', 0.0, (1.0, 0.3, 0.0))
+    ctl.update('appearance', 0.0, (4.0,))
     e = ctl.step(0.0).event
     assert (e.direction, e.side_from) == ('right', 'halves')

@@ -104,7 +104,8 @@ def test_cues_made_true_are_the_simulators_truth_image_by_image():
 
 
 def test_the_halves_probe_counts_agreement_with_the_true_halves_and_bearings():
-    from delfly_avoid.control.memory import HALF_OFFSET
+    from delfly_avoid.lens import half_bearing
+    HALF_OFFSET = half_bearing()
     from delfly_avoid.sim.lockstep import Flight, FlightConfig
     from delfly_avoid.tools.bench.halves import free_distances, markdown, measure
     room = single_wall(3.0)

@@ -119,11 +119,11 @@ def test_reordered_and_dropped_cues_never_mix_images_under_either_policy(cfg):
     for now, kind, t in arrivals:
         v = images[t]
         if kind == 'flow':
-            ctl.update_flow(t, v['tau'], v['tau_sigma'], v['yaw_rate'])
+            ctl.update('flow', t, (v['tau'], v['tau_sigma'], v['yaw_rate']))
         elif kind == 'sides':
-            ctl.update_sides(t, *v['sides'])
+            ctl.update('flow_halves', t, tuple(v['sides']))
         else:
-            ctl.update_entropy(t, v['entropy'])
+            ctl.update('appearance', t, (v['entropy'],))
             seen_entropy.append(t)
         d = ctl.step(now)
         if not d.detections:
@@ -145,19 +145,19 @@ def test_reordered_and_dropped_cues_never_mix_images_under_either_policy(cfg):
 def _sides_events(sides_first, stamps, wait=True):
     ctl = RudderController(adaptive(turn_direction='away', turn_min_s=0.1, turn_max_s=0.1))
     # a first image without a wall: until halves have come once, none is waited for
-    ctl.update_entropy(0.5, 4.0)
-    ctl.update_flow(0.5, 9.0, 0.5, 0.0)
-    ctl.update_sides(0.5, 9.0, 9.0)
+    ctl.update('appearance', 0.5, (4.0,))
+    ctl.update('flow', 0.5, (9.0, 0.5, 0.0))
+    ctl.update('flow_halves', 0.5, (9.0, 9.0))
     assert ctl.step(0.5).event is None
     events = []
     for k, t in enumerate(stamps):
         left, right = (0.9, 3.0) if k % 2 else (3.0, 0.9)
-        parts = [('sides', (t, left, right)), ('flow', (t, 1.0, 0.5, 0.0)),
-                 ('entropy', (t, 4.0))]
+        parts = [('flow_halves', (left, right)), ('flow', (1.0, 0.5, 0.0)),
+                 ('appearance', (4.0,))]
         if not sides_first:
             parts = parts[1:] + parts[:1]
-        for kind, args in parts:
-            getattr(ctl, f'update_{kind}')(*args)
+        for name, values in parts:
+            ctl.update(name, t, values)
             d = ctl.step(t)
             if d.event is not None:
                 events.append((d.event.stamp, d.event.direction))
@@ -172,14 +172,14 @@ def test_an_image_waits_for_its_halves_so_the_side_never_depends_on_arrival_orde
     # every turn goes away from the nearer half of its own image
     assert all(d == ('left' if round((s - 1.0) / 0.2) % 2 == 0 else 'right')
                for s, d in first)
-    assert c1.sync.sides_waits == 0 and c2.sync.sides_waits >= len(first)
+    assert c1.sync.halves_waits == 0 and c2.sync.halves_waits >= len(first)
 
 
 def test_halves_never_received_are_not_waited_for():
     """An optic_flow node that sends no halves: the adaptive policy decides without them."""
     ctl = RudderController(adaptive(turn_direction='away'))
-    ctl.update_entropy(1.0, 4.0)
-    ctl.update_flow(1.0, 1.0, 0.5, 0.0)
+    ctl.update('appearance', 1.0, (4.0,))
+    ctl.update('flow', 1.0, (1.0, 0.5, 0.0))
     d = ctl.step(1.0)
     assert d.event is not None and d.event.side_from == 'tie' and d.command == -0.8
 
@@ -212,10 +212,10 @@ def first_turn(frames, **kw):
     ctl = RudderController(adaptive(turn_direction='away', side_tau_max=100.0, **kw))
     for gray, t, _ in frames:
         est = flow.update(gray, t)
-        ctl.update_sides(t, est.tau_left, est.tau_right)
-        ctl.update_flow(t, est.tau, est.tau_sigma, est.yaw_rate)
-        ctl.update_entropy_sides(t, *tex.half_entropies(gray, 100))
-        ctl.update_entropy(t, 4.0)
+        ctl.update('flow_halves', t, (est.tau_left, est.tau_right))
+        ctl.update('flow', t, (est.tau, est.tau_sigma, est.yaw_rate))
+        ctl.update('appearance_halves', t, tuple(tex.half_entropies(gray, 100)))
+        ctl.update('appearance', t, (4.0,))
         d = ctl.step(t)
         if d.event is not None:
             return d
@@ -317,8 +317,8 @@ def test_flow_lost_fires_only_after_a_run_of_images_without_an_estimate_this_lon
     events, commands = [], []
     for k, tau in enumerate(taus):                      # 30 images a second
         t = k / 30
-        ctl.update_flow(t, tau, 0.5 if tau == tau else math.nan, 0.0)
-        ctl.update_entropy(t, 4.0)
+        ctl.update('flow', t, (tau, 0.5 if tau == tau else math.nan, 0.0))
+        ctl.update('appearance', t, (4.0,))
         d = ctl.step(t)
         commands.append(d.command)
         if d.event is not None:
@@ -334,9 +334,9 @@ def test_flow_lost_fires_only_after_a_run_of_images_without_an_estimate_this_lon
 def test_both_halves_plain_is_a_wall_that_fills_the_view_not_a_side():
     ctl = RudderController(adaptive(half_entropy_threshold=0.6, side_entropy_margin=1.0))
     for t, halves in ((0.0, (0.2, 0.3)), (1.0, (0.2, 2.5))):
-        ctl.update_entropy_sides(t, *halves)
-        ctl.update_entropy(t, 4.0)
-        ctl.update_flow(t, 9.0, 0.5, 0.0)
+        ctl.update('appearance_halves', t, tuple(halves))
+        ctl.update('appearance', t, (4.0,))
+        ctl.update('flow', t, (9.0, 0.5, 0.0))
         d = ctl.step(t)
         ctl.step(t + 0.9)
     assert ctl.turns == 1 and d.event.cues == ['half_appearance']
@@ -344,11 +344,11 @@ def test_both_halves_plain_is_a_wall_that_fills_the_view_not_a_side():
 
 def test_a_turn_that_lasts_while_detected_ends_by_its_bound_when_the_cue_never_clears():
     ctl = RudderController(adaptive(turn_min_s=0.5, turn_max_s=2.0, yaw_rate_gate_deg_s=12.0))
-    ctl.update_entropy(0.0, 4.0)
+    ctl.update('appearance', 0.0, (4.0,))
     commands = []
     for t in np.arange(120) / 30:              # the wall never goes away, and the MAV yaws
-        ctl.update_flow(t, 0.8, 0.3, math.radians(0.0 if t == 0.0 else 60.0))
-        ctl.update_entropy(t, 4.0)
+        ctl.update('flow', t, (0.8, 0.3, math.radians(0.0 if t == 0.0 else 60.0)))
+        ctl.update('appearance', t, (4.0,))
         d = ctl.step(t)
         commands.append((t, d.command, d.event is not None))
     turning = [t for t, c, _ in commands if c != 0.0]
@@ -362,8 +362,8 @@ def test_a_turn_ends_at_its_minimum_once_the_cue_clears():
     ends = []
     for t in np.arange(60) / 30:
         tau = 0.8 if t < 0.2 else 6.0           # the view clears 0.2 s into the turn
-        ctl.update_flow(t, tau, 0.3, 0.0)
-        ctl.update_entropy(t, 4.0)
+        ctl.update('flow', t, (tau, 0.3, 0.0))
+        ctl.update('appearance', t, (4.0,))
         ends.append((t, ctl.step(t).command))
     last = max(t for t, c in ends if c != 0.0)
     assert last == pytest.approx(0.5 - 1 / 30, abs=1e-6) and ctl.policy.extended == 0
@@ -378,8 +378,8 @@ def test_a_clear_threshold_keeps_the_turn_going_until_the_view_looks_open(clear,
     commands = []
     for t in np.arange(90) / 30:
         tmg = 2.0 if t < 0.2 else 2.6 if t < 1.2 - 1e-9 else 3.4
-        ctl.update_flow(t, 9.0, 0.3, 0.0)
-        ctl.update_entropy(t, tmg)
+        ctl.update('flow', t, (9.0, 0.3, 0.0))
+        ctl.update('appearance', t, (tmg,))
         commands.append((t, ctl.step(t).command))
     turning = [t for t, c in commands if c != 0.0]
     assert ctl.turns == 1 and turning[0] == 0.0
@@ -395,9 +395,9 @@ def test_the_chain_window_lets_a_wall_still_ahead_start_the_next_turn_to_the_sam
         for t in np.arange(45) / 30:
             yaw = 0.0 if t == 0.0 else math.radians(50.0)
             sides = (0.9, 3.0) if t == 0.0 else (3.0, 0.9)   # the halves swap mid-turn
-            ctl.update_sides(t, *sides)
-            ctl.update_flow(t, 0.8, 0.3, yaw)
-            ctl.update_entropy(t, 4.0)
+            ctl.update('flow_halves', t, tuple(sides))
+            ctl.update('flow', t, (0.8, 0.3, yaw))
+            ctl.update('appearance', t, (4.0,))
             d = ctl.step(t)
             if d.event is not None:
                 events.append((round(t, 3), d.event.direction, d.event.side_from))
@@ -413,14 +413,14 @@ def test_a_turn_soon_after_the_last_keeps_its_side_within_the_memory():
                                     side_memory_s=1.0))
     dirs = []
     for t, sides in ((0.0, (0.9, 3.0)), (0.5, (3.0, 0.9)), (2.0, (3.0, 0.9))):
-        ctl.update_sides(t, *sides)
-        ctl.update_flow(t, 0.8, 0.3, 0.0)
-        ctl.update_entropy(t, 4.0)
+        ctl.update('flow_halves', t, tuple(sides))
+        ctl.update('flow', t, (0.8, 0.3, 0.0))
+        ctl.update('appearance', t, (4.0,))
         d = ctl.step(t)
         dirs.append((d.event.direction, d.event.side_from))
-        ctl.update_sides(t + 0.3, 9.0, 9.0)                 # a clear view: the 0.2 s turn
-        ctl.update_flow(t + 0.3, 9.0, 0.3, 0.0)             # ends at this image
-        ctl.update_entropy(t + 0.3, 4.0)
+        ctl.update('flow_halves', t + 0.3, (9.0, 9.0))           # a clear view: the 0.2 s turn
+        ctl.update('flow', t + 0.3, (9.0, 0.3, 0.0))             # ends at this image
+        ctl.update('appearance', t + 0.3, (4.0,))
         assert ctl.step(t + 0.3).command == 0.0
     assert dirs == [('right', 'halves'), ('right', 'kept'), ('left', 'halves')]
 
@@ -436,8 +436,8 @@ def test_adaptive_parameters_are_checked():
 
 def test_switching_the_controller_starts_the_new_policy_straight():
     ctl = RudderController(paper())
-    ctl.update_entropy(0.0, 0.1)
-    ctl.update_flow(0.0, 1.0, 0.5, 0.0)
+    ctl.update('appearance', 0.0, (0.1,))
+    ctl.update('flow', 0.0, (1.0, 0.5, 0.0))
     assert ctl.step(0.0).state == 'turning'
     ctl.config = adaptive()
     assert ctl.step(0.1).state == 'straight' and type(ctl.policy).__name__ == 'AdaptivePolicy'
@@ -450,11 +450,11 @@ def _open_side(approach, seconds=2.0):
                                     side_entropy_weight=0.5, side_margin=0.05))
     for t in np.arange(int(seconds * 30) + 1) / 30:
         tau_l, tau_r, h_l, h_r = approach(t)
-        ctl.update_sides(t, tau_l, tau_r)
-        ctl.update_entropy_sides(t, h_l, h_r)
+        ctl.update('flow_halves', t, (tau_l, tau_r))
+        ctl.update('appearance_halves', t, (h_l, h_r))
         near = t >= seconds                         # the wall ahead fires at the end
-        ctl.update_flow(t, 1.0 if near else 9.0, 0.3, 0.0)
-        ctl.update_entropy(t, 3.0)
+        ctl.update('flow', t, (1.0 if near else 9.0, 0.3, 0.0))
+        ctl.update('appearance', t, (3.0,))
         d = ctl.step(t)
         if d.event is not None:
             return d.event.direction, d.event.side_from, d.event.values['side_evidence']
@@ -537,10 +537,10 @@ def test_a_side_rule_is_one_class_registered(toy_side_rule):
     events = []
     for k, (left, right) in enumerate(((3.0, 1.0), (3.0, 1.0), (1.0, 3.0))):
         t = float(k)
-        ctl.update_sides(t, math.nan, math.nan)
-        ctl.update_entropy_sides(t, left, right)
-        ctl.update_entropy(t, 0.5)                 # plain: the appearance rule fires
-        ctl.update_flow(t, 9.0, 0.5, 0.0)
+        ctl.update('flow_halves', t, (math.nan, math.nan))
+        ctl.update('appearance_halves', t, (left, right))
+        ctl.update('appearance', t, (0.5,))                 # plain: the appearance rule fires
+        ctl.update('flow', t, (9.0, 0.5, 0.0))
         d = ctl.step(t)
         ctl.step(t + 0.5)                          # the 0.2 s turn ends
         if d.event is not None:

@@ -74,7 +74,7 @@ class BangPolicy:
         if image is None or not 0 <= image.tau < own.tau_max:
             return Decision(0.0, STRAIGHT)
         self.state, self.until, self.turns = TURNING, t + own.turn_s, self.turns + 1
-        return Decision(1.0, TURNING, Event(t, ['optic_flow'], image.values, image.stamp,
+        return Decision(1.0, TURNING, Event(t, ['optic_flow'], image.reported, image.stamp,
                                             'left'), ['optic_flow'])
 
 

@@ -180,3 +180,18 @@ def test_invalid_start_values_are_refused_and_the_node_runs(tester):
         assert node.alive()
         log = node.output()
     assert 'invalid start value of rate_hz' in log and 'invalid start value of samples' in log
+
+
+def test_the_old_name_of_half_samples_is_taken_at_start_and_refused_later(tester):
+    """side_samples (the old name) sets half_samples at start, with a warning, for a release."""
+    node = NodeProcess('texton_entropy', params={'side_samples': 7})
+    with node:
+        assert tester.wait_for_subscribers(TOPIC), node.output()
+        got = tester.get_parameters('/texton_entropy', ['half_samples'])
+        assert got == {'half_samples': 7}
+        (ok, reason), = tester.set_parameters('/texton_entropy', {'side_samples': 9})
+        assert not ok and 'half_samples' in reason
+        assert tester.get_parameters('/texton_entropy', ['half_samples']) == {'half_samples': 7}
+        assert node.alive()
+        log = node.output()
+    assert 'side_samples is now half_samples' in log

@@ -32,7 +32,7 @@ No rclpy.
 from .adaptive import AdaptiveConfig, AdaptivePolicy, DIRECTIONS
 from .config import ControlConfig
 from .controller import RudderController
-from .decisions import CUES, Decision, direction_of, Event, Image
+from .decisions import Decision, direction_of, Event, Image, REPORTED
 from .memory import HeadingMemory, nearness
 from .paper import check_turn_sequence, LITERAL, PaperConfig, PaperPolicy, turn_command
 from .policy import (HALF_CUES, Plugin, Policy, PolicyBase, Range, STRAIGHT, TIME_EPS,
@@ -43,9 +43,9 @@ from .sides import register_side_rule, SIDE_RULES, SideRule, unregister_side_rul
 from .sync import ImageSync
 
 __all__ = ['AdaptiveConfig', 'AdaptivePolicy', 'check_turn_sequence', 'ControlConfig',
-           'CUES', 'Decision', 'DEFAULT', 'detect', 'DIRECTIONS', 'direction_of', 'Event',
+           'Decision', 'DEFAULT', 'detect', 'DIRECTIONS', 'direction_of', 'Event',
            'gate_blocks', 'HALF_CUES', 'HeadingMemory', 'Image', 'ImageSync', 'LITERAL',
            'nearness', 'PaperConfig', 'PaperPolicy', 'Plugin', 'Policy', 'PolicyBase', 'POLICIES',
-           'Range', 'register', 'register_side_rule', 'Rule', 'RudderController',
+           'Range', 'register', 'register_side_rule', 'REPORTED', 'Rule', 'RudderController',
            'SIDE_RULES', 'SideRule', 'STRAIGHT', 'TIME_EPS', 'turn_command', 'TURN_MAX_STEP_S',
            'TURN_MAX_STEPS', 'TURNING', 'unregister', 'unregister_side_rule']

@@ -91,7 +91,8 @@ class AdaptiveConfig:
     the tuned values (``tune_controller``, training seeds only), with the entropy
     threshold and the half appearance chosen again on training seeds for the realistic
     renders, and the turn (its command, length, clear threshold and side) chosen on
-    generated training rooms and the shipped rooms' training seeds (docs/results.md). See
+    generated training rooms and the shipped rooms' training seeds
+    (docs/studies-2026-12-24.md). See
     :mod:`delfly_avoid.control.adaptive` for what each one does.
     """
 
@@ -156,7 +157,7 @@ PARAMS = (
           "Adaptive: detection also when the nearer image half's time-to-impact is below "
           'this (a wall beside the path); 0 = off.', lo=0.0, hi=100.0, unit='s'),
     Param('half_entropy_threshold', _default('half_entropy_threshold'),
-          'Adaptive: detection also when the TMG entropy of an image half (appearance/sides) '
+          'Adaptive: detection also when the TMG entropy of an image half (appearance/halves) '
           "is below this and below the other half's by adaptive.side_entropy_margin (a "
           'plain surface close up on one side); 0 = off.', lo=0.0, hi=32.0, unit='bit'),
     Param('flow_lost_s', _default('flow_lost_s'),
@@ -424,7 +425,7 @@ class AdaptivePolicy(PolicyBase):
         self.last_sign = sign
         self.turns += 1
         self.chained += chained
-        values = {**image.values, 'tau_left': image.tau_left, 'tau_right': image.tau_right,
+        values = {**image.reported, 'tau_left': image.tau_left, 'tau_right': image.tau_right,
                   'entropy_left': image.entropy_left, 'entropy_right': image.entropy_right}
         values.update(self.side_rule.values())
         if self.detector is not None:

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field, fields, replace
 import warnings
 
 from ..configs import config_from
+from ..lens import FOV_HORIZONTAL_DEG
 
 
 # the cue selections: the rudder_controller parameters of each (which cues the policy
@@ -83,6 +84,7 @@ class ControlConfig:
     use_appearance: bool = True
     input_timeout: float = 0.5          # s
     appearance_rate_hz: float = 0.0     # > 0: wait for the entropy of the images it is due on
+    fov_horizontal_deg: float = FOV_HORIZONTAL_DEG   # the camera's: where the halves look
     controller: str = field(default_factory=_default_controller)
     policies: dict = field(default_factory=dict)
 

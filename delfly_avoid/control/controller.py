@@ -15,16 +15,17 @@
 """
 The rudder controller: the synchroniser (which image, when) and a policy (what to do).
 
-:class:`RudderController` takes the cues as they come (:meth:`update_flow`,
-:meth:`update_sides`, :meth:`update_entropy`) and, at :meth:`step`, asks its
+:class:`RudderController` takes the cues as they come (:meth:`update`: a cue of the
+cue table, :mod:`delfly_avoid.cues`, by name) and, at :meth:`step`, asks its
 :class:`~delfly_avoid.control.sync.ImageSync` for the image to decide and hands it to
 the policy that ``config.controller`` names in the registry
 (:mod:`~delfly_avoid.control.registry`: ``'paper'``, fig. 6, or ``'adaptive'``, or any
 policy registered there). The synchronisation is the same for all; the policy says
-which of the image halves' cues it needs (``Policy.needs``). Stale inputs give command
-None (send nothing: the bridge hands the rudder back) and end a running turn. A decision
-is never timed before the image it decides (a simulated clock arrives on its own topic
-and may lag the cues by a message). Time is always given by the caller. No rclpy.
+which cues of the table beyond an image's own it needs (``Policy.needs``). Stale inputs
+give command None (send nothing: the bridge hands the rudder back) and end a running
+turn. A decision is never timed before the image it decides (a simulated clock arrives
+on its own topic and may lag the cues by a message). Time is always given by the
+caller. No rclpy.
 """
 
 from . import registry
@@ -95,21 +96,14 @@ class RudderController:
         """Return the synchroniser's and the policy's counters, by name."""
         return {**self.sync.counters(), **self.policy.counters()}
 
-    def update_flow(self, stamp, tau, tau_sigma, yaw_rate):
-        """Record one image's optic-flow cues (NaN = no estimate); stamp in s."""
-        self.sync.update_flow(stamp, tau, tau_sigma, yaw_rate)
+    def update(self, name, stamp, values):
+        """
+        Record one cue of one image (the cue table's ``name``; stamp in s; its values).
 
-    def update_sides(self, stamp, tau_left, tau_right):
-        """Record the time-to-impact (s) of one image's left and right halves."""
-        self.sync.update_sides(stamp, tau_left, tau_right)
-
-    def update_entropy_sides(self, stamp, entropy_left, entropy_right):
-        """Record the TMG entropy (bits) of one image's left and right halves."""
-        self.sync.update_entropy_sides(stamp, entropy_left, entropy_right)
-
-    def update_entropy(self, stamp, entropy):
-        """Record one image's TMG entropy (bits, NaN = none); stamp in s."""
-        self.sync.update_entropy(stamp, entropy)
+        The one path of every cue, from the nodes' messages and from the in-process
+        engine alike (:meth:`.sync.ImageSync.update`).
+        """
+        self.sync.update(name, stamp, values)
 
     def entropy_for(self, stamp):
         """Return the newest entropy with a stamp in [stamp - input_timeout, stamp]."""

@@ -14,40 +14,72 @@
 
 """What flows between the synchroniser and a policy: an image's cues, a decision, an event."""
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 import math
 from typing import Optional
 
-CUES = ('tau', 'tau_sigma', 'yaw_rate', 'entropy')
+from .. import cues as C
+from ..lens import FOV_HORIZONTAL_DEG, half_bearing
+
+# the cues an avoidance/event reports of every turn, by name
+REPORTED = ('tau', 'tau_sigma', 'yaw_rate', 'entropy')
 NAN = math.nan
 
 
-@dataclass(frozen=True)
-class Image:
+class Image(Mapping):
     """
-    The cues of one image, to be decided once.
+    The cues of one image, to be decided once: a mapping from cue value name to value.
 
-    tau, tau_sigma (s) and yaw_rate (rad/s, REP 103) are the image's optic flow, entropy
-    (bit) the newest TMG stamped at most input_timeout before it; tau_left and tau_right
-    (s) are the optic-flow time-to-impact of the image's left and right halves, and
-    entropy_left and entropy_right (bit) the TMG of the halves of the entropy's image.
-    NaN = no estimate.
+    Every value of the cue table (:mod:`delfly_avoid.cues`) is there, NaN when its cue
+    has not come (or an array per column, for a column cue): tau, tau_sigma (s) and
+    yaw_rate (rad/s, REP 103) of the image's optic flow, entropy (bit) the newest TMG
+    stamped at most input_timeout before it; tau_left and tau_right (s), the optic-flow
+    time-to-impact of the image's halves, and entropy_left and entropy_right (bit) the TMG
+    of the halves of the entropy's image. They read as ``image['tau']`` or ``image.tau``.
+    ``fov_horizontal_deg`` is the camera's field of view: the halves look along
+    :attr:`half_bearing` off the axis.
     """
 
-    stamp: float
-    tau: float = NAN
-    tau_sigma: float = NAN
-    yaw_rate: float = NAN
-    entropy: float = NAN
-    tau_left: float = NAN
-    tau_right: float = NAN
-    entropy_left: float = NAN
-    entropy_right: float = NAN
+    __slots__ = ('stamp', 'fov_horizontal_deg', '_values')
+
+    def __init__(self, stamp, fov_horizontal_deg=FOV_HORIZONTAL_DEG, **values):
+        self.stamp = float(stamp)
+        self.fov_horizontal_deg = float(fov_horizontal_deg)
+        known = dict.fromkeys(C.value_names(), NAN)
+        known.update(values)
+        self._values = known
+
+    def __getitem__(self, name):
+        return self._values[name]
+
+    def __iter__(self):
+        return iter(self._values)
+
+    def __len__(self):
+        return len(self._values)
+
+    def __getattr__(self, name):
+        if name.startswith('_'):
+            raise AttributeError(name)
+        try:
+            return self._values[name]
+        except KeyError:
+            raise AttributeError(f'an Image has no cue value {name!r}') from None
+
+    def __repr__(self):
+        inner = ', '.join(f'{k}={v!r}' for k, v in self._values.items())
+        return f'Image(stamp={self.stamp!r}, {inner})'
 
     @property
-    def values(self):
-        """Return the cues an event reports, by name (CUES)."""
-        return {k: getattr(self, k) for k in CUES}
+    def half_bearing(self):
+        """Return the bearing (rad) of an image half's centre off the axis (lens.py)."""
+        return half_bearing(self.fov_horizontal_deg)
+
+    @property
+    def reported(self):
+        """Return the cues an event reports, by name (REPORTED)."""
+        return {k: self._values[k] for k in REPORTED}
 
 
 @dataclass

@@ -33,9 +33,6 @@ import math
 import numpy as np
 
 from .decisions import NAN
-from ..lens import half_bearing
-
-HALF_OFFSET = half_bearing()   # rad: the centre of an image half off the axis (the lens's)
 MIN_SEEN = 4                           # fewer observations in a sector: its nearness is NaN
 MAX_NEARNESS = 4.0                     # 1/s: nearer than 0.25 s counts as 0.25 s (noise)
 MAX_GAP_S = 0.5                        # s: a longer gap between images ends the memory
@@ -81,7 +78,8 @@ class HeadingMemory:
             elif math.isfinite(image.yaw_rate):
                 self.heading += image.yaw_rate * dt
         self.stamp = image.stamp
-        for offset, tau in ((HALF_OFFSET, image.tau_left), (-HALF_OFFSET, image.tau_right)):
+        bearing = image.half_bearing          # rad: the lens's, as the image was decided
+        for offset, tau in ((bearing, image.tau_left), (-bearing, image.tau_right)):
             near = nearness(tau)
             if math.isfinite(near):
                 self.seen.append((image.stamp, self.heading + offset,

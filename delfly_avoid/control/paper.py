@@ -194,7 +194,7 @@ class PaperPolicy(PolicyBase):
         self.turn_steps = (tuple(own.turn_commands), tuple(own.turn_durations))
         self.turns += 1
         first = next((c for c in own.turn_commands if c != 0), 0.0)
-        event = Event(t, fired, image.values, image.stamp, direction_of(first))
+        event = Event(t, fired, image.reported, image.stamp, direction_of(first))
         return Decision(turn_command(self.turn_steps, 0.0), TURNING, event=event,
                         detections=fired)
 

@@ -28,16 +28,18 @@ tuner and the ablation find its search space and its variants there. No rclpy.
 from dataclasses import dataclass, field
 from typing import Callable, Optional, Protocol
 
+from .. import cues as C
 from ..configs import config_from
 
 STRAIGHT, TURNING = 'straight', 'turning'
 TURN_MAX_STEPS = 16        # a turn is at most 16 (command, duration) steps ...
 TURN_MAX_STEP_S = 10.0     # ... of at most 10 s each: no turn can run away
 TIME_EPS = 1e-6            # s: a turn step ends at its duration, whatever the float rounding
-# the cues beyond an image's own (tau, sigma, yaw rate, TMG) a policy may need: the
-# optic-flow time-to-impact of the image halves (optic_flow/sides) and the TMG of the
-# halves (appearance/sides); the synchroniser waits for the ones the policy names
-HALF_CUES = ('tau_halves', 'entropy_halves')
+# the cues of the image halves (the cue table's HALF rows: optic_flow/halves, the
+# optic-flow time-to-impact of each half, and appearance/halves, their TMG); a policy
+# names in ``needs`` the cues of the table, beyond an image's own, it decides on, and the
+# synchroniser waits for them
+HALF_CUES = tuple(c.name for c in C.TABLE.values() if c.per == C.HALF)
 
 
 class Policy(Protocol):
@@ -55,7 +57,7 @@ class Policy(Protocol):
 
     @property
     def needs(self) -> frozenset:
-        """Return the HALF_CUES this policy decides on, as it is configured now."""
+        """Return the cues of the table beyond the DECIDED and SAMPLED ones it decides on now."""
 
     def abort(self) -> bool:
         """End a running turn at once; return whether one was running."""

@@ -48,6 +48,10 @@ SHARED = (
           'entropy when texton_entropy processes it (the same rate gate on the same stamps). '
           '0 = decide at once on the entropy in hand (real time).', lo=0.0, hi=1000.0,
           unit='Hz'),
+    Param('fov_horizontal_deg', _default('fov_horizontal_deg'),
+          "The camera's horizontal field of view, as optic_flow's fov_horizontal_deg: the "
+          'bearings the image halves look along (the heading memory keeps them there).',
+          lo=1.0, hi=179.0, unit='deg'),
 )
 
 

@@ -138,7 +138,7 @@ def one_opencv_thread():
 
     OpenCV's worker threads keep spinning for a while after every parallel call; at 30
     frames a second that idle spinning cost optic_flow 4-10 % of a core on top of its
-    13-16 %, for a fraction of a millisecond of latency (docs/results.md, "Speed and
+    13-16 %, for a fraction of a millisecond of latency (docs/performance.md, "Speed and
     CPU"). Every OpenCV call the nodes make gives the same result on any number of
     threads. A process that has not imported OpenCV is left alone (it would not use it);
     ``OPENCV_FOR_THREADS_NUM`` set in the environment is OpenCV's own setting and is kept.

@@ -14,13 +14,17 @@
 
 """Message plumbing: QoS, stamps, cue messages and the camera input of the image nodes."""
 
+import functools
+
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Vector3, Vector3Stamped
+import numpy as np
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
 from std_msgs.msg import Header
 
 from .diagnostics import throttled_error
+from .. import cues as C
 from .. import topics as T
 from ..images import ImageError, to_gray
 
@@ -63,8 +67,61 @@ def image_header(msg, t):
 
 
 def cue_message(header, x, y, z):
-    """Return a geometry_msgs/Vector3Stamped cue message (see delfly_avoid.topics)."""
+    """Return a geometry_msgs/Vector3Stamped of three floats (rudder/command)."""
     return Vector3Stamped(header=header, vector=Vector3(x=float(x), y=float(y), z=float(z)))
+
+
+def _float_or_list(value):
+    """Return a float, or a column cue's values as a list of floats."""
+    return float(value) if np.ndim(value) == 0 else [float(v) for v in np.ravel(value)]
+
+
+def encode_cue(cue, header, fields):
+    """
+    Return a cue's message (the cue table's type) with its fields' values set.
+
+    Parameters
+    ----------
+    cue : delfly_avoid.cues.Cue
+        The row: its message type and its fields' paths (``'vector.x'``, ``'ranges'``).
+    header : std_msgs.msg.Header
+        The frame's header.
+    fields : sequence
+        The value of every field, in the row's order (``Cue.compute``'s answer).
+
+    """
+    msg = T.message_class(cue.message)(header=header)
+    for field, value in zip(cue.fields, fields):
+        *parents, leaf = field.path.split('.')
+        holder = functools.reduce(getattr, parents, msg)
+        setattr(holder, leaf, _float_or_list(value))
+    return msg
+
+
+def decode_cue(cue, msg):
+    """Return a cue message's cue values (``Cue.values``; a sequence field as an array)."""
+    out = []
+    for field in cue.fields:
+        if field.value:
+            value = functools.reduce(getattr, field.path.split('.'), msg)
+            out.append(float(value) if np.ndim(value) == 0 else np.asarray(value, float))
+    return tuple(out)
+
+
+def cue_publishers(node, source):
+    """Return (cue, publisher) of every cue of the table from ``source``, in sending order."""
+    return [(cue, node.create_publisher(T.message_class(cue.message), cue.topic, 10))
+            for cue in C.publish_order(source)]
+
+
+def cue_answers(publishers, header, output):
+    """Return the (publisher, message) pairs of one frame: every cue it gives, in order."""
+    answers = []
+    for cue, publisher in publishers:
+        fields = cue.compute(output)
+        if fields is not None:
+            answers.append((publisher, encode_cue(cue, header, fields)))
+    return answers
 
 
 class ImageInput:

@@ -18,15 +18,13 @@ import math
 import sys
 import time
 
-from geometry_msgs.msg import Vector3Stamped
 from rclpy.node import Node
 
 from .common import run
 from .diagnostics import Diagnostics, Stats
-from .messages import cue_message, image_header, ImageInput
+from .messages import cue_answers, cue_publishers, image_header, ImageInput
 from .overlay import CueOverlay
 from .parameters import Parameters
-from .. import topics as T
 from ..optic_flow import FlowConfig, OpticFlow
 from ..overlay import config_of, PARAMS as OVERLAY_PARAMS
 
@@ -35,9 +33,10 @@ OVERLAY_NAMES = frozenset(p.name for p in OVERLAY_PARAMS)
 
 class OpticFlowNode(Node):
     """
-    Publish tau_OF, sigma_OF (s) and the yaw rate (rad/s) of every frame, as one message.
+    Publish the optic-flow cues of every frame: each row of the cue table of its source.
 
-    Before it, the time-to-impact of the frame's two halves and the FoE (optic_flow/sides).
+    tau_OF, sigma_OF (s) and the yaw rate (rad/s) as one message (optic_flow/cues); before
+    it, the time-to-impact of the frame's two halves and the FoE (optic_flow/halves).
     When ``overlay_rate_hz`` > 0, after them, the frame with its cues drawn (``~/overlay``).
     """
 
@@ -47,8 +46,8 @@ class OpticFlowNode(Node):
         self.last = None
         self.params = Parameters(self, 'optic_flow', self._prepare, self._apply)
         self.flow = self.params.prepared[0]
-        self.pub = self.create_publisher(Vector3Stamped, T.FLOW, 10)
-        self.pub_sides = self.create_publisher(Vector3Stamped, T.FLOW_SIDES, 10)
+        # every cue of the table computed from the optic flow, in the order a frame's go out
+        self.cue_pubs = cue_publishers(self, 'optic_flow')
         self.input = ImageInput(self, self.stats, self._on_frame)
         self.overlay = CueOverlay(self, self.params.prepared[1])
         self.diagnostics = Diagnostics(self, self._status)
@@ -69,13 +68,7 @@ class OpticFlowNode(Node):
         t0 = time.perf_counter()
         est = self.flow.update(gray, t)
         header = image_header(msg, t)
-        foe_x = (est.foe[0] - self.flow.config.image_width / 2) / (
-            self.flow.config.image_width / 2)
-        # the sides first: a controller that waits for them has them when the cues come
-        self.input.answer((self.pub_sides, cue_message(header, est.tau_left, est.tau_right,
-                                                       foe_x)),
-                          (self.pub, cue_message(header, est.tau, est.tau_sigma,
-                                                 est.yaw_rate)))
+        self.input.answer(*cue_answers(self.cue_pubs, header, self.flow.output(gray, est)))
         self.stats.processed(time.perf_counter() - t0)
         self.overlay.frame(self.flow.frame, est, header, t)
         if est.reason.startswith('time jumped back'):

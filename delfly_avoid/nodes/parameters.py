@@ -75,6 +75,9 @@ class Parameters:
         self._apply = apply
         self._pending = None           # (values, prepared) of the change being set
         self.values = {s.name: self._declare(s) for s in self._specs.values()}
+        self._old = {s.old: s for s in self._specs.values() if s.old}
+        for old, s in self._old.items():
+            self._take_old(old, s)
         try:
             self.prepared = self._prepare(dict(self.values))
         except ValueError as e:
@@ -106,6 +109,36 @@ class Parameters:
             value = s.default
         return value
 
+    def _take_old(self, old, spec):
+        """
+        Declare a renamed parameter's old name; take a start value given under it.
+
+        For one release, with a warning: launch files and YAML files that set the old name
+        keep working; setting it while the node runs is refused with the new name.
+        """
+        node = self._node
+        text = f'The old name of {spec.name}: a start value is taken, with a warning.'
+        try:
+            given = _plain(node.declare_parameter(
+                old, spec.default, ParameterDescriptor(description=text)).value)
+        except (InvalidParameterTypeException, InvalidParameterValueException):
+            given = spec.default
+        if given == spec.default:
+            return
+        if self.values[spec.name] != spec.default:
+            node.get_logger().warning(f'{old} is now {spec.name}: both given, {spec.name} '
+                                      f'= {self.values[spec.name]!r} taken')
+            return
+        reason = P.validate(spec, given)
+        if reason:
+            node.get_logger().error(f'invalid start value of {old} (now {spec.name}), '
+                                    f'using the default {spec.default!r}: {reason}')
+            return
+        node.get_logger().warning(f'{old} is now {spec.name}: taken as {spec.name} = '
+                                  f'{given!r}; the old name goes in the next release')
+        node.set_parameters([rclpy.parameter.Parameter(spec.name, value=given)])
+        self.values[spec.name] = given
+
     def __getitem__(self, name):
         return self.values[name]
 
@@ -113,6 +146,8 @@ class Parameters:
         """Return the complete proposed set of values (the spec checks raise ValueError)."""
         new = dict(self.values)
         for p in changes:
+            if p.name in self._old:
+                raise ValueError(f'{p.name} is now {self._old[p.name].name}: set that')
             spec = self._specs.get(p.name)
             if spec is None:          # e.g. use_sim_time: not ours
                 continue

@@ -15,6 +15,7 @@
 """Node rudder_controller: the avoidance policy (fig. 6 or adaptive), cues to rudder/command."""
 
 from collections import OrderedDict
+import functools
 import json
 import sys
 import time
@@ -25,8 +26,9 @@ from std_msgs.msg import Header, String
 
 from .common import run
 from .diagnostics import Diagnostics, Stats
-from .messages import cue_message, history_qos, stamp_seconds, time_msg
+from .messages import cue_message, decode_cue, history_qos, stamp_seconds, time_msg
 from .parameters import Parameters
+from .. import cues as C
 from .. import topics as T
 from ..control import ControlConfig, RudderController
 
@@ -52,13 +54,10 @@ class RudderControllerNode(Node):
         self._image_stamps = OrderedDict()   # float stamp -> the image's own Time message
         self.pub_cmd = self.create_publisher(Vector3Stamped, T.RUDDER, 10)
         self.pub_event = self.create_publisher(String, T.EVENT, history_qos(T.EVENT))
-        self.subs = [self.create_subscription(Vector3Stamped, T.FLOW, self._on_flow, 10),
-                     self.create_subscription(Vector3Stamped, T.FLOW_SIDES, self._on_sides,
-                                              10),
-                     self.create_subscription(Vector3Stamped, T.APPEARANCE,
-                                              self._on_appearance, 10),
-                     self.create_subscription(Vector3Stamped, T.APPEARANCE_SIDES,
-                                              self._on_appearance_sides, 10)]
+        # every cue of the cue table, each through the one path of _on_cue
+        self.subs = [self.create_subscription(T.message_class(cue.message), cue.topic,
+                                              functools.partial(self._on_cue, cue), 10)
+                     for cue in C.TABLE.values()]
         self.timer = self.create_timer(1.0 / self.params['rate_hz'], self._tick)
         self.diagnostics = Diagnostics(self, self._status)
 
@@ -97,35 +96,20 @@ class RudderControllerNode(Node):
             stamp = time_msg(image if image is not None else self._now())
         return cue_message(Header(stamp=stamp), command, 0.0, 0.0)
 
-    def _on_flow(self, msg):
-        self.stats.count('flow_received')
-        v = msg.vector
+    def _on_cue(self, cue, msg):
+        """Record one cue of one image (any row of the cue table) and decide."""
+        self.stats.count(f'{cue.name}_received')
         stamp = self._stamp(msg)
-        if self._published is not None and stamp == self._published[1]:
+        if cue.sync == C.DECIDED and self._published is not None and \
+                stamp == self._published[1]:
             # the cues of an image already answered, sent again (a lock-step frame
             # resent): the answer goes out again, in case the first was lost
             self.stats.count('repeats_answered')
             self.pub_cmd.publish(self._command_msg(*self._published[:2]))
             return
-        self.controller.update_flow(stamp, v.x, v.y, v.z)
-        self._decide(immediate=True)
-
-    def _on_sides(self, msg):
-        self._on_halves(msg, 'sides_received', self.controller.update_sides)
-
-    def _on_appearance_sides(self, msg):
-        self._on_halves(msg, 'appearance_sides_received', self.controller.update_entropy_sides)
-
-    def _on_halves(self, msg, counter, update):
-        """Record an image's two halves (left in vector.x, right in vector.y)."""
-        self.stats.count(counter)
-        update(self._stamp(msg), msg.vector.x, msg.vector.y)
-        if self.controller.sync.needs:   # an image may be waiting for its halves
-            self._decide(immediate=True)
-
-    def _on_appearance(self, msg):
-        self.stats.count('appearance_received')
-        self.controller.update_entropy(self._stamp(msg), msg.vector.x)
+        self.controller.update(cue.name, stamp, decode_cue(cue, msg))
+        if cue.partner and not self.controller.sync.needs:
+            return                       # no image waits for a cue of this kind
         self._decide(immediate=True)
 
     def _tick(self):
@@ -190,12 +174,9 @@ class RudderControllerNode(Node):
                   'appearance_waits': sync.appearance_waits,
                   'appearance_given_up': sync.appearance_given_up,
                   'controller': self.controller.config.controller,
-                  'sides_waits': sync.sides_waits,
-                  'sides_received': c.get('sides_received', 0),
-                  'appearance_sides_received': c.get('appearance_sides_received', 0),
+                  'halves_waits': sync.halves_waits,
                   'repeats_answered': c.get('repeats_answered', 0),
-                  'flow_received': c.get('flow_received', 0),
-                  'appearance_received': c.get('appearance_received', 0)}
+                  **{f'{name}_received': c.get(f'{name}_received', 0) for name in C.TABLE}}
         values.update(self.controller.values)
         return level, text, values
 

@@ -14,18 +14,15 @@
 
 """Node texton_entropy: the appearance variation cue (TMG) on camera/image_raw."""
 
-import math
 import sys
 import time
 
-from geometry_msgs.msg import Vector3Stamped
 from rclpy.node import Node
 
 from .common import run
 from .diagnostics import Diagnostics, Stats
-from .messages import cue_message, image_header, ImageInput
+from .messages import cue_answers, cue_publishers, image_header, ImageInput
 from .parameters import Parameters
-from .. import topics as T
 from ..textons import default_dictionary_path, TextonDictionary, TextonEntropy
 from ..timing import RateGate
 
@@ -40,8 +37,8 @@ class TextonEntropyNode(Node):
         self.params = Parameters(self, 'texton_entropy', self._prepare, self._apply)
         self._dictionary, self.engine = self.params.prepared
         self.gate = RateGate(self.params['rate_hz'])
-        self.pub = self.create_publisher(Vector3Stamped, T.APPEARANCE, 10)
-        self.pub_sides = self.create_publisher(Vector3Stamped, T.APPEARANCE_SIDES, 10)
+        # every cue of the table computed from the appearance, in the order a frame's go out
+        self.cue_pubs = cue_publishers(self, 'appearance')
         self.input = ImageInput(self, self.stats, self._on_frame, gate=self.gate)
         self.diagnostics = Diagnostics(self, self._status)
         self.get_logger().info(f'texton_entropy: {self.engine.dictionary.n} textons from '
@@ -66,15 +63,8 @@ class TextonEntropyNode(Node):
 
     def _on_frame(self, gray, t, msg):
         t0 = time.perf_counter()
-        side = self.params['side_samples']
-        h, halves = self.engine.appearance(gray, side)
-        header = image_header(msg, t)
-        answers = []
-        if halves is not None:  # the halves first: a controller that waits has them in time
-            answers.append((self.pub_sides, cue_message(header, *halves, side)))
-        answers.append((self.pub, cue_message(header, h, self.params['samples'],
-                                              math.log2(self.engine.dictionary.n))))
-        self.input.answer(*answers)
+        out = self.engine.output(gray, self.params['half_samples'])
+        self.input.answer(*cue_answers(self.cue_pubs, image_header(msg, t), out))
         self.stats.processed(time.perf_counter() - t0)
 
     def _status(self):

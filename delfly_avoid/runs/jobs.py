@@ -18,8 +18,9 @@ Flight jobs, and flying many of them on processes or on Dask.
 * :class:`FlightJob` is the one record of a flight to fly: room, seed, duration, the
   rudder_controller parameters, the cues, the degradation; what a tool calls it (its
   room's name, its row's label, its output folder); a probe's estimate hook;
-* :func:`fly_job` flies one in-process (``sim/lockstep.py``) and returns its summary: the
-  unit of work a process-pool worker or a Dask worker runs;
+* :func:`fly_job` flies one in-process (``sim/lockstep.py``) and returns its summary and
+  its measures (metres flown, circling share: ``Flight.measures``): the unit of work a
+  process-pool worker or a Dask worker runs;
 * :func:`fly_many` flies a list of items with a function of one item, on a process pool
   here (``workers`` processes, Ctrl-C stops them at once and keeps what finished:
   :mod:`.pool`) or on a ``distributed.Client`` when one is given (a ``LocalCluster`` on
@@ -65,7 +66,7 @@ def fly_job(job):
     """Fly one job in-process (lock-step); return its summary, the seed included."""
     from ..sim.lockstep import fly
     f = fly(job.config, job.estimate_hook)
-    summary = {**f.summary(), 'seed': job.seed}
+    summary = {**f.summary(), **f.measures(), 'seed': job.seed}
     if job.events:
         summary['events'] = [{**e, 't': e['stamp']} for e in f.turns]
     return summary

@@ -16,9 +16,11 @@
 Lock-step closed loop: the same cores the nodes run, stepped frame by frame without ROS.
 
 Every camera frame: render -> degrade -> optic flow (every frame) and texton entropy
-(13 Hz, on frame times) -> rudder controller -> vehicle, with the command applied from
-the next frame on (one frame of latency, as over the radio). Deterministic for a seed,
-and faster than real time; it gives the same turns as the nodes in lock-step (a test).
+(13 Hz, on frame times) -> the cue table's cues (``cues.feed``: the ``compute`` of every
+row, as the nodes publish them) -> rudder controller -> vehicle, with the command
+applied from the next frame on (one frame of latency, as over the radio). Deterministic
+for a seed, and faster than real time; it gives the same turns as the nodes in lock-step
+(a test).
 No rclpy.
 """
 
@@ -35,6 +37,7 @@ from .vehicle import VehicleConfig
 from .world import load_room, World
 from ..control import ControlConfig, RudderController
 from ..control.config import CUES
+from ..cues import feed
 from ..optic_flow import FlowConfig, OpticFlow
 from ..textons import default_dictionary_path, TextonConfig, TextonDictionary, TextonEntropy
 from ..timing import RateGate
@@ -118,7 +121,7 @@ def cue_cores(cfg):
     """
     Return the cores a flight runs, as the nodes would with their defaults and ``cfg``.
 
-    (optic flow, texton entropy, texton_entropy's rate gate, side samples, the rudder
+    (optic flow, texton entropy, texton_entropy's rate gate, half samples, the rudder
     controller or None when the cue selection flies without one).
     """
     flow = OpticFlow(FlowConfig.from_params(cfg.flow))
@@ -126,9 +129,11 @@ def cue_cores(cfg):
     tex = TextonEntropy(TextonDictionary.load(default_dictionary_path()), cfg.samples,
                         tex_cfg.image_width, tex_cfg.image_height, seed=cfg.seed)
     ctl = None
-    if CUES[cfg.cues] is not None:
-        ctl = RudderController(ControlConfig.from_params({**CUES[cfg.cues], **cfg.control}))
-    return flow, tex, RateGate(tex_cfg.rate_hz), tex_cfg.side_samples, ctl
+    if CUES[cfg.cues] is not None:    # the controller's lens is the optic flow's
+        lens = {'fov_horizontal_deg': flow.config.fov_horizontal_deg}
+        ctl = RudderController(ControlConfig.from_params({**CUES[cfg.cues], **lens,
+                                                          **cfg.control}))
+    return flow, tex, RateGate(tex_cfg.rate_hz), tex_cfg.half_samples, ctl
 
 
 def fly(cfg, estimate_hook=None):
@@ -155,7 +160,7 @@ def fly(cfg, estimate_hook=None):
     room = cached_room(cfg.room)
     world = World(room, cfg.vehicle, seed=cfg.seed, degradation=cfg.degradation, fps=cfg.fps)
     vehicle = world.vehicle
-    flow, tex, gate, side_samples, ctl = cue_cores(cfg)
+    flow, tex, gate, half_samples, ctl = cue_cores(cfg)
     dt = 1.0 / cfg.fps
     n = int(round(cfg.duration * cfg.fps))
     keys = ('t', 'x', 'y', 'yaw', 'yaw_rate_true', 'tti_true', 'distance_ahead', 'clearance',
@@ -173,10 +178,11 @@ def fly(cfg, estimate_hook=None):
         est = flow.update(gray, t)
         if estimate_hook is not None:
             est = estimate_hook(room, vehicle, est)
-        fresh_entropy = gate.due(t)
-        if fresh_entropy:
-            entropy, fresh_halves = tex.appearance(gray, side_samples)
-            halves = fresh_halves or halves
+        outputs = [('optic_flow', flow.output(gray, est))]
+        if gate.due(t):
+            appearance = tex.output(gray, half_samples)
+            outputs.append(('appearance', appearance))
+            entropy, halves = appearance.entropy, appearance.halves or halves
         rows_k = {'t': t, 'x': s.x, 'y': s.y, 'yaw': s.yaw,
                   'yaw_rate_true': vehicle.total_yaw_rate(), 'tti_true': vehicle.time_to_impact(),
                   'distance_ahead': vehicle.distance_ahead(),
@@ -185,12 +191,8 @@ def fly(cfg, estimate_hook=None):
                   'tau_left': est.tau_left, 'tau_right': est.tau_right,
                   'entropy_left': halves[0], 'entropy_right': halves[1]}
         if ctl is not None:
-            ctl.update_sides(t, est.tau_left, est.tau_right)
-            ctl.update_flow(t, est.tau, est.tau_sigma, est.yaw_rate)
-            if fresh_entropy:
-                if side_samples:
-                    ctl.update_entropy_sides(t, *halves)
-                ctl.update_entropy(t, entropy)
+            for source, output in outputs:        # as the nodes send them: cues.feed
+                feed(ctl, t, source, output)
             d = ctl.step(t)
             command = 0.0 if d.command is None else d.command
             if d.event is not None:

@@ -263,7 +263,7 @@ def load_room(name_or_path):
     return Room(doc)
 
 
-SHIPPED_ROOMS = ('office', 'plain', 'bookshelf')   # the rooms results.md reports on
+SHIPPED_ROOMS = ('office', 'plain', 'bookshelf')   # the rooms docs/results.md reports on
 
 
 def builtin_rooms():

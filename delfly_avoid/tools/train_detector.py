@@ -63,7 +63,8 @@ def features_of_rows(rows):
     columns = [np.asarray(rows[k], dtype=float) for k in IMAGE_KEYS]
     out = np.empty((len(rows['t']), len(FEATURES)))
     for k, stamp in enumerate(np.asarray(rows['t'], dtype=float)):
-        out[k] = history.add(Image(float(stamp), *(float(c[k]) for c in columns)))
+        values = {name: float(c[k]) for name, c in zip(IMAGE_KEYS, columns)}
+        out[k] = history.add(Image(float(stamp), **values))
     return out
 
 

@@ -48,7 +48,7 @@ import numpy as np
 from .truth import path_distance
 from ..cli import rooms as room_specs, seeds as seed_list
 from ...sim.lockstep import cached_room
-from ...sim.metrics import FreeFloor, turning_fraction
+from ...sim.metrics import circling_fraction, distance_flown, FreeFloor, turning_fraction
 from ...sim.vehicle import Vehicle, VehicleConfig
 
 # the short turn of tune_controller's study on the three shipped rooms
@@ -117,8 +117,9 @@ def fly(room, seed, oracle, duration=60.0, fps=30.0, floor=None):
     Returns
     -------
     dict
-        ``collisions``, ``collisions_per_min``, ``turning_fraction``, ``coverage`` and
-        the ``commands`` of every frame.
+        ``collisions``, ``collisions_per_min``, ``turns``, ``flight_time_s``,
+        ``turning_fraction``, ``coverage``, ``distance_m`` and ``circling_fraction``
+        (``Flight.measures``'), and the ``commands`` of every frame.
 
     """
     vehicle = Vehicle(room, VehicleConfig(), seed=seed)
@@ -126,7 +127,7 @@ def fly(room, seed, oracle, duration=60.0, fps=30.0, floor=None):
     dt = 1.0 / fps
     n = int(round(duration * fps))
     xs, ys, commands = np.empty(n), np.empty(n), np.empty(n)
-    collisions, turn_start, turn_end, sign = 0, None, -math.inf, -1
+    collisions, turns, turn_start, turn_end, sign = 0, 0, None, -math.inf, -1
     for k in range(n):
         t, s = k * dt, vehicle.state
         tti = oracle.time_to_impact(room, s, speed)
@@ -134,7 +135,7 @@ def fly(room, seed, oracle, duration=60.0, fps=30.0, floor=None):
         if turn_start is None and detected:
             if not (oracle.side_memory_s > 0 and t - turn_end <= oracle.side_memory_s):
                 sign = oracle.side(room, s)
-            turn_start = t
+            turn_start, turns = t, turns + 1
         elif turn_start is not None:
             elapsed = t - turn_start
             if oracle.clear_s > 0:
@@ -151,9 +152,38 @@ def fly(room, seed, oracle, duration=60.0, fps=30.0, floor=None):
             collisions += 1
             vehicle.state = vehicle.launch()
             turn_start = None
+    times = np.arange(n) * dt
     return {'collisions': collisions, 'collisions_per_min': collisions / (duration / 60.0),
+            'turns': turns, 'flight_time_s': round(float(times[-1]), 2) if n else 0.0,
             'turning_fraction': turning_fraction(commands),
-            'coverage': (floor or FreeFloor(room)).coverage(xs, ys), 'commands': commands}
+            'coverage': (floor or FreeFloor(room)).coverage(xs, ys),
+            'distance_m': round(distance_flown(xs, ys), 3),
+            'circling_fraction': round(circling_fraction(times, xs, ys), 4),
+            'commands': commands}
+
+
+def fly_room(item):
+    """
+    Fly every oracle in one room (``(room spec, seed, duration)``); return their summaries.
+
+    One summary a flight, as ``fly_job``'s: the room's spec, its family, the oracle as the
+    ``label``, and :func:`fly`'s figures (the commands left out).
+    """
+    from ...sim import generator
+    spec, seed, duration = item
+    room = cached_room(spec)
+    floor = FreeFloor(room)
+    generated = generator.of_spec(spec)
+    family = generated[1] if generated else room.name
+    out = []
+    for label, oracle in ORACLES.items():
+        f = fly(room, seed, oracle, duration, floor=floor)
+        f.pop('commands')
+        out.append({'room': room.name, 'family': family, 'seed': seed, 'label': label,
+                    'controller': 'oracle', 'cues': 'truth', 'closest_approach_m': math.nan,
+                    **{k: (round(v, 4) if isinstance(v, float) else v)
+                       for k, v in f.items()}})
+    return out
 
 
 def table(rooms, seeds, oracles=None, duration=60.0):

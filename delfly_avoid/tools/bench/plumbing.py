@@ -21,8 +21,8 @@ What the ROS plumbing of the pipeline costs alone: latency and CPU with no algor
 The same graph as the pipeline, with the same message types, QoS and rates, but nodes
 that compute nothing: a 30 Hz camera (160 x 120 mono8, stamped when published), an
 appearance node that converts every frame and answers one in 13 Hz (appearance/cues and
-appearance/sides), a flow node that converts every frame and answers each
-(optic_flow/cues and optic_flow/sides), a controller that subscribes to all four and
+appearance/halves), a flow node that converts every frame and answers each
+(optic_flow/cues and optic_flow/halves), a controller that subscribes to all four and
 answers every flow message with a command (keep-alive timer restarted by each, as
 rudder_controller does), and a
 bridge that encodes each command as MAVLink RC_CHANNELS_OVERRIDE and writes it to
@@ -78,7 +78,7 @@ def _make(role, node, opts, latencies):
         topic = T.APPEARANCE if role == 'appearance' else T.FLOW
         pub = node.create_publisher(Vector3Stamped, topic, 10)
         sides = node.create_publisher(
-            Vector3Stamped, T.APPEARANCE_SIDES if role == 'appearance' else T.FLOW_SIDES, 10)
+            Vector3Stamped, T.APPEARANCE_HALVES if role == 'appearance' else T.FLOW_HALVES, 10)
         gate = RateGate(TextonConfig.rate_hz) if role == 'appearance' else None
         busy = opts['busy_ms'] * 1e-3 if role == 'flow' else 0.0
 
@@ -102,7 +102,7 @@ def _make(role, node, opts, latencies):
             pub.publish(cue_message(Header(stamp=msg.header.stamp), 0.0, 0.0, 0.0))
             timer.reset()
         node.create_subscription(Vector3Stamped, T.FLOW, on_flow, 10)
-        for topic in (T.APPEARANCE, T.APPEARANCE_SIDES, T.FLOW_SIDES):
+        for topic in (T.APPEARANCE, T.APPEARANCE_HALVES, T.FLOW_HALVES):
             node.create_subscription(Vector3Stamped, topic, lambda msg: None, 10)
     elif role == 'bridge':
         os.environ['MAVLINK20'] = '1'

@@ -25,7 +25,7 @@ calls a hook it is given); ``bench.oracle`` and ``bench.halves`` measure on the 
 from dataclasses import dataclass, replace
 import math
 
-from ...control.memory import HALF_OFFSET
+from ...lens import FOV_HORIZONTAL_DEG, half_bearing
 
 
 TRUTH_CUES = ('tau', 'halves', 'yaw')
@@ -47,17 +47,18 @@ def path_distance(room, state, half_width=PATH_HALF_WIDTH):
     return d
 
 
-def true_halves(room, x, y, yaw, speed):
+def true_halves(room, x, y, yaw, speed, fov_horizontal_deg=FOV_HORIZONTAL_DEG):
     """
     Return the true time-to-impact (s) of the left and the right image half at a pose.
 
-    The free distance along each half's centre bearing (yaw +- HALF_OFFSET, one ray cast)
-    times the bearing's cosine (the depth along the optical axis), over the speed.
+    The free distance along each half's centre bearing (yaw +- the lens's half bearing, one
+    ray cast) times the bearing's cosine (the depth along the optical axis), over the speed.
     """
-    bearings = (yaw + HALF_OFFSET, yaw - HALF_OFFSET)
+    offset = half_bearing(fov_horizontal_deg)
+    bearings = (yaw + offset, yaw - offset)
     t, _, _ = room.ray_hits(x, y, [math.cos(b) for b in bearings],
                             [math.sin(b) for b in bearings])
-    return tuple(float(d) * math.cos(HALF_OFFSET) / speed for d in t)
+    return tuple(float(d) * math.cos(offset) / speed for d in t)
 
 
 def true_cues(room, vehicle, which):
