@@ -78,6 +78,8 @@
     nominal_rate_hz: 30.0
     # Match each frame's mean brightness to the previous frame's before tracking: a flickering gain otherwise reads as an expansion on low-texture walls (false: the plain Lucas-Kanade of the paper).
     brightness_compensation: true
+    # Equal image columns of the nearness profile (optic_flow/columns): each column's time-to-impact from the translational flow of the vectors in it.
+    profile_columns: 5
     # Rate of ~/overlay (optic_flow/overlay, bgr8): the camera image with the flow vectors, the FoE, tau_OF, sigma_OF, the halves, the TMG and its threshold, the state, the turn and the rudder command; 0 = off (nothing drawn and nothing subscribed for it). [Hz]
     overlay_rate_hz: 0.0
     # The overlay is this many times the flow's W x H, with a 52 px text band below.
@@ -129,7 +131,7 @@
       half_entropy_threshold: 0.0
       # Adaptive: detection also when the optic flow has given no estimate (too few features tracked: a textureless surface filling the view) for this long, on the images' capture stamps; 0 = off. [s]
       flow_lost_s: 0.133
-      # Adaptive: away = turn away from the nearer image half; right = always right, as the paper; open = to the side that has looked more open (both cues, averaged over adaptive.side_window_s); memory = away from the side seen nearer at the headings of the last adaptive.memory_s (out of view too).
+      # Adaptive: away = turn away from the nearer image half; right = always right, as the paper; open = to the side that has looked more open (both cues, averaged over adaptive.side_window_s); memory = away from the side seen nearer at the headings of the last adaptive.memory_s (out of view too); map = towards open space on the nearness map round the MAV, the turn ending there (adaptive.map_*).
       turn_direction: "memory"
       # Adaptive: the halves choose the side only when the nearer one is nearer than this; else the turn keeps the last side. [s]
       side_tau_max: 0.753
@@ -147,6 +149,16 @@
       memory_s: 4.0
       # Adaptive, turn_direction memory: the turn goes away from the side whose headings, up to this far off the heading of now, were seen nearer (mean nearness, by more than adaptive.side_margin); else as away. [deg]
       memory_sector_deg: 90.0
+      # Adaptive, turn_direction map: the bins of the nearness map round the MAV. [deg]
+      map_bin_deg: 5.0
+      # Adaptive, turn_direction map: how long a bin out of view is kept (its confidence falling to 0 over it). [s]
+      map_keep_s: 6.0
+      # Adaptive, turn_direction map: a bin whose time-to-impact is above this is free. [s]
+      map_free_s: 3.0
+      # Adaptive, turn_direction map: the narrowest run of free bins a turn ends pointing into. [deg]
+      map_valley_deg: 20.0
+      # Adaptive, turn_direction map: the longest turn (in place of adaptive.turn_max_s). [s]
+      map_turn_max_s: 6.0
       # Adaptive: a fused detector's file (train_detector; 'default' = the packaged one): detection also when its probability of a wall within its horizon is at least adaptive.detector_threshold; '' = off.
       detector_file: ""
       # Adaptive: the fused detector's probability threshold; 0 = the file's own.

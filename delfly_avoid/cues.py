@@ -36,6 +36,8 @@ from collections import namedtuple
 from dataclasses import dataclass
 import math
 
+from .lens import column_bearings, FOV_HORIZONTAL_DEG
+
 # how many values a cue has per image
 IMAGE, HALF, COLUMN = 'image', 'half', 'column'
 PER = (IMAGE, HALF, COLUMN)
@@ -54,8 +56,10 @@ V3S = 'geometry_msgs/msg/Vector3Stamped'
 SCAN = 'sensor_msgs/msg/LaserScan'
 
 # what a source's core gives for one frame, as both engines hand it to ``compute``:
-# the frame (gray, as the core saw it), the optic-flow estimate and the image width (px)
-FlowOutput = namedtuple('FlowOutput', 'frame estimate width')
+# the frame (gray, as the core saw it), the optic-flow estimate, the image width (px) and
+# the horizontal field of view (deg)
+FlowOutput = namedtuple('FlowOutput', 'frame estimate width fov_horizontal_deg',
+                        defaults=(FOV_HORIZONTAL_DEG,))
 # the frame, its TMG (bit), its halves' ((left, right) bit, or None), the samples drawn
 # for the whole (0 = every position) and for each half, log2 of the textons
 AppearanceOutput = namedtuple('AppearanceOutput',
@@ -117,6 +121,18 @@ def _flow(out):
 def _flow_halves(out):
     e, half = out.estimate, out.width / 2
     return e.tau_left, e.tau_right, (e.foe[0] - half) / half
+
+
+def _flow_columns(out):
+    e = out.estimate
+    n = len(e.tau_columns)
+    if n == 0:                                   # no estimate: no profile this frame
+        return None
+    bearings = column_bearings(n, out.fov_horizontal_deg)
+    step = float(bearings[1] - bearings[0]) if n > 1 else 0.0
+    # right to left, as a LaserScan runs counter-clockwise from angle_min
+    return (e.tau_columns[::-1], e.column_vectors[::-1].astype(float), float(bearings[0]),
+            float(bearings[-1]), step)
 
 
 def _appearance(out):
@@ -185,6 +201,18 @@ FLOW_HALVES = register(Cue(
      Field('vector.z', '', 'column of the Focus of Expansion, -1 (left edge) .. +1 (right '
            'edge); NaN = none')),
     _flow_halves, 'one per frame, just before its optic_flow/cues, same header'))
+FLOW_COLUMNS = register(Cue(
+    'flow_columns', 'optic_flow/columns', SCAN, COLUMN, 'optic_flow', 'with:flow',
+    (Field('ranges', 'tau_columns', "each column's time-to-impact from the translational "
+           'flow (s; negative = receding, NaN = too few vectors), from the right column '
+           'to the left'),
+     Field('intensities', 'column_vectors', "each column's flow vectors"),
+     Field('angle_min', '', "the right column's bearing (rad, REP 103: + = left)"),
+     Field('angle_max', '', "the left column's bearing (rad)"),
+     Field('angle_increment', '', 'between neighbouring columns (rad): the columns are '
+           'equal sectors of the field of view (lens.column_bearings)')),
+    _flow_columns, 'one per frame with an estimate, just before its optic_flow/cues, same '
+    'header; profile_columns columns'))
 APPEARANCE = register(Cue(
     'appearance', 'appearance/cues', V3S, IMAGE, 'appearance', SAMPLED,
     (Field('vector.x', 'entropy', 'TMG, the texton-histogram entropy (bit)'),

@@ -35,11 +35,24 @@ def half_bearing(fov_horizontal_deg=FOV_HORIZONTAL_DEG):
 
 def column_bearings(n, fov_horizontal_deg=FOV_HORIZONTAL_DEG):
     """
-    Return the bearings (rad) of the centres of ``n`` equal image columns, right to left.
+    Return the bearings (rad) of the centres of ``n`` equal-angle image columns, right to left.
 
-    A pinhole lens: a column centre at normalised image position u (-1 = left edge, +1 =
-    right edge) looks along -atan(u tan(fov / 2)) off the axis (REP 103: + = left). In
-    increasing order, as a sensor_msgs/LaserScan lists its ranges from angle_min.
+    The field of view cut into ``n`` sectors of fov / n; in increasing order (REP 103: + =
+    left), as a sensor_msgs/LaserScan lists its ranges from angle_min. For ``n`` = 2 the
+    centres are :func:`half_bearing`'s.
     """
-    u = (2 * np.arange(n) + 1) / n - 1                          # left to right
-    return -np.arctan(u[::-1] * math.tan(math.radians(fov_horizontal_deg) / 2))
+    fov = math.radians(fov_horizontal_deg)
+    return -fov / 2 + (np.arange(n) + 0.5) * fov / n
+
+
+def column_of(x, width, n, fov_horizontal_deg=FOV_HORIZONTAL_DEG):
+    """
+    Return the equal-angle column (0 = left .. n - 1) of image columns ``x`` (px), a pinhole.
+
+    A pixel at normalised position u (-1 = left edge, +1 = right edge) looks along
+    atan(u tan(fov / 2)) to the right of the axis.
+    """
+    half = math.radians(fov_horizontal_deg) / 2
+    u = (np.asarray(x, float) - width / 2) / (width / 2)
+    right = np.arctan(u * math.tan(half))
+    return np.clip(((right + half) * n / (2 * half)).astype(int), 0, n - 1)

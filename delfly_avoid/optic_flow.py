@@ -44,7 +44,7 @@ import numpy as np
 from .configs import config_from, field_default
 from .cues import FlowOutput
 from .images import resize_gray
-from .lens import FOV_HORIZONTAL_DEG
+from .lens import column_of, FOV_HORIZONTAL_DEG
 from .spec import Param, RATE
 
 NAN = float('nan')
@@ -74,6 +74,7 @@ class FlowConfig:
     nominal_rate_hz: float = 30.0
     brightness_compensation: bool = True
     max_gap: float = 1.0          # s; a longer gap between frames restarts tracking
+    profile_columns: int = 5      # columns of the nearness profile (optic_flow/columns)
 
     def __post_init__(self):
         """Take an old spelling of ``flow_model`` with a FutureWarning (one release)."""
@@ -99,6 +100,12 @@ class FlowEstimate:
     foe: tuple = (NAN, NAN)       # px in the W x H frame
     tau_left: float = NAN         # s: the time-to-impact of the left image half ...
     tau_right: float = NAN        # ... and of the right one (see :func:`half_taus`)
+    # the nearness profile: each column's time-to-impact (s, left to right; NaN = too few
+    # vectors there) and its vectors (:func:`column_taus`)
+    tau_columns: np.ndarray = field(default_factory=lambda: np.empty(0), repr=False,
+                                    compare=False)
+    column_vectors: np.ndarray = field(default_factory=lambda: np.empty(0, int), repr=False,
+                                       compare=False)
     vectors: int = 0
     dt: float = NAN
     reason: str = ''
@@ -209,7 +216,8 @@ class OpticFlow:
 
         What the optic_flow node publishes and the in-process engine decides on, the same.
         """
-        return FlowOutput(gray, estimate, self.config.image_width)
+        return FlowOutput(gray, estimate, self.config.image_width,
+                          self.config.fov_horizontal_deg)
 
     def update(self, gray, t=None):
         """
@@ -330,14 +338,45 @@ class OpticFlow:
             return FlowEstimate(yaw_rate=yaw_rate, foe=tuple(e), vectors=n, dt=dt,
                                 reason='no expansion')
         taus = d0[ok] / dd[ok] * dt
-        tau_left, tau_right = half_taus(p0[ok, 0], dd[ok] / d0[ok] / dt, c.image_width)
+        x, rates = p0[ok, 0], dd[ok] / d0[ok] / dt
+        tau_left, tau_right = half_taus(x, rates, c.image_width)
+        columns, counts = column_taus(x, rates, c.image_width, c.profile_columns,
+                                      c.fov_horizontal_deg)
         return FlowEstimate(tau=float(_median(taus)), tau_sigma=float(np.std(taus)),
                             yaw_rate=yaw_rate, foe=(float(e[0]), float(e[1])),
                             vectors=int(len(p0)), dt=dt, taus=taus,
-                            tau_left=tau_left, tau_right=tau_right)
+                            tau_left=tau_left, tau_right=tau_right, tau_columns=columns,
+                            column_vectors=counts)
 
 
 HALF_MIN_VECTORS = 3            # fewer flow vectors in an image half: its tau is unknown
+
+
+def column_taus(x, rates, width, n, fov_horizontal_deg=FOV_HORIZONTAL_DEG):
+    """
+    Return the time-to-impact (s) of ``n`` equal-angle columns, left to right, and counts.
+
+    As :func:`half_taus` for each column (:func:`lens.column_of`, sectors of fov / n):
+    1 / the median expansion rate of the vectors that look into it; NaN with fewer than
+    HALF_MIN_VECTORS vectors there.
+    The rates are the translational part's: the yaw's row field is taken out before the
+    FoE fit (``flow_model`` row_corrected).
+
+    Returns
+    -------
+    taus : ndarray, shape (n,)
+        Each column's time-to-impact (s; negative = receding).
+    counts : ndarray of int, shape (n,)
+        The vectors in each column.
+
+    """
+    k = column_of(x, width, n, fov_horizontal_deg)
+    counts = np.bincount(k, minlength=n)
+    taus = np.full(n, NAN)
+    for j in np.flatnonzero(counts >= HALF_MIN_VECTORS):
+        rate = float(_median(rates[k == j]))
+        taus[j] = 1.0 / rate if rate != 0 else math.inf
+    return taus, counts
 
 
 def half_taus(x, rates, width):
@@ -483,4 +522,8 @@ PARAMS = (
           "Match each frame's mean brightness to the "
           "previous frame's before tracking: a flickering gain otherwise reads as an "
           'expansion on low-texture walls (false: the plain Lucas-Kanade of the paper).'),
+    Param('profile_columns', _default('profile_columns'),
+          'Equal image columns of the nearness profile (optic_flow/columns): each '
+          "column's time-to-impact from the translational flow of the vectors in it.",
+          lo=1, hi=64),
 )

@@ -110,7 +110,7 @@ def test_help_exits_0(tool, tmp_path):
     assert p.returncode == 0 and 'usage:' in p.stdout and tool in p.stdout, p.stderr
 
 
-DEVELOPER_TOOLS = ('doc_tables', 'write_config')      # tools/bench/ holds the rest
+DEVELOPER_TOOLS = ('doc_tables', 'write_config', 'results')   # tools/bench/ holds the rest
 
 
 def test_every_user_tool_is_an_executable_with_one_line_errors():

@@ -63,6 +63,7 @@ class ToyPolicy:
 
     needs = frozenset({'brightness'})
     seen = {}                                     # stamp -> brightness, of every instance
+    profiles = []                                 # the nearness profile of each image
 
     def __init__(self, config):
         self.config, self.state, self.turns, self.gate_blocks = config, STRAIGHT, 0, 0
@@ -76,6 +77,7 @@ class ToyPolicy:
     def decide(self, t, image):
         if image is not None:
             ToyPolicy.seen[round(image.stamp, 6)] = image['brightness']
+            ToyPolicy.profiles.append(image['tau_columns'])
         return Decision(0.0, STRAIGHT)
 
 
@@ -86,7 +88,7 @@ TOY = Plugin('toy', ToyPolicy, ToyConfig, params=(), summary='a test policy')
 def toy():
     C.register(BRIGHTNESS)
     register(TOY)
-    ToyPolicy.seen = {}
+    ToyPolicy.seen, ToyPolicy.profiles = {}, []
     try:
         yield
     finally:
@@ -96,8 +98,8 @@ def toy():
 
 # ------------------------------------------------------------------------------- the table
 def test_the_topics_types_and_field_docs_are_the_table():
-    assert [c.name for c in C.TABLE.values()] == ['flow', 'flow_halves', 'appearance',
-                                                  'appearance_halves']
+    assert [c.name for c in C.TABLE.values()] == ['flow', 'flow_halves', 'flow_columns',
+                                                  'appearance', 'appearance_halves']
     for cue in C.TABLE.values():
         assert T.TYPES[cue.topic] == cue.message
         assert T.FIELDS[cue.topic] == tuple((f.path, f.meaning) for f in cue.fields)
@@ -108,9 +110,11 @@ def test_the_topics_types_and_field_docs_are_the_table():
     heard = {t for d, t, _k, _x in T.NODE_TOPICS['rudder_controller'] if d == 'sub'}
     assert heard == {c.topic for c in C.TABLE.values()} <= published
     # a frame's halves go out before its whole-image message
-    assert [c.name for c in C.publish_order('optic_flow')] == ['flow_halves', 'flow']
+    assert [c.name for c in C.publish_order('optic_flow')] == ['flow_halves', 'flow_columns',
+                                                               'flow']
     assert C.value_names() == ('tau', 'tau_sigma', 'yaw_rate', 'tau_left', 'tau_right',
-                               'entropy', 'entropy_left', 'entropy_right')
+                               'tau_columns', 'column_vectors', 'entropy', 'entropy_left',
+                               'entropy_right')
 
 
 def test_a_bad_row_is_refused_with_its_reason():
@@ -156,6 +160,9 @@ def test_a_toy_cue_reaches_a_toy_policy_in_the_in_process_engine(toy):
         world.step(over_the_radio(f.rows['command'][k]))
     assert len(want) == 60 and ToyPolicy.seen == want
     assert len(set(want.values())) > 30                  # the frames differ: not a constant
+    # the shipped column cue reaches it too: 5 columns once the flow has an estimate
+    shaped = [p for p in ToyPolicy.profiles if np.ndim(p) == 1]
+    assert len(shaped) >= 50 and all(len(p) == 5 for p in shaped)
 
 
 def test_a_toy_cue_reaches_a_toy_policy_through_the_nodes(toy):
@@ -237,6 +244,23 @@ def _in_context(node_class, kwargs):
 
 
 # ---------------------------------------------------------------------------- column cues
+def test_the_nearness_profile_is_a_laser_scan_right_to_left():
+    from delfly_avoid.nodes.messages import decode_cue, encode_cue
+    from delfly_avoid.optic_flow import FlowEstimate
+    from std_msgs.msg import Header
+    est = FlowEstimate(tau=2.0, tau_columns=np.array([1.0, 2.0, np.nan, 4.0, -5.0]),
+                       column_vectors=np.array([9, 8, 2, 6, 5]))
+    cue = C.TABLE['flow_columns']
+    msg = encode_cue(cue, Header(frame_id='camera'), cue.compute(C.FlowOutput(None, est,
+                                                                              160, 61.3)))
+    assert msg.angle_min == pytest.approx(-math.radians(61.3 * 0.4), abs=1e-6)
+    assert msg.angle_increment == pytest.approx(math.radians(61.3 / 5), abs=1e-6)
+    taus, vectors = decode_cue(cue, msg)
+    assert taus.tolist()[:2] == [-5.0, 4.0] and math.isnan(taus[2])   # the right column first
+    assert taus.tolist()[3:] == [2.0, 1.0] and vectors.tolist() == [5, 6, 2, 8, 9]
+    assert cue.compute(C.FlowOutput(None, FlowEstimate(), 160, 61.3)) is None  # no estimate
+
+
 def test_a_column_cue_travels_as_a_laser_scan_and_back():
     from delfly_avoid.nodes.messages import decode_cue, encode_cue
     from std_msgs.msg import Header
@@ -254,8 +278,9 @@ def test_a_column_cue_travels_as_a_laser_scan_and_back():
     gray = np.tile(np.arange(160, dtype=np.uint8), (120, 1))      # brighter to the right
     out = C.FlowOutput(gray, None, 160)
     msg = encode_cue(cue, Header(frame_id='camera'), cue.compute(out))
-    assert msg.angle_min == pytest.approx(-math.radians(25.364), abs=1e-4)
-    assert msg.angle_max == pytest.approx(math.radians(25.364), abs=1e-4)
+    assert msg.angle_min == pytest.approx(-math.radians(61.3 * 0.4), abs=1e-6)   # 24.52 deg
+    assert msg.angle_max == pytest.approx(math.radians(61.3 * 0.4), abs=1e-6)
+    assert msg.angle_increment == pytest.approx(math.radians(61.3 / 5), abs=1e-6)
     values, = decode_cue(cue, msg)
     assert values == pytest.approx([143.5, 111.5, 79.5, 47.5, 15.5], abs=1e-4)
     # through the synchroniser as an array, in the Image as one

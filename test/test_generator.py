@@ -47,7 +47,7 @@ def crossings(room, x, y, direction=0.123):
 
 
 def test_every_family_gives_valid_rooms_of_its_kind(docs):
-    assert {G.family_of(s) for s in SEEDS} == set(G.FAMILIES)
+    assert {G.family_of(s) for s in SEEDS} == set(G.SHORT_FORM)
     for seed, doc in docs.items():
         check_room(json.loads(json.dumps(doc)))          # a room file, as JSON
         family = doc['generated']['family']
@@ -136,6 +136,30 @@ def test_hundreds_of_seeds_in_every_split_give_valid_rooms():
             assert G.split_of(seed) in doc['description']
 
 
+BUILDINGS = ('island', 'aisles', 'doorway', 'plainroom')    # named in full only
+
+
+def test_the_building_families_give_rooms_of_their_kind():
+    for family in BUILDINGS:
+        for seed in (0, 1, 2, 20000, 20011):
+            doc = G.generate(seed, family)
+            check_room(json.loads(json.dumps(doc)))
+            room = Room(doc)
+            x, y = doc['start']['pose'][:2]
+            assert room.clearance(x, y) >= G.START_CLEARANCE - 1e-6
+            w, d = sorted(doc['size'])
+            boxes, textures = doc['boxes'], {x['texture'] for x in doc['walls']}
+            if family == 'island':
+                assert 4.5 <= w and d <= 9.0 and 1 <= len(boxes) <= 2
+            elif family == 'aisles':
+                assert len(boxes) >= 1 and all(min(b['size']) <= 0.8 for b in boxes)
+            elif family == 'doorway':                  # two rooms and the door: 12 corners
+                assert len({tuple(x['from']) for x in doc['walls']}) >= 12 and not boxes
+            else:
+                assert 4.0 <= w and d <= 5.5 and len(boxes) == 1 and textures == {'plain'}
+    assert G.families()[:5] == G.SHORT_FORM and set(BUILDINGS) <= set(G.families())
+
+
 # The content of the generated rooms behind docs/results.md: sha256 over the rooms' JSON
 # (sorted keys), in seed order. A change here changes every table that flew them.
 PINNED = {
@@ -148,6 +172,9 @@ PINNED = {
     'validation generated:10000-10039': (
         [f'generated:{s}' for s in range(10000, 10040)],
         '58f39c6556e828fa6e658bb1bd1557fff58d96151666c1e6488d78f1a2d48647'),
+    'the test range of the building families generated:FAMILY:20000-20011': (
+        [f'generated:{f}:{s}' for f in BUILDINGS for s in range(20000, 20012)],
+        '2a1ce09092c1fc44d164dd69323d175e7ed5bbe00cdbe2f0c1cca82a626d9d7c'),
     'the long form generated:FAMILY:7': (
         [f'generated:{f}:7' for f in G.SHORT_FORM],
         'b1760a981e40f06ecec2cc9804896d1b362026af23367acb166093b293702f82'),

@@ -230,3 +230,35 @@ def test_the_old_name_of_the_raw_flow_model_warns_and_flies_the_same():
     with pytest.warns(FutureWarning, match="'paper' is now 'raw'"):
         old = FlowConfig(flow_model='paper')
     assert old == FlowConfig(flow_model='raw')
+
+
+def test_the_column_profile_of_a_rendered_oblique_wall_is_nearer_on_its_near_side():
+    """A wall nearer on the left: each column's tau within 10 % of its true depth / speed."""
+    from delfly_avoid.lens import column_bearings
+    from delfly_avoid.sim.camera import Camera
+    from delfly_avoid.sim.world import Room
+    a, b = np.array([1.6, 3.0]), np.array([4.4, -3.0])            # from front-left to right
+    room = Room({'name': 'oblique', 'height': 2.6, 'lighting': {'lamps': []},
+                 'walls': [{'from': a.tolist(), 'to': b.tolist(), 'texture': 'noise',
+                            'seed': 1, 'scale': 1.0}]})
+    cam, of, dt = Camera(room), OpticFlow(), 1.0 / 30
+    for k in range(12):                                           # straight ahead at 1 m/s
+        est = of.update(cam.render(k * dt, 0.0, 1.2, 0.0), k * dt)
+    x = 11 * dt
+    truth = []
+    for bearing in column_bearings(5)[::-1]:                      # left to right
+        d = np.array([math.cos(bearing), math.sin(bearing)])
+        t, _ = np.linalg.solve(np.array([d, a - b]).T, a - np.array([x, 0.0]))
+        truth.append(t * math.cos(bearing) / 1.0)                 # depth along the axis / v
+    assert est.tau_columns == pytest.approx(truth, rel=0.10)
+    assert np.all(np.diff(est.tau_columns) > 0)                  # nearer to the left
+    assert est.column_vectors.sum() <= est.vectors and est.column_vectors.min() >= 3
+
+
+def test_two_columns_are_the_halves():
+    from delfly_avoid.optic_flow import column_taus, half_taus
+    rng = np.random.default_rng(4)
+    x, rates = rng.uniform(0, 160, 200), rng.normal(0.5, 0.2, 200)
+    taus, counts = column_taus(x, rates, 160, 2)
+    assert tuple(taus) == half_taus(x, rates, 160)
+    assert counts.tolist() == [int((x < 80).sum()), int((x >= 80).sum())]

@@ -71,7 +71,7 @@ from .paper import PaperConfig
 from .policy import (HALF_CUES, Plugin, PolicyBase, Range, STRAIGHT, TIME_EPS, TURN_MAX_STEP_S,
                      TURNING)
 from .rules import detect, gate_blocks, Rule
-from .sides import Memory, Open, rows as side_rows, SIDE_RULES
+from .sides import Map, Memory, Open, rows as side_rows, SIDE_RULES
 from ..configs import field_default
 from ..spec import Param
 
@@ -114,6 +114,11 @@ class AdaptiveConfig:
     side_entropy_weight: float = Open.defaults['side_entropy_weight']  # 1/s per bit: 'open'
     memory_s: float = Memory.defaults['memory_s']                    # s: 'memory'
     memory_sector_deg: float = Memory.defaults['memory_sector_deg']  # deg: 'memory'
+    map_bin_deg: float = Map.defaults['map_bin_deg']                 # deg: 'map'
+    map_keep_s: float = Map.defaults['map_keep_s']                   # s: 'map'
+    map_free_s: float = Map.defaults['map_free_s']                   # s: 'map'
+    map_valley_deg: float = Map.defaults['map_valley_deg']           # deg: 'map'
+    map_turn_max_s: float = Map.defaults['map_turn_max_s']           # s: 'map'
     turn_min_s: float = 0.533            # s: every turn lasts at least this ...
     turn_max_s: float = 3.0              # s: ... and at most this, while still detected
     clear_entropy_threshold: float = 2.9  # bit: in a turn, TMG below this still fires (0 = off)
@@ -168,7 +173,9 @@ PARAMS = (
           'Adaptive: away = turn away from the nearer image half; right = always right, as '
           'the paper; open = to the side that has looked more open (both cues, averaged '
           'over adaptive.side_window_s); memory = away from the side seen nearer at the '
-          'headings of the last adaptive.memory_s (out of view too).', choices=DIRECTIONS),
+          'headings of the last adaptive.memory_s (out of view too); map = towards open '
+          'space on the nearness map round the MAV, the turn ending there (adaptive.map_*).',
+          choices=DIRECTIONS),
     Param('side_tau_max', _default('side_tau_max'),
           'Adaptive: the halves choose the side only when the nearer one is nearer than '
           'this; else the turn keeps the last side.', lo=0.0, hi=1000.0, unit='s'),
@@ -306,7 +313,7 @@ class AdaptivePolicy(PolicyBase):
         a = self.own
         halves = self.side_rule.needs_halves or a.half_tau_max > 0 or \
             a.half_entropy_threshold > 0 or bool(a.detector_file)
-        return frozenset(HALF_CUES) if halves else frozenset()
+        return (frozenset(HALF_CUES) if halves else frozenset()) | self.side_rule.needs_cues
 
     def counters(self):
         """Return the turns started, the gate's blocks, chained and extended turns."""
@@ -398,7 +405,8 @@ class AdaptivePolicy(PolicyBase):
             elapsed = image.stamp - self.turn_start
             if elapsed < t_min - TIME_EPS:
                 return Decision(c, TURNING)
-            if elapsed < t_max - TIME_EPS and self.persists:
+            goes_on = self.side_rule.goes_on(image, self.persists, 1 if c > 0 else -1)
+            if elapsed < self.side_rule.turn_limit(t_max) - TIME_EPS and goes_on:
                 if not self._extending:
                     self._extending = True
                     self.extended += 1

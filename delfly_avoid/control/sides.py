@@ -36,6 +36,7 @@ A new rule is one class and one :func:`register_side_rule` line. No rclpy.
 import math
 
 from .memory import HeadingMemory, nearness
+from .polar_map import PolarMap
 from ..plugins import Registry
 from ..spec import Param
 
@@ -49,6 +50,7 @@ class SideRule:
     params = ()               # its own rows (Param), under the policy's namespace
     fixed = False             # chooses before a chained or kept side
     needs_halves = True       # the decision waits for the image halves
+    needs_cues = frozenset()  # ... and for these cues of the cue table
 
     def __init__(self, cfg):
         self.cfg = cfg
@@ -70,6 +72,19 @@ class SideRule:
     def values(self):
         """Return what the turn's event reports of the rule (name -> value)."""
         return {}
+
+    def goes_on(self, image, persists, sign):
+        """
+        Return whether a running turn goes on past its least length, at this image.
+
+        ``persists``: the policy's own answer (its images still fire the clear rule);
+        ``sign``: the turn's side. The rule's own turn end, or the policy's (this one).
+        """
+        return persists
+
+    def turn_limit(self, turn_max_s):
+        """Return the longest a turn may last (s): the policy's turn_max_s, or the rule's."""
+        return turn_max_s
 
     def reset(self):
         """Forget what was seen."""
@@ -208,6 +223,129 @@ class Memory(SideRule):
         return {'memory_left': self.remembered[0], 'memory_right': self.remembered[1]}
 
 
+class Map(SideRule):
+    """
+    Towards open space on the nearness map around the MAV; the turn ends pointing into it.
+
+    Every image's nearness profile goes into a polar map of the headings it looked along
+    (:class:`~.polar_map.PolarMap`: what is in view overwrites, what is out of view is
+    kept for ``map_keep_s`` with a falling confidence). At a turn's start each side's
+    nearest free valley is found (VFH+: a run of known bins whose time-to-impact is above
+    ``map_free_s``, ``map_valley_deg`` wide); the turn goes to the side of the nearer one,
+    and on until the heading has turned that far, then while the view still fires. With no
+    free valley known the side is the escape direction's (opposite the nearness vector
+    sum, Bertrand, Lindemann & Egelhaaf 2015); in a dead end (both sides known near) the
+    turn goes round, 180 deg, else it ends as the policy's turns do. A turn to a valley or
+    round lasts at most ``map_turn_max_s``. Where the map knows nothing, the policy's
+    fall-back chooses.
+    """
+
+    name = 'map'
+    summary = 'towards open space on the nearness map around the MAV (the turn ends there)'
+    needs_cues = frozenset({'flow_columns'})
+    defaults = {'map_bin_deg': 5.0, 'map_keep_s': 6.0, 'map_free_s': 3.0,
+                'map_valley_deg': 20.0, 'map_turn_max_s': 6.0}
+    params = (
+        Param('map_bin_deg', defaults['map_bin_deg'],
+              'Adaptive, turn_direction map: the bins of the nearness map round the MAV.',
+              lo=1.0, hi=90.0, unit='deg'),
+        Param('map_keep_s', defaults['map_keep_s'],
+              'Adaptive, turn_direction map: how long a bin out of view is kept (its '
+              'confidence falling to 0 over it).', lo=0.1, hi=60.0, unit='s'),
+        Param('map_free_s', defaults['map_free_s'],
+              'Adaptive, turn_direction map: a bin whose time-to-impact is above this is '
+              'free.', lo=0.1, hi=100.0, unit='s'),
+        Param('map_valley_deg', defaults['map_valley_deg'],
+              'Adaptive, turn_direction map: the narrowest run of free bins a turn ends '
+              'pointing into.', lo=1.0, hi=180.0, unit='deg'),
+        Param('map_turn_max_s', defaults['map_turn_max_s'],
+              'Adaptive, turn_direction map: the longest turn (in place of '
+              'adaptive.turn_max_s).', lo=0.01, hi=10.0, unit='s'),
+    )
+
+    def __init__(self, cfg):
+        super().__init__(cfg)
+        self.map = PolarMap(cfg.map_bin_deg, cfg.map_keep_s)
+        self._turn()
+
+    def _turn(self, escape=math.nan):
+        self.escape, self.start, self.dead_end = escape, None, False
+        self.valleys = {1: math.nan, -1: math.nan}     # the nearest free valley each side
+
+    def configure(self, cfg):
+        """Take the config; a new bin width starts a new map."""
+        super().configure(cfg)
+        if self.map.n != PolarMap(cfg.map_bin_deg).n:
+            self.map = PolarMap(cfg.map_bin_deg, cfg.map_keep_s)
+        self.map.keep_s = cfg.map_keep_s
+
+    def reset(self):
+        """Forget the map."""
+        self.map.reset()
+        self._turn()
+
+    def observe(self, image):
+        """Write the image's profile into the map."""
+        self.map.add(image)
+
+    def at_turn_start(self):
+        """Read the escape direction and each side's free valley once, and the heading."""
+        self._turn(self.map.escape())
+        self.start = self.map.heading
+        for sign in self.valleys:
+            valley = self.map.free_valley(sign, 1.0 / self.cfg.map_free_s,
+                                          self.cfg.map_valley_deg,
+                                          start_deg=math.degrees(self.map.width))
+            self.valleys[sign] = abs(valley)
+        free = 1.0 / self.cfg.map_free_s
+        self.dead_end = self.map.blocked(1, free) and self.map.blocked(-1, free)
+
+    def choose(self, image, last_sign):
+        """
+        Return the side of the nearer free valley; with none, the escape direction's side.
+
+        None when the map knows of neither (the policy's fall-back chooses).
+        """
+        left, right = self.valleys[1], self.valleys[-1]
+        if math.isfinite(left) or math.isfinite(right):
+            sign = 1 if not math.isfinite(right) or (math.isfinite(left) and left < right) \
+                else -1
+            return sign, 'map'
+        if math.isfinite(self.escape) and abs(math.sin(self.escape)) > 1e-3:
+            return (1 if self.escape > 0 else -1), 'map escape'
+        return None
+
+    def target_of(self, sign):
+        """
+        Return how far (rad) a turn to ``sign`` goes.
+
+        To its free valley; round (pi) in a dead end (both sides known near); else NaN,
+        the policy's own end.
+        """
+        valley = self.valleys.get(sign, math.nan)
+        if math.isfinite(valley):
+            return valley
+        return math.pi if self.dead_end else math.nan
+
+    def goes_on(self, image, persists, sign):
+        """Turn until the heading points into the free valley, then while the view fires."""
+        target = self.target_of(sign) if self.start is not None else math.nan
+        self._limited = math.isfinite(target)
+        if not self._limited:
+            return persists
+        return (self.map.heading - self.start) * sign < target or persists
+
+    def turn_limit(self, turn_max_s):
+        """Return map_turn_max_s for a turn to a valley or round, else turn_max_s."""
+        return self.cfg.map_turn_max_s if getattr(self, '_limited', False) else turn_max_s
+
+    def values(self):
+        """Return the escape bearing and the free valleys at the turn's start (deg)."""
+        return {'map_escape_deg': math.degrees(self.escape),
+                'map_valley_left_deg': math.degrees(self.valleys[1]),
+                'map_valley_right_deg': math.degrees(self.valleys[-1])}
+
+
 SIDE_RULES = Registry('side rule')       # name -> SideRule class, in the order registered
 
 
@@ -221,7 +359,7 @@ def unregister_side_rule(name):
     SIDE_RULES.remove(name)
 
 
-for _rule in (SideRule, Right, Open, Memory):
+for _rule in (SideRule, Right, Open, Memory, Map):
     register_side_rule(_rule)
 SIDE_RULES.ship()
 

@@ -22,7 +22,14 @@ of one of the :data:`FAMILIES`:
 * ``corridor``: 2.4-4 m wide and 6-20 m long, door recesses in the side walls;
 * ``junction``: an L- or T-shaped meeting of two corridors;
 * ``hall``: 8 x 8 to 12 x 12 m with pillars;
-* ``cluttered``: 4-7 m with cupboards against the walls and boxes on the floor.
+* ``cluttered``: 4-7 m with cupboards against the walls and boxes on the floor;
+* ``island``: 4.5-9 m with one or two furniture islands (tables, desks) in the middle;
+* ``aisles``: a store room of 6-12 x 5-9 m with rows of shelving, aisles of 1.2-2 m;
+* ``doorway``: two rooms of 3.5-7 m joined by a door of 0.9-1.4 m;
+* ``plainroom``: a small room of 4-5.5 m with a table off its middle, plain painted walls.
+
+The last four are named in full only (``generated:island:SEED``): the short form stays
+the first five.
 
 Walls are split into pieces of 1.5-4 m with textures drawn from a palette of the
 simulator's generators and bundled wall photographs (painted walls, the most common, come
@@ -86,6 +93,7 @@ class Family:
     layout: Callable     # rng -> (rects, outline, boxes): the floor plan and its obstacles
     salt: int            # the rooms' generator is seeded with (seed, salt): never reused
     height: tuple = (2.4, 3.2)      # m: the ceiling height is drawn from this range
+    walls: tuple = ()    # the wall palette, as WALL_TEXTURES (empty: WALL_TEXTURES)
 
 
 _REGISTRY = Registry('room family')       # name -> Family, in the order registered
@@ -181,7 +189,7 @@ def generate(seed, family=None):
     outline, rects, boxes = _turn(outline, rects, boxes, int(rng.integers(4)))
     start = _start(rng, outline, boxes)
     height = float(rng.uniform(*kind.height))
-    surfaces = _Surfaces(rng, seed)
+    surfaces = _Surfaces(rng, seed, kind.walls or WALL_TEXTURES)
     walls = [dict(zip(('from', 'to'), piece), **surfaces.wall())
              for edge in zip(outline, outline[1:] + outline[:1])
              for piece in _pieces(rng, *edge)]
@@ -318,9 +326,76 @@ def _apart(a, b):
     return max(gap_x, gap_y) >= PASSAGE
 
 
+def _block(rng, w, d, sx, sy, margin):
+    """Return a box of sx x sy placed at random at least ``margin`` from every wall."""
+    cx = rng.uniform(sx / 2 + margin, w - sx / 2 - margin)
+    cy = rng.uniform(sy / 2 + margin, d - sy / 2 - margin)
+    return {'center': [_r(cx), _r(cy)], 'size': [_r(sx), _r(sy)], 'yaw_deg': 0.0}
+
+
+def _island(rng):
+    """Lay out a room of 4.5-9 m with one or two furniture islands (tables, desks)."""
+    w, d = rng.uniform(4.5, 9.0, 2)
+    boxes = []
+    for _ in range(1 + int(w * d > 40 and rng.random() < 0.6)):
+        for _try in range(30):
+            sx = rng.uniform(0.8, min(2.4, w - 3.0))      # 1.4 m round it, at least
+            sy = rng.uniform(0.7, min(1.6, d - 3.0))
+            b = _block(rng, w, d, sx, sy, 1.4)
+            if all(_apart((*b['center'], sx, sy), o) for o in boxes):
+                boxes.append(b)
+                break
+    return [(0.0, 0.0, w, d)], [(0.0, 0.0), (w, 0.0), (w, d), (0.0, d)], boxes
+
+
+def _aisles(rng):
+    """Lay out a store room of 6-12 x 5-9 m: rows of shelving, aisles of 1.2-2 m."""
+    w, d = rng.uniform(6.0, 12.0), rng.uniform(5.0, 9.0)
+    depth, aisle = rng.uniform(0.4, 0.8), rng.uniform(1.2, 2.0)
+    rows = max(1, min(4, int((d - aisle) // (depth + aisle))))
+    y0 = (d - rows * depth - (rows - 1) * aisle) / 2
+    boxes = []
+    for i in range(rows):
+        # passages at the ends: 1.2-2 m, and 2-3 m at one end (the start lies there)
+        end_a, end_b = rng.uniform(1.2, 2.0), rng.uniform(2.0, 3.0)
+        length = w - end_a - end_b
+        cy = y0 + i * (depth + aisle) + depth / 2
+        boxes.append({'center': [_r(end_a + length / 2), _r(cy)],
+                      'size': [_r(length), _r(depth)], 'yaw_deg': 0.0})
+    return [(0.0, 0.0, w, d)], [(0.0, 0.0), (w, 0.0), (w, d), (0.0, d)], boxes
+
+
+def _doorway(rng):
+    """Lay out two rooms of 3.5-7 m side by side, joined by a door of 0.9-1.4 m."""
+    wa, wb = rng.uniform(3.5, 7.0, 2)
+    da, db = rng.uniform(3.5, 7.0, 2)
+    t, door = rng.uniform(0.1, 0.3), rng.uniform(0.9, 1.4)
+    y0 = rng.uniform(0.5, min(da, db) - door - 0.5)
+    x1, x2 = wa, wa + t
+    outline = [(0.0, 0.0), (x1, 0.0), (x1, y0), (x2, y0), (x2, 0.0), (x2 + wb, 0.0),
+               (x2 + wb, db), (x2, db), (x2, y0 + door), (x1, y0 + door), (x1, da), (0.0, da)]
+    rects = [(0.0, 0.0, x1, da), (x1, y0, x2, y0 + door), (x2, 0.0, x2 + wb, db)]
+    return rects, outline, []
+
+
+def _plainroom(rng):
+    """Lay out a small room of 4-5.5 m with a table off its middle (plain walls)."""
+    w, d = rng.uniform(4.0, 5.5, 2)
+    sx, sy = rng.uniform(0.8, 1.3), rng.uniform(0.6, 0.9)
+    # 0.9 m or more between the table and a wall, 1.9 m on one side of it (the start)
+    gx, gy = rng.uniform(0.9, w - sx - 1.9), rng.uniform(0.9, d - sy - 0.9)
+    return [(0.0, 0.0, w, d)], [(0.0, 0.0), (w, 0.0), (w, d), (0.0, d)], [
+        {'center': [_r(gx + sx / 2), _r(gy + sy / 2)], 'size': [_r(sx), _r(sy)],
+         'yaw_deg': 0.0}]
+
+
+# painted walls: plain, with the sockets, switches, scuffs and doors of .textures
+PLAIN_WALLS = (('plain', 2.5, 1.0),)
 for _family in (Family('box', _box, 0), Family('corridor', _corridor, 1),
                 Family('junction', _junction, 2), Family('hall', _hall, 3, height=(3.0, 4.5)),
-                Family('cluttered', _cluttered, 4)):
+                Family('cluttered', _cluttered, 4), Family('island', _island, 5),
+                Family('aisles', _aisles, 6), Family('doorway', _doorway, 7),
+                Family('plainroom', _plainroom, 8, walls=PLAIN_WALLS)):
     register_family(_family)
 _REGISTRY.ship()
 # the shipped families (the registry may hold more: families())
@@ -363,11 +438,11 @@ def _pieces(rng, a, b):
 class _Surfaces:
     """The room's palette: a few wall surfaces, reused from one wall piece to the next."""
 
-    def __init__(self, rng, seed):
+    def __init__(self, rng, seed, textures=WALL_TEXTURES):
         self.rng, self.seed = rng, seed
-        p = np.array([t[2] for t in WALL_TEXTURES])
-        k = rng.choice(len(WALL_TEXTURES), size=int(rng.integers(2, 6)), p=p / p.sum())
-        self.palette = [self._surface(*WALL_TEXTURES[i][:2], i) for i in k]
+        p = np.array([t[2] for t in textures])
+        k = rng.choice(len(textures), size=int(rng.integers(2, 6)), p=p / p.sum())
+        self.palette = [self._surface(*textures[i][:2], i) for i in k]
         self.last = self.palette[0]
 
     def _surface(self, texture, scale, salt):

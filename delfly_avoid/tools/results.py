@@ -68,14 +68,16 @@ class Study:
     tool: str = 'batch'      # 'batch', or 'oracle' (tools/bench/oracle.py)
 
 
+# the test range: the short form's 60 rooms (12 a family), and 12 of each building family
+TEST_RANGE = ('generated:20000-20059', *(f'generated:{f}:20000-20011' for f in
+                                         ('island', 'aisles', 'doorway', 'plainroom')))
 STUDIES = {s.name: s for s in (
     Study('heldout', ('--rooms', 'office', 'plain', 'bookshelf', '--seeds', '9-16',
                       '--cues', 'both', 'optic_flow', 'none',
                       '--controllers', 'paper', 'adaptive'), 'room'),
-    Study('test_range', ('--rooms', 'generated:20000-20059', '--seeds', '1',
+    Study('test_range', ('--rooms', *TEST_RANGE, '--seeds', '1',
                          '--cues', 'both', '--controllers', 'paper', 'adaptive'), 'family'),
-    Study('oracles', ('--rooms', 'generated:20000-20059', '--seeds', '1'), 'oracle',
-          tool='oracle'),
+    Study('oracles', ('--rooms', *TEST_RANGE, '--seeds', '1'), 'oracle', tool='oracle'),
 )}
 
 
@@ -107,13 +109,25 @@ def _fly_batch(study, jobs):
     return flown
 
 
+def _options(args):
+    """Return {option: [its values]} of an argument list."""
+    out, key = {}, None
+    for word in args:
+        if word.startswith('--'):
+            key = word
+            out.setdefault(key, [])
+        else:
+            out[key].append(word)
+    return out
+
+
 def _fly_oracles(study, jobs):
     from tqdm import tqdm
     from .bench import oracle
     from .cli import rooms, seeds
-    args = dict(zip(study.args[::2], study.args[1::2]))
-    items = [(spec, seed, 60.0) for spec in rooms([args['--rooms']]).values()
-             for seed in seeds(args['--seeds'])]
+    args = _options(study.args)
+    items = [(spec, seed, 60.0) for spec in rooms(args['--rooms']).values()
+             for seed in seeds(args['--seeds'][0])]
     with tqdm(total=len(items), desc='oracle rooms', unit='room') as bar:
         done = fly_ordered(oracle.fly_room, items, workers=jobs, progress=bar)
     return [f for room in done for f in room]
@@ -124,9 +138,15 @@ def fly(study, jobs=2, folder=FOLDER):
     flown = (_fly_oracles if study.tool == 'oracle' else _fly_batch)(study, jobs)
     record = {'study': study.name, 'command': command(study), 'commit': _commit(),
               'date': datetime.date.today().isoformat(),
-              'flights': [{k: f[k] for k in KEPT if k in f} for f in flown]}
+              'flights': sorted(({k: f[k] for k in KEPT if k in f} for f in flown),
+                                key=_order)}
     _write_text(os.path.join(folder, f'{study.name}.json'), dumps(record))
     return record
+
+
+def _order(flight):
+    """Return a flight's place in a record: by room, row and seed (not as they finished)."""
+    return flight['room'], flight['label'], flight['seed']
 
 
 def dumps(record):

@@ -1,0 +1,178 @@
+# Copyright 2026 delfly_avoid developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+A nearness map around the MAV: an egocentric polar histogram over +-180 deg.
+
+Each decided image's nearness profile (the optic flow's columns, ``tau_columns``,
+right to left at :func:`~delfly_avoid.lens.column_bearings` of the image's lens) is
+written into the bins of the headings its columns looked along, the heading being the
+yaw rate integrated on the capture stamps (REP 103: + = left). PX4's local planner's
+rule: what is in view overwrites its bins; what is out of view is kept, its confidence
+falling with its age, and forgotten after ``keep_s``. Each bin carries its nearness
+(1 / tau, 1/s; 0 for a receding column), the stamp it was seen at and a confidence in
+[0, 1] (the column's vectors, :data:`FULL_VECTORS` or more = 1, times the age factor).
+
+On the map: :meth:`PolarMap.escape`, the escape direction opposite the confidence-weighted
+vector sum of nearness (Bertrand, Lindemann & Egelhaaf 2015), and
+:meth:`PolarMap.free_valley`, the nearest valley of free bins on one side wide enough to
+fly into (VFH+), the heading a turn should end at. No rclpy.
+"""
+
+import math
+
+import numpy as np
+
+from .memory import MAX_GAP_S, MAX_NEARNESS
+from ..lens import column_bearings
+
+NAN = math.nan
+FULL_VECTORS = 10          # flow vectors in a column for full confidence
+
+
+def wrap(angle):
+    """Return an angle (rad) wrapped to (-pi, pi]."""
+    return -((-np.asarray(angle, float) + math.pi) % (2 * math.pi) - math.pi)
+
+
+class PolarMap:
+    """
+    Nearness by heading, in ``bin_deg`` bins round the MAV, kept for ``keep_s``.
+
+    Parameters
+    ----------
+    bin_deg : float
+        The bins' width (deg); 360 / bin_deg bins.
+    keep_s : float
+        How long a bin out of view is kept (s, capture stamps); its confidence falls
+        linearly to 0 over it.
+
+    """
+
+    def __init__(self, bin_deg=5.0, keep_s=6.0):
+        self.n = max(4, int(round(360.0 / bin_deg)))
+        self.width = 2 * math.pi / self.n
+        self.centres = wrap(np.arange(self.n) * self.width)    # world headings (rad)
+        self.keep_s = float(keep_s)
+        self.reset()
+
+    def reset(self):
+        """Forget everything (stale inputs, time running backwards, a gap)."""
+        self.heading, self.stamp = 0.0, None
+        self.nearness = np.full(self.n, NAN)
+        self.seen = np.full(self.n, -math.inf)       # stamp each bin was last written
+        self.quality = np.zeros(self.n)              # the vectors' confidence when written
+
+    def _bins(self, heading, half_width):
+        """Return the bins whose centres lie within ``half_width`` of ``heading``."""
+        return np.flatnonzero(np.abs(wrap(self.centres - heading)) <= half_width + 1e-12)
+
+    def add(self, image):
+        """Integrate the image's yaw rate; write its columns into the bins in view."""
+        if self.stamp is not None:
+            dt = image.stamp - self.stamp
+            if dt <= 0:
+                return                                  # an image older than the last
+            if dt > MAX_GAP_S:
+                self.reset()
+            elif math.isfinite(image.yaw_rate):
+                self.heading += image.yaw_rate * dt
+        self.stamp = image.stamp
+        taus = image.get('tau_columns', NAN)
+        if np.ndim(taus) != 1 or len(taus) == 0:
+            return                                      # no profile: heading only
+        vectors = np.asarray(image.get('column_vectors', np.full(len(taus), FULL_VECTORS)))
+        bearings = column_bearings(len(taus), image.fov_horizontal_deg)   # right to left
+        half = math.radians(image.fov_horizontal_deg) / len(taus) / 2
+        for tau, count, bearing in zip(taus, vectors, bearings):
+            if not math.isfinite(tau):
+                continue                                # too few vectors: what was stays
+            near = min(1.0 / tau, MAX_NEARNESS) if tau > 0 else 0.0
+            k = self._bins(self.heading + bearing, half)
+            self.nearness[k] = near
+            self.seen[k] = image.stamp
+            self.quality[k] = min(1.0, count / FULL_VECTORS)
+
+    def confidence(self, now=None):
+        """Return each bin's confidence now: its quality times (1 - age / keep_s), >= 0."""
+        now = self.stamp if now is None else now
+        if now is None:
+            return np.zeros(self.n)
+        return self.quality * np.clip(1 - (now - self.seen) / self.keep_s, 0.0, 1.0)
+
+    def egocentric(self):
+        """Return (bearing off the heading of now (rad), nearness, confidence) of each bin."""
+        conf = self.confidence()
+        near = np.where(conf > 0, self.nearness, NAN)
+        return wrap(self.centres - self.heading), near, conf
+
+    def escape(self):
+        """
+        Return the escape bearing (rad, off the heading): opposite the nearness vector sum.
+
+        The sum of each known bin's nearness times its confidence along its bearing;
+        NaN when the map knows nothing near.
+        """
+        bearing, near, conf = self.egocentric()
+        known = np.isfinite(near)
+        w = near[known] * conf[known]
+        sx, sy = np.sum(w * np.cos(bearing[known])), np.sum(w * np.sin(bearing[known]))
+        if math.hypot(sx, sy) < 1e-9:
+            return NAN
+        return float(wrap(math.atan2(-sy, -sx)))
+
+    def free_valley(self, sign, free_nearness, valley_deg, start_deg=0.0):
+        """
+        Return the bearing (rad, off the heading) of the nearest free valley on one side.
+
+        Searching from ``start_deg`` off the heading towards ``sign`` (+1 left, -1 right)
+        up to 180 deg: the first run of known bins with nearness below ``free_nearness``
+        (1/s) at least ``valley_deg`` wide; its centre, signed. NaN when there is none.
+        """
+        bearing, near, _conf = self.egocentric()
+        free = np.isfinite(near) & (near < free_nearness)
+        order = np.argsort(sign * bearing)          # from the far other side to this side
+        steps = sign * bearing[order]
+        run = []
+        need = max(1, int(math.ceil(math.radians(valley_deg) / self.width)))
+        for k, off in zip(order, steps):
+            if off < math.radians(start_deg) - 1e-12:
+                continue
+            if free[k]:
+                run.append(off)
+                if len(run) >= need:
+                    return float(sign * (run[0] + run[-1]) / 2)
+            else:
+                run = []
+        return NAN
+
+    def blocked(self, sign, free_nearness, inner_deg=30.0, outer_deg=120.0, share=0.5):
+        """
+        Return whether one side (``sign``) is known to be near.
+
+        At least ``share`` of its bins ``inner_deg``-``outer_deg`` off the heading are
+        known and not free.
+        """
+        bearing, near, _conf = self.egocentric()
+        off = sign * bearing
+        side = (off >= math.radians(inner_deg)) & (off <= math.radians(outer_deg))
+        near_known = np.isfinite(near) & (near >= free_nearness)
+        return bool(side.any() and near_known[side].mean() >= share)
+
+    def open_ahead(self, free_nearness, half_deg):
+        """Return whether every bin within ``half_deg`` of the heading is known and free."""
+        bearing, near, _conf = self.egocentric()
+        ahead = np.abs(bearing) <= math.radians(half_deg) + 1e-12
+        return bool(ahead.any() and np.all(np.isfinite(near[ahead])) and
+                    np.all(near[ahead] < free_nearness))

@@ -1,0 +1,132 @@
+# Copyright 2026 delfly_avoid developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The nearness map round the MAV (control/polar_map.py) and the side rule that steers by it.
+
+Known answers: the bins in view are overwritten and the ones out of view kept, their
+confidence falling to 0 over keep_s; the heading is the yaw rate integrated on the
+stamps; the escape direction of a wall on the left is to the right; a dead end's turn
+goes round, a corridor's side opening is where a turn ends.
+"""
+
+import math
+
+from delfly_avoid.control import ControlConfig, Image, RudderController
+from delfly_avoid.control.polar_map import PolarMap, wrap
+from delfly_avoid.control.sides import Map
+from delfly_avoid.lens import column_bearings
+import numpy as np
+import pytest
+
+DEG = math.pi / 180
+
+
+def image(t, taus, yaw_rate=0.0, vectors=20, fov=61.3):
+    """Return an image whose profile (right to left) is ``taus`` (s)."""
+    taus = np.asarray(taus, float)
+    return Image(t, fov_horizontal_deg=fov, yaw_rate=yaw_rate, tau_columns=taus,
+                 column_vectors=np.full(len(taus), vectors))
+
+
+def test_the_view_overwrites_its_bins_and_the_rest_is_kept_and_aged():
+    m = PolarMap(bin_deg=5.0, keep_s=2.0)
+    m.add(image(0.0, [1.0, 2.0, 4.0, 2.0, 1.0]))      # 5 columns of 12.26 deg
+    bearing, near, conf = m.egocentric()
+    seen = np.isfinite(near)
+    # the bins whose centres lie within the +-30.65 deg field of view, and only those
+    assert set(np.round(bearing[seen] / DEG).astype(int)) == set(range(-30, 31, 5))
+    centre = np.argmin(np.abs(bearing))
+    assert near[centre] == pytest.approx(0.25) and conf[centre] == 1.0
+    left = np.argmin(np.abs(bearing - 24.52 * DEG))
+    assert near[left] == pytest.approx(1.0)                # the left column (last)
+    # yaw 90 deg left in 1 s: the old bins now lie to the right, kept, half as sure
+    for k in range(1, 31):
+        m.add(image(k / 30, [np.nan] * 5, yaw_rate=math.pi / 2))
+    assert m.heading == pytest.approx(math.pi / 2, abs=1e-9)
+    bearing, near, conf = m.egocentric()
+    old = np.argmin(np.abs(bearing + 90 * DEG))
+    assert near[old] == pytest.approx(0.25) and conf[old] == pytest.approx(0.5)
+    m.add(image(1.0 + 1 / 30, [9.0, 9.0, 9.0, 9.0, 9.0]))     # in view now: overwritten
+    bearing, near, conf = m.egocentric()
+    assert near[np.argmin(np.abs(bearing))] == pytest.approx(1 / 9)
+    # 2 s after it was seen, the first view is forgotten; the new one is kept
+    for k in range(32, 62):
+        m.add(image(k / 30, [np.nan] * 5))
+    bearing, near, conf = m.egocentric()
+    assert np.isnan(near[np.argmin(np.abs(bearing + 90 * DEG))])
+    assert near[np.argmin(np.abs(bearing))] == pytest.approx(1 / 9)
+
+
+def test_a_receding_column_is_free_and_a_gap_forgets_the_map():
+    m = PolarMap()
+    m.add(image(0.0, [-3.0] * 5))
+    assert np.nanmax(m.egocentric()[1]) == 0.0
+    m.add(image(1.0, [np.nan] * 5))                   # a gap longer than 0.5 s
+    assert np.all(np.isnan(m.egocentric()[1])) and m.heading == 0.0
+
+
+def test_a_wall_on_the_left_escapes_to_the_right():
+    m = PolarMap()
+    m.add(image(0.0, [5.0, 5.0, 2.0, 0.8, 0.5]))          # the left columns near
+    escape = m.escape()
+    assert -180 * DEG < escape < -90 * DEG                 # behind and to the right
+    rule = Map(ControlConfig().adaptive)
+    rule.observe(image(0.0, [5.0, 5.0, 2.0, 0.8, 0.5]))
+    rule.at_turn_start()
+    assert rule.choose(None, 0) == (-1, 'map')           # the free valley on the right
+
+
+def test_a_dead_end_turns_round_and_a_side_opening_ends_the_turn_there():
+    cfg = ControlConfig().adaptive
+    # a dead end: near ahead, and on both sides (seen by yawing left, then right)
+    rule = Map(cfg)
+    t = 0.0
+    for yaw in [0.0] + [math.pi] * 10 + [-math.pi] * 20 + [math.pi] * 10:
+        rule.observe(image(t, [0.8] * 5, yaw_rate=yaw))
+        t += 1 / 30
+    rule.at_turn_start()
+    assert abs(rule.map.heading) < 1e-9
+    assert np.isnan(rule.valleys[1]) and np.isnan(rule.valleys[-1])     # nothing free
+    assert rule.goes_on(None, False, -1) and rule.target_of(-1) == pytest.approx(math.pi)
+    rule.map.heading = -170 * DEG                          # round, nearly
+    assert rule.goes_on(None, False, -1)
+    rule.map.heading = -181 * DEG
+    assert not rule.goes_on(None, False, -1)
+    # the same with the right side open: the turn ends once it points there
+    rule = Map(cfg)
+    t = 0.0
+    profile = {0: [0.8] * 5}
+    for k, yaw in enumerate([0.0] + [-math.pi] * 15 + [math.pi] * 15):
+        heading = rule.map.heading
+        taus = [10.0] * 5 if heading < -40 * DEG else [0.8] * 5   # free beyond 40 deg right
+        rule.observe(image(t, profile.get(k, taus), yaw_rate=yaw))
+        t += 1 / 30
+    rule.at_turn_start()
+    assert rule.choose(None, 0) == (-1, 'map')
+    assert rule.goes_on(None, False, -1)                    # not there yet
+    valley = rule.target_of(-1)
+    assert 45 * DEG < valley < 90 * DEG
+    rule.map.heading = -(valley + 1e-6)                    # turned that far right
+    assert not rule.goes_on(None, False, -1)               # ends ...
+    assert rule.goes_on(None, True, -1)                    # ... unless the view still fires
+
+
+def test_the_map_rule_flies_through_the_controller():
+    cfg = ControlConfig.from_params({'adaptive.turn_direction': 'map'})
+    ctl = RudderController(cfg)
+    assert ctl.policy.needs >= {'flow_columns', 'flow_halves'}
+    bearings = column_bearings(5)
+    assert bearings[-1] == pytest.approx(61.3 * 0.4 * DEG)
+    assert wrap(3 * math.pi) == pytest.approx(math.pi)
