@@ -261,7 +261,11 @@ def oracle_table(flights):
     lines = ['| oracle | collisions / min | ' + ' | '.join(families) + ' | room p90 / worst | '
              'm between collisions | turning | coverage | circling |',
              '|---|---|' + '---|' * len(families) + '---|---|---|---|---|']
-    for label in dict.fromkeys(f['label'] for f in flights):
+    from .bench.oracle import ORACLES
+    known = list(ORACLES)
+    labels = sorted(dict.fromkeys(f['label'] for f in flights),
+                    key=lambda x: known.index(x) if x in known else len(known))
+    for label in labels:
         rs = [f for f in flights if f['label'] == label]
         r = rates(rs)
         fam = [rates([f for f in rs if f['family'] == fm])['collisions_per_min']
