@@ -173,6 +173,14 @@
       clear_entropy_threshold: 2.9
       # Adaptive: while a turn runs, 0 <= tau_OF below this (and sigma_OF below adaptive.tau_sigma_max) still counts as detected; 0 = adaptive.tau_max. [s]
       clear_tau_max: 0.0
+      # Adaptive: appearance relative to the room: the TMG thresholds become the baseline (adaptive.entropy_quantile of the TMG of the last this many seconds) minus adaptive.entropy_drop (detection) and adaptive.clear_entropy_drop (a turn goes on); 0 = the absolute adaptive.entropy_threshold and adaptive.clear_entropy_threshold. [s]
+      entropy_relative_s: 0.0
+      # Adaptive, relative appearance: the quantile of the recent TMG that is the room's open view.
+      entropy_quantile: 0.9
+      # Adaptive, relative appearance: detection when the TMG is this far below the baseline. [bit]
+      entropy_drop: 0.8
+      # Adaptive, relative appearance: while a turn runs, a TMG this far below the baseline still counts as detected (hysteresis). [bit]
+      clear_entropy_drop: 0.4
       # Adaptive: a detection this soon after a turn starts the next one to the same side whatever the yaw rate; 0 = the gate always holds. [s]
       chain_window_s: 0.0
 

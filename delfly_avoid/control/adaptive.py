@@ -64,6 +64,7 @@ from dataclasses import dataclass, replace
 from functools import partial
 import math
 
+from .baseline import EntropyBaseline
 from .decisions import Decision, direction_of, Event
 from .detector import CueHistory, DetectorError, load_cached
 from .memory import nearness
@@ -123,6 +124,11 @@ class AdaptiveConfig:
     turn_max_s: float = 3.0              # s: ... and at most this, while still detected
     clear_entropy_threshold: float = 2.9  # bit: in a turn, TMG below this still fires (0 = off)
     clear_tau_max: float = 0.0           # s: in a turn, tau_OF below this still fires (0 = off)
+    # appearance relative to the room (control/baseline.py): 0 = the absolute thresholds
+    entropy_relative_s: float = 0.0      # s: the baseline's window
+    entropy_quantile: float = 0.9        # the baseline: this quantile of the window's TMG
+    entropy_drop: float = 0.8            # bit: detection below the baseline by this
+    clear_entropy_drop: float = 0.4      # bit: in a turn, below the baseline by this fires
     chain_window_s: float = 0.0          # s: this soon after a turn, the gate is waived
     detector_file: str = ''              # a fused detector's file ('default', a path; '' off)
     detector_threshold: float = 0.0      # its probability threshold (0 = the file's)
@@ -213,6 +219,21 @@ PARAMS = (
           'Adaptive: while a turn runs, 0 <= tau_OF below this (and sigma_OF below '
           'adaptive.tau_sigma_max) still counts as detected; 0 = adaptive.tau_max.',
           lo=0.0, hi=100.0, unit='s'),
+    Param('entropy_relative_s', _default('entropy_relative_s'),
+          'Adaptive: appearance relative to the room: the TMG thresholds become the '
+          'baseline (adaptive.entropy_quantile of the TMG of the last this many seconds) '
+          'minus adaptive.entropy_drop (detection) and adaptive.clear_entropy_drop (a turn '
+          'goes on); 0 = the absolute adaptive.entropy_threshold and '
+          'adaptive.clear_entropy_threshold.', lo=0.0, hi=600.0, unit='s'),
+    Param('entropy_quantile', _default('entropy_quantile'),
+          'Adaptive, relative appearance: the quantile of the recent TMG that is the '
+          "room's open view.", lo=0.0, hi=1.0),
+    Param('entropy_drop', _default('entropy_drop'),
+          'Adaptive, relative appearance: detection when the TMG is this far below the '
+          'baseline.', lo=0.0, hi=32.0, unit='bit'),
+    Param('clear_entropy_drop', _default('clear_entropy_drop'),
+          'Adaptive, relative appearance: while a turn runs, a TMG this far below the '
+          'baseline still counts as detected (hysteresis).', lo=0.0, hi=32.0, unit='bit'),
     Param('chain_window_s', _default('chain_window_s'),
           'Adaptive: a detection this soon after a turn starts the next one to the same side '
           'whatever the yaw rate; 0 = the gate always holds.', lo=0.0, hi=10.0, unit='s'),
@@ -285,6 +306,7 @@ class AdaptivePolicy(PolicyBase):
         self._rules = {}               # the side rules used so far, by name (their state)
         self.history = CueHistory()    # the fused detector's features ...
         self.probability = math.nan    # ... and its probability for the newest image
+        self.baseline = EntropyBaseline()   # the room's recent TMG (relative appearance)
         super().__init__(config)
 
     def configured(self):
@@ -297,6 +319,8 @@ class AdaptivePolicy(PolicyBase):
         for rule in self._rules.values():
             rule.configure(self.own)
         self.side_rule = self._rules[name]
+        self.baseline.window_s = self.own.entropy_relative_s
+        self.baseline.quantile = self.own.entropy_quantile
         self.detector = load_cached(self.own.detector_file) if self.own.detector_file \
             else None
 
@@ -327,6 +351,7 @@ class AdaptivePolicy(PolicyBase):
         for rule in self._rules.values():
             rule.reset()
         self.history.reset()
+        self.baseline.reset()
         self.state, self.turn_start, self.turn = STRAIGHT, None, None
         return ended
 
@@ -379,6 +404,21 @@ class AdaptivePolicy(PolicyBase):
             self.lost_since = image.stamp
         return image.stamp - self.lost_since
 
+    def thresholds(self):
+        """
+        Return the detection rule and the clear rule of now.
+
+        With ``entropy_relative_s`` > 0 their TMG thresholds are the baseline (the room's
+        recent TMG, :class:`.baseline.EntropyBaseline`) minus ``entropy_drop`` and
+        ``clear_entropy_drop``; until the window holds enough images, the absolute ones.
+        """
+        cfg = self.own
+        base = self.baseline.value() if cfg.entropy_relative_s > 0 else math.nan
+        if not math.isfinite(base):
+            return self.rule, self.clear_rule
+        return (replace(self.rule, entropy_threshold=base - cfg.entropy_drop),
+                replace(self.clear_rule, entropy_threshold=base - cfg.clear_entropy_drop))
+
     def _end(self, t):
         self.state, self.turn_start, self.turn, self.turn_end = STRAIGHT, None, None, t
 
@@ -395,12 +435,15 @@ class AdaptivePolicy(PolicyBase):
         cfg = self.own
         if image is not None:
             self.side_rule.observe(image)
+            if cfg.entropy_relative_s > 0:
+                self.baseline.add(image.stamp, image.entropy)
+        rule, clear = self.thresholds()
         learned = image is not None and self.learned(image)
         if self.state == TURNING:
             t_min, t_max, c = self.turn
             if image is None:
                 return Decision(c, TURNING)
-            self.persists = bool(detect_adaptive(self.clear_rule, cfg, image,
+            self.persists = bool(detect_adaptive(clear, cfg, image,
                                                  self.flow_lost_for(image), learned))
             elapsed = image.stamp - self.turn_start
             if elapsed < t_min - TIME_EPS:
@@ -415,7 +458,7 @@ class AdaptivePolicy(PolicyBase):
             return Decision(0.0, STRAIGHT)     # the image at a turn's end starts none
         if image is None:
             return Decision(0.0, STRAIGHT)
-        fired = detect_adaptive(self.rule, cfg, image, self.flow_lost_for(image), learned)
+        fired = detect_adaptive(rule, cfg, image, self.flow_lost_for(image), learned)
         if not fired:
             return Decision(0.0, STRAIGHT)
         s = image.stamp
