@@ -90,9 +90,13 @@ def command(study):
 
 
 def _commit():
+    """Return HEAD's short hash, with ``-dirty`` when the tree has changes ('' outside git)."""
+    def git(*args):
+        return subprocess.run(['git', *args], cwd=ROOT, text=True, capture_output=True,
+                              timeout=10).stdout.strip()
     try:
-        return subprocess.run(['git', 'rev-parse', '--short', 'HEAD'], cwd=ROOT, text=True,
-                              capture_output=True, timeout=10).stdout.strip()
+        head = git('rev-parse', '--short', 'HEAD')
+        return head + ('-dirty' if head and git('status', '--porcelain') else '')
     except (OSError, subprocess.SubprocessError):
         return ''
 
