@@ -281,3 +281,25 @@ def test_room_approaches_fly_straight_at_a_wall_with_true_ttc():
         assert np.allclose(np.diff(s.ttc), -1 / 30.0, atol=1e-9)        # straight, no yaw
         assert 0 < s.ttc[-1] < s.ttc[0] and len(s.frames) > 100
         assert s.frames[0].shape == (120, 160)
+
+
+@pytest.mark.parametrize('texture, far_most', [('noise', 0.1), ('plain', 1.0)])
+def test_frames_say_where_the_shipped_detection_fires(texture, far_most):
+    """
+    A straight approach at 1 m/s: the shipped rule fires near the wall.
+
+    Far out it stays quiet before a textured wall; before plain paint its absolute TMG
+    threshold fires on some far frames too (a third, here: the issue of cues relative to
+    the room), so only the near frames are held there.
+    """
+    from delfly_avoid.evaluation.sequences import compute_cues, Sequence
+    from delfly_avoid.sim.sequences import wall_approach
+    from delfly_avoid.textons import default_dictionary_path, TextonDictionary
+    a = wall_approach(tau_start=7.0, tau_end=0.3, degradation=0.5, seed=2, texture=texture,
+                      scale=2.0)
+    seq = Sequence('sim', texture, a['frames'], a['t'], a['tau'])
+    tab = compute_cues(seq, TextonDictionary.load(default_dictionary_path()))
+    fires, ttc = np.asarray(tab['shipped_fires']), np.asarray(tab['ttc_true'])
+    assert set(np.unique(fires)) <= {0.0, 1.0}
+    assert fires[ttc < 1.0].mean() >= 0.8                  # within 1 m of the wall
+    assert fires[ttc > 5.0].mean() <= far_most             # more than 5 m out

@@ -419,6 +419,20 @@ class AdaptivePolicy(PolicyBase):
         return (replace(self.rule, entropy_threshold=base - cfg.entropy_drop),
                 replace(self.clear_rule, entropy_threshold=base - cfg.clear_entropy_drop))
 
+    def detects(self, image):
+        """
+        Return the cues that fire on an image as a detection would, starting no turn.
+
+        The shipped rule "whatever its form" (relative thresholds, halves, flow lost, the
+        fused detector), for evaluate_cues' per-frame column; it keeps what the policy
+        keeps between images (the baseline, how long the flow has been lost).
+        """
+        if self.own.entropy_relative_s > 0:
+            self.baseline.add(image.stamp, image.entropy)
+        rule, _clear = self.thresholds()
+        return detect_adaptive(rule, self.own, image, self.flow_lost_for(image),
+                               self.learned(image))
+
     def _end(self, t):
         self.state, self.turn_start, self.turn, self.turn_end = STRAIGHT, None, None, t
 

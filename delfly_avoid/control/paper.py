@@ -172,6 +172,10 @@ class PaperPolicy(PolicyBase):
         self.state, self.turn_start, self.turn_steps = STRAIGHT, None, None
         return ended
 
+    def detects(self, image):
+        """Return the cues that fire on an image (fig. 6's rule), starting no turn."""
+        return detect(self.rule, image.tau, image.tau_sigma, image.entropy)
+
     def decide(self, t, image):
         """Advance to time t with the image due now, or None; return the Decision."""
         if self.state == TURNING:

@@ -35,7 +35,7 @@ import numpy as np
 from .. import topics as T
 
 FRAME_COLUMNS = ('source', 'sequence', 'frame', 'file', 't', 'ttc_true', 'distance', 'tau',
-                 'tau_sigma', 'yaw_rate', 'entropy_all', 'entropy_s100')
+                 'tau_sigma', 'yaw_rate', 'entropy_all', 'entropy_s100', 'shipped_fires')
 TEXT_COLUMNS = ('source', 'sequence', 'file')
 VIDEO_EXTENSIONS = ('.avi', '.mp4', '.mkv', '.mov', '.webm', '.mpg', '.mpeg', '.m4v')
 IMAGE_EXTENSIONS = ('.png', '.jpg', '.jpeg', '.bmp', '.tif', '.tiff', '.pgm', '.ppm')
@@ -289,22 +289,35 @@ def compute_cues(seq, dictionary, flow_config=None, samples=100, seed=0):
     -------
     dict of ndarray
         Per-frame arrays by FRAME_COLUMNS: t, ttc_true (s), distance (m, NaN where not
-        known), tau, tau_sigma (s), yaw_rate (rad/s), entropy_all, entropy_s100 (bit).
+        known), tau, tau_sigma (s), yaw_rate (rad/s), entropy_all, entropy_s100 (bit), and
+        shipped_fires: 1 where the shipped controller's detection fires on the frame,
+        whatever its form (``Policy.detects`` of the default policy with its defaults,
+        fed frame by frame as the in-process engine feeds it), else 0.
 
     """
+    from ..control import ControlConfig, RudderController
+    from ..cues import feed
     from ..optic_flow import OpticFlow
-    from ..textons import TextonEntropy
+    from ..textons import TextonConfig, TextonEntropy
     flow = OpticFlow(flow_config)
     full = TextonEntropy(dictionary, samples=0)
     sampled = TextonEntropy(dictionary, samples=samples, seed=seed)
+    shipped = RudderController(ControlConfig())     # the shipped controller's detection
     cols = {k: np.full(len(seq.frames), np.nan) for k in
-            ('tau', 'tau_sigma', 'yaw_rate', 'entropy_all', 'entropy_s100')}
+            ('tau', 'tau_sigma', 'yaw_rate', 'entropy_all', 'entropy_s100', 'shipped_fires')}
     for k, (gray, t) in enumerate(zip(seq.frames, seq.t)):
         est = flow.update(gray, float(t))
         cols['tau'][k], cols['tau_sigma'][k], cols['yaw_rate'][k] = \
             est.tau, est.tau_sigma, est.yaw_rate
         cols['entropy_all'][k] = full.entropy(gray)
-        cols['entropy_s100'][k] = sampled.entropy(gray)
+        # the TMG and its halves on every frame, as both engines hand them on (cues.feed)
+        appearance = sampled.output(gray, TextonConfig.half_samples)
+        cols['entropy_s100'][k] = appearance.entropy
+        feed(shipped, float(t), 'optic_flow', flow.output(gray, est))
+        feed(shipped, float(t), 'appearance', appearance)
+        image = shipped.sync.next_image(float(t))
+        cols['shipped_fires'][k] = float(bool(image is not None and
+                                              shipped.policy.detects(image)))
     n = len(seq.frames)
     return {'source': [seq.source] * n, 'sequence': [seq.name] * n,
             'frame': np.asarray(seq.numbers), 'file': list(seq.files), 't': seq.t,

@@ -36,7 +36,8 @@ Sources (any mix; every result is given pooled and per source):
 
 A contact before a sequence's last image is refused with the reason (its last frames would
 get a negative time-to-contact). Writes into DIR: frames.csv (one row per frame: source,
-sequence, frame, file, t, ttc_true, distance and the cues), slopes.csv, slopes.png
+sequence, frame, file, t, ttc_true, distance, the cues and shipped_fires: whether the
+shipped controller's detection fires on the frame), slopes.csv, slopes.png
 (fig. 4), distance.csv (TMG by distance to the wall, where frames have one: --sim, or a
 distance column in --labels), auc.csv, roc.png (fig. 5) and prints tables like the
 paper's tables 1-2. With --calibrate
