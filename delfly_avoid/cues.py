@@ -177,11 +177,6 @@ def of_source(source):
     return [c for c in TABLE.values() if c.source == source]
 
 
-def of_topic(topic):
-    """Return the row of a topic, or None."""
-    return next((c for c in TABLE.values() if c.topic == topic), None)
-
-
 def value_names():
     """Return the name of every cue value in the table, in the table's order."""
     return tuple(v for c in TABLE.values() for v in c.values)

@@ -22,10 +22,14 @@ from .configs import quote
 
 def write_atomic(path, doc):
     """Write ``doc`` as indented JSON to ``path`` atomically (temp file, then rename)."""
+    write_text_atomic(path, json.dumps(doc, indent=1) + '\n')
+
+
+def write_text_atomic(path, text):
+    """Write ``text`` to ``path`` atomically: a temporary file, then a rename."""
     tmp = f'{path}.tmp{os.getpid()}'
     with open(tmp, 'w', encoding='utf-8') as f:
-        json.dump(doc, f, indent=1)
-        f.write('\n')
+        f.write(text)
     os.replace(tmp, path)
 
 

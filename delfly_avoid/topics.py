@@ -98,10 +98,10 @@ def _short(typename):
     return typename.replace('/msg/', '/')
 
 
-def cue_rows(source):
-    """Return the topic rows a source's node publishes, from the cue table, in order."""
+def cue_rows(node):
+    """Return the cue topics a node publishes, from the cue table, in the table's order."""
     return [('pub', c.topic, _short(c.message), f'{c.doc}: {c.fields_text()}')
-            for c in C.TABLE.values() if c.source == source]
+            for c in C.TABLE.values() if c.node == node]
 
 
 def controller_rows():
@@ -123,7 +123,7 @@ NODE_TOPICS = {
     'texton_entropy': [
         ('sub', CAMERA, 'sensor_msgs/Image', 'camera frames, sensor-data QoS; '
          'mono8, mono16, rgb8, bgr8, rgba8, bgra8, yuv422 (UYVY), yuv422_yuy2 (YUYV)'),
-        *cue_rows('appearance'),
+        *cue_rows('texton_entropy'),
         ('pub', DIAGNOSTICS, 'diagnostic_msgs/DiagnosticArray',
          '1 Hz: rate, processing time, dropped frames'),
     ],

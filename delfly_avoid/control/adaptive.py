@@ -404,6 +404,11 @@ class AdaptivePolicy(PolicyBase):
             self.lost_since = image.stamp
         return image.stamp - self.lost_since
 
+    def _keep_baseline(self, image):
+        """Add the image's TMG to the room's baseline, when the relative rule is on."""
+        if self.own.entropy_relative_s > 0:
+            self.baseline.add(image.stamp, image.entropy)
+
     def thresholds(self):
         """
         Return the detection rule and the clear rule of now.
@@ -427,8 +432,7 @@ class AdaptivePolicy(PolicyBase):
         fused detector), for evaluate_cues' per-frame column; it keeps what the policy
         keeps between images (the baseline, how long the flow has been lost).
         """
-        if self.own.entropy_relative_s > 0:
-            self.baseline.add(image.stamp, image.entropy)
+        self._keep_baseline(image)
         rule, _clear = self.thresholds()
         return detect_adaptive(rule, self.own, image, self.flow_lost_for(image),
                                self.learned(image))
@@ -449,8 +453,7 @@ class AdaptivePolicy(PolicyBase):
         cfg = self.own
         if image is not None:
             self.side_rule.observe(image)
-            if cfg.entropy_relative_s > 0:
-                self.baseline.add(image.stamp, image.entropy)
+            self._keep_baseline(image)
         rule, clear = self.thresholds()
         learned = image is not None and self.learned(image)
         if self.state == TURNING:

@@ -61,11 +61,16 @@ class PolarMap:
     """
 
     def __init__(self, bin_deg=5.0, keep_s=6.0):
-        self.n = max(4, int(round(360.0 / bin_deg)))
+        self.n = self.bins(bin_deg)
         self.width = 2 * math.pi / self.n
         self.centres = wrap(np.arange(self.n) * self.width)    # world headings (rad)
         self.keep_s = float(keep_s)
         self.reset()
+
+    @staticmethod
+    def bins(bin_deg):
+        """Return how many bins of ``bin_deg`` (deg) go round the MAV (at least 4)."""
+        return max(4, int(round(360.0 / bin_deg)))
 
     def reset(self):
         """Forget everything (stale inputs, time running backwards, a gap)."""
@@ -169,10 +174,3 @@ class PolarMap:
         side = (off >= math.radians(inner_deg)) & (off <= math.radians(outer_deg))
         near_known = np.isfinite(near) & (near >= free_nearness)
         return bool(side.any() and near_known[side].mean() >= share)
-
-    def open_ahead(self, free_nearness, half_deg):
-        """Return whether every bin within ``half_deg`` of the heading is known and free."""
-        bearing, near, _conf = self.egocentric()
-        ahead = np.abs(bearing) <= math.radians(half_deg) + 1e-12
-        return bool(ahead.any() and np.all(np.isfinite(near[ahead])) and
-                    np.all(near[ahead] < free_nearness))

@@ -270,12 +270,13 @@ class Map(SideRule):
 
     def _turn(self, escape=math.nan):
         self.escape, self.start, self.dead_end = escape, None, False
+        self._limited = False          # the running turn goes to a valley or round
         self.valleys = {1: math.nan, -1: math.nan}     # the nearest free valley each side
 
     def configure(self, cfg):
         """Take the config; a new bin width starts a new map."""
         super().configure(cfg)
-        if self.map.n != PolarMap(cfg.map_bin_deg).n:
+        if self.map.n != PolarMap.bins(cfg.map_bin_deg):
             self.map = PolarMap(cfg.map_bin_deg, cfg.map_keep_s)
         self.map.keep_s = cfg.map_keep_s
 
@@ -337,7 +338,7 @@ class Map(SideRule):
 
     def turn_limit(self, turn_max_s):
         """Return map_turn_max_s for a turn to a valley or round, else turn_max_s."""
-        return self.cfg.map_turn_max_s if getattr(self, '_limited', False) else turn_max_s
+        return self.cfg.map_turn_max_s if self._limited else turn_max_s
 
     def values(self):
         """Return the escape bearing and the free valleys at the turn's start (deg)."""

@@ -41,6 +41,7 @@ import tempfile
 
 import numpy as np
 
+from ..jsonfiles import write_text_atomic
 from ..runs import fly_ordered
 from ..sim import generator
 from ..sim.metrics import per_room, rates
@@ -113,25 +114,13 @@ def _fly_batch(study, jobs):
     return flown
 
 
-def _options(args):
-    """Return {option: [its values]} of an argument list."""
-    out, key = {}, None
-    for word in args:
-        if word.startswith('--'):
-            key = word
-            out.setdefault(key, [])
-        else:
-            out[key].append(word)
-    return out
-
-
 def _fly_oracles(study, jobs):
     from tqdm import tqdm
     from .bench import oracle
-    from .cli import rooms, seeds
-    args = _options(study.args)
-    items = [(spec, seed, 60.0) for spec in rooms(args['--rooms']).values()
-             for seed in seeds(args['--seeds'][0])]
+    from .cli import rooms
+    args = oracle.parser().parse_args(study.args)
+    items = [(spec, seed, args.duration) for spec in rooms(args.rooms).values()
+             for seed in args.seeds]
     with tqdm(total=len(items), desc='oracle rooms', unit='room') as bar:
         done = fly_ordered(oracle.fly_room, items, workers=jobs, progress=bar)
     return [f for room in done for f in room]
@@ -144,7 +133,7 @@ def fly(study, jobs=2, folder=FOLDER):
               'date': datetime.date.today().isoformat(),
               'flights': sorted(({k: f[k] for k in KEPT if k in f} for f in flown),
                                 key=_order)}
-    _write_text(os.path.join(folder, f'{study.name}.json'), dumps(record))
+    write_text_atomic(os.path.join(folder, f'{study.name}.json'), dumps(record))
     return record
 
 
@@ -159,14 +148,6 @@ def dumps(record):
     lines = [json.dumps(f, sort_keys=True) for f in record['flights']]
     return (json.dumps(head, indent=1)[:-2] + ',\n "flights": [\n  ' +
             ',\n  '.join(lines) + '\n ]\n}\n')
-
-
-def _write_text(path, text):
-    """Write a file atomically (a temporary file, then a rename): no half-written page."""
-    tmp = f'{path}.tmp{os.getpid()}'
-    with open(tmp, 'w', encoding='utf-8') as f:
-        f.write(text)
-    os.replace(tmp, path)
 
 
 def load(name, folder=FOLDER):
@@ -347,7 +328,7 @@ def main(argv=None):
         print('docs/results.md is what the recorded flights give' if same else
               'docs/results.md differs: python3 -m delfly_avoid.tools.results write')
         return 0 if same else 1
-    _write_text(PAGE, page)
+    write_text_atomic(PAGE, page)
     print(f'wrote {PAGE}')
     return 0
 

@@ -217,14 +217,19 @@ def markdown(rows, label, title=None):
     return lines
 
 
-def main(argv=None):
-    """Command-line entry point."""
+def parser():
+    """Return the command line's options (the results' oracle study reads them too)."""
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument('--rooms', nargs='+', default=['generated:30-89'])
     ap.add_argument('--seeds', type=seed_list, default=[1])
     ap.add_argument('--duration', type=float, default=60.0)
-    args = ap.parse_args(argv)
+    return ap
+
+
+def main(argv=None):
+    """Command-line entry point."""
+    args = parser().parse_args(argv)
     rooms = list(room_specs(args.rooms).values())
     print(f'{len(rooms)} rooms x seeds {args.seeds}, {args.duration:.0f} s each\n')
     for line in markdown(table(rooms, args.seeds, duration=args.duration), 'oracle'):
