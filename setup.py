@@ -31,6 +31,7 @@ setup(
          [f for f in glob('config/*') if os.path.isfile(f)]),
         (os.path.join('share', package_name, 'config', 'rooms'), glob('config/rooms/*.json')),
         (os.path.join('share', package_name, 'config', 'cues'), glob('config/cues/*.yaml')),
+        (os.path.join('share', package_name, 'config', 'lens'), glob('config/lens/*.yaml')),
         (os.path.join('share', package_name, 'config', 'lockstep'),
          glob('config/lockstep/*.yaml')),
         (os.path.join('share', package_name, 'launch'), glob('launch/*.launch.py')),

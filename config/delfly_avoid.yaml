@@ -66,6 +66,10 @@
     min_vectors: 8
     # Horizontal field of view of the camera (MO-S588: 61.3 deg). [deg]
     fov_horizontal_deg: 61.3
+    # The camera's projection: pinhole (the DelFly's MO-S588) or equidistant (a wide-angle lens, its radial distortion undone before the expansion is measured; lens.Lens). A field of view the model cannot have is refused.
+    lens_model: "pinhole"
+    # The centred field of view whose vectors give tau_OF and sigma_OF (a wide lens: the DelFly's 61.3 deg keeps the walls beside the path out of the detection; the halves and the columns take every vector); 0 = the whole image. [deg]
+    tau_fov_deg: 0.0
     # Width W the frame is resized to (paper: 160). [px]
     image_width: 160
     # Height H the frame is resized to (paper: 120). [px]
@@ -183,6 +187,10 @@
       clear_entropy_drop: 0.4
       # Adaptive: a detection this soon after a turn starts the next one to the same side whatever the yaw rate; 0 = the gate always holds. [s]
       chain_window_s: 0.0
+      # Adaptive, active looking: in straight flight the rudder weaves, weave_command sin(2 pi t / weave_period_s) from the end of the last turn, so that the side rule (memory, map) has seen both sides before the next detection; 0 = straight.
+      weave_command: 0.0
+      # Adaptive, active looking: the weave's period. [s]
+      weave_period_s: 4.0
 
 /**/mavlink_bridge:
   ros__parameters:
@@ -231,6 +239,10 @@
     speed: 0.6
     # Camera frame rate. [Hz]
     camera_rate_hz: 30.0
+    # The camera's horizontal field of view, as optic_flow's (the sim launch file's lens:=wide sets 120 for all three nodes). [deg]
+    fov_horizontal_deg: 61.3
+    # The camera's projection, as optic_flow's lens_model: pinhole (the DelFly) or equidistant (a wide-angle lens, its radial distortion rendered). A field of view the model cannot have is refused.
+    lens_model: "pinhole"
     # Strength of the DelFly image degradations (0 = clean).
     degradation: 0.5
     # Random seed of drafts, noise and start pose.

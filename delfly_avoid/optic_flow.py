@@ -44,7 +44,7 @@ import numpy as np
 from .configs import config_from, field_default
 from .cues import FlowOutput
 from .images import resize_gray
-from .lens import column_of, FOV_HORIZONTAL_DEG
+from .lens import column_of, FOV_HORIZONTAL_DEG, Lens, lens_of
 from .spec import Param, RATE
 
 NAN = float('nan')
@@ -67,6 +67,8 @@ class FlowConfig:
     fb_threshold: float = 1.0
     min_vectors: int = 8
     fov_horizontal_deg: float = FOV_HORIZONTAL_DEG
+    lens_model: str = 'pinhole'   # or 'equidistant': a wide-angle lens (lens.Lens)
+    tau_fov_deg: float = 0.0      # deg: tau_OF from the vectors within this field (0 = all)
     image_width: int = 160
     image_height: int = 120
     flow_model: str = 'row_corrected'
@@ -75,6 +77,9 @@ class FlowConfig:
     brightness_compensation: bool = True
     max_gap: float = 1.0          # s; a longer gap between frames restarts tracking
     profile_columns: int = 5      # columns of the nearness profile (optic_flow/columns)
+    # 'lk': pyramidal Lucas-Kanade (the node's); 'dis': dense inverse search, a probe's
+    # (bench.flow_settings), not a node parameter
+    tracker: str = 'lk'
 
     def __post_init__(self):
         """Take an old spelling of ``flow_model`` with a FutureWarning (one release)."""
@@ -179,6 +184,9 @@ class OpticFlow:
 
     def __init__(self, config=None):
         self.config = config or FlowConfig()
+        c = self.config
+        # the camera's projection (ValueError for a lens that cannot be)
+        self.lens = lens_of(c.fov_horizontal_deg, c.lens_model, c.image_width, c.image_height)
         self.reset()
 
     def reset(self):
@@ -188,6 +196,7 @@ class OpticFlow:
         self._pts = None
         self._prev_mean = None       # the previous frame's mean brightness, once known
         self._yaws = deque(maxlen=max(1, int(self.config.yaw_window)))
+        self._dis = None
 
     def _detect(self, gray):
         c = self.config
@@ -197,6 +206,8 @@ class OpticFlow:
         return None if pts is None else pts.reshape(-1, 2).astype(np.float32)
 
     def _track(self, prev, cur, pts):
+        if self.config.tracker == 'dis':
+            return self._track_dense(prev, cur, pts)
         c = self.config
         lk = {'winSize': (c.window_size, c.window_size), 'maxLevel': c.pyramid_levels,
               'criteria': (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 20, 0.03)}
@@ -208,6 +219,34 @@ class OpticFlow:
         h, w = cur.shape
         ok = ((st1.ravel() == 1) & (st2.ravel() == 1) & (fb < c.fb_threshold)
               & (p1[:, 0] >= 0) & (p1[:, 0] <= w - 1) & (p1[:, 1] >= 0) & (p1[:, 1] <= h - 1))
+        return p0[ok].astype(np.float64), p1[ok].astype(np.float64)
+
+    def _track_dense(self, prev, cur, pts):
+        """
+        Track by dense inverse-search flow (DIS), read at the corners: a probe's tracker.
+
+        OpenCV's ultrafast preset with its finest scale at half resolution (the preset's
+        quarter resolution is 4-7x Lucas-Kanade's tau error on the flights' frames; full
+        resolution costs more than Lucas-Kanade): ``bench.flow_settings`` ``dis``.
+        """
+        c = self.config
+        if self._dis is None:
+            self._dis = cv2.DISOpticalFlow_create(cv2.DISOPTICAL_FLOW_PRESET_ULTRAFAST)
+            self._dis.setFinestScale(1)
+        flow = self._dis.calc(prev, cur, None)
+        p0 = pts.reshape(-1, 2)
+        at = cv2.remap(flow, p0[:, 0].reshape(1, -1), p0[:, 1].reshape(1, -1),
+                       cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        p1 = p0 + at.reshape(-1, 2)
+        ok = np.ones(len(p0), bool)
+        if c.fb_threshold < 100:
+            back = self._dis.calc(cur, prev, None)
+            bk = cv2.remap(back, p1[:, 0].reshape(1, -1).astype(np.float32),
+                           p1[:, 1].reshape(1, -1).astype(np.float32), cv2.INTER_LINEAR,
+                           borderMode=cv2.BORDER_REPLICATE)
+            ok = np.hypot(*(p1 + bk.reshape(-1, 2) - p0).T) < c.fb_threshold
+        h, w = cur.shape
+        ok &= (p1[:, 0] >= 0) & (p1[:, 0] <= w - 1) & (p1[:, 1] >= 0) & (p1[:, 1] <= h - 1)
         return p0[ok].astype(np.float64), p1[ok].astype(np.float64)
 
     def output(self, gray, estimate):
@@ -304,6 +343,8 @@ class OpticFlow:
         n = len(p0)
         if n < c.min_vectors:
             return FlowEstimate(vectors=n, dt=dt, reason=f'only {n} flow vectors')
+        if self.lens.distorted:
+            return self._estimate_wide(p0, p1, dt)
         w, h = c.image_width, c.image_height
         fov = math.radians(c.fov_horizontal_deg)
         if c.flow_model == 'raw':
@@ -315,9 +356,35 @@ class OpticFlow:
             yaw_rate = float(_median(g)) / w * fov / dt
             q1 = p1.copy()
             q1[:, 0] -= g
-        return self._tau(p0, q1, dt, yaw_rate)
+        return self._tau(p0, q1, dt, yaw_rate, w)
 
-    def _tau(self, p0, q1, dt, yaw_rate):
+    def _estimate_wide(self, p0, p1, dt):
+        """
+        :meth:`estimate` on a distorted (wide-angle) lens.
+
+        A yaw turns every ray's bearing by the same angle, wherever it lands in the image:
+        the frame's yaw is the median change of the vectors' bearings (atan of the ray's u),
+        and the rays of the later frame are turned back exactly by the published yaw (the
+        mean over ``yaw_window`` frames). The read-out's row shifts, which shift pixels,
+        are then taken out in the lens's image as on a pinhole (``row_corrected``), and
+        the expansion is measured as a pinhole of the same centre focal length sees it.
+        """
+        c, lens = self.config, self.lens
+        u0, _ = lens.rays(p0[:, 0], p0[:, 1])
+        u1, v1 = lens.rays(p1[:, 0], p1[:, 1])
+        yaw_rate = float(_median(np.arctan(u1) - np.arctan(u0))) / dt
+        phi = float(np.mean([*self._yaws, yaw_rate][-max(1, c.yaw_window):])) * dt
+        den = math.cos(phi) + u1 * math.sin(phi)
+        q1 = np.stack(lens.project((u1 * math.cos(phi) - math.sin(phi)) / den, v1 / den), 1)
+        if c.flow_model != 'raw':
+            q1[:, 0] -= horizontal_row_field(p0, q1, c.image_width, c.image_height)
+        est = self._tau(lens.to_pinhole(p0), lens.to_pinhole(q1), dt, yaw_rate,
+                        lens.pinhole_width())
+        if all(map(math.isfinite, est.foe)):
+            est.foe = tuple(float(v) for v in lens.from_pinhole([est.foe])[0])
+        return est
+
+    def _tau(self, p0, q1, dt, yaw_rate, width):
         c = self.config
         n = len(p0)
         e, res = fit_foe(p0, q1)
@@ -339,9 +406,20 @@ class OpticFlow:
                                 reason='no expansion')
         taus = d0[ok] / dd[ok] * dt
         x, rates = p0[ok, 0], dd[ok] / d0[ok] / dt
-        tau_left, tau_right = half_taus(x, rates, c.image_width)
-        columns, counts = column_taus(x, rates, c.image_width, c.profile_columns,
+        tau_left, tau_right = half_taus(x, rates, width)
+        columns, counts = column_taus(x, rates, width, c.profile_columns,
                                       c.fov_horizontal_deg)
+        if 0 < c.tau_fov_deg < c.fov_horizontal_deg:
+            # tau_OF and sigma_OF from the vectors that look within +-tau_fov_deg / 2
+            reach = (width / 2) * (math.tan(math.radians(c.tau_fov_deg) / 2) /
+                                   math.tan(math.radians(c.fov_horizontal_deg) / 2))
+            taus = taus[np.abs(x - width / 2) <= reach]
+            if len(taus) < c.min_vectors:
+                return FlowEstimate(yaw_rate=yaw_rate, foe=(float(e[0]), float(e[1])),
+                                    vectors=int(len(p0)), dt=dt, tau_left=tau_left,
+                                    tau_right=tau_right, tau_columns=columns,
+                                    column_vectors=counts,
+                                    reason=f'only {len(taus)} vectors within tau_fov_deg')
         return FlowEstimate(tau=float(_median(taus)), tau_sigma=float(np.std(taus)),
                             yaw_rate=yaw_rate, foe=(float(e[0]), float(e[1])),
                             vectors=int(len(p0)), dt=dt, taus=taus,
@@ -500,6 +578,16 @@ PARAMS = (
     Param('fov_horizontal_deg', _default('fov_horizontal_deg'),
           'Horizontal field of view of the camera (MO-S588: '
           '61.3 deg).', lo=1.0, hi=179.0, unit='deg'),
+    Param('lens_model', _default('lens_model'),
+          "The camera's projection: pinhole (the DelFly's MO-S588) or equidistant (a "
+          'wide-angle lens, its radial distortion undone before the expansion is '
+          'measured; lens.Lens). A field of view the model cannot have is refused.',
+          choices=Lens.MODELS),
+    Param('tau_fov_deg', _default('tau_fov_deg'),
+          'The centred field of view whose vectors give tau_OF and sigma_OF (a wide lens: '
+          "the DelFly's 61.3 deg keeps the walls beside the path out of the detection; "
+          'the halves and the columns take every vector); 0 = the whole image.',
+          lo=0.0, hi=179.0, unit='deg'),
     Param('image_width', _default('image_width'),
           'Width W the frame is resized to (paper: 160).', lo=16,
           hi=4096, unit='px'),

@@ -26,6 +26,7 @@ closed-loop tests start the same list as processes. No rclpy, no launch.
 from dataclasses import dataclass, field
 
 from .control.config import cue_selection, CUES, OLD_CUES  # noqa: F401 (system.CUES ...)
+from .lens import LENSES
 from .mavlink_link import loopback
 from .sim.lockstep import FlightConfig
 from .textons import TextonConfig
@@ -83,6 +84,9 @@ SIM_ARGUMENTS = {
     'output': ('demo_output/bag', 'The recorded rosbag2 bag (a new folder).'),
     'bridge_connection': (loopback('udpout'), 'MAVLink: the bridge end (loopback).'),
     'vehicle_connection': (loopback('udpin'), 'MAVLink: the simulated vehicle end.'),
+    'lens': ('delfly', "The camera's lens, for the simulator, optic_flow and the controller "
+             '(config/lens/<lens>.yaml): delfly (the 61.3 deg pinhole) or wide (120 deg, '
+             'equidistant).'),
     'lockstep': ('false', 'true: sim time, lock-step (config/lockstep/true.yaml): delfly_sim '
                  'publishes /clock and waits for the answer to every frame; a seed gives the '
                  'same flight every time, as fast as the pipeline answers.'),
@@ -158,6 +162,18 @@ def lockstep(executable, arguments, cues):
     return extra
 
 
+# the parameters a lens sets, per node (lens.LENSES; config/lens/<lens>.yaml)
+LENS_PARAMETERS = {'delfly_sim': ('fov_horizontal_deg', 'lens_model'),
+                   'optic_flow': ('fov_horizontal_deg', 'lens_model', 'tau_fov_deg'),
+                   'rudder_controller': ('fov_horizontal_deg',)}
+
+
+def lens_parameters(executable, lens):
+    """Return the parameters of a node that a lens of lens.LENSES sets (the same lens)."""
+    values = LENSES[lens]
+    return {k: values[k] for k in LENS_PARAMETERS.get(executable, ()) if k in values}
+
+
 def runs(spec, cues):
     """Return whether a node of the simulation runs under a cue selection."""
     return not spec.cues or cues in spec.cues
@@ -181,4 +197,6 @@ def resolve(spec, arguments, cues=None):
                    if a in arguments})
     if spec.executable == 'rudder_controller' and cues is not None and CUES.get(cues):
         params.update(CUES[cues])
+    if 'lens' in arguments:
+        params.update(lens_parameters(spec.executable, arguments['lens']))
     return params

@@ -54,6 +54,8 @@ def generate_launch_description():
     # a parameter file as a flat list of text and substitutions, joined end to end: what
     # Jazzy's first launch release (3.4) takes (no list nested in a substitution list)
     cues_file = [os.path.join(share, 'config', 'cues', ''), cues, '.yaml']
+    lens_file = [os.path.join(share, 'config', 'lens', ''), LaunchConfiguration('lens'),
+                 '.yaml']
     lockstep_file = [os.path.join(share, 'config', 'lockstep', ''),
                      LaunchConfiguration('lockstep'), '.yaml']
     nodes = [
@@ -65,6 +67,7 @@ def generate_launch_description():
             parameters=[
                 LaunchConfiguration('params_file'),
                 cues_file,
+                lens_file,
                 spec.parameters,
                 lockstep_file,
                 {p: LaunchConfiguration(a) for p, a in spec.launch_parameters.items()},

@@ -18,6 +18,8 @@ import os
 
 from delfly_avoid import params as P
 from delfly_avoid.control import LITERAL
+from delfly_avoid.lens import LENSES
+from delfly_avoid.spec import validate
 from delfly_avoid.tools import write_config
 import pytest
 import yaml
@@ -53,6 +55,26 @@ def test_yaml_is_what_the_generator_writes():
     for on in (True, False):
         path = os.path.join(os.path.dirname(CONFIG), 'lockstep', f'{str(on).lower()}.yaml')
         assert open(path, encoding='utf-8').read() == write_config.render_lockstep(on)
+    for lens in LENSES:
+        path = os.path.join(os.path.dirname(CONFIG), 'lens', f'{lens}.yaml')
+        assert open(path, encoding='utf-8').read() == write_config.render_lens(lens)
+
+
+def test_a_lens_file_sets_each_node_what_the_lens_says():
+    for lens, values in LENSES.items():
+        path = os.path.join(os.path.dirname(CONFIG), 'lens', f'{lens}.yaml')
+        doc = yaml.safe_load(open(path, encoding='utf-8'))
+        # the renderer and the optic flow see the same lens; the controller its field
+        sim, flow = (doc[f'/**/{n}']['ros__parameters'] for n in ('delfly_sim', 'optic_flow'))
+        assert flow == values
+        assert sim == {k: values[k] for k in ('fov_horizontal_deg', 'lens_model')}
+        assert doc['/**/rudder_controller']['ros__parameters'] == {
+            'fov_horizontal_deg': values['fov_horizontal_deg']}
+        # each is a parameter the node has, and a value it takes
+        for key, section in doc.items():
+            node = key.rsplit('/', 1)[1]
+            for name, value in section['ros__parameters'].items():
+                assert validate(P.spec(node, name), value) is None, (node, name)
 
 
 @pytest.mark.parametrize('node', sorted(P.NODES))

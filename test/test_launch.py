@@ -215,12 +215,15 @@ def test_sim_launch_is_the_system_description(monkeypatch):
     assert set(declared) == set(system.SIM_ARGUMENTS)
     for node, spec in zip(nodes, specs):
         k = node.kwargs
-        assert {p: c.args[0] for p, c in k['parameters'][4].items()} == \
+        assert {p: c.args[0] for p, c in k['parameters'][5].items()} == \
             spec.launch_parameters
-        cues, lockstep = k['parameters'][1], k['parameters'][3]
-        # config/cues/<cues>.yaml and config/lockstep/<lockstep>.yaml, as flat lists
+        cues, lens, lockstep = k['parameters'][1], k['parameters'][2], k['parameters'][4]
+        # config/cues/<cues>.yaml, config/lens/<lens>.yaml and
+        # config/lockstep/<lockstep>.yaml, as flat lists
         assert cues[0].endswith(os.path.join('config', 'cues', ''))
         assert cues[1].args == ('cues',) and cues[2] == '.yaml'
+        assert lens[0].endswith(os.path.join('config', 'lens', ''))
+        assert lens[1].args == ('lens',) and lens[2] == '.yaml'
         assert lockstep[0].endswith(os.path.join('config', 'lockstep', ''))
         assert lockstep[1].args == ('lockstep',) and lockstep[2] == '.yaml'
         assert used_arguments(k) <= set(declared)
@@ -292,12 +295,19 @@ def test_the_demo_starts_the_system_description():
     opts = demo.parser().parse_args(['--room', 'plain', '--seed', '3', '--cues', 'both'])
     plan = dict(demo.plan(opts, '/tmp/out', 14999))
     assert list(plan) == [s.executable for s in system.simulation()]
-    assert plan['rudder_controller'] == system.CUES['both']
+    # the lens (config/lens/delfly.yaml, as the launch file's lens:=delfly sets it)
+    assert plan['rudder_controller'] == {**system.CUES['both'], 'fov_horizontal_deg': 61.3}
     assert plan['mavlink_bridge'] == {'connection': 'udpout:127.0.0.1:14999'}
     # the real-time flight lasts its duration after the 2 s the pilot holds the DelFly
     assert plan['delfly_sim'] == {'start_delay': 2.0, 'room': 'plain', 'seed': 3,
                                   'degradation': 0.5, 'stop_after': 62.0,
-                                  'mavlink_connection': 'udpin:127.0.0.1:14999'}
+                                  'mavlink_connection': 'udpin:127.0.0.1:14999',
+                                  'fov_horizontal_deg': 61.3, 'lens_model': 'pinhole'}
+    wide = dict(demo.plan(demo.parser().parse_args(['--lens', 'wide']), '/tmp/out', 1))
+    for node in ('delfly_sim', 'optic_flow'):
+        assert wide[node]['fov_horizontal_deg'] == 120.0
+        assert wide[node]['lens_model'] == 'equidistant'
+    assert wide['rudder_controller']['fov_horizontal_deg'] == 120.0
     assert plan['bag_recorder'] == {'output': '/tmp/out/bag'}
     opts = demo.parser().parse_args(['--cues', 'none'])
     assert [e for e, _ in demo.plan(opts, '/tmp/out', 1)] == [

@@ -39,11 +39,11 @@ import pytest
 ROOM, SEED, SECONDS = 'office', 1, 20.0
 
 
-def lockstep_flight(out, cues, controller=None):
+def lockstep_flight(out, cues, controller=None, lens='delfly'):
     sets = ['--set', f'controller={controller}'] if controller else []
     opts = demo.parser().parse_args(['--room', ROOM, '--seed', str(SEED), '--cues', cues,
                                      '--duration', str(SECONDS), '--lockstep',
-                                     '--output', str(out), *sets])
+                                     '--lens', lens, '--output', str(out), *sets])
     try:
         summary = demo.run(opts)
     except RuntimeError as e:
@@ -58,9 +58,9 @@ def lockstep_flight(out, cues, controller=None):
 
 
 def _fly(item):
-    out, cues, controller, executor = item
+    out, cues, controller, executor, lens = item
     os.environ['DELFLY_AVOID_EXECUTOR'] = executor       # this worker's nodes run on it
-    return lockstep_flight(out, cues, controller)
+    return lockstep_flight(out, cues, controller, lens)
 
 
 @pytest.fixture(scope='module')
@@ -71,10 +71,14 @@ def flights(tmp_path_factory):
     base = tmp_path_factory.mktemp('lockstep')
     # the package's controller (adaptive), twice, the second time with every node on
     # rclpy's EventsExecutor (so one pair shows both: one seed, one flight, whatever the
-    # executor); fig. 6's; each cue alone; none
-    plan = (('adaptive', 'both', None, 'single'), ('again', 'both', None, 'events'),
-            ('none', 'none', None, 'single'), ('appearance', 'appearance', None, 'single'),
-            ('fig6', 'both', 'paper', 'single'))
+    # executor); fig. 6's; each cue alone; none; the package's with the wide lens
+    # (lens:=wide: the renderer, optic_flow and the controller)
+    plan = (('adaptive', 'both', None, 'single', 'delfly'),
+            ('again', 'both', None, 'events', 'delfly'),
+            ('none', 'none', None, 'single', 'delfly'),
+            ('appearance', 'appearance', None, 'single', 'delfly'),
+            ('fig6', 'both', 'paper', 'single', 'delfly'),
+            ('wide', 'both', None, 'single', 'wide'))
     # two at a time, as the batch flies them: each worker in a domain of its own (this
     # run's id + 2 and + 3; + 1 is conftest's live node), so the flights never meet; a
     # lock-step flight is the same however loaded the machine is
@@ -109,14 +113,15 @@ def test_the_same_seed_gives_the_same_flight_bit_for_bit(flights):
     assert all(code == 0 for code in s2['exit_codes'].values()), s2['exit_codes']
 
 
-@pytest.mark.parametrize('name, cues, controller', [
-    ('adaptive', 'both', 'adaptive'), ('appearance', 'appearance', 'adaptive'),
-    ('fig6', 'both', 'paper')])
-def test_the_nodes_fly_the_in_process_runners_turns(flights, name, cues, controller):
+@pytest.mark.parametrize('name, cues, controller, lens', [
+    ('adaptive', 'both', 'adaptive', 'delfly'),
+    ('appearance', 'appearance', 'adaptive', 'delfly'),
+    ('fig6', 'both', 'paper', 'delfly'), ('wide', 'both', 'adaptive', 'wide')])
+def test_the_nodes_fly_the_in_process_runners_turns(flights, name, cues, controller, lens):
     s, pose, turns, collisions = flights[name]
     assert s['frames_without_answer'] == 0, sim_log(s)[-2000:]
     f = fly(FlightConfig(room=ROOM, cues=cues, seed=SEED, duration=SECONDS,
-                         control={'controller': controller}))
+                         control={'controller': controller}, lens=lens))
     assert [(round(t['stamp'] - LOCKSTEP_EPOCH, 6), t['cues'], t['direction'])
             for t in turns] == \
         [(round(t['stamp'], 6), t['cues'], t['direction']) for t in f.turns]

@@ -262,3 +262,49 @@ def test_two_columns_are_the_halves():
     taus, counts = column_taus(x, rates, 160, 2)
     assert tuple(taus) == half_taus(x, rates, 160)
     assert counts.tolist() == [int((x < 80).sum()), int((x >= 80).sum())]
+
+
+def test_the_dense_tracker_of_the_probe_measures_a_clean_approach_within_10_percent():
+    """bench.flow_settings' 'dis' (DIS at half resolution): tau_OF on a clean approach."""
+    s = wall_approach(degradation=0.0)
+    tau = np.array(s['tau'])
+    for fb in (1.0, 1e3):            # with and without the backward check
+        of = OpticFlow(FlowConfig(tracker='dis', fb_threshold=fb))
+        est = np.array([of.update(f, t).tau for f, t in zip(s['frames'], s['t'])])
+        sel = (tau >= 0.5) & (tau <= 3.0) & np.isfinite(est)
+        assert sel.sum() > 0.9 * ((tau >= 0.5) & (tau <= 3.0)).sum()
+        assert np.median(np.abs(est[sel] - tau[sel]) / tau[sel]) < 0.10
+
+
+@pytest.mark.parametrize('lens', ['delfly', 'wide'])
+def test_tau_fov_takes_tau_of_from_the_centre_of_the_view_only(lens):
+    """
+    Known answer: points within +-12 deg of the axis are 4 s away, those beyond 1 s.
+
+    Each point expands about the centre (a pinhole image of the same centre focal length
+    for the wide lens) at its own tau; with tau_fov_deg 24 tau_OF is the centre's 4 s, with
+    0 (the whole image) it is pulled towards the periphery's 1 s. The halves take every
+    vector either way.
+    """
+    from delfly_avoid.lens import camera_lens, LENSES
+    lensobj = camera_lens(lens)
+    rng = np.random.default_rng(3)
+    dt = 1 / 30
+    half = rng.uniform(0.02, 0.95, 100) * LENSES[lens]['fov_horizontal_deg'] / 2
+    bearing = np.radians(np.concatenate([half, -half]))    # symmetric: no yaw
+    elev = np.tile(rng.uniform(-0.3, 0.3, 100), 2)
+    near = np.abs(bearing) > np.radians(12)
+    tau = np.where(near, 1.0, 4.0)
+    u0, v0 = np.tan(bearing), elev
+    u1, v1 = u0 * (1 + dt / tau), v0 * (1 + dt / tau)
+    p0 = np.stack(lensobj.project(u0, v0), 1)
+    p1 = np.stack(lensobj.project(u1, v1), 1)
+    out = {}
+    for fov in (0.0, 24.0):
+        of = OpticFlow(FlowConfig(flow_model='raw', tau_fov_deg=fov, **LENSES[lens]))
+        out[fov] = est = of.estimate(p0, p1, dt)
+        assert est.valid, est.reason
+    centre = out[24.0]
+    assert centre.tau == pytest.approx(4.0, rel=0.02)
+    assert out[0.0].tau < 2.5 and out[0.0].tau_sigma > centre.tau_sigma
+    assert centre.tau_left == out[0.0].tau_left and centre.tau_right == out[0.0].tau_right

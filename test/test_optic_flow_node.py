@@ -111,11 +111,19 @@ def test_parameters_and_bad_input(tester):
         assert np.all(np.isfinite(send(s['frames'][:8], 30.0)[1:]))
         for change in ({'window_size': 20}, {'max_features': 2}, {'quality_level': 0.0},
                        {'fov_horizontal_deg': 200.0}, {'flow_model': 'magic'},
-                       {'min_features': 1000}):
+                       {'min_features': 1000}, {'lens_model': 'fisheye'}):
             (ok, reason), = tester.set_parameters(name, change)
             assert not ok and reason, change
-        got = tester.get_parameters(name, ['window_size', 'max_features', 'flow_model'])
-        assert got == {'window_size': 21, 'max_features': 100, 'flow_model': 'row_corrected'}
+        # a lens that cannot be: an equidistant lens 170 deg wide, refused with its reason
+        assert tester.set_parameters(name, {'lens_model': 'equidistant'}) == [(True, '')]
+        (ok, reason), = tester.set_parameters(name, {'fov_horizontal_deg': 170.0})
+        assert not ok and 'equidistant lens cannot see 170' in reason
+        assert tester.set_parameters(name, {'lens_model': 'pinhole'}) == [(True, '')]
+        assert np.all(np.isfinite(send(s['frames'][:4], 35.0)[1:]))   # a new core tracks
+        got = tester.get_parameters(name, ['window_size', 'max_features', 'flow_model',
+                                           'fov_horizontal_deg', 'lens_model'])
+        assert got == {'window_size': 21, 'max_features': 100, 'flow_model': 'row_corrected',
+                       'fov_horizontal_deg': 61.3, 'lens_model': 'pinhole'}
         # a jump back in time restarts tracking instead of giving a garbage tau
         after = send([s['frames'][0], s['frames'][1]], 5.0)
         assert math.isnan(after[0]) and math.isfinite(after[1])

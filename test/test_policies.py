@@ -557,3 +557,29 @@ def test_a_side_rule_is_one_class_registered(toy_side_rule):
 def test_an_unknown_side_rule_is_refused_with_the_names():
     reason = adaptive(turn_direction='nowhere').adaptive.check()
     assert 'away' in reason and 'memory' in reason and 'nowhere' in reason
+
+
+def test_the_weave_moves_the_rudder_in_straight_flight_and_never_in_a_turn():
+    """Active looking: A sin(2 pi t / T) from the last turn's end; turns stay as they were."""
+    ctl = RudderController(adaptive(turn_min_s=0.5, turn_max_s=0.5, weave_command=0.3,
+                                    weave_period_s=2.0, yaw_rate_gate_deg_s=90.0))
+    out = []
+    for t in np.arange(150) / 30:
+        tau = 0.8 if 1.0 <= t < 1.1 else 6.0       # a wall at 1 s: one turn of 0.5 s
+        ctl.update('flow', t, (tau, 0.3, 0.0))
+        ctl.update('appearance', t, (4.0,))
+        d = ctl.step(t)
+        out.append((t, d.command, d.state))
+    straight = [(t, c) for t, c, s in out if s == 'straight']
+    turning = [c for _, c, s in out if s == 'turning']
+    assert ctl.turns == 1 and len(turning) == 15 and all(abs(c) == 0.8 for c in turning)
+    end = max(t for t, _, s in out if s == 'turning') + 1 / 30
+    for t, c in straight:
+        since = t if t < 1.0 else t - end
+        assert c == pytest.approx(0.3 * math.sin(2 * math.pi * since / 2.0), abs=1e-9)
+    assert max(abs(c) for _, c in straight) == pytest.approx(0.3, abs=0.01)
+    # off (the default): straight flight is the rudder centred
+    ctl = RudderController(adaptive())
+    ctl.update('flow', 0.0, (6.0, 0.3, 0.0))
+    ctl.update('appearance', 0.0, (4.0,))
+    assert ctl.step(0.0).command == 0.0

@@ -130,6 +130,9 @@ class AdaptiveConfig:
     entropy_drop: float = 0.8            # bit: detection below the baseline by this
     clear_entropy_drop: float = 0.4      # bit: in a turn, below the baseline by this fires
     chain_window_s: float = 0.0          # s: this soon after a turn, the gate is waived
+    # active looking: a weave in straight flight, so the side rule sees both sides
+    weave_command: float = 0.0           # |command| of the weave (0 = fly straight)
+    weave_period_s: float = 4.0          # s: its period, from the end of the last turn
     detector_file: str = ''              # a fused detector's file ('default', a path; '' off)
     detector_threshold: float = 0.0      # its probability threshold (0 = the file's)
 
@@ -237,6 +240,13 @@ PARAMS = (
     Param('chain_window_s', _default('chain_window_s'),
           'Adaptive: a detection this soon after a turn starts the next one to the same side '
           'whatever the yaw rate; 0 = the gate always holds.', lo=0.0, hi=10.0, unit='s'),
+    Param('weave_command', _default('weave_command'),
+          'Adaptive, active looking: in straight flight the rudder weaves, weave_command '
+          'sin(2 pi t / weave_period_s) from the end of the last turn, so that the side '
+          'rule (memory, map) has seen both sides before the next detection; 0 = straight.',
+          lo=0.0, hi=0.5),
+    Param('weave_period_s', _default('weave_period_s'),
+          "Adaptive, active looking: the weave's period.", lo=0.5, hi=30.0, unit='s'),
 )
 
 
@@ -440,6 +450,15 @@ class AdaptivePolicy(PolicyBase):
     def _end(self, t):
         self.state, self.turn_start, self.turn, self.turn_end = STRAIGHT, None, None, t
 
+    def _straight(self, t, **kw):
+        """Return straight flight's Decision at ``t``: rudder centred, or the weave."""
+        cfg = self.own
+        if cfg.weave_command <= 0:
+            return Decision(0.0, STRAIGHT, **kw)
+        since = t - (self.turn_end if self.turn_end is not None else 0.0)
+        return Decision(cfg.weave_command * math.sin(2 * math.pi * since / cfg.weave_period_s),
+                        STRAIGHT, **kw)
+
     def decide(self, t, image):
         """
         Return the Decision for the image due now (or None); t is the time.
@@ -472,18 +491,18 @@ class AdaptivePolicy(PolicyBase):
                     self.extended += 1
                 return Decision(c, TURNING)
             self._end(image.stamp)
-            return Decision(0.0, STRAIGHT)     # the image at a turn's end starts none
+            return self._straight(image.stamp)   # the image at a turn's end starts none
         if image is None:
-            return Decision(0.0, STRAIGHT)
+            return self._straight(t)
         fired = detect_adaptive(rule, cfg, image, self.flow_lost_for(image), learned)
         if not fired:
-            return Decision(0.0, STRAIGHT)
+            return self._straight(image.stamp)
         s = image.stamp
         chained = (cfg.chain_window_s > 0 and self.turn_end is not None and
                    s - self.turn_end <= cfg.chain_window_s)
         if gate_blocks(self.rule, image.yaw_rate) and not chained:
             self.gate_blocks += 1
-            return Decision(0.0, STRAIGHT, detections=fired, blocked_by_gate=True)
+            return self._straight(s, detections=fired, blocked_by_gate=True)
         self.side_rule.at_turn_start()
         sign, why = self.side(s, image, chained, fired)
         c = sign * cfg.turn_command

@@ -45,6 +45,7 @@ from .messages import history_qos, sensor_qos, stamp_seconds, time_msg
 from .parameters import Parameters
 from .. import topics as T
 from ..images import fill_image_msg
+from ..lens import lens_of
 from ..sim.mav_vehicle import VehicleLink
 from ..sim.vehicle import VehicleConfig
 from ..sim.world import load_room, World
@@ -111,8 +112,9 @@ class DelflySimNode(Node):
         cfg = VehicleConfig(speed=v['speed'], yaw_time_constant=v['yaw_time_constant'],
                             max_yaw_rate_deg_s=v['max_yaw_rate_deg_s'],
                             draft_deg_s=v['draft_deg_s'], height=v['height'])
+        lens = lens_of(v['fov_horizontal_deg'], v['lens_model'])   # ValueError says why
         return World(room, cfg, seed=v['seed'], degradation=v['degradation'],
-                     fps=v['camera_rate_hz'], start_delay=v['start_delay'])
+                     fps=v['camera_rate_hz'], start_delay=v['start_delay'], lens=lens)
 
     def _apply(self, world, changed):
         v = self.params.values

@@ -48,6 +48,7 @@ class FlightJob:
     control: dict = field(default_factory=dict)        # rudder_controller parameters
     degradation: float = FlightConfig.degradation
     cues: str = FlightConfig.cues                      # control.config.CUES
+    lens: str = FlightConfig.lens                      # lens.LENSES
     name: str = ''               # the room's name in a tool's tables ('' = the room)
     label: str = ''              # the row it belongs to (batch: controller and cues)
     folder: str = ''             # where a flight through the nodes writes its output
@@ -59,7 +60,7 @@ class FlightJob:
         """Return the in-process flight's FlightConfig."""
         return FlightConfig(room=self.room, seed=self.seed, duration=self.duration,
                             degradation=self.degradation, control=dict(self.control),
-                            cues=self.cues)
+                            cues=self.cues, lens=self.lens)
 
 
 def fly_job(job):

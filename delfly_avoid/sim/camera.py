@@ -50,21 +50,44 @@ class Camera:
     """Render gray frames of a Room from a pose (x, y, z, yaw)."""
 
     def __init__(self, room, width=160, height=120, fov_h_deg=FOV_H_DEG, fov_v_deg=FOV_V_DEG,
-                 vignetting=VIGNETTING, lighting=None, exposure=EXPOSURE):
+                 vignetting=VIGNETTING, lighting=None, exposure=EXPOSURE, lens=None):
         self.room, self.width, self.height = room, int(width), int(height)
-        self.fx = (width / 2) / math.tan(math.radians(fov_h_deg) / 2)
-        self.fy = (height / 2) / math.tan(math.radians(fov_v_deg) / 2)
-        self.u = (np.arange(width) + 0.5 - width / 2) / self.fx          # right +
-        self.v = (np.arange(height) + 0.5 - height / 2) / self.fy        # down +
+        self.lens = lens
+        if lens is None or not lens.distorted:
+            # a pinhole: a ray's horizontal direction depends on its column only
+            if lens is None:
+                self.fx = (width / 2) / math.tan(math.radians(fov_h_deg) / 2)
+                self.fy = (height / 2) / math.tan(math.radians(fov_v_deg) / 2)
+            elif (lens.width, lens.height) != (self.width, self.height):
+                raise ValueError('the lens is for another image size')
+            else:
+                self.fx, self.fy = lens.fx, lens.fy
+            self.u = (np.arange(width) + 0.5 - width / 2) / self.fx          # right +
+            self.v = (np.arange(height) + 0.5 - height / 2) / self.fy        # down +
+            self._U, self._V = self.u[None, :], self.v[:, None]
+            self._px_scale = self.fx
+            corner = self.u[0] ** 2 + self.v[0] ** 2
+            r2 = self._U ** 2 + self._V ** 2
+        else:
+            # a distorted lens: every pixel has its own ray; the ray casting is per pixel
+            if (lens.width, lens.height) != (self.width, self.height):
+                raise ValueError('the lens is for another image size')
+            self.fx, self.fy = lens.fx, lens.fy
+            xs, ys = np.meshgrid(np.arange(width) + 0.5, np.arange(height) + 0.5)
+            self._U, self._V = lens.rays(xs, ys)
+            # a texel footprint from the pixel's largest extent in normalised units
+            theta = np.arctan(np.hypot(self._U, self._V))
+            self._px_scale = lens.fx * np.cos(theta) ** 2
+            corner = (lens.cx / lens.fx) ** 2 + (lens.cy / lens.fy) ** 2
+            r2 = ((xs - lens.cx) / lens.fx) ** 2 + ((ys - lens.cy) / lens.fy) ** 2
         self.lighting = Lighting.of_room(room) if lighting is None else lighting
         self.exposure = exposure
         # the squared distance from the image centre, 1 in the corners
-        self.vignette_r2 = ((self.u[None, :] ** 2 + self.v[:, None] ** 2) /
-                            (self.u[0] ** 2 + self.v[0] ** 2)).astype(np.float32)
+        self.vignette_r2 = (r2 / corner).astype(np.float32)
         self.vignette = 1.0 - np.float32(vignetting) * self.vignette_r2
         # the floor's and ceiling's footprint of a pixel grows with the obliqueness of its ray
-        self._obliqueness = (np.sqrt(1 + self.u[None, :] ** 2 + self.v[:, None] ** 2) /
-                             np.maximum(np.abs(self.v[:, None]), 1e-3))
+        self._obliqueness = (np.sqrt(1 + self._U ** 2 + self._V ** 2) /
+                             np.maximum(np.abs(self._V), 1e-3))
         g = LIGHT_GRID
         self._gy, self._gx = np.arange(g // 2, height, g), np.arange(g // 2, width, g)
         base = room.doc.get('baseboard', BASEBOARD)
@@ -106,23 +129,67 @@ class Camera:
             self._wrap = np.mod
 
     def column_rays(self, x, y, yaw):
-        """Return the horizontal ray directions (dx, dy) of every column (forward part = 1)."""
+        """
+        Return the horizontal ray directions (dx, dy) (forward part = 1).
+
+        Shape (1, W) on a pinhole (a column's rays share them), (H, W) on a distorted lens.
+        """
         c, s = math.cos(yaw), math.sin(yaw)
-        return c + self.u * s, s - self.u * c
+        return c + self._U * s, s - self._U * c
 
     def depth(self, x, y, z, yaw):
         """Return the per-pixel depth along the optical axis (m) and what is hit (0/1/2)."""
         dx, dy = self.column_rays(x, y, yaw)
-        t_wall, s_wall, seg = self.room.ray_hits(x, y, dx, dy)
-        v = self.v[:, None]
+        if dx.shape[0] == 1:
+            t_wall, s_wall, seg = (a[None, :] for a in self.room.ray_hits(x, y, dx[0], dy[0]))
+        else:
+            t_wall, s_wall, seg = self._pixel_hits(x, y, yaw, dx, dy)
+        v = self._V
         with np.errstate(divide='ignore'):
             t_floor = np.where(v > 0, z / v, np.inf)
             t_ceil = np.where(v < 0, (self.room.height - z) / -v, np.inf)
         t_fc = np.minimum(t_floor, t_ceil)
-        wall = t_wall[None, :] <= t_fc
-        depth = np.where(wall, t_wall[None, :], t_fc)
+        wall = t_wall <= t_fc
+        depth = np.where(wall, t_wall, t_fc)
         what = np.where(wall, 0, np.where(t_floor <= t_ceil, 1, 2))
         return depth, what, (dx, dy, s_wall, seg)
+
+    def _pixel_hits(self, x, y, yaw, dx, dy):
+        """
+        Return every pixel's wall hit (t, s, wall) on a distorted lens, as ray_hits would.
+
+        A ray's wall depends only on its horizontal direction, the ray's ``u``, and changes
+        only where a wall's end comes into line: the nearest wall is found once between each
+        two ends in view (rays along the midpoints), then each pixel's hit is that wall's
+        line at its own ``u``. The same walls as ray casting every pixel, at a tenth of its
+        cost, unless two walls cross.
+        """
+        room, U = self.room, self._U
+        c, s = math.cos(yaw), math.sin(yaw)
+        ends = room.segments.reshape(-1, 2) - (x, y)
+        fwd = ends @ (c, s)
+        right = ends @ (s, -c)
+        lo, hi = float(U.min()), float(U.max())
+        with np.errstate(divide='ignore', invalid='ignore'):
+            u_end = right / fwd
+        u_end = u_end[(fwd > 1e-9) & (u_end > lo) & (u_end < hi)]
+        breaks = np.unique(np.concatenate([[lo, hi], u_end]))
+        mids = (breaks[:-1] + breaks[1:]) / 2
+        t_mid, _, k = room.ray_hits(x, y, c + mids * s, s - mids * c)
+        k = np.where(np.isfinite(t_mid), k, -1)
+        seg = k[np.clip(np.searchsorted(breaks, U, side='right') - 1, 0, len(mids) - 1)]
+        hit = seg >= 0
+        seg = np.where(hit, seg, 0)
+        a = room.segments[seg, :2]
+        e = room.segments[seg, 2:] - a
+        rx, ry = a[..., 0] - x, a[..., 1] - y
+        with np.errstate(divide='ignore', invalid='ignore'):
+            den = dx * e[..., 1] - dy * e[..., 0]
+            t = (rx * e[..., 1] - ry * e[..., 0]) / den
+            w = np.clip((rx * dy - ry * dx) / den, 0.0, 1.0)
+        ok = hit & (np.abs(den) > 1e-12) & (t > 1e-9)
+        t = np.where(ok, t, np.inf)
+        return t, np.where(ok, w * np.hypot(e[..., 0], e[..., 1]), 0.0), seg
 
     def render(self, x, y, z, yaw):
         """
@@ -151,7 +218,8 @@ class Camera:
         if len(self.lighting.lamps):
             rows, cols = np.nonzero(what == 2)              # the ceiling's pixels only
             d = depth[rows, cols]
-            on = self.lighting.panels(x + d * dx[cols], y + d * dy[cols])
+            r = rows if dx.shape[0] > 1 else 0
+            on = self.lighting.panels(x + d * dx[r, cols], y + d * dy[r, cols])
             out[rows[on], cols[on]] = 255.0
         return np.minimum(out, 255.0, out=out)
 
@@ -164,16 +232,21 @@ class Camera:
         d = depth[np.ix_(gy, gx)]
         d = np.where(np.isfinite(d), d, 1e3)
         w = what[np.ix_(gy, gx)]
-        px = x + d * dx[None, gx]
-        py = y + d * dy[None, gx]
-        pz = z - self.v[gy, None] * d
-        n = self._normals[seg[gx]]
+
+        def grid(a):                       # a (1, W), (H, 1) or (H, W) array on the grid
+            return a[np.ix_(gy if a.shape[0] > 1 else [0], gx if a.shape[1] > 1 else [0])]
+        px = x + d * grid(dx)
+        py = y + d * grid(dy)
+        pz = z - grid(self._V) * d
+        seg = grid(seg)
+        n = self._normals[seg]
         # a wall's normal faces the camera
-        a = self.room.segments[seg[gx], :2]
-        flip = np.where(((x - a[:, 0]) * n[:, 0] + (y - a[:, 1]) * n[:, 1]) < 0, -1.0, 1.0)
+        a = self.room.segments[seg, :2]
+        flip = np.where(((x - a[..., 0]) * n[..., 0] + (y - a[..., 1]) * n[..., 1]) < 0,
+                        -1.0, 1.0)
         wall = w == 0
-        nx = np.where(wall, (n[:, 0] * flip)[None, :], 0.0)
-        ny = np.where(wall, (n[:, 1] * flip)[None, :], 0.0)
+        nx = np.where(wall, n[..., 0] * flip, 0.0)
+        ny = np.where(wall, n[..., 1] * flip, 0.0)
         nz = np.where(wall, 0.0, np.where(w == 1, 1.0, -1.0))
         e = lighting.irradiance(px, py, pz, nx, ny, nz)
         return cv2.resize(e, (self.width, self.height), interpolation=cv2.INTER_LINEAR)
@@ -184,16 +257,16 @@ class Camera:
         room = self.room
         wall = what == 0
         fin = np.where(np.isfinite(depth), depth, 1e3)
-        z_hit = z - self.v[:, None] * fin
+        z_hit = z - self._V * fin
         # texture coordinates in metres on each surface
-        tu = np.where(wall, s_wall[None, :], x + fin * dx[None, :])
-        tv = np.where(wall, room.height - z_hit, y + fin * dy[None, :])
-        sid = np.where(wall, room.surface_of[seg][None, :],
+        tu = np.where(wall, s_wall, x + fin * dx)
+        tv = np.where(wall, room.height - z_hit, y + fin * dy)
+        sid = np.where(wall, room.surface_of[seg],
                        np.where(what == 1, room.floor, room.ceiling))
         scale = self._scale[sid]
         # footprint of one pixel (m), with obliqueness for floor and ceiling
         obl = np.where(wall, 1.0, self._obliqueness)
-        footprint = fin / self.fx * obl * self._size[sid, 0] / scale
+        footprint = fin / self._px_scale * obl * self._size[sid, 0] / scale
         # the mip level round(log2(footprint)), clipped to the levels there are
         level = np.searchsorted(self._level_bounds, footprint.ravel(), side='right')
         flat = sid.ravel() * self.levels + level

@@ -37,7 +37,9 @@ from .vehicle import VehicleConfig
 from .world import load_room, World
 from ..control import ControlConfig, RudderController
 from ..control.config import CUES
+from ..control.policy import TURNING
 from ..cues import feed
+from ..lens import camera_lens, LENSES
 from ..optic_flow import FlowConfig, OpticFlow
 from ..textons import default_dictionary_path, TextonConfig, TextonDictionary, TextonEntropy
 from ..timing import RateGate
@@ -53,6 +55,7 @@ class FlightConfig:
     degradation: float = 0.5
     cues: str = 'both'                                 # control.config.CUES
     fps: float = 30.0
+    lens: str = 'delfly'                               # lens.LENSES: the camera's lens
     vehicle: VehicleConfig = field(default_factory=VehicleConfig)
     control: dict = field(default_factory=dict)       # overrides of rudder_controller params
     flow: dict = field(default_factory=dict)          # overrides of optic_flow params
@@ -85,7 +88,7 @@ class Flight:
             'collisions_per_min': round(len(self.collisions) / minutes, 3),
             'turns_per_min': round(len(self.turns) / minutes, 3),
             'closest_approach_m': round(float(np.min(r['clearance'])), 3),
-            'turning_fraction': round(turning_fraction(r['command']), 4),
+            'turning_fraction': round(turning_fraction(r['turn_command']), 4),
             'coverage': round(FreeFloor(self.room).coverage(r['x'], r['y']), 4),
         }
 
@@ -124,7 +127,7 @@ def cue_cores(cfg):
     (optic flow, texton entropy, texton_entropy's rate gate, half samples, the rudder
     controller or None when the cue selection flies without one).
     """
-    flow = OpticFlow(FlowConfig.from_params(cfg.flow))
+    flow = OpticFlow(FlowConfig.from_params({**LENSES[cfg.lens], **cfg.flow}))
     tex_cfg = TextonConfig()
     tex = TextonEntropy(TextonDictionary.load(default_dictionary_path()), cfg.samples,
                         tex_cfg.image_width, tex_cfg.image_height, seed=cfg.seed)
@@ -158,19 +161,20 @@ def fly(cfg, estimate_hook=None):
 
     """
     room = cached_room(cfg.room)
-    world = World(room, cfg.vehicle, seed=cfg.seed, degradation=cfg.degradation, fps=cfg.fps)
+    world = World(room, cfg.vehicle, seed=cfg.seed, degradation=cfg.degradation, fps=cfg.fps,
+                  lens=camera_lens(cfg.lens))
     vehicle = world.vehicle
     flow, tex, gate, half_samples, ctl = cue_cores(cfg)
     dt = 1.0 / cfg.fps
     n = int(round(cfg.duration * cfg.fps))
     keys = ('t', 'x', 'y', 'yaw', 'yaw_rate_true', 'tti_true', 'distance_ahead', 'clearance',
             'tau', 'tau_sigma', 'entropy', 'yaw_rate', 'tau_left', 'tau_right', 'entropy_left',
-            'entropy_right', 'command')
+            'entropy_right', 'command', 'turn_command')
     rows = {k: np.full(n, np.nan) for k in keys}
     turns, collisions = [], []
     entropy = math.nan
     halves = (math.nan, math.nan)
-    command = 0.0
+    command, turning = 0.0, False
     for k in range(n):
         t = k * dt
         s = vehicle.state
@@ -195,9 +199,12 @@ def fly(cfg, estimate_hook=None):
                 feed(ctl, t, source, output)
             d = ctl.step(t)
             command = 0.0 if d.command is None else d.command
+            turning = d.state == TURNING
             if d.event is not None:
                 turns.append({**d.event.as_dict(), 'x': s.x, 'y': s.y})
         rows_k['command'] = command
+        # a turn's command (0 in straight flight, where a weave may move the rudder)
+        rows_k['turn_command'] = command if turning else 0.0
         for key, v in rows_k.items():
             rows[key][k] = v
         # applied from the next frame on, as the vehicle end gets it: an RC override's

@@ -23,6 +23,7 @@ from . import mav_vehicle
 from .lockstep import FlightConfig
 from .vehicle import VehicleConfig
 from ..configs import field_default
+from ..lens import FOV_HORIZONTAL_DEG, Lens
 from ..mavlink_link import loopback
 from ..spec import Param, RATE
 
@@ -42,6 +43,13 @@ PARAMS = (
           'Forward speed of the DelFly (indoor cruise ~0.5-1 m/s).', lo=0.0,
           hi=10.0, unit='m/s'),
     Param('camera_rate_hz', _flight('fps'), 'Camera frame rate.', **RATE),
+    Param('fov_horizontal_deg', FOV_HORIZONTAL_DEG, "The camera's horizontal field of view, "
+          "as optic_flow's (the sim launch file's lens:=wide sets 120 for all three nodes).",
+          lo=1.0, hi=179.0, unit='deg'),
+    Param('lens_model', 'pinhole', "The camera's projection, as optic_flow's lens_model: "
+          'pinhole (the DelFly) or equidistant (a wide-angle lens, its radial distortion '
+          'rendered). A field of view the model cannot have is refused.',
+          choices=Lens.MODELS),
     Param('degradation', _flight('degradation'), 'Strength of the DelFly image degradations '
           '(0 = clean).', lo=0.0, hi=3.0),
     Param('seed', _flight('seed'), 'Random seed of drafts, noise and start pose.', lo=0,

@@ -294,9 +294,9 @@ class World:
     """
 
     def __init__(self, room, vehicle_config=None, seed=0, degradation=0.5, fps=30.0,
-                 start_delay=0.0):
+                 start_delay=0.0, lens=None):
         self.room = room
-        self.camera = Camera(room)
+        self.camera = Camera(room, lens=lens)        # None: the DelFly's pinhole
         self.degradation = Degradation(degradation, seed=seed, frame_rate=fps)
         self.vehicle = Vehicle(room, vehicle_config, seed=seed)
         self.dt = 1.0 / fps

@@ -98,7 +98,8 @@ def job_of(room, source, controller, cues, seed, args, control, out):
     row = label(controller, cues)
     return FlightJob(room=source, seed=seed, duration=args.duration,
                      control={**control, 'controller': controller},
-                     degradation=args.degradation, cues=cues, name=room, label=row,
+                     degradation=args.degradation, cues=cues, lens=args.lens, name=room,
+                     label=row,
                      folder=os.path.join(out, 'flights',
                                          f'{room}_{row.replace(", ", "_")}_{seed}'),
                      events=True)
@@ -125,7 +126,8 @@ def _one_nodes(w):
     from . import demo
     from ..nodes.delfly_sim import LOCKSTEP_EPOCH
     opts = demo.options(room=w.room, cues=w.cues, seed=w.seed, duration=w.duration,
-                        degradation=w.degradation, output=w.folder, lockstep=True,
+                        degradation=w.degradation, lens=w.lens, output=w.folder,
+                        lockstep=True,
                         control=w.control, no_video=True)
     errors = []
     for attempt in (1, 2):          # a flight that fails (a process died) is flown again
@@ -262,7 +264,7 @@ def parser():
                          "the package's)")
     ap.add_argument('--seeds', type=seeds_arg, default=seeds_arg('5'),
                     help='a count N (seeds 1..N) or a range such as 9-16 (default: 1-5)')
-    cli.flight_arguments(ap)
+    cli.flight_arguments(ap, lens=True)
     ap.add_argument('--jobs', type=cli.positive_int, default=2,
                     help='flights flown at once (processes)')
     ap.add_argument('--output', default='batch_output')

@@ -205,14 +205,21 @@ def _expand(given):
         raise SystemExit(f'--rooms: {e}') from None
 
 
-def flight_arguments(ap, per='flight'):
+def flight_arguments(ap, per='flight', lens=False):
     """
     Add the options every flying tool shares: ``--duration`` and ``--degradation``.
 
     Their defaults are the simulated flight's (``sim.lockstep.FlightConfig``): 60 s, and
-    the DelFly image degradation 0.5.
+    the DelFly image degradation 0.5. ``lens``: also ``--lens`` (lens.LENSES), for the
+    tools that fly it.
     """
+    from ..lens import LENSES
     from ..sim.lockstep import FlightConfig
+    if lens:
+        ap.add_argument('--lens', default=FlightConfig.lens, choices=sorted(LENSES),
+                        help="the camera's lens: delfly (the 61.3 deg pinhole, default) or "
+                             'wide (120 deg, equidistant: its distortion rendered and undone '
+                             'by the optic flow)')
     ap.add_argument('--duration', type=positive_float, default=FlightConfig.duration,
                     help=f'seconds per {per} (default {FlightConfig.duration:g})')
     ap.add_argument('--degradation', type=non_negative_float,

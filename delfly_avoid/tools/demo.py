@@ -95,6 +95,7 @@ def plan(opts, out_dir, port):
     """Return [(executable, parameters)] of the flight: system.simulation() for opts."""
     arguments = {'output': os.path.join(out_dir, 'bag'), 'room': opts.room,
                  'seed': opts.seed, 'degradation': float(opts.degradation),
+                 'lens': opts.lens,
                  'duration': float(opts.duration), **system.udp_connections(port)}
     out = []
     for spec in system.simulation():
@@ -347,7 +348,7 @@ def parser():
     ap = cli.ArgumentParser('demo', description=__doc__)
     ap.add_argument('--room', type=cli.room, default='office',
                     help='built-in room or a room JSON file')
-    cli.flight_arguments(ap)
+    cli.flight_arguments(ap, lens=True)
     ap.add_argument('--seed', type=cli.non_negative_int, default=1)
     cli.cues_argument(ap)
     ap.add_argument('--output', default='demo_output')

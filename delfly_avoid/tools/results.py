@@ -79,6 +79,8 @@ STUDIES = {s.name: s for s in (
     Study('test_range', ('--rooms', *TEST_RANGE, '--seeds', '1',
                          '--cues', 'both', '--controllers', 'paper', 'adaptive'), 'family'),
     Study('oracles', ('--rooms', *TEST_RANGE, '--seeds', '1'), 'oracle', tool='oracle'),
+    Study('wide_lens', ('--rooms', *TEST_RANGE, '--seeds', '1', '--cues', 'both',
+                        '--controllers', 'paper', 'adaptive', '--lens', 'wide'), 'family'),
 )}
 
 

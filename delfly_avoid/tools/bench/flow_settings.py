@@ -47,12 +47,17 @@ SHIPPED = f'{FlowConfig.window_size}/{FlowConfig.pyramid_levels}/{FlowConfig.max
 
 def config_of(setting):
     """Return the FlowConfig of WINDOW/LEVELS/CORNERS (argparse type)."""
+    parts = setting.split('/')
+    extra = {}
+    if parts[0] in ('dis', 'dis1'):       # dense inverse search; dis1: no backward check
+        extra = {'tracker': 'dis', 'fb_threshold': 1e3 if parts[0] == 'dis1' else 1.0}
+        parts[0] = str(FlowConfig.window_size)
     try:
-        window, levels, corners = (int(v) for v in setting.split('/'))
+        window, levels, corners = (int(v) for v in parts)
     except ValueError:
         raise argparse.ArgumentTypeError(f'{setting!r}: WINDOW/LEVELS/CORNERS, e.g. 15/2/100')
     return FlowConfig(window_size=window, pyramid_levels=levels, max_features=corners,
-                      min_features=min(FlowConfig.min_features, corners))
+                      min_features=min(FlowConfig.min_features, corners), **extra)
 
 
 def approach_errors(cfg, fps, seeds, degradation=0.5):
