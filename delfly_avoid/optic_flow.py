@@ -227,7 +227,9 @@ class OpticFlow:
 
         OpenCV's ultrafast preset with its finest scale at half resolution (the preset's
         quarter resolution is 4-7x Lucas-Kanade's tau error on the flights' frames; full
-        resolution costs more than Lucas-Kanade): ``bench.flow_settings`` ``dis``.
+        resolution costs more than Lucas-Kanade): ``bench.flow_settings`` ``dis``. The
+        backward check is a second dense flow, skipped when ``fb_threshold`` is 100 px or
+        more (``dis1``).
         """
         c = self.config
         if self._dis is None:

@@ -301,7 +301,7 @@ def test_tau_fov_takes_tau_of_from_the_centre_of_the_view_only(lens):
     p1 = np.stack(lensobj.project(u1, v1), 1)
     out = {}
     for fov in (0.0, 24.0):
-        of = OpticFlow(FlowConfig(flow_model='raw', tau_fov_deg=fov, **LENSES[lens]))
+        of = OpticFlow(FlowConfig(**{**LENSES[lens], 'flow_model': 'raw', 'tau_fov_deg': fov}))
         out[fov] = est = of.estimate(p0, p1, dt)
         assert est.valid, est.reason
     centre = out[24.0]
