@@ -53,13 +53,13 @@ class Camera:
                  vignetting=VIGNETTING, lighting=None, exposure=EXPOSURE, lens=None):
         self.room, self.width, self.height = room, int(width), int(height)
         self.lens = lens
+        if lens is not None and (lens.width, lens.height) != (self.width, self.height):
+            raise ValueError('the lens is for another image size')
         if lens is None or not lens.distorted:
             # a pinhole: a ray's horizontal direction depends on its column only
             if lens is None:
                 self.fx = (width / 2) / math.tan(math.radians(fov_h_deg) / 2)
                 self.fy = (height / 2) / math.tan(math.radians(fov_v_deg) / 2)
-            elif (lens.width, lens.height) != (self.width, self.height):
-                raise ValueError('the lens is for another image size')
             else:
                 self.fx, self.fy = lens.fx, lens.fy
             self.u = (np.arange(width) + 0.5 - width / 2) / self.fx          # right +
@@ -70,8 +70,6 @@ class Camera:
             r2 = self._U ** 2 + self._V ** 2
         else:
             # a distorted lens: every pixel has its own ray; the ray casting is per pixel
-            if (lens.width, lens.height) != (self.width, self.height):
-                raise ValueError('the lens is for another image size')
             self.fx, self.fy = lens.fx, lens.fy
             xs, ys = np.meshgrid(np.arange(width) + 0.5, np.arange(height) + 0.5)
             self._U, self._V = lens.rays(xs, ys)
@@ -161,8 +159,8 @@ class Camera:
         A ray's wall depends only on its horizontal direction, the ray's ``u``, and changes
         only where a wall's end comes into line: the nearest wall is found once between each
         two ends in view (rays along the midpoints), then each pixel's hit is that wall's
-        line at its own ``u``. The same walls as ray casting every pixel, at a tenth of its
-        cost, unless two walls cross.
+        line at its own ``u``. The same walls as ray casting every pixel (a test), unless two
+        walls cross, at about a twentieth of its cost in a room of 36 walls.
         """
         room, U = self.room, self._U
         c, s = math.cos(yaw), math.sin(yaw)
