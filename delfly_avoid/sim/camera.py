@@ -35,7 +35,7 @@ import cv2
 import numpy as np
 
 from .lighting import Lighting
-from ..lens import FOV_HORIZONTAL_DEG, FOV_VERTICAL_DEG
+from ..lens import FOV_HORIZONTAL_DEG, FOV_VERTICAL_DEG, Lens
 
 FOV_H_DEG = FOV_HORIZONTAL_DEG      # MO-S588 camera of the DelFly II (delfly_avoid.lens)
 FOV_V_DEG = FOV_VERTICAL_DEG
@@ -52,16 +52,14 @@ class Camera:
     def __init__(self, room, width=160, height=120, fov_h_deg=FOV_H_DEG, fov_v_deg=FOV_V_DEG,
                  vignetting=VIGNETTING, lighting=None, exposure=EXPOSURE, lens=None):
         self.room, self.width, self.height = room, int(width), int(height)
-        self.lens = lens
-        if lens is not None and (lens.width, lens.height) != (self.width, self.height):
+        if lens is None:      # the pinhole of the fields of view given
+            lens = Lens(fov_h_deg, self.width, self.height, 'pinhole', fov_v_deg)
+        elif (lens.width, lens.height) != (self.width, self.height):
             raise ValueError('the lens is for another image size')
-        if lens is None or not lens.distorted:
+        self.lens = lens
+        self.fx, self.fy = lens.fx, lens.fy
+        if not lens.distorted:
             # a pinhole: a ray's horizontal direction depends on its column only
-            if lens is None:
-                self.fx = (width / 2) / math.tan(math.radians(fov_h_deg) / 2)
-                self.fy = (height / 2) / math.tan(math.radians(fov_v_deg) / 2)
-            else:
-                self.fx, self.fy = lens.fx, lens.fy
             self.u = (np.arange(width) + 0.5 - width / 2) / self.fx          # right +
             self.v = (np.arange(height) + 0.5 - height / 2) / self.fy        # down +
             self._U, self._V = self.u[None, :], self.v[:, None]
@@ -70,7 +68,6 @@ class Camera:
             r2 = self._U ** 2 + self._V ** 2
         else:
             # a distorted lens: every pixel has its own ray; the ray casting is per pixel
-            self.fx, self.fy = lens.fx, lens.fy
             xs, ys = np.meshgrid(np.arange(width) + 0.5, np.arange(height) + 0.5)
             self._U, self._V = lens.rays(xs, ys)
             # a texel footprint from the pixel's largest extent in normalised units
