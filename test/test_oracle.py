@@ -142,3 +142,65 @@ def test_the_halves_probe_counts_agreement_with_the_true_halves_and_bearings():
     assert all(counts[b] == (1, 1) for b in (15.3, 23.0, 30.0, 45.0, 60.0))
     text = '\n'.join(markdown(counts))
     assert '| straight | 1.00 | 8 |' in text and '| 45 | 1.00 | 1 |' in text
+
+
+def _room_with_a_left_wall():
+    """A wall across x = 3 m and one along y = +1 m (the left, heading 0)."""
+    from delfly_avoid.sim.world import Room
+    plain = {'texture': 'plain', 'seed': 1, 'scale': 2.0}
+    return Room({'name': 'corner', 'height': 3.0, 'lighting': {'lamps': []},
+                 'floor': {'texture': 'carpet', 'seed': 1, 'scale': 2.0},
+                 'ceiling': {'texture': 'ceiling', 'seed': 2, 'scale': 2.0},
+                 'walls': [{'from': [3.0, 20.0], 'to': [3.0, -20.0], **plain},
+                           {'from': [-20.0, 1.0], 'to': [3.0, 1.0], **plain}]})
+
+
+def test_the_seen_walls_hold_what_the_view_saw_in_the_rooms_frame_and_forget_it():
+    from delfly_avoid.tools.bench.oracle import SeenWalls
+    room = _room_with_a_left_wall()
+    seen = SeenWalls(keep_s=6.0)
+    seen.see(room, VehicleState(0.0, 0.0, 0.0), 0.0)
+    # from (0, 0) the view (+-30.65 deg) meets the wall ahead 3 m away, and the left wall
+    # from 18.4 deg on (tan b > 1 / 3): nothing was seen 60 deg to the left
+    assert seen.free_distance(0.0, 0.0, 0.0) == pytest.approx(3.0, rel=1e-9)
+    assert math.isnan(seen.free_distance(0.0, 0.0, math.radians(60.0)))
+    # 2 m on, the left wall at 60 deg (1 / sin 60 = 1.155 m) is out of view but was seen
+    # (x = 1.69 .. 3 m); to the right at -60 deg the wall ahead, 1 / cos 60 = 2 m. The
+    # nearest kept point in the +-3 deg cone: at most these, at least the cone's nearer
+    # edge (1 / sin 63 deg, 1 / cos 57 deg)
+    here = VehicleState(2.0, 0.0, 0.0)
+    seen.see(room, here, 1.0)
+    left = seen.free_distance(2.0, 0.0, math.radians(60.0))
+    right = seen.free_distance(2.0, 0.0, math.radians(-60.0))
+    deg = math.radians
+    assert 1.0 / math.sin(deg(63.0)) - 0.01 <= left <= 1.0 / math.sin(deg(60.0)) + 1e-9
+    assert 1.0 / math.cos(deg(57.0)) - 0.01 <= right <= 2.0 + 1e-9
+    oracle = Oracle(look_deg=60.0, seen_s=6.0)
+    assert oracle.side(room, here, seen) == oracle.side(room, here) == -1
+    # past keep_s only the newest view is left: 60 deg unseen, the side from the view's
+    # edges, as an oracle that looks only at the image of the moment
+    seen.see(room, here, 6.5)
+    assert math.isnan(seen.free_distance(2.0, 0.0, math.radians(60.0)))
+    assert oracle.side(room, here, seen) == Oracle(look_deg=30.65).side(room, here)
+
+
+def test_the_true_columns_are_each_columns_depth_over_the_speed_left_to_right():
+    from delfly_avoid.lens import column_bearings
+    from delfly_avoid.optic_flow import FlowEstimate
+    from delfly_avoid.sim.vehicle import Vehicle
+    from delfly_avoid.tools.bench.truth import true_columns, TruthCues
+    room, speed = single_wall(3.0), VehicleConfig().speed
+    # heading 20 deg to the left of the wall's normal, 2 m from it: a column at bearing b
+    # meets it 2 / cos(20 deg + b) m away, at a depth along the axis of that times cos b
+    yaw = math.radians(20.0)
+    got = true_columns(room, 1.0, 0.0, yaw, speed, 5)
+    b = column_bearings(5)[::-1]
+    assert got == pytest.approx(2.0 / np.cos(yaw + b) * np.cos(b) / speed, rel=1e-9)
+    assert np.all(np.diff(got) < 0)          # left to right: the left columns farther
+    square = true_columns(room, 1.0, 0.0, 0.0, speed, 4)
+    assert square == pytest.approx(np.full(4, 2.0 / speed), rel=1e-9)    # a wall square on
+    vehicle = Vehicle(room, VehicleConfig(), seed=1)
+    s = vehicle.state
+    est = TruthCues(('columns',))(room, vehicle, FlowEstimate(tau_columns=np.full(7, np.nan)))
+    assert est.tau_columns == pytest.approx(true_columns(room, s.x, s.y, s.yaw, speed, 7))
+    assert len(est.column_vectors) == 7 and math.isnan(est.tau)   # only what is named

@@ -23,7 +23,11 @@ heading and the free distance along any bearing (the room's ray cast). It detect
 when the time-to-impact is below ``detect_s`` (with ``width_m``, the least of three
 parallel rays, the centre's and two ``width_m`` to either side: the body's path, not
 only its centre line), and turns to the side whose free distance at +-``look_deg`` is
-larger (``look_deg`` 0 = always right, as the paper's c = -0.8): with the short turn
+larger (``look_deg`` 0 = always right, as the paper's c = -0.8). With ``seen_s`` > 0 the
+free distances come not from the room but from what the camera saw (:class:`SeenWalls`:
+the wall points in its field of view over the last ``seen_s``, held in the room's frame,
+a map with perfect perception and perfect odometry); a bearing it has not seen falls back
+to the edges of the view of the moment. It turns with the short turn
 that the study on the three shipped rooms found (at least ``turn_min_s`` 0.533 s, on
 while detected, at most ``turn_max_s`` 0.941 s, |command| 0.813), or with ``clear_s`` at
 ``command`` until the path ahead is free for ``clear_s`` of flight. The same vehicle
@@ -34,8 +38,9 @@ It prints, per oracle, collisions a minute (mean over the flights, 90th-percenti
 worst room), turning fraction and coverage: a bound on what a controller of that form
 can reach with cues that were never wrong. The camera sees +-30.65 deg (61.3 deg
 horizontal field of view): ``look_deg`` 30 is the most a side judged from the image of
-the moment can know, 60 needs what was seen before. Nothing is asserted here; the
-figures are in docs/results.md.
+the moment can know, 60 needs what was seen before: the last oracle takes it from what the
+view saw (``seen_s``), the most any map of the view can hold. Nothing is asserted here;
+the figures are in docs/results.md.
 """
 
 import argparse
@@ -46,6 +51,7 @@ import sys
 import numpy as np
 
 from .truth import path_distance
+from ...lens import FOV_HORIZONTAL_DEG
 from ..cli import rooms as room_specs, seeds as seed_list
 from ...sim.lockstep import cached_room
 from ...sim.metrics import circling_fraction, distance_flown, FreeFloor, turning_fraction
@@ -53,6 +59,54 @@ from ...sim.vehicle import Vehicle, VehicleConfig
 
 # the short turn of tune_controller's study on the three shipped rooms
 SHORT_TURN = {'command': 0.813, 'turn_min_s': 0.533, 'turn_max_s': 0.941}
+
+
+class SeenWalls:
+    """
+    The wall points the camera saw over the last ``keep_s``, in the room's frame.
+
+    What a map fed by perfect perception holds with perfect odometry: each frame, the true
+    hits of ``rays`` rays across the lens's field of view (``fov_deg``, deg); the free
+    distance along a bearing is the nearest kept point within ``cone_deg`` of it.
+
+    Parameters
+    ----------
+    keep_s : float
+        How long a point seen is kept (s).
+    fov_deg : float
+        The camera's horizontal field of view (deg).
+    rays : int
+        Rays cast across it a frame.
+    cone_deg : float
+        The half-width (deg) of the cone round a bearing whose kept points count.
+
+    """
+
+    def __init__(self, keep_s, fov_deg=FOV_HORIZONTAL_DEG, rays=121, cone_deg=3.0):
+        self.keep_s, self.cone = float(keep_s), math.radians(cone_deg)
+        half = math.radians(fov_deg) / 2
+        self.bearings = np.linspace(-half, half, rays)
+        self.frames = []                       # (stamp s, x m, y m) of each frame's hits
+
+    def see(self, room, state, t):
+        """Keep the true hits of the view at pose ``state`` (stamp ``t``, s)."""
+        b = state.yaw + self.bearings
+        d, _, _ = room.ray_hits(state.x, state.y, np.cos(b), np.sin(b))
+        ok = np.isfinite(d)
+        self.frames.append((t, state.x + d[ok] * np.cos(b[ok]),
+                            state.y + d[ok] * np.sin(b[ok])))
+        while self.frames and self.frames[0][0] < t - self.keep_s - 1e-9:
+            self.frames.pop(0)
+
+    def free_distance(self, x, y, bearing):
+        """Return the distance (m) to the nearest kept point near ``bearing`` (rad); NaN: unseen."""
+        if not self.frames:
+            return math.nan
+        px = np.concatenate([f[1] for f in self.frames]) - x
+        py = np.concatenate([f[2] for f in self.frames]) - y
+        off = np.abs((np.arctan2(py, px) - bearing + math.pi) % (2 * math.pi) - math.pi)
+        near = off <= self.cone
+        return float(np.min(np.hypot(px[near], py[near]))) if near.any() else math.nan
 
 
 @dataclass
@@ -67,14 +121,28 @@ class Oracle:
     turn_min_s: float = SHORT_TURN['turn_min_s']
     turn_max_s: float = SHORT_TURN['turn_max_s']
     side_memory_s: float = 0.0            # s: a turn this soon after the last keeps its side
+    seen_s: float = 0.0                   # s: the side from what was seen so long (0: room)
 
-    def side(self, room, state):
-        """Return -1 (right) or +1 (left): the freer of the bearings +-look_deg."""
+    def side(self, room, state, seen=None):
+        """
+        Return -1 (right) or +1 (left): the freer of the bearings +-look_deg.
+
+        From the room itself, or, given ``seen`` (:class:`SeenWalls`), from what the camera
+        saw; when either bearing was not seen, from the edges of the view of the moment.
+        """
         if self.look_deg <= 0:
             return -1
         a = math.radians(self.look_deg)
-        left = room.distance_ahead(state.x, state.y, state.yaw + a)
-        right = room.distance_ahead(state.x, state.y, state.yaw - a)
+        if seen is None:
+            left = room.distance_ahead(state.x, state.y, state.yaw + a)
+            right = room.distance_ahead(state.x, state.y, state.yaw - a)
+        else:
+            left = seen.free_distance(state.x, state.y, state.yaw + a)
+            right = seen.free_distance(state.x, state.y, state.yaw - a)
+            if math.isnan(left) or math.isnan(right):
+                edge = float(seen.bearings[-1])
+                left = room.distance_ahead(state.x, state.y, state.yaw + edge)
+                right = room.distance_ahead(state.x, state.y, state.yaw - edge)
         return 1 if left > right else -1
 
     def time_to_impact(self, room, state, speed):
@@ -94,6 +162,9 @@ ORACLES = {
         detect_s=3.0, clear_s=5.0, **_UNTIL_CLEAR),
     'side from +-60 deg (out of view), path, until 4 s free, 2.5 s': Oracle(
         detect_s=2.5, look_deg=60.0, clear_s=4.0, **_UNTIL_CLEAR),
+    # seen_s chosen on generated:30-89 and generated:FAMILY:0-9 (3, 6, 10, 20 s)
+    'the same, +-60 deg as the view saw it over 10 s (a map)': Oracle(
+        detect_s=2.5, look_deg=60.0, clear_s=4.0, seen_s=10.0, **_UNTIL_CLEAR),
 }
 
 
@@ -128,13 +199,16 @@ def fly(room, seed, oracle, duration=60.0, fps=30.0, floor=None):
     n = int(round(duration * fps))
     xs, ys, commands = np.empty(n), np.empty(n), np.empty(n)
     collisions, turns, turn_start, turn_end, sign = 0, 0, None, -math.inf, -1
+    seen = SeenWalls(oracle.seen_s) if oracle.seen_s > 0 else None
     for k in range(n):
         t, s = k * dt, vehicle.state
+        if seen is not None:
+            seen.see(room, s, t)
         tti = oracle.time_to_impact(room, s, speed)
         detected = tti < oracle.detect_s
         if turn_start is None and detected:
             if not (oracle.side_memory_s > 0 and t - turn_end <= oracle.side_memory_s):
-                sign = oracle.side(room, s)
+                sign = oracle.side(room, s, seen)
             turn_start, turns = t, turns + 1
         elif turn_start is not None:
             elapsed = t - turn_start

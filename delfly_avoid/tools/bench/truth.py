@@ -25,11 +25,15 @@ calls a hook it is given); ``bench.oracle`` and ``bench.halves`` measure on the 
 from dataclasses import dataclass, replace
 import math
 
-from ...lens import FOV_HORIZONTAL_DEG, half_bearing
+import numpy as np
+
+from ...control.polar_map import FULL_VECTORS
+from ...lens import column_bearings, FOV_HORIZONTAL_DEG, half_bearing
 
 
-TRUTH_CUES = ('tau', 'halves', 'yaw')
+TRUTH_CUES = ('tau', 'halves', 'yaw', 'columns')
 PATH_HALF_WIDTH = 0.25         # m: the body's path, the side rays' offset
+PROFILE_COLUMNS = 5            # the optic flow's profile_columns default, when none came
 
 
 def path_distance(room, state, half_width=PATH_HALF_WIDTH):
@@ -61,14 +65,28 @@ def true_halves(room, x, y, yaw, speed, fov_horizontal_deg=FOV_HORIZONTAL_DEG):
     return tuple(float(d) * math.cos(offset) / speed for d in t)
 
 
-def true_cues(room, vehicle, which):
+def true_columns(room, x, y, yaw, speed, n, fov_horizontal_deg=FOV_HORIZONTAL_DEG):
+    """
+    Return the true time-to-impact (s) of ``n`` equal-angle image columns, left to right.
+
+    As :func:`true_halves` for each column of the nearness profile: the free distance along
+    the column's centre bearing (:func:`~delfly_avoid.lens.column_bearings`) times its
+    cosine, over the speed; in the optic flow's order (``FlowEstimate.tau_columns``).
+    """
+    b = column_bearings(n, fov_horizontal_deg)[::-1]              # left to right
+    d, _, _ = room.ray_hits(x, y, np.cos(yaw + b), np.sin(yaw + b))
+    return d * np.cos(b) / speed
+
+
+def true_cues(room, vehicle, which, columns=PROFILE_COLUMNS):
     """
     Return the simulator's truth for the optic-flow cues named in ``which`` (TRUTH_CUES).
 
     'tau': tau_OF = the time-to-impact of the body's path (:func:`path_distance`, s) and
     sigma_OF = 0; 'halves': each half's time-to-impact (:func:`true_halves`, s); 'yaw': the
-    true yaw rate (rad/s). A dict of the replaced ones (tau, tau_sigma, tau_left,
-    tau_right, yaw_rate).
+    true yaw rate (rad/s); 'columns': the nearness profile's ``columns`` columns
+    (:func:`true_columns`, s), each with a full column's vectors. A dict of the replaced
+    ones (tau, tau_sigma, tau_left, tau_right, yaw_rate, tau_columns, column_vectors).
     """
     s, v = vehicle.state, vehicle.config.speed
     out = {}
@@ -78,6 +96,9 @@ def true_cues(room, vehicle, which):
         out['tau_left'], out['tau_right'] = true_halves(room, s.x, s.y, s.yaw, v)
     if 'yaw' in which:
         out['yaw_rate'] = vehicle.total_yaw_rate()
+    if 'columns' in which:
+        out['tau_columns'] = true_columns(room, s.x, s.y, s.yaw, v, columns)
+        out['column_vectors'] = np.full(columns, FULL_VECTORS)
     return out
 
 
@@ -89,4 +110,7 @@ class TruthCues:
 
     def __call__(self, room, vehicle, est):
         """Return ``est`` with the cues named in :attr:`which` made true."""
-        return replace(est, **true_cues(room, vehicle, self.which)) if self.which else est
+        if not self.which:
+            return est
+        columns = len(est.tau_columns) or PROFILE_COLUMNS
+        return replace(est, **true_cues(room, vehicle, self.which, columns))
