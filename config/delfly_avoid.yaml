@@ -163,6 +163,8 @@
       map_valley_deg: 20.0
       # Adaptive, turn_direction map: the longest turn (in place of adaptive.turn_max_s). [s]
       map_turn_max_s: 6.0
+      # Adaptive, turn_direction map: what was seen is held where it was and moves with the flight (dead reckoning in seconds of flight); false: each bin keeps its heading.
+      map_moving: false
       # Adaptive: a fused detector's file (train_detector; 'default' = the packaged one): detection also when its probability of a wall within its horizon is at least adaptive.detector_threshold; '' = off.
       detector_file: ""
       # Adaptive: the fused detector's probability threshold; 0 = the file's own.

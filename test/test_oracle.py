@@ -145,7 +145,7 @@ def test_the_halves_probe_counts_agreement_with_the_true_halves_and_bearings():
 
 
 def _room_with_a_left_wall():
-    """A wall across x = 3 m and one along y = +1 m (the left, heading 0)."""
+    """Return a room with a wall across x = 3 m and one along y = +1 m (the left)."""
     from delfly_avoid.sim.world import Room
     plain = {'texture': 'plain', 'seed': 1, 'scale': 2.0}
     return Room({'name': 'corner', 'height': 3.0, 'lighting': {'lamps': []},
@@ -204,3 +204,19 @@ def test_the_true_columns_are_each_columns_depth_over_the_speed_left_to_right():
     est = TruthCues(('columns',))(room, vehicle, FlowEstimate(tau_columns=np.full(7, np.nan)))
     assert est.tau_columns == pytest.approx(true_columns(room, s.x, s.y, s.yaw, speed, 7))
     assert len(est.column_vectors) == 7 and math.isnan(est.tau)   # only what is named
+
+
+def test_a_polar_map_of_the_view_keeps_each_hit_at_the_heading_it_was_seen_at():
+    from delfly_avoid.tools.bench.oracle import SeenWalls
+    room = _room_with_a_left_wall()
+    polar, moving = SeenWalls(6.0, moving=False), SeenWalls(6.0)
+    for seen in (polar, moving):
+        seen.see(room, VehicleState(0.0, 0.0, 0.0), 0.0)
+    # straight ahead from (0, 0): 3 m either way; 2 m on, the kept hit ahead is still
+    # 3 m away at 0 deg for the polar map, 1 m for the one that holds it in the room
+    assert polar.free_distance(2.0, 0.0, 0.0) == pytest.approx(3.0, rel=1e-9)
+    assert moving.free_distance(2.0, 0.0, 0.0) == pytest.approx(1.0, rel=1e-9)
+    # the left wall seen at 18.4-30.65 deg stays there; 60 deg is unseen by the polar map
+    assert math.isnan(polar.free_distance(2.0, 0.0, math.radians(60.0)))
+    assert polar.free_distance(2.0, 0.0, math.radians(25.0)) == pytest.approx(
+        1.0 / math.sin(math.radians(28.0)), abs=0.05)   # the cone's nearest edge

@@ -130,3 +130,55 @@ def test_the_map_rule_flies_through_the_controller():
     bearings = column_bearings(5)
     assert bearings[-1] == pytest.approx(61.3 * 0.4 * DEG)
     assert wrap(3 * math.pi) == pytest.approx(math.pi)
+
+
+def test_the_moving_map_holds_a_wall_where_it_was_seen_as_the_mav_flies_past_it():
+    from delfly_avoid.control.polar_map import MovingMap
+    m = MovingMap(bin_deg=1.0, keep_s=2.0)
+    # the left column (the last, 18.4-30.65 deg) sees a wall 2 s of flight deep; the
+    # rest too few vectors
+    m.add(image(0.0, [np.nan] * 4 + [2.0]))
+    bearing, near, _ = m.egocentric()
+    known = np.isfinite(near)
+    assert bearing[known].min() >= 17.5 * DEG and bearing[known].max() <= 31.5 * DEG
+    # 1 s of straight flight on: the plane 2 s deep is 1 s ahead, the wall's stretch now
+    # at atan(2 tan b / 1): 33.7-49.8 deg, and a bin at bearing beta at range 1 / cos beta
+    for k in range(1, 31):
+        m.add(image(k / 30, [np.nan] * 5))
+    bearing, near, conf = m.egocentric()
+    known = np.isfinite(near)
+    lo, hi = math.atan(2 * math.tan(18.39 * DEG)), math.atan(2 * math.tan(30.65 * DEG))
+    assert bearing[known].min() >= lo - 0.6 * DEG and bearing[known].max() <= hi + 0.6 * DEG
+    assert known.sum() >= 14
+    assert near[known] == pytest.approx(np.cos(bearing[known]), abs=0.012)
+    assert conf[known] == pytest.approx(0.5)                      # 1 s of 2 s kept
+    # the heading-only map keeps it at the bearings it was seen at
+    p = PolarMap(bin_deg=1.0, keep_s=2.0)
+    for k in range(0, 31):
+        p.add(image(k / 30, ([np.nan] * 4 + [2.0]) if k == 0 else [np.nan] * 5))
+    b, n, _ = p.egocentric()
+    assert b[np.isfinite(n)].max() <= 31 * DEG
+    # out of view, the wall beside the path makes the left blocked and the escape right
+    assert -math.pi < m.escape() < 0
+    # a receding column is free; past keep_s what is left is forgotten
+    m.add(image(1.0 + 1 / 30, [-3.0] * 5))
+    _, near, _ = m.egocentric()
+    assert np.nanmin(near[np.abs(wrap(m.centres - m.heading)) < 25 * DEG]) < 0.01
+    for k in range(32, 95):
+        m.add(image(k / 30, [np.nan] * 5))
+    assert np.all(np.isnan(m.egocentric()[1])) and len(m.px) == 0
+
+
+def test_what_comes_into_view_again_overwrites_the_moving_maps_points():
+    from delfly_avoid.control.polar_map import MovingMap
+    m = MovingMap(bin_deg=5.0, keep_s=6.0)
+    m.add(image(0.0, [1.0] * 5))                   # a wall 1 s ahead across the view
+    m.add(image(1 / 30, [8.0] * 5))                # ... not there after all: 8 s
+    bearing, near, _ = m.egocentric()
+    ahead = np.abs(bearing) < 25 * DEG
+    # only the new points are left in the view (range 8 / cos b, less the 1/30 s flown)
+    assert np.nanmax(near[ahead]) < 1 / 7.5
+    rule = Map(ControlConfig().adaptive.__class__(map_moving=True))
+    assert isinstance(rule.map, MovingMap)
+    rule.configure(ControlConfig().adaptive)
+    assert not isinstance(rule.map, MovingMap)

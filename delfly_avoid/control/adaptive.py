@@ -120,6 +120,7 @@ class AdaptiveConfig:
     map_free_s: float = Map.defaults['map_free_s']                   # s: 'map'
     map_valley_deg: float = Map.defaults['map_valley_deg']           # deg: 'map'
     map_turn_max_s: float = Map.defaults['map_turn_max_s']           # s: 'map'
+    map_moving: bool = Map.defaults['map_moving']                    # 'map'
     turn_min_s: float = 0.533            # s: every turn lasts at least this ...
     turn_max_s: float = 3.0              # s: ... and at most this, while still detected
     clear_entropy_threshold: float = 2.9  # bit: in a turn, TMG below this still fires (0 = off)

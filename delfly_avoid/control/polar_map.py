@@ -174,3 +174,106 @@ class PolarMap:
         side = (off >= math.radians(inner_deg)) & (off <= math.radians(outer_deg))
         near_known = np.isfinite(near) & (near >= free_nearness)
         return bool(side.any() and near_known[side].mean() >= share)
+
+
+FAR_S = 1000.0             # s of flight: where a free (receding) column's point is put
+
+
+class MovingMap(PolarMap):
+    """
+    The same map, its nearness held where it was seen and moved with the flight.
+
+    A bin of :class:`PolarMap` keeps its heading while the MAV flies on, so a wall seen
+    30 deg ahead is still at 30 deg when the MAV passes it. Here each column writes a point
+    where it looked, in seconds of flight: at range tau / cos(bearing) along the column's
+    heading (tau is the column's depth over the speed), ``FAR_S`` for a free column. The
+    MAV moves one second of flight a second along its heading (dead reckoning at its own
+    forward speed, which the map need not know: it is the unit). A bin's nearness is
+    1 / the range (s) of its nearest point now, its confidence that point's. What is in
+    view overwrites: a new image drops the points its columns see again. The same
+    ``egocentric``, ``escape``, ``free_valley`` and ``blocked``.
+    """
+
+    def reset(self):
+        """Forget every point (stale inputs, time running backwards, a gap)."""
+        super().reset()
+        self.x = self.y = 0.0                       # s of flight, the map's own frame
+        self.px, self.py = np.empty(0), np.empty(0)
+        self.pseen, self.pquality = np.empty(0), np.empty(0)
+
+    def add(self, image):
+        """Integrate the yaw rate and the flight; replace the points the columns see again."""
+        if self.stamp is not None:
+            dt = image.stamp - self.stamp
+            if dt <= 0:
+                return
+            if dt > MAX_GAP_S:
+                self.reset()
+            else:
+                turn = image.yaw_rate * dt if math.isfinite(image.yaw_rate) else 0.0
+                mid = self.heading + turn / 2
+                self.x += dt * math.cos(mid)
+                self.y += dt * math.sin(mid)
+                self.heading += turn
+        self.stamp = image.stamp
+        taus = np.asarray(image.get('tau_columns', NAN), float)
+        if taus.ndim != 1 or len(taus) == 0:
+            return
+        vectors = np.asarray(image.get('column_vectors', np.full(len(taus), FULL_VECTORS)))
+        bearings = column_bearings(len(taus), image.fov_horizontal_deg)   # right to left
+        half = math.radians(image.fov_horizontal_deg) / len(taus) / 2
+        ok = np.isfinite(taus)
+        if not ok.any():
+            return                                  # too few vectors: what was stays
+        rel, _ = self._points_now()
+        again = np.zeros(len(rel), bool)
+        for b in bearings[ok]:
+            again |= np.abs(wrap(rel - b)) <= half + 1e-12
+        keep = ~again
+        # each column's sector, a point a bin's width apart, on the plane of its depth
+        m = max(2, int(math.ceil(2 * half / self.width)) + 1)
+        b = (bearings[ok][:, None] + np.linspace(-half, half, m)[None, :]).ravel()
+        tau = np.repeat(taus[ok], m)
+        quality = np.repeat(np.minimum(1.0, np.asarray(vectors, float)[ok] / FULL_VECTORS), m)
+        rng = np.where(tau > 0, np.maximum(tau, 1.0 / MAX_NEARNESS) / np.cos(b), FAR_S)
+        w = self.heading + b
+        self.px = np.r_[self.px[keep], self.x + rng * np.cos(w)]
+        self.py = np.r_[self.py[keep], self.y + rng * np.sin(w)]
+        self.pseen = np.r_[self.pseen[keep], np.full(len(b), image.stamp)]
+        self.pquality = np.r_[self.pquality[keep], quality]
+
+    def _points_now(self):
+        """Return each point's bearing off the heading (rad) and range (s) now."""
+        dx, dy = self.px - self.x, self.py - self.y
+        return wrap(np.arctan2(dy, dx) - self.heading), np.hypot(dx, dy)
+
+    def confidence(self, now=None):
+        """Return each bin's confidence now (that of its nearest point, aged)."""
+        return self._bins_now(now)[2]
+
+    def egocentric(self):
+        """Return (bearing off the heading of now (rad), nearness, confidence) of each bin."""
+        return self._bins_now()
+
+    def _bins_now(self, now=None):
+        now = self.stamp if now is None else now
+        bearing = wrap(self.centres - self.heading)
+        near, conf = np.full(self.n, NAN), np.zeros(self.n)
+        if now is None or len(self.px) == 0:
+            return bearing, near, conf
+        rel, rng = self._points_now()
+        pconf = self.pquality * np.clip(1 - (now - self.pseen) / self.keep_s, 0.0, 1.0)
+        live = pconf > 0
+        self.px, self.py = self.px[live], self.py[live]          # the aged out are gone
+        self.pseen, self.pquality = self.pseen[live], self.pquality[live]
+        rel, rng, pconf = rel[live], rng[live], pconf[live]
+        if not live.any():
+            return bearing, near, conf
+        pnear = np.minimum(1.0 / np.maximum(rng, 1e-9), MAX_NEARNESS)
+        k = np.round(wrap(rel + self.heading) / self.width).astype(int) % self.n
+        o = np.lexsort((pnear, k))                    # by bin, the nearest point last
+        ks = k[o]
+        last = np.r_[ks[1:] != ks[:-1], True]
+        near[ks[last]] = pnear[o][last]
+        conf[ks[last]] = pconf[o][last]
+        return bearing, near, conf

@@ -36,7 +36,7 @@ A new rule is one class and one :func:`register_side_rule` line. No rclpy.
 import math
 
 from .memory import HeadingMemory, nearness
-from .polar_map import PolarMap
+from .polar_map import MovingMap, PolarMap
 from ..plugins import Registry
 from ..spec import Param
 
@@ -237,14 +237,15 @@ class Map(SideRule):
     sum, Bertrand, Lindemann & Egelhaaf 2015); in a dead end (both sides known near) the
     turn goes round, 180 deg, else it ends as the policy's turns do. A turn to a valley or
     round lasts at most ``map_turn_max_s``. Where the map knows nothing, the policy's
-    fall-back chooses.
+    fall-back chooses. ``map_moving``: the map holds what was seen where it was
+    (:class:`~.polar_map.MovingMap`) instead of at its heading.
     """
 
     name = 'map'
     summary = 'towards open space on the nearness map around the MAV (the turn ends there)'
     needs_cues = frozenset({'flow_columns'})
     defaults = {'map_bin_deg': 5.0, 'map_keep_s': 6.0, 'map_free_s': 3.0,
-                'map_valley_deg': 20.0, 'map_turn_max_s': 6.0}
+                'map_valley_deg': 20.0, 'map_turn_max_s': 6.0, 'map_moving': False}
     params = (
         Param('map_bin_deg', defaults['map_bin_deg'],
               'Adaptive, turn_direction map: the bins of the nearness map round the MAV.',
@@ -261,12 +262,21 @@ class Map(SideRule):
         Param('map_turn_max_s', defaults['map_turn_max_s'],
               'Adaptive, turn_direction map: the longest turn (in place of '
               'adaptive.turn_max_s).', lo=0.01, hi=10.0, unit='s'),
+        Param('map_moving', defaults['map_moving'],
+              'Adaptive, turn_direction map: what was seen is held where it was and moves '
+              'with the flight (dead reckoning in seconds of flight); false: each bin keeps '
+              'its heading.'),
     )
 
     def __init__(self, cfg):
         super().__init__(cfg)
-        self.map = PolarMap(cfg.map_bin_deg, cfg.map_keep_s)
+        self.map = self._new_map(cfg)
         self._turn()
+
+    @staticmethod
+    def _new_map(cfg):
+        kind = MovingMap if cfg.map_moving else PolarMap
+        return kind(cfg.map_bin_deg, cfg.map_keep_s)
 
     def _turn(self, escape=math.nan):
         self.escape, self.start, self.dead_end = escape, None, False
@@ -276,8 +286,9 @@ class Map(SideRule):
     def configure(self, cfg):
         """Take the config; a new bin width starts a new map."""
         super().configure(cfg)
-        if self.map.n != PolarMap.bins(cfg.map_bin_deg):
-            self.map = PolarMap(cfg.map_bin_deg, cfg.map_keep_s)
+        if self.map.n != PolarMap.bins(cfg.map_bin_deg) or \
+                isinstance(self.map, MovingMap) != bool(cfg.map_moving):
+            self.map = self._new_map(cfg)
         self.map.keep_s = cfg.map_keep_s
 
     def reset(self):

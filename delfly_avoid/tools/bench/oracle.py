@@ -51,8 +51,8 @@ import sys
 import numpy as np
 
 from .truth import path_distance
-from ...lens import FOV_HORIZONTAL_DEG
 from ..cli import rooms as room_specs, seeds as seed_list
+from ...lens import FOV_HORIZONTAL_DEG
 from ...sim.lockstep import cached_room
 from ...sim.metrics import circling_fraction, distance_flown, FreeFloor, turning_fraction
 from ...sim.vehicle import Vehicle, VehicleConfig
@@ -67,7 +67,9 @@ class SeenWalls:
 
     What a map fed by perfect perception holds with perfect odometry: each frame, the true
     hits of ``rays`` rays across the lens's field of view (``fov_deg``, deg); the free
-    distance along a bearing is the nearest kept point within ``cone_deg`` of it.
+    distance along a bearing is the nearest kept point within ``cone_deg`` of it. With
+    ``moving`` False each hit keeps the heading and the range it was seen at instead, as a
+    polar map's bins do (the MAV's flight since then not taken into account).
 
     Parameters
     ----------
@@ -79,34 +81,44 @@ class SeenWalls:
         Rays cast across it a frame.
     cone_deg : float
         The half-width (deg) of the cone round a bearing whose kept points count.
+    moving : bool
+        Hold each hit where it was in the room (True) or at its heading and range.
 
     """
 
-    def __init__(self, keep_s, fov_deg=FOV_HORIZONTAL_DEG, rays=121, cone_deg=3.0):
+    def __init__(self, keep_s, fov_deg=FOV_HORIZONTAL_DEG, rays=121, cone_deg=3.0,
+                 moving=True):
         self.keep_s, self.cone = float(keep_s), math.radians(cone_deg)
         half = math.radians(fov_deg) / 2
         self.bearings = np.linspace(-half, half, rays)
-        self.frames = []                       # (stamp s, x m, y m) of each frame's hits
+        self.moving = bool(moving)
+        # each frame's hits: (stamp s, x m, y m), or (stamp, heading rad, range m)
+        self.frames = []
 
     def see(self, room, state, t):
         """Keep the true hits of the view at pose ``state`` (stamp ``t``, s)."""
         b = state.yaw + self.bearings
         d, _, _ = room.ray_hits(state.x, state.y, np.cos(b), np.sin(b))
         ok = np.isfinite(d)
-        self.frames.append((t, state.x + d[ok] * np.cos(b[ok]),
-                            state.y + d[ok] * np.sin(b[ok])))
+        if self.moving:
+            self.frames.append((t, state.x + d[ok] * np.cos(b[ok]),
+                                state.y + d[ok] * np.sin(b[ok])))
+        else:
+            self.frames.append((t, b[ok], d[ok]))
         while self.frames and self.frames[0][0] < t - self.keep_s - 1e-9:
             self.frames.pop(0)
 
     def free_distance(self, x, y, bearing):
-        """Return the distance (m) to the nearest kept point near ``bearing`` (rad); NaN: unseen."""
+        """Return the distance (m) to the nearest kept point near ``bearing`` (rad), NaN unseen."""
         if not self.frames:
             return math.nan
-        px = np.concatenate([f[1] for f in self.frames]) - x
-        py = np.concatenate([f[2] for f in self.frames]) - y
-        off = np.abs((np.arctan2(py, px) - bearing + math.pi) % (2 * math.pi) - math.pi)
+        a = np.concatenate([f[1] for f in self.frames])
+        b = np.concatenate([f[2] for f in self.frames])
+        if self.moving:
+            a, b = np.arctan2(b - y, a - x), np.hypot(a - x, b - y)
+        off = np.abs((a - bearing + math.pi) % (2 * math.pi) - math.pi)
         near = off <= self.cone
-        return float(np.min(np.hypot(px[near], py[near]))) if near.any() else math.nan
+        return float(np.min(b[near])) if near.any() else math.nan
 
 
 @dataclass
@@ -122,6 +134,7 @@ class Oracle:
     turn_max_s: float = SHORT_TURN['turn_max_s']
     side_memory_s: float = 0.0            # s: a turn this soon after the last keeps its side
     seen_s: float = 0.0                   # s: the side from what was seen so long (0: room)
+    seen_moving: bool = True              # ... held where it was (False: at its heading)
 
     def side(self, room, state, seen=None):
         """
@@ -165,6 +178,9 @@ ORACLES = {
     # seen_s chosen on generated:30-89 and generated:FAMILY:0-9 (3, 6, 10, 20 s)
     'the same, +-60 deg as the view saw it over 10 s (a map)': Oracle(
         detect_s=2.5, look_deg=60.0, clear_s=4.0, seen_s=10.0, **_UNTIL_CLEAR),
+    'the same, what was seen kept at its heading (a polar map)': Oracle(
+        detect_s=2.5, look_deg=60.0, clear_s=4.0, seen_s=10.0, seen_moving=False,
+        **_UNTIL_CLEAR),
 }
 
 
@@ -199,7 +215,7 @@ def fly(room, seed, oracle, duration=60.0, fps=30.0, floor=None):
     n = int(round(duration * fps))
     xs, ys, commands = np.empty(n), np.empty(n), np.empty(n)
     collisions, turns, turn_start, turn_end, sign = 0, 0, None, -math.inf, -1
-    seen = SeenWalls(oracle.seen_s) if oracle.seen_s > 0 else None
+    seen = SeenWalls(oracle.seen_s, moving=oracle.seen_moving) if oracle.seen_s > 0 else None
     for k in range(n):
         t, s = k * dt, vehicle.state
         if seen is not None:
