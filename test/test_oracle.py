@@ -220,3 +220,14 @@ def test_a_polar_map_of_the_view_keeps_each_hit_at_the_heading_it_was_seen_at():
     assert math.isnan(polar.free_distance(2.0, 0.0, math.radians(60.0)))
     assert polar.free_distance(2.0, 0.0, math.radians(25.0)) == pytest.approx(
         1.0 / math.sin(math.radians(28.0)), abs=0.05)   # the cone's nearest edge
+
+
+def test_the_keeps_asked_for_replace_the_map_oracles_own():
+    from delfly_avoid.tools.bench.oracle import ORACLES, parser, with_keeps
+    got = with_keeps(parser().parse_args(['--seen-s', '3', '20']).seen_s)
+    maps = [label for label, o in ORACLES.items() if o.seen_s > 0]
+    assert len(got) == len(ORACLES) + len(maps)
+    for label in maps:
+        assert got[f'{label} [3 s]'].seen_s == 3.0 and got[f'{label} [20 s]'].seen_s == 20.0
+        assert got[f'{label} [3 s]'].seen_moving == ORACLES[label].seen_moving
+    assert with_keeps(None) == ORACLES

@@ -81,6 +81,9 @@ STUDIES = {s.name: s for s in (
     Study('oracles', ('--rooms', *TEST_RANGE, '--seeds', '1'), 'oracle', tool='oracle'),
     Study('wide_lens', ('--rooms', *TEST_RANGE, '--seeds', '1', '--cues', 'both',
                         '--controllers', 'paper', 'adaptive', '--lens', 'wide'), 'family'),
+    Study('moving_map', ('--rooms', *TEST_RANGE, '--seeds', '1', '--cues', 'both',
+                         '--controllers', 'paper', 'adaptive', '--set',
+                         'adaptive.turn_direction=map', 'adaptive.map_moving=true'), 'family'),
 )}
 
 

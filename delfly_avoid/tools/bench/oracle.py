@@ -16,7 +16,7 @@
 What perfect perception reaches: the package's vehicle flown on the simulator's truth.
 
     python3 -m delfly_avoid.tools.bench.oracle [--rooms generated:30-89] [--seeds 1]
-        [--duration 60]
+        [--duration 60] [--seen-s 3 6 10 20]
 
 No camera and no cue: each frame the oracle knows the true time-to-impact along the
 heading and the free distance along any bearing (the room's ray cast). It detects a wall
@@ -44,7 +44,7 @@ the figures are in docs/results.md.
 """
 
 import argparse
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 import math
 import sys
 
@@ -176,7 +176,7 @@ ORACLES = {
     'side from +-60 deg (out of view), path, until 4 s free, 2.5 s': Oracle(
         detect_s=2.5, look_deg=60.0, clear_s=4.0, **_UNTIL_CLEAR),
     # seen_s chosen on generated:30-89 and generated:FAMILY:0-9 (3, 6, 10, 20 s)
-    'the same, +-60 deg as the view saw it over 10 s (a map)': Oracle(
+    'the same, +-60 deg from what the view saw (a map)': Oracle(
         detect_s=2.5, look_deg=60.0, clear_s=4.0, seen_s=10.0, **_UNTIL_CLEAR),
     'the same, what was seen kept at its heading (a polar map)': Oracle(
         detect_s=2.5, look_deg=60.0, clear_s=4.0, seen_s=10.0, seen_moving=False,
@@ -314,7 +314,21 @@ def parser():
     ap.add_argument('--rooms', nargs='+', default=['generated:30-89'])
     ap.add_argument('--seeds', type=seed_list, default=[1])
     ap.add_argument('--duration', type=float, default=60.0)
+    ap.add_argument('--seen-s', type=float, nargs='+', default=None, metavar='S',
+                    help='fly the oracles that take the side from what was seen with each '
+                    'of these keeps (s) instead of their own')
     return ap
+
+
+def with_keeps(keeps, oracles=None):
+    """Return the oracles, each one that keeps what was seen once per keep (s) of ``keeps``."""
+    out = {}
+    for label, oracle in (oracles or ORACLES).items():
+        if oracle.seen_s > 0 and keeps:
+            out.update({f'{label} [{s:g} s]': replace(oracle, seen_s=s) for s in keeps})
+        else:
+            out[label] = oracle
+    return out
 
 
 def main(argv=None):
@@ -322,7 +336,8 @@ def main(argv=None):
     args = parser().parse_args(argv)
     rooms = list(room_specs(args.rooms).values())
     print(f'{len(rooms)} rooms x seeds {args.seeds}, {args.duration:.0f} s each\n')
-    for line in markdown(table(rooms, args.seeds, duration=args.duration), 'oracle'):
+    oracles = with_keeps(args.seen_s)
+    for line in markdown(table(rooms, args.seeds, oracles, args.duration), 'oracle'):
         print(line, flush=True)
     return 0
 
