@@ -216,6 +216,9 @@ class MovingMap(PolarMap):
                 self.y += dt * math.sin(mid)
                 self.heading += turn
         self.stamp = image.stamp
+        live = image.stamp - self.pseen < self.keep_s              # the aged out are gone
+        self.px, self.py = self.px[live], self.py[live]
+        self.pseen, self.pquality = self.pseen[live], self.pquality[live]
         taus = np.asarray(image.get('tau_columns', NAN), float)
         if taus.ndim != 1 or len(taus) == 0:
             return
@@ -264,11 +267,9 @@ class MovingMap(PolarMap):
         rel, rng = self._points_now()
         pconf = self.pquality * np.clip(1 - (now - self.pseen) / self.keep_s, 0.0, 1.0)
         live = pconf > 0
-        self.px, self.py = self.px[live], self.py[live]          # the aged out are gone
-        self.pseen, self.pquality = self.pseen[live], self.pquality[live]
-        rel, rng, pconf = rel[live], rng[live], pconf[live]
         if not live.any():
             return bearing, near, conf
+        rel, rng, pconf = rel[live], rng[live], pconf[live]
         pnear = np.minimum(1.0 / np.maximum(rng, 1e-9), MAX_NEARNESS)
         k = np.round(wrap(rel + self.heading) / self.width).astype(int) % self.n
         o = np.lexsort((pnear, k))                    # by bin, the nearest point last

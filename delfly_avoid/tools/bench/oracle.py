@@ -26,8 +26,9 @@ only its centre line), and turns to the side whose free distance at +-``look_deg
 larger (``look_deg`` 0 = always right, as the paper's c = -0.8). With ``seen_s`` > 0 the
 free distances come not from the room but from what the camera saw (:class:`SeenWalls`:
 the wall points in its field of view over the last ``seen_s``, held in the room's frame,
-a map with perfect perception and perfect odometry); a bearing it has not seen falls back
-to the edges of the view of the moment. It turns with the short turn
+a map with perfect perception and perfect odometry, or with ``seen_moving`` False kept at
+the heading they were seen at, as a polar map's bins); a bearing it has not seen falls
+back to the edges of the view of the moment. It turns with the short turn
 that the study on the three shipped rooms found (at least ``turn_min_s`` 0.533 s, on
 while detected, at most ``turn_max_s`` 0.941 s, |command| 0.813), or with ``clear_s`` at
 ``command`` until the path ahead is free for ``clear_s`` of flight. The same vehicle
@@ -38,9 +39,9 @@ It prints, per oracle, collisions a minute (mean over the flights, 90th-percenti
 worst room), turning fraction and coverage: a bound on what a controller of that form
 can reach with cues that were never wrong. The camera sees +-30.65 deg (61.3 deg
 horizontal field of view): ``look_deg`` 30 is the most a side judged from the image of
-the moment can know, 60 needs what was seen before: the last oracle takes it from what the
-view saw (``seen_s``), the most any map of the view can hold. Nothing is asserted here;
-the figures are in docs/results.md.
+the moment can know, 60 needs what was seen before: the last two take it from what the
+view saw (``seen_s``), held in the room (the most a map of the view can hold) or at its
+heading. Nothing is asserted here; the figures are in docs/results.md.
 """
 
 import argparse
