@@ -56,6 +56,7 @@ class FirstSignal:
             return
         self.stopping = True
         if self.raising:
+            quiet_cut_off_futures()
             raise KeyboardInterrupt
 
     def ignore(self):
@@ -78,12 +79,23 @@ class _QuietRaces:
     def __init__(self, previous, signals):
         self.previous = previous
         self.texts = {f'Signal {int(s)} ignored due to race condition' for s in signals}
+        self.cut_off = False                 # drop the reports of cut-off rclpy futures
 
     def __call__(self, unraisable):
         e = unraisable.exc_value
         if isinstance(e, OSError) and str(e) in self.texts:
             return                           # ignored, as asked: nothing to report
+        if self.cut_off and _cut_off_future(unraisable):
+            return                           # a future the stop signal never let be
         self.previous(unraisable)
+
+
+def _cut_off_future(unraisable):
+    """Return whether a report is rclpy's Future.__del__ on a future never initialised."""
+    e, where = unraisable.exc_value, unraisable.object
+    return (isinstance(e, AttributeError) and getattr(e, 'name', None) == '_exception'
+            and getattr(where, '__qualname__', '') == 'Future.__del__'
+            and getattr(where, '__module__', '') == 'rclpy.task')
 
 
 def quiet_signal_races(signals):
@@ -99,5 +111,20 @@ def quiet_signal_races(signals):
     hook = sys.unraisablehook
     if isinstance(hook, _QuietRaces):
         hook.texts |= {f'Signal {int(s)} ignored due to race condition' for s in signals}
-        return
+        return hook
     sys.unraisablehook = _QuietRaces(hook, signals)
+    return sys.unraisablehook
+
+
+def quiet_cut_off_futures():
+    """
+    Keep the interpreter quiet about an rclpy future the stop signal cut off as it was made.
+
+    The first signal's KeyboardInterrupt can land inside ``rclpy.task.Task.__init__``
+    before ``Future.__init__`` has set its fields; when that half-made task is collected,
+    ``Future.__del__`` reads ``self._exception`` and the interpreter reports the
+    AttributeError through ``sys.unraisablehook`` (seen once in a double Ctrl-C test
+    under load). Nothing was lost: the task never ran. Only that report is dropped, and
+    only from the first signal on; every other one still goes to the hook there was.
+    """
+    quiet_signal_races(()).cut_off = True

@@ -69,3 +69,41 @@ def test_the_first_signal_raises_and_every_later_one_is_ignored():
     with pytest.raises(KeyboardInterrupt):
         handler(signal.SIGINT, None)
     assert handler(signal.SIGINT, None) is None and handler.stopping
+
+
+CUT_OFF = textwrap.dedent("""
+    import signal
+    import sys
+    from rclpy.task import Task
+    from delfly_avoid.interrupts import FirstSignal
+
+    def half_made_task():
+        # what a KeyboardInterrupt inside Task.__init__ leaves: a Task whose
+        # Future.__init__ never ran, collected at once
+        Task.__new__(Task)
+
+    handler = FirstSignal((signal.SIGINT,))
+    handler.install()
+    half_made_task()                      # before any signal: reported as ever
+    print('before', file=sys.stderr, flush=True)
+    try:
+        handler(signal.SIGINT, None)
+    except KeyboardInterrupt:
+        pass
+    half_made_task()                      # after the stop signal: dropped
+    class Other:
+        def __del__(self):
+            raise AttributeError('a real fault')
+    Other()
+    print('done')
+""")
+
+
+def test_after_the_first_signal_a_cut_off_rclpy_future_is_not_reported():
+    p = subprocess.run([sys.executable, '-c', CUT_OFF], capture_output=True, text=True,
+                       timeout=60)
+    assert p.returncode == 0 and p.stdout.strip() == 'done', p.stderr
+    before, after = p.stderr.split('before\n')
+    assert "AttributeError: 'Task' object has no attribute '_exception'" in before
+    assert '_exception' not in after
+    assert 'AttributeError: a real fault' in after
