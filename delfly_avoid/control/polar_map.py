@@ -83,17 +83,32 @@ class PolarMap:
         """Return the bins whose centres lie within ``half_width`` of ``heading``."""
         return np.flatnonzero(np.abs(wrap(self.centres - heading)) <= half_width + 1e-12)
 
-    def add(self, image):
-        """Integrate the image's yaw rate; write its columns into the bins in view."""
+    def _advance(self, image):
+        """
+        Move the map on to the image's stamp; return False for an image older than the last.
+
+        The yaw rate integrated over the time since the last image (none where it is not a
+        number); a gap longer than MAX_GAP_S forgets the map.
+        """
         if self.stamp is not None:
             dt = image.stamp - self.stamp
             if dt <= 0:
-                return                                  # an image older than the last
+                return False
             if dt > MAX_GAP_S:
                 self.reset()
-            elif math.isfinite(image.yaw_rate):
-                self.heading += image.yaw_rate * dt
+            else:
+                self._move(dt, image.yaw_rate * dt if math.isfinite(image.yaw_rate) else 0.0)
         self.stamp = image.stamp
+        return True
+
+    def _move(self, dt, turn):
+        """Turn the heading by ``turn`` (rad) over ``dt`` (s)."""
+        self.heading += turn
+
+    def add(self, image):
+        """Integrate the image's yaw rate; write its columns into the bins in view."""
+        if not self._advance(image):
+            return                                      # an image older than the last
         taus = image.get('tau_columns', NAN)
         if np.ndim(taus) != 1 or len(taus) == 0:
             return                                      # no profile: heading only
@@ -201,21 +216,17 @@ class MovingMap(PolarMap):
         self.px, self.py = np.empty(0), np.empty(0)
         self.pseen, self.pquality = np.empty(0), np.empty(0)
 
+    def _move(self, dt, turn):
+        """Turn by ``turn`` (rad) and fly ``dt`` seconds of flight along the mean heading."""
+        mid = self.heading + turn / 2
+        self.x += dt * math.cos(mid)
+        self.y += dt * math.sin(mid)
+        self.heading += turn
+
     def add(self, image):
         """Integrate the yaw rate and the flight; replace the points the columns see again."""
-        if self.stamp is not None:
-            dt = image.stamp - self.stamp
-            if dt <= 0:
-                return
-            if dt > MAX_GAP_S:
-                self.reset()
-            else:
-                turn = image.yaw_rate * dt if math.isfinite(image.yaw_rate) else 0.0
-                mid = self.heading + turn / 2
-                self.x += dt * math.cos(mid)
-                self.y += dt * math.sin(mid)
-                self.heading += turn
-        self.stamp = image.stamp
+        if not self._advance(image):
+            return
         live = image.stamp - self.pseen < self.keep_s              # the aged out are gone
         self.px, self.py = self.px[live], self.py[live]
         self.pseen, self.pquality = self.pseen[live], self.pquality[live]

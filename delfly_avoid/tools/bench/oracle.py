@@ -53,6 +53,7 @@ import numpy as np
 
 from .truth import path_distance
 from ..cli import rooms as room_specs, seeds as seed_list
+from ...control.polar_map import wrap
 from ...lens import FOV_HORIZONTAL_DEG
 from ...sim.lockstep import cached_room
 from ...sim.metrics import circling_fraction, distance_flown, FreeFloor, turning_fraction
@@ -117,7 +118,7 @@ class SeenWalls:
         b = np.concatenate([f[2] for f in self.frames])
         if self.moving:
             a, b = np.arctan2(b - y, a - x), np.hypot(a - x, b - y)
-        off = np.abs((a - bearing + math.pi) % (2 * math.pi) - math.pi)
+        off = np.abs(wrap(a - bearing))
         near = off <= self.cone
         return float(np.min(b[near])) if near.any() else math.nan
 
