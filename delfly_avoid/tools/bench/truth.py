@@ -28,7 +28,7 @@ import math
 import numpy as np
 
 from ...control.polar_map import FULL_VECTORS
-from ...lens import column_bearings, FOV_HORIZONTAL_DEG, half_bearing
+from ...lens import column_bearings, FOV_HORIZONTAL_DEG
 
 
 TRUTH_CUES = ('tau', 'halves', 'yaw', 'columns')
@@ -56,13 +56,10 @@ def true_halves(room, x, y, yaw, speed, fov_horizontal_deg=FOV_HORIZONTAL_DEG):
     Return the true time-to-impact (s) of the left and the right image half at a pose.
 
     The free distance along each half's centre bearing (yaw +- the lens's half bearing, one
-    ray cast) times the bearing's cosine (the depth along the optical axis), over the speed.
+    ray cast) times the bearing's cosine (the depth along the optical axis), over the speed:
+    the two columns of :func:`true_columns`.
     """
-    offset = half_bearing(fov_horizontal_deg)
-    bearings = (yaw + offset, yaw - offset)
-    t, _, _ = room.ray_hits(x, y, [math.cos(b) for b in bearings],
-                            [math.sin(b) for b in bearings])
-    return tuple(float(d) * math.cos(offset) / speed for d in t)
+    return tuple(float(t) for t in true_columns(room, x, y, yaw, speed, 2, fov_horizontal_deg))
 
 
 def true_columns(room, x, y, yaw, speed, n, fov_horizontal_deg=FOV_HORIZONTAL_DEG):
