@@ -36,7 +36,7 @@ from collections import namedtuple
 from dataclasses import dataclass
 import math
 
-from .lens import column_bearings, FOV_HORIZONTAL_DEG
+from .vision.lens import column_bearings, FOV_HORIZONTAL_DEG
 
 # how many values a cue has per image
 IMAGE, HALF, COLUMN = 'image', 'half', 'column'

@@ -26,11 +26,11 @@ closed-loop tests start the same list as processes. No rclpy, no launch.
 from dataclasses import dataclass, field
 
 from .control.config import cue_selection, CUES, OLD_CUES  # noqa: F401 (system.CUES ...)
-from .lens import LENSES
-from .mavlink_link import loopback
+from .link.mavlink import loopback
 from .sim.lockstep import FlightConfig
-from .textons import TextonConfig
 from .topics import CAMERA
+from .vision.lens import LENSES
+from .vision.textons import TextonConfig
 
 PACKAGE = 'delfly_avoid'
 

@@ -26,7 +26,7 @@ import json
 import math
 import random
 
-from delfly_avoid.timing import RateGate
+from delfly_avoid.base.timing import RateGate
 
 # the thresholds test/data/paper_decisions.json was recorded with (the record pins fig.
 # 6's decisions on these, whatever thresholds the package ships)

@@ -532,7 +532,7 @@ def probe_image_nodes(tester, answers, topic='camera/image_raw', timeout=20.0):
 def image_msg(gray, t, encoding='mono8', frame_id='camera'):
     """Build a sensor_msgs/Image from a gray array at time t (s)."""
     from sensor_msgs.msg import Image
-    from delfly_avoid.images import fill_image_msg
+    from delfly_avoid.vision.images import fill_image_msg
     from delfly_avoid.nodes.messages import time_msg
     return fill_image_msg(Image(), gray, encoding, time_msg(t), frame_id)
 

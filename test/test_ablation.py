@@ -14,7 +14,7 @@
 
 """The ablation flies the shipped controller, each ingredient changed once, and fig. 6."""
 
-from delfly_avoid import params as P
+from delfly_avoid.base import params as P
 from delfly_avoid.tools.ablation import variants
 
 

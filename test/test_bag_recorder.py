@@ -18,7 +18,7 @@ import os
 import subprocess
 import time
 
-from delfly_avoid.bagfiles import flush, needs_recovery, recover, RecoveryError, UNINDEXED
+from delfly_avoid.base.bagfiles import flush, needs_recovery, recover, RecoveryError, UNINDEXED
 from harness import exe_path, NodeProcess, ros_env
 import pytest
 from std_msgs.msg import String

@@ -32,7 +32,7 @@ def rows(out, name='summary.csv'):
 
 
 def room_file(tmp_path, name, source='plain', filename=None):
-    from delfly_avoid.paths import config_path
+    from delfly_avoid.base.paths import config_path
     doc = json.load(open(config_path('rooms', f'{source}.json')))
     doc['name'] = name
     path = tmp_path / 'my' / (filename or f'{name}_file.json')

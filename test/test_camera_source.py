@@ -31,7 +31,7 @@ import time
 import cv2
 from delfly_avoid import evaluation as E
 from delfly_avoid import topics as T
-from delfly_avoid.capture import Backoff, FolderSource, open_source, SourceError
+from delfly_avoid.vision.capture import Backoff, FolderSource, open_source, SourceError
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped
 from harness import diagnostic_values, NodeProcess
@@ -222,7 +222,7 @@ def test_a_video_approach_gives_the_folders_labels_and_aucs(approach, tmp_path, 
 
 
 def E_dictionary():
-    from delfly_avoid.textons import default_dictionary_path, TextonDictionary
+    from delfly_avoid.vision.textons import default_dictionary_path, TextonDictionary
     return TextonDictionary.load(default_dictionary_path())
 
 
@@ -281,7 +281,7 @@ def test_the_calibration_path_from_videos_to_a_running_controller(approach, test
     """docs/evaluation.md's path: approaches on video, the contact, calibrate, --params-file."""
     import yaml
     from delfly_avoid.sim.sequences import wall_approach
-    from delfly_avoid.textons import TextonDictionary
+    from delfly_avoid.vision.textons import TextonDictionary
     from delfly_avoid.tools import evaluate_cues
     _, video, _ = approach
     other = wall_approach(tau_start=3.0, tau_end=0.3, speed=1.0, degradation=0.5, seed=7)

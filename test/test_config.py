@@ -16,11 +16,11 @@
 
 import os
 
-from delfly_avoid import params as P
+from delfly_avoid.base import params as P
+from delfly_avoid.base.spec import validate
 from delfly_avoid.control import LITERAL
-from delfly_avoid.lens import LENSES
-from delfly_avoid.spec import validate
 from delfly_avoid.tools import write_config
+from delfly_avoid.vision.lens import LENSES
 import pytest
 import yaml
 
@@ -107,7 +107,7 @@ def test_paper_literal_yaml_selects_the_papers_controller_with_its_literal_thres
 
 def test_the_entropy_threshold_default_is_the_default_dictionarys_calibration():
     """A dictionary and its threshold travel together: the default is the record's value."""
-    from delfly_avoid.textons import default_dictionary_path, TextonDictionary
+    from delfly_avoid.vision.textons import default_dictionary_path, TextonDictionary
     record = TextonDictionary.load(default_dictionary_path()).calibration
     assert record is not None, 'run evaluate_cues --calibrate --in-place on the default'
     c = P.defaults('rudder_controller')
@@ -160,7 +160,7 @@ def test_inputs_are_bounded_and_quoted_briefly():
     path = P.spec('texton_entropy', 'dictionary')
     assert 'more than the 4096' in P.validate(path, 'z' * 5000)
     assert len(P.validate(path, '/no/such/' + 'q' * 3000)) < 200
-    from delfly_avoid.configs import quote
+    from delfly_avoid.base.configs import quote
     assert len(quote('e' * 5000)) < 150
 
 

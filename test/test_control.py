@@ -205,7 +205,7 @@ def test_a_jump_back_in_time_ends_the_turn_and_says_so():
 
 @pytest.mark.faults
 def test_turn_sequences_are_bounded():
-    from delfly_avoid import params as P
+    from delfly_avoid.base import params as P
     spec = P.spec('rudder_controller', 'paper.turn_sequence')
     assert P.validate(spec, [-0.8, 1e300]) is not None
     assert P.validate(spec, [-0.8, 10.0]) is None and P.validate(spec, [-0.8, 10.1])
@@ -295,7 +295,7 @@ def test_reordered_and_dropped_cues_never_mix_images():
 
 def _flight_of_cues(n=1200, seed=3):
     """Cues of n images at 30 Hz with entropy on texton_entropy's 13 Hz gate (on stamps)."""
-    from delfly_avoid.timing import RateGate
+    from delfly_avoid.base.timing import RateGate
     rng = __import__('numpy').random.default_rng(seed)
     gate, images = RateGate(13.0), []
     for k in range(n):

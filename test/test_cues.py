@@ -34,7 +34,7 @@ from delfly_avoid import topics as T
 from delfly_avoid.control import (Decision, ImageSync, Plugin, register, STRAIGHT,
                                   unregister)
 from delfly_avoid.control.config import ControlConfig
-from delfly_avoid.lens import column_bearings
+from delfly_avoid.vision.lens import column_bearings
 import numpy as np
 import pytest
 
@@ -246,7 +246,7 @@ def _in_context(node_class, kwargs):
 # ---------------------------------------------------------------------------- column cues
 def test_the_nearness_profile_is_a_laser_scan_right_to_left():
     from delfly_avoid.nodes.messages import decode_cue, encode_cue
-    from delfly_avoid.optic_flow import FlowEstimate
+    from delfly_avoid.vision.optic_flow import FlowEstimate
     from std_msgs.msg import Header
     est = FlowEstimate(tau=2.0, tau_columns=np.array([1.0, 2.0, np.nan, 4.0, -5.0]),
                        column_vectors=np.array([9, 8, 2, 6, 5]))

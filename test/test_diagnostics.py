@@ -15,8 +15,8 @@
 """/diagnostics of the image nodes: achieved rate, processing time, drops, vectors."""
 
 from delfly_avoid import topics as T
+from delfly_avoid.base.timing import RateGate
 from delfly_avoid.sim.sequences import wall_approach
-from delfly_avoid.timing import RateGate
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Vector3Stamped
 from harness import diagnostic_values, image_msg, NodeProcess, probe_image_nodes, RosTester

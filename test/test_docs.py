@@ -29,8 +29,8 @@ import os
 import re
 import shlex
 
-from delfly_avoid import params as P
 from delfly_avoid import system
+from delfly_avoid.base import params as P
 from delfly_avoid.tools.doc_tables import tables
 import pytest
 

@@ -202,7 +202,7 @@ def test_photo_approach_stops_at_native_resolution_and_labels_a_constant_pace():
 def test_evaluate_cues_cli_writes_every_output_and_calibrates(tmp_path, capsys):
     import json
     from delfly_avoid.sim import textures
-    from delfly_avoid.textons import TextonDictionary
+    from delfly_avoid.vision.textons import TextonDictionary
     from delfly_avoid.tools import evaluate_cues
     import yaml
     photos = tmp_path / 'photos'
@@ -294,7 +294,7 @@ def test_frames_say_where_the_shipped_detection_fires(texture, far_most):
     """
     from delfly_avoid.evaluation.sequences import compute_cues, Sequence
     from delfly_avoid.sim.sequences import wall_approach
-    from delfly_avoid.textons import default_dictionary_path, TextonDictionary
+    from delfly_avoid.vision.textons import default_dictionary_path, TextonDictionary
     a = wall_approach(tau_start=7.0, tau_end=0.3, degradation=0.5, seed=2, texture=texture,
                       scale=2.0)
     seq = Sequence('sim', texture, a['frames'], a['t'], a['tau'])

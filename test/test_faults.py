@@ -24,8 +24,8 @@ import math
 import os
 import time
 
-from delfly_avoid import params as P
 from delfly_avoid import topics as T
+from delfly_avoid.base import params as P
 from delfly_avoid.tools import demo
 from delfly_avoid.tools.bench import pipeline as bench_pipeline
 from diagnostic_msgs.msg import DiagnosticArray
@@ -187,7 +187,7 @@ def test_kill_9_of_a_node_mid_flight_hands_the_rudder_back(tester, tmp_path, vic
 def test_hostile_dictionary_files_never_stop_the_running_node(tester, tmp_path):
     """Rows 1 and 7 at the node: each file is refused with a reason; frames go on."""
     import json
-    from delfly_avoid.textons import default_dictionary_path, TextonDictionary
+    from delfly_avoid.vision.textons import default_dictionary_path, TextonDictionary
     good = TextonDictionary.load(default_dictionary_path()).to_json()
 
     def variant(**changes):

@@ -16,7 +16,7 @@
 
 from types import SimpleNamespace
 
-from delfly_avoid import images
+from delfly_avoid.vision import images
 import numpy as np
 import pytest
 
@@ -110,7 +110,7 @@ def test_resize_any_size():
 @pytest.mark.faults
 def test_a_huge_unknown_encoding_is_quoted_briefly():
     from sensor_msgs.msg import Image
-    from delfly_avoid.images import fill_image_msg, ImageError, to_gray
+    from delfly_avoid.vision.images import fill_image_msg, ImageError, to_gray
     msg = fill_image_msg(Image(), np.zeros((4, 4), np.uint8), 'mono8')
     msg.encoding = 'z' * 5000
     with pytest.raises(ImageError) as e:

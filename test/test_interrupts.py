@@ -28,12 +28,12 @@ import subprocess
 import sys
 import textwrap
 
-from delfly_avoid.interrupts import FirstSignal
+from delfly_avoid.base.interrupts import FirstSignal
 import pytest
 
 SCRIPT = textwrap.dedent("""
     import signal
-    from delfly_avoid.interrupts import FirstSignal
+    from delfly_avoid.base.interrupts import FirstSignal
 
     class Report:
         def __init__(self, text):
@@ -75,7 +75,7 @@ CUT_OFF = textwrap.dedent("""
     import signal
     import sys
     from rclpy.task import Task
-    from delfly_avoid.interrupts import FirstSignal
+    from delfly_avoid.base.interrupts import FirstSignal
 
     def half_made_task():
         # what a KeyboardInterrupt inside Task.__init__ leaves: a Task whose

@@ -272,7 +272,7 @@ def test_every_cue_selection_has_its_params_file_and_the_old_names_still_work(ca
 
 def test_the_lockstep_files_are_the_demos_lockstep_parameters():
     import yaml
-    from delfly_avoid.params import defaults
+    from delfly_avoid.base.params import defaults
     on = yaml.safe_load(open(os.path.join(ROOT, 'config', 'lockstep', 'true.yaml')))
     off = yaml.safe_load(open(os.path.join(ROOT, 'config', 'lockstep', 'false.yaml')))
     assert off == {'/**': {'ros__parameters': {}}}

@@ -128,7 +128,7 @@ def test_the_graph_sees_relative_function_level_imports():
     assert 'delfly_avoid.topics' in g['delfly_avoid.tools.doc_tables']
     assert 'delfly_avoid.sim.generator' in g['delfly_avoid.tools.batch']
     # a function-level import counts (nodes.common imports params inside help_text)
-    assert 'delfly_avoid.params' in g['delfly_avoid.nodes.common']
+    assert 'delfly_avoid.base.params' in g['delfly_avoid.nodes.common']
 
 
 def test_no_import_circle_in_the_package():

@@ -18,8 +18,8 @@ import json
 
 import cv2
 from delfly_avoid.sim import textures
-from delfly_avoid.textons import TextonDictionary
 from delfly_avoid.tools import learn_textons
+from delfly_avoid.vision.textons import TextonDictionary
 from harness import image_msg, write_bag
 import pytest
 

@@ -17,11 +17,11 @@
 import math
 
 from delfly_avoid import system
-from delfly_avoid.lens import camera_lens, Lens, lens_of, LENSES
-from delfly_avoid.optic_flow import FlowConfig, OpticFlow
 from delfly_avoid.sim.camera import Camera, Degradation
 from delfly_avoid.sim.lockstep import cue_cores, FlightConfig, fly
 from delfly_avoid.sim.world import load_room, Room, single_wall
+from delfly_avoid.vision.lens import camera_lens, Lens, lens_of, LENSES
+from delfly_avoid.vision.optic_flow import FlowConfig, OpticFlow
 import numpy as np
 import pytest
 

@@ -17,7 +17,7 @@
 import hashlib
 import os
 
-from delfly_avoid import mavlink_link as ml
+from delfly_avoid.link import mavlink as ml
 import pytest
 
 
@@ -85,7 +85,7 @@ def test_link_faults_never_raise_and_back_off():
 @pytest.mark.faults
 def test_a_huge_signing_key_file_is_refused_unread(tmp_path):
     import time
-    from delfly_avoid.mavlink_link import load_signing_key
+    from delfly_avoid.link.mavlink import load_signing_key
     big = tmp_path / 'key'
     with open(big, 'wb') as f:
         f.truncate(1 << 30)                                    # 1 GB, sparse
@@ -100,12 +100,12 @@ def test_importing_the_link_module_changes_no_environment():
     import subprocess
     import sys
     env = {k: v for k, v in os.environ.items() if k != 'MAVLINK20'}
-    code = ('import os, delfly_avoid.mavlink_link as m; a = "MAVLINK20" in os.environ; '
+    code = ('import os, delfly_avoid.link.mavlink as m; a = "MAVLINK20" in os.environ; '
             'v = m.mavutil_v2().mavlink.WIRE_PROTOCOL_VERSION; print(a, v)')
     out = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True,
                          text=True, timeout=60)
     assert out.stdout.split() == ['False', '2.0'], out.stderr
-    code = ('from pymavlink import mavutil; import delfly_avoid.mavlink_link as m; '
+    code = ('from pymavlink import mavutil; import delfly_avoid.link.mavlink as m; '
             'm.mavutil_v2()')
     out = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True,
                          text=True, timeout=60)

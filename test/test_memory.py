@@ -18,7 +18,7 @@ import math
 
 from delfly_avoid.control import ControlConfig, HeadingMemory, Image, RudderController
 from delfly_avoid.control.memory import MAX_NEARNESS
-from delfly_avoid.lens import half_bearing
+from delfly_avoid.vision.lens import half_bearing
 import numpy as np
 import pytest
 from test_policies import AS_PAPER

@@ -16,10 +16,10 @@
 
 import math
 
-from delfly_avoid import params as P
+from delfly_avoid.base import params as P
+from delfly_avoid.base.timing import RateGate
 from delfly_avoid.nodes.diagnostics import Stats
 from delfly_avoid.nodes.parameters import Parameters
-from delfly_avoid.timing import RateGate
 import pytest
 import rclpy
 from rclpy.node import Node
@@ -190,7 +190,7 @@ def test_diagnostics_stats_window():
 def test_the_deadline_thread_expires_once_per_deadline_and_moves_with_each_arm():
     import threading
     import time
-    from delfly_avoid.timing import Deadline
+    from delfly_avoid.base.timing import Deadline
     fired = []
     event = threading.Event()
 

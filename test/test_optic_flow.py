@@ -16,8 +16,8 @@
 
 import math
 
-from delfly_avoid.optic_flow import fit_foe, FlowConfig, OpticFlow
 from delfly_avoid.sim.sequences import wall_approach
+from delfly_avoid.vision.optic_flow import fit_foe, FlowConfig, OpticFlow
 import numpy as np
 import pytest
 
@@ -198,7 +198,7 @@ def test_a_flickering_gain_is_not_an_expansion(seed):
     matching, Lucas-Kanade reads the flicker as motion along the wall's smooth shading: a
     consistent false expansion (tau_OF about 0.1-0.3 s), the plain room's false turns.
     """
-    from delfly_avoid.optic_flow import match_brightness
+    from delfly_avoid.vision.optic_flow import match_brightness
     s = wall_approach(tau_start=6.0, tau_end=3.0, speed=0.6, texture='plain', scale=2.5,
                       seed=seed, degradation=0.5)
     a, b = s['frames'][0], s['frames'][1]
@@ -234,7 +234,7 @@ def test_the_old_name_of_the_raw_flow_model_warns_and_flies_the_same():
 
 def test_the_column_profile_of_a_rendered_oblique_wall_is_nearer_on_its_near_side():
     """A wall nearer on the left: each column's tau within 10 % of its true depth / speed."""
-    from delfly_avoid.lens import column_bearings
+    from delfly_avoid.vision.lens import column_bearings
     from delfly_avoid.sim.camera import Camera
     from delfly_avoid.sim.world import Room
     a, b = np.array([1.6, 3.0]), np.array([4.4, -3.0])            # from front-left to right
@@ -256,7 +256,7 @@ def test_the_column_profile_of_a_rendered_oblique_wall_is_nearer_on_its_near_sid
 
 
 def test_two_columns_are_the_halves():
-    from delfly_avoid.optic_flow import column_taus, half_taus
+    from delfly_avoid.vision.optic_flow import column_taus, half_taus
     rng = np.random.default_rng(4)
     x, rates = rng.uniform(0, 160, 200), rng.normal(0.5, 0.2, 200)
     taus, counts = column_taus(x, rates, 160, 2)
@@ -286,7 +286,7 @@ def test_tau_fov_takes_tau_of_from_the_centre_of_the_view_only(lens):
     0 (the whole image) it is pulled towards the periphery's 1 s. The halves take every
     vector either way.
     """
-    from delfly_avoid.lens import camera_lens, LENSES
+    from delfly_avoid.vision.lens import camera_lens, LENSES
     lensobj = camera_lens(lens)
     rng = np.random.default_rng(3)
     dt = 1 / 30

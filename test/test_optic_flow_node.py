@@ -17,9 +17,9 @@
 import math
 
 from delfly_avoid import topics as T
-from delfly_avoid.optic_flow import FlowConfig, OpticFlow
-from delfly_avoid.params import defaults
+from delfly_avoid.base.params import defaults
 from delfly_avoid.sim.sequences import wall_approach
+from delfly_avoid.vision.optic_flow import FlowConfig, OpticFlow
 from geometry_msgs.msg import Vector3Stamped
 from harness import image_msg, NodeProcess, probe_image_nodes, replay_bag, write_bag
 import numpy as np

@@ -104,7 +104,7 @@ def test_cues_made_true_are_the_simulators_truth_image_by_image():
 
 
 def test_the_halves_probe_counts_agreement_with_the_true_halves_and_bearings():
-    from delfly_avoid.lens import half_bearing
+    from delfly_avoid.vision.lens import half_bearing
     HALF_OFFSET = half_bearing()
     from delfly_avoid.sim.lockstep import Flight, FlightConfig
     from delfly_avoid.tools.bench.halves import free_distances, markdown, measure
@@ -185,8 +185,8 @@ def test_the_seen_walls_hold_what_the_view_saw_in_the_rooms_frame_and_forget_it(
 
 
 def test_the_true_columns_are_each_columns_depth_over_the_speed_left_to_right():
-    from delfly_avoid.lens import column_bearings
-    from delfly_avoid.optic_flow import FlowEstimate
+    from delfly_avoid.vision.lens import column_bearings
+    from delfly_avoid.vision.optic_flow import FlowEstimate
     from delfly_avoid.sim.vehicle import Vehicle
     from delfly_avoid.tools.bench.truth import true_columns, TruthCues
     room, speed = single_wall(3.0), VehicleConfig().speed

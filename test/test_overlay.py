@@ -17,10 +17,10 @@
 import math
 
 from delfly_avoid import topics as T
-from delfly_avoid.optic_flow import FlowConfig, OpticFlow
-from delfly_avoid.overlay import (BAND_HEIGHT, draw, FOE, NO_COMMAND, OverlayFrame, state_of,
-                                  STRAIGHT, TURNING, VECTOR)
 from delfly_avoid.sim.sequences import wall_approach
+from delfly_avoid.vision.optic_flow import FlowConfig, OpticFlow
+from delfly_avoid.vision.overlay import (BAND_HEIGHT, draw, FOE, NO_COMMAND, OverlayFrame,
+                                         state_of, STRAIGHT, TURNING, VECTOR)
 from geometry_msgs.msg import Vector3Stamped
 from harness import cue_msg, image_msg, NodeProcess, probe_image_nodes
 import numpy as np

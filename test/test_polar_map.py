@@ -26,7 +26,7 @@ import math
 from delfly_avoid.control import ControlConfig, Image, RudderController
 from delfly_avoid.control.polar_map import PolarMap, wrap
 from delfly_avoid.control.sides import Map
-from delfly_avoid.lens import column_bearings
+from delfly_avoid.vision.lens import column_bearings
 import numpy as np
 import pytest
 

@@ -29,10 +29,10 @@ import os
 import random
 
 from cue_streams import CONFIGS, deliveries, digest, replay
+from delfly_avoid.base.spec import Param
 from delfly_avoid.control import ControlConfig, detect, RudderController, SideRule
 from delfly_avoid.control.paper import PaperConfig
-from delfly_avoid.optic_flow import OpticFlow
-from delfly_avoid.spec import Param
+from delfly_avoid.vision.optic_flow import OpticFlow
 import numpy as np
 import pytest
 
@@ -206,7 +206,8 @@ def fly_straight(room_doc, x0=0.0, y0=0.0, yaw_deg=0.0, speed=0.6, seconds=6.0,
 
 def first_turn(frames, **kw):
     """Run the cues and the adaptive controller over frames; return the first event."""
-    from delfly_avoid.textons import default_dictionary_path, TextonDictionary, TextonEntropy
+    from delfly_avoid.vision.textons import (default_dictionary_path, TextonDictionary,
+                                             TextonEntropy)
     flow = OpticFlow()
     tex = TextonEntropy(TextonDictionary.load(default_dictionary_path()), 100, seed=1)
     ctl = RudderController(adaptive(turn_direction='away', side_tau_max=100.0, **kw))

@@ -30,11 +30,11 @@ import json
 import os
 
 from cue_streams import deliveries, digest, replay
-from delfly_avoid import params as P
-from delfly_avoid.configs import field_default
+from delfly_avoid.base import params as P
+from delfly_avoid.base.configs import field_default
+from delfly_avoid.base.spec import Param
 from delfly_avoid.control import (ControlConfig, Decision, Event, Plugin, register,
                                   RudderController, STRAIGHT, TURNING, unregister)
-from delfly_avoid.spec import Param
 from flight_records import batch_table, FLIGHTS, PATH, record
 import pytest
 
@@ -150,7 +150,7 @@ def test_the_recorded_streams_hold_turns_of_both_policies():
 
 
 # ------------------------------------------------------------------------------- layers
-NODE_LAYER = ('delfly_avoid.params', 'delfly_avoid.nodes', 'delfly_avoid.tools')
+NODE_LAYER = ('delfly_avoid.base.params', 'delfly_avoid.nodes', 'delfly_avoid.tools')
 
 
 def imports_of(path, package):
@@ -202,18 +202,18 @@ def test_the_walk_sees_a_relative_import_of_the_node_layer():
         got = imports_of(path, 'delfly_avoid.sim')
     finally:
         os.remove(path)
-    assert 'delfly_avoid.params' in got and 'delfly_avoid.nodes.common' in got
+    assert 'delfly_avoid.base.params' in got and 'delfly_avoid.nodes.common' in got
     assert os.path.isdir(here)
 
 
 def owners():
     """Return [(node, prefix, config class)]: the node rows each core's dataclass owns."""
     from delfly_avoid.control import registry
-    from delfly_avoid.mavlink_link import LinkConfig
-    from delfly_avoid.optic_flow import FlowConfig
+    from delfly_avoid.link.mavlink import LinkConfig
+    from delfly_avoid.vision.optic_flow import FlowConfig
     from delfly_avoid.sim.lockstep import FlightConfig
     from delfly_avoid.sim.vehicle import VehicleConfig
-    from delfly_avoid.textons import TextonConfig
+    from delfly_avoid.vision.textons import TextonConfig
     out = [('texton_entropy', '', TextonConfig), ('optic_flow', '', FlowConfig),
            ('rudder_controller', '', ControlConfig), ('mavlink_bridge', '', LinkConfig),
            ('delfly_sim', '', VehicleConfig), ('delfly_sim', '', FlightConfig)]

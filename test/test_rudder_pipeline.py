@@ -18,8 +18,8 @@ import json
 import math
 import time
 
-from delfly_avoid import params as P
 from delfly_avoid import topics as T
+from delfly_avoid.base import params as P
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped
 from harness import cue_msg, diagnostic_values, NodeProcess, paper_params

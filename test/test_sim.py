@@ -68,7 +68,8 @@ def test_the_rendered_plain_wall_has_the_appearance_variation_of_a_real_painted_
     the wall's details (sockets, a switch, marks, doors) and the DelFly camera's noise give
     the rendered wall that variation (degradation 0.5, the flights' default; s = 100).
     """
-    from delfly_avoid.textons import default_dictionary_path, TextonDictionary, TextonEntropy
+    from delfly_avoid.vision.textons import (default_dictionary_path, TextonDictionary,
+                                             TextonEntropy)
     room = load_room('plain')
     cam = Camera(room)
     tmg = TextonEntropy(TextonDictionary.load(default_dictionary_path()), samples=100)

@@ -23,8 +23,8 @@ entropy, and the wait for the half cues a policy names (``needs``).
 
 import math
 
+from delfly_avoid.base.timing import RateGate
 from delfly_avoid.control import ControlConfig, HALF_CUES, ImageSync
-from delfly_avoid.timing import RateGate
 
 
 def sync(**shared):

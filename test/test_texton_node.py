@@ -17,11 +17,11 @@
 import json
 import math
 
-from delfly_avoid import textons as T
 from delfly_avoid import topics
+from delfly_avoid.base.timing import RateGate
 from delfly_avoid.sim import textures
 from delfly_avoid.sim.approach import zoom_approach
-from delfly_avoid.timing import RateGate
+from delfly_avoid.vision import textons as T
 from geometry_msgs.msg import Vector3Stamped
 from harness import image_msg, NodeProcess, probe_image_nodes, replay_bag, write_bag
 import numpy as np

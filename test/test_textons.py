@@ -17,9 +17,9 @@
 import json
 import math
 
-from delfly_avoid import textons as T
 from delfly_avoid.sim import textures
 from delfly_avoid.sim.approach import zoom_approach
+from delfly_avoid.vision import textons as T
 import numpy as np
 import pytest
 

@@ -28,7 +28,7 @@ import subprocess
 import sys
 import time
 
-from delfly_avoid import tuning
+from delfly_avoid.tools import tuning
 import pytest
 import yaml
 
@@ -70,7 +70,7 @@ def test_the_objective_ranks_a_circling_flight_below_one_that_flies_straight():
 
 
 def test_the_searched_space_gives_valid_controller_parameters():
-    from delfly_avoid import params as P
+    from delfly_avoid.base import params as P
     optuna = pytest.importorskip('optuna')
     study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=3))
     for _ in range(20):

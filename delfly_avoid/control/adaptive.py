@@ -73,8 +73,8 @@ from .policy import (HALF_CUES, Plugin, PolicyBase, Range, STRAIGHT, TIME_EPS, T
                      TURNING)
 from .rules import detect, gate_blocks, Rule
 from .sides import Map, Memory, Open, rows as side_rows, SIDE_RULES
-from ..configs import field_default
-from ..spec import Param
+from ..base.configs import field_default
+from ..base.spec import Param
 
 # the turn directions: away from the nearer image half (optic flow), always to the right
 # as the paper's c = -0.8, to the side that has looked more open (both cues, averaged), or

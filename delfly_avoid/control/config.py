@@ -25,8 +25,8 @@ owns its defaults, in the policy's own module. No rclpy.
 from dataclasses import dataclass, field, fields, replace
 import warnings
 
-from ..configs import config_from
-from ..lens import FOV_HORIZONTAL_DEG
+from ..base.configs import config_from
+from ..vision.lens import FOV_HORIZONTAL_DEG
 
 
 # the cue selections: the rudder_controller parameters of each (which cues the policy

@@ -20,7 +20,7 @@ import math
 from typing import Optional
 
 from .. import cues as C
-from ..lens import FOV_HORIZONTAL_DEG, half_bearing
+from ..vision.lens import FOV_HORIZONTAL_DEG, half_bearing
 
 # the cues an avoidance/event reports of every turn, by name
 REPORTED = ('tau', 'tau_sigma', 'yaw_rate', 'entropy')

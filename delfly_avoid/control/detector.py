@@ -33,9 +33,9 @@ import os
 
 import numpy as np
 
-from ..configs import quote
-from ..jsonfiles import read_capped, write_atomic
-from ..paths import config_path
+from ..base.configs import quote
+from ..base.jsonfiles import read_capped, write_atomic
+from ..base.paths import config_path
 
 FORMAT = 'delfly_avoid.fused_detector'
 VERSION = 1

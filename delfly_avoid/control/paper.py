@@ -31,8 +31,8 @@ from .decisions import Decision, direction_of, Event
 from .policy import (Plugin, PolicyBase, STRAIGHT, TIME_EPS, TURN_MAX_STEP_S, TURN_MAX_STEPS,
                      TURNING)
 from .rules import detect, gate_blocks, Rule  # noqa: F401 (fig. 6's own, in rules.py)
-from ..configs import config_from, field_default
-from ..spec import Param
+from ..base.configs import config_from, field_default
+from ..base.spec import Param
 
 # The paper's literal values (sec. 4): its thresholds hold for its own dictionary and
 # camera only; config/paper_literal.yaml holds them in params-file form.

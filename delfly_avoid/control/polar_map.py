@@ -16,7 +16,7 @@
 A nearness map around the MAV: an egocentric polar histogram over +-180 deg.
 
 Each decided image's nearness profile (the optic flow's columns, ``tau_columns``,
-right to left at :func:`~delfly_avoid.lens.column_bearings` of the image's lens) is
+right to left at :func:`~delfly_avoid.vision.lens.column_bearings` of the image's lens) is
 written into the bins of the headings its columns looked along, the heading being the
 yaw rate integrated on the capture stamps (REP 103: + = left). PX4's local planner's
 rule: what is in view overwrites its bins; what is out of view is kept, its confidence
@@ -35,7 +35,7 @@ import math
 import numpy as np
 
 from .memory import MAX_GAP_S, MAX_NEARNESS
-from ..lens import column_bearings
+from ..vision.lens import column_bearings
 
 NAN = math.nan
 FULL_VECTORS = 10          # flow vectors in a column for full confidence

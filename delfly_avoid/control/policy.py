@@ -18,7 +18,7 @@ What a policy is: the protocol every avoidance policy keeps, and its plug-in rec
 A policy decides what to do with one image's cues (:class:`~.decisions.Image`) at a time;
 the synchroniser (:mod:`.sync`) says which image and when, and knows no policy. A policy
 module holds four things: its config dataclass (the defaults), its parameter rows
-(:class:`~delfly_avoid.spec.Param`, names without the policy's prefix), the policy class,
+(:class:`~delfly_avoid.base.spec.Param`, names without the policy's prefix), the policy class,
 and a :class:`Plugin` that ties them together. One line in :mod:`.registry` then makes
 it a choice of the ``controller`` parameter: its parameters appear on the node as
 ``<name>.<parameter>``, in ``config/delfly_avoid.yaml`` and in docs/nodes.md, and the
@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 from typing import Callable, Optional, Protocol
 
 from .. import cues as C
-from ..configs import config_from
+from ..base.configs import config_from
 
 STRAIGHT, TURNING = 'straight', 'turning'
 TURN_MAX_STEPS = 16        # a turn is at most 16 (command, duration) steps ...

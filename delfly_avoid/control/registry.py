@@ -24,7 +24,7 @@ space and the ablation's variants. No rclpy.
 """
 
 from . import adaptive, paper
-from ..plugins import Registry
+from ..base.plugins import Registry
 
 POLICIES = Registry('policy')
 POLICIES.add(paper.PLUGIN.name, paper.PLUGIN)          # fig. 6 exactly

@@ -21,8 +21,8 @@ module and come here from the policy registry, under the policy's name. No rclpy
 
 from . import registry
 from .config import ControlConfig
-from ..configs import field_default
-from ..spec import Param, prefixed, RATE
+from ..base.configs import field_default
+from ..base.spec import Param, prefixed, RATE
 
 
 def _default(name):

@@ -37,8 +37,8 @@ import math
 
 from .memory import HeadingMemory, nearness
 from .polar_map import MovingMap, PolarMap
-from ..plugins import Registry
-from ..spec import Param
+from ..base.plugins import Registry
+from ..base.spec import Param
 
 
 class SideRule:

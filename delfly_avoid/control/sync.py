@@ -48,7 +48,7 @@ import numpy as np
 
 from .decisions import Image
 from .. import cues as C
-from ..timing import RateGate
+from ..base.timing import RateGate
 
 NAN = math.nan
 

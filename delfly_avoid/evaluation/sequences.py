@@ -229,7 +229,7 @@ def bag_sequences(bag, topic=T.CAMERA, ttc_topic=T.SIM_TIME_TO_IMPACT,
     """
     from rosbags.rosbag2 import Reader
     from rosbags.typesys import get_typestore, Stores
-    from ..images import ImageError, to_gray
+    from ..vision.images import ImageError, to_gray
     if not os.path.exists(os.path.join(bag, 'metadata.yaml')) and not os.path.isfile(bag):
         raise ValueError(f'no rosbag2 bag {bag!r} (a bag folder with metadata.yaml, as '
                          'ros2 bag record or bag_recorder write it, was expected)')
@@ -297,8 +297,8 @@ def compute_cues(seq, dictionary, flow_config=None, samples=100, seed=0):
     """
     from ..control import ControlConfig, RudderController
     from ..cues import feed
-    from ..optic_flow import OpticFlow
-    from ..textons import TextonConfig, TextonEntropy
+    from ..vision.optic_flow import OpticFlow
+    from ..vision.textons import TextonConfig, TextonEntropy
     flow = OpticFlow(flow_config)
     full = TextonEntropy(dictionary, samples=0)
     sampled = TextonEntropy(dictionary, samples=samples, seed=seed)

@@ -20,7 +20,7 @@ read by ``ros2 bag play`` / ``ros2 bag info`` and by ``rosbags``. The bag is clo
 complete) on shutdown, also after SIGINT. What it holds goes to the disk every
 ``flush_period`` (0.5 s): a recorder killed hard (SIGKILL, an out-of-memory kill, a power
 cut) loses at most that, and ``bag_recorder --recover PATH`` makes its folder readable
-again (:mod:`delfly_avoid.bagfiles`).
+again (:mod:`delfly_avoid.base.bagfiles`).
 
     ros2 run delfly_avoid bag_recorder --ros-args -p output:=flight_bag
     ros2 run delfly_avoid bag_recorder --recover flight_bag
@@ -34,7 +34,7 @@ from rclpy.node import Node
 from .common import program_args, run
 from .messages import history_qos, sensor_qos
 from .. import topics as T
-from ..bagfiles import flush, recover, RecoveryError
+from ..base.bagfiles import flush, recover, RecoveryError
 
 DEFAULT_TOPICS = [f'{name}:{kind}' for name, kind in T.TYPES.items()] + [
     f'{T.DIAGNOSTICS}:diagnostic_msgs/msg/DiagnosticArray']

@@ -18,7 +18,7 @@ Node camera_source: a camera, a video file or an image folder as camera/image_ra
 For a ground station without a ROS camera driver: the DelFly's video receiver behind a
 USB frame grabber (``source:=/dev/video0``), or a recorded flight or approach
 (``source:=flight.avi``, ``source:=frames/``). Built on OpenCV's VideoCapture
-(:mod:`delfly_avoid.capture`). Frames are read on a thread of their own, so no read ever
+(:mod:`delfly_avoid.vision.capture`). Frames are read on a thread of their own, so no read ever
 holds up a parameter change or a diagnostics report.
 
 * A device is stamped on the node clock when each frame is grabbed; a missing or
@@ -48,8 +48,8 @@ from .diagnostics import Diagnostics, Stats, throttled_error
 from .messages import sensor_qos, time_msg
 from .parameters import Parameters
 from .. import topics as T
-from ..capture import Backoff, DEFAULT_FOLDER_RATE, open_source, source_kind, SourceError
-from ..images import fill_image_msg
+from ..vision.capture import Backoff, DEFAULT_FOLDER_RATE, open_source, source_kind, SourceError
+from ..vision.images import fill_image_msg
 
 
 MATCH_SETTLE_S = 0.5    # s from a subscriber's match to a replay's first frame

@@ -29,7 +29,7 @@ import sys
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
-from ..interrupts import FirstSignal
+from ..base.interrupts import FirstSignal
 
 
 class StartupError(Exception):
@@ -169,10 +169,10 @@ def help_text(name, doc=''):
     Return a node's ``--help``: what it does, its topics with each field's meaning, its parameters.
 
     The topics come from :data:`delfly_avoid.topics.NODE_TOPICS` (the cue topics' fields
-    from ``topics.FIELDS``), the parameters from :data:`delfly_avoid.params.NODES`: the
+    from ``topics.FIELDS``), the parameters from :data:`delfly_avoid.base.params.NODES`: the
     same tables docs/nodes.md shows.
     """
-    from .. import params as P
+    from ..base import params as P
     from .. import topics as T
     lines = [f'usage: ros2 run delfly_avoid {name} [--executor single|events] '
              '[--ros-args -p NAME:=VALUE ...]', '', (doc or '').strip(), '', 'topics:']

@@ -44,11 +44,11 @@ from .markers import collision_markers, path_message, room_markers
 from .messages import history_qos, sensor_qos, stamp_seconds, time_msg
 from .parameters import Parameters
 from .. import topics as T
-from ..images import fill_image_msg
-from ..lens import lens_of
 from ..sim.mav_vehicle import VehicleLink
 from ..sim.vehicle import VehicleConfig
 from ..sim.world import load_room, World
+from ..vision.images import fill_image_msg
+from ..vision.lens import lens_of
 
 
 FIRST_FRAME = 'first camera frame published'

@@ -43,8 +43,8 @@ from .diagnostics import Diagnostics, Stats, STEADY, throttled_error
 from .messages import stamp_seconds
 from .parameters import Parameters
 from .. import topics as T
-from ..mavlink_link import LinkConfig, load_signing_key, MavLink
-from ..timing import Deadline
+from ..base.timing import Deadline
+from ..link.mavlink import LinkConfig, load_signing_key, MavLink
 
 POLL_PERIOD = 0.1       # s (steady clock): the longest time between two reads of the link
 

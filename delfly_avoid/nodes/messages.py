@@ -26,7 +26,7 @@ from std_msgs.msg import Header
 from .diagnostics import throttled_error
 from .. import cues as C
 from .. import topics as T
-from ..images import ImageError, to_gray
+from ..vision.images import ImageError, to_gray
 
 
 def sensor_qos(depth=1):

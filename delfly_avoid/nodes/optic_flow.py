@@ -25,8 +25,8 @@ from .diagnostics import Diagnostics, Stats
 from .messages import cue_answers, cue_publishers, image_header, ImageInput
 from .overlay import CueOverlay
 from .parameters import Parameters
-from ..optic_flow import FlowConfig, OpticFlow
-from ..overlay import config_of, PARAMS as OVERLAY_PARAMS
+from ..vision.optic_flow import FlowConfig, OpticFlow
+from ..vision.overlay import config_of, PARAMS as OVERLAY_PARAMS
 
 OVERLAY_NAMES = frozenset(p.name for p in OVERLAY_PARAMS)
 

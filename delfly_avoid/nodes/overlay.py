@@ -33,9 +33,9 @@ from std_msgs.msg import String
 from .diagnostics import throttled_error
 from .messages import history_qos
 from .. import topics as T
-from ..images import fill_image_msg
-from ..overlay import draw, OverlayFrame
-from ..timing import RateGate
+from ..base.timing import RateGate
+from ..vision.images import fill_image_msg
+from ..vision.overlay import draw, OverlayFrame
 
 NAN = float('nan')
 

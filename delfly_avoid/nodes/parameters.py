@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Parameter binding: declare a node's parameters from delfly_avoid.params, check changes.
+Parameter binding: declare a node's parameters from delfly_avoid.base.params, check changes.
 
 A change is validated in the on-set callback and applied in the post-set callback, as in
 ros2/demos ``demo_nodes_py/parameters``. The node gives two functions:
@@ -33,8 +33,8 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
 import rclpy
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 
-from .. import params as P
-from ..configs import QUOTE
+from ..base import params as P
+from ..base.configs import QUOTE
 
 
 def descriptor(spec):

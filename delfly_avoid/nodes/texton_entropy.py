@@ -23,8 +23,8 @@ from .common import run
 from .diagnostics import Diagnostics, Stats
 from .messages import cue_answers, cue_publishers, image_header, ImageInput
 from .parameters import Parameters
-from ..textons import default_dictionary_path, TextonDictionary, TextonEntropy
-from ..timing import RateGate
+from ..base.timing import RateGate
+from ..vision.textons import default_dictionary_path, TextonDictionary, TextonEntropy
 
 
 class TextonEntropyNode(Node):

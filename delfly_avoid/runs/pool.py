@@ -32,7 +32,7 @@ import time
 
 from tqdm import tqdm
 
-from ..interrupts import FirstSignal
+from ..base.interrupts import FirstSignal
 
 
 class WorkerInterrupt(FirstSignal):

@@ -35,9 +35,9 @@ import cv2
 import numpy as np
 
 from .lighting import Lighting
-from ..lens import FOV_HORIZONTAL_DEG, FOV_VERTICAL_DEG, Lens
+from ..vision.lens import FOV_HORIZONTAL_DEG, FOV_VERTICAL_DEG, Lens
 
-FOV_H_DEG = FOV_HORIZONTAL_DEG      # MO-S588 camera of the DelFly II (delfly_avoid.lens)
+FOV_H_DEG = FOV_HORIZONTAL_DEG      # MO-S588 camera of the DelFly II (delfly_avoid.vision.lens)
 FOV_V_DEG = FOV_VERTICAL_DEG
 VIGNETTING = 0.45     # relative light lost in the image corners (a small, cheap lens)
 LIGHT_GRID = 4        # px: the lighting is computed every LIGHT_GRID pixels

@@ -55,7 +55,7 @@ from typing import Callable
 import numpy as np
 
 from .geometry import box_walls, distance_to_segments
-from ..plugins import Registry
+from ..base.plugins import Registry
 
 # the families of the short form generated:SEED, SHORT_FORM[SEED % 5]: fixed for good
 SHORT_FORM = ('box', 'corridor', 'junction', 'hall', 'cluttered')

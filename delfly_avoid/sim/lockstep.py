@@ -35,14 +35,14 @@ from .mav_vehicle import over_the_radio
 from .metrics import circling_fraction, distance_flown, FreeFloor, turning_fraction
 from .vehicle import VehicleConfig
 from .world import load_room, World
+from ..base.timing import RateGate
 from ..control import ControlConfig, RudderController
 from ..control.config import CUES
 from ..control.policy import TURNING
 from ..cues import feed
-from ..lens import camera_lens, LENSES
-from ..optic_flow import FlowConfig, OpticFlow
-from ..textons import default_dictionary_path, TextonConfig, TextonDictionary, TextonEntropy
-from ..timing import RateGate
+from ..vision.lens import camera_lens, LENSES
+from ..vision.optic_flow import FlowConfig, OpticFlow
+from ..vision.textons import default_dictionary_path, TextonConfig, TextonDictionary, TextonEntropy
 
 
 @dataclass

@@ -22,7 +22,7 @@ value, and falls back to the pilot (rudder 0: flying straight) when overrides st
 
 import time
 
-from ..mavlink_link import command_to_pwm, loopback, mavutil_v2
+from ..link.mavlink import command_to_pwm, loopback, mavutil_v2
 
 UINT16_MAX = 65535
 

@@ -16,16 +16,16 @@
 delfly_sim's parameter rows: the vehicle's and the flight's defaults, the node's own.
 
 The simulator owns them, so that no ground-station node loads the simulator to read its
-parameters (``delfly_avoid.params`` indexes every node's rows by module). No rclpy.
+parameters (``delfly_avoid.base.params`` indexes every node's rows by module). No rclpy.
 """
 
 from . import mav_vehicle
 from .lockstep import FlightConfig
 from .vehicle import VehicleConfig
-from ..configs import field_default
-from ..lens import FOV_HORIZONTAL_DEG, Lens
-from ..mavlink_link import loopback
-from ..spec import Param, RATE
+from ..base.configs import field_default
+from ..base.spec import Param, RATE
+from ..link.mavlink import loopback
+from ..vision.lens import FOV_HORIZONTAL_DEG, Lens
 
 
 def _vehicle(name):
@@ -36,7 +36,7 @@ def _flight(name):
     return field_default(FlightConfig, name)
 
 
-# delfly_sim's parameters (delfly_avoid.params indexes them)
+# delfly_sim's parameters (delfly_avoid.base.params indexes them)
 PARAMS = (
     Param('room', _flight('room'), 'Built-in room name or path of a room JSON file.'),
     Param('speed', _vehicle('speed'),

@@ -22,7 +22,7 @@ can name textures in their data files. Vectorised numpy/OpenCV only.
 import cv2
 import numpy as np
 
-from ..configs import quote
+from ..base.configs import quote
 
 
 def _noise(size, seed, octaves=4, base=8, persistence=0.55):

@@ -50,8 +50,8 @@ from . import generator, textures
 from .camera import Camera, Degradation
 from .geometry import box_walls, distance_to_segments
 from .vehicle import Vehicle
-from ..configs import quote
-from ..paths import config_path
+from ..base.configs import quote
+from ..base.paths import config_path
 
 
 class Surface:

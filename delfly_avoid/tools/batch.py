@@ -65,7 +65,7 @@ import numpy as np
 from . import cli
 from .cli import controller_settings, rooms as room_arg, seed_range, seeds as seeds_arg
 from .plot import flight_series, plot_flight
-from .. import params as P
+from ..base import params as P
 from ..runs import FlightJob, fly_job, fly_many, install_worker, rates, WORKER
 from ..sim import generator, metrics
 from ..sim.lockstep import fly

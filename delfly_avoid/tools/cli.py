@@ -30,9 +30,9 @@ import json
 import os
 import sys
 
-from .. import params as P
-from ..capture import SourceError
+from ..base import params as P
 from ..sim.world import load_room, RoomError
+from ..vision.capture import SourceError
 
 
 class UsageError(Exception):
@@ -213,7 +213,7 @@ def flight_arguments(ap, per='flight', lens=False):
     the DelFly image degradation 0.5. ``lens``: also ``--lens`` (lens.LENSES), for the
     tools that fly it.
     """
-    from ..lens import LENSES
+    from ..vision.lens import LENSES
     from ..sim.lockstep import FlightConfig
     if lens:
         ap.add_argument('--lens', default=FlightConfig.lens, choices=sorted(LENSES),

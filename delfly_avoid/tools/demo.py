@@ -49,8 +49,8 @@ import time
 from . import cli
 from .cli import controller_settings
 from .flight_analysis import analyse
-from .. import params as P
 from .. import system
+from ..base import params as P
 from ..sim.world import load_room
 
 

@@ -24,8 +24,8 @@ from topics.NODE_TOPICS, the parameters from params.NODES.
 import json
 import sys
 
-from .. import params as P
 from .. import topics as T
+from ..base import params as P
 
 
 def _value(v):

@@ -62,9 +62,9 @@ from .. import evaluation as E
 from .. import topics as T
 from ..control import DEFAULT, POLICIES
 from ..control.paper import LITERAL
-from ..images import ImageError
-from ..optic_flow import FlowConfig
-from ..textons import default_dictionary_path, DictionaryError, TextonDictionary
+from ..vision.images import ImageError
+from ..vision.optic_flow import FlowConfig
+from ..vision.textons import default_dictionary_path, DictionaryError, TextonDictionary
 
 
 def _fraction(text):

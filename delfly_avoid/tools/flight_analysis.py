@@ -190,7 +190,7 @@ def main(argv=None):
                     help='frames per second of flight in the video (default 10)')
     args = ap.parse_args(argv)
     if not os.path.isfile(os.path.join(args.bag, 'metadata.yaml')):
-        from ..bagfiles import needs_recovery
+        from ..base.bagfiles import needs_recovery
         hint = (': its recorder was stopped hard; `bag_recorder --recover '
                 f'{args.bag}` makes it readable') if needs_recovery(args.bag) else ''
         raise cli.UsageError(f'{args.bag!r} is not a rosbag2 bag (a folder with '

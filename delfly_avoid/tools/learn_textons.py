@@ -29,8 +29,8 @@ import sys
 import cv2
 
 from . import cli
-from ..images import ImageError, to_gray
-from ..textons import learn_dictionary
+from ..vision.images import ImageError, to_gray
+from ..vision.textons import learn_dictionary
 
 
 def images_from_folder(folder):

@@ -41,7 +41,7 @@ import tempfile
 
 import numpy as np
 
-from ..jsonfiles import write_text_atomic
+from ..base.jsonfiles import write_text_atomic
 from ..runs import fly_ordered
 from ..sim import generator
 from ..sim.metrics import per_room, rates

@@ -143,7 +143,7 @@ def make_study(args):
     """
     import warnings
     import optuna
-    from .. import tuning
+    from . import tuning
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     with warnings.catch_warnings():        # multivariate TPE is marked experimental
         warnings.simplefilter('ignore', optuna.exceptions.ExperimentalWarning)
@@ -168,7 +168,7 @@ def trial_rows(study):
 
 def write_trials(study, path):
     """Write trials.csv: every finished trial, its figures (also per room), its parameters."""
-    from .. import tuning
+    from . import tuning
     names = list(tuning.space())
     rows = trial_rows(study)
     rooms = sorted({k for r in rows for k in r if ':' in k})
@@ -199,7 +199,7 @@ def reference(args, client, study, rooms=None):
     first flies it, and kept with the study (a study that goes on from its storage
     reuses them); None with ``--against none``.
     """
-    from .. import tuning
+    from . import tuning
     if args.against == 'none':
         return None
     kept = dict(study.user_attrs.get('floors', {}))
@@ -234,7 +234,7 @@ def group_of(args, room):
 
 def run_study(args, client, study, flights_bar=None):
     """Run args.trials more trials; trials.csv is rewritten as each one ends."""
-    from .. import tuning
+    from . import tuning
     path = os.path.join(args.output, 'trials.csv')
     done = 0
     while done < args.trials:
@@ -356,7 +356,7 @@ def main(argv=None):
     args = parser().parse_args(argv)
     need_extra()
     from tqdm import tqdm
-    from .. import tuning
+    from . import tuning
     room_sets(args)
     overlap = sorted(set(args.seeds) & set(args.heldout_seeds))
     shared = set(args.room_map.values()) & set(args.heldout_map.values())

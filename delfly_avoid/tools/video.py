@@ -29,8 +29,8 @@ import cv2
 import numpy as np
 
 from .. import topics as T
-from ..images import to_bgr
 from ..sim.metrics import JUMP_M     # a longer step is a relaunch: no line drawn
+from ..vision.images import to_bgr
 
 LEFT_TURN = (255, 120, 0)        # BGR
 RIGHT_TURN = (0, 140, 255)

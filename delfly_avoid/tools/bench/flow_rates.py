@@ -31,8 +31,8 @@ import sys
 
 import numpy as np
 
-from ...optic_flow import FlowConfig, OpticFlow
 from ...sim.sequences import wall_approach
+from ...vision.optic_flow import FlowConfig, OpticFlow
 
 RATES = (30.0, 15.0, 10.0, 5.0)
 TAU_MIN = 0.7          # s: nearer than this the wall leaves too few corners in view

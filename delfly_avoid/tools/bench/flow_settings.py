@@ -39,8 +39,8 @@ import cv2
 import numpy as np
 
 from .flow_rates import RATES, TAU_MIN
-from ...optic_flow import FlowConfig, OpticFlow
 from ...sim.sequences import wall_approach
+from ...vision.optic_flow import FlowConfig, OpticFlow
 
 SHIPPED = f'{FlowConfig.window_size}/{FlowConfig.pyramid_levels}/{FlowConfig.max_features}'
 

@@ -31,7 +31,7 @@ import sys
 import numpy as np
 
 from ..demo import executable, free_udp_port, run_env
-from ...mavlink_link import loopback
+from ...link.mavlink import loopback
 
 
 def main(argv=None):

@@ -32,7 +32,7 @@ from rclpy.node import Node
 from std_msgs.msg import Header
 
 from ... import topics as T
-from ...mavlink_link import loopback, mavutil_v2
+from ...link.mavlink import loopback, mavutil_v2
 from ...nodes.messages import cue_message
 
 SAFE = {'tau': 6.0, 'tau_sigma': 0.5, 'yaw_rate': 0.0, 'entropy': 4.0}

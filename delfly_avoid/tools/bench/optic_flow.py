@@ -25,8 +25,8 @@ import time
 import cv2
 import numpy as np
 
-from ...optic_flow import FlowConfig, OpticFlow
 from ...sim.sequences import wall_approach
+from ...vision.optic_flow import FlowConfig, OpticFlow
 
 
 def main(argv=None):

@@ -54,10 +54,10 @@ import numpy as np
 from .truth import path_distance
 from ..cli import rooms as room_specs, seeds as seed_list
 from ...control.polar_map import wrap
-from ...lens import FOV_HORIZONTAL_DEG
 from ...sim.lockstep import cached_room
 from ...sim.metrics import circling_fraction, distance_flown, FreeFloor, turning_fraction
 from ...sim.vehicle import Vehicle, VehicleConfig
+from ...vision.lens import FOV_HORIZONTAL_DEG
 
 # the short turn of tune_controller's study on the three shipped rooms
 SHORT_TURN = {'command': 0.813, 'turn_min_s': 0.533, 'turn_max_s': 0.941}

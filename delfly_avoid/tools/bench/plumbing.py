@@ -50,7 +50,7 @@ import numpy as np
 from .pipeline import cpu_seconds
 from .. import demo
 from ... import topics as T
-from ...textons import TextonConfig
+from ...vision.textons import TextonConfig
 
 ROLES = ('appearance', 'flow', 'controller', 'bridge')
 WARM_UP = 5.0
@@ -62,9 +62,9 @@ def _make(role, node, opts, latencies):
     from sensor_msgs.msg import Image
     from std_msgs.msg import Header
 
-    from ...images import fill_image_msg, to_gray
+    from ...vision.images import fill_image_msg, to_gray
     from ...nodes.messages import cue_message, sensor_qos, stamp_seconds
-    from ...timing import RateGate
+    from ...base.timing import RateGate
 
     if role == 'camera':
         pub = node.create_publisher(Image, T.CAMERA, sensor_qos(5))
@@ -106,7 +106,7 @@ def _make(role, node, opts, latencies):
             node.create_subscription(Vector3Stamped, topic, lambda msg: None, 10)
     elif role == 'bridge':
         os.environ['MAVLINK20'] = '1'
-        from ...mavlink_link import LinkConfig, loopback, MavLink
+        from ...link.mavlink import LinkConfig, loopback, MavLink
         link = MavLink(LinkConfig(connection=loopback('udpout', opts['port'])))
         timer = node.create_timer(0.1, lambda: None)
 
@@ -129,7 +129,7 @@ def _process(roles, ready, out, opts):
     import rclpy
     from rclpy.executors import ExternalShutdownException
 
-    from ...interrupts import FirstSignal
+    from ...base.interrupts import FirstSignal
     from ...nodes.common import make_executor
 
     rclpy.init()

@@ -71,8 +71,8 @@ print(json.dumps({'wall_s': time.perf_counter() - t0, 'flown_s': flown}))
 STAGES = {
     'render': ('delfly_avoid.sim.camera', 'Camera', 'render'),
     'degradation': ('delfly_avoid.sim.camera', 'Degradation', 'apply'),
-    'appearance': ('delfly_avoid.textons', 'TextonEntropy', 'appearance'),
-    'optic flow': ('delfly_avoid.optic_flow', 'OpticFlow', 'update'),
+    'appearance': ('delfly_avoid.vision.textons', 'TextonEntropy', 'appearance'),
+    'optic flow': ('delfly_avoid.vision.optic_flow', 'OpticFlow', 'update'),
     'control': ('delfly_avoid.control.controller', 'RudderController', 'step'),
     'vehicle': ('delfly_avoid.sim.vehicle', 'Vehicle', 'step'),
 }

@@ -29,7 +29,7 @@ import numpy as np
 
 from ...sim import textures
 from ...sim.approach import zoom_approach
-from ...textons import default_dictionary_path, TextonDictionary, TextonEntropy
+from ...vision.textons import default_dictionary_path, TextonDictionary, TextonEntropy
 
 
 def measure(fn, frames, repeat):

@@ -28,7 +28,7 @@ import math
 import numpy as np
 
 from ...control.polar_map import FULL_VECTORS
-from ...lens import column_bearings, FOV_HORIZONTAL_DEG
+from ...vision.lens import column_bearings, FOV_HORIZONTAL_DEG
 
 
 TRUTH_CUES = ('tau', 'halves', 'yaw', 'columns')
@@ -67,7 +67,7 @@ def true_columns(room, x, y, yaw, speed, n, fov_horizontal_deg=FOV_HORIZONTAL_DE
     Return the true time-to-impact (s) of ``n`` equal-angle image columns, left to right.
 
     As :func:`true_halves` for each column of the nearness profile: the free distance along
-    the column's centre bearing (:func:`~delfly_avoid.lens.column_bearings`) times its
+    the column's centre bearing (:func:`~delfly_avoid.vision.lens.column_bearings`) times its
     cosine, over the speed; in the optic flow's order (``FlowEstimate.tau_columns``).
     """
     b = column_bearings(n, fov_horizontal_deg)[::-1]              # left to right

@@ -23,7 +23,7 @@ object with ``height``, ``width``, ``encoding``, ``is_bigendian``, ``step``,
 import cv2
 import numpy as np
 
-from .configs import quote
+from ..base.configs import quote
 
 
 class ImageError(ValueError):

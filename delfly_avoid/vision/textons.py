@@ -36,12 +36,12 @@ import math
 
 import numpy as np
 
-from .configs import field_default, quote
-from .cues import AppearanceOutput
 from .images import resize_gray
-from .jsonfiles import read_capped, write_atomic
-from .paths import config_path
-from .spec import Param, path_exists_or_empty, RATE
+from ..base.configs import field_default, quote
+from ..base.jsonfiles import read_capped, write_atomic
+from ..base.paths import config_path
+from ..base.spec import Param, path_exists_or_empty, RATE
+from ..cues import AppearanceOutput
 
 FORMAT = 'delfly_avoid/texton-dictionary'
 VERSION = 1
@@ -538,7 +538,7 @@ def _default(name):
     return field_default(TextonConfig, name)
 
 
-# texton_entropy's parameters (delfly_avoid.params indexes them)
+# texton_entropy's parameters (delfly_avoid.base.params indexes them)
 PARAMS = (
     Param('rate_hz', _default('rate_hz'), 'Processing rate of the appearance cue (paper: 13 '
           'Hz); the newest frame is used, older ones are dropped.', **RATE),

@@ -32,7 +32,7 @@ level, and the flight nodes never import this module. No rclpy.
 
 import math
 
-from .sim.metrics import per_room, rates
+from ..sim.metrics import per_room, rates
 
 # the weights of the objective: a controller that turns all the time (turning fraction 1,
 # coverage ~0.1) scores about 2 x 1 + 2 x 0.9 = 3.8, worse than the paper's controller
@@ -100,7 +100,7 @@ def space(controller=None):
     The policy's own space (its Plugin's), under its prefix: only general parameters, no
     room-specific constant.
     """
-    from .control import registry
+    from ..control import registry
     name = controller or registry.DEFAULT
     return {f'{name}.{k}': r for k, r in registry.plugin(name).space.items()}
 
@@ -131,7 +131,7 @@ def start_values(space_=None):
     A study that starts from the shipped controller can only improve on it (on the
     training flights); values outside a range are moved to its edge.
     """
-    from .control import registry
+    from ..control import registry
     space_ = space_ or space()
     policy = _policy_of(space_)
     plugin = registry.plugin(policy)
@@ -146,7 +146,7 @@ def start_values(space_=None):
 
 def controller_params(searched):
     """Return rudder_controller parameters from searched values (``controller`` included)."""
-    from .control import registry
+    from ..control import registry
     if not searched:
         return {}
     policy = _policy_of({k: v for k, v in searched.items() if k != 'controller'})

@@ -33,9 +33,9 @@ import math
 import cv2
 import numpy as np
 
-from .control.adaptive import AdaptiveConfig
-from .control.memory import nearness
-from .spec import Param
+from ..base.spec import Param
+from ..control.adaptive import AdaptiveConfig
+from ..control.memory import nearness
 
 NAN = float('nan')
 

@@ -15,7 +15,7 @@
 """
 Every node's parameters, by node: an index of the rows their cores own.
 
-Each core describes its parameters with :class:`~delfly_avoid.spec.Param` rows beside its
+Each core describes its parameters with :class:`~delfly_avoid.base.spec.Param` rows beside its
 config dataclass, whose defaults they take (``textons.PARAMS``, ``optic_flow.PARAMS`` and
 ``overlay.PARAMS``, ``control.rows``, ``mavlink_link.PARAMS``, ``capture.PARAMS``,
 ``sim.rows.PARAMS``); this module only says which rows make which node, by module name,
@@ -34,11 +34,12 @@ from .spec import validate  # noqa: F401 (P.validate: the one check of a value)
 # node -> the rows that make it, in order: (module, attribute); a callable attribute is
 # called (the rudder_controller's rows follow the policy registry as it is)
 INDEX = {
-    'camera_source': (('delfly_avoid.capture', 'PARAMS'),),
-    'texton_entropy': (('delfly_avoid.textons', 'PARAMS'),),
-    'optic_flow': (('delfly_avoid.optic_flow', 'PARAMS'), ('delfly_avoid.overlay', 'PARAMS')),
+    'camera_source': (('delfly_avoid.vision.capture', 'PARAMS'),),
+    'texton_entropy': (('delfly_avoid.vision.textons', 'PARAMS'),),
+    'optic_flow': (('delfly_avoid.vision.optic_flow', 'PARAMS'),
+                   ('delfly_avoid.vision.overlay', 'PARAMS')),
     'rudder_controller': (('delfly_avoid.control.rows', 'rows'),),
-    'mavlink_bridge': (('delfly_avoid.mavlink_link', 'PARAMS'),),
+    'mavlink_bridge': (('delfly_avoid.link.mavlink', 'PARAMS'),),
     'delfly_sim': (('delfly_avoid.sim.rows', 'PARAMS'),),
 }
 

@@ -37,8 +37,8 @@ import os
 
 import cv2
 
-from .evaluation import image_files
-from .spec import Param
+from ..base.spec import Param
+from ..evaluation import image_files
 
 DEFAULT_FOLDER_RATE = 30.0     # Hz: an image folder has no rate of its own
 
@@ -246,7 +246,7 @@ def _source(value):
                                        'file or an image folder')
 
 
-# camera_source's parameters (delfly_avoid.params indexes them)
+# camera_source's parameters (delfly_avoid.base.params indexes them)
 PARAMS = (
     Param('source', '0', 'What to publish: a V4L2 camera or frame grabber by index or path '
           '(0, /dev/video0), a video file, or an image folder (natural name order).',

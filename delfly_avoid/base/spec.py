@@ -16,7 +16,7 @@
 A parameter described without ROS: name, typed default, description, range, check.
 
 The cores and the policies describe their parameters with :class:`Param` rows (a policy's
-rows live in its own module); ``delfly_avoid.params`` gathers them into every node's
+rows live in its own module); ``delfly_avoid.base.params`` gathers them into every node's
 table and ``nodes/parameters.py`` turns each row into a declared parameter with a
 ``ParameterDescriptor``. :func:`validate` is the one check of a value against its row.
 No rclpy.

@@ -41,11 +41,11 @@ import warnings
 import cv2
 import numpy as np
 
-from .configs import config_from, field_default
-from .cues import FlowOutput
 from .images import resize_gray
 from .lens import column_of, FOV_HORIZONTAL_DEG, Lens, lens_of
-from .spec import Param, RATE
+from ..base.configs import config_from, field_default
+from ..base.spec import Param, RATE
+from ..cues import FlowOutput
 
 NAN = float('nan')
 

@@ -16,8 +16,9 @@
 
 import os
 
-SOURCE_CONFIG = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
-                             'config')
+# this file is delfly_avoid/base/paths.py: config/ is two folders above its own
+SOURCE_CONFIG = os.path.join(
+    os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), 'config')
 
 
 def config_path(*parts):

@@ -30,8 +30,8 @@ import threading
 import time
 from typing import Optional
 
-from .configs import config_from, field_default, quote
-from .spec import Param, path_exists_or_empty, RATE
+from ..base.configs import config_from, field_default, quote
+from ..base.spec import Param, path_exists_or_empty, RATE
 
 UINT16_MAX = 65535
 INT16_MAX = 32767
@@ -439,7 +439,7 @@ def _default(name):
     return field_default(LinkConfig, name)
 
 
-# mavlink_bridge's parameters (delfly_avoid.params indexes them)
+# mavlink_bridge's parameters (delfly_avoid.base.params indexes them)
 PARAMS = (
     Param('connection', _default('connection'),
           'pymavlink connection: udpout:HOST:PORT, '

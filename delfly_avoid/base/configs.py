@@ -22,7 +22,7 @@ No rclpy.
 Each core's config dataclass (``textons.TextonConfig``, ``optic_flow.FlowConfig``,
 ``control.ControlConfig`` and each policy's, ``mavlink_link.LinkConfig``,
 ``sim.vehicle.VehicleConfig``) holds its own defaults;
-``delfly_avoid.params`` takes them from there for the nodes' parameter tables.
+``delfly_avoid.base.params`` takes them from there for the nodes' parameter tables.
 """
 
 import dataclasses
