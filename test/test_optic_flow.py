@@ -17,7 +17,8 @@
 import math
 
 from delfly_avoid.sim.sequences import wall_approach
-from delfly_avoid.vision.optic_flow import fit_foe, FlowConfig, OpticFlow
+from delfly_avoid.vision.flow_geometry import fit_foe
+from delfly_avoid.vision.optic_flow import FlowConfig, OpticFlow
 import numpy as np
 import pytest
 
@@ -198,7 +199,7 @@ def test_a_flickering_gain_is_not_an_expansion(seed):
     matching, Lucas-Kanade reads the flicker as motion along the wall's smooth shading: a
     consistent false expansion (tau_OF about 0.1-0.3 s), the plain room's false turns.
     """
-    from delfly_avoid.vision.optic_flow import match_brightness
+    from delfly_avoid.vision.flow_geometry import match_brightness
     s = wall_approach(tau_start=6.0, tau_end=3.0, speed=0.6, texture='plain', scale=2.5,
                       seed=seed, degradation=0.5)
     a, b = s['frames'][0], s['frames'][1]
@@ -256,7 +257,7 @@ def test_the_column_profile_of_a_rendered_oblique_wall_is_nearer_on_its_near_sid
 
 
 def test_two_columns_are_the_halves():
-    from delfly_avoid.vision.optic_flow import column_taus, half_taus
+    from delfly_avoid.vision.flow_geometry import column_taus, half_taus
     rng = np.random.default_rng(4)
     x, rates = rng.uniform(0, 160, 200), rng.normal(0.5, 0.2, 200)
     taus, counts = column_taus(x, rates, 160, 2)

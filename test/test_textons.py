@@ -19,6 +19,7 @@ import math
 
 from delfly_avoid.sim import textures
 from delfly_avoid.sim.approach import zoom_approach
+from delfly_avoid.vision import som
 from delfly_avoid.vision import textons as T
 import numpy as np
 import pytest
@@ -129,11 +130,11 @@ def test_entropy_formula():
 def test_som_learning_lowers_error_and_uses_every_unit():
     kinds = (('bricks', 31), ('wood', 32), ('poster', 33), ('plain', 34))
     imgs = [textures.make(k, 256, seed=s) for k, s in kinds]
-    patches = T.extract_patches(imgs, seed=2, crops_per_image=4, patches_per_crop=200)
-    units, info = T.learn_som(patches, n=30, iterations=4000, seed=2)
+    patches = som.extract_patches(imgs, seed=2, crops_per_image=4, patches_per_crop=200)
+    units, info = som.learn_som(patches, n=30, iterations=4000, seed=2)
     assert units.shape == (30, 25)
     assert info['quantisation_error_final'] < 0.8 * info['quantisation_error_initial']
-    qe, bmu = T.quantisation_error(patches, units)
+    qe, bmu = som.quantisation_error(patches, units)
     assert len(np.unique(bmu)) == 30
     assert qe == pytest.approx(info['quantisation_error_final'], rel=1e-6)
     # a real SOM: neighbouring lattice units are more alike than distant ones

@@ -30,7 +30,7 @@ import cv2
 
 from . import cli
 from ..vision.images import ImageError, to_gray
-from ..vision.textons import learn_dictionary
+from ..vision.som import learn_dictionary
 
 
 def images_from_folder(folder):
