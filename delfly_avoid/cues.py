@@ -225,6 +225,26 @@ APPEARANCE_HALVES = register(Cue(
     'appearance/cues, same header'))
 
 
+def nearness(tau):
+    """
+    Return a time-to-impact's nearness, 1 / tau (1/s).
+
+    Parameters
+    ----------
+    tau : float
+        Time-to-impact (s; negative = receding, NaN = unknown).
+
+    Returns
+    -------
+    float
+        1 / tau (1/s) while approaching, 0 receding, NaN unknown.
+
+    """
+    if math.isnan(tau):
+        return math.nan
+    return 1.0 / tau if tau > 0 else 0.0
+
+
 def publish_order(source):
     """Return a source's rows in the order a frame's messages go out: partners last."""
     rows = of_source(source)

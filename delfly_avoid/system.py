@@ -13,28 +13,24 @@
 # limitations under the License.
 
 """
-The system's composition, once: the ground station and the simulation.
+The ground station's composition, once: which executables, their parameters and arguments.
 
-Which executables make each, with their parameters, the launch arguments they take and
-their remappings.
-
-``launch/ground_station.launch.py`` and ``launch/sim.launch.py`` are thin loops over
-:func:`ground_station` and :func:`simulation`; the demo runner (``tools/demo.py``) and the
-closed-loop tests start the same list as processes. No rclpy, no launch.
+:class:`NodeSpec` describes one executable; :func:`ground_station` lists the ground
+station's, with the launch arguments they take and their remappings, and :func:`resolve`
+gives a node's parameters for concrete argument values. ``launch/ground_station.launch.py``
+is a thin loop over :func:`ground_station`. The simulation's composition, which adds the
+simulated DelFly, is :mod:`delfly_avoid.sim.system`: nothing here loads the simulator.
+No rclpy, no launch.
 """
 
 from dataclasses import dataclass, field
 
-from .control.config import cue_selection, CUES, OLD_CUES  # noqa: F401 (system.CUES ...)
+from .control.config import CUES
 from .link.mavlink import loopback
-from .sim.lockstep import FlightConfig
 from .topics import CAMERA
 from .vision.lens import LENSES
-from .vision.textons import TextonConfig
 
 PACKAGE = 'delfly_avoid'
-
-# the cue selections (CUES, OLD_CUES, cue_selection) are the controller's: control/config.py
 
 
 @dataclass(frozen=True)
@@ -55,8 +51,6 @@ class NodeSpec:
         return self.executable
 
 
-SIM_OVERLAY_RATE_HZ = 10.0     # Hz: the simulation's optic_flow/overlay (and its video)
-
 # launch argument -> (default, description); a default of None is filled in by the launch
 # file (the installed params file)
 GROUND_STATION_ARGUMENTS = {
@@ -70,37 +64,6 @@ GROUND_STATION_ARGUMENTS = {
     'camera_topic': (CAMERA, 'The camera image topic the cues subscribe to.'),
     'camera': ('', 'camera_source: a camera (0, /dev/video0), a video file or an image '
                'folder, published on camera_topic; empty = none (use your own driver).'),
-}
-
-SIM_ARGUMENTS = {
-    'namespace': ('', 'Namespace of the vehicle.'),
-    'params_file': (None, 'Params file (default: the installed config/delfly_avoid.yaml).'),
-    'room': (FlightConfig.room, 'Built-in room (office, plain, bookshelf) or a room file.'),
-    'seed': (str(FlightConfig.seed), 'Random seed of the flight.'),
-    'duration': (str(FlightConfig.duration), 'Seconds after which the launch shuts down.'),
-    'degradation': (str(FlightConfig.degradation), 'DelFly image degradation (0 = clean).'),
-    'cues': ('both', 'The cues the controller flies with: both, optic_flow, appearance or '
-             'none (no controller: the rudder stays with the pilot).'),
-    'output': ('demo_output/bag', 'The recorded rosbag2 bag (a new folder).'),
-    'bridge_connection': (loopback('udpout'), 'MAVLink: the bridge end (loopback).'),
-    'vehicle_connection': (loopback('udpin'), 'MAVLink: the simulated vehicle end.'),
-    'lens': ('delfly', "The camera's lens, for the simulator, optic_flow and the controller "
-             '(config/lens/<lens>.yaml): delfly (the 61.3 deg pinhole) or wide (120 deg, '
-             'equidistant).'),
-    'lockstep': ('false', 'true: sim time, lock-step (config/lockstep/true.yaml): delfly_sim '
-                 'publishes /clock and waits for the answer to every frame; a seed gives the '
-                 'same flight every time, as fast as the pipeline answers.'),
-    'stop_after': ('0.0', 'Sim seconds after which delfly_sim stops (0 = never); with '
-                   'lockstep, the flight ends there and the launch still ends at duration.'),
-}
-
-# the fixed parameters of a lock-step flight, per node ('/**' = every node); the launch
-# file reads them from config/lockstep/true.yaml (written from here by write_config), the
-# demo from :func:`lockstep`
-LOCKSTEP = {
-    '/**': {'use_sim_time': True},
-    'delfly_sim': {'lockstep': True, 'start_delay': 0.0, 'truth_subscribers': 1},
-    'rudder_controller': {'appearance_rate_hz': TextonConfig.rate_hz},   # texton_entropy's
 }
 
 
@@ -119,59 +82,10 @@ def ground_station():
     ]
 
 
-def simulation():
-    """
-    Return the simulation: the recorder, the pipeline and the simulated DelFly.
-
-    The controller and the bridge run under every cue selection but ``none``; its
-    parameters come from :data:`CUES` (the launch file passes them through
-    ``config/cues/<cues>.yaml``).
-    """
-    controlled = tuple(r for r, p in CUES.items() if p is not None)
-    return [
-        NodeSpec('bag_recorder', launch_parameters={'output': 'output'}),
-        NodeSpec('texton_entropy'),
-        # the overlay on, so the flight's bag holds what the pilot would have seen
-        NodeSpec('optic_flow', parameters={'overlay_rate_hz': SIM_OVERLAY_RATE_HZ}),
-        NodeSpec('rudder_controller', cues=controlled),
-        NodeSpec('mavlink_bridge', launch_parameters={'connection': 'bridge_connection'},
-                 cues=controlled),
-        NodeSpec('delfly_sim', parameters={'start_delay': 2.0},
-                 launch_parameters={'room': 'room', 'seed': 'seed',
-                                    'degradation': 'degradation',
-                                    'mavlink_connection': 'vehicle_connection',
-                                    'stop_after': 'stop_after'}),
-    ]
-
-
-def lockstep(executable, arguments, cues):
-    """
-    Return the extra parameters of a node in a lock-step (sim-time) flight.
-
-    delfly_sim becomes the clock and stops after ``duration``; every other node runs on
-    /clock; the controller waits for the entropy of the images texton_entropy processes
-    (its rate gate), and texton_entropy draws its samples from the flight's seed, so a seed
-    gives one flight, the same as the in-process runner's.
-    """
-    extra = {**LOCKSTEP['/**'], **LOCKSTEP.get(executable, {})}
-    if executable == 'delfly_sim':
-        extra.update(stop_after=float(arguments['duration']),
-                     lockstep_answer='rudder' if CUES.get(cues) is not None else 'optic_flow')
-    if executable == 'texton_entropy':
-        extra['random_seed'] = int(arguments['seed'])
-    return extra
-
-
 # the parameters a lens sets, per node (lens.LENSES; config/lens/<lens>.yaml)
 LENS_PARAMETERS = {'delfly_sim': ('fov_horizontal_deg', 'lens_model'),
                    'optic_flow': ('fov_horizontal_deg', 'lens_model', 'tau_fov_deg'),
                    'rudder_controller': ('fov_horizontal_deg',)}
-
-
-def lens_parameters(executable, lens):
-    """Return the parameters of a node that a lens of lens.LENSES sets (the same lens)."""
-    values = LENSES[lens]
-    return {k: values[k] for k in LENS_PARAMETERS.get(executable, ()) if k in values}
 
 
 def runs(spec, cues):
@@ -179,10 +93,10 @@ def runs(spec, cues):
     return not spec.cues or cues in spec.cues
 
 
-def udp_connections(port):
-    """Return the launch arguments of a MAVLink link on 127.0.0.1:port (bridge, vehicle)."""
-    return {'bridge_connection': loopback('udpout', port),
-            'vehicle_connection': loopback('udpin', port)}
+def lens_parameters(executable, lens):
+    """Return the parameters of a node that a lens of lens.LENSES sets (the same lens)."""
+    values = LENSES[lens]
+    return {k: values[k] for k in LENS_PARAMETERS.get(executable, ()) if k in values}
 
 
 def resolve(spec, arguments, cues=None):

@@ -21,7 +21,7 @@ They talk over MAVLink on 127.0.0.1; the launch shuts down after ``duration`` se
         [degradation:=0.5] [cues:=both|optic_flow|appearance|none] \
         [output:=demo_output/bag] [lockstep:=false|true] [stop_after:=0.0]
 
-A thin loop over delfly_avoid.system.simulation(). Under ``cues:=none`` the controller and
+A thin loop over delfly_avoid.sim.system.simulation(). Under ``cues:=none`` the controller and
 the bridge do not run (the pilot flies straight); the other selections set the controller's
 cues through config/cues/<cues>.yaml. ``lockstep:=true`` adds config/lockstep/true.yaml:
 delfly_sim becomes the clock and waits for the pipeline's answer to every frame, every
@@ -34,6 +34,7 @@ import os
 
 from ament_index_python.packages import get_package_share_directory
 from delfly_avoid import system
+from delfly_avoid.sim import system as sim_system
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, Shutdown, TimerAction
 from launch.conditions import UnlessCondition
@@ -48,7 +49,7 @@ def generate_launch_description():
     arguments = [
         DeclareLaunchArgument(name, default_value=defaults.get(name, default),
                               description=description)
-        for name, (default, description) in system.SIM_ARGUMENTS.items()
+        for name, (default, description) in sim_system.SIM_ARGUMENTS.items()
     ]
     cues = LaunchConfiguration('cues')
     # a parameter file as a flat list of text and substitutions, joined end to end: what
@@ -77,7 +78,7 @@ def generate_launch_description():
             else None,
             output='screen',
         )
-        for spec in system.simulation()
+        for spec in sim_system.simulation()
     ]
     end = TimerAction(period=LaunchConfiguration('duration'),
                       actions=[Shutdown(reason='the flight lasted its duration')])

@@ -31,6 +31,7 @@ import shlex
 
 from delfly_avoid import system
 from delfly_avoid.base import params as P
+from delfly_avoid.sim import system as sim_system
 from delfly_avoid.tools.doc_tables import tables
 import pytest
 
@@ -186,7 +187,7 @@ def check(page, line):
             launch = words[3]
             assert os.path.exists(os.path.join(ROOT, 'launch', launch)), where
             declared = (system.GROUND_STATION_ARGUMENTS if launch.startswith('ground')
-                        else system.SIM_ARGUMENTS)
+                        else sim_system.SIM_ARGUMENTS)
             for w in words[4:]:
                 if ':=' in w:
                     assert w.split(':=')[0] in declared, f'{where}: no launch argument {w}'

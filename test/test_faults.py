@@ -133,7 +133,7 @@ def test_fuzzed_cues_only_ever_give_the_turn_or_straight(tester, controller):
 
 
 def flight_nodes(tmp_path, port):
-    """Return the simulation's processes (system.simulation(), both cues), no recorder."""
+    """Return the simulation's processes (sim.system.simulation(), both cues), no recorder."""
     opts = demo.parser().parse_args(['--room', 'office', '--seed', '3', '--output',
                                      str(tmp_path)])
     return [(exe, params) for exe, params in demo.plan(opts, str(tmp_path), port)

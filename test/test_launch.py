@@ -31,6 +31,8 @@ import sys
 import types
 
 from delfly_avoid import system
+from delfly_avoid.control import config as control_config
+from delfly_avoid.sim import system as sim_system
 import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -45,6 +47,7 @@ PUBLIC = {
     'launch_ros.actions': {'Node'},
     'ament_index_python.packages': {'get_package_share_directory'},
     'delfly_avoid': {'system'},
+    'delfly_avoid.sim': {'system'},
     'os': None,
 }
 
@@ -210,9 +213,9 @@ def test_ground_station_launch_is_the_system_description(monkeypatch):
 def test_sim_launch_is_the_system_description(monkeypatch):
     ld = load('sim.launch.py', monkeypatch)
     actions, declared, nodes = entities(ld)
-    specs = system.simulation()
+    specs = sim_system.simulation()
     assert [n.kwargs['executable'] for n in nodes] == [s.executable for s in specs]
-    assert set(declared) == set(system.SIM_ARGUMENTS)
+    assert set(declared) == set(sim_system.SIM_ARGUMENTS)
     for node, spec in zip(nodes, specs):
         k = node.kwargs
         assert {p: c.args[0] for p, c in k['parameters'][5].items()} == \
@@ -253,21 +256,21 @@ def test_the_stand_ins_refuse_a_list_nested_in_a_substitution_list(monkeypatch):
 def test_every_cue_selection_has_its_params_file_and_the_old_names_still_work(capsys):
     import yaml
     from delfly_avoid.tools import batch, demo
-    names = {**{n: n for n in system.CUES}, **system.OLD_CUES}
+    names = {**{n: n for n in control_config.CUES}, **control_config.OLD_CUES}
     for name, new in names.items():
         doc = yaml.safe_load(open(os.path.join(ROOT, 'config', 'cues', f'{name}.yaml')))
-        assert doc['/**/rudder_controller']['ros__parameters'] == (system.CUES[new] or {})
+        assert doc['/**/rudder_controller']['ros__parameters'] == (control_config.CUES[new] or {})
     assert demo.parser().parse_args([]).cues == 'both'
     assert 'warning' not in capsys.readouterr().err
     assert demo.parser().parse_args(['--rule', 'paper']).cues == 'both'
     err = capsys.readouterr().err
     assert '--rule is now --cues' in err and "'paper' is now 'both'" in err
     assert batch.parser().parse_args(['--rules', 'paper', 'none']).cues == ['both', 'none']
-    assert batch.parser().parse_args([]).cues == list(system.CUES)
+    assert batch.parser().parse_args([]).cues == list(control_config.CUES)
     with pytest.warns(FutureWarning, match="'paper' is now 'both'"):
-        assert system.cue_selection('paper') == 'both'
+        assert control_config.cue_selection('paper') == 'both'
     with pytest.raises(ValueError, match='no cue selection'):
-        system.cue_selection('tau')
+        control_config.cue_selection('tau')
 
 
 def test_the_lockstep_files_are_the_demos_lockstep_parameters():
@@ -277,26 +280,26 @@ def test_the_lockstep_files_are_the_demos_lockstep_parameters():
     off = yaml.safe_load(open(os.path.join(ROOT, 'config', 'lockstep', 'false.yaml')))
     assert off == {'/**': {'ros__parameters': {}}}
     args = {'duration': 30.0, 'seed': 4}
-    for spec in system.simulation():
+    for spec in sim_system.simulation():
         section = on.get(f'/**/{spec.executable}', {}).get('ros__parameters', {})
         expected = {**on['/**']['ros__parameters'], **section}
-        demo_values = system.lockstep(spec.executable, args, 'both')
+        demo_values = sim_system.lockstep(spec.executable, args, 'both')
         assert {k: demo_values[k] for k in expected} == expected, spec.executable
     # the controller waits on texton_entropy's own rate gate
     assert on['/**/rudder_controller']['ros__parameters']['appearance_rate_hz'] == \
         defaults('texton_entropy')['rate_hz']
     none = yaml.safe_load(open(os.path.join(ROOT, 'config', 'cues', 'none.yaml')))
     assert none['/**/delfly_sim']['ros__parameters'] == {
-        'lockstep_answer': system.lockstep('delfly_sim', args, 'none')['lockstep_answer']}
+        'lockstep_answer': sim_system.lockstep('delfly_sim', args, 'none')['lockstep_answer']}
 
 
 def test_the_demo_starts_the_system_description():
     from delfly_avoid.tools import demo
     opts = demo.parser().parse_args(['--room', 'plain', '--seed', '3', '--cues', 'both'])
     plan = dict(demo.plan(opts, '/tmp/out', 14999))
-    assert list(plan) == [s.executable for s in system.simulation()]
+    assert list(plan) == [s.executable for s in sim_system.simulation()]
     # the lens (config/lens/delfly.yaml, as the launch file's lens:=delfly sets it)
-    assert plan['rudder_controller'] == {**system.CUES['both'], 'fov_horizontal_deg': 61.3}
+    assert plan['rudder_controller'] == {**control_config.CUES['both'], 'fov_horizontal_deg': 61.3}
     assert plan['mavlink_bridge'] == {'connection': 'udpout:127.0.0.1:14999'}
     # the real-time flight lasts its duration after the 2 s the pilot holds the DelFly
     assert plan['delfly_sim'] == {'start_delay': 2.0, 'room': 'plain', 'seed': 3,

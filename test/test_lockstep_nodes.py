@@ -27,8 +27,8 @@ import math
 import os
 import signal
 
-from delfly_avoid.nodes.delfly_sim import LOCKSTEP_EPOCH, RUDDER_FROM
 from delfly_avoid.sim.lockstep import FlightConfig, fly
+from delfly_avoid.sim.system import LOCKSTEP_EPOCH, RUDDER_FROM
 from delfly_avoid.tools import demo
 from delfly_avoid.tools.flight_analysis import read_flight
 from delfly_avoid.tools.plot import flight_segments

@@ -17,10 +17,11 @@
 import math
 
 from delfly_avoid import topics as T
+from delfly_avoid.control.adaptive import AdaptiveConfig
 from delfly_avoid.sim.sequences import wall_approach
 from delfly_avoid.vision.optic_flow import FlowConfig, OpticFlow
-from delfly_avoid.vision.overlay import (BAND_HEIGHT, draw, FOE, NO_COMMAND, OverlayFrame,
-                                         state_of, STRAIGHT, TURNING, VECTOR)
+from delfly_avoid.vision.overlay import (BAND_HEIGHT, draw, FOE, NO_COMMAND, OverlayConfig,
+                                         OverlayFrame, state_of, STRAIGHT, TURNING, VECTOR)
 from geometry_msgs.msg import Vector3Stamped
 from harness import cue_msg, image_msg, NodeProcess, probe_image_nodes
 import numpy as np
@@ -39,6 +40,12 @@ def near(img, x, y, want):
     """Return whether a pixel next to (x, y), or it, has the colour (a line's rounding)."""
     x, y = int(round(x)), int(round(y))
     return any(colour(img, x + i, y + j) == want for i in (-1, 0, 1) for j in (-1, 0, 1))
+
+
+def test_the_overlay_draws_the_shipped_controllers_thresholds():
+    # the overlay's defaults are written apart so the optic_flow node loads no control
+    assert OverlayConfig.entropy_threshold == AdaptiveConfig.entropy_threshold
+    assert OverlayConfig.tau_max == AdaptiveConfig.tau_max
 
 
 def test_the_foe_and_the_vectors_are_drawn_where_they_are():

@@ -26,7 +26,7 @@ Rudder control: when to decide (:mod:`.sync`) apart from what to decide (the pol
 * :mod:`.controller`: :class:`RudderController`, the synchroniser and a policy together;
 * :mod:`.config`: :class:`ControlConfig`, the shared settings and every policy's config.
 
-No rclpy.
+May import ``base``, ``vision`` and ``cues``. No rclpy.
 """
 
 from .adaptive import AdaptiveConfig, AdaptivePolicy, DIRECTIONS

@@ -33,16 +33,10 @@ import math
 import numpy as np
 
 from .decisions import NAN
+from ..cues import nearness
 MIN_SEEN = 4                           # fewer observations in a sector: its nearness is NaN
 MAX_NEARNESS = 4.0                     # 1/s: nearer than 0.25 s counts as 0.25 s (noise)
 MAX_GAP_S = 0.5                        # s: a longer gap between images ends the memory
-
-
-def nearness(tau):
-    """Return 1 / tau (1/s) of an approaching half, 0 for a receding one, NaN if unknown."""
-    if math.isnan(tau):
-        return NAN
-    return 1.0 / tau if tau > 0 else 0.0
 
 
 class HeadingMemory:

@@ -26,6 +26,8 @@ The paper's evaluation (secs. 2.3 and 3.2) and the calibration of the thresholds
   documented operating point.
 
 Everything is also importable from here (``from delfly_avoid import evaluation as E``).
+May import the cores (``base``, ``vision``, ``cues``, ``topics``, ``control``); ``sim``
+makes its sequences.
 
 How a rule with several thresholds is swept (the paper does not say):
 each cue is replaced by its quantile rank over the evaluated frames (in (0, 1], equal
@@ -52,9 +54,10 @@ from .roc import (auc_table, cue_values, default_grids, DISTANCE_BINS, entropy_b
                   RULE_LABELS, rule_points, rule_score, RULE_SHORT, RULES, TAU_STAR_NAMES,
                   TAU_STARS, threshold_grid)
 from .sequences import (bag_sequences, check_contact, compute_cues, concat, FRAME_COLUMNS,
-                        frame_numbers, IMAGE_EXTENSIONS, image_files, images_folder,
-                        labelled_folder, natural_key, read_frames_csv, read_gray, Sequence,
-                        TEXT_COLUMNS, VIDEO_EXTENSIONS, video_sequence, write_frames_csv)
+                        frame_numbers, images_folder, labelled_folder, read_frames_csv,
+                        read_gray, Sequence, TEXT_COLUMNS, VIDEO_EXTENSIONS, video_sequence,
+                        write_frames_csv)
+from ..vision.capture import IMAGE_EXTENSIONS, image_files, natural_key
 
 __all__ = ['auc_table', 'bag_sequences', 'calibrate', 'CALIBRATED', 'Calibration',
            'check_contact', 'compute_cues', 'concat', 'cue_values', 'default_grids',

@@ -33,12 +33,12 @@ import re
 import numpy as np
 
 from .. import topics as T
+from ..vision.capture import image_files
 
 FRAME_COLUMNS = ('source', 'sequence', 'frame', 'file', 't', 'ttc_true', 'distance', 'tau',
                  'tau_sigma', 'yaw_rate', 'entropy_all', 'entropy_s100', 'shipped_fires')
 TEXT_COLUMNS = ('source', 'sequence', 'file')
 VIDEO_EXTENSIONS = ('.avi', '.mp4', '.mkv', '.mov', '.webm', '.mpg', '.mpeg', '.m4v')
-IMAGE_EXTENSIONS = ('.png', '.jpg', '.jpeg', '.bmp', '.tif', '.tiff', '.pgm', '.ppm')
 
 
 @dataclass
@@ -70,23 +70,6 @@ class Sequence:
         if len(self.distance) != len(self.frames):
             raise ValueError(f'{self.name}: {len(self.frames)} frames, '
                              f'{len(self.distance)} distances')
-
-
-def natural_key(name):
-    """Sort key for natural name order: ``image_2`` before ``image_10``."""
-    return [int(p) if p.isdigit() else p.lower() for p in re.split(r'(\d+)', name)]
-
-
-def image_files(folder):
-    """Return the image files of a folder in natural name order."""
-    if not os.path.isdir(folder):
-        raise ValueError(f'no folder {folder!r}: a folder of image files '
-                         f'({", ".join(IMAGE_EXTENSIONS)}) was expected')
-    names = [n for n in os.listdir(folder) if n.lower().endswith(IMAGE_EXTENSIONS)]
-    if not names:
-        raise ValueError(f'no images in {folder!r} (files ending in '
-                         f'{", ".join(IMAGE_EXTENSIONS)} were expected)')
-    return sorted(names, key=natural_key)
 
 
 def frame_numbers(names):

@@ -17,4 +17,7 @@ Thin rclpy adapters, one module per executable.
 
 Shared plumbing: ``common`` (running a node), ``parameters``, ``diagnostics`` and
 ``messages`` (QoS, stamps, cue messages, camera input).
+
+May import the cores and ``system``; only ``delfly_sim`` imports ``sim``. The only part
+of the package that imports rclpy.
 """

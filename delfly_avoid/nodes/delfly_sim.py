@@ -45,16 +45,13 @@ from .messages import history_qos, sensor_qos, stamp_seconds, time_msg
 from .parameters import Parameters
 from .. import topics as T
 from ..sim.mav_vehicle import VehicleLink
+from ..sim.system import FIRST_FRAME, FLIGHT_OVER, LOCKSTEP_EPOCH, RUDDER_FROM
 from ..sim.vehicle import VehicleConfig
 from ..sim.world import load_room, World
 from ..vision.images import fill_image_msg
 from ..vision.lens import lens_of
 
 
-FIRST_FRAME = 'first camera frame published'
-FLIGHT_OVER = 'flight over: stop_after reached'
-LOCKSTEP_EPOCH = 1.0       # s: sim time of the first lock-step frame (0 means "unset")
-RUDDER_FROM = 'the rudder is now with the'
 RESEND = 0.25              # s (wall clock): a lock-step frame not yet answered goes again
 PATH_PERIOD = 0.5          # s (sim time): sim/path goes out this often, and at the end
 PATH_RATE_HZ = 10.0        # the poses sim/path keeps: one a 0.1 s of flight ...

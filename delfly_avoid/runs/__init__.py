@@ -19,7 +19,9 @@ Every command-line tool and probe flies its flights through here: :class:`Flight
 (one flight to fly), :func:`fly_job` (one, in-process), :func:`fly_many` and
 :func:`fly_ordered` (many, on a process pool or a Dask client; Ctrl-C keeps what
 finished: :mod:`.pool`), and the figures of a set of flights, :func:`rates` and
-:func:`per_room` (``sim/metrics.py``). No rclpy.
+:func:`per_room` (``sim/metrics.py``).
+
+May import ``sim`` and everything below it; only the tools import it. No rclpy.
 """
 
 from .jobs import FlightJob, fly_job, fly_many, fly_ordered

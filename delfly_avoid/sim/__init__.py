@@ -12,4 +12,15 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Software-in-the-loop DelFly simulator: world, renderer, vehicle, MAVLink vehicle end."""
+"""
+The software-in-the-loop DelFly simulator.
+
+Rooms (:mod:`.world`, :mod:`.generator`, :mod:`.geometry`, :mod:`.textures`), the camera
+and its degradation (:mod:`.camera`, :mod:`.lighting`), the vehicle (:mod:`.vehicle`) and
+its end of MAVLink (:mod:`.mav_vehicle`), the in-process flight (:mod:`.lockstep`) and its
+measures (:mod:`.metrics`), labelled approaches (:mod:`.approach`, :mod:`.sequences`), the
+simulation's composition (:mod:`.system`) and the delfly_sim node's rows (:mod:`.rows`).
+
+May import every core (``base``, ``vision``, ``cues``, ``topics``, ``link``, ``control``),
+``system`` and ``evaluation``; no ground-station node or launch file imports it. No rclpy.
+"""

@@ -12,4 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Command-line tools: dictionary learning, demos, plots and benchmarks."""
+"""
+The command-line tools (``ros2 run delfly_avoid <tool>``) and the benchmarks (:mod:`.bench`).
+
+May import every other part; nothing imports them.
+"""

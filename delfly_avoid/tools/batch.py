@@ -66,11 +66,11 @@ from . import cli
 from .cli import controller_settings, rooms as room_arg, seed_range, seeds as seeds_arg
 from .plot import flight_series, plot_flight
 from ..base import params as P
+from ..control.config import CUES
 from ..runs import FlightJob, fly_job, fly_many, install_worker, rates, WORKER
 from ..sim import generator, metrics
 from ..sim.lockstep import fly
 from ..sim.world import SHIPPED_ROOMS
-from ..system import CUES
 
 EVENT_COLUMNS = ('room', 'label', 'seed', 't', 'direction', 'cues', 'tau', 'tau_sigma',
                  'yaw_rate', 'entropy', 'tau_left', 'tau_right')
@@ -124,7 +124,7 @@ def _worker_domain(counter, base):
 def _one_nodes(w):
     """Fly through the node processes in lock-step (demo --lockstep); return the summary."""
     from . import demo
-    from ..nodes.delfly_sim import LOCKSTEP_EPOCH
+    from ..sim.system import LOCKSTEP_EPOCH
     opts = demo.options(room=w.room, cues=w.cues, seed=w.seed, duration=w.duration,
                         degradation=w.degradation, lens=w.lens, output=w.folder,
                         lockstep=True,

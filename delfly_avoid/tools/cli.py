@@ -235,7 +235,7 @@ class _Cues(argparse.Action):
     OLD = ('--rule', '--rules')
 
     def __call__(self, parser, namespace, values, option_string=None):
-        from ..system import cue_selection
+        from ..control.config import cue_selection
 
         def warn(message):
             print(f'{parser.prog}: warning: {message}', file=sys.stderr)
@@ -254,7 +254,7 @@ def cues_argument(ap, many=False):
     both). ``--rule``/``--rules`` and the selection ``paper`` (now ``both``) are
     deprecated aliases, for one release.
     """
-    from ..system import CUES, OLD_CUES
+    from ..control.config import CUES, OLD_CUES
     ap.add_argument('--cues', '--rules' if many else '--rule', dest='cues', action=_Cues,
                     nargs='+' if many else None, choices=list(CUES) + list(OLD_CUES),
                     default=list(CUES) if many else 'both', metavar='CUES',

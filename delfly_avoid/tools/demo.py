@@ -29,7 +29,7 @@ overlay and the markers too: Foxglove opens it), ``flight.png`` (like the paper'
 and ``logs/``; the bag's
 analysis is :mod:`delfly_avoid.tools.flight_analysis`, which also runs on its own.
 Every process gets ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and this run's ROS_DOMAIN_ID.
-With ``--lockstep`` the flight runs on sim time (system.lockstep): delfly_sim publishes
+With ``--lockstep`` the flight runs on sim time (sim.system.lockstep): delfly_sim publishes
 /clock and waits for the pipeline's answer to every frame, so a seed gives one flight, as
 fast as the pipeline answers; ``duration`` is then sim time.
 """
@@ -51,6 +51,9 @@ from .cli import controller_settings
 from .flight_analysis import analyse
 from .. import system
 from ..base import params as P
+from ..control.config import CUES
+from ..sim import system as sim_system
+from ..sim.system import FIRST_FRAME, FLIGHT_OVER
 from ..sim.world import load_room
 
 
@@ -92,13 +95,13 @@ def _param_args(params):
 
 
 def plan(opts, out_dir, port):
-    """Return [(executable, parameters)] of the flight: system.simulation() for opts."""
+    """Return [(executable, parameters)] of the flight: sim.system.simulation() for opts."""
     arguments = {'output': os.path.join(out_dir, 'bag'), 'room': opts.room,
                  'seed': opts.seed, 'degradation': float(opts.degradation),
                  'lens': opts.lens,
-                 'duration': float(opts.duration), **system.udp_connections(port)}
+                 'duration': float(opts.duration), **sim_system.udp_connections(port)}
     out = []
-    for spec in system.simulation():
+    for spec in sim_system.simulation():
         if system.runs(spec, opts.cues):
             params = system.resolve(spec, arguments, opts.cues)
             if spec.executable == 'rudder_controller':
@@ -106,7 +109,7 @@ def plan(opts, out_dir, port):
             # a caller's own settings per executable (the benches: the overlay off)
             params.update((getattr(opts, 'node_params', None) or {}).get(spec.executable, {}))
             if getattr(opts, 'lockstep', False):
-                params.update(system.lockstep(spec.executable, arguments, opts.cues))
+                params.update(sim_system.lockstep(spec.executable, arguments, opts.cues))
             elif spec.executable == 'delfly_sim':
                 # the simulator ends the flight `duration` s after the pilot lets go
                 params['stop_after'] = float(opts.duration) + params.get('start_delay', 0.0)
@@ -210,13 +213,11 @@ def wait_for_line(procs, out_dir, text, timeout, name='delfly_sim'):
 
 def wait_for_first_frame(procs, out_dir, timeout=120.0):
     """Wait until delfly_sim has published its first frame; return a died process or None."""
-    from ..nodes.delfly_sim import FIRST_FRAME
     return wait_for_line(procs, out_dir, FIRST_FRAME, timeout)
 
 
 def _fly_real_time(procs, out_dir, duration, hold=2.0):
     """Let the real-time flight run until the simulator ends it (``duration`` s flown)."""
-    from ..nodes.delfly_sim import FLIGHT_OVER
     start = time.monotonic()
     end = start + 60.0 + 3.0 * (duration + hold)     # a stalled simulator still ends
     shown = start
@@ -245,7 +246,6 @@ def _fly_once(opts, out_dir, env):
         if died:
             pass
         elif opts.lockstep:       # as fast as the pipeline answers; the sim says when
-            from ..nodes.delfly_sim import FLIGHT_OVER
             died = wait_for_line(procs, out_dir, FLIGHT_OVER, 120.0 + 60.0 * opts.duration)
         else:
             died = _fly_real_time(procs, out_dir, opts.duration)
@@ -312,7 +312,7 @@ def run(opts):
 
 def flown_by(opts):
     """Return what steers the flight: the controller and its cues, or the pilot alone."""
-    if system.CUES[opts.cues] is None:
+    if CUES[opts.cues] is None:
         return 'no controller: the pilot flies straight'
     chosen = settings_of(opts).get('controller')
     controller = chosen or P.defaults('rudder_controller')['controller']

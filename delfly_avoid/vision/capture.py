@@ -34,13 +34,31 @@ spaces the retries of a device that is missing or unplugged. No rclpy.
 """
 
 import os
+import re
 
 import cv2
 
 from ..base.spec import Param
-from ..evaluation import image_files
 
 DEFAULT_FOLDER_RATE = 30.0     # Hz: an image folder has no rate of its own
+IMAGE_EXTENSIONS = ('.png', '.jpg', '.jpeg', '.bmp', '.tif', '.tiff', '.pgm', '.ppm')
+
+
+def natural_key(name):
+    """Sort key for natural name order: ``image_2`` before ``image_10``."""
+    return [int(p) if p.isdigit() else p.lower() for p in re.split(r'(\d+)', name)]
+
+
+def image_files(folder):
+    """Return the image files of a folder in natural name order."""
+    if not os.path.isdir(folder):
+        raise ValueError(f'no folder {folder!r}: a folder of image files '
+                         f'({", ".join(IMAGE_EXTENSIONS)}) was expected')
+    names = [n for n in os.listdir(folder) if n.lower().endswith(IMAGE_EXTENSIONS)]
+    if not names:
+        raise ValueError(f'no images in {folder!r} (files ending in '
+                         f'{", ".join(IMAGE_EXTENSIONS)} were expected)')
+    return sorted(names, key=natural_key)
 
 
 class SourceError(RuntimeError):

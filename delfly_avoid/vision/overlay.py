@@ -34,8 +34,7 @@ import cv2
 import numpy as np
 
 from ..base.spec import Param
-from ..control.adaptive import AdaptiveConfig
-from ..control.memory import nearness
+from ..cues import nearness
 
 NAN = float('nan')
 
@@ -60,9 +59,10 @@ class OverlayConfig:
 
     rate_hz: float = 0.0                    # Hz; 0 = off: nothing drawn, nothing subscribed
     scale: int = 2
-    # drawn beside the TMG and tau_OF; the shipped controller's own thresholds by default
-    entropy_threshold: float = AdaptiveConfig.entropy_threshold    # bit
-    tau_max: float = AdaptiveConfig.tau_max                        # s
+    # drawn beside the TMG and tau_OF: the shipped controller's own thresholds (its
+    # AdaptiveConfig's, as a test holds them); the optic_flow node loads nothing of control
+    entropy_threshold: float = 2.557    # bit
+    tau_max: float = 2.775              # s
 
 
 PARAMS = (
