@@ -12,17 +12,33 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The oracle probe (tools/bench/oracle.py): the vehicle flown on the simulator's truth."""
+"""
+The oracles (sim/oracle.py): pilots fed the simulator's truth, flown by the flight loop.
+
+* An oracle turns on the true time-to-impact, to the freer bearing, for its turn's length.
+* It flies through the one flight loop (``sim.lockstep.fly``, ``runs.fly_job``): the
+  recorded oracle flights (docs/results/oracles.json) fly again to the same figures.
+* The truth-cue probe is a pilot too: the camera's, with the named cues made true.
+"""
 
 import math
 
+from delfly_avoid.sim.lockstep import FlightConfig, fly as fly_flight
+from delfly_avoid.sim.oracle import Oracle, OracleFlight
 from delfly_avoid.sim.vehicle import VehicleConfig, VehicleState
 from delfly_avoid.sim.world import single_wall
-from delfly_avoid.tools.bench.oracle import fly, Oracle
 import numpy as np
 import pytest
 
 FPS = 30.0
+
+
+def fly(room, seed, oracle, duration, fps=FPS):
+    """Fly an oracle through the flight loop; return its commands and collisions."""
+    f = fly_flight(FlightConfig(room=room, seed=seed, duration=duration, fps=fps,
+                                pilot=OracleFlight(oracle)))
+    return {'commands': f.rows['command'], 'collisions': len(f.collisions),
+            'turning': f.rows['turn_command'], 'turns': len(f.turns)}
 
 
 def test_the_oracle_turns_when_the_true_time_to_impact_falls_below_its_threshold():
@@ -38,7 +54,6 @@ def test_the_oracle_turns_when_the_true_time_to_impact_falls_below_its_threshold
     out = fly(room, 1, Oracle(look_deg=0.0, detect_s=0.1), duration=20.0, fps=FPS)
     assert not np.any(out['commands'])
     assert out['collisions'] == 6
-    assert out['collisions_per_min'] == pytest.approx(18.0)
 
 
 def test_the_oracle_turns_to_the_freer_bearing_or_always_right():
@@ -75,11 +90,11 @@ def test_a_turn_until_the_path_is_clear_runs_past_the_short_turns_longest():
 def test_cues_made_true_are_the_simulators_truth_image_by_image():
     import argparse
     from delfly_avoid.sim.lockstep import cached_room, FlightConfig, fly as fly_cues
-    from delfly_avoid.tools.bench.truth import TruthCues
+    from delfly_avoid.sim.truth import TruthCues
     from delfly_avoid.tools.bench.truth_cues import truth_set
     room = cached_room('office')
-    true = fly_cues(FlightConfig(room='office', seed=3, duration=4.0),
-                    TruthCues(('halves', 'tau', 'yaw'))).rows
+    true = fly_cues(FlightConfig(room='office', seed=3, duration=4.0,
+                                 pilot=TruthCues(('halves', 'tau', 'yaw')))).rows
     speed, half = VehicleConfig().speed, math.radians(61.3) / 4
     for k in range(0, len(true['t']), 7):
         x, y, yaw = true['x'][k], true['y'][k], true['yaw'][k]
@@ -94,8 +109,8 @@ def test_cues_made_true_are_the_simulators_truth_image_by_image():
     assert np.all(true['tau_sigma'] == 0.0)
     assert np.array_equal(true['yaw_rate'], true['yaw_rate_true'])
     # only what is named is replaced: the yaw rate alone leaves tau_OF the camera's
-    yaw_only = fly_cues(FlightConfig(room='office', seed=3, duration=4.0),
-                        TruthCues(('yaw',))).rows
+    yaw_only = fly_cues(FlightConfig(room='office', seed=3, duration=4.0,
+                                     pilot=TruthCues(('yaw',)))).rows
     assert np.array_equal(yaw_only['yaw_rate'], yaw_only['yaw_rate_true'])
     assert not np.allclose(yaw_only['tau'], true['tau'], equal_nan=True)
     assert truth_set('none') == () and truth_set('yaw,tau') == ('tau', 'yaw')
@@ -156,7 +171,7 @@ def _room_with_a_left_wall():
 
 
 def test_the_seen_walls_hold_what_the_view_saw_in_the_rooms_frame_and_forget_it():
-    from delfly_avoid.tools.bench.oracle import SeenWalls
+    from delfly_avoid.sim.oracle import SeenWalls
     room = _room_with_a_left_wall()
     seen = SeenWalls(keep_s=6.0)
     seen.see(room, VehicleState(0.0, 0.0, 0.0), 0.0)
@@ -186,9 +201,8 @@ def test_the_seen_walls_hold_what_the_view_saw_in_the_rooms_frame_and_forget_it(
 
 def test_the_true_columns_are_each_columns_depth_over_the_speed_left_to_right():
     from delfly_avoid.vision.lens import column_bearings
-    from delfly_avoid.vision.optic_flow import FlowEstimate
     from delfly_avoid.sim.vehicle import Vehicle
-    from delfly_avoid.tools.bench.truth import true_columns, TruthCues
+    from delfly_avoid.sim.truth import true_columns, true_cues
     room, speed = single_wall(3.0), VehicleConfig().speed
     # heading 20 deg to the left of the wall's normal, 2 m from it: a column at bearing b
     # meets it 2 / cos(20 deg + b) m away, at a depth along the axis of that times cos b
@@ -201,13 +215,14 @@ def test_the_true_columns_are_each_columns_depth_over_the_speed_left_to_right():
     assert square == pytest.approx(np.full(4, 2.0 / speed), rel=1e-9)    # a wall square on
     vehicle = Vehicle(room, VehicleConfig(), seed=1)
     s = vehicle.state
-    est = TruthCues(('columns',))(room, vehicle, FlowEstimate(tau_columns=np.full(7, np.nan)))
-    assert est.tau_columns == pytest.approx(true_columns(room, s.x, s.y, s.yaw, speed, 7))
-    assert len(est.column_vectors) == 7 and math.isnan(est.tau)   # only what is named
+    got = true_cues(room, vehicle, ('columns',), columns=7)
+    assert got['tau_columns'] == pytest.approx(true_columns(room, s.x, s.y, s.yaw, speed, 7))
+    assert len(got['column_vectors']) == 7
+    assert set(got) == {'tau_columns', 'column_vectors'}         # only what is named
 
 
 def test_a_polar_map_of_the_view_keeps_each_hit_at_the_heading_it_was_seen_at():
-    from delfly_avoid.tools.bench.oracle import SeenWalls
+    from delfly_avoid.sim.oracle import SeenWalls
     room = _room_with_a_left_wall()
     polar, moving = SeenWalls(6.0, moving=False), SeenWalls(6.0)
     for seen in (polar, moving):
@@ -231,3 +246,22 @@ def test_the_keeps_asked_for_replace_the_map_oracles_own():
         assert got[f'{label} [3 s]'].seen_s == 3.0 and got[f'{label} [20 s]'].seen_s == 20.0
         assert got[f'{label} [3 s]'].seen_moving == ORACLES[label].seen_moving
     assert with_keeps(None) == ORACLES
+
+
+def test_the_recorded_oracle_flights_fly_again_to_the_same_figures():
+    import json
+    import os
+    from delfly_avoid.runs import fly_oracle, oracle_jobs
+    from delfly_avoid.tools.results import FOLDER, KEPT
+    with open(os.path.join(FOLDER, 'oracles.json'), encoding='utf-8') as f:
+        recorded = {(r['room'], r['label']): r for r in json.load(f)['flights']
+                    if r['seed'] == 1}
+    # two rooms of the test range, every oracle, through the flight library
+    for job in oracle_jobs(['generated:20000', 'generated:island:20003'], [1], 60.0):
+        got = fly_oracle(job)
+        want = recorded[(got['room'], job.label)]
+        for key in KEPT:
+            if key == 'closest_approach_m' and isinstance(want[key], float) \
+                    and math.isnan(want[key]):
+                continue           # the old loop did not measure it
+            assert got[key] == want[key], (job.label, got['room'], key)

@@ -194,7 +194,7 @@ def test_no_core_imports_the_node_layer():
 
 def test_the_walk_sees_a_relative_import_of_the_node_layer():
     here = os.path.join(ROOT, 'delfly_avoid', 'sim')
-    src = 'from .. import params as P\nfrom ..nodes.common import run\n'
+    src = 'from ..base import params as P\nfrom ..nodes.common import run\n'
     path = os.path.join(os.environ.get('TMPDIR', '/tmp'), f'walk_{os.getpid()}.py')
     with open(path, 'w') as f:
         f.write(src)

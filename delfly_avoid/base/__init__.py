@@ -13,7 +13,9 @@
 # limitations under the License.
 
 """
-Small plumbing, below everything: parameter rows (:mod:`.spec`) and the index of every
+Small plumbing, below everything.
+
+Parameter rows (:mod:`.spec`) and the index of every
 node's rows (:mod:`.params`), config dataclasses from parameters (:mod:`.configs`),
 plug-in registries (:mod:`.plugins`), capped and atomic JSON files (:mod:`.jsonfiles`),
 rosbag2 bags (:mod:`.bagfiles`), the config folder (:mod:`.paths`), rate gates and

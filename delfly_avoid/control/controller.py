@@ -109,6 +109,18 @@ class RudderController:
         """Return the newest entropy with a stamp in [stamp - input_timeout, stamp]."""
         return self.sync.entropy_for(stamp)
 
+    def detects(self, t):
+        """
+        Return the cues that fire on the image due at t, as a detection would (no turn).
+
+        The same synchroniser and policy calls as :meth:`step`'s: the image that
+        :meth:`.sync.ImageSync.next_image` hands on at ``t`` (s), judged by the policy's
+        ``detects`` (which keeps what it keeps between images); [] when none is due. For
+        the evaluation of recorded sequences (``evaluation/sequences.compute_cues``).
+        """
+        image = self.sync.next_image(t)
+        return [] if image is None else list(self.policy.detects(image))
+
     def step(self, t):
         """
         Advance to time t and decide (a new detection only on a new image).

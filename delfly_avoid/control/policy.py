@@ -65,6 +65,9 @@ class Policy(Protocol):
     def decide(self, t, image):
         """Return the Decision at time t (s) for the image due now, or None if none is."""
 
+    def detects(self, image) -> list:
+        """Return the cues that fire on an image as a detection would, starting no turn."""
+
     def counters(self) -> dict:
         """Return the policy's counters by name (``turns`` and ``gate_blocks`` at least)."""
 

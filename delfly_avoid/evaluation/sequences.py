@@ -274,8 +274,9 @@ def compute_cues(seq, dictionary, flow_config=None, samples=100, seed=0):
         Per-frame arrays by FRAME_COLUMNS: t, ttc_true (s), distance (m, NaN where not
         known), tau, tau_sigma (s), yaw_rate (rad/s), entropy_all, entropy_s100 (bit), and
         shipped_fires: 1 where the shipped controller's detection fires on the frame,
-        whatever its form (``Policy.detects`` of the default policy with its defaults,
-        fed frame by frame as the in-process engine feeds it), else 0.
+        whatever its form (``RudderController.detects``: the flight's synchroniser and
+        the default policy with its defaults, fed frame by frame as the in-process engine
+        feeds it), else 0.
 
     """
     from ..control import ControlConfig, RudderController
@@ -298,9 +299,7 @@ def compute_cues(seq, dictionary, flow_config=None, samples=100, seed=0):
         cols['entropy_s100'][k] = appearance.entropy
         feed(shipped, float(t), 'optic_flow', flow.output(gray, est))
         feed(shipped, float(t), 'appearance', appearance)
-        image = shipped.sync.next_image(float(t))
-        cols['shipped_fires'][k] = float(bool(image is not None and
-                                              shipped.policy.detects(image)))
+        cols['shipped_fires'][k] = float(bool(shipped.detects(float(t))))
     n = len(seq.frames)
     return {'source': [seq.source] * n, 'sequence': [seq.name] * n,
             'frame': np.asarray(seq.numbers), 'file': list(seq.files), 't': seq.t,

@@ -13,7 +13,9 @@
 # limitations under the License.
 
 """
-The MAVLink link to the ground-station radio (:mod:`.mavlink`, pymavlink): the rudder
+The MAVLink link to the ground-station radio.
+
+:mod:`.mavlink` (pymavlink): the rudder
 command as RC override or manual control, heartbeat, release to the pilot, signing.
 
 May import ``base`` only. No rclpy.

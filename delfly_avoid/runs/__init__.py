@@ -18,15 +18,17 @@ The flight library: one job record, flying many flights, Ctrl-C, the per-room ra
 Every command-line tool and probe flies its flights through here: :class:`FlightJob`
 (one flight to fly), :func:`fly_job` (one, in-process), :func:`fly_many` and
 :func:`fly_ordered` (many, on a process pool or a Dask client; Ctrl-C keeps what
-finished: :mod:`.pool`), and the figures of a set of flights, :func:`rates` and
+finished: :mod:`.pool`), the oracles' flights (:mod:`.oracles`: an oracle is a job's
+pilot, fed the truth), and the figures of a set of flights, :func:`rates` and
 :func:`per_room` (``sim/metrics.py``).
 
 May import ``sim`` and everything below it; only the tools import it. No rclpy.
 """
 
 from .jobs import FlightJob, fly_job, fly_many, fly_ordered
+from .oracles import fly_oracle, oracle_jobs
 from .pool import fly_on_pool, install_worker, WORKER
 from ..sim.metrics import per_room, rates
 
-__all__ = ['FlightJob', 'fly_job', 'fly_many', 'fly_on_pool', 'fly_ordered', 'install_worker',
-           'per_room', 'rates', 'WORKER']
+__all__ = ['FlightJob', 'fly_job', 'fly_many', 'fly_on_pool', 'fly_oracle', 'fly_ordered',
+           'install_worker', 'oracle_jobs', 'per_room', 'rates', 'WORKER']

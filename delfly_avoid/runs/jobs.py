@@ -17,7 +17,8 @@ Flight jobs, and flying many of them on processes or on Dask.
 
 * :class:`FlightJob` is the one record of a flight to fly: room, seed, duration, the
   rudder_controller parameters, the cues, the degradation; what a tool calls it (its
-  room's name, its row's label, its output folder); a probe's estimate hook;
+  room's name, its row's label, its output folder); who pilots it (the package's
+  camera and controller, an oracle fed the truth: ``sim/oracle.py``, or a probe's);
 * :func:`fly_job` flies one in-process (``sim/lockstep.py``) and returns its summary and
   its measures (metres flown, circling share: ``Flight.measures``): the unit of work a
   process-pool worker or a Dask worker runs;
@@ -53,20 +54,21 @@ class FlightJob:
     label: str = ''              # the row it belongs to (batch: controller and cues)
     folder: str = ''             # where a flight through the nodes writes its output
     events: bool = False         # the summary carries the turns, at sim time from 0
-    estimate_hook: object = None  # a probe's picklable hook (sim.lockstep.fly)
+    pilot: object = None         # a picklable callable of the FlightConfig giving its
+    #                              pilot (sim.lockstep.Pilot); None: the camera's
 
     @property
     def config(self):
         """Return the in-process flight's FlightConfig."""
         return FlightConfig(room=self.room, seed=self.seed, duration=self.duration,
                             degradation=self.degradation, control=dict(self.control),
-                            cues=self.cues, lens=self.lens)
+                            cues=self.cues, lens=self.lens, pilot=self.pilot)
 
 
 def fly_job(job):
     """Fly one job in-process (lock-step); return its summary, the seed included."""
     from ..sim.lockstep import fly
-    f = fly(job.config, job.estimate_hook)
+    f = fly(job.config)
     summary = {**f.summary(), **f.measures(), 'seed': job.seed}
     if job.events:
         summary['events'] = [{**e, 't': e['stamp']} for e in f.turns]

@@ -13,28 +13,32 @@
 # limitations under the License.
 
 """
-Lock-step closed loop: the same cores the nodes run, stepped frame by frame without ROS.
+The flight loop: one simulated flight, frame by frame, without ROS, whoever pilots it.
 
-Every camera frame: render -> degrade -> optic flow (every frame) and texton entropy
-(13 Hz, on frame times) -> the cue table's cues (``cues.feed``: the ``compute`` of every
-row, as the nodes publish them) -> rudder controller -> vehicle, with the command
-applied from the next frame on (one frame of latency, as over the radio). Deterministic
-for a seed, and faster than real time; it gives the same turns as the nodes in lock-step
-(a test).
-No rclpy.
+Every frame the pilot (:class:`Pilot`) sees the world and gives a rudder command; the
+vehicle flies it from the next frame on (one frame of latency, as over the radio), a
+collision relaunches it (:class:`~.world.World`), and the frame's pose, truth, cues and
+command are recorded. The package's pilot, :class:`CameraPilot`, runs the same cores the
+nodes run: render -> degrade -> optic flow (every frame) and texton entropy (13 Hz, on
+frame times) -> the cue table's cues (``cues.feed``: the ``compute`` of every row, as the
+nodes publish them) -> rudder controller, its command sent over the radio (an RC
+override's whole microseconds); it gives the same turns as the nodes in lock-step (a
+test). An oracle (:mod:`.oracle`) is a pilot fed the truth, flown by this same loop.
+Deterministic for a seed, and faster than real time. No rclpy.
 """
 
 from dataclasses import dataclass, field
 import functools
 import math
 import os
+from typing import Protocol
 
 import numpy as np
 
 from .mav_vehicle import over_the_radio
 from .metrics import circling_fraction, distance_flown, FreeFloor, turning_fraction
 from .vehicle import VehicleConfig
-from .world import load_room, World
+from .world import load_room, Room, World
 from ..base.timing import RateGate
 from ..control import ControlConfig, RudderController
 from ..control.config import CUES
@@ -49,7 +53,7 @@ from ..vision.textons import default_dictionary_path, TextonConfig, TextonDictio
 class FlightConfig:
     """One simulated flight."""
 
-    room: str = 'office'
+    room: str = 'office'      # a name, a room file or a generated spec (or a Room)
     duration: float = 60.0
     seed: int = 1
     degradation: float = 0.5
@@ -60,6 +64,8 @@ class FlightConfig:
     control: dict = field(default_factory=dict)       # overrides of rudder_controller params
     flow: dict = field(default_factory=dict)          # overrides of optic_flow params
     samples: int = TextonConfig.samples
+    pilot: object = None      # who flies it: a callable of this config giving a Pilot
+    #                           (None: the package's CameraPilot; an oracle: sim/oracle.py)
 
 
 @dataclass
@@ -139,79 +145,130 @@ def cue_cores(cfg):
     return flow, tex, RateGate(tex_cfg.rate_hz), tex_cfg.half_samples, ctl
 
 
-def fly(cfg, estimate_hook=None):
+class Pilot(Protocol):
+    """
+    Who flies a flight: sees the world each frame and gives the rudder command.
+
+    ``sees``: it needs the camera's frames (``World.frame``; else the world is not
+    rendered); ``radio``: its command goes over the radio (an RC override's whole
+    microseconds) rather than straight to the vehicle.
+    """
+
+    sees: bool
+    radio: bool
+
+    def step(self, world, t):
+        """Return (command, turning, event dict or None, {cue: value}) for the frame at t (s)."""
+
+    def relaunched(self):
+        """Take the relaunch after a collision (what the pilot can know of it)."""
+
+
+class CameraPilot:
+    """
+    The package's pilot: the camera's cues, as the nodes compute them, and the controller.
+
+    The cores of the nodes with their defaults and the flight's overrides
+    (:func:`cue_cores`); no controller when the cue selection flies without one (the
+    rudder stays centred).
+    """
+
+    sees = True
+    radio = True
+
+    def __init__(self, cfg):
+        self.flow, self.tex, self.gate, self.half_samples, self.ctl = cue_cores(cfg)
+        self.entropy, self.halves = math.nan, (math.nan, math.nan)
+        self.command, self.turning = 0.0, False
+
+    def estimate(self, world, t):
+        """Return the optic flow's estimate of the newest frame."""
+        return self.flow.update(world.frame, t)
+
+    def step(self, world, t):
+        """Return this frame's command, turn state, new turn's event and cues."""
+        gray = world.frame
+        est = self.estimate(world, t)
+        outputs = [('optic_flow', self.flow.output(gray, est))]
+        if self.gate.due(t):
+            appearance = self.tex.output(gray, self.half_samples)
+            outputs.append(('appearance', appearance))
+            self.entropy, self.halves = appearance.entropy, appearance.halves or self.halves
+        cues = {'tau': est.tau, 'tau_sigma': est.tau_sigma, 'entropy': self.entropy,
+                'yaw_rate': est.yaw_rate, 'tau_left': est.tau_left,
+                'tau_right': est.tau_right, 'entropy_left': self.halves[0],
+                'entropy_right': self.halves[1]}
+        event = None
+        if self.ctl is not None:
+            for source, output in outputs:        # as the nodes send them: cues.feed
+                feed(self.ctl, t, source, output)
+            d = self.ctl.step(t)
+            self.command = 0.0 if d.command is None else d.command
+            self.turning = d.state == TURNING
+            if d.event is not None:
+                event = d.event.as_dict()
+        return self.command, self.turning, event, cues
+
+    def relaunched(self):
+        """
+        Take nothing of it: the nodes cannot know of the catch.
+
+        The optic flow is not reset, as the optic_flow node's is not: both see the same
+        jump in the images and decide the same.
+        """
+
+
+ROW_KEYS = ('t', 'x', 'y', 'yaw', 'yaw_rate_true', 'tti_true', 'distance_ahead', 'clearance',
+            'tau', 'tau_sigma', 'entropy', 'yaw_rate', 'tau_left', 'tau_right', 'entropy_left',
+            'entropy_right', 'command', 'turn_command')
+
+
+def fly(cfg):
     """
     Fly one seeded flight in lock-step, without ROS.
 
     Parameters
     ----------
     cfg : FlightConfig
-        The room, duration (s), seed, degradation, cue selection, frame rate (Hz) and
-        the overrides of the rudder_controller and optic_flow parameters.
-    estimate_hook : callable, optional
-        A probe's hook, never a flight mode: ``estimate_hook(room, vehicle, est)`` returns
-        the optic-flow estimate the flight goes on with (the truth-cue probe,
-        ``tools/bench/truth.py``, replaces cues with the simulator's truth there).
+        The room, duration (s), seed, degradation, cue selection, frame rate (Hz), the
+        overrides of the rudder_controller and optic_flow parameters, and the pilot
+        (the package's camera and controller unless given).
 
     Returns
     -------
     Flight
-        Per-frame rows (time s, pose m and rad, cues, command), the turns started and the
-        collisions; the same seed gives the same flight.
+        Per-frame rows (time s, pose m and rad, truth, cues, command), the turns started
+        and the collisions; the same seed gives the same flight.
 
     """
-    room = cached_room(cfg.room)
+    room = cfg.room if isinstance(cfg.room, Room) else cached_room(cfg.room)
+    pilot = (cfg.pilot or CameraPilot)(cfg)
     world = World(room, cfg.vehicle, seed=cfg.seed, degradation=cfg.degradation, fps=cfg.fps,
-                  lens=camera_lens(cfg.lens))
+                  lens=camera_lens(cfg.lens), render=pilot.sees)
     vehicle = world.vehicle
-    flow, tex, gate, half_samples, ctl = cue_cores(cfg)
     dt = 1.0 / cfg.fps
     n = int(round(cfg.duration * cfg.fps))
-    keys = ('t', 'x', 'y', 'yaw', 'yaw_rate_true', 'tti_true', 'distance_ahead', 'clearance',
-            'tau', 'tau_sigma', 'entropy', 'yaw_rate', 'tau_left', 'tau_right', 'entropy_left',
-            'entropy_right', 'command', 'turn_command')
-    rows = {k: np.full(n, np.nan) for k in keys}
+    rows = {k: np.full(n, np.nan) for k in ROW_KEYS}
     turns, collisions = [], []
-    entropy = math.nan
-    halves = (math.nan, math.nan)
-    command, turning = 0.0, False
     for k in range(n):
         t = k * dt
         s = vehicle.state
-        gray = world.frame
-        est = flow.update(gray, t)
-        if estimate_hook is not None:
-            est = estimate_hook(room, vehicle, est)
-        outputs = [('optic_flow', flow.output(gray, est))]
-        if gate.due(t):
-            appearance = tex.output(gray, half_samples)
-            outputs.append(('appearance', appearance))
-            entropy, halves = appearance.entropy, appearance.halves or halves
+        command, turning, event, cues = pilot.step(world, t)
+        if event is not None:
+            turns.append({**event, 'x': s.x, 'y': s.y})
+        ahead = vehicle.distance_ahead()                 # Vehicle.time_to_impact's, cast once
+        speed = vehicle.config.speed
         rows_k = {'t': t, 'x': s.x, 'y': s.y, 'yaw': s.yaw,
-                  'yaw_rate_true': vehicle.total_yaw_rate(), 'tti_true': vehicle.time_to_impact(),
-                  'distance_ahead': vehicle.distance_ahead(),
-                  'clearance': room.clearance(s.x, s.y), 'tau': est.tau,
-                  'tau_sigma': est.tau_sigma, 'entropy': entropy, 'yaw_rate': est.yaw_rate,
-                  'tau_left': est.tau_left, 'tau_right': est.tau_right,
-                  'entropy_left': halves[0], 'entropy_right': halves[1]}
-        if ctl is not None:
-            for source, output in outputs:        # as the nodes send them: cues.feed
-                feed(ctl, t, source, output)
-            d = ctl.step(t)
-            command = 0.0 if d.command is None else d.command
-            turning = d.state == TURNING
-            if d.event is not None:
-                turns.append({**d.event.as_dict(), 'x': s.x, 'y': s.y})
-        rows_k['command'] = command
-        # a turn's command (0 in straight flight, where a weave may move the rudder)
-        rows_k['turn_command'] = command if turning else 0.0
+                  'yaw_rate_true': vehicle.total_yaw_rate(),
+                  'tti_true': ahead / speed if speed > 0 else math.inf, 'distance_ahead': ahead,
+                  'clearance': room.clearance(s.x, s.y), **cues, 'command': command,
+                  # a turn's command (0 in straight flight, where a weave may move the rudder)
+                  'turn_command': command if turning else 0.0}
         for key, v in rows_k.items():
             rows[key][k] = v
-        # applied from the next frame on, as the vehicle end gets it: an RC override's
-        # whole microseconds
-        collision = world.step(over_the_radio(command))
+        # applied from the next frame on, as the vehicle end gets it
+        collision = world.step(over_the_radio(command) if pilot.radio else command)
         if collision is not None:                        # caught and launched again
-            # optic flow is not reset: the optic_flow node cannot know of the relaunch
-            # either, so both see the same jump in the images and decide the same
             collisions.append({'t': t + dt, 'x': collision['x'], 'y': collision['y']})
+            pilot.relaunched()
     return Flight(room, rows, turns, collisions, cfg)

@@ -290,14 +290,17 @@ class World:
     :meth:`step` flies one camera frame with a rudder command: the vehicle moves (after
     ``start_delay``: the pilot holds it at its launch pose until then), a collision
     relaunches it at the room's start, and the frame of the new pose is rendered and
-    degraded. :attr:`frame` is the newest frame (the first is rendered at t = 0).
+    degraded. :attr:`frame` is the newest frame (the first is rendered at t = 0). With
+    ``render`` False there is no camera and :attr:`frame` is None: a pilot fed the truth
+    (an oracle, :mod:`.oracle`) flies the same vehicle, relaunch and clock blind.
     """
 
     def __init__(self, room, vehicle_config=None, seed=0, degradation=0.5, fps=30.0,
-                 start_delay=0.0, lens=None):
+                 start_delay=0.0, lens=None, render=True):
         self.room = room
-        self.camera = Camera(room, lens=lens)        # None: the DelFly's pinhole
-        self.degradation = Degradation(degradation, seed=seed, frame_rate=fps)
+        self.camera = Camera(room, lens=lens) if render else None   # lens None: the pinhole
+        self.degradation = Degradation(degradation, seed=seed, frame_rate=fps) if render \
+            else None
         self.vehicle = Vehicle(room, vehicle_config, seed=seed)
         self.dt = 1.0 / fps
         self.start_delay = float(start_delay)
@@ -306,7 +309,9 @@ class World:
         self.frame = self.render()
 
     def render(self):
-        """Return the degraded gray camera frame of the vehicle's pose at time t."""
+        """Return the degraded gray camera frame of the vehicle's pose at time t (None blind)."""
+        if self.camera is None:
+            return None
         s = self.vehicle.state
         return self.degradation.apply(self.camera.render(s.x, s.y, s.z, s.yaw), self.t)
 

@@ -42,9 +42,10 @@ import tempfile
 import numpy as np
 
 from ..base.jsonfiles import write_text_atomic
-from ..runs import fly_ordered
+from ..runs import fly_oracle, fly_ordered, oracle_jobs
 from ..sim import generator
 from ..sim.metrics import per_room, rates
+from ..sim.oracle import ORACLES
 
 # the source tree this module is in (a developer's checkout), else the directory it runs in
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -120,15 +121,17 @@ def _fly_batch(study, jobs):
 
 
 def _fly_oracles(study, jobs):
+    """Fly the oracles of a study (its --rooms, --seeds, --duration) through the flight library."""
     from tqdm import tqdm
-    from .bench import oracle
-    from .cli import rooms
-    args = oracle.parser().parse_args(study.args)
-    items = [(spec, seed, args.duration) for spec in rooms(args.rooms).values()
-             for seed in args.seeds]
-    with tqdm(total=len(items), desc='oracle rooms', unit='room') as bar:
-        done = fly_ordered(oracle.fly_room, items, workers=jobs, progress=bar)
-    return [f for room in done for f in room]
+    from .cli import rooms, seeds
+    ap = argparse.ArgumentParser(prog='oracles')
+    ap.add_argument('--rooms', nargs='+', required=True)
+    ap.add_argument('--seeds', type=seeds, default=[1])
+    ap.add_argument('--duration', type=float, default=60.0)
+    args = ap.parse_args(study.args)
+    work = oracle_jobs(list(rooms(args.rooms).values()), args.seeds, args.duration)
+    with tqdm(total=len(work), desc='oracle flights', unit='flight') as bar:
+        return fly_ordered(fly_oracle, work, workers=jobs, progress=bar)
 
 
 def fly(study, jobs=2, folder=FOLDER):
@@ -251,7 +254,6 @@ def oracle_table(flights):
     lines = ['| oracle | collisions / min | ' + ' | '.join(families) + ' | room p90 / worst | '
              'm between collisions | turning | coverage | circling |',
              '|---|---|' + '---|' * len(families) + '---|---|---|---|---|']
-    from .bench.oracle import ORACLES
     known = list(ORACLES)
     labels = sorted(dict.fromkeys(f['label'] for f in flights),
                     key=lambda x: known.index(x) if x in known else len(known))

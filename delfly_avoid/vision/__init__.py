@@ -13,7 +13,9 @@
 # limitations under the License.
 
 """
-What the camera gives, without rclpy: the appearance cue (:mod:`.textons`; the dictionary's
+What the camera gives, without rclpy.
+
+The appearance cue (:mod:`.textons`; the dictionary's
 training apart in :mod:`.som`), the optic flow (:mod:`.optic_flow`, its field geometry in
 :mod:`.flow_geometry`), the camera's lens (:mod:`.lens`), image messages and arrays
 (:mod:`.images`, the only place that knows encodings), what the pilot sees

@@ -22,7 +22,7 @@ Flies the shipped controller in-process (the flights of ``batch --engine inproce
 and measures two things on those flights:
 
 * **The halves against their truth.** On the images where the true halves' nearness
-  (1 / their time-to-impact, :func:`~delfly_avoid.tools.bench.truth.true_halves`, 1/s)
+  (1 / their time-to-impact, :func:`~delfly_avoid.sim.truth.true_halves`, 1/s)
   differs by more than DIFFERENCE and the nearer half is within NEAR_S, the share of
   images where the camera's halves (``tau_left``, ``tau_right``) call the same half
   nearer, in straight flight and in turns (rudder over).
@@ -38,10 +38,10 @@ import sys
 
 import numpy as np
 
-from .truth import true_halves
 from .truth_cues import flight_arguments, flights_of
 from ...runs import FlightJob, fly_many
 from ...sim.lockstep import fly
+from ...sim.truth import true_halves
 
 DIFFERENCE = 0.3            # 1/s: true halves that differ by more than this ...
 NEAR_S = 2.0                # s: ... with the nearer within this: the images judged

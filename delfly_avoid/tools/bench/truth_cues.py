@@ -20,7 +20,8 @@ What each cue's errors cost: the package's controller with optic-flow cues made 
 Every flight is the in-process lock-step flight of ``batch --engine inprocess`` (the
 same camera, texton entropy, controller and vehicle), except that the named optic-flow
 cues are replaced, image by image, by the simulator's truth
-(:func:`delfly_avoid.tools.bench.truth.true_cues`, the flight's estimate hook):
+(:func:`delfly_avoid.sim.truth.true_cues`; the flight's pilot is
+:class:`~delfly_avoid.sim.truth.TruthCues`'):
 ``tau`` (tau_OF on the body's path, sigma_OF 0), ``halves`` (each image half's
 time-to-impact, which the side and the heading memory use), ``yaw`` (the yaw rate, which
 the gate and the memory's headings use); ``none`` flies the cues as they are. The TMG
@@ -36,9 +37,9 @@ import sys
 import numpy as np
 
 from .oracle import markdown
-from .truth import TRUTH_CUES, TruthCues
 from ..cli import controller_settings, rooms as room_specs, seeds as seed_list
 from ...runs import FlightJob, fly_job, fly_ordered, per_room, rates
+from ...sim.truth import TRUTH_CUES, TruthCues
 
 
 def truth_set(text):
@@ -54,7 +55,7 @@ def truth_set(text):
 def table(rooms, seeds, truths, control=None, duration=60.0, jobs=2):
     """Return one row per truth set: collisions a minute (mean, p90, worst room), etc."""
     work = [FlightJob(spec, seed, duration, dict(control or {}),
-                      estimate_hook=TruthCues(truth))
+                      pilot=TruthCues(truth))
             for truth in truths for spec in rooms for seed in seeds]
     results = fly_ordered(fly_job, work, workers=jobs)
     rows, per = [], len(rooms) * len(seeds)

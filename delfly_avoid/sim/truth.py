@@ -13,13 +13,15 @@
 # limitations under the License.
 
 """
-The simulator's truth for the probes, and the hook that flies on true optic-flow cues.
+The simulator's truth, and the pilot that flies the camera's cues with some made true.
 
-The free distance on the body's path, the image halves' true time-to-impact.
+The free distance on the body's path, each image column's true time-to-impact.
 
-:class:`TruthCues` is the estimate hook of :func:`delfly_avoid.sim.lockstep.fly` that
-``bench.truth_cues`` flies with (a probe, never a flight mode: the core flight loop only
-calls a hook it is given); ``bench.oracle`` and ``bench.halves`` measure on the same truth.
+The oracles (:mod:`.oracle`) and the probes (``tools/bench``: truth_cues, halves) measure
+on this truth. :class:`TruthCues` makes the pilot of a flight
+(:func:`delfly_avoid.sim.lockstep.fly`, ``FlightConfig.pilot``) that ``bench.truth_cues``
+flies: the camera's pilot with the named optic-flow cues replaced, image by image, by the
+truth. A probe, never a flight mode of the product.
 """
 
 from dataclasses import dataclass, replace
@@ -27,8 +29,9 @@ import math
 
 import numpy as np
 
-from ...control.polar_map import FULL_VECTORS
-from ...vision.lens import column_bearings, FOV_HORIZONTAL_DEG
+from .lockstep import CameraPilot
+from ..control.polar_map import FULL_VECTORS
+from ..vision.lens import column_bearings, FOV_HORIZONTAL_DEG
 
 
 TRUTH_CUES = ('tau', 'halves', 'yaw', 'columns')
@@ -99,15 +102,28 @@ def true_cues(room, vehicle, which, columns=PROFILE_COLUMNS):
     return out
 
 
-@dataclass(frozen=True)
-class TruthCues:
-    """The estimate hook that replaces the optic-flow cues in ``which`` by the truth."""
+class TruthCuesPilot(CameraPilot):
+    """The camera's pilot with the optic-flow cues in ``which`` made true (TRUTH_CUES)."""
 
-    which: tuple
+    def __init__(self, cfg, which):
+        super().__init__(cfg)
+        self.which = tuple(which)
 
-    def __call__(self, room, vehicle, est):
-        """Return ``est`` with the cues named in :attr:`which` made true."""
+    def estimate(self, world, t):
+        """Return the optic flow's estimate with the cues named in :attr:`which` made true."""
+        est = super().estimate(world, t)
         if not self.which:
             return est
         columns = len(est.tau_columns) or PROFILE_COLUMNS
-        return replace(est, **true_cues(room, vehicle, self.which, columns))
+        return replace(est, **true_cues(world.room, world.vehicle, self.which, columns))
+
+
+@dataclass(frozen=True)
+class TruthCues:
+    """The (picklable) pilot of a flight on partly true cues: ``TruthCues(which)(cfg)``."""
+
+    which: tuple
+
+    def __call__(self, cfg):
+        """Return the flight's pilot (:class:`TruthCuesPilot`)."""
+        return TruthCuesPilot(cfg, self.which)
