@@ -107,7 +107,7 @@
     appearance_rate_hz: 0.0
     # The camera's horizontal field of view, as optic_flow's fov_horizontal_deg: the bearings the image halves look along (the heading memory keeps them there). [deg]
     fov_horizontal_deg: 61.3
-    # The avoidance policy: paper = fig. 6 exactly: the thresholds and the open-loop turn_sequence of paper.*; adaptive = the same cues on thresholds of its own, more detections (a near or a plain image half, optic flow lost) and a full-rudder turn that lasts while the view is not clear, away from the side seen nearer at the headings of the last seconds (turn_direction memory, as shipped), or fixed, or away from the nearer image half; the adaptive.* parameters (docs/control.md).
+    # The avoidance policy: paper = fig. 6 exactly: the thresholds and the open-loop turn_sequence of paper.*; adaptive = the same cues on thresholds of its own, more detections (a near or a plain image half, optic flow lost) and a full-rudder turn that lasts while the view is not clear, away from the side seen nearer at the headings of the last seconds (side_rule memory, as shipped), or fixed, or away from the nearer image half; the adaptive.* parameters (docs/control.md).
     controller: "adaptive"
     paper:
       # Detection when 0 <= tau_OF < tau_max ... The default is calibrated with entropy_threshold (the calibration record: tau* = 2 s, FPR <= 0.2, sigma held at the paper's 2 s); the paper: 2 s (config/paper_literal.yaml). [s]
@@ -129,46 +129,16 @@
       entropy_threshold: 2.557
       # Adaptive: a detection starts a turn only when |yaw rate| is below this, or within adaptive.chain_window_s after a turn. [deg/s]
       yaw_rate_gate_deg_s: 34.08
-      # Adaptive: detection also when the nearer image half's time-to-impact is below this (a wall beside the path); 0 = off. [s]
-      half_tau_max: 1.19
-      # Adaptive: detection also when the TMG entropy of an image half (appearance/halves) is below this and below the other half's by adaptive.side_entropy_margin (a plain surface close up on one side); 0 = off. [bit]
-      half_entropy_threshold: 0.0
-      # Adaptive: detection also when the optic flow has given no estimate (too few features tracked: a textureless surface filling the view) for this long, on the images' capture stamps; 0 = off. [s]
-      flow_lost_s: 0.133
-      # Adaptive: away = turn away from the nearer image half; right = always right, as the paper; open = to the side that has looked more open (both cues, averaged over adaptive.side_window_s); memory = away from the side seen nearer at the headings of the last adaptive.memory_s (out of view too); map = towards open space on the nearness map round the MAV, the turn ending there (adaptive.map_*).
-      turn_direction: "memory"
+      # Adaptive: which way a turn goes, a side rule (control/sides.py): away = turn away from the nearer image half; right = always to the right, as the paper; open = to the side that has looked more open (both cues, averaged); memory = away from the side seen nearer at the headings of the last seconds; map = towards open space on the nearness map around the MAV (the turn ends there).
+      side_rule: "memory"
       # Adaptive: the halves choose the side only when the nearer one is nearer than this; else the turn keeps the last side. [s]
       side_tau_max: 0.753
       # Adaptive: the halves choose the side only when their nearness (1 / tau) differs by more than this. [1/s]
       side_margin: 0.1
-      # Adaptive: appearance halves that differ by more than this: the plainer one can fire (adaptive.half_entropy_threshold) and, where the optic-flow halves do not choose, the turn goes away from it. [bit]
+      # Adaptive: appearance halves that differ by more than this: the plainer one can fire (adaptive.half_appearance.entropy_threshold) and, where the optic-flow halves do not choose, the turn goes away from it. [bit]
       side_entropy_margin: 2.0
       # Adaptive: a turn that starts within this of the last one's end keeps its side. [s]
       side_memory_s: 1.073
-      # Adaptive, turn_direction open: the time constant of the average of the side evidence over the recent images. [s]
-      side_window_s: 1.0
-      # Adaptive, turn_direction open: the weight of the TMG difference of the halves against their nearness difference; 0 = optic flow alone. [1/(s bit)]
-      side_entropy_weight: 0.5
-      # Adaptive, turn_direction memory: how long the image halves' nearness is kept by the heading they looked at (the yaw rate integrated on the capture stamps). [s]
-      memory_s: 4.0
-      # Adaptive, turn_direction memory: the turn goes away from the side whose headings, up to this far off the heading of now, were seen nearer (mean nearness, by more than adaptive.side_margin); else as away. [deg]
-      memory_sector_deg: 90.0
-      # Adaptive, turn_direction map: the bins of the nearness map round the MAV. [deg]
-      map_bin_deg: 5.0
-      # Adaptive, turn_direction map: how long a bin out of view is kept (its confidence falling to 0 over it). [s]
-      map_keep_s: 6.0
-      # Adaptive, turn_direction map: a bin whose time-to-impact is above this is free. [s]
-      map_free_s: 3.0
-      # Adaptive, turn_direction map: the narrowest run of free bins a turn ends pointing into. [deg]
-      map_valley_deg: 20.0
-      # Adaptive, turn_direction map: the longest turn (in place of adaptive.turn_max_s). [s]
-      map_turn_max_s: 6.0
-      # Adaptive, turn_direction map: what was seen is held where it was and moves with the flight (dead reckoning in seconds of flight); false: each bin keeps its heading.
-      map_moving: false
-      # Adaptive: a fused detector's file (train_detector; 'default' = the packaged one): detection also when its probability of a wall within its horizon is at least adaptive.detector_threshold; '' = off.
-      detector_file: ""
-      # Adaptive: the fused detector's probability threshold; 0 = the file's own.
-      detector_threshold: 0.0
       # Adaptive: |rudder command| of a turn (paper: 0.8).
       turn_command: 1.0
       # Adaptive: every turn lasts at least this ... [s]
@@ -193,6 +163,43 @@
       weave_command: 0.0
       # Adaptive, active looking: the weave's period. [s]
       weave_period_s: 4.0
+      open:
+        # Adaptive, side rule open: the time constant of the average of the side evidence over the recent images. [s]
+        window_s: 1.0
+        # Adaptive, side rule open: the weight of the TMG difference of the halves against their nearness difference; 0 = optic flow alone. [1/(s bit)]
+        entropy_weight: 0.5
+      memory:
+        # Adaptive, side rule memory: how long the image halves' nearness is kept by the heading they looked at (the yaw rate integrated on the capture stamps). [s]
+        keep_s: 4.0
+        # Adaptive, side rule memory: the turn goes away from the side whose headings, up to this far off the heading of now, were seen nearer (mean nearness, by more than adaptive.side_margin); else as away. [deg]
+        sector_deg: 90.0
+      map:
+        # Adaptive, side rule map: the bins of the nearness map round the MAV. [deg]
+        bin_deg: 5.0
+        # Adaptive, side rule map: how long a bin out of view is kept (its confidence falling to 0 over it). [s]
+        keep_s: 6.0
+        # Adaptive, side rule map: a bin whose time-to-impact is above this is free. [s]
+        free_s: 3.0
+        # Adaptive, side rule map: the narrowest run of free bins a turn ends pointing into. [deg]
+        valley_deg: 20.0
+        # Adaptive, side rule map: the longest turn to a valley or round (in place of adaptive.turn_max_s). [s]
+        turn_max_s: 6.0
+        # Adaptive, side rule map: what was seen is held where it was and moves with the flight (dead reckoning in seconds of flight); false: each bin keeps its heading.
+        moving: false
+      learned:
+        # Adaptive: a fused detector's file (train_detector; 'default' = the packaged one): detection also when its probability of a wall within its horizon is at least adaptive.learned.threshold; '' = off.
+        file: ""
+        # Adaptive: the fused detector's probability threshold; 0 = the file's own.
+        threshold: 0.0
+      half:
+        # Adaptive: detection also when the nearer image half's time-to-impact is below this (a wall beside the path); 0 = off. [s]
+        tau_max: 1.19
+      flow_lost:
+        # Adaptive: detection also when the optic flow has given no estimate (too few features tracked: a textureless surface filling the view) for this long, on the images' capture stamps; 0 = off. [s]
+        after_s: 0.133
+      half_appearance:
+        # Adaptive: detection also when the TMG entropy of an image half (appearance/halves) is below this and below the other half's by adaptive.side_entropy_margin (a plain surface close up on one side); 0 = off. [bit]
+        entropy_threshold: 0.0
 
 /**/mavlink_bridge:
   ros__parameters:

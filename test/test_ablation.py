@@ -31,8 +31,8 @@ def test_each_variant_changes_one_ingredient_against_the_shipped_controller():
         # every variant flies something other than the shipped value of what it changes
         assert changed and all(d[k] != v for k, v in changed.items()), label
     by_key = {k: v for _, c in rows[1:-1] for k, v in c.items() if k != 'controller'}
-    assert by_key['adaptive.turn_direction'] != d['adaptive.turn_direction']
+    assert by_key['adaptive.side_rule'] != d['adaptive.side_rule']
     assert (by_key['adaptive.chain_window_s'] > 0) == (d['adaptive.chain_window_s'] == 0)
-    assert (by_key['adaptive.half_entropy_threshold'] > 0) == \
-        (d['adaptive.half_entropy_threshold'] == 0)
+    assert (by_key['adaptive.half_appearance.entropy_threshold'] > 0) == \
+        (d['adaptive.half_appearance.entropy_threshold'] == 0)
     assert by_key['adaptive.turn_max_s'] == d['adaptive.turn_min_s']

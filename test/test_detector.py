@@ -135,14 +135,15 @@ def test_unreadable_files_are_refused_with_the_reason(tmp_path):
 def test_the_controller_refuses_a_bad_detector_file_and_names_it(tmp_path):
     path = tmp_path / 'bad.json'
     path.write_text('{"format": "delfly_avoid.fused_detector", "version": 7}')
-    cfg = ControlConfig.of('adaptive', detector_file=str(path))
-    assert cfg.check().startswith('adaptive.detector_file: ') and 'version 7' in cfg.check()
-    assert ControlConfig.of('adaptive', detector_file='').check() is None
+    cfg = ControlConfig.of('adaptive', **{'learned.file': str(path)})
+    assert cfg.check().startswith('adaptive.learned.file: ') and 'version 7' in cfg.check()
+    assert ControlConfig.of('adaptive', **{'learned.file': ''}).check() is None
 
 
 # the adaptive policy with its own rule off: only the fused detector can start a turn
-RULE_OFF = {'turn_direction': 'right', 'tau_max': 0.0, 'entropy_threshold': 0.0,
-            'half_tau_max': 0.0, 'half_entropy_threshold': 0.0, 'flow_lost_s': 0.0,
+RULE_OFF = {'side_rule': 'right', 'tau_max': 0.0, 'entropy_threshold': 0.0,
+            'half.tau_max': 0.0, 'half_appearance.entropy_threshold': 0.0,
+            'flow_lost.after_s': 0.0,
             'turn_min_s': 0.5, 'turn_max_s': 0.5, 'yaw_rate_gate_deg_s': 12.0}
 
 
@@ -169,12 +170,13 @@ def test_a_detector_that_fires_on_a_falling_tmg_turns_where_the_rule_is_off(tmp_
     det.save(str(path))
     assert fly_entropy_ramp(ControlConfig.of('adaptive', **RULE_OFF)) == []
     events = fly_entropy_ramp(ControlConfig.of('adaptive', **RULE_OFF,
-                                               detector_file=str(path)))
+                                               **{'learned.file': str(path)}))
     assert events and all(e.cues == ['learned'] for e in events)
     # the average lags the ramp: it reaches 2.5 bit 0.5 s after TMG itself (1.5 s)
     assert events[0].stamp == pytest.approx(2.0, abs=1 / 30 + 1e-9)
-    later = fly_entropy_ramp(ControlConfig.of('adaptive', **RULE_OFF, detector_file=str(path),
-                                              detector_threshold=0.9))
+    later = fly_entropy_ramp(ControlConfig.of('adaptive', **RULE_OFF,
+                                              **{'learned.file': str(path),
+                                                 'learned.threshold': 0.9}))
     assert later[0].stamp > events[0].stamp + 0.2          # a higher threshold fires later
 
 
@@ -238,5 +240,5 @@ def test_the_tool_fits_on_flights_and_writes_a_file_the_controller_takes(tmp_pat
     # flown straight into the walls: both labels, and the near ones told from the far
     assert made['training']['near'] > 30 and made['training']['auc'] > 0.8
     assert made['training']['false_alarm_rate'] <= 0.06 and 'validation' in made
-    assert ControlConfig.of('adaptive', detector_file=str(out)).check() is None
+    assert ControlConfig.of('adaptive', **{'learned.file': str(out)}).check() is None
     assert 'threshold' in p.stdout

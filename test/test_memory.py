@@ -95,9 +95,9 @@ def fly_past_a_wall(direction, wall_on):
     (the wall's side) and 2 s (the other, a second wall ahead of the new heading); then
     tau_OF 1 s fires. Returns the event.
     """
-    ctl = RudderController(adaptive(turn_direction=direction, side_margin=0.05,
-                                    side_tau_max=100.0, memory_s=5.0,
-                                    memory_sector_deg=90.0))
+    ctl = RudderController(adaptive(side_rule=direction, side_margin=0.05,
+                                    side_tau_max=100.0,
+                                    **{'memory.keep_s': 5.0, 'memory.sector_deg': 90.0}))
     away = -1.0 if wall_on == 'left' else 1.0           # the yaw away from the wall
     for t in np.arange(61) / 30:
         yaw, sides = 0.0, (0.6, 8.0)
@@ -132,7 +132,7 @@ def test_memory_turns_away_from_a_wall_turned_away_from_before(wall_on, turn):
 
 
 def test_memory_with_too_little_seen_turns_as_away():
-    ctl = RudderController(adaptive(turn_direction='memory', side_tau_max=100.0))
+    ctl = RudderController(adaptive(side_rule='memory', side_tau_max=100.0))
     ctl.update('flow_halves', 0.0, (0.5, 5.0))
     ctl.update('flow', 0.0, (1.0, 0.3, 0.0))
     ctl.update('appearance', 0.0, (4.0,))

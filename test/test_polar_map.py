@@ -82,7 +82,8 @@ def test_a_wall_on_the_left_escapes_to_the_right():
     m.add(image(0.0, [5.0, 5.0, 2.0, 0.8, 0.5]))          # the left columns near
     escape = m.escape()
     assert -180 * DEG < escape < -90 * DEG                 # behind and to the right
-    rule = Map(ControlConfig().adaptive)
+    cfg = ControlConfig().adaptive
+    rule = Map(cfg, cfg.plugins['map'])
     rule.observe(image(0.0, [5.0, 5.0, 2.0, 0.8, 0.5]))
     rule.at_turn_start()
     assert rule.choose(None, 0) == (-1, 'map')           # the free valley on the right
@@ -91,7 +92,7 @@ def test_a_wall_on_the_left_escapes_to_the_right():
 def test_a_dead_end_turns_round_and_a_side_opening_ends_the_turn_there():
     cfg = ControlConfig().adaptive
     # a dead end: near ahead, and on both sides (seen by yawing left, then right)
-    rule = Map(cfg)
+    rule = Map(cfg, cfg.plugins['map'])
     t = 0.0
     for yaw in [0.0] + [math.pi] * 10 + [-math.pi] * 20 + [math.pi] * 10:
         rule.observe(image(t, [0.8] * 5, yaw_rate=yaw))
@@ -105,7 +106,7 @@ def test_a_dead_end_turns_round_and_a_side_opening_ends_the_turn_there():
     rule.map.heading = -181 * DEG
     assert not rule.goes_on(None, False, -1)
     # the same with the right side open: the turn ends once it points there
-    rule = Map(cfg)
+    rule = Map(cfg, cfg.plugins['map'])
     t = 0.0
     profile = {0: [0.8] * 5}
     for k, yaw in enumerate([0.0] + [-math.pi] * 15 + [math.pi] * 15):
@@ -124,7 +125,7 @@ def test_a_dead_end_turns_round_and_a_side_opening_ends_the_turn_there():
 
 
 def test_the_map_rule_flies_through_the_controller():
-    cfg = ControlConfig.from_params({'adaptive.turn_direction': 'map'})
+    cfg = ControlConfig.from_params({'adaptive.side_rule': 'map'})
     ctl = RudderController(cfg)
     assert ctl.policy.needs >= {'flow_columns', 'flow_halves'}
     bearings = column_bearings(5)
@@ -178,7 +179,9 @@ def test_what_comes_into_view_again_overwrites_the_moving_maps_points():
     ahead = np.abs(bearing) < 25 * DEG
     # only the new points are left in the view (range 8 / cos b, less the 1/30 s flown)
     assert np.nanmax(near[ahead]) < 1 / 7.5
-    rule = Map(ControlConfig().adaptive.__class__(map_moving=True))
+    cfg = ControlConfig.of('adaptive', **{'map.moving': True}).adaptive
+    rule = Map(cfg, cfg.plugins['map'])
     assert isinstance(rule.map, MovingMap)
-    rule.configure(ControlConfig().adaptive)
+    default = ControlConfig().adaptive
+    rule.configure(default, default.plugins['map'])
     assert not isinstance(rule.map, MovingMap)

@@ -30,7 +30,8 @@ import random
 
 from cue_streams import CONFIGS, deliveries, digest, replay
 from delfly_avoid.base.spec import Param
-from delfly_avoid.control import ControlConfig, detect, RudderController, SideRule
+from delfly_avoid.control import (ControlConfig, detect, Detection, HALF_CUES, Range,
+                                  RudderController, SideRule)
 from delfly_avoid.control.paper import PaperConfig
 from delfly_avoid.vision.optic_flow import OpticFlow
 import numpy as np
@@ -40,13 +41,14 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 RECORD = json.load(open(os.path.join(HERE, 'data', 'paper_decisions.json')))
 # the adaptive policy set to turn exactly as fig. 6 does (on fig. 6's thresholds), every
 # ingredient off: the tests switch on what they test, whatever the tuned defaults are
-AS_PAPER = {'turn_direction': 'right', 'turn_min_s': 1.5, 'turn_max_s': 1.5,
+AS_PAPER = {'side_rule': 'right', 'turn_min_s': 1.5, 'turn_max_s': 1.5,
             'chain_window_s': 0.0, 'turn_command': 0.8, 'tau_max': PaperConfig.tau_max,
             'tau_sigma_max': PaperConfig.tau_sigma_max,
             'entropy_threshold': PaperConfig.entropy_threshold, 'yaw_rate_gate_deg_s': 12.0,
-            'half_tau_max': 0.0,
-            'half_entropy_threshold': 0.0, 'side_entropy_margin': 1.0, 'side_tau_max': 100.0,
-            'side_margin': 0.0, 'side_memory_s': 0.0, 'flow_lost_s': 0.0}
+            'half.tau_max': 0.0,
+            'half_appearance.entropy_threshold': 0.0, 'side_entropy_margin': 1.0,
+            'side_tau_max': 100.0, 'side_margin': 0.0, 'side_memory_s': 0.0,
+            'flow_lost.after_s': 0.0}
 
 
 def paper(**kw):
@@ -100,7 +102,7 @@ def _images(n=2000, seed=7):
 
 @pytest.mark.parametrize('cfg', [paper(tau_max=2.0, entropy_threshold=2.2,
                                        turn_durations=(0.2,)),
-                                 adaptive(turn_direction='away', turn_min_s=0.2,
+                                 adaptive(side_rule='away', turn_min_s=0.2,
                                           turn_max_s=0.2, tau_max=2.0,
                                           entropy_threshold=2.2)],
                          ids=['paper', 'adaptive'])
@@ -143,7 +145,7 @@ def test_reordered_and_dropped_cues_never_mix_images_under_either_policy(cfg):
 
 
 def _sides_events(sides_first, stamps, wait=True):
-    ctl = RudderController(adaptive(turn_direction='away', turn_min_s=0.1, turn_max_s=0.1))
+    ctl = RudderController(adaptive(side_rule='away', turn_min_s=0.1, turn_max_s=0.1))
     # a first image without a wall: until halves have come once, none is waited for
     ctl.update('appearance', 0.5, (4.0,))
     ctl.update('flow', 0.5, (9.0, 0.5, 0.0))
@@ -177,7 +179,7 @@ def test_an_image_waits_for_its_halves_so_the_side_never_depends_on_arrival_orde
 
 def test_halves_never_received_are_not_waited_for():
     """An optic_flow node that sends no halves: the adaptive policy decides without them."""
-    ctl = RudderController(adaptive(turn_direction='away'))
+    ctl = RudderController(adaptive(side_rule='away'))
     ctl.update('appearance', 1.0, (4.0,))
     ctl.update('flow', 1.0, (1.0, 0.5, 0.0))
     d = ctl.step(1.0)
@@ -210,7 +212,7 @@ def first_turn(frames, **kw):
                                              TextonEntropy)
     flow = OpticFlow()
     tex = TextonEntropy(TextonDictionary.load(default_dictionary_path()), 100, seed=1)
-    ctl = RudderController(adaptive(turn_direction='away', side_tau_max=100.0, **kw))
+    ctl = RudderController(adaptive(side_rule='away', side_tau_max=100.0, **kw))
     for gray, t, _ in frames:
         est = flow.update(gray, t)
         ctl.update('flow_halves', t, (est.tau_left, est.tau_right))
@@ -272,7 +274,7 @@ def test_a_plain_surface_close_on_one_side_fires_and_turns_the_mav_away(side):
                               wall(2.2, 0.45 * s, -3.0, 0.45 * s, texture='plain')]}
     # heading 12 deg toward the plain face: it closes in on that side only
     frames = fly_straight(room, yaw_deg=12.0 * s, seconds=4.0)
-    d = first_turn(frames, half_entropy_threshold=2.4, side_entropy_margin=0.8,
+    d = first_turn(frames, **{'half_appearance.entropy_threshold': 2.4}, side_entropy_margin=0.8,
                    tau_max=0.1, entropy_threshold=0.0)     # the paper's rule stays quiet
     assert d is not None and 'half_appearance' in d.event.cues, d
     away = 'right' if side == 'left' else 'left'
@@ -289,7 +291,7 @@ def test_a_cupboard_face_ahead_that_optic_flow_cannot_track_fires_when_the_flow_
     Head-on at a wall of cupboard doors, the optic flow is lost long before it is reached.
 
     On the clean camera, from about 2 m on, too few of its corners are tracked for an
-    estimate (tau_OF NaN). With flow_lost_s the turn starts there; without it, the (here
+    estimate (tau_OF NaN). With flow_lost.after_s the turn starts there; without it, the (here
     quiet) paper rule never fires. (Through the DelFly degradation, 0.5, the sensor noise
     gives Lucas-Kanade enough to track all the way: the flow is lost on none of the frames.)
     """
@@ -301,7 +303,7 @@ def test_a_cupboard_face_ahead_that_optic_flow_cannot_track_fires_when_the_flow_
         if not math.isfinite(flow.update(gray, t).tau):
             lost.append(tti * 0.6)                        # m from the wall
     assert len(lost) > 30 and 1.3 < lost[1] < 2.3         # lost[0]: the first frame
-    d = first_turn(frames, flow_lost_s=lost_s, tau_max=0.1, entropy_threshold=0.0)
+    d = first_turn(frames, **{'flow_lost.after_s': lost_s}, tau_max=0.1, entropy_threshold=0.0)
     if lost_s == 0.0:
         assert d is None
     else:
@@ -312,7 +314,7 @@ def test_a_cupboard_face_ahead_that_optic_flow_cannot_track_fires_when_the_flow_
 
 
 def test_flow_lost_fires_only_after_a_run_of_images_without_an_estimate_this_long():
-    ctl = RudderController(adaptive(flow_lost_s=0.1, turn_min_s=0.2, turn_max_s=1.0,
+    ctl = RudderController(adaptive(**{'flow_lost.after_s': 0.1}, turn_min_s=0.2, turn_max_s=1.0,
                                     tau_max=0.1))
     taus = [9.0] + [math.nan] * 2 + [9.0] + [math.nan] * 3 + [math.nan] * 40
     events, commands = [], []
@@ -333,7 +335,8 @@ def test_flow_lost_fires_only_after_a_run_of_images_without_an_estimate_this_lon
 
 
 def test_both_halves_plain_is_a_wall_that_fills_the_view_not_a_side():
-    ctl = RudderController(adaptive(half_entropy_threshold=0.6, side_entropy_margin=1.0))
+    ctl = RudderController(adaptive(**{'half_appearance.entropy_threshold': 0.6},
+                                    side_entropy_margin=1.0))
     for t, halves in ((0.0, (0.2, 0.3)), (1.0, (0.2, 2.5))):
         ctl.update('appearance_halves', t, tuple(halves))
         ctl.update('appearance', t, (4.0,))
@@ -390,7 +393,7 @@ def test_a_clear_threshold_keeps_the_turn_going_until_the_view_looks_open(clear,
 
 def test_the_chain_window_lets_a_wall_still_ahead_start_the_next_turn_to_the_same_side():
     def run(chain):
-        ctl = RudderController(adaptive(turn_direction='away', turn_min_s=0.5,
+        ctl = RudderController(adaptive(side_rule='away', turn_min_s=0.5,
                                         turn_max_s=0.5, chain_window_s=chain))
         events = []
         for t in np.arange(45) / 30:
@@ -410,7 +413,7 @@ def test_the_chain_window_lets_a_wall_still_ahead_start_the_next_turn_to_the_sam
 
 
 def test_a_turn_soon_after_the_last_keeps_its_side_within_the_memory():
-    ctl = RudderController(adaptive(turn_direction='away', turn_min_s=0.2, turn_max_s=0.2,
+    ctl = RudderController(adaptive(side_rule='away', turn_min_s=0.2, turn_max_s=0.2,
                                     side_memory_s=1.0))
     dirs = []
     for t, sides in ((0.0, (0.9, 3.0)), (0.5, (3.0, 0.9)), (2.0, (3.0, 0.9))):
@@ -428,7 +431,7 @@ def test_a_turn_soon_after_the_last_keeps_its_side_within_the_memory():
 
 def test_adaptive_parameters_are_checked():
     for bad in ({'turn_min_s': 2.0, 'turn_max_s': 1.0}, {'turn_command': 0.0},
-                {'turn_direction': 'up'}):
+                {'side_rule': 'up'}):
         with pytest.raises(ValueError):
             RudderController(adaptive(**bad))
     with pytest.raises(ValueError):
@@ -447,8 +450,8 @@ def test_switching_the_controller_starts_the_new_policy_straight():
 
 def _open_side(approach, seconds=2.0):
     """Fly a cue stream: ``approach(t)`` gives (tau_left, tau_right, H_left, H_right)."""
-    ctl = RudderController(adaptive(turn_direction='open', side_window_s=0.5,
-                                    side_entropy_weight=0.5, side_margin=0.05))
+    ctl = RudderController(adaptive(side_rule='open', side_margin=0.05,
+                                    **{'open.window_s': 0.5, 'open.entropy_weight': 0.5}))
     for t in np.arange(int(seconds * 30) + 1) / 30:
         tau_l, tau_r, h_l, h_r = approach(t)
         ctl.update('flow_halves', t, (tau_l, tau_r))
@@ -499,18 +502,19 @@ class TowardsBrighter(SideRule):
 
     name = 'toy_brighter'
     summary = 'towards the half of more texture'
-    defaults = {'toy_margin': 0.5}
-    params = (Param('toy_margin', 0.5, 'Toy: TMG margin.', lo=0.0, hi=10.0, unit='bit'),)
+    params = (Param('margin', 0.5, 'Toy: TMG margin.', lo=0.0, hi=10.0, unit='bit'),
+              Param('scale', 1.0, 'Toy: TMG scale.', lo=0.1, hi=10.0))
+    space = {'margin': Range(0.0, 2.0), 'scale': Range(0.5, 2.0)}
 
-    def __init__(self, cfg):
-        super().__init__(cfg)
+    def __init__(self, cfg, own):
+        super().__init__(cfg, own)
         self.seen = 0
 
     def observe(self, image):
         self.seen += 1
 
     def choose(self, image, last_sign):
-        if image.entropy_left > image.entropy_right + self.defaults['toy_margin']:
+        if self.own.scale * (image.entropy_left - image.entropy_right) > self.own.margin:
             return 1, 'toy'
         return None
 
@@ -521,6 +525,24 @@ class TowardsBrighter(SideRule):
         self.seen = 0
 
 
+class PlainBoth(Detection):
+    """A toy detection: both image halves' TMG below a bound, each by its own margin."""
+
+    name = 'toy_plain_both'
+    summary = 'both halves plain'
+    params = (Param('entropy_max', 0.0, 'Toy: both halves below this; 0 = off.', lo=0.0,
+                    hi=32.0, unit='bit'),
+              Param('margin', 0.0, 'Toy: ... by this.', lo=0.0, hi=10.0, unit='bit'))
+    space = {'entropy_max': Range(0.0, 3.0), 'margin': Range(0.0, 1.0)}
+
+    def needs(self):
+        return frozenset(HALF_CUES) if self.own.entropy_max > 0 else frozenset()
+
+    def fires(self, rule, image):
+        bound = self.own.entropy_max - self.own.margin
+        return max(image.entropy_left, image.entropy_right) < bound
+
+
 @pytest.fixture
 def toy_side_rule():
     from delfly_avoid.control import register_side_rule, unregister_side_rule
@@ -529,10 +551,18 @@ def toy_side_rule():
     unregister_side_rule(TowardsBrighter.name)
 
 
+@pytest.fixture
+def toy_detection():
+    from delfly_avoid.control import register_detection, unregister_detection
+    register_detection(PlainBoth)
+    yield PlainBoth
+    unregister_detection(PlainBoth.name)
+
+
 def test_a_side_rule_is_one_class_registered(toy_side_rule):
     from delfly_avoid.control import SIDE_RULES
     assert SIDE_RULES['toy_brighter'] is TowardsBrighter
-    cfg = adaptive(turn_direction='toy_brighter', turn_min_s=0.2, turn_max_s=0.2)
+    cfg = adaptive(side_rule='toy_brighter', turn_min_s=0.2, turn_max_s=0.2)
     assert cfg.adaptive.check() is None           # the registry's names are the choices
     ctl = RudderController(cfg)
     events = []
@@ -550,13 +580,60 @@ def test_a_side_rule_is_one_class_registered(toy_side_rule):
     # starts none); image 2: the rule says nothing, so the policy's fall-back turns away
     # from the plainer appearance half; the rule saw every image decided
     assert events == [('left', 'toy', 1), ('right', 'appearance halves', 3)]
+    # its own values reach it, under its name: a margin of 3 bit makes it choose nothing
+    ctl = RudderController(adaptive(side_rule='toy_brighter', **{'toy_brighter.margin': 3.0}))
+    assert ctl.policy.side_rule.own.margin == 3.0 and ctl.policy.side_rule.own.scale == 1.0
     with pytest.raises(ValueError, match='registered already'):
         from delfly_avoid.control import register_side_rule
         register_side_rule(TowardsBrighter)
 
 
+def _appears_everywhere(name, rows, searched):
+    """Check a plug-in's rows: on the node (with --help's text), in the YAML, the tuner's."""
+    import yaml
+    from delfly_avoid.base import params as P
+    from delfly_avoid.tools import tuning, write_config
+    node = {p.name: p for p in P.NODES['rudder_controller']}
+    doc = yaml.safe_load(write_config.render())['/**/rudder_controller']['ros__parameters']
+    for row in rows:
+        full = f'adaptive.{name}.{row.name}'
+        assert node[full].default == row.default and node[full].description == row.description
+        assert doc['adaptive'][name][row.name] == row.default
+    space = tuning.space('adaptive')
+    assert {f'adaptive.{name}.{k}': r for k, r in searched.items()}.items() <= space.items()
+
+
+def test_a_toy_side_rule_is_on_the_node_in_the_yaml_and_in_the_tuners_space(toy_side_rule):
+    from delfly_avoid.base import params as P
+    _appears_everywhere('toy_brighter', TowardsBrighter.params, TowardsBrighter.space)
+    choice = P.spec('rudder_controller', 'adaptive.side_rule')
+    assert 'toy_brighter' in choice.choices
+    assert 'toy_brighter = towards the half of more texture' in choice.description
+    from delfly_avoid.tools import tuning
+    assert 'toy_brighter' in tuning.space('adaptive')['adaptive.side_rule'].choices
+
+
+def test_a_toy_detection_is_one_class_registered_and_owns_its_rows(toy_detection):
+    _appears_everywhere('toy_plain_both', PlainBoth.params, PlainBoth.space)
+    ctl = RudderController(adaptive(**{'toy_plain_both.entropy_max': 2.0,
+                                       'toy_plain_both.margin': 0.5}))
+    assert ctl.policy.needs >= set(HALF_CUES)        # it waits for the halves it judges
+    fired = []
+    for k, (left, right) in enumerate(((1.6, 1.2), (1.4, 1.2), (1.6, 1.2))):
+        t = float(k)
+        ctl.update('flow_halves', t, (math.nan, math.nan))
+        ctl.update('appearance_halves', t, (left, right))
+        ctl.update('appearance', t, (4.0,))                 # fig. 6's rule does not fire
+        ctl.update('flow', t, (9.0, 0.5, 0.0))
+        d = ctl.step(t)
+        fired.append(list(d.detections or ()))
+        ctl.step(t + 2.0)                            # any turn is over
+    # both halves below 2.0 - 0.5 = 1.5 bit at image 1 only; it fires under its own name
+    assert fired == [[], ['toy_plain_both'], []]
+
+
 def test_an_unknown_side_rule_is_refused_with_the_names():
-    reason = adaptive(turn_direction='nowhere').adaptive.check()
+    reason = adaptive(side_rule='nowhere').adaptive.check()
     assert 'away' in reason and 'memory' in reason and 'nowhere' in reason
 
 
@@ -584,3 +661,26 @@ def test_the_weave_moves_the_rudder_in_straight_flight_and_never_in_a_turn():
     ctl.update('flow', 0.0, (6.0, 0.3, 0.0))
     ctl.update('appearance', 0.0, (4.0,))
     assert ctl.step(0.0).command == 0.0
+
+
+def test_the_old_names_of_the_adaptive_rows_are_taken_for_one_release():
+    from delfly_avoid.base import params as P
+    from delfly_avoid.control.adaptive import old_names
+    from delfly_avoid.tools.cli import controller_settings
+    renamed = old_names()
+    assert renamed['turn_direction'] == 'side_rule'
+    assert renamed['memory_s'] == 'memory.keep_s' and renamed['map_moving'] == 'map.moving'
+    assert renamed['detector_file'] == 'learned.file'
+    assert renamed['flow_lost_s'] == 'flow_lost.after_s'
+    rows = {p.name for p in P.NODES['rudder_controller']}
+    assert {f'adaptive.{new}' for new in renamed.values()} <= rows
+    with pytest.warns(FutureWarning, match='adaptive.memory_s is now adaptive.memory.keep_s'):
+        cfg = ControlConfig.from_params({'adaptive.memory_s': 6.0})
+    assert cfg.adaptive.plugins['memory'].keep_s == 6.0
+    with pytest.warns(FutureWarning, match='adaptive.map_moving is now adaptive.map.moving'):
+        got = controller_settings(['adaptive.map_moving=true'])
+    with pytest.warns(FutureWarning, match='adaptive.turn_direction is now adaptive.side_rule'):
+        got.update(controller_settings(['adaptive.turn_direction=map']))
+    assert got == {'adaptive.map.moving': True, 'adaptive.side_rule': 'map'}
+    with pytest.raises(KeyError, match='no plug-in'):
+        ControlConfig.from_params({'adaptive.nowhere.x': 1.0})

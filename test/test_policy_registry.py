@@ -229,8 +229,13 @@ def test_every_default_a_core_owns_is_defined_there(node, prefix, cls):
     for name in shared:
         assert rows[name].default == field_default(cls, name), (node, name)
     if prefix:                              # every field of a policy's config is a row
-        derived = {'turn_commands', 'turn_durations'}      # the paper's turn_sequence
+        # the paper's turn_sequence; the adaptive plug-ins' own values (their rows below)
+        derived = {'turn_commands', 'turn_durations', 'plugins'}
         assert names - derived <= set(rows), (cls, names - set(rows))
+    plugins = getattr(cls(), 'plugins', None) if prefix else None
+    for name, own in (plugins or {}).items():      # each plug-in's values are its rows
+        mine = {k[len(name) + 1:]: p for k, p in rows.items() if k.startswith(name + '.')}
+        assert vars(own) == {k: p.default for k, p in mine.items()}, (cls, name)
 
 
 def test_the_digest_of_a_stream_is_stable():

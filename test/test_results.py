@@ -100,3 +100,22 @@ def test_an_oracle_row_holds_every_family(tmp_path):
     block = R.table('oracles', str(tmp_path))
     assert block.startswith('```\npython3 -m delfly_avoid.tools.bench.oracle --rooms')
     assert '(2 flights, 2 min flown; recorded 2026-01-01' in block
+
+
+@pytest.mark.parametrize('name', ['moving_map', 'wide_lens'])
+def test_a_recorded_flight_flies_again_under_its_studys_command(name):
+    """One adaptive flight of a study with settings of its own (--set, --lens), flown again."""
+    from delfly_avoid.runs import FlightJob, fly_job
+    from delfly_avoid.tools.cli import controller_settings
+    study, record = R.STUDIES[name], R.load(name)
+    args = list(study.args)
+    settings = args[args.index('--set') + 1:] if '--set' in args else []
+    lens = args[args.index('--lens') + 1] if '--lens' in args else 'delfly'
+    want = next(f for f in record['flights']
+                if f['room'] == 'aisles_20003' and f['controller'] == 'adaptive')
+    control = {'controller': 'adaptive', **controller_settings(settings)}
+    got = fly_job(FlightJob('generated:aisles:20003', want['seed'], 60.0, control,
+                            cues=want['cues'], lens=lens))
+    for key in ('collisions', 'turns', 'turning_fraction', 'coverage', 'closest_approach_m',
+                'distance_m', 'circling_fraction', 'flight_time_s'):
+        assert got[key] == want[key], key

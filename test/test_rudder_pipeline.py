@@ -133,6 +133,22 @@ def test_slow_images_get_the_keep_alive_at_rate_hz(tester):
 MISSING_FILE = '/no/such/delfly_detector.json'
 
 
+def test_the_old_names_of_the_plugins_rows_are_taken_at_start_and_refused_later(tester):
+    """adaptive.memory_s and adaptive.turn_direction (old names) set the new rows at start."""
+    node, cmd, ev = controller(tester, **{'adaptive.memory_s': 6.0,
+                                          'adaptive.turn_direction': 'map'})
+    with node:
+        name = '/rudder_controller'
+        got = tester.get_parameters(name, ['adaptive.memory.keep_s', 'adaptive.side_rule'])
+        assert got == {'adaptive.memory.keep_s': 6.0, 'adaptive.side_rule': 'map'}
+        (ok, reason), = tester.set_parameters(name, {'adaptive.memory_s': 2.0})
+        assert not ok and 'adaptive.memory.keep_s' in reason
+        assert node.alive()
+        log = node.output()
+    assert 'adaptive.memory_s is now adaptive.memory.keep_s' in log
+    assert 'adaptive.turn_direction is now adaptive.side_rule' in log
+
+
 def test_controller_parameters_live(tester):
     node, cmd, ev = controller(tester)
     with node:
@@ -147,12 +163,12 @@ def test_controller_parameters_live(tester):
                        {'paper.turn_sequence': [-0.8, -1.0]}, {'input_timeout': 'x'}):
             (ok, reason), = tester.set_parameters(name, change)
             assert not ok and reason, change
-        (ok, reason), = tester.set_parameters(name, {'adaptive.detector_file': MISSING_FILE})
-        assert not ok and reason.startswith('adaptive.detector_file: cannot read detector')
-        assert tester.set_parameters(name, {'adaptive.detector_file': 'default'}) == \
+        (ok, reason), = tester.set_parameters(name, {'adaptive.learned.file': MISSING_FILE})
+        assert not ok and reason.startswith('adaptive.learned.file: cannot read detector')
+        assert tester.set_parameters(name, {'adaptive.learned.file': 'default'}) == \
             [(True, '')]
-        assert tester.get_parameters(name, ['adaptive.detector_file']) == \
-            {'adaptive.detector_file': 'default'}
+        assert tester.get_parameters(name, ['adaptive.learned.file']) == \
+            {'adaptive.learned.file': 'default'}
         got = tester.get_parameters(name, ['paper.tau_max', 'paper.turn_sequence',
                                            'use_appearance'])
         assert got == {'paper.tau_max': P.defaults('rudder_controller')['paper.tau_max'],

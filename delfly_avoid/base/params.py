@@ -28,6 +28,7 @@ the two agree. No rclpy in this module.
 
 from collections.abc import Mapping
 import importlib
+import warnings
 
 from .spec import validate  # noqa: F401 (P.validate: the one check of a value)
 
@@ -74,9 +75,23 @@ def defaults(node):
     return {p.name: p.default for p in NODES[node]}
 
 
-def spec(node, name):
-    """Return the Param of ``node`` called ``name``."""
-    for p in NODES[node]:
+def spec(node, name, warn=None):
+    """
+    Return the Param of ``node`` called ``name``, or that had it as its old name.
+
+    An old name is taken for one release: the message goes to ``warn`` (default: a
+    FutureWarning). KeyError for a name the node never had.
+    """
+    rows = NODES[node]
+    for p in rows:
         if p.name == name:
+            return p
+    for p in rows:
+        if p.old and p.old == name:
+            message = f'{name} is now {p.name}; the old name goes in the next release'
+            if warn is None:
+                warnings.warn(message, FutureWarning, stacklevel=2)
+            else:
+                warn(message)
             return p
     raise KeyError(f'{node} has no parameter {name!r}')

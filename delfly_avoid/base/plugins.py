@@ -13,12 +13,32 @@
 # limitations under the License.
 
 """
-Named plug-ins, one way: the policies, the adaptive turn's side rules, the room families.
+Named plug-ins, one way: the policies, the adaptive policy's side rules and detections.
 
 A :class:`Registry` is a dict from name to plug-in, in the order added. :meth:`~Registry.add`
 refuses a name that is taken, :meth:`~Registry.remove` refuses the shipped ones (those
-added before :meth:`~Registry.ship`). No rclpy.
+added before :meth:`~Registry.ship`). A plug-in that owns parameters describes them with
+its own rows (``params``, names local to it); :func:`settings` gives their values as one
+object, the defaults from the rows and the values given over them (nav2's pattern: the
+rows appear under the plug-in's name, ``<policy>.<plug-in>.<parameter>``). No rclpy.
 """
+
+from types import SimpleNamespace
+
+
+def settings(rows, values=None):
+    """
+    Return a plug-in's parameter values: ``rows``' defaults, with ``values`` over them.
+
+    Attribute access by the rows' names (``own.keep_s``); a name of ``values`` that no
+    row has is a KeyError.
+    """
+    own = {p.name: p.default for p in rows}
+    unknown = set(values or {}) - set(own)
+    if unknown:
+        raise KeyError(f'no parameter {sorted(unknown)[0]!r}; the parameters: {list(own)}')
+    own.update(values or {})
+    return SimpleNamespace(**own)
 
 
 class Registry(dict):

@@ -98,8 +98,13 @@ def validate(spec, value):
 
 
 def prefixed(prefix, rows):
-    """Return ``rows`` with their names under ``prefix`` (``'adaptive'`` -> ``adaptive.x``)."""
-    return tuple(replace(p, name=f'{prefix}.{p.name}') for p in rows)
+    """
+    Return ``rows`` with their names under ``prefix`` (``'adaptive'`` -> ``adaptive.x``).
+
+    An old name goes under the prefix too (``old`` is relative to the same place).
+    """
+    return tuple(replace(p, name=f'{prefix}.{p.name}',
+                         old=f'{prefix}.{p.old}' if p.old else '') for p in rows)
 
 
 def path_exists_or_empty(value):

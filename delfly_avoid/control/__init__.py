@@ -20,8 +20,10 @@ Rudder control: when to decide (:mod:`.sync`) apart from what to decide (the pol
 * :mod:`.registry`: the policies ``controller`` chooses from, one line each;
 * :mod:`.rules`: fig. 6's detection rule and yaw gate, which both policies detect with;
 * :mod:`.paper`: the paper's fig. 6 policy, exactly (and the paper's literal values);
-* :mod:`.adaptive`: the policy beyond it (side, length, gate): its turn's state machine;
+* :mod:`.adaptive`: the policy beyond it (side, length, gate): its turn's state machine,
+  its tuner space and ablation in :mod:`.adaptive_search`;
 * :mod:`.sides`: the adaptive turn's side rules, as plug-ins (a protocol and a registry);
+* :mod:`.detections`: the adaptive policy's extra detections, as plug-ins (the same);
 * :mod:`.memory`: what the image halves saw at each heading (the adaptive side);
 * :mod:`.controller`: :class:`RudderController`, the synchroniser and a policy together;
 * :mod:`.config`: :class:`ControlConfig`, the shared settings and every policy's config.
@@ -33,6 +35,8 @@ from .adaptive import AdaptiveConfig, AdaptivePolicy, DIRECTIONS
 from .config import ControlConfig
 from .controller import RudderController
 from .decisions import Decision, direction_of, Event, Image, REPORTED
+from .detections import (Detection, DETECTIONS, register_detection,
+                         unregister_detection)
 from .memory import HeadingMemory, nearness
 from .paper import check_turn_sequence, LITERAL, PaperConfig, PaperPolicy, turn_command
 from .policy import (HALF_CUES, Plugin, Policy, PolicyBase, Range, STRAIGHT, TIME_EPS,
@@ -43,7 +47,8 @@ from .sides import register_side_rule, SIDE_RULES, SideRule, unregister_side_rul
 from .sync import ImageSync
 
 __all__ = ['AdaptiveConfig', 'AdaptivePolicy', 'check_turn_sequence', 'ControlConfig',
-           'Decision', 'DEFAULT', 'detect', 'DIRECTIONS', 'direction_of', 'Event',
+           'Decision', 'DEFAULT', 'detect', 'Detection', 'DETECTIONS', 'DIRECTIONS',
+           'direction_of', 'Event', 'register_detection', 'unregister_detection',
            'gate_blocks', 'HALF_CUES', 'HeadingMemory', 'Image', 'ImageSync', 'LITERAL',
            'nearness', 'PaperConfig', 'PaperPolicy', 'Plugin', 'Policy', 'PolicyBase', 'POLICIES',
            'Range', 'register', 'register_side_rule', 'REPORTED', 'Rule', 'RudderController',

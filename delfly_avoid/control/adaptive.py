@@ -16,39 +16,27 @@
 The adaptive avoidance policy: fig. 6's detection, a turn that picks its side and length.
 
 It detects with the paper's rule (:func:`delfly_avoid.control.paper.detect`, on thresholds
-of its own), and also on a near image half, a plain image half, optic flow lost and a
-fused detector's file (:func:`detect_adaptive`; each one a parameter, 0 or '' = off; the
-detector: :mod:`.detector`). Its turn goes beyond fig. 6 in three ways, each of which one
-parameter switches back to the paper's behaviour:
+of its own), and also with the detection plug-ins (:mod:`.detections`: a near image half,
+a plain image half, optic flow lost, a fused detector's file; each off at its parameters'
+zero). Its turn goes beyond fig. 6 in three ways, each of which one parameter switches
+back to the paper's behaviour:
 
-* **Side** (``turn_direction = 'away'``): the turn goes away from the nearer image half.
-  Each half's optic-flow time-to-impact (``Image.tau_left``, ``tau_right``) gives its
-  nearness 1 / tau (1/s; a receding half has none); the turn goes right (negative
-  command, REP 103) when the left half is nearer by more than ``side_margin``, left when
-  the right half is, and to the side of the last turn on a tie (to the right at first).
-  A turn that starts within ``side_memory_s`` of the last one's end keeps its side, so
-  that in a corner the MAV does not swing back into the wall it just turned from.
-  ``'right'`` turns right always, as the paper's c = -0.8. ``'open'`` turns to the side
-  that has looked more open over the last ``side_window_s``: every image adds its
-  evidence, the halves' nearness difference (left - right, 1/s) plus
-  ``side_entropy_weight`` x their TMG difference (right - left, bits: a plainer half is a
-  nearer surface), to an exponential average with that time constant (on the capture
-  stamps); the turn goes right when the left has been nearer by more than
-  ``side_margin``, left when the right has, and keeps the last side on a tie. A wall
-  approached at a shallow angle is nearer on its side for seconds before it fires, so
-  the average sees it where one image's halves are noise. ``'memory'`` turns away from
-  the side that was seen nearer at the headings of the last ``memory_s`` (each half's
-  nearness kept at the heading it looked at, up to ``memory_sector_deg`` off the heading
-  of now: :class:`~.memory.HeadingMemory`), so that a wall just turned away from, now
-  out of view, still counts; where the memory has too little on either side it turns as
-  ``'away'``.
+* **Side** (``side_rule``, a plug-in of :mod:`.sides`): ``'away'`` turns away from the
+  nearer image half (each half's optic-flow time-to-impact gives its nearness 1 / tau;
+  the turn goes right, negative command, REP 103, when the left half is nearer by more
+  than ``side_margin``, left when the right half is, and to the side of the last turn on a
+  tie); ``'right'`` turns right always, as the paper's c = -0.8; ``'open'`` to the side
+  that has looked more open over the last seconds; ``'memory'`` away from the side seen
+  nearer at the headings of the last seconds (out of view too); ``'map'`` towards open
+  space on a nearness map round the MAV. A turn that starts within ``side_memory_s`` of
+  the last one's end keeps its side, so that in a corner the MAV does not swing back into
+  the wall it just turned from; where the rule chooses nothing, :func:`.sides.fall_back`.
 * **Length**: a turn lasts at least ``turn_min_s`` and goes on while the images decided
   during it still fire, up to ``turn_max_s``; it always ends by that bound, and the image
   decided at its end never starts the next one. While it runs, an image fires on the
   looser *clear* thresholds where they are set (``clear_entropy_threshold``,
   ``clear_tau_max``; 0 = the detection's own): hysteresis, so that a turn started at a
-  wall goes on until the view looks open again, not only until the wall is out of the
-  detection's reach. Both are judged on the images' capture
+  wall goes on until the view looks open again. Both are judged on the images' capture
   stamps (the first image at or past the bound ends it), so the turns are the same
   whatever the order in which an image's messages arrive. ``turn_min_s = turn_max_s =
   1.5`` is the paper's open-loop turn, to the frame.
@@ -56,30 +44,39 @@ parameter switches back to the paper's behaviour:
   (to the same side) whatever the yaw rate: the yaw of the turn just ended would
   otherwise block the turn that a wall still ahead needs. 0 = the paper's gate always.
 
-With ``turn_direction = 'right'``, ``turn_min_s = turn_max_s = 1.5``, ``chain_window_s =
-0`` and ``turn_command = 0.8`` it turns as fig. 6 does. No rclpy.
+With ``side_rule = 'right'``, ``turn_min_s = turn_max_s = 1.5``, ``chain_window_s = 0``,
+``turn_command = 0.8`` and the detections off it turns as fig. 6 does. The tuner's space
+and the ablation's variants are :mod:`.adaptive_search`'s. No rclpy.
 """
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, fields, replace
 from functools import partial
 import math
+from types import SimpleNamespace
+import warnings
 
+from . import adaptive_search as search
 from .baseline import EntropyBaseline
 from .decisions import Decision, direction_of, Event
-from .detector import CueHistory, DetectorError, load_cached
-from .memory import nearness
-from .paper import PaperConfig
-from .policy import (HALF_CUES, Plugin, PolicyBase, Range, STRAIGHT, TIME_EPS, TURN_MAX_STEP_S,
-                     TURNING)
+from .detections import DETECTIONS
+from .policy import HALF_CUES, Plugin, PolicyBase, STRAIGHT, TIME_EPS, TURN_MAX_STEP_S, TURNING
 from .rules import detect, gate_blocks, Rule
-from .sides import Map, Memory, Open, rows as side_rows, SIDE_RULES
+from .sides import fall_back, SIDE_RULES, summaries
 from ..base.configs import field_default
+from ..base.plugins import settings
 from ..base.spec import Param
 
-# the turn directions: away from the nearer image half (optic flow), always to the right
-# as the paper's c = -0.8, to the side that has looked more open (both cues, averaged), or
-# away from the side that was nearer at the headings seen over the last seconds (memory)
-DIRECTIONS = tuple(SIDE_RULES)                 # the shipped side rules (control/sides.py)
+DIRECTIONS = tuple(SIDE_RULES)       # the shipped side rules (control/sides.py)
+
+
+def plugin_classes():
+    """Return every plug-in that owns rows under ``adaptive.``: side rules, then detections."""
+    both = {**SIDE_RULES}
+    for name, cls in DETECTIONS.items():
+        if name in both:
+            raise ValueError(f'a side rule and a detection are both called {name!r}')
+        both[name] = cls
+    return both
 
 
 @dataclass
@@ -92,9 +89,9 @@ class AdaptiveConfig:
     the tuned values (``tune_controller``, training seeds only), with the entropy
     threshold and the half appearance chosen again on training seeds for the realistic
     renders, and the turn (its command, length, clear threshold and side) chosen on
-    generated training rooms and the shipped rooms' training seeds
-    (docs/studies-2026-12-24.md). See
-    :mod:`delfly_avoid.control.adaptive` for what each one does.
+    generated training rooms and the shipped rooms' training seeds (docs/control.md).
+    ``plugins`` holds each side rule's and detection's own values, by its name (the
+    rows' defaults where none are given). See :mod:`delfly_avoid.control.adaptive`.
     """
 
     tau_max: float = 2.775
@@ -102,25 +99,11 @@ class AdaptiveConfig:
     entropy_threshold: float = 2.557     # bit: the calibrated one of the paper policy
     yaw_rate_gate_deg_s: float = 34.08
     turn_command: float = 1.0            # |command| of a turn (the paper: 0.8)
-    turn_direction: str = 'memory'       # away from the side seen nearer (DIRECTIONS)
+    side_rule: str = 'memory'            # away from the side seen nearer (control/sides.py)
     side_margin: float = 0.1             # 1/s: nearness difference below which it is a tie
     side_tau_max: float = 0.753          # s: the halves choose only when one is this near
-    half_tau_max: float = 1.19           # s: a half nearer than this fires too (0 = never)
-    half_entropy_threshold: float = 0.0  # bit: a half plainer than this fires (0 = never)
-    side_entropy_margin: float = 2.0     # bit: ... when the other half has this much more
-    flow_lost_s: float = 0.133           # s: no optic-flow estimate this long fires (0 = never)
+    side_entropy_margin: float = 2.0     # bit: appearance halves that differ by this
     side_memory_s: float = 1.073         # s: a turn this soon after the last keeps its side
-    # the side rules' own parameters (control/sides.py owns their defaults and rows)
-    side_window_s: float = Open.defaults['side_window_s']            # s: 'open'
-    side_entropy_weight: float = Open.defaults['side_entropy_weight']  # 1/s per bit: 'open'
-    memory_s: float = Memory.defaults['memory_s']                    # s: 'memory'
-    memory_sector_deg: float = Memory.defaults['memory_sector_deg']  # deg: 'memory'
-    map_bin_deg: float = Map.defaults['map_bin_deg']                 # deg: 'map'
-    map_keep_s: float = Map.defaults['map_keep_s']                   # s: 'map'
-    map_free_s: float = Map.defaults['map_free_s']                   # s: 'map'
-    map_valley_deg: float = Map.defaults['map_valley_deg']           # deg: 'map'
-    map_turn_max_s: float = Map.defaults['map_turn_max_s']           # s: 'map'
-    map_moving: bool = Map.defaults['map_moving']                    # 'map'
     turn_min_s: float = 0.533            # s: every turn lasts at least this ...
     turn_max_s: float = 3.0              # s: ... and at most this, while still detected
     clear_entropy_threshold: float = 2.9  # bit: in a turn, TMG below this still fires (0 = off)
@@ -134,19 +117,54 @@ class AdaptiveConfig:
     # active looking: a weave in straight flight, so the side rule sees both sides
     weave_command: float = 0.0           # |command| of the weave (0 = fly straight)
     weave_period_s: float = 4.0          # s: its period, from the end of the last turn
-    detector_file: str = ''              # a fused detector's file ('default', a path; '' off)
-    detector_threshold: float = 0.0      # its probability threshold (0 = the file's)
+    plugins: dict = field(default_factory=dict)   # plug-in name -> its own values
+
+    def __post_init__(self):
+        given = self.plugins
+        self.plugins = {name: given[name] if isinstance(given.get(name), SimpleNamespace)
+                        else settings(cls.params, given.get(name))
+                        for name, cls in plugin_classes().items()}
+
+    @classmethod
+    def from_params(cls, values):
+        """
+        Build from the policy's parameters (names without ``adaptive.``).
+
+        ``<plug-in>.<parameter>`` names go to that plug-in; an old name (a row's ``old``)
+        is taken for one release with a FutureWarning.
+        """
+        return cls().updated(values)
+
+    def updated(self, values):
+        """Return a copy with ``values`` (fields and ``<plug-in>.<parameter>``) changed."""
+        own, plugins = {}, {name: vars(v).copy() for name, v in self.plugins.items()}
+        renamed = old_names()
+        for key, value in values.items():
+            if key in renamed:
+                warnings.warn(f'adaptive.{key} is now adaptive.{renamed[key]}; the old name '
+                              'goes in the next release', FutureWarning, stacklevel=3)
+                key = renamed[key]
+            name, dot, param = key.partition('.')
+            if dot:
+                if name not in plugins:
+                    raise KeyError(f'adaptive has no plug-in {name!r}')
+                plugins[name][param] = value
+            else:
+                own[key] = value
+        known = {f.name for f in fields(self)}
+        return replace(self, **{k: v for k, v in own.items() if k in known},
+                       plugins={name: settings(plugin_classes()[name].params, v)
+                                for name, v in plugins.items()})
 
     def check(self):
         """Return None when consistent, else the reason."""
-        if self.detector_file:
-            try:
-                load_cached(self.detector_file)
-            except DetectorError as e:
-                return f'adaptive.detector_file: {e}'
-        if self.turn_direction not in SIDE_RULES:
-            return (f'adaptive.turn_direction must be one of {list(SIDE_RULES)}, '
-                    f'not {self.turn_direction!r}')
+        if self.side_rule not in SIDE_RULES:
+            return (f'adaptive.side_rule must be one of {list(SIDE_RULES)}, '
+                    f'not {self.side_rule!r}')
+        for name, cls in DETECTIONS.items():
+            reason = cls.check(self.plugins[name])
+            if reason:
+                return reason
         if not 0 < self.turn_command <= 1:
             return 'adaptive.turn_command must lie in (0, 1]'
         if not 0 < self.turn_min_s <= self.turn_max_s <= TURN_MAX_STEP_S:
@@ -157,7 +175,7 @@ class AdaptiveConfig:
 
 _default = partial(field_default, AdaptiveConfig)
 
-PARAMS = (
+OWN = (
     Param('tau_max', _default('tau_max'),
           'Adaptive: detection when 0 <= tau_OF < this and sigma_OF < adaptive.tau_sigma_max '
           '(the paper rule on thresholds of its own).', lo=0.0, hi=100.0, unit='s'),
@@ -168,24 +186,6 @@ PARAMS = (
     Param('yaw_rate_gate_deg_s', _default('yaw_rate_gate_deg_s'),
           'Adaptive: a detection starts a turn only when |yaw rate| is below this, or '
           'within adaptive.chain_window_s after a turn.', lo=0.0, hi=1000.0, unit='deg/s'),
-    Param('half_tau_max', _default('half_tau_max'),
-          "Adaptive: detection also when the nearer image half's time-to-impact is below "
-          'this (a wall beside the path); 0 = off.', lo=0.0, hi=100.0, unit='s'),
-    Param('half_entropy_threshold', _default('half_entropy_threshold'),
-          'Adaptive: detection also when the TMG entropy of an image half (appearance/halves) '
-          "is below this and below the other half's by adaptive.side_entropy_margin (a "
-          'plain surface close up on one side); 0 = off.', lo=0.0, hi=32.0, unit='bit'),
-    Param('flow_lost_s', _default('flow_lost_s'),
-          'Adaptive: detection also when the optic flow has given no estimate (too few '
-          'features tracked: a textureless surface filling the view) for this long, on '
-          "the images' capture stamps; 0 = off.", lo=0.0, hi=10.0, unit='s'),
-    Param('turn_direction', _default('turn_direction'),
-          'Adaptive: away = turn away from the nearer image half; right = always right, as '
-          'the paper; open = to the side that has looked more open (both cues, averaged '
-          'over adaptive.side_window_s); memory = away from the side seen nearer at the '
-          'headings of the last adaptive.memory_s (out of view too); map = towards open '
-          'space on the nearness map round the MAV, the turn ending there (adaptive.map_*).',
-          choices=DIRECTIONS),
     Param('side_tau_max', _default('side_tau_max'),
           'Adaptive: the halves choose the side only when the nearer one is nearer than '
           'this; else the turn keeps the last side.', lo=0.0, hi=1000.0, unit='s'),
@@ -194,19 +194,11 @@ PARAMS = (
           'by more than this.', lo=0.0, hi=100.0, unit='1/s'),
     Param('side_entropy_margin', _default('side_entropy_margin'),
           'Adaptive: appearance halves that differ by more than this: the plainer one can '
-          'fire (adaptive.half_entropy_threshold) and, where the optic-flow halves do not '
-          'choose, the turn goes away from it.', lo=0.0, hi=32.0, unit='bit'),
+          'fire (adaptive.half_appearance.entropy_threshold) and, where the optic-flow '
+          'halves do not choose, the turn goes away from it.', lo=0.0, hi=32.0, unit='bit'),
     Param('side_memory_s', _default('side_memory_s'),
           "Adaptive: a turn that starts within this of the last one's end keeps its side.",
           lo=0.0, hi=60.0, unit='s'),
-    *side_rows(),
-    Param('detector_file', _default('detector_file'),
-          "Adaptive: a fused detector's file (train_detector; 'default' = the packaged "
-          'one): detection also when its probability of a wall within its horizon is at '
-          "least adaptive.detector_threshold; '' = off.", max_len=4096),
-    Param('detector_threshold', _default('detector_threshold'),
-          "Adaptive: the fused detector's probability threshold; 0 = the file's own.",
-          lo=0.0, hi=0.999),
     Param('turn_command', _default('turn_command'),
           'Adaptive: |rudder command| of a turn (paper: 0.8).', lo=0.01, hi=1.0),
     Param('turn_min_s', _default('turn_min_s'),
@@ -251,46 +243,24 @@ PARAMS = (
 )
 
 
-def nearer_half(image):
-    """Return the smaller non-negative time-to-impact of the two halves (s), else NaN."""
-    taus = [t for t in (image.tau_left, image.tau_right) if t >= 0]
-    return min(taus) if taus else math.nan
-
-
-def plain_half(image, margin):
+def rows():
     """
-    Return the TMG entropy (bits) of a half plainer than the other by more than margin.
+    Return the ``adaptive.*`` rows: its own, then each plug-in's under the plug-in's name.
 
-    One side plain and the other not is a surface close up on that side; both plain is a
-    plain wall that fills the view, which the paper's rule judges. NaN when neither.
+    The side rule's choices and text, and the plug-ins' rows, are the registries' as they
+    are now: a plug-in registered at run time is there with no other edit.
     """
-    h_left, h_right = image.entropy_left, image.entropy_right
-    if not (math.isfinite(h_left) and math.isfinite(h_right)):
-        return math.nan
-    return min(h_left, h_right) if abs(h_left - h_right) > margin else math.nan
+    side = Param('side_rule', _default('side_rule'),
+                 'Adaptive: which way a turn goes, a side rule (control/sides.py): '
+                 + summaries() + '.', choices=tuple(SIDE_RULES), old='turn_direction')
+    own = OWN[:4] + (side,) + OWN[4:]
+    return own + tuple(replace(p, name=f'{name}.{p.name}')
+                       for name, cls in plugin_classes().items() for p in cls.params)
 
 
-def detect_adaptive(rule, cfg, image, flow_lost_for=0.0, learned=False):
-    """
-    Return the cues that fire: the paper's rule on the adaptive thresholds, and more.
-
-    'half' for a near image half (optic flow), 'half_appearance' for one half plainer
-    than the other (appearance variation), 'flow_lost' when the optic flow has given no
-    estimate for ``flow_lost_for`` s (capture stamps) up to this image, at least
-    ``cfg.flow_lost_s``, 'learned' when the fused detector fired on it (``learned``).
-    """
-    fired = detect(rule, image.tau, image.tau_sigma, image.entropy)
-    if learned:
-        fired.append('learned')
-    if rule.use_optic_flow and nearer_half(image) < cfg.half_tau_max:
-        fired.append('half')
-    if rule.use_optic_flow and cfg.flow_lost_s > 0 and \
-            flow_lost_for >= cfg.flow_lost_s - TIME_EPS:
-        fired.append('flow_lost')
-    if rule.use_appearance and \
-            plain_half(image, cfg.side_entropy_margin) < cfg.half_entropy_threshold:
-        fired.append('half_appearance')
-    return fired
+def old_names():
+    """Return {old name: name} of the renamed ``adaptive.*`` parameters (one release)."""
+    return {p.old: p.name for p in rows() if p.old}
 
 
 def clear_rule(rule, cfg):
@@ -313,42 +283,37 @@ class AdaptivePolicy(PolicyBase):
         self.turn_end = None           # when the last turn ended
         self.chained = 0               # turns started in the chain window, past the gate
         self.extended = 0              # turns that went on past turn_min_s
-        self.lost_since = None         # stamp of the first of the images without optic flow
         self._rules = {}               # the side rules used so far, by name (their state)
-        self.history = CueHistory()    # the fused detector's features ...
-        self.probability = math.nan    # ... and its probability for the newest image
+        self.detections = {}           # the detection plug-ins, by name (their state)
         self.baseline = EntropyBaseline()   # the room's recent TMG (relative appearance)
         super().__init__(config)
 
     def configured(self):
-        """Take the thresholds and the fused detector (if any) into use."""
-        self.rule = Rule.of(self.config, self.own)
-        self.clear_rule = clear_rule(self.rule, self.own)
-        name = self.own.turn_direction
+        """Take the thresholds, the side rule and the detections into use."""
+        own = self.own
+        self.rule = Rule.of(self.config, own)
+        self.clear_rule = clear_rule(self.rule, own)
+        name = own.side_rule
         if name not in self._rules:
-            self._rules[name] = SIDE_RULES[name](self.own)
-        for rule in self._rules.values():
-            rule.configure(self.own)
+            self._rules[name] = SIDE_RULES[name](own, own.plugins[name])
+        for rule_name, rule in self._rules.items():
+            rule.configure(own, own.plugins[rule_name])
         self.side_rule = self._rules[name]
-        self.baseline.window_s = self.own.entropy_relative_s
-        self.baseline.quantile = self.own.entropy_quantile
-        self.detector = load_cached(self.own.detector_file) if self.own.detector_file \
-            else None
-
-    def learned(self, image):
-        """Return whether the fused detector fires on this image (False without one)."""
-        if self.detector is None:
-            return False
-        self.probability = float(self.detector.probability(self.history.add(image)))
-        return self.probability >= self.detector.threshold_of(self.own.detector_threshold)
+        for name, cls in DETECTIONS.items():
+            if name in self.detections:
+                self.detections[name].configure(own, own.plugins[name])
+            else:
+                self.detections[name] = cls(own, own.plugins[name])
+        self.baseline.window_s = own.entropy_relative_s
+        self.baseline.quantile = own.entropy_quantile
 
     @property
     def needs(self):
         """Return the image halves when the side or a detection comes from them."""
-        a = self.own
-        halves = self.side_rule.needs_halves or a.half_tau_max > 0 or \
-            a.half_entropy_threshold > 0 or bool(a.detector_file)
-        return (frozenset(HALF_CUES) if halves else frozenset()) | self.side_rule.needs_cues
+        out = frozenset(HALF_CUES) if self.side_rule.needs_halves else frozenset()
+        for detection in self.detections.values():
+            out |= detection.needs()
+        return out | self.side_rule.needs_cues
 
     def counters(self):
         """Return the turns started, the gate's blocks, chained and extended turns."""
@@ -358,10 +323,10 @@ class AdaptivePolicy(PolicyBase):
     def abort(self):
         """End a running turn at once (stale inputs, time running backwards)."""
         ended = self.state == TURNING
-        self.lost_since = None
         for rule in self._rules.values():
             rule.reset()
-        self.history.reset()
+        for detection in self.detections.values():
+            detection.reset()
         self.baseline.reset()
         self.state, self.turn_start, self.turn = STRAIGHT, None, None
         return ended
@@ -370,12 +335,12 @@ class AdaptivePolicy(PolicyBase):
         """
         Return the sign of the new turn's command (-1 right, +1 left) and where it came from.
 
-        The side rule (``turn_direction``, :mod:`.sides`) chooses first where it is
+        The side rule (``side_rule``, :mod:`.sides`) chooses first where it is
         ``fixed``; then a chained turn keeps the side ('chain'), and so does a turn within
         side_memory_s of the last one ('kept'); then the rule ('open', 'memory', or a
         rule of one's own); where it chooses nothing, the nearer optic-flow half
         ('halves'), the plainer appearance half ('appearance halves'), else the last side
-        ('tie'). 'fixed' is turn_direction right's.
+        ('tie'): :func:`.sides.fall_back`. 'fixed' is side rule right's.
         """
         cfg, rule = self.own, self.side_rule
         if rule.fixed:
@@ -386,39 +351,21 @@ class AdaptivePolicy(PolicyBase):
                 t - self.turn_end <= cfg.side_memory_s:
             return self.last_sign, 'kept'
         chosen = rule.choose(image, self.last_sign)
-        if chosen is not None:
-            return chosen
-        left, right = nearness(image.tau_left), nearness(image.tau_right)
-        if math.isfinite(left) and math.isfinite(right) and \
-                abs(left - right) > cfg.side_margin and nearer_half(image) < cfg.side_tau_max:
-            return (-1 if left > right else 1), 'halves'
-        # the appearance halves: a plain surface close up on one side, whatever the flow
-        h_left, h_right = image.entropy_left, image.entropy_right
-        if math.isfinite(h_left) and math.isfinite(h_right) and (
-                'half_appearance' in fired or abs(h_left - h_right) > cfg.side_entropy_margin):
-            if h_left != h_right:
-                return (-1 if h_left < h_right else 1), 'appearance halves'
-        return (self.last_sign or -1), 'tie'
+        return chosen if chosen is not None else fall_back(cfg, image, fired, self.last_sign)
 
-    def flow_lost_for(self, image):
-        """
-        Return for how long (s, capture stamps) the optic flow has had no estimate.
-
-        0 while the newest image has a tau_OF; else the time from the first image of the
-        run without one to this image (a textureless surface filling the view leaves the
-        corner detector too few features to track).
-        """
-        if math.isfinite(image.tau):
-            self.lost_since = None
-            return 0.0
-        if self.lost_since is None:                # (abort() forgets it on a jump back)
-            self.lost_since = image.stamp
-        return image.stamp - self.lost_since
-
-    def _keep_baseline(self, image):
-        """Add the image's TMG to the room's baseline, when the relative rule is on."""
+    def _observe(self, image):
+        """See a new image: the side rule, the room's baseline, every detection (once)."""
+        self.side_rule.observe(image)
         if self.own.entropy_relative_s > 0:
             self.baseline.add(image.stamp, image.entropy)
+        for detection in self.detections.values():
+            detection.observe(image)
+
+    def fired(self, rule, image):
+        """Return the cues that fire on an observed image: fig. 6's rule, then the plug-ins."""
+        out = detect(rule, image.tau, image.tau_sigma, image.entropy)
+        out += [name for name, d in self.detections.items() if d.fires(rule, image)]
+        return out
 
     def thresholds(self):
         """
@@ -443,10 +390,12 @@ class AdaptivePolicy(PolicyBase):
         fused detector), for evaluate_cues' per-frame column; it keeps what the policy
         keeps between images (the baseline, how long the flow has been lost).
         """
-        self._keep_baseline(image)
+        for detection in self.detections.values():
+            detection.observe(image)
+        if self.own.entropy_relative_s > 0:
+            self.baseline.add(image.stamp, image.entropy)
         rule, _clear = self.thresholds()
-        return detect_adaptive(rule, self.own, image, self.flow_lost_for(image),
-                               self.learned(image))
+        return self.fired(rule, image)
 
     def _end(self, t):
         self.state, self.turn_start, self.turn, self.turn_end = STRAIGHT, None, None, t
@@ -472,16 +421,13 @@ class AdaptivePolicy(PolicyBase):
         """
         cfg = self.own
         if image is not None:
-            self.side_rule.observe(image)
-            self._keep_baseline(image)
+            self._observe(image)
         rule, clear = self.thresholds()
-        learned = image is not None and self.learned(image)
         if self.state == TURNING:
             t_min, t_max, c = self.turn
             if image is None:
                 return Decision(c, TURNING)
-            self.persists = bool(detect_adaptive(clear, cfg, image,
-                                                 self.flow_lost_for(image), learned))
+            self.persists = bool(self.fired(clear, image))
             elapsed = image.stamp - self.turn_start
             if elapsed < t_min - TIME_EPS:
                 return Decision(c, TURNING)
@@ -495,7 +441,7 @@ class AdaptivePolicy(PolicyBase):
             return self._straight(image.stamp)   # the image at a turn's end starts none
         if image is None:
             return self._straight(t)
-        fired = detect_adaptive(rule, cfg, image, self.flow_lost_for(image), learned)
+        fired = self.fired(rule, image)
         if not fired:
             return self._straight(image.stamp)
         s = image.stamp
@@ -516,97 +462,19 @@ class AdaptivePolicy(PolicyBase):
         values = {**image.reported, 'tau_left': image.tau_left, 'tau_right': image.tau_right,
                   'entropy_left': image.entropy_left, 'entropy_right': image.entropy_right}
         values.update(self.side_rule.values())
-        if self.detector is not None:
-            values['probability'] = self.probability
+        for detection in self.detections.values():
+            values.update(detection.values())
         event = Event(t, fired, values, image.stamp, direction_of(c), why)
         return Decision(c, TURNING, event=event, detections=fired)
 
 
-# the tuner's search space; turn_max_s is searched as turn_min_s + turn_extra_s, so that
-# it is never below it (resolve_searched)
-SPACE = {
-    'tau_max': Range(1.5, 3.5),
-    'tau_sigma_max': Range(0.5, 4.0),
-    'entropy_threshold': Range(1.5, 3.2),
-    'yaw_rate_gate_deg_s': Range(6.0, 40.0),
-    'turn_command': Range(0.6, 1.0),
-    'turn_min_s': Range(0.5, 2.0),
-    'turn_extra_s': Range(0.0, 4.0),
-    'clear_entropy_threshold': Range(0.0, 3.5),
-    'chain_window_s': Range(0.0, 1.5),
-    'half_tau_max': Range(0.0, 2.5),
-    'half_entropy_threshold': Range(0.0, 3.0),
-    'side_entropy_margin': Range(0.2, 3.0),
-    'flow_lost_s': Range(0.0, 0.5),
-    'side_tau_max': Range(0.5, 5.0),
-    'side_margin': Range(0.0, 0.5),
-    'side_memory_s': Range(0.0, 3.0),
-    'side_window_s': Range(0.2, 4.0),
-    'side_entropy_weight': Range(0.0, 2.0),
-    'memory_s': Range(1.0, 10.0),
-    'memory_sector_deg': Range(30.0, 150.0),
-    'turn_direction': Range(choices=DIRECTIONS),
-}
-THRESHOLDS = ('tau_max', 'tau_sigma_max', 'entropy_threshold', 'yaw_rate_gate_deg_s')
-
-
-def resolve_searched(values):
-    """Return parameter values from searched ones (turn_extra_s -> turn_max_s)."""
-    out = {k: v for k, v in values.items() if k != 'turn_extra_s'}
-    if 'turn_extra_s' in values:
-        out['turn_max_s'] = out.get('turn_min_s', AdaptiveConfig.turn_min_s) + \
-            values['turn_extra_s']
-    return out
-
-
-def searched_value(cfg, name):
-    """Return the searched quantity ``name`` of a config (turn_extra_s included)."""
-    if name == 'turn_extra_s':
-        return cfg.turn_max_s - cfg.turn_min_s
-    return getattr(cfg, name)
-
-
-def variants(cfg):
-    """
-    Return the ablation's [(label, {parameter: value})]: one ingredient changed at a time.
-
-    The fixed side (``right``; ``away`` when that is ``cfg``'s), a fixed turn, no clear
-    threshold (when it has one), the other side of the gate waiver, no near half, the
-    plain half switched the other way, no flow lost, and fig. 6's thresholds.
-    """
-    other_side = 'right' if cfg.turn_direction != 'right' else 'away'
-    if cfg.chain_window_s > 0:
-        gate = ('without gate waiver (chain_window_s 0)', {'chain_window_s': 0.0})
-    else:
-        gate = (f'gate waived for {cfg.turn_min_s:g} s after a turn',
-                {'chain_window_s': cfg.turn_min_s})
-    paper = PaperConfig()
-    if cfg.half_entropy_threshold > 0:
-        half_appearance = ('without half appearance (half_entropy_threshold 0)',
-                           {'half_entropy_threshold': 0.0})
-    else:
-        half_appearance = ('with half appearance (half_entropy_threshold 2, margin 0.5)',
-                           {'half_entropy_threshold': 2.0, 'side_entropy_margin': 0.5})
-    clear = [('without the clear threshold (clear_entropy_threshold 0)',
-              {'clear_entropy_threshold': 0.0})] if cfg.clear_entropy_threshold > 0 else []
-    return [
-        (f'turn_direction {other_side}', {'turn_direction': other_side}),
-        ('without length (a fixed turn)', {'turn_max_s': cfg.turn_min_s}),
-        *clear,
-        gate,
-        ('without half (half_tau_max 0)', {'half_tau_max': 0.0}),
-        half_appearance,
-        ('without flow lost (flow_lost_s 0)', {'flow_lost_s': 0.0}),
-        ("with fig. 6's thresholds", {k: getattr(paper, k) for k in THRESHOLDS
-                                      if getattr(paper, k) != getattr(cfg, k)}),
-    ]
-
-
 PLUGIN = Plugin(
-    name='adaptive', policy=AdaptivePolicy, config=AdaptiveConfig, params=PARAMS,
+    name='adaptive', policy=AdaptivePolicy, config=AdaptiveConfig, params=rows,
     summary='the same cues on thresholds of its own, more detections (a near or a plain '
             'image half, optic flow lost) and a full-rudder turn that lasts while the view '
             'is not clear, away from the side seen nearer at the headings of the last '
-            'seconds (turn_direction memory, as shipped), or fixed, or away from the nearer '
+            'seconds (side_rule memory, as shipped), or fixed, or away from the nearer '
             'image half; the adaptive.* parameters (docs/control.md)',
-    space=SPACE, variants=variants, resolve=resolve_searched, searched=searched_value)
+    space=partial(search.space, plugin_classes), variants=search.variants,
+    resolve=partial(search.resolve_searched, turn_min_s=AdaptiveConfig.turn_min_s),
+    searched=search.searched_value)

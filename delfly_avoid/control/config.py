@@ -106,12 +106,15 @@ class ControlConfig:
         Return the config flying ``controller``, its own fields and the shared ones by name.
 
         ``ControlConfig.of('paper', tau_max=2.0, input_timeout=1.0)``: the names of the
-        shared fields go to this config, every other one to the policy's config.
+        shared fields go to this config, every other one to the policy's config (a
+        plug-in's as ``**{'memory.keep_s': 6.0}``).
         """
         shared = {f.name for f in fields(cls)}
         cfg = cls(controller=controller, **{k: v for k, v in values.items() if k in shared})
         own = {k: v for k, v in values.items() if k not in shared}
-        cfg.policies[controller] = replace(cfg.policies[controller], **own)
+        policy = cfg.policies[controller]
+        update = getattr(policy, 'updated', None)   # a config with plug-ins' values
+        cfg.policies[controller] = update(own) if update else replace(policy, **own)
         return cfg
 
     @classmethod

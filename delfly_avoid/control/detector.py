@@ -23,7 +23,7 @@ probability that a wall is less than ``horizon_s`` ahead, p = 1 / (1 + exp(-(w .
 with z the standardised features (a missing cue counts as its training mean), and the
 threshold at which it fires. It is fitted offline (``train_detector``, scikit-learn, on
 generated training rooms) and stored as a small versioned JSON file that the adaptive
-policy loads (``adaptive.detector_file``); the file is checked before anything is built
+policy loads (``adaptive.learned.file``); the file is checked before anything is built
 from it (:class:`DetectorError` says why not). No rclpy.
 """
 
@@ -261,7 +261,7 @@ class FusedDetector:
 
 
 def resolve(path):
-    """Return the file a ``detector_file`` value names: 'default' is the packaged one."""
+    """Return the file an ``adaptive.learned.file`` value names: 'default' is the packaged one."""
     return config_path(DEFAULT_FILE) if path == 'default' else os.path.expanduser(path)
 
 
@@ -270,7 +270,7 @@ _cache = {}
 
 def load_cached(path):
     """
-    Return the FusedDetector of a ``detector_file`` value, read once while the file stands.
+    Return the FusedDetector of an ``adaptive.learned.file`` value, read once while it stands.
 
     Raises DetectorError with the reason when it cannot be used.
     """

@@ -119,8 +119,9 @@ class Plugin:
     """
     One avoidance policy, as the registry holds it.
 
-    ``params`` are its parameter rows without the prefix; ``space`` ({parameter: Range},
-    the tuner's) and ``variants`` (a callable of its config giving [(label, {parameter:
+    ``params`` are its parameter rows without the prefix (or a callable giving them, when
+    they follow registries of plug-ins); ``space`` ({parameter: Range}, the tuner's, or a
+    callable giving it) and ``variants`` (a callable of its config giving [(label, {parameter:
     value})], the ablation's) may be empty; ``resolve`` maps searched values to parameter
     values when a searched quantity is not a parameter itself.
     """
@@ -128,12 +129,20 @@ class Plugin:
     name: str
     policy: type
     config: type
-    params: tuple
+    params: object                            # a tuple of Param, or a callable giving one
     summary: str                              # one line, for the controller parameter
-    space: dict = field(default_factory=dict)
+    space: object = field(default_factory=dict)   # {parameter: Range}, or a callable
     variants: Optional[Callable] = None
     resolve: Optional[Callable] = None
     searched: Optional[Callable] = None
+
+    def rows(self):
+        """Return the policy's parameter rows: ``params``, or what calling it gives now."""
+        return tuple(self.params() if callable(self.params) else self.params)
+
+    def search_space(self):
+        """Return the tuner's space {parameter: Range}: ``space``, or what calling it gives now."""
+        return dict(self.space() if callable(self.space) else self.space)
 
     def make_config(self, values=None):
         """Return the policy's config from its parameter dict (names without the prefix)."""

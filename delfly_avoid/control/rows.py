@@ -63,5 +63,5 @@ def rows():
         choices=tuple(policies))
     rows = SHARED + (choice,)
     for name, p in policies.items():
-        rows += prefixed(name, p.params)
+        rows += prefixed(name, p.rows())
     return rows

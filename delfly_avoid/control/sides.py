@@ -16,27 +16,33 @@
 The adaptive turn's side rules, as plug-ins: which way a turn goes.
 
 A side rule is a class registered under its name in :data:`SIDE_RULES`;
-``adaptive.turn_direction`` picks one. It owns its state (what it has seen) and its own
-parameter rows, which the adaptive policy puts under its namespace (``adaptive.*``; their
-values are :class:`~.adaptive.AdaptiveConfig`'s fields). The policy asks it, image by image
-and at a turn's start:
+``adaptive.side_rule`` picks one. It owns its state (what it has seen) and its own
+parameters: its rows (``params``, names local to it) appear under its name in the
+policy's namespace (``adaptive.<rule>.<parameter>``, nav2's plugin pattern), its search
+space (``space``) in the tuner's, and its values reach it as ``self.own``
+(:func:`~delfly_avoid.base.plugins.settings`; ``self.cfg`` is the policy's config). The
+policy asks it, image by image and at a turn's start:
 
 * :meth:`SideRule.observe`: every image the policy decides on;
 * :meth:`SideRule.at_turn_start`: once a detection starts a turn (past the yaw gate);
 * :meth:`SideRule.choose`: the side, (sign, why) with sign -1 right / +1 left (REP 103),
-  or None for the policy's own fall-back (the nearer optic-flow half, the plainer
+  or None for the fall-back (:func:`fall_back`: the nearer optic-flow half, the plainer
   appearance half, else the last side): a rule whose :attr:`~SideRule.fixed` is True
   chooses before a chained or kept side is considered;
 * :meth:`SideRule.values`: what the turn's avoidance/event reports of it;
 * :meth:`SideRule.reset`: stale inputs, time running backwards.
 
-A new rule is one class and one :func:`register_side_rule` line. No rclpy.
+A new rule is one class and one :func:`register_side_rule` line: its rows reach the
+node, ``config/delfly_avoid.yaml`` and docs/nodes.md, its summary the ``side_rule``
+parameter's description, its space the tuner's, with no other edit. No rclpy.
 """
 
 import math
 
+from .detections import nearer_half
 from .memory import HeadingMemory, nearness
 from .polar_map import MovingMap, PolarMap
+from .policy import Range
 from ..base.plugins import Registry
 from ..base.spec import Param
 
@@ -46,18 +52,18 @@ class SideRule:
 
     name = 'away'
     summary = 'turn away from the nearer image half'
-    defaults = {}             # its own parameters' defaults (AdaptiveConfig takes them)
-    params = ()               # its own rows (Param), under the policy's namespace
+    params = ()               # its own rows (Param, local names), under adaptive.<name>.
+    space = {}                # the tuner's ranges of its own parameters ({name: Range})
     fixed = False             # chooses before a chained or kept side
     needs_halves = True       # the decision waits for the image halves
     needs_cues = frozenset()  # ... and for these cues of the cue table
 
-    def __init__(self, cfg):
-        self.cfg = cfg
+    def __init__(self, cfg, own):
+        self.cfg, self.own = cfg, own
 
-    def configure(self, cfg):
-        """Take the policy's (new) config; what the rule has seen stays."""
-        self.cfg = cfg
+    def configure(self, cfg, own):
+        """Take the policy's (new) config and the rule's own values; what it saw stays."""
+        self.cfg, self.own = cfg, own
 
     def observe(self, image):
         """See one image the policy decides on."""
@@ -107,27 +113,28 @@ class Open(SideRule):
     """
     To the side that has looked more open over the recent images.
 
-    Each image's evidence is (nearness left - right, 1/s) + ``side_entropy_weight`` x
-    (TMG right - left, bits), either part left out where a half has none; the average is
-    exponential with time constant ``side_window_s`` on the capture stamps. > 0: the
-    left has been nearer (turn right).
+    Each image's evidence is (nearness left - right, 1/s) + ``entropy_weight`` x (TMG
+    right - left, bits), either part left out where a half has none; the average is
+    exponential with time constant ``window_s`` on the capture stamps. > 0: the left has
+    been nearer (turn right).
     """
 
     name = 'open'
     summary = 'to the side that has looked more open (both cues, averaged)'
-    defaults = {'side_window_s': 1.0, 'side_entropy_weight': 0.5}
     params = (
-        Param('side_window_s', defaults['side_window_s'],
-              'Adaptive, turn_direction open: the time constant of the average of the side '
-              'evidence over the recent images.', lo=0.01, hi=60.0, unit='s'),
-        Param('side_entropy_weight', defaults['side_entropy_weight'],
-              'Adaptive, turn_direction open: the weight of the TMG difference of the halves '
+        Param('window_s', 1.0,
+              'Adaptive, side rule open: the time constant of the average of the side '
+              'evidence over the recent images.', lo=0.01, hi=60.0, unit='s',
+              old='side_window_s'),
+        Param('entropy_weight', 0.5,
+              'Adaptive, side rule open: the weight of the TMG difference of the halves '
               'against their nearness difference; 0 = optic flow alone.', lo=0.0, hi=100.0,
-              unit='1/(s bit)'),
+              unit='1/(s bit)', old='side_entropy_weight'),
     )
+    space = {'window_s': Range(0.2, 4.0), 'entropy_weight': Range(0.0, 2.0)}
 
-    def __init__(self, cfg):
-        super().__init__(cfg)
+    def __init__(self, cfg, own):
+        super().__init__(cfg, own)
         self.reset()
 
     def reset(self):
@@ -141,13 +148,13 @@ class Open(SideRule):
         if math.isfinite(left) and math.isfinite(right):
             parts.append(left - right)
         h_left, h_right = image.entropy_left, image.entropy_right
-        weight = self.cfg.side_entropy_weight
+        weight = self.own.entropy_weight
         if weight > 0 and math.isfinite(h_left) and math.isfinite(h_right):
             parts.append(weight * (h_right - h_left))
         if not parts or (self.stamp is not None and image.stamp <= self.stamp):
             return
         dt = 1.0 / 30 if self.stamp is None else image.stamp - self.stamp
-        a = 1.0 - math.exp(-dt / self.cfg.side_window_s)
+        a = 1.0 - math.exp(-dt / self.own.window_s)
         self.value += a * (sum(parts) - self.value)
         self.stamp = image.stamp
 
@@ -164,39 +171,39 @@ class Open(SideRule):
 
 class Memory(SideRule):
     """
-    Away from the side seen nearer at the headings of the last ``memory_s``.
+    Away from the side seen nearer at the headings of the last ``keep_s``.
 
     Each half's nearness is kept at the heading it looked at
-    (:class:`~.memory.HeadingMemory`), up to ``memory_sector_deg`` off the heading of
-    now, so a wall just turned away from, now out of view, still counts; where the memory
-    has too little on either side, or the sides differ by no more than ``side_margin``,
+    (:class:`~.memory.HeadingMemory`), up to ``sector_deg`` off the heading of now, so
+    a wall just turned away from, now out of view, still counts; where the memory has too
+    little on either side, or the sides differ by no more than ``side_margin``,
     the policy's fall-back chooses (as ``away``).
     """
 
     name = 'memory'
     summary = 'away from the side seen nearer at the headings of the last seconds'
-    defaults = {'memory_s': 4.0, 'memory_sector_deg': 90.0}
     params = (
-        Param('memory_s', defaults['memory_s'],
-              "Adaptive, turn_direction memory: how long the image halves' nearness is kept "
-              'by the heading they looked at (the yaw rate integrated on the capture stamps).',
-              lo=0.1, hi=60.0, unit='s'),
-        Param('memory_sector_deg', defaults['memory_sector_deg'],
-              'Adaptive, turn_direction memory: the turn goes away from the side whose '
-              'headings, up to this far off the heading of now, were seen nearer (mean '
-              'nearness, by more than adaptive.side_margin); else as away.',
-              lo=1.0, hi=180.0, unit='deg'),
+        Param('keep_s', 4.0,
+              "Adaptive, side rule memory: how long the image halves' nearness is kept by "
+              'the heading they looked at (the yaw rate integrated on the capture stamps).',
+              lo=0.1, hi=60.0, unit='s', old='memory_s'),
+        Param('sector_deg', 90.0,
+              'Adaptive, side rule memory: the turn goes away from the side whose headings, '
+              'up to this far off the heading of now, were seen nearer (mean nearness, by '
+              'more than adaptive.side_margin); else as away.',
+              lo=1.0, hi=180.0, unit='deg', old='memory_sector_deg'),
     )
+    space = {'keep_s': Range(1.0, 10.0), 'sector_deg': Range(30.0, 150.0)}
 
-    def __init__(self, cfg):
-        super().__init__(cfg)
-        self.memory = HeadingMemory(cfg.memory_s)
+    def __init__(self, cfg, own):
+        super().__init__(cfg, own)
+        self.memory = HeadingMemory(own.keep_s)
         self.remembered = (math.nan, math.nan)
 
-    def configure(self, cfg):
+    def configure(self, cfg, own):
         """Take the config; the memory keeps what it holds, for its new horizon."""
-        super().configure(cfg)
-        self.memory.horizon = cfg.memory_s
+        super().configure(cfg, own)
+        self.memory.horizon = own.keep_s
 
     def reset(self):
         """Forget every heading seen."""
@@ -208,7 +215,7 @@ class Memory(SideRule):
 
     def at_turn_start(self):
         """Read the memory's (left, right) nearness (1/s) once, for the side and the event."""
-        self.remembered = self.memory.sides(0.0, math.radians(self.cfg.memory_sector_deg))
+        self.remembered = self.memory.sides(0.0, math.radians(self.own.sector_deg))
 
     def choose(self, image, last_sign):
         """Return the side remembered nearer by more than side_margin, else None."""
@@ -229,67 +236,68 @@ class Map(SideRule):
 
     Every image's nearness profile goes into a polar map of the headings it looked along
     (:class:`~.polar_map.PolarMap`: what is in view overwrites, what is out of view is
-    kept for ``map_keep_s`` with a falling confidence). At a turn's start each side's
+    kept for ``keep_s`` with a falling confidence). At a turn's start each side's
     nearest free valley is found (VFH+: a run of known bins whose time-to-impact is above
-    ``map_free_s``, ``map_valley_deg`` wide); the turn goes to the side of the nearer one,
+    ``free_s``, ``valley_deg`` wide); the turn goes to the side of the nearer one,
     and on until the heading has turned that far, then while the view still fires. With no
     free valley known the side is the escape direction's (opposite the nearness vector
     sum, Bertrand, Lindemann & Egelhaaf 2015); in a dead end (both sides known near) the
     turn goes round, 180 deg, else it ends as the policy's turns do. A turn to a valley or
-    round lasts at most ``map_turn_max_s``. Where the map knows nothing, the policy's
-    fall-back chooses. ``map_moving``: the map holds what was seen where it was
+    round lasts at most ``turn_max_s``. Where the map knows nothing, the policy's
+    fall-back chooses. ``moving``: the map holds what was seen where it was
     (:class:`~.polar_map.MovingMap`) instead of at its heading.
     """
 
     name = 'map'
     summary = 'towards open space on the nearness map around the MAV (the turn ends there)'
     needs_cues = frozenset({'flow_columns'})
-    defaults = {'map_bin_deg': 5.0, 'map_keep_s': 6.0, 'map_free_s': 3.0,
-                'map_valley_deg': 20.0, 'map_turn_max_s': 6.0, 'map_moving': False}
     params = (
-        Param('map_bin_deg', defaults['map_bin_deg'],
-              'Adaptive, turn_direction map: the bins of the nearness map round the MAV.',
-              lo=1.0, hi=90.0, unit='deg'),
-        Param('map_keep_s', defaults['map_keep_s'],
-              'Adaptive, turn_direction map: how long a bin out of view is kept (its '
-              'confidence falling to 0 over it).', lo=0.1, hi=60.0, unit='s'),
-        Param('map_free_s', defaults['map_free_s'],
-              'Adaptive, turn_direction map: a bin whose time-to-impact is above this is '
-              'free.', lo=0.1, hi=100.0, unit='s'),
-        Param('map_valley_deg', defaults['map_valley_deg'],
-              'Adaptive, turn_direction map: the narrowest run of free bins a turn ends '
-              'pointing into.', lo=1.0, hi=180.0, unit='deg'),
-        Param('map_turn_max_s', defaults['map_turn_max_s'],
-              'Adaptive, turn_direction map: the longest turn (in place of '
-              'adaptive.turn_max_s).', lo=0.01, hi=10.0, unit='s'),
-        Param('map_moving', defaults['map_moving'],
-              'Adaptive, turn_direction map: what was seen is held where it was and moves '
-              'with the flight (dead reckoning in seconds of flight); false: each bin keeps '
-              'its heading.'),
+        Param('bin_deg', 5.0,
+              'Adaptive, side rule map: the bins of the nearness map round the MAV.',
+              lo=1.0, hi=90.0, unit='deg', old='map_bin_deg'),
+        Param('keep_s', 6.0,
+              'Adaptive, side rule map: how long a bin out of view is kept (its confidence '
+              'falling to 0 over it).', lo=0.1, hi=60.0, unit='s', old='map_keep_s'),
+        Param('free_s', 3.0,
+              'Adaptive, side rule map: a bin whose time-to-impact is above this is free.',
+              lo=0.1, hi=100.0, unit='s', old='map_free_s'),
+        Param('valley_deg', 20.0,
+              'Adaptive, side rule map: the narrowest run of free bins a turn ends pointing '
+              'into.', lo=1.0, hi=180.0, unit='deg', old='map_valley_deg'),
+        Param('turn_max_s', 6.0,
+              'Adaptive, side rule map: the longest turn to a valley or round (in place of '
+              'adaptive.turn_max_s).', lo=0.01, hi=10.0, unit='s', old='map_turn_max_s'),
+        Param('moving', False,
+              'Adaptive, side rule map: what was seen is held where it was and moves with '
+              'the flight (dead reckoning in seconds of flight); false: each bin keeps its '
+              'heading.', old='map_moving'),
     )
+    space = {'bin_deg': Range(2.5, 15.0), 'keep_s': Range(1.0, 15.0),
+             'free_s': Range(1.0, 6.0), 'valley_deg': Range(10.0, 60.0),
+             'turn_max_s': Range(1.0, 8.0), 'moving': Range(choices=(False, True))}
 
-    def __init__(self, cfg):
-        super().__init__(cfg)
-        self.map = self._new_map(cfg)
+    def __init__(self, cfg, own):
+        super().__init__(cfg, own)
+        self.map = self._new_map(own)
         self._turn()
 
     @staticmethod
-    def _new_map(cfg):
-        kind = MovingMap if cfg.map_moving else PolarMap
-        return kind(cfg.map_bin_deg, cfg.map_keep_s)
+    def _new_map(own):
+        kind = MovingMap if own.moving else PolarMap
+        return kind(own.bin_deg, own.keep_s)
 
     def _turn(self, escape=math.nan):
         self.escape, self.start, self.dead_end = escape, None, False
         self._limited = False          # the running turn goes to a valley or round
         self.valleys = {1: math.nan, -1: math.nan}     # the nearest free valley each side
 
-    def configure(self, cfg):
+    def configure(self, cfg, own):
         """Take the config; a new bin width starts a new map."""
-        super().configure(cfg)
-        if self.map.n != PolarMap.bins(cfg.map_bin_deg) or \
-                isinstance(self.map, MovingMap) != bool(cfg.map_moving):
-            self.map = self._new_map(cfg)
-        self.map.keep_s = cfg.map_keep_s
+        super().configure(cfg, own)
+        if self.map.n != PolarMap.bins(own.bin_deg) or \
+                isinstance(self.map, MovingMap) != bool(own.moving):
+            self.map = self._new_map(own)
+        self.map.keep_s = own.keep_s
 
     def reset(self):
         """Forget the map."""
@@ -305,11 +313,11 @@ class Map(SideRule):
         self._turn(self.map.escape())
         self.start = self.map.heading
         for sign in self.valleys:
-            valley = self.map.free_valley(sign, 1.0 / self.cfg.map_free_s,
-                                          self.cfg.map_valley_deg,
+            valley = self.map.free_valley(sign, 1.0 / self.own.free_s,
+                                          self.own.valley_deg,
                                           start_deg=math.degrees(self.map.width))
             self.valleys[sign] = abs(valley)
-        free = 1.0 / self.cfg.map_free_s
+        free = 1.0 / self.own.free_s
         self.dead_end = self.map.blocked(1, free) and self.map.blocked(-1, free)
 
     def choose(self, image, last_sign):
@@ -348,8 +356,8 @@ class Map(SideRule):
         return (self.map.heading - self.start) * sign < target or persists
 
     def turn_limit(self, turn_max_s):
-        """Return map_turn_max_s for a turn to a valley or round, else turn_max_s."""
-        return self.cfg.map_turn_max_s if self._limited else turn_max_s
+        """Return the rule's turn_max_s for a turn to a valley or round, else the policy's."""
+        return self.own.turn_max_s if self._limited else turn_max_s
 
     def values(self):
         """Return the escape bearing and the free valleys at the turn's start (deg)."""
@@ -376,6 +384,29 @@ for _rule in (SideRule, Right, Open, Memory, Map):
 SIDE_RULES.ship()
 
 
-def rows():
-    """Return every registered rule's own rows, in the order registered."""
-    return tuple(row for rule in SIDE_RULES.values() for row in rule.params)
+def summaries():
+    """Return the ``side_rule`` parameter's text of the choices: 'name = summary; ...'."""
+    return '; '.join(f'{name} = {rule.summary}' for name, rule in SIDE_RULES.items())
+
+
+def fall_back(cfg, image, fired, last_sign):
+    """
+    Return the side (sign, why) where the side rule chose none: halves, appearance, tie.
+
+    The nearer optic-flow half ('halves': nearness differs by more than
+    ``cfg.side_margin`` 1/s with the nearer below ``cfg.side_tau_max`` s), the plainer
+    appearance half ('appearance halves': the ``half_appearance`` detection fired, or the
+    halves' TMG differs by more than ``cfg.side_entropy_margin`` bit), else the last side
+    ('tie'; right at first).
+    """
+    left, right = nearness(image.tau_left), nearness(image.tau_right)
+    if math.isfinite(left) and math.isfinite(right) and \
+            abs(left - right) > cfg.side_margin and nearer_half(image) < cfg.side_tau_max:
+        return (-1 if left > right else 1), 'halves'
+    # the appearance halves: a plain surface close up on one side, whatever the flow
+    h_left, h_right = image.entropy_left, image.entropy_right
+    if math.isfinite(h_left) and math.isfinite(h_right) and (
+            'half_appearance' in fired or abs(h_left - h_right) > cfg.side_entropy_margin):
+        if h_left != h_right:
+            return (-1 if h_left < h_right else 1), 'appearance halves'
+    return (last_sign or -1), 'tie'

@@ -24,15 +24,15 @@ module declares to the registry), and every other policy (fig. 6) as shipped, on
 same seeds in every room. The adaptive policy's variants:
 
 * ``side``: the fixed side, always ``right`` as the paper, when the shipped
-  turn_direction chooses a side (``away`` from the nearer half when it is ``right``);
+  side_rule chooses a side (``away`` from the nearer half when it is ``right``);
 * ``length``: turn_max_s = turn_min_s (a fixed turn) instead of lasting while detected;
 * ``clear``: clear_entropy_threshold = 0 (the turn goes on by the detection's own
   thresholds), when the shipped one is set;
 * ``gate``: the other side of the gate waiver: chain_window_s = 0 (the yaw gate always
   holds) when the shipped window is open, a window of turn_min_s when it is closed;
-* ``half``: half_tau_max = 0 (no detection by the nearer half's optic flow);
-* ``half appearance``: half_entropy_threshold = 0 (no detection by a plain image half);
-* ``flow lost``: flow_lost_s = 0 (no detection when the optic flow has no estimate);
+* ``half``: half.tau_max = 0 (no detection by the nearer half's optic flow);
+* ``half appearance``: half_appearance.entropy_threshold = 0 (no detection by a plain image half);
+* ``flow lost``: flow_lost.after_s = 0 (no detection when the optic flow has no estimate);
 * ``thresholds``: fig. 6's thresholds (tau_max, tau_sigma_max, entropy, yaw gate)
   instead of the tuned ones.
 

@@ -269,7 +269,8 @@ def controller_settings(items, option='--set'):
     Return {name: value} of NAME=VALUE items: rudder_controller parameters, validated.
 
     A value is read as the parameter's type (a list as JSON); an unknown name or a bad
-    value exits with the reason.
+    value exits with the reason. A parameter's old name sets it, with a FutureWarning,
+    for one release.
     """
     out = {}
     for item in items:
@@ -293,5 +294,5 @@ def controller_settings(items, option='--set'):
         reason = P.validate(spec, value)
         if reason:
             raise SystemExit(f'{option}: {reason}')
-        out[name] = value
+        out[spec.name] = value          # an old name (for one release) sets the new one
     return out

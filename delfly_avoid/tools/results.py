@@ -84,7 +84,7 @@ STUDIES = {s.name: s for s in (
                         '--controllers', 'paper', 'adaptive', '--lens', 'wide'), 'family'),
     Study('moving_map', ('--rooms', *TEST_RANGE, '--seeds', '1', '--cues', 'both',
                          '--controllers', 'paper', 'adaptive', '--set',
-                         'adaptive.turn_direction=map', 'adaptive.map_moving=true'), 'family'),
+                         'adaptive.side_rule=map', 'adaptive.map.moving=true'), 'family'),
 )}
 
 

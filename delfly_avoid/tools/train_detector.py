@@ -26,7 +26,7 @@ between left out. A logistic regression (scikit-learn, balanced classes) is fitt
 them, and its threshold set where ``--false-alarm`` of the far images fire. The file
 records the rooms, seeds and scores (``made_by``); with ``--validation ROOMS`` it is
 scored on those too. Ctrl-C fits on the flights that finished (exit code 130). Fly it
-with ``--set adaptive.detector_file=FILE``. Choose on the training range (generated seeds
+with ``--set adaptive.learned.file=FILE``. Choose on the training range (generated seeds
 0-9999), check on validation (10000-19999); the test range (20000-29999) is refused.
 """
 

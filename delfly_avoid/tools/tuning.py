@@ -102,7 +102,7 @@ def space(controller=None):
     """
     from ..control import registry
     name = controller or registry.DEFAULT
-    return {f'{name}.{k}': r for k, r in registry.plugin(name).space.items()}
+    return {f'{name}.{k}': r for k, r in registry.plugin(name).search_space().items()}
 
 
 def _policy_of(space_):

@@ -59,16 +59,18 @@ def render():
              "# (-r __ns:=/delfly, or a launch file's namespace).", '']
     for node, specs in P.NODES.items():
         lines += [f'{SECTION}{node}:', '  ros__parameters:']
-        group = None
+        group = []
         for s in specs:
-            # a dotted name (adaptive.tau_max) is a key in a nested mapping, as ROS 2
-            # params files write them
-            prefix, _, name = s.name.rpartition('.')
-            if prefix != group:
-                group = prefix
-                if prefix:
-                    lines.append(f'    {prefix}:')
-            indent = '      ' if prefix else '    '
+            # a dotted name (adaptive.memory.keep_s) is a key in nested mappings, as ROS 2
+            # params files write them; each mapping opens where its first row comes
+            *path, name = s.name.split('.')
+            same = 0
+            while same < min(len(path), len(group)) and path[same] == group[same]:
+                same += 1
+            for depth in range(same, len(path)):
+                lines.append(f'{"  " * (depth + 2)}{path[depth]}:')
+            group = path
+            indent = '  ' * (len(path) + 2)
             unit = f' [{s.unit}]' if s.unit else ''
             lines.append(f'{indent}# {s.description}{unit}')
             lines.append(f'{indent}{name}: {_yaml_value(s.default)}')
