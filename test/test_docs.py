@@ -214,3 +214,15 @@ def test_the_checker_catches_what_does_not_exist():
                 'tune_controller --trails 3'):
         with pytest.raises(AssertionError):
             check(README, bad)
+
+
+def test_no_code_cites_the_dated_studies_page():
+    """The studies log is a page for readers: the code and the tests cite what holds now."""
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    files = [p for folder in ('delfly_avoid', 'launch', 'test', 'config')
+             for p in glob.glob(os.path.join(root, folder, '**', '*.*'), recursive=True)
+             if p.endswith(('.py', '.yaml', '.json')) and os.path.abspath(p) != __file__]
+    assert len(files) > 100
+    citing = [os.path.relpath(p, root) for p in files
+              if 'studies-' in open(p, encoding='utf-8', errors='replace').read()]
+    assert not citing, citing

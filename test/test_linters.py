@@ -168,15 +168,29 @@ def code_lines(fn):
     return fn.end_lineno - fn.lineno + 1 - ((doc.end_lineno - doc.lineno + 1) if doc else 0)
 
 
+def package_files():
+    """Yield the path of every module of the package."""
+    for folder, _dirs, files in os.walk(os.path.join(ROOT, 'delfly_avoid')):
+        yield from (os.path.join(folder, n) for n in sorted(files) if n.endswith('.py'))
+
+
 def test_no_function_in_the_package_is_longer_than_60_lines():
     """A function that does one job fits on a screen (its numpydoc docstring aside)."""
     long = []
-    for folder, _dirs, files in os.walk(os.path.join(ROOT, 'delfly_avoid')):
-        for name in files:
-            if name.endswith('.py'):
-                path = os.path.join(folder, name)
-                tree = ast.parse(open(path, encoding='utf-8').read())
-                long += [(os.path.relpath(path, ROOT), n.name, code_lines(n))
-                         for n in ast.walk(tree) if isinstance(n, ast.FunctionDef) and
-                         code_lines(n) > 60]
+    for path in package_files():
+        tree = ast.parse(open(path, encoding='utf-8').read())
+        long += [(os.path.relpath(path, ROOT), n.name, code_lines(n))
+                 for n in ast.walk(tree) if isinstance(n, ast.FunctionDef) and
+                 code_lines(n) > 60]
+    assert not long, long
+
+
+def test_no_module_in_the_package_is_longer_than_500_lines():
+    """A module of one role fits in a sitting: split one that grows past 500 lines."""
+    long = []
+    for path in package_files():
+        with open(path, encoding='utf-8') as f:
+            n = sum(1 for _ in f)
+        if n > 500:
+            long.append((os.path.relpath(path, ROOT), n))
     assert not long, long

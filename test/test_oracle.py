@@ -249,13 +249,10 @@ def test_the_keeps_asked_for_replace_the_map_oracles_own():
 
 
 def test_the_recorded_oracle_flights_fly_again_to_the_same_figures():
-    import json
-    import os
     from delfly_avoid.runs import fly_oracle, oracle_jobs
-    from delfly_avoid.tools.results import FOLDER, KEPT
-    with open(os.path.join(FOLDER, 'oracles.json'), encoding='utf-8') as f:
-        recorded = {(r['room'], r['label']): r for r in json.load(f)['flights']
-                    if r['seed'] == 1}
+    from delfly_avoid.tools.results import KEPT, load
+    recorded = {(r['room'], r['label']): r for r in load('oracles')['flights']
+                if r['seed'] == 1}
     # two rooms of the test range, every oracle, through the flight library
     for job in oracle_jobs(['generated:20000', 'generated:island:20003'], [1], 60.0):
         got = fly_oracle(job)

@@ -96,7 +96,8 @@ def test_an_oracle_row_holds_every_family(tmp_path):
     record = {'study': 'oracles', 'command': R.command(R.STUDIES['oracles']), 'commit': '',
               'date': '2026-01-01', 'flights': flights}
     (tmp_path / 'oracles.json').write_text(R.dumps(record))
-    assert json.loads((tmp_path / 'oracles.json').read_text())['flights'] == flights
+    assert R.load('oracles', str(tmp_path))['flights'] == flights      # compact, read back
+    assert len(json.loads((tmp_path / 'oracles.json').read_text())['labels']) == 1
     block = R.table('oracles', str(tmp_path))
     assert block.startswith('```\npython3 -m delfly_avoid.tools.bench.oracle --rooms')
     assert '(2 flights, 2 min flown; recorded 2026-01-01' in block

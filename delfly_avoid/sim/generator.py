@@ -49,12 +49,13 @@ changes no other family's rooms (a test pins the content of the rooms behind the
 """
 
 from dataclasses import dataclass
-import math
 from typing import Callable
 
 import numpy as np
 
-from .geometry import box_walls, distance_to_segments
+# the floor plan made a room; START_CLEARANCE and the palettes are named here too
+from .floorplan import (lamps, OBSTACLE_TEXTURES, pieces, r3,  # noqa: F401
+                        START_CLEARANCE, start_position, Surfaces, turn, WALL_TEXTURES)
 from ..base.plugins import Registry
 
 # the families of the short form generated:SEED, SHORT_FORM[SEED % 5]: fixed for good
@@ -62,19 +63,9 @@ SHORT_FORM = ('box', 'corridor', 'junction', 'hall', 'cluttered')
 # [first, last] seed of each range: training (choices), validation, test (reports only)
 SPLITS = {'train': (0, 9999), 'validation': (10000, 19999), 'test': (20000, 29999)}
 PREFIX = 'generated:'
-START_CLEARANCE = 0.9      # m from the start pose's centre to the nearest wall
 START_SPREAD = 0.3         # m: the start position varies by this much in x and y
 PASSAGE = 0.9              # m: the least gap between two obstacles, or an obstacle and a wall
 CLEARING = 1.2             # m: a cluttered room keeps a clearing this wide around a point
-
-# wall textures: (texture, scale in m, weight); photographs are the bundled wall photos
-WALL_TEXTURES = (('plain', 2.5, 6.0), ('bricks', 1.5, 1.0), ('wood', 1.5, 1.0),
-                 ('bookshelf', 2.0, 1.0), ('poster', 1.5, 0.7), ('cupboard', 2.2, 1.0),
-                 ('sklearn:china', 2.0, 0.3), ('sklearn:flower', 2.0, 0.3),
-                 ('matplotlib:grace_hopper', 1.5, 0.3), ('skimage:page', 1.0, 0.3),
-                 ('skimage:immunohistochemistry', 1.5, 0.3))
-OBSTACLE_TEXTURES = (('cupboard', 1.8, 2.0), ('wood', 1.0, 2.0), ('plain', 1.5, 1.0),
-                     ('poster', 1.0, 0.5), ('bookshelf', 1.5, 0.5))
 
 
 def split_of(seed):
@@ -186,13 +177,13 @@ def generate(seed, family=None):
     kind = _REGISTRY[family]
     rng = np.random.default_rng([seed, kind.salt])
     rects, outline, boxes = kind.layout(rng)
-    outline, rects, boxes = _turn(outline, rects, boxes, int(rng.integers(4)))
-    start = _start(rng, outline, boxes)
+    outline, rects, boxes = turn(outline, rects, boxes, int(rng.integers(4)))
+    start = start_position(rng, outline, boxes)
     height = float(rng.uniform(*kind.height))
-    surfaces = _Surfaces(rng, seed, kind.walls or WALL_TEXTURES)
+    surfaces = Surfaces(rng, seed, kind.walls or WALL_TEXTURES)
     walls = [dict(zip(('from', 'to'), piece), **surfaces.wall())
              for edge in zip(outline, outline[1:] + outline[:1])
-             for piece in _pieces(rng, *edge)]
+             for piece in pieces(rng, *edge)]
     xs, ys = [p[0] for p in outline], [p[1] for p in outline]
     baseboard = {'height': float(rng.choice([0.0, 0.06, 0.08, 0.1, 0.12])),
                  'level': float(rng.uniform(45, 110))}
@@ -201,22 +192,18 @@ def generate(seed, family=None):
         'description': f'A generated {family} room (seed {seed}, {split_of(seed) or "no"} '
                        'range); sim.generator.',
         'generated': {'family': family, 'seed': seed},
-        'size': [_r(max(xs) - min(xs)), _r(max(ys) - min(ys))],
-        'height': _r(height),
+        'size': [r3(max(xs) - min(xs)), r3(max(ys) - min(ys))],
+        'height': r3(height),
         'floor': surfaces.floor(),
         'ceiling': {'texture': 'ceiling', 'seed': seed % 1000 + 2, 'scale': 3.6},
         'walls': walls,
         'boxes': [dict(b, **surfaces.obstacle(b)) for b in boxes],
-        'start': {'pose': [_r(start[0]), _r(start[1]), _r(float(rng.uniform(-180, 180)))],
+        'start': {'pose': [r3(start[0]), r3(start[1]), r3(float(rng.uniform(-180, 180)))],
                   'spread': [START_SPREAD, START_SPREAD, 180.0]},
-        'lighting': {'lamps': _lamps(rects, boxes),
-                     'ambient': _r(float(rng.uniform(0.25, 0.5)))},
+        'lighting': {'lamps': lamps(rects, boxes),
+                     'ambient': r3(float(rng.uniform(0.25, 0.5)))},
         'baseboard': baseboard,
     }
-
-
-def _r(x):
-    return round(float(x), 3)
 
 
 # -- layouts: (rectangles of the floor plan, outline CCW, boxes) ---------------------------
@@ -275,13 +262,13 @@ def _hall(rng):
     w, d = rng.uniform(8.0, 12.0, 2)
     nx, ny = int(rng.integers(2, 4)), int(rng.integers(1, 3))
     side = float(rng.uniform(0.3, 0.6))
-    boxes = [{'center': [_r(w * (i + 1) / (nx + 1)), _r(d * (j + 1) / (ny + 1))],
-              'size': [_r(side), _r(side)], 'yaw_deg': 0.0}
+    boxes = [{'center': [r3(w * (i + 1) / (nx + 1)), r3(d * (j + 1) / (ny + 1))],
+              'size': [r3(side), r3(side)], 'yaw_deg': 0.0}
              for i in range(nx) for j in range(ny)]
     if rng.random() < 0.5:                      # a bench or a counter along one wall
         length = rng.uniform(1.5, 3.0)
         x = rng.uniform(1.0, w - length - 1.0)
-        boxes.append({'center': [_r(x + length / 2), 0.35], 'size': [_r(length), 0.7],
+        boxes.append({'center': [r3(x + length / 2), 0.35], 'size': [r3(length), 0.7],
                       'yaw_deg': 0.0})
     return [(0.0, 0.0, w, d)], [(0.0, 0.0), (w, 0.0), (w, d), (0.0, d)], boxes
 
@@ -312,7 +299,7 @@ def _cluttered(rng):
                 cy = rng.uniform(sy / 2 + PASSAGE, d - sy / 2 - PASSAGE)
             off = max(abs(cx - clearing[0]) - sx / 2, abs(cy - clearing[1]) - sy / 2)
             if off >= CLEARING and all(_apart((cx, cy, sx, sy), b) for b in boxes):
-                boxes.append({'center': [_r(cx), _r(cy)], 'size': [_r(sx), _r(sy)],
+                boxes.append({'center': [r3(cx), r3(cy)], 'size': [r3(sx), r3(sy)],
                               'yaw_deg': 0.0})
                 break
     return [(0.0, 0.0, w, d)], [(0.0, 0.0), (w, 0.0), (w, d), (0.0, d)], boxes
@@ -330,7 +317,7 @@ def _block(rng, w, d, sx, sy, margin):
     """Return a box of sx x sy placed at random at least ``margin`` from every wall."""
     cx = rng.uniform(sx / 2 + margin, w - sx / 2 - margin)
     cy = rng.uniform(sy / 2 + margin, d - sy / 2 - margin)
-    return {'center': [_r(cx), _r(cy)], 'size': [_r(sx), _r(sy)], 'yaw_deg': 0.0}
+    return {'center': [r3(cx), r3(cy)], 'size': [r3(sx), r3(sy)], 'yaw_deg': 0.0}
 
 
 def _island(rng):
@@ -360,8 +347,8 @@ def _aisles(rng):
         end_a, end_b = rng.uniform(1.2, 2.0), rng.uniform(2.0, 3.0)
         length = w - end_a - end_b
         cy = y0 + i * (depth + aisle) + depth / 2
-        boxes.append({'center': [_r(end_a + length / 2), _r(cy)],
-                      'size': [_r(length), _r(depth)], 'yaw_deg': 0.0})
+        boxes.append({'center': [r3(end_a + length / 2), r3(cy)],
+                      'size': [r3(length), r3(depth)], 'yaw_deg': 0.0})
     return [(0.0, 0.0, w, d)], [(0.0, 0.0), (w, 0.0), (w, d), (0.0, d)], boxes
 
 
@@ -385,7 +372,7 @@ def _plainroom(rng):
     # 0.9 m or more between the table and a wall, 1.9 m on one side of it (the start)
     gx, gy = rng.uniform(0.9, w - sx - 1.9), rng.uniform(0.9, d - sy - 0.9)
     return [(0.0, 0.0, w, d)], [(0.0, 0.0), (w, 0.0), (w, d), (0.0, d)], [
-        {'center': [_r(gx + sx / 2), _r(gy + sy / 2)], 'size': [_r(sx), _r(sy)],
+        {'center': [r3(gx + sx / 2), r3(gy + sy / 2)], 'size': [r3(sx), r3(sy)],
          'yaw_deg': 0.0}]
 
 
@@ -400,128 +387,3 @@ for _family in (Family('box', _box, 0), Family('corridor', _corridor, 1),
 _REGISTRY.ship()
 # the shipped families (the registry may hold more: families())
 FAMILIES = families()
-
-
-def _turn(outline, rects, boxes, quarter):
-    """Rotate the plan by quarter x 90 deg and shift it to start at (0, 0)."""
-    c, s = [(1, 0), (0, 1), (-1, 0), (0, -1)][quarter]
-
-    def rot(x, y):
-        return c * x - s * y, s * x + c * y
-    pts = [rot(*p) for p in outline]
-    x0, y0 = min(p[0] for p in pts), min(p[1] for p in pts)
-    outline = [(_r(x - x0), _r(y - y0)) for x, y in pts]
-    turned = []
-    for x1, y1, x2, y2 in rects:
-        (a, b), (e, f) = rot(x1, y1), rot(x2, y2)
-        turned.append((min(a, e) - x0, min(b, f) - y0, max(a, e) - x0, max(b, f) - y0))
-    out_boxes = []
-    for box in boxes:
-        cx, cy = rot(*box['center'])
-        sx, sy = box['size'] if quarter % 2 == 0 else box['size'][::-1]
-        out_boxes.append(dict(box, center=[_r(cx - x0), _r(cy - y0)], size=[sx, sy]))
-    return outline, turned, out_boxes
-
-
-def _pieces(rng, a, b):
-    """Split the edge a -> b into wall pieces of 1.5-4 m: a list of (from, to)."""
-    length = math.hypot(b[0] - a[0], b[1] - a[1])
-    cuts = [0.0]
-    while length - cuts[-1] > 4.0:
-        cuts.append(cuts[-1] + rng.uniform(1.5, 4.0))
-    cuts.append(length)
-    return [([_r(a[0] + (b[0] - a[0]) * u / length), _r(a[1] + (b[1] - a[1]) * u / length)],
-             [_r(a[0] + (b[0] - a[0]) * v / length), _r(a[1] + (b[1] - a[1]) * v / length)])
-            for u, v in zip(cuts, cuts[1:]) if v - u > 1e-6]
-
-
-class _Surfaces:
-    """The room's palette: a few wall surfaces, reused from one wall piece to the next."""
-
-    def __init__(self, rng, seed, textures=WALL_TEXTURES):
-        self.rng, self.seed = rng, seed
-        p = np.array([t[2] for t in textures])
-        k = rng.choice(len(textures), size=int(rng.integers(2, 6)), p=p / p.sum())
-        self.palette = [self._surface(*textures[i][:2], i) for i in k]
-        self.last = self.palette[0]
-
-    def _surface(self, texture, scale, salt):
-        return {'texture': texture, 'seed': int((self.seed * 7 + int(salt) * 131) % 2 ** 31),
-                'scale': _r(scale * self.rng.uniform(0.8, 1.25))}
-
-    def wall(self):
-        """Return the surface of the next wall piece (the last one again, often)."""
-        if self.rng.random() > 0.6:
-            self.last = self.palette[int(self.rng.integers(len(self.palette)))]
-        return dict(self.last)
-
-    def obstacle(self, box):
-        """Return the surface of a box."""
-        p = np.array([t[2] for t in OBSTACLE_TEXTURES])
-        i = int(self.rng.choice(len(OBSTACLE_TEXTURES), p=p / p.sum()))
-        return self._surface(*OBSTACLE_TEXTURES[i][:2], 50 + i)
-
-    def floor(self):
-        """Return the floor's surface: carpet tiles or boards."""
-        if self.rng.random() < 0.7:
-            return self._surface('carpet', 1.5, 90)
-        return self._surface('wood', 2.0, 91)
-
-
-def _inside(outline, x, y):
-    """Return True where the points (x, y) lie inside the polygon (crossing number)."""
-    x, y = np.asarray(x, float), np.asarray(y, float)
-    inside = np.zeros(np.broadcast(x, y).shape, bool)
-    for (x1, y1), (x2, y2) in zip(outline, outline[1:] + outline[:1]):
-        crosses = (y1 > y) != (y2 > y)
-        with np.errstate(divide='ignore', invalid='ignore'):
-            xc = x1 + (y - y1) * (x2 - x1) / (y2 - y1)
-        inside ^= crosses & (x < xc)
-    return inside
-
-
-def _in_box(boxes, x, y, margin=0.0):
-    out = np.zeros(np.broadcast(x, y).shape, bool)
-    for b in boxes:
-        (cx, cy), (sx, sy) = b['center'], b['size']
-        out |= (np.abs(x - cx) < sx / 2 + margin) & (np.abs(y - cy) < sy / 2 + margin)
-    return out
-
-
-def _clearance(outline, boxes, x, y):
-    """Return the distance of the points (x, y) to the nearest wall or box edge."""
-    walls = [[*p, *q] for p, q in zip(outline, outline[1:] + outline[:1])]
-    for b in boxes:
-        walls += box_walls(b['center'], b['size'])
-    return distance_to_segments(walls, x, y)
-
-
-def _start(rng, outline, boxes):
-    """Return a start position on free floor, START_CLEARANCE m from every wall."""
-    xs, ys = [p[0] for p in outline], [p[1] for p in outline]
-    gx, gy = np.meshgrid(np.arange(min(xs), max(xs), 0.25), np.arange(min(ys), max(ys), 0.25))
-    gx, gy = gx.ravel(), gy.ravel()
-    ok = _inside(outline, gx, gy) & ~_in_box(boxes, gx, gy)
-    ok &= _clearance(outline, boxes, gx, gy) >= START_CLEARANCE
-    k = np.flatnonzero(ok)
-    if not len(k):
-        raise RuntimeError('no free start position: a generator bug')   # pragma: no cover
-    i = int(rng.choice(k))
-    return float(gx[i]), float(gy[i])
-
-
-def _lamps(rects, boxes, spacing=2.5):
-    """Return ceiling lamps on a grid over every rectangle of the floor plan."""
-    lamps = []
-    for x1, y1, x2, y2 in rects:
-        if min(x2 - x1, y2 - y1) < 1.5:          # a recess: lit from the room
-            continue
-        nx = max(1, int(math.floor((x2 - x1) / spacing + 0.5)))
-        ny = max(1, int(math.floor((y2 - y1) / spacing + 0.5)))
-        for i in range(nx):
-            for j in range(ny):
-                x, y = x1 + (i + 0.5) * (x2 - x1) / nx, y1 + (j + 0.5) * (y2 - y1) / ny
-                if not _in_box(boxes, x, y) and \
-                        all(math.hypot(x - a, y - b) > 1.0 for a, b in lamps):
-                    lamps.append([_r(x), _r(y)])
-    return lamps

@@ -151,17 +151,40 @@ def _order(flight):
 
 
 def dumps(record):
-    """Return a study's record as JSON, one flight a line (a diff shows the flights)."""
+    """
+    Return a study's record as compact JSON: the columns once, one flight a line.
+
+    ``columns`` names each flight's values in order and ``labels`` the rows' labels, which
+    a flight gives by index; a diff still shows the flights that changed. :func:`load`
+    reads it back as a dict a flight.
+    """
+    flights = record['flights']
     head = {k: v for k, v in record.items() if k != 'flights'}
-    lines = [json.dumps(f, sort_keys=True) for f in record['flights']]
+    first = [k for k in ('room', 'label', 'seed') if any(k in f for f in flights)]
+    columns = first + sorted({k for f in flights for k in f} - set(first))
+    labels = list(dict.fromkeys(f['label'] for f in flights if 'label' in f))
+    head.update(columns=columns, labels=labels)
+    rows = [json.dumps([labels.index(f[k]) if k == 'label' and k in f else f.get(k)
+                        for k in columns]) for f in flights]
     return (json.dumps(head, indent=1)[:-2] + ',\n "flights": [\n  ' +
-            ',\n  '.join(lines) + '\n ]\n}\n')
+            ',\n  '.join(rows) + '\n ]\n}\n')
+
+
+def loads(text):
+    """Return a record from :func:`dumps`' text: each flight a dict again (None = absent)."""
+    record = json.loads(text)
+    columns, labels = record.pop('columns', None), record.pop('labels', None)
+    if columns is not None:
+        record['flights'] = [
+            {k: (labels[v] if k == 'label' else v) for k, v in zip(columns, row)
+             if v is not None} for row in record['flights']]
+    return record
 
 
 def load(name, folder=FOLDER):
     """Return a study's recorded flights (``fly``'s file)."""
-    with open(os.path.join(folder, f'{name}.json')) as f:
-        return json.load(f)
+    with open(os.path.join(folder, f'{name}.json'), encoding='utf-8') as f:
+        return loads(f.read())
 
 
 def _fmt(value, digits=2):

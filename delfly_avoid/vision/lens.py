@@ -168,7 +168,7 @@ class Lens:
 # parameters each sets, optic_flow's names (:func:`camera_lens` builds the renderer's).
 LENSES = {
     'delfly': {'fov_horizontal_deg': FOV_HORIZONTAL_DEG, 'lens_model': 'pinhole'},
-    # tau_OF from the centre 80 deg: chosen on training rooms (docs/studies-2026-12-24.md)
+    # tau_OF from the centre 80 deg: chosen on training rooms (docs/simulator.md)
     'wide': {'fov_horizontal_deg': 120.0, 'lens_model': 'equidistant', 'tau_fov_deg': 80.0},
 }
 
