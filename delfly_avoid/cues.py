@@ -105,7 +105,20 @@ class Cue:
         return self.sync[5:] if self.sync.startswith('with:') else ''
 
     def pick(self, fields):
-        """Return the cue values of a message's field values (all fields, in order)."""
+        """
+        Return the cue values of a message's field values (all fields, in order).
+
+        Parameters
+        ----------
+        fields : sequence of float
+            A message's field values, in the message's order.
+
+        Returns
+        -------
+        tuple of float
+            The cue's values.
+
+        """
         return tuple(v for f, v in zip(self.fields, fields) if f.value)
 
     def fields_text(self):
@@ -151,7 +164,20 @@ TABLE = {}
 
 
 def register(cue):
-    """Add a row to the cue table (a toy cue in a test, a new cue of a module); return it."""
+    """
+    Add a row to the cue table (a toy cue in a test, a new cue of a module); return it.
+
+    Parameters
+    ----------
+    cue : Cue
+        The row.
+
+    Returns
+    -------
+    Cue
+        ``cue``.
+
+    """
     if cue.per not in PER:
         raise ValueError(f'cue {cue.name!r}: per must be one of {PER}, not {cue.per!r}')
     if cue.source not in SOURCES:
@@ -168,12 +194,33 @@ def register(cue):
 
 
 def unregister(name):
-    """Remove a row added with :func:`register` (a test's toy cue)."""
+    """
+    Remove a row added with :func:`register` (a test's toy cue).
+
+    Parameters
+    ----------
+    name : str
+        The row's name.
+
+    """
     TABLE.pop(name, None)
 
 
 def of_source(source):
-    """Return the rows computed from ``source`` ('optic_flow' or 'appearance'), in order."""
+    """
+    Return the rows computed from ``source`` ('optic_flow' or 'appearance'), in order.
+
+    Parameters
+    ----------
+    source : str
+        'optic_flow' or 'appearance'.
+
+    Returns
+    -------
+    list of Cue
+        The rows.
+
+    """
     return [c for c in TABLE.values() if c.source == source]
 
 
@@ -246,13 +293,39 @@ def nearness(tau):
 
 
 def publish_order(source):
-    """Return a source's rows in the order a frame's messages go out: partners last."""
+    """
+    Return a source's rows in the order a frame's messages go out: partners last.
+
+    Parameters
+    ----------
+    source : str
+        'optic_flow' or 'appearance'.
+
+    Returns
+    -------
+    list of Cue
+        The rows.
+
+    """
     rows = of_source(source)
     return [c for c in rows if c.partner] + [c for c in rows if not c.partner]
 
 
 def nan_values(cue):
-    """Return the values of a cue that has not come: NaN for each."""
+    """
+    Return the values of a cue that has not come: NaN for each.
+
+    Parameters
+    ----------
+    cue : Cue
+        The row.
+
+    Returns
+    -------
+    tuple of float
+        NaN, once per value.
+
+    """
     return (math.nan,) * len(cue.values)
 
 

@@ -194,3 +194,66 @@ def test_no_module_in_the_package_is_longer_than_500_lines():
         if n > 500:
             long.append((os.path.relpath(path, ROOT), n))
     assert not long, long
+
+
+CORES = ('vision', 'control', 'link', 'cues')
+
+
+def undocumented(modules):
+    """
+    Return the public functions and methods with arguments but no numpydoc Parameters.
+
+    A method that a base class documents (a protocol's: SideRule, Detection, Policy) is
+    documented there; properties and functions of no argument need no section.
+    """
+    import importlib
+    import inspect
+    out = []
+    for name in modules:
+        module = importlib.import_module(name)
+        for obj_name, obj in vars(module).items():
+            if obj_name.startswith('_') or getattr(obj, '__module__', None) != name:
+                continue
+            items = [(obj_name, obj, None)] if inspect.isfunction(obj) else []
+            if inspect.isclass(obj):
+                items += [(f'{obj_name}.{m}', f, obj) for m, f in vars(obj).items()
+                          if not m.startswith('_') and
+                          isinstance(f, (staticmethod, classmethod)) or inspect.isfunction(f)]
+            for qual, fn, cls in items:
+                fn = getattr(fn, '__func__', fn)
+                if qual.rsplit('.', 1)[-1].startswith('_'):
+                    continue
+                args = [a for a in inspect.signature(fn).parameters if a not in ('self', 'cls')]
+                if not args or 'Parameters\n' in (inspect.getdoc(fn) or ''):
+                    continue
+                method = qual.rsplit('.', 1)[-1]
+                if cls is not None and any('Parameters\n' in (inspect.getdoc(
+                        getattr(base, method, None)) or '') for base in cls.__mro__[1:]):
+                    continue
+                out.append(f'{name}.{qual}')
+    return out
+
+
+def core_modules():
+    """Return the names of every module of the cores (and cues.py)."""
+    names = ['delfly_avoid.cues']
+    for part in CORES[:-1]:
+        folder = os.path.join(ROOT, 'delfly_avoid', part)
+        names += [f'delfly_avoid.{part}.{n[:-3]}' for n in sorted(os.listdir(folder))
+                  if n.endswith('.py') and n != '__init__.py']
+    return names
+
+
+def test_every_public_function_of_the_cores_has_numpydoc_parameters():
+    assert len(core_modules()) > 25
+    missing = undocumented(core_modules())
+    assert not missing, missing
+
+
+def test_the_numpydoc_check_finds_a_function_without_its_section(tmp_path, monkeypatch):
+    (tmp_path / 'toy_numpydoc.py').write_text(
+        'def documented(x):\n    """Do.\n\n    Parameters\n    ----------\n    x : int\n'
+        '        A number.\n\n    """\n\n\ndef bare(x):\n    """Do."""\n\n\n'
+        'def no_args():\n    """Do."""\n')
+    monkeypatch.syspath_prepend(str(tmp_path))
+    assert undocumented(['toy_numpydoc']) == ['toy_numpydoc.bare']

@@ -20,7 +20,7 @@ the parameter tables, and an input is quoted, cut short, in a log line or a refu
 No rclpy.
 
 Each core's config dataclass (``textons.TextonConfig``, ``optic_flow.FlowConfig``,
-``control.ControlConfig`` and each policy's, ``mavlink_link.LinkConfig``,
+``control.ControlConfig`` and each policy's, ``link.mavlink.LinkConfig``,
 ``sim.vehicle.VehicleConfig``) holds its own defaults;
 ``delfly_avoid.base.params`` takes them from there for the nodes' parameter tables.
 """

@@ -17,7 +17,7 @@ Every node's parameters, by node: an index of the rows their cores own.
 
 Each core describes its parameters with :class:`~delfly_avoid.base.spec.Param` rows beside its
 config dataclass, whose defaults they take (``textons.PARAMS``, ``optic_flow.PARAMS`` and
-``overlay.PARAMS``, ``control.rows``, ``mavlink_link.PARAMS``, ``capture.PARAMS``,
+``overlay.PARAMS``, ``control.rows``, ``link.mavlink.PARAMS``, ``capture.PARAMS``,
 ``sim.rows.PARAMS``); this module only says which rows make which node, by module name,
 and imports a node's rows when they are asked for: a ground-station node never loads the
 simulator to read its parameters. The ROS shell (``nodes/parameters.py``) turns each row

@@ -20,10 +20,12 @@ Rudder control: when to decide (:mod:`.sync`) apart from what to decide (the pol
 * :mod:`.registry`: the policies ``controller`` chooses from, one line each;
 * :mod:`.rules`: fig. 6's detection rule and yaw gate, which both policies detect with;
 * :mod:`.paper`: the paper's fig. 6 policy, exactly (and the paper's literal values);
-* :mod:`.adaptive`: the policy beyond it (side, length, gate): its turn's state machine,
-  its tuner space and ablation in :mod:`.adaptive_search`;
+* :mod:`.adaptive`: the policy beyond it (side, length, gate): its turn's state machine;
+  its config and rows in :mod:`.adaptive_config`, its tuner space and ablation in
+  :mod:`.adaptive_search`;
 * :mod:`.sides`: the adaptive turn's side rules, as plug-ins (a protocol and a registry);
 * :mod:`.detections`: the adaptive policy's extra detections, as plug-ins (the same);
+* :mod:`.halves`: what the image halves say, and the side they give where no rule chooses;
 * :mod:`.memory`: what the image halves saw at each heading (the adaptive side);
 * :mod:`.controller`: :class:`RudderController`, the synchroniser and a policy together;
 * :mod:`.config`: :class:`ControlConfig`, the shared settings and every policy's config.

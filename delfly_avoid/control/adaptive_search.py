@@ -46,7 +46,20 @@ THRESHOLDS = ('tau_max', 'tau_sigma_max', 'entropy_threshold', 'yaw_rate_gate_de
 
 
 def space(plugin_classes):
-    """Return {parameter: Range}: the policy's own, the side rule, every plug-in's own."""
+    """
+    Return {parameter: Range}: the policy's own, the side rule, every plug-in's own.
+
+    Parameters
+    ----------
+    plugin_classes : callable
+        Returns the plug-ins by name (side rules, then detections).
+
+    Returns
+    -------
+    dict
+        {parameter name without ``adaptive.``: Range}.
+
+    """
     out = dict(SPACE)
     classes = plugin_classes()
     out['side_rule'] = Range(choices=tuple(SIDE_RULES))
@@ -60,6 +73,19 @@ def resolve_searched(values, turn_min_s):
     Return parameter values from searched ones (turn_extra_s -> turn_max_s).
 
     ``turn_min_s`` (s) is the policy's default, for values that do not search it.
+
+    Parameters
+    ----------
+    values : dict
+        Searched values by name.
+    turn_min_s : float
+        The policy's default least turn (s), for values that do not search it.
+
+    Returns
+    -------
+    dict
+        Parameter values by name (``turn_max_s`` in s from ``turn_extra_s``).
+
     """
     out = {k: v for k, v in values.items() if k != 'turn_extra_s'}
     if 'turn_extra_s' in values:
@@ -68,7 +94,22 @@ def resolve_searched(values, turn_min_s):
 
 
 def searched_value(cfg, name):
-    """Return the searched quantity ``name`` of a config (turn_extra_s, plug-ins' too)."""
+    """
+    Return the searched quantity ``name`` of a config (turn_extra_s, plug-ins' too).
+
+    Parameters
+    ----------
+    cfg : AdaptiveConfig
+        The config.
+    name : str
+        A searched name: a field, ``turn_extra_s`` or ``<plug-in>.<parameter>``.
+
+    Returns
+    -------
+    object
+        Its value in ``cfg``.
+
+    """
     if name == 'turn_extra_s':
         return cfg.turn_max_s - cfg.turn_min_s
     plugin, dot, param = name.partition('.')
@@ -82,6 +123,17 @@ def variants(cfg):
     The fixed side (``right``; ``away`` when that is ``cfg``'s), a fixed turn, no clear
     threshold (when it has one), the other side of the gate waiver, no near half, the
     plain half switched the other way, no flow lost, and fig. 6's thresholds.
+
+    Parameters
+    ----------
+    cfg : AdaptiveConfig
+        The config the ablation starts from (the shipped one).
+
+    Returns
+    -------
+    list of tuple
+        (label, {parameter name without ``adaptive.``: value}).
+
     """
     other_side = 'right' if cfg.side_rule != 'right' else 'away'
     if cfg.chain_window_s > 0:

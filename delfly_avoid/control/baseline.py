@@ -54,7 +54,17 @@ class EntropyBaseline:
         self.samples.clear()
 
     def add(self, stamp, entropy):
-        """Keep one image's TMG (NaN and images older than the newest are left out)."""
+        """
+        Keep one image's TMG (NaN and images older than the newest are left out).
+
+        Parameters
+        ----------
+        stamp : float
+            The image's capture stamp (s).
+        entropy : float
+            Its TMG entropy (bit).
+
+        """
         if not math.isfinite(entropy) or (self.samples and stamp <= self.samples[-1][0]):
             return
         self.samples.append((stamp, float(entropy)))

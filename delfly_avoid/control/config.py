@@ -47,6 +47,19 @@ def cue_selection(name, warn=None):
     Return the cue selection ``name`` names, else ValueError.
 
     An old spelling is passed to ``warn`` with the message (default: a FutureWarning).
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`CUES`, or an old spelling.
+    warn : callable, optional
+        Gets the message of an old spelling (default: a FutureWarning).
+
+    Returns
+    -------
+    str
+        The selection's name now.
+
     """
     if name in OLD_CUES:
         message = (f'the cue selection {name!r} is now {OLD_CUES[name]!r}; the old name '
@@ -108,6 +121,19 @@ class ControlConfig:
         ``ControlConfig.of('paper', tau_max=2.0, input_timeout=1.0)``: the names of the
         shared fields go to this config, every other one to the policy's config (a
         plug-in's as ``**{'memory.keep_s': 6.0}``).
+
+        Parameters
+        ----------
+        controller : str
+            The policy that flies.
+        **values
+            Shared fields and the policy's own (a plug-in's as ``**{'memory.keep_s': 6.0}``).
+
+        Returns
+        -------
+        ControlConfig
+            The config.
+
         """
         shared = {f.name for f in fields(cls)}
         cfg = cls(controller=controller, **{k: v for k, v in values.items() if k in shared})
@@ -119,7 +145,20 @@ class ControlConfig:
 
     @classmethod
     def from_params(cls, values):
-        """Build from the node's parameter dict: shared names, ``<policy>.*`` per policy."""
+        """
+        Build from the node's parameter dict: shared names, ``<policy>.*`` per policy.
+
+        Parameters
+        ----------
+        values : dict
+            rudder_controller's parameters by name.
+
+        Returns
+        -------
+        ControlConfig
+            The config (its ``check`` says whether it is consistent).
+
+        """
         policies = {}
         for name, p in _registry().POLICIES.items():
             prefix = name + '.'

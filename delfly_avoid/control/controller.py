@@ -102,11 +102,34 @@ class RudderController:
 
         The one path of every cue, from the nodes' messages and from the in-process
         engine alike (:meth:`.sync.ImageSync.update`).
+
+        Parameters
+        ----------
+        name : str
+            A cue of the cue table (``flow``, ``appearance``, ``flow_halves`` ...).
+        stamp : float
+            Its image's capture stamp (s).
+        values : tuple
+            The cue's values, in the table's order.
+
         """
         self.sync.update(name, stamp, values)
 
     def entropy_for(self, stamp):
-        """Return the newest entropy with a stamp in [stamp - input_timeout, stamp]."""
+        """
+        Return the newest entropy with a stamp in [stamp - input_timeout, stamp].
+
+        Parameters
+        ----------
+        stamp : float
+            An image's capture stamp (s).
+
+        Returns
+        -------
+        float
+            The TMG entropy (bit), NaN when none is that recent.
+
+        """
         return self.sync.entropy_for(stamp)
 
     def detects(self, t):
@@ -117,6 +140,17 @@ class RudderController:
         :meth:`.sync.ImageSync.next_image` hands on at ``t`` (s), judged by the policy's
         ``detects`` (which keeps what it keeps between images); [] when none is due. For
         the evaluation of recorded sequences (``evaluation/sequences.compute_cues``).
+
+        Parameters
+        ----------
+        t : float
+            The time now (s), on the clock of the cues' stamps.
+
+        Returns
+        -------
+        list of str
+            The cues that fire.
+
         """
         image = self.sync.next_image(t)
         return [] if image is None else list(self.policy.detects(image))

@@ -120,5 +120,18 @@ class Decision:
 
 
 def direction_of(command):
-    """Return 'left' for a positive command (REP 103), 'right' for a negative one."""
+    """
+    Return 'left' for a positive command (REP 103), 'right' for a negative one.
+
+    Parameters
+    ----------
+    command : float
+        A rudder command in [-1, 1].
+
+    Returns
+    -------
+    str
+        'left', 'right', or '' for 0.
+
+    """
     return 'left' if command > 0 else 'right' if command < 0 else ''

@@ -37,28 +37,10 @@ half's optic flow), ``flow_lost`` (no optic-flow estimate for a while) and
 import math
 
 from .detector import CueHistory, DetectorError, load_cached
+from .halves import nearer_half, plain_half
 from .policy import HALF_CUES, Range, TIME_EPS
 from ..base.plugins import Registry
 from ..base.spec import Param
-
-
-def nearer_half(image):
-    """Return the smaller non-negative time-to-impact of the two halves (s), else NaN."""
-    taus = [t for t in (image.tau_left, image.tau_right) if t >= 0]
-    return min(taus) if taus else math.nan
-
-
-def plain_half(image, margin):
-    """
-    Return the TMG entropy (bits) of a half plainer than the other by more than margin.
-
-    One side plain and the other not is a surface close up on that side; both plain is a
-    plain wall that fills the view, which the paper's rule judges. NaN when neither.
-    """
-    h_left, h_right = image.entropy_left, image.entropy_right
-    if not (math.isfinite(h_left) and math.isfinite(h_right)):
-        return math.nan
-    return min(h_left, h_right) if abs(h_left - h_right) > margin else math.nan
 
 
 class Detection:
@@ -73,12 +55,35 @@ class Detection:
         self.configure(cfg, own)
 
     def configure(self, cfg, own):
-        """Take the policy's (new) config and the detection's own values."""
+        """
+        Take the policy's (new) config and the detection's own values.
+
+        Parameters
+        ----------
+        cfg : AdaptiveConfig
+            The policy's config.
+        own : types.SimpleNamespace
+            The detection's own values, by its rows' names.
+
+        """
         self.cfg, self.own = cfg, own
 
     @staticmethod
     def check(own):
-        """Return None when the detection's own values are consistent, else the reason."""
+        """
+        Return None when the detection's own values are consistent, else the reason.
+
+        Parameters
+        ----------
+        own : types.SimpleNamespace
+            The detection's own values.
+
+        Returns
+        -------
+        str or None
+            The reason they cannot be used.
+
+        """
         return None
 
     def needs(self):
@@ -86,10 +91,33 @@ class Detection:
         return frozenset()
 
     def observe(self, image):
-        """See one image the policy decides on (once an image)."""
+        """
+        See one image the policy decides on (once an image).
+
+        Parameters
+        ----------
+        image : Image
+            One image's cues (:class:`~.decisions.Image`; times s, nearness 1/s, TMG bits).
+
+        """
 
     def fires(self, rule, image):
-        """Return whether it fires on ``image`` under ``rule`` (the cues that are on)."""
+        """
+        Return whether it fires on ``image`` under ``rule`` (the cues that are on).
+
+        Parameters
+        ----------
+        rule : Rule
+            The detection rule, or a running turn's clear rule (which cues are on).
+        image : Image
+            One image's cues (:class:`~.decisions.Image`; times s, nearness 1/s, TMG bits).
+
+        Returns
+        -------
+        bool
+            Whether it fires.
+
+        """
         return False
 
     def values(self):
@@ -259,12 +287,33 @@ DETECTIONS = Registry('detection')      # name -> Detection class, in the order 
 
 
 def register_detection(detection):
-    """Add a detection class under its name (ValueError for a name that is taken)."""
+    """
+    Add a detection class under its name (ValueError for a name that is taken).
+
+    Parameters
+    ----------
+    detection : type
+        A :class:`Detection` subclass.
+
+    Returns
+    -------
+    type
+        The class.
+
+    """
     return DETECTIONS.add(detection.name, detection)
 
 
 def unregister_detection(name):
-    """Remove a detection (a test's own); the shipped ones stay."""
+    """
+    Remove a detection (a test's own); the shipped ones stay.
+
+    Parameters
+    ----------
+    name : str
+        The detection's name.
+
+    """
     DETECTIONS.remove(name)
 
 

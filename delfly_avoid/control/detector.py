@@ -64,7 +64,20 @@ class DetectorError(ValueError):
 
 
 def nearness(tau):
-    """Return 1 / tau (1/s) clipped to MAX_NEARNESS, 0 for tau <= 0 (receding), NaN if NaN."""
+    """
+    Return 1 / tau (1/s) clipped to MAX_NEARNESS, 0 for tau <= 0 (receding), NaN if NaN.
+
+    Parameters
+    ----------
+    tau : float
+        A time-to-impact (s).
+
+    Returns
+    -------
+    float
+        The nearness (1/s).
+
+    """
     if not math.isfinite(tau):
         return math.nan
     return min(1.0 / tau, MAX_NEARNESS) if tau > 0 else 0.0
@@ -107,7 +120,20 @@ class CueHistory:
         self.stamp = None
 
     def add(self, image):
-        """Return the features of ``image`` (a float array in FEATURES' order, NaN = missing)."""
+        """
+        Return the features of ``image`` (a float array in FEATURES' order, NaN = missing).
+
+        Parameters
+        ----------
+        image : Image
+            One image's cues (:class:`~.decisions.Image`; times s, nearness 1/s, TMG bits).
+
+        Returns
+        -------
+        ndarray
+            The features.
+
+        """
         h, near = image.entropy, nearness(image.tau)
         newer = self.stamp is None or image.stamp > self.stamp
         if newer:
@@ -133,7 +159,22 @@ class CueHistory:
 
 
 def standardise(features, mean, scale):
-    """Return (features - mean) / scale, a missing (non-finite) feature at 0: its mean."""
+    """
+    Return (features - mean) / scale, a missing (non-finite) feature at 0: its mean.
+
+    Parameters
+    ----------
+    features : ndarray
+        Feature vectors (last axis: FEATURES).
+    mean, scale : ndarray
+        Each feature's mean and scale, in its unit.
+
+    Returns
+    -------
+    ndarray
+        The standardised features (no unit).
+
+    """
     z = (np.asarray(features, dtype=float) - mean) / scale
     return np.where(np.isfinite(z), z, 0.0)
 
@@ -194,11 +235,39 @@ class FusedDetector:
         return 1.0 / (1.0 + np.exp(-(z @ self._w + self.bias)))
 
     def threshold_of(self, threshold=0.0):
-        """Return the probability threshold in use: ``threshold``, or the file's when 0."""
+        """
+        Return the probability threshold in use: ``threshold``, or the file's when 0.
+
+        Parameters
+        ----------
+        threshold : float
+            A probability in [0, 1); 0 = the file's.
+
+        Returns
+        -------
+        float
+            The threshold.
+
+        """
         return threshold or self.threshold
 
     def fires(self, features, threshold=0.0):
-        """Return whether p >= threshold (0 = the file's) for one feature vector."""
+        """
+        Return whether p >= threshold (0 = the file's) for one feature vector.
+
+        Parameters
+        ----------
+        features : ndarray
+            One feature vector (FEATURES' order).
+        threshold : float
+            A probability threshold; 0 = the file's.
+
+        Returns
+        -------
+        bool
+            Whether the probability of a wall within the horizon reaches it.
+
+        """
         return bool(self.probability(features) >= self.threshold_of(threshold))
 
     def to_json(self):
@@ -216,12 +285,35 @@ class FusedDetector:
         }
 
     def save(self, path):
-        """Write the file atomically (temp file, then rename)."""
+        """
+        Write the file atomically (temp file, then rename).
+
+        Parameters
+        ----------
+        path : str
+            The detector file (JSON).
+
+        """
         write_atomic(path, self.to_json())
 
     @classmethod
     def from_json(cls, doc, name='the document'):
-        """Build from a document; raise DetectorError naming what is wrong."""
+        """
+        Build from a document; raise DetectorError naming what is wrong.
+
+        Parameters
+        ----------
+        doc : dict
+            The parsed file.
+        name : str
+            What to call it in a reason.
+
+        Returns
+        -------
+        FusedDetector
+            The detector.
+
+        """
         if not isinstance(doc, dict) or doc.get('format') != FORMAT:
             raise DetectorError(f'{name} is not a {FORMAT} file')
         if doc.get('version') != VERSION:
@@ -255,13 +347,39 @@ class FusedDetector:
 
     @classmethod
     def load(cls, path):
-        """Read and check a detector file; raise DetectorError when unusable."""
+        """
+        Read and check a detector file; raise DetectorError when unusable.
+
+        Parameters
+        ----------
+        path : str
+            The detector file (JSON).
+
+        Returns
+        -------
+        FusedDetector
+            The detector.
+
+        """
         doc = read_capped(path, MAX_FILE_BYTES, DetectorError, 'detector')
         return cls.from_json(doc, quote(str(path)))
 
 
 def resolve(path):
-    """Return the file an ``adaptive.learned.file`` value names: 'default' is the packaged one."""
+    """
+    Return the file an ``adaptive.learned.file`` value names: 'default' is the packaged one.
+
+    Parameters
+    ----------
+    path : str
+        'default' or a path.
+
+    Returns
+    -------
+    str
+        The file's path.
+
+    """
     return config_path(DEFAULT_FILE) if path == 'default' else os.path.expanduser(path)
 
 
@@ -273,6 +391,17 @@ def load_cached(path):
     Return the FusedDetector of an ``adaptive.learned.file`` value, read once while it stands.
 
     Raises DetectorError with the reason when it cannot be used.
+
+    Parameters
+    ----------
+    path : str
+        'default' or a path.
+
+    Returns
+    -------
+    FusedDetector
+        The detector (the same object while the file's stamp and size stand).
+
     """
     full = resolve(path)
     try:

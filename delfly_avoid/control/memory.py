@@ -62,7 +62,15 @@ class HeadingMemory:
         self.seen.clear()
 
     def add(self, image):
-        """Integrate the image's yaw rate and keep its halves' nearness at their headings."""
+        """
+        Integrate the image's yaw rate and keep its halves' nearness at their headings.
+
+        Parameters
+        ----------
+        image : Image
+            One image's cues (:class:`~.decisions.Image`; times s, nearness 1/s, TMG bits).
+
+        """
         if self.stamp is not None:
             dt = image.stamp - self.stamp
             if dt <= 0:

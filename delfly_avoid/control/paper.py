@@ -41,7 +41,20 @@ LITERAL = {'tau_max': 2.0, 'tau_sigma_max': 2.0, 'entropy_threshold': 2.2,
 
 
 def check_turn_sequence(value):
-    """Return None when ``value`` is a valid [c1, d1, c2, d2, ...] turn, else the reason."""
+    """
+    Return None when ``value`` is a valid [c1, d1, c2, d2, ...] turn, else the reason.
+
+    Parameters
+    ----------
+    value : list of float
+        [c1, d1, c2, d2, ...]: commands in [-1, 1] and durations (s).
+
+    Returns
+    -------
+    str or None
+        The reason it is not a turn.
+
+    """
     if len(value) == 0 or len(value) % 2:
         return 'turn_sequence needs (command, duration) pairs: an even, non-zero length'
     if len(value) > 2 * TURN_MAX_STEPS:
@@ -81,7 +94,20 @@ class PaperConfig:
 
     @classmethod
     def from_params(cls, values):
-        """Build from the policy's parameters (turn_sequence split into its two lists)."""
+        """
+        Build from the policy's parameters (turn_sequence split into its two lists).
+
+        Parameters
+        ----------
+        values : dict
+            The policy's parameters by name (without ``paper.``).
+
+        Returns
+        -------
+        PaperConfig
+            The config.
+
+        """
         cfg = config_from(cls, values)
         seq = values.get('turn_sequence')
         if seq is not None:                   # [c1, d1, c2, d2, ...]
@@ -136,6 +162,19 @@ def turn_command(steps, elapsed):
     Return a (commands, durations) turn's command after ``elapsed`` s, None when over.
 
     A step ends at its duration within TIME_EPS, so 45 frames at 30 Hz are 1.5 s.
+
+    Parameters
+    ----------
+    steps : tuple
+        (commands, durations in s) of the turn.
+    elapsed : float
+        The time since the turn began (s).
+
+    Returns
+    -------
+    float or None
+        The command in [-1, 1], None once the turn is over.
+
     """
     end = 0.0
     for c, d in zip(*steps):
@@ -173,11 +212,39 @@ class PaperPolicy(PolicyBase):
         return ended
 
     def detects(self, image):
-        """Return the cues that fire on an image (fig. 6's rule), starting no turn."""
+        """
+        Return the cues that fire on an image (fig. 6's rule), starting no turn.
+
+        Parameters
+        ----------
+        image : Image
+            One image's cues (:class:`~.decisions.Image`; times s, nearness 1/s, TMG bits).
+
+        Returns
+        -------
+        list of str
+            The cues that fire.
+
+        """
         return detect(self.rule, image.tau, image.tau_sigma, image.entropy)
 
     def decide(self, t, image):
-        """Advance to time t with the image due now, or None; return the Decision."""
+        """
+        Advance to time t with the image due now, or None; return the Decision.
+
+        Parameters
+        ----------
+        t : float
+            The time now (s), on the clock of the cues' stamps.
+        image : Image or None
+            The image due now (:class:`~.decisions.Image`), or None.
+
+        Returns
+        -------
+        Decision or None
+            The rudder command in [-1, 1] (positive = left), the state, a new turn's event.
+
+        """
         if self.state == TURNING:
             # the running turn keeps the sequence it started with; an image that arrives
             # while it runs is not decided

@@ -42,7 +42,20 @@ FULL_VECTORS = 10          # flow vectors in a column for full confidence
 
 
 def wrap(angle):
-    """Return an angle (rad) wrapped to (-pi, pi]."""
+    """
+    Return an angle (rad) wrapped to (-pi, pi].
+
+    Parameters
+    ----------
+    angle : float or ndarray
+        An angle (rad).
+
+    Returns
+    -------
+    float or ndarray
+        The angle in (-pi, pi].
+
+    """
     return -((-np.asarray(angle, float) + math.pi) % (2 * math.pi) - math.pi)
 
 
@@ -69,7 +82,20 @@ class PolarMap:
 
     @staticmethod
     def bins(bin_deg):
-        """Return how many bins of ``bin_deg`` (deg) go round the MAV (at least 4)."""
+        """
+        Return how many bins of ``bin_deg`` (deg) go round the MAV (at least 4).
+
+        Parameters
+        ----------
+        bin_deg : float
+            A bin's width (deg).
+
+        Returns
+        -------
+        int
+            The number of bins.
+
+        """
         return max(4, int(round(360.0 / bin_deg)))
 
     def reset(self):
@@ -106,7 +132,15 @@ class PolarMap:
         self.heading += turn
 
     def add(self, image):
-        """Integrate the image's yaw rate; write its columns into the bins in view."""
+        """
+        Integrate the image's yaw rate; write its columns into the bins in view.
+
+        Parameters
+        ----------
+        image : Image
+            One image's cues (:class:`~.decisions.Image`; times s, nearness 1/s, TMG bits).
+
+        """
         if not self._advance(image):
             return                                      # an image older than the last
         taus = image.get('tau_columns', NAN)
@@ -125,7 +159,20 @@ class PolarMap:
             self.quality[k] = min(1.0, count / FULL_VECTORS)
 
     def confidence(self, now=None):
-        """Return each bin's confidence now: its quality times (1 - age / keep_s), >= 0."""
+        """
+        Return each bin's confidence now: its quality times (1 - age / keep_s), >= 0.
+
+        Parameters
+        ----------
+        now : float, optional
+            The time (s, capture stamps; default: the newest image's).
+
+        Returns
+        -------
+        ndarray
+            Each bin's confidence in [0, 1].
+
+        """
         now = self.stamp if now is None else now
         if now is None:
             return np.zeros(self.n)
@@ -159,6 +206,23 @@ class PolarMap:
         Searching from ``start_deg`` off the heading towards ``sign`` (+1 left, -1 right)
         up to 180 deg: the first run of known bins with nearness below ``free_nearness``
         (1/s) at least ``valley_deg`` wide; its centre, signed. NaN when there is none.
+
+        Parameters
+        ----------
+        sign : int
+            +1 left, -1 right.
+        free_nearness : float
+            A bin whose nearness (1/s) is below this is free.
+        valley_deg : float
+            The narrowest run of free bins (deg).
+        start_deg : float
+            Look from this far off the heading on (deg).
+
+        Returns
+        -------
+        float
+            The valley's bearing (rad, signed), NaN when none is known.
+
         """
         bearing, near, _conf = self.egocentric()
         free = np.isfinite(near) & (near < free_nearness)
@@ -183,6 +247,23 @@ class PolarMap:
 
         At least ``share`` of its bins ``inner_deg``-``outer_deg`` off the heading are
         known and not free.
+
+        Parameters
+        ----------
+        sign : int
+            +1 left, -1 right.
+        free_nearness : float
+            A bin whose nearness (1/s) is below this is free.
+        inner_deg, outer_deg : float
+            The sector looked at, off the heading (deg).
+        share : float
+            The least share of its known bins that must be near.
+
+        Returns
+        -------
+        bool
+            Whether that side is known near.
+
         """
         bearing, near, _conf = self.egocentric()
         off = sign * bearing

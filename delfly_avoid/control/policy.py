@@ -63,10 +63,38 @@ class Policy(Protocol):
         """End a running turn at once; return whether one was running."""
 
     def decide(self, t, image):
-        """Return the Decision at time t (s) for the image due now, or None if none is."""
+        """
+        Return the Decision at time t (s) for the image due now, or None if none is.
+
+        Parameters
+        ----------
+        t : float
+            The time now (s), on the clock of the cues' stamps.
+        image : Image or None
+            The image due now (:class:`~.decisions.Image`), or None.
+
+        Returns
+        -------
+        Decision or None
+            The rudder command in [-1, 1] (positive = left), the state, a new turn's event.
+
+        """
 
     def detects(self, image) -> list:
-        """Return the cues that fire on an image as a detection would, starting no turn."""
+        """
+        Return the cues that fire on an image as a detection would, starting no turn.
+
+        Parameters
+        ----------
+        image : Image
+            One image's cues (:class:`~.decisions.Image`; times s, nearness 1/s, TMG bits).
+
+        Returns
+        -------
+        list of str
+            The cues that fire.
+
+        """
 
     def counters(self) -> dict:
         """Return the policy's counters by name (``turns`` and ``gate_blocks`` at least)."""
@@ -145,6 +173,19 @@ class Plugin:
         return dict(self.space() if callable(self.space) else self.space)
 
     def make_config(self, values=None):
-        """Return the policy's config from its parameter dict (names without the prefix)."""
+        """
+        Return the policy's config from its parameter dict (names without the prefix).
+
+        Parameters
+        ----------
+        values : dict, optional
+            The policy's parameters by name (without its prefix).
+
+        Returns
+        -------
+        object
+            The policy's config dataclass.
+
+        """
         build = getattr(self.config, 'from_params', None)
         return build(values or {}) if build else config_from(self.config, values or {})

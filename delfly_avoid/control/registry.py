@@ -34,7 +34,20 @@ DEFAULT = 'adaptive'     # the node's and the cores' default ``controller`` (doc
 
 
 def plugin(name):
-    """Return the Plugin of the policy called ``name`` (KeyError names the choices)."""
+    """
+    Return the Plugin of the policy called ``name`` (KeyError names the choices).
+
+    Parameters
+    ----------
+    name : str
+        The policy's name.
+
+    Returns
+    -------
+    Plugin
+        The policy's record.
+
+    """
     try:
         return POLICIES[name]
     except KeyError:
@@ -42,10 +55,31 @@ def plugin(name):
 
 
 def register(new):
-    """Add a policy (a Plugin) at run time; return it. Its name must be new."""
+    """
+    Add a policy (a Plugin) at run time; return it. Its name must be new.
+
+    Parameters
+    ----------
+    new : Plugin
+        The policy's record.
+
+    Returns
+    -------
+    Plugin
+        ``new``.
+
+    """
     return POLICIES.add(new.name, new)
 
 
 def unregister(name):
-    """Remove a policy added with :func:`register` (the shipped ones stay)."""
+    """
+    Remove a policy added with :func:`register` (the shipped ones stay).
+
+    Parameters
+    ----------
+    name : str
+        The policy's name.
+
+    """
     POLICIES.remove(name)

@@ -38,7 +38,23 @@ class Rule:
 
     @classmethod
     def of(cls, control, thresholds):
-        """Return the rule of a policy's ``thresholds`` under the controller's cues."""
+        """
+        Return the rule of a policy's ``thresholds`` under the controller's cues.
+
+        Parameters
+        ----------
+        control : ControlConfig
+            The controller's config (which cues are on).
+        thresholds : object
+            A policy's config with tau_max, tau_sigma_max (s), entropy_threshold (bit) and
+            yaw_rate_gate_deg_s (deg/s).
+
+        Returns
+        -------
+        Rule
+            The rule.
+
+        """
         return cls(thresholds.tau_max, thresholds.tau_sigma_max, thresholds.entropy_threshold,
                    thresholds.yaw_rate_gate_deg_s, control.use_optic_flow,
                    control.use_appearance)
@@ -73,5 +89,20 @@ def detect(rule, tau, tau_sigma, entropy):
 
 
 def gate_blocks(rule, yaw_rate):
-    """Return True when |yaw rate| (rad/s) is at or above the gate (unknown never blocks)."""
+    """
+    Return True when |yaw rate| (rad/s) is at or above the gate (unknown never blocks).
+
+    Parameters
+    ----------
+    rule : Rule
+        The rule (its gate in rad/s).
+    yaw_rate : float
+        The image's yaw rate (rad/s; NaN = unknown).
+
+    Returns
+    -------
+    bool
+        Whether the gate keeps a detection from starting a turn.
+
+    """
     return math.isfinite(yaw_rate) and abs(math.degrees(yaw_rate)) >= rule.yaw_rate_gate_deg_s

@@ -26,7 +26,7 @@ policy asks it, image by image and at a turn's start:
 * :meth:`SideRule.observe`: every image the policy decides on;
 * :meth:`SideRule.at_turn_start`: once a detection starts a turn (past the yaw gate);
 * :meth:`SideRule.choose`: the side, (sign, why) with sign -1 right / +1 left (REP 103),
-  or None for the fall-back (:func:`fall_back`: the nearer optic-flow half, the plainer
+  or None for the fall-back (:func:`.halves.fall_back`: the nearer optic-flow half, the plainer
   appearance half, else the last side): a rule whose :attr:`~SideRule.fixed` is True
   chooses before a chained or kept side is considered;
 * :meth:`SideRule.values`: what the turn's avoidance/event reports of it;
@@ -39,7 +39,6 @@ parameter's description, its space the tuner's, with no other edit. No rclpy.
 
 import math
 
-from .detections import nearer_half
 from .memory import HeadingMemory, nearness
 from .polar_map import MovingMap, PolarMap
 from .policy import Range
@@ -62,17 +61,50 @@ class SideRule:
         self.cfg, self.own = cfg, own
 
     def configure(self, cfg, own):
-        """Take the policy's (new) config and the rule's own values; what it saw stays."""
+        """
+        Take the policy's (new) config and the rule's own values; what it saw stays.
+
+        Parameters
+        ----------
+        cfg : AdaptiveConfig
+            The policy's config.
+        own : types.SimpleNamespace
+            The rule's own values, by its rows' names.
+
+        """
         self.cfg, self.own = cfg, own
 
     def observe(self, image):
-        """See one image the policy decides on."""
+        """
+        See one image the policy decides on.
+
+        Parameters
+        ----------
+        image : Image
+            One image's cues (:class:`~.decisions.Image`; times s, nearness 1/s, TMG bits).
+
+        """
 
     def at_turn_start(self):
         """Take what the turn's side and event need, once a turn starts."""
 
     def choose(self, image, last_sign):
-        """Return (sign, why), or None for the policy's fall-back."""
+        """
+        Return (sign, why), or None for the policy's fall-back.
+
+        Parameters
+        ----------
+        image : Image
+            One image's cues (:class:`~.decisions.Image`; times s, nearness 1/s, TMG bits).
+        last_sign : int
+            The last turn's side: -1 right, +1 left, 0 none yet.
+
+        Returns
+        -------
+        tuple or None
+            (sign, why).
+
+        """
         return None
 
     def values(self):
@@ -85,11 +117,39 @@ class SideRule:
 
         ``persists``: the policy's own answer (its images still fire the clear rule);
         ``sign``: the turn's side. The rule's own turn end, or the policy's (this one).
+
+        Parameters
+        ----------
+        image : Image
+            One image's cues (:class:`~.decisions.Image`; times s, nearness 1/s, TMG bits).
+        persists : bool
+            The policy's own answer.
+        sign : int
+            The turn's side: -1 right, +1 left.
+
+        Returns
+        -------
+        bool
+            Whether the turn goes on.
+
         """
         return persists
 
     def turn_limit(self, turn_max_s):
-        """Return the longest a turn may last (s): the policy's turn_max_s, or the rule's."""
+        """
+        Return the longest a turn may last (s): the policy's turn_max_s, or the rule's.
+
+        Parameters
+        ----------
+        turn_max_s : float
+            The policy's longest turn (s).
+
+        Returns
+        -------
+        float
+            The longest this turn may last (s).
+
+        """
         return turn_max_s
 
     def reset(self):
@@ -341,6 +401,17 @@ class Map(SideRule):
 
         To its free valley; round (pi) in a dead end (both sides known near); else NaN,
         the policy's own end.
+
+        Parameters
+        ----------
+        sign : int
+            The turn's side: -1 right, +1 left.
+
+        Returns
+        -------
+        float
+            How far the turn goes (rad), NaN for the policy's own end.
+
         """
         valley = self.valleys.get(sign, math.nan)
         if math.isfinite(valley):
@@ -370,12 +441,33 @@ SIDE_RULES = Registry('side rule')       # name -> SideRule class, in the order 
 
 
 def register_side_rule(rule):
-    """Add a side rule class under its name (ValueError for a name that is taken)."""
+    """
+    Add a side rule class under its name (ValueError for a name that is taken).
+
+    Parameters
+    ----------
+    rule : type
+        A :class:`SideRule` subclass.
+
+    Returns
+    -------
+    type
+        The class.
+
+    """
     return SIDE_RULES.add(rule.name, rule)
 
 
 def unregister_side_rule(name):
-    """Remove a side rule (a test's own); the shipped ones stay."""
+    """
+    Remove a side rule (a test's own); the shipped ones stay.
+
+    Parameters
+    ----------
+    name : str
+        The rule's name.
+
+    """
     SIDE_RULES.remove(name)
 
 
@@ -387,26 +479,3 @@ SIDE_RULES.ship()
 def summaries():
     """Return the ``side_rule`` parameter's text of the choices: 'name = summary; ...'."""
     return '; '.join(f'{name} = {rule.summary}' for name, rule in SIDE_RULES.items())
-
-
-def fall_back(cfg, image, fired, last_sign):
-    """
-    Return the side (sign, why) where the side rule chose none: halves, appearance, tie.
-
-    The nearer optic-flow half ('halves': nearness differs by more than
-    ``cfg.side_margin`` 1/s with the nearer below ``cfg.side_tau_max`` s), the plainer
-    appearance half ('appearance halves': the ``half_appearance`` detection fired, or the
-    halves' TMG differs by more than ``cfg.side_entropy_margin`` bit), else the last side
-    ('tie'; right at first).
-    """
-    left, right = nearness(image.tau_left), nearness(image.tau_right)
-    if math.isfinite(left) and math.isfinite(right) and \
-            abs(left - right) > cfg.side_margin and nearer_half(image) < cfg.side_tau_max:
-        return (-1 if left > right else 1), 'halves'
-    # the appearance halves: a plain surface close up on one side, whatever the flow
-    h_left, h_right = image.entropy_left, image.entropy_right
-    if math.isfinite(h_left) and math.isfinite(h_right) and (
-            'half_appearance' in fired or abs(h_left - h_right) > cfg.side_entropy_margin):
-        if h_left != h_right:
-            return (-1 if h_left < h_right else 1), 'appearance halves'
-    return (last_sign or -1), 'tie'

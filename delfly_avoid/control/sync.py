@@ -203,12 +203,38 @@ class ImageSync:
         return None
 
     def entropy_for(self, stamp):
-        """Return the newest entropy with a stamp in [stamp - input_timeout, stamp]."""
+        """
+        Return the newest entropy with a stamp in [stamp - input_timeout, stamp].
+
+        Parameters
+        ----------
+        stamp : float
+            An image's capture stamp (s).
+
+        Returns
+        -------
+        float
+            The TMG entropy (bit), NaN when none is that recent.
+
+        """
         sample = self._entropy_sample(stamp)
         return NAN if sample is None else sample[1][0]
 
     def stale_cues(self, t):
-        """Return the required cue sources whose newest image is older than input_timeout."""
+        """
+        Return the required cue sources whose newest image is older than input_timeout.
+
+        Parameters
+        ----------
+        t : float
+            The time now (s).
+
+        Returns
+        -------
+        list of str
+            The stale sources' names.
+
+        """
         timeout, stale = self.config.input_timeout, []
         if self.config.use_optic_flow and (self.flow is None or t - self.flow[0] > timeout):
             stale.append(self.driver.source)
@@ -218,7 +244,20 @@ class ImageSync:
         return stale
 
     def jumped_back(self, t):
-        """Return how far (s) time ran back since the last call, else 0; forget the future."""
+        """
+        Return how far (s) time ran back since the last call, else 0; forget the future.
+
+        Parameters
+        ----------
+        t : float
+            The time now (s).
+
+        Returns
+        -------
+        float
+            How far it ran back (s), 0 if it did not.
+
+        """
         last, self._last_t = self._last_t, t
         if last is None or t >= last:
             return 0.0
@@ -236,7 +275,20 @@ class ImageSync:
         return last - t
 
     def newest_stamp(self, t):
-        """Return t, or the newest stamp heard of when later (a sim clock may lag)."""
+        """
+        Return t, or the newest stamp heard of when later (a sim clock may lag).
+
+        Parameters
+        ----------
+        t : float
+            The time now (s).
+
+        Returns
+        -------
+        float
+            The time to decide at (s).
+
+        """
         return max([t] + ([self.flow[0]] if self.flow else []) +
                    ([self.entropies[-1][0]] if self.entropies else []))
 

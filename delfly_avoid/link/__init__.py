@@ -15,8 +15,10 @@
 """
 The MAVLink link to the ground-station radio.
 
-:mod:`.mavlink` (pymavlink): the rudder
-command as RC override or manual control, heartbeat, release to the pilot, signing.
+:mod:`.mavlink` (pymavlink): the link's state, heartbeat, release to the pilot and the
+rudder command sent as RC override or manual control; :mod:`.frames`: the command as
+MAVLink's numbers; :mod:`.connection`: the connection strings, the signing key's file and
+the open.
 
 May import ``base`` only. No rclpy.
 """

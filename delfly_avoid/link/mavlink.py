@@ -23,59 +23,16 @@ with a bounded connect timeout, so that no call of the owner waits on a connect.
 """
 
 from dataclasses import dataclass
-import hashlib
-import os
-import socket
 import threading
 import time
 from typing import Optional
 
-from ..base.configs import config_from, field_default, quote
+from .connection import (check_connection, load_signing_key, loopback,  # noqa: F401
+                         LOOPBACK_PORT, mavutil_v2, open_connection)
+from .frames import (command_to_pwm, INT16_MAX, manual_control_axes,  # noqa: F401
+                     RC_CHANNELS, rc_override_channels, rc_release_channels, UINT16_MAX)
+from ..base.configs import config_from, field_default
 from ..base.spec import Param, path_exists_or_empty, RATE
-
-UINT16_MAX = 65535
-INT16_MAX = 32767
-RC_CHANNELS = 18
-
-
-def check_connection(value):
-    """Return None when ``value`` is a connection string we open, else the reason."""
-    value = value.strip()
-    if not value:
-        return 'connection must not be empty'
-    if value.startswith(('udpout:', 'udpin:', 'udp:', 'tcp:', 'tcpin:')):
-        parts = value.split(':')
-        if len(parts) != 3 or not parts[2].isdigit() or not 0 < int(parts[2]) < 65536:
-            return f'connection {quote(value)} is not PROTOCOL:HOST:PORT'
-        return None
-    if value.startswith('/') or value.upper().startswith('COM'):
-        return None
-    return (f'connection {quote(value)}: use udpout:HOST:PORT, udpin:HOST:PORT, '
-            'tcp:HOST:PORT or a serial device path')
-
-
-def mavutil_v2():
-    """
-    Return pymavlink's ``mavutil``, speaking MAVLink 2.
-
-    pymavlink picks its wire protocol from the MAVLINK20 environment variable when mavutil
-    is first imported, so it is set here, when a link is made, not as a side effect of
-    importing this module. If mavutil was already imported for MAVLink 1, that is an error
-    (signing and the 18 override channels need MAVLink 2).
-    """
-    os.environ.setdefault('MAVLINK20', '1')
-    from pymavlink import mavutil
-    if mavutil.mavlink.WIRE_PROTOCOL_VERSION != '2.0':
-        raise RuntimeError('pymavlink was imported for MAVLink 1 before MAVLINK20=1 was set')
-    return mavutil
-
-
-LOOPBACK_PORT = 14550    # the usual ground-station MAVLink port
-
-
-def loopback(end, port=LOOPBACK_PORT):
-    """Return the pymavlink connection of one end of a link on 127.0.0.1 (udpout, udpin)."""
-    return f'{end}:127.0.0.1:{port}'
 
 
 @dataclass
@@ -100,115 +57,24 @@ class LinkConfig:
 
     @classmethod
     def from_params(cls, values, signing_key=None):
-        """Build from a node's parameter dict (unknown keys ignored)."""
+        """
+        Build from a node's parameter dict (unknown keys ignored).
+
+        Parameters
+        ----------
+        values : dict
+            mavlink_bridge's parameters by name.
+        signing_key : bytes, optional
+            The 32-byte MAVLink 2 signing key (:func:`load_signing_key`).
+
+        Returns
+        -------
+        LinkConfig
+            The config.
+
+        """
         values = {k: v for k, v in values.items() if k != 'signing_key'}
         return config_from(cls, values, signing_key=signing_key)
-
-
-MAX_KEY_FILE_BYTES = 4096
-
-
-def load_signing_key(path):
-    """
-    Return the 32-byte signing key in a file.
-
-    The file holds the raw 32 bytes, 64 hex digits, or a passphrase whose SHA-256 is the
-    key (as MAVProxy's ``signing setup PASSPHRASE``). Raises ValueError without ever
-    showing the key.
-    """
-    try:
-        full = os.path.expanduser(path)
-        if os.path.getsize(full) > MAX_KEY_FILE_BYTES:
-            raise ValueError(f'the signing key file is larger than {MAX_KEY_FILE_BYTES} bytes '
-                             '(a key is 32 bytes, 64 hex digits or a passphrase)')
-        with open(full, 'rb') as f:
-            raw = f.read(MAX_KEY_FILE_BYTES + 1)
-    except OSError as e:
-        raise ValueError(f'cannot read the signing key file: {e.strerror}') from None
-    if len(raw) == 32:
-        return raw
-    text = raw.strip()
-    if not text:
-        raise ValueError('the signing key file is empty')
-    try:
-        if len(text) == 64:
-            return bytes.fromhex(text.decode('ascii'))
-    except ValueError:
-        pass
-    return hashlib.sha256(text).digest()
-
-
-def command_to_pwm(command, center=1500, half_range=500, reverse=False):
-    """
-    Map a rudder command in [-1, 1] (clamped) to a PWM pulse width in us.
-
-    Parameters
-    ----------
-    command : float
-        The rudder command, positive to the left (REP 103); clamped to [-1, 1].
-    center, half_range : int
-        PWM for command 0, and the change for +-1 (us).
-    reverse : bool
-        Reverse the direction.
-
-    Returns
-    -------
-    int
-        The pulse width (us).
-
-    """
-    c = max(-1.0, min(1.0, float(command)))
-    if reverse:
-        c = -c
-    return int(round(center + c * half_range))
-
-
-def rc_override_channels(channel, pwm):
-    """Return the 18 channel values: ``pwm`` on ``channel``, UINT16_MAX (ignore) elsewhere."""
-    values = [UINT16_MAX] * RC_CHANNELS
-    values[channel - 1] = int(pwm)
-    return values
-
-
-def rc_release_channels(channel):
-    """Return the 18 values that hand ``channel`` back to the RC radio, ignoring the rest."""
-    return rc_override_channels(channel, 0 if channel <= 8 else UINT16_MAX - 1)
-
-
-def manual_control_axes(command):
-    """Return MANUAL_CONTROL (x, y, z, r): r = command x 1000, the other axes invalid."""
-    c = max(-1.0, min(1.0, float(command)))
-    return INT16_MAX, INT16_MAX, INT16_MAX, int(round(c * 1000))
-
-
-def _tcp_client(device, timeout, **kwargs):
-    """Return pymavlink's TCP client link, connected within ``timeout`` seconds or raising."""
-    mavutil = mavutil_v2()
-
-    class BoundedTcp(mavutil.mavtcp):
-        """pymavlink's mavtcp, with one connect attempt bounded by a timeout."""
-
-        def do_connect(self):
-            self.port = socket.create_connection(self.destination_addr, timeout=timeout)
-            self.port.setblocking(False)
-            mavutil.set_close_on_exec(self.port.fileno())
-            self.port.setsockopt(socket.SOL_TCP, socket.TCP_NODELAY, 1)
-
-    return BoundedTcp(device, autoreconnect=False, retries=0, **kwargs)
-
-
-def open_connection(cfg):
-    """Open the pymavlink link of a LinkConfig (may block up to cfg.connect_timeout)."""
-    kwargs = {'source_system': cfg.source_system, 'source_component': cfg.source_component}
-    if cfg.connection.startswith('tcp:'):
-        conn = _tcp_client(cfg.connection[4:], cfg.connect_timeout, **kwargs)
-    else:
-        if not cfg.connection.startswith(('udp', 'tcpin:')):
-            kwargs['baud'] = cfg.baudrate
-        conn = mavutil_v2().mavlink_connection(cfg.connection, autoreconnect=False, **kwargs)
-    if cfg.signing_key is not None:
-        conn.setup_signing(cfg.signing_key, sign_outgoing=True, allow_unsigned_callback=None)
-    return conn
 
 
 class MavLink:
@@ -282,7 +148,20 @@ class MavLink:
         return self._opened(result[0])
 
     def wait_connected(self, timeout):
-        """Open the link, waiting up to ``timeout`` s for a stream link; return whether open."""
+        """
+        Open the link, waiting up to ``timeout`` s for a stream link; return whether open.
+
+        Parameters
+        ----------
+        timeout : float
+            How long to wait (s).
+
+        Returns
+        -------
+        bool
+            Whether the link is open.
+
+        """
         if self.ensure_open():
             return True
         if self._connecting is not None:
@@ -408,7 +287,15 @@ class MavLink:
             cfg.target_system, cfg.target_component, *ch))
 
     def poll(self, max_messages=200):
-        """Read what the vehicle sent; track its heartbeat; reopen dead stream links."""
+        """
+        Read what the vehicle sent; track its heartbeat; reopen dead stream links.
+
+        Parameters
+        ----------
+        max_messages : int
+            The most messages read in one call.
+
+        """
         if not self.ensure_open():
             return
         now = self.clock()

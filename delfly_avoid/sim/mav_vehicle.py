@@ -43,7 +43,7 @@ def over_the_radio(command, center=1500, half_range=500):
     """
     Return the command the vehicle flies for a ground-station command sent as RC override.
 
-    The pulse width is a whole number of microseconds (mavlink_link.command_to_pwm), so
+    The pulse width is a whole number of microseconds (link.frames.command_to_pwm), so
     the command arrives rounded to 1 / half_range: -0.813 flies as -0.814. The in-process
     runner applies the same rounding, so that it flies what the nodes fly.
     """

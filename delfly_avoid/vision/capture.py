@@ -45,12 +45,38 @@ IMAGE_EXTENSIONS = ('.png', '.jpg', '.jpeg', '.bmp', '.tif', '.tiff', '.pgm', '.
 
 
 def natural_key(name):
-    """Sort key for natural name order: ``image_2`` before ``image_10``."""
+    """
+    Sort key for natural name order: ``image_2`` before ``image_10``.
+
+    Parameters
+    ----------
+    name : str
+        A file name.
+
+    Returns
+    -------
+    list
+        Its digit runs as int, the rest lower case.
+
+    """
     return [int(p) if p.isdigit() else p.lower() for p in re.split(r'(\d+)', name)]
 
 
 def image_files(folder):
-    """Return the image files of a folder in natural name order."""
+    """
+    Return the image files of a folder in natural name order.
+
+    Parameters
+    ----------
+    folder : str
+        The folder.
+
+    Returns
+    -------
+    list of str
+        The image file names (ValueError for no folder or no images).
+
+    """
     if not os.path.isdir(folder):
         raise ValueError(f'no folder {folder!r}: a folder of image files '
                          f'({", ".join(IMAGE_EXTENSIONS)}) was expected')
@@ -66,7 +92,20 @@ class SourceError(RuntimeError):
 
 
 def source_kind(source):
-    """Return 'device', 'folder' or 'file' for a source string."""
+    """
+    Return 'device', 'folder' or 'file' for a source string.
+
+    Parameters
+    ----------
+    source : str or int
+        A device number or path, a video file or an image folder.
+
+    Returns
+    -------
+    str
+        'device', 'folder' or 'file'.
+
+    """
     text = str(source).strip()
     if text.isdigit() or text.startswith('/dev/'):
         return 'device'

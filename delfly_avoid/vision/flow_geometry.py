@@ -39,6 +39,17 @@ def fast_median(x):
     np.median costs about 10 us of Python per call on a few hundred values; a frame takes
     seven. The order statistics from np.partition are the same values, and the mean of the
     two middle ones is formed as np.median forms it, (a + b) / 2.
+
+    Parameters
+    ----------
+    x : ndarray
+        A 1-D float array of finite values (not changed).
+
+    Returns
+    -------
+    float
+        Its median.
+
     """
     n = len(x)
     k = n // 2
@@ -58,6 +69,19 @@ def match_brightness(cur, prev, prev_mean=None, cur_mean=None):
     contraction of the whole frame, with a small and consistent tau_hat. Matching the
     gain first removes that false time-to-impact. The means can be given when known
     (each frame's is used twice, as ``cur`` and then as ``prev``).
+
+    Parameters
+    ----------
+    cur, prev : ndarray of uint8
+        The new and the previous gray frame.
+    prev_mean, cur_mean : float, optional
+        Their mean brightness (0-255), when known.
+
+    Returns
+    -------
+    ndarray of uint8
+        ``cur`` scaled to ``prev``'s mean (``cur`` itself when it is nearly black).
+
     """
     m_cur = float(cur.mean()) if cur_mean is None else cur_mean
     if m_cur < 1.0:
@@ -73,6 +97,19 @@ def fit_foe(p0, p1):
     Minimises sum ((p1 - p0) x (e - p0))^2, the squared distances of e to the lines
     through the vectors weighted by their squared lengths (Takeda et al.). Returns
     (e, residuals) or (None, None) when the lines do not fix a point.
+
+    Parameters
+    ----------
+    p0, p1 : ndarray, shape (N, 2)
+        The vectors' start and end points (px).
+
+    Returns
+    -------
+    e : ndarray, shape (2,) or None
+        The Focus of Expansion (px).
+    residuals : ndarray, shape (N,) or None
+        Each vector's line's distance to it (px).
+
     """
     f = p1 - p0
     n = np.stack([-f[:, 1], f[:, 0]], 1)              # normals, |n| = |f|
@@ -98,6 +135,19 @@ def column_taus(x, rates, width, n, fov_horizontal_deg=FOV_HORIZONTAL_DEG):
     HALF_MIN_VECTORS vectors there.
     The rates are the translational part's: the yaw's row field is taken out before the
     FoE fit (``flow_model`` row_corrected).
+
+    Parameters
+    ----------
+    x : ndarray
+        The vectors' columns (px).
+    rates : ndarray
+        Their expansion rates (1/s).
+    width : int
+        The image width (px).
+    n : int
+        The number of columns.
+    fov_horizontal_deg : float
+        The horizontal field of view (deg).
 
     Returns
     -------
@@ -184,6 +234,21 @@ def horizontal_row_field(p0, p1, w, h, max_degree=3):
     the image centre, a (x - c_x), is then fitted with a smooth (cubic) function of the
     row. Without deformation this is the constant yaw shift: the paper's median f_x, freed
     of the bias that an uneven spread of features around the FoE gives it.
+
+    Parameters
+    ----------
+    p0, p1 : ndarray, shape (N, 2)
+        The vectors' start and end points (px).
+    w, h : int
+        The image size (px).
+    max_degree : int
+        The highest degree of the row polynomial.
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        Each vector's horizontal flow of yaw and row shift (px a frame).
+
     """
     cx, cy = w / 2 - 0.5, h / 2 - 0.5
     n = len(p0)

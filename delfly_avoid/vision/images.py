@@ -131,7 +131,22 @@ def to_bgr(msg):
 
 
 def resize_gray(gray, width, height):
-    """Resize a gray image to width x height (area filter when shrinking)."""
+    """
+    Resize a gray image to width x height (area filter when shrinking).
+
+    Parameters
+    ----------
+    gray : ndarray of uint8, shape (H, W)
+        The image.
+    width, height : int
+        The size wanted (px).
+
+    Returns
+    -------
+    ndarray of uint8, shape (height, width)
+        The image (``gray`` itself at that size).
+
+    """
     if gray.shape[1] == width and gray.shape[0] == height:
         return gray
     shrink = gray.shape[1] > width or gray.shape[0] > height
@@ -140,7 +155,23 @@ def resize_gray(gray, width, height):
 
 
 def from_gray(gray, encoding='mono8'):
-    """Encode a uint8 gray image as (encoding, step, bytes) for a sensor_msgs/Image."""
+    """
+    Encode a uint8 gray image as (encoding, step, bytes) for a sensor_msgs/Image.
+
+    Parameters
+    ----------
+    gray : array_like of uint8, shape (H, W)
+        The image.
+    encoding : str
+        A sensor_msgs/Image encoding (mono8, mono16, rgb8, bgr8, rgba8, bgra8, the YUV 4:2:2
+        ones).
+
+    Returns
+    -------
+    tuple
+        (encoding, step in bytes, data bytes); ImageError for an encoding it cannot write.
+
+    """
     gray = np.ascontiguousarray(gray, dtype=np.uint8)
     h, w = gray.shape
     enc = encoding.lower()
@@ -171,6 +202,19 @@ def from_frame(frame, encoding='mono8'):
 
     Returns (encoding, step, bytes). A BGR frame goes out as bgr8 or rgb8 as it is, and
     as its luminance in every other encoding; a gray frame as :func:`from_gray` does.
+
+    Parameters
+    ----------
+    frame : array_like of uint8, shape (H, W) or (H, W, 3)
+        A gray or BGR frame.
+    encoding : str
+        The image encoding to write.
+
+    Returns
+    -------
+    tuple
+        (encoding, step in bytes, data bytes).
+
     """
     frame = np.asarray(frame, dtype=np.uint8)
     if frame.ndim == 2:
@@ -185,7 +229,28 @@ def from_frame(frame, encoding='mono8'):
 
 
 def fill_image_msg(msg, gray, encoding='mono8', stamp=None, frame_id='camera'):
-    """Fill an already constructed sensor_msgs/Image from a gray (or BGR) uint8 frame."""
+    """
+    Fill an already constructed sensor_msgs/Image from a gray (or BGR) uint8 frame.
+
+    Parameters
+    ----------
+    msg : sensor_msgs.msg.Image
+        The message to fill.
+    gray : ndarray of uint8
+        A gray (H, W) or BGR (H, W, 3) frame.
+    encoding : str
+        The encoding to write.
+    stamp : builtin_interfaces.msg.Time, optional
+        The capture stamp.
+    frame_id : str
+        The header's frame.
+
+    Returns
+    -------
+    sensor_msgs.msg.Image
+        ``msg``.
+
+    """
     encoding, step, data = from_frame(gray, encoding)
     msg.height, msg.width = int(gray.shape[0]), int(gray.shape[1])
     msg.encoding = encoding

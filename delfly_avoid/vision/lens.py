@@ -29,7 +29,20 @@ FOV_VERTICAL_DEG = 46.0
 
 
 def half_bearing(fov_horizontal_deg=FOV_HORIZONTAL_DEG):
-    """Return the bearing (rad) of an image half's centre off the optical axis: fov / 4."""
+    """
+    Return the bearing (rad) of an image half's centre off the optical axis: fov / 4.
+
+    Parameters
+    ----------
+    fov_horizontal_deg : float
+        The horizontal field of view (deg).
+
+    Returns
+    -------
+    float
+        The bearing (rad).
+
+    """
     return math.radians(fov_horizontal_deg) / 4
 
 
@@ -40,6 +53,19 @@ def column_bearings(n, fov_horizontal_deg=FOV_HORIZONTAL_DEG):
     The field of view cut into ``n`` sectors of fov / n; in increasing order (REP 103: + =
     left), as a sensor_msgs/LaserScan lists its ranges from angle_min. For ``n`` = 2 the
     centres are :func:`half_bearing`'s.
+
+    Parameters
+    ----------
+    n : int
+        The number of columns.
+    fov_horizontal_deg : float
+        The horizontal field of view (deg).
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        The bearings (rad), increasing (right to left).
+
     """
     fov = math.radians(fov_horizontal_deg)
     return -fov / 2 + (np.arange(n) + 0.5) * fov / n
@@ -51,6 +77,23 @@ def column_of(x, width, n, fov_horizontal_deg=FOV_HORIZONTAL_DEG):
 
     A pixel at normalised position u (-1 = left edge, +1 = right edge) looks along
     atan(u tan(fov / 2)) to the right of the axis.
+
+    Parameters
+    ----------
+    x : array_like
+        Image columns (px).
+    width : int
+        The image width (px).
+    n : int
+        The number of equal-angle columns.
+    fov_horizontal_deg : float
+        The horizontal field of view (deg).
+
+    Returns
+    -------
+    ndarray of int
+        The column of each ``x``, 0 (left) to n - 1.
+
     """
     half = math.radians(fov_horizontal_deg) / 2
     u = (np.asarray(x, float) - width / 2) / (width / 2)
@@ -116,6 +159,17 @@ class Lens:
 
         Known answer: on an equidistant lens a pixel ``r`` px from the centre looks
         ``r / f`` rad off the axis, so u**2 + v**2 = tan(r / f) ** 2.
+
+        Parameters
+        ----------
+        x, y : array_like
+            Pixel positions (px).
+
+        Returns
+        -------
+        u, v : ndarray
+            The normalised ray coordinates (tangents of the angles off the axis).
+
         """
         xn = (np.asarray(x, float) - self.cx) / self.fx
         yn = (np.asarray(y, float) - self.cy) / self.fy
@@ -127,7 +181,20 @@ class Lens:
         return xn * k, yn * k
 
     def project(self, u, v):
-        """Return the pixel positions (x, y) of normalised ray coordinates: rays' inverse."""
+        """
+        Return the pixel positions (x, y) of normalised ray coordinates: rays' inverse.
+
+        Parameters
+        ----------
+        u, v : array_like
+            Normalised ray coordinates.
+
+        Returns
+        -------
+        x, y : ndarray
+            Pixel positions (px).
+
+        """
         u, v = np.asarray(u, float), np.asarray(v, float)
         if self.distorted:
             r = np.hypot(u, v)
@@ -147,6 +214,17 @@ class Lens:
         The pinhole image is :meth:`pinhole_width` px wide with the same field of view, its
         centre at half that width (x) and at this image's centre row (y); on a pinhole lens
         the points are returned unchanged.
+
+        Parameters
+        ----------
+        pts : array_like, shape (k, 2)
+            Points in this lens's image (px).
+
+        Returns
+        -------
+        ndarray, shape (k, 2)
+            The same points in the pinhole image (px).
+
         """
         pts = np.asarray(pts, float)
         if not self.distorted:
@@ -155,7 +233,20 @@ class Lens:
         return np.stack([self.pinhole_width() / 2 + self.fx * u, self.cy + self.fy * v], 1)
 
     def from_pinhole(self, pts):
-        """Return :meth:`to_pinhole`'s points in this lens's image (px): its inverse."""
+        """
+        Return :meth:`to_pinhole`'s points in this lens's image (px): its inverse.
+
+        Parameters
+        ----------
+        pts : array_like, shape (k, 2)
+            Points in the pinhole image (px).
+
+        Returns
+        -------
+        ndarray, shape (k, 2)
+            The same points in this lens's image (px).
+
+        """
         pts = np.asarray(pts, float)
         if not self.distorted:
             return pts
@@ -175,13 +266,43 @@ LENSES = {
 
 def lens_of(fov_horizontal_deg=FOV_HORIZONTAL_DEG, lens_model='pinhole', width=160,
             height=120):
-    """Return the Lens of a field of view and model; the DelFly's keeps its 46 deg height."""
+    """
+    Return the Lens of a field of view and model; the DelFly's keeps its 46 deg height.
+
+    Parameters
+    ----------
+    fov_horizontal_deg : float
+        The horizontal field of view (deg).
+    lens_model : str
+        'pinhole' or 'equidistant'.
+    width, height : int
+        The image size (px).
+
+    Returns
+    -------
+    Lens
+        The lens.
+
+    """
     vertical = (FOV_VERTICAL_DEG if lens_model == 'pinhole'
                 and fov_horizontal_deg == FOV_HORIZONTAL_DEG else None)
     return Lens(fov_horizontal_deg, width, height, lens_model, vertical)
 
 
 def camera_lens(name):
-    """Return the Lens of a lens of :data:`LENSES` by its name (the simulator's camera)."""
+    """
+    Return the Lens of a lens of :data:`LENSES` by its name (the simulator's camera).
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`LENSES` ('delfly', 'wide').
+
+    Returns
+    -------
+    Lens
+        The simulator camera's lens.
+
+    """
     values = LENSES[name]
     return lens_of(values['fov_horizontal_deg'], values['lens_model'])

@@ -93,7 +93,20 @@ class FlowConfig:
 
     @classmethod
     def from_params(cls, values):
-        """Build from a node's parameter dict (unknown keys ignored)."""
+        """
+        Build from a node's parameter dict (unknown keys ignored).
+
+        Parameters
+        ----------
+        values : dict
+            optic_flow's parameters by name.
+
+        Returns
+        -------
+        FlowConfig
+            The config (its ``check`` says whether it is consistent).
+
+        """
         return config_from(cls, values)
 
 
@@ -204,6 +217,19 @@ class OpticFlow:
         Return a frame's estimate as the cue table reads it (:class:`cues.FlowOutput`).
 
         What the optic_flow node publishes and the in-process engine decides on, the same.
+
+        Parameters
+        ----------
+        gray : ndarray of uint8, shape (H, W)
+            The frame the estimate is of.
+        estimate : FlowEstimate
+            :meth:`update`'s estimate of it.
+
+        Returns
+        -------
+        cues.FlowOutput
+            The frame's cue values, as the cue table reads them.
+
         """
         return FlowOutput(gray, estimate, self.config.image_width,
                           self.config.fov_horizontal_deg)

@@ -82,7 +82,20 @@ PARAMS = (
 
 
 def config_of(values):
-    """Return the OverlayConfig of a node's parameter values (its ``overlay_*`` ones)."""
+    """
+    Return the OverlayConfig of a node's parameter values (its ``overlay_*`` ones).
+
+    Parameters
+    ----------
+    values : dict
+        optic_flow's parameter values by name.
+
+    Returns
+    -------
+    OverlayConfig
+        The overlay's rate (Hz), scale and thresholds (bit, s).
+
+    """
     return OverlayConfig(rate_hz=values['overlay_rate_hz'], scale=values['overlay_scale'],
                          entropy_threshold=values['overlay_entropy_threshold'],
                          tau_max=values['overlay_tau_max'])
@@ -109,7 +122,20 @@ class OverlayFrame:
 
 
 def state_of(command):
-    """Return the decision's state and its colour: straight, turn left/right, or none."""
+    """
+    Return the decision's state and its colour: straight, turn left/right, or none.
+
+    Parameters
+    ----------
+    command : float or None
+        The newest rudder command in [-1, 1] (positive = left), None or NaN for none.
+
+    Returns
+    -------
+    tuple
+        (state text, BGR colour).
+
+    """
     if command is None or not math.isfinite(command):
         return 'no command', NO_COMMAND
     if command == 0.0:

@@ -36,7 +36,20 @@ from .textons import TextonDictionary
 
 
 def lattice_shape(n):
-    """Return the most square rows x cols lattice with rows * cols = n."""
+    """
+    Return the most square rows x cols lattice with rows * cols = n.
+
+    Parameters
+    ----------
+    n : int
+        The number of units.
+
+    Returns
+    -------
+    tuple of int
+        (rows, cols).
+
+    """
     rows = int(math.sqrt(n))
     while n % rows:
         rows -= 1
@@ -44,7 +57,24 @@ def lattice_shape(n):
 
 
 def quantisation_error(patches, textons):
-    """Return the mean Euclidean distance of each patch to its nearest texton, and the BMUs."""
+    """
+    Return the mean Euclidean distance of each patch to its nearest texton, and the BMUs.
+
+    Parameters
+    ----------
+    patches : array_like, shape (N, D)
+        The patches, flattened.
+    textons : array_like, shape (K, D)
+        The textons.
+
+    Returns
+    -------
+    qe : float
+        The mean distance (gray levels) of a patch to its nearest texton.
+    bmu : ndarray of int, shape (N,)
+        Each patch's nearest texton.
+
+    """
     t = np.asarray(textons, np.float64)
     x = np.asarray(patches, np.float64)
     d2 = (x ** 2).sum(1)[:, None] - 2 * x @ t.T + (t ** 2).sum(1)[None, :]
@@ -158,6 +188,25 @@ def extract_patches(gray_images, w=5, h=5, width=160, height=120, crops_per_imag
 
     Crops span from the whole image down to width x height pixels, the scale range of the
     paper's approach sequences, so textons see both far and near views.
+
+    Parameters
+    ----------
+    gray_images : iterable of ndarray
+        Gray images (H, W), any size.
+    w, h : int
+        The patch size (px).
+    width, height : int
+        The size (px) each crop is resized to (the flight's frames).
+    crops_per_image, patches_per_crop : int
+        How many crops an image, patches a crop.
+    seed : int
+        The random generator's seed.
+
+    Returns
+    -------
+    ndarray, shape (N, w * h)
+        The patches, flattened (float).
+
     """
     rng = np.random.default_rng(seed)
     out = []

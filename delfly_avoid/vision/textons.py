@@ -105,7 +105,15 @@ class TextonDictionary:
         }
 
     def save(self, path):
-        """Write the dictionary file atomically (temp file, then rename)."""
+        """
+        Write the dictionary file atomically (temp file, then rename).
+
+        Parameters
+        ----------
+        path : str
+            The file to write (JSON).
+
+        """
         write_atomic(path, self.to_json())
 
     @classmethod
@@ -116,6 +124,17 @@ class TextonDictionary:
         The file is size-capped before it is read (MAX_FILE_BYTES), parsed defensively
         (deep nesting, huge numbers and NaN are refused) and checked against the schema
         (types, ranges, shapes) before anything is built from it.
+
+        Parameters
+        ----------
+        path : str
+            The dictionary file (JSON).
+
+        Returns
+        -------
+        TextonDictionary
+            The dictionary.
+
         """
         name = quote(str(path))
         doc = read_capped(path, MAX_FILE_BYTES, DictionaryError, 'dictionary')
@@ -224,12 +243,38 @@ class TextonEntropy:
         return self.out_h * self.out_w
 
     def prepare(self, gray):
-        """Resize a uint8 gray frame to W x H; return it as float32."""
+        """
+        Resize a uint8 gray frame to W x H; return it as float32.
+
+        Parameters
+        ----------
+        gray : ndarray of uint8
+            A gray frame, any size.
+
+        Returns
+        -------
+        ndarray of float32, shape (H, W)
+            The frame at the entropy's size.
+
+        """
         g = resize_gray(np.asarray(gray), self.width, self.height)
         return g.astype(np.float32)
 
     def labels_all(self, img):
-        """Return the nearest-texton index at every position, shape (H-h+1, W-w+1)."""
+        """
+        Return the nearest-texton index at every position, shape (H-h+1, W-w+1).
+
+        Parameters
+        ----------
+        img : ndarray of float32, shape (H, W)
+            A :meth:`prepare`'d frame.
+
+        Returns
+        -------
+        ndarray of int, shape (H - h + 1, W - w + 1)
+            The nearest texton of the patch at each top-left corner.
+
+        """
         n, (w, h) = self.dictionary.n, (self.dictionary.w, self.dictionary.h)
         oh, ow, npos = self.out_h, self.out_w, self.positions
         if self._cols is None:
@@ -248,7 +293,22 @@ class TextonEntropy:
         return (keys.min(axis=0) & ((1 << self._bits) - 1)).reshape(oh, ow)
 
     def labels_at(self, img, ys, xs):
-        """Return the nearest-texton index of the patches whose top-left corners are given."""
+        """
+        Return the nearest-texton index of the patches whose top-left corners are given.
+
+        Parameters
+        ----------
+        img : ndarray of float32, shape (H, W)
+            A :meth:`prepare`'d frame.
+        ys, xs : ndarray of int
+            The patches' top-left corners (px).
+
+        Returns
+        -------
+        ndarray of int
+            The nearest texton of each patch.
+
+        """
         flat = img.reshape(-1)
         base = np.asarray(ys, np.intp) * self.width + np.asarray(xs, np.intp)
         patches = flat[base[:, None] + self._offsets[None, :]]
@@ -256,12 +316,42 @@ class TextonEntropy:
         return np.argmin(scores, axis=1)
 
     def sample_positions(self, s):
-        """Draw s uniformly random top-left corners (with replacement)."""
+        """
+        Draw s uniformly random top-left corners (with replacement).
+
+        Parameters
+        ----------
+        s : int
+            The number of samples.
+
+        Returns
+        -------
+        ys, xs : ndarray of int
+            The top-left corners (px).
+
+        """
         k = self.rng.integers(0, self.positions, size=s)
         return np.divmod(k, self.out_w)
 
     def histogram(self, gray, samples=None, prepared=None):
-        """Return the texton histogram g of a frame (s samples, or all positions if 0)."""
+        """
+        Return the texton histogram g of a frame (s samples, or all positions if 0).
+
+        Parameters
+        ----------
+        gray : ndarray of uint8
+            A gray frame.
+        samples : int, optional
+            Random samples (default: the entropy's own; 0 = every position).
+        prepared : ndarray of float32, optional
+            The frame already :meth:`prepare`'d.
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            The texton histogram g (probabilities, summing to 1).
+
+        """
         img = self.prepare(gray) if prepared is None else prepared
         s = self.samples if samples is None else int(samples)
         if s == 0:
@@ -331,6 +421,13 @@ class TextonEntropy:
         The same numbers as :meth:`entropy` and :meth:`half_entropies` called one after
         the other (each draws from a generator of its own).
 
+        Parameters
+        ----------
+        gray : ndarray of uint8
+            A gray frame.
+        half_samples : int
+            Random samples in each image half (0 = no halves).
+
         Returns
         -------
         tuple
@@ -347,6 +444,19 @@ class TextonEntropy:
 
         What the texton_entropy node publishes and the in-process engine decides on, one
         call for both: :meth:`appearance`, with the samples and the dictionary's size.
+
+        Parameters
+        ----------
+        gray : ndarray of uint8
+            A gray frame.
+        half_samples : int
+            Random samples in each image half (0 = no halves).
+
+        Returns
+        -------
+        cues.AppearanceOutput
+            The frame's cue values.
+
         """
         h, halves = self.appearance(gray, half_samples)
         return AppearanceOutput(gray, h, halves, self.samples, half_samples,
