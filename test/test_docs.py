@@ -226,3 +226,18 @@ def test_no_code_cites_the_dated_studies_page():
     citing = [os.path.relpath(p, root) for p in files
               if 'studies-' in open(p, encoding='utf-8', errors='replace').read()]
     assert not citing, citing
+
+
+def test_the_names_are_the_glossarys():
+    """No parameter, topic or cue is named by a synonym the glossary turns away."""
+    from delfly_avoid import cues, topics
+    glossary = text(os.path.join(ROOT, 'docs', 'design.md'))
+    assert '## One name for one thing' in glossary
+    names = [p.name for node in P.NODES.values() for p in node]
+    names += list(cues.TABLE) + [v for k, v in vars(topics).items()
+                                 if k.isupper() and isinstance(v, str)]
+    bad = [n for n in names if re.search(r'tmg|texture|turn_direction|fig6|fig_6', n.lower())]
+    assert not bad, bad
+    # an old name lives only as a row's ``old``, for one release
+    olds = [p.old for node in P.NODES.values() for p in node if p.old]
+    assert 'adaptive.turn_direction' in olds and not set(olds) & set(names)
