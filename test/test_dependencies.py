@@ -38,8 +38,9 @@ INDIRECT = {'python3-serial'}
 # the `tune` extra of setup.py: rosdistro has no rosdep key for these, so they are never in
 # package.xml, and only the tuner imports them
 OPTIONAL = {'optuna', 'dask', 'distributed'}
-TUNER = {os.path.join('delfly_avoid', 'tuning.py'),
+TUNER = {os.path.join('delfly_avoid', 'tools', 'tuning.py'),
          os.path.join('delfly_avoid', 'runs', 'jobs.py'),
+         os.path.join('delfly_avoid', 'runs', 'cluster.py'),
          os.path.join('delfly_avoid', 'tools', 'tune_controller.py')}
 
 

@@ -262,3 +262,23 @@ def test_the_recorded_oracle_flights_fly_again_to_the_same_figures():
                     and math.isnan(want[key]):
                 continue           # the old loop did not measure it
             assert got[key] == want[key], (job.label, got['room'], key)
+
+
+def test_the_oracle_table_is_the_same_on_processes_and_on_a_local_dask_cluster():
+    """--scheduler: the same flights on a LocalCluster's workers (127.0.0.1) as on processes."""
+    pytest.importorskip('distributed')
+    from delfly_avoid.runs.cluster import local_client
+    from delfly_avoid.sim.oracle import ORACLES
+    from delfly_avoid.tools.bench.oracle import table
+    oracles = dict(list(ORACLES.items())[:2])
+    rooms = ['generated:20000', 'generated:island:20003']
+    on_processes = table(rooms, [1], oracles, duration=20.0, jobs=2)
+    client = local_client(2)
+    try:
+        assert client.scheduler.address.startswith('tcp://127.0.0.1:')
+        on_dask = table(rooms, [1], oracles, duration=20.0, client=client)
+    finally:
+        client.close()
+        client.cluster.close()
+    assert on_dask == on_processes
+    assert [r['oracle'] for r in on_dask] == list(oracles)

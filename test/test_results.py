@@ -120,3 +120,23 @@ def test_a_recorded_flight_flies_again_under_its_studys_command(name):
     for key in ('collisions', 'turns', 'turning_fraction', 'coverage', 'closest_approach_m',
                 'distance_m', 'circling_fraction', 'flight_time_s'):
         assert got[key] == want[key], key
+
+
+def test_a_small_study_flown_on_a_local_dask_cluster_records_what_processes_record(tmp_path):
+    """results fly --scheduler: the same record from a LocalCluster's workers on 127.0.0.1."""
+    pytest.importorskip('distributed')
+    from delfly_avoid.runs.cluster import local_client
+    study = R.Study('tiny', ('--rooms', 'office', 'plain', '--seeds', '1', '--duration', '4',
+                             '--cues', 'both', '--controllers', 'paper', 'adaptive'), 'room')
+    (tmp_path / 'p').mkdir()
+    (tmp_path / 'd').mkdir()
+    on_processes = R.fly(study, jobs=2, folder=str(tmp_path / 'p'))
+    client = local_client(2)
+    try:
+        on_dask = R.fly(study, folder=str(tmp_path / 'd'), scheduler=client.scheduler.address)
+    finally:
+        client.close()
+        client.cluster.close()
+    assert len(on_dask['flights']) == 4
+    assert on_dask['flights'] == on_processes['flights']
+    assert R.load('tiny', str(tmp_path / 'd'))['flights'] == on_processes['flights']

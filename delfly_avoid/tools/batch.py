@@ -68,6 +68,7 @@ from .plot import flight_series, plot_flight
 from ..base import params as P
 from ..control.config import CUES
 from ..runs import FlightJob, fly_job, fly_many, install_worker, rates, WORKER
+from ..runs.cluster import scheduler_client
 from ..sim import generator, metrics
 from ..sim.lockstep import fly
 from ..sim.world import SHIPPED_ROOMS
@@ -267,6 +268,7 @@ def parser():
     cli.flight_arguments(ap, lens=True)
     ap.add_argument('--jobs', type=cli.positive_int, default=2,
                     help='flights flown at once (processes)')
+    cli.scheduler_argument(ap)
     ap.add_argument('--output', default='batch_output')
     ap.add_argument('--engine', default='nodes', choices=('nodes', 'inprocess'),
                     help='nodes: through the node processes in lock-step (default); '
@@ -318,7 +320,7 @@ def main(argv=None):
 
 def fly_work(args, work, results):
     """
-    Fly every flight on a process pool, recording each as it finishes.
+    Fly every flight on a process pool (or a Dask scheduler's workers), recording each.
 
     Returns
     -------
@@ -337,14 +339,18 @@ def fly_work(args, work, results):
             results.add(work[k], s)
 
     if args.engine == 'nodes':
+        if args.scheduler:
+            raise SystemExit('--scheduler flies the inprocess engine: the nodes engine '
+                             "runs ROS processes on this machine's loopback")
         base = int(os.environ.get('ROS_DOMAIN_ID') or random.randint(1, 101))
         interrupted = fly_many(_one_nodes, work, record, workers=args.jobs,
                                initializer=_worker_domain,
                                initargs=(multiprocessing.Value('i', 0), base),
                                desc='nodes flights')
     else:
-        interrupted = fly_many(fly_job, work, record, workers=args.jobs,
-                               desc='inprocess flights')
+        with scheduler_client(args.scheduler) as client:
+            interrupted = fly_many(fly_job, work, record, client=client, workers=args.jobs,
+                                   desc='inprocess flights')
     return failed, interrupted
 
 

@@ -264,6 +264,22 @@ def cues_argument(ap, many=False):
     return ap
 
 
+def scheduler_argument(ap):
+    """
+    Add ``--scheduler ADDRESS``: fly on a Dask cluster's workers instead of local processes.
+
+    Parameters
+    ----------
+    ap : argparse.ArgumentParser
+        The tool's parser.
+
+    """
+    ap.add_argument('--scheduler', default='', metavar='ADDRESS',
+                    help='a Dask scheduler (tcp://HOST:8786): fly the flights on its '
+                    'workers (needs the optional extra: dask[distributed]); default: '
+                    'local processes (--jobs)')
+
+
 def controller_settings(items, option='--set'):
     """
     Return {name: value} of NAME=VALUE items: rudder_controller parameters, validated.

@@ -41,8 +41,10 @@ import tempfile
 
 import numpy as np
 
+from .cli import scheduler_argument
 from ..base.jsonfiles import write_text_atomic
 from ..runs import fly_oracle, fly_ordered, oracle_jobs
+from ..runs.cluster import scheduler_client
 from ..sim import generator
 from ..sim.metrics import per_room, rates
 from ..sim.oracle import ORACLES
@@ -108,11 +110,11 @@ def _commit():
         return ''
 
 
-def _fly_batch(study, jobs):
+def _fly_batch(study, jobs, scheduler=''):
     from . import batch
     with tempfile.TemporaryDirectory() as out:
         rc = batch.main([*study.args, '--engine', 'inprocess', '--jobs', str(jobs),
-                         '--output', out])
+                         '--output', out] + (['--scheduler', scheduler] if scheduler else []))
         with open(os.path.join(out, 'batch.json')) as f:
             flown = json.load(f)['flights']
     if rc != 0:
@@ -120,7 +122,7 @@ def _fly_batch(study, jobs):
     return flown
 
 
-def _fly_oracles(study, jobs):
+def _fly_oracles(study, jobs, client=None):
     """Fly the oracles of a study (its --rooms, --seeds, --duration) through the flight library."""
     from tqdm import tqdm
     from .cli import rooms, seeds
@@ -131,12 +133,35 @@ def _fly_oracles(study, jobs):
     args = ap.parse_args(study.args)
     work = oracle_jobs(list(rooms(args.rooms).values()), args.seeds, args.duration)
     with tqdm(total=len(work), desc='oracle flights', unit='flight') as bar:
-        return fly_ordered(fly_oracle, work, workers=jobs, progress=bar)
+        return fly_ordered(fly_oracle, work, client=client, workers=jobs, progress=bar)
 
 
-def fly(study, jobs=2, folder=FOLDER):
-    """Fly a study and record its flights in ``folder/NAME.json``; return the record."""
-    flown = (_fly_oracles if study.tool == 'oracle' else _fly_batch)(study, jobs)
+def fly(study, jobs=2, folder=FOLDER, scheduler=''):
+    """
+    Fly a study and record its flights in ``folder/NAME.json``; return the record.
+
+    Parameters
+    ----------
+    study : Study
+        What to fly.
+    jobs : int
+        Local processes.
+    folder : str
+        Where the record goes.
+    scheduler : str
+        A Dask scheduler's address to fly on its workers instead ('' = local processes).
+
+    Returns
+    -------
+    dict
+        The record.
+
+    """
+    if study.tool == 'oracle':
+        with scheduler_client(scheduler) as client:
+            flown = _fly_oracles(study, jobs, client)
+    else:
+        flown = _fly_batch(study, jobs, scheduler)
     record = {'study': study.name, 'command': command(study), 'commit': _commit(),
               'date': datetime.date.today().isoformat(),
               'flights': sorted(({k: f[k] for k in KEPT if k in f} for f in flown),
@@ -333,6 +358,7 @@ def parser():
     f.add_argument('studies', nargs='*', default=[], metavar='STUDY',
                    help=f'default: all ({", ".join(STUDIES)})')
     f.add_argument('--jobs', type=int, default=2)
+    scheduler_argument(f)
     w = sub.add_parser('write', help='write docs/results.md from the recorded flights')
     w.add_argument('--check', action='store_true',
                    help='write nothing; exit 1 when docs/results.md is not what they give')
@@ -348,7 +374,7 @@ def main(argv=None):
         ap.error(f'no study {unknown[0]!r}; the studies: {", ".join(STUDIES)}')
     if args.action == 'fly':
         for name in args.studies or list(STUDIES):
-            fly(STUDIES[name], args.jobs)
+            fly(STUDIES[name], args.jobs, scheduler=args.scheduler)
             print(f'recorded docs/results/{name}.json')
         args = argparse.Namespace(check=False)
     page = render()

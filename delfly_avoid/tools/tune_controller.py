@@ -51,18 +51,16 @@ with the best parameters and with the paper's controller side by side,
 import csv
 import json
 import os
-import signal
 import sys
-import threading
 import time
 
 from . import cli
 from .cli import rooms as room_arg, seed_range, seeds as seeds_arg
 from ..runs import FlightJob, fly_job, fly_ordered, per_room, rates
+from ..runs.cluster import local_client, PIP
 from ..sim import generator
 from ..sim.world import SHIPPED_ROOMS
 
-PIP = 'python3 -m pip install "optuna>=4" "dask[distributed]>=2024.1"'
 # the figures of a set of flights (sim.metrics.rates) a trial keeps, also per room
 FIGURES = ('collisions_per_min', 'turning_fraction', 'coverage')
 TRIAL_COLUMNS = ('trial', 'score', 'collisions_per_min', 'turning_fraction', 'coverage',
@@ -81,27 +79,10 @@ def need_extra():
 
 def client_for(args):
     """Return a distributed.Client: the given scheduler's, or a LocalCluster's on 127.0.0.1."""
-    import dask
-    from distributed import Client, LocalCluster
+    from distributed import Client
     if args.scheduler:
         return Client(args.scheduler, timeout='30s')
-    # Dask's nanny sets MALLOC_TRIM_THRESHOLD_ in its workers, which turns off glibc's
-    # dynamic mmap threshold: every frame's large numpy temporaries are then mapped and
-    # unmapped anew, and a flight takes twice as long (6.4 s against 3.3 s here)
-    dask.config.set({'distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_': None})
-    # the workers are started with SIGINT ignored (they inherit it): a terminal's Ctrl-C
-    # reaches the whole process group, and only this process should stop (keeping the
-    # finished trials) and then close the cluster, without a traceback from every worker
-    main = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
-    try:
-        cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
-                               host='127.0.0.1', dashboard_address='127.0.0.1:0',
-                               worker_dashboard_address='127.0.0.1:0')
-    finally:
-        if main:
-            signal.signal(signal.SIGINT, previous)
-    return Client(cluster)
+    return local_client(args.workers)
 
 
 def params_yaml(params, comment):

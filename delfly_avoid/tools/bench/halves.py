@@ -40,6 +40,7 @@ import numpy as np
 
 from .truth_cues import flight_arguments, flights_of
 from ...runs import FlightJob, fly_many
+from ...runs.cluster import scheduler_client
 from ...sim.lockstep import fly
 from ...sim.truth import true_halves
 
@@ -104,7 +105,7 @@ def _measure(job):
     return measure(fly(job.config))
 
 
-def table(rooms, seeds, control=None, duration=60.0, jobs=2):
+def table(rooms, seeds, control=None, duration=60.0, jobs=2, client=None):
     """Return the counts summed over the flights ({key: (agree, judged)}, :func:`measure`)."""
     work = [FlightJob(spec, seed, duration, dict(control or {})) for spec in rooms
             for seed in seeds]
@@ -114,7 +115,7 @@ def table(rooms, seeds, control=None, duration=60.0, jobs=2):
         for key, (a, n) in counts.items():
             a0, n0 = total.get(key, (0, 0))
             total[key] = (a0 + a, n0 + n)
-    if fly_many(_measure, work, record, workers=jobs, desc='flights'):
+    if fly_many(_measure, work, record, client=client, workers=jobs, desc='flights'):
         raise KeyboardInterrupt
     return total
 
@@ -138,7 +139,9 @@ def main(argv=None):
     """Command-line entry point."""
     args = flight_arguments(__doc__).parse_args(argv)
     rooms, control = flights_of(args)
-    for line in markdown(table(rooms, args.seeds, control, args.duration, args.jobs)):
+    with scheduler_client(args.scheduler) as client:
+        total = table(rooms, args.seeds, control, args.duration, args.jobs, client)
+    for line in markdown(total):
         print(line, flush=True)
     return 0
 

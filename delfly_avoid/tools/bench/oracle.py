@@ -39,45 +39,46 @@ import sys
 
 import numpy as np
 
-from ..cli import rooms as room_specs, seeds as seed_list
-from ...runs import FlightJob, fly_job
-from ...sim.oracle import OracleFlight, ORACLES
+from ..cli import rooms as room_specs, scheduler_argument, seeds as seed_list
+from ...runs import fly_oracle, fly_ordered, oracle_jobs
+from ...runs.cluster import scheduler_client
+from ...sim.oracle import ORACLES
 
 
-def fly(room, seed, oracle, duration=60.0, **kw):
+def table(rooms, seeds, oracles=None, duration=60.0, jobs=2, client=None):
     """
-    Fly one seeded flight under an oracle; return its summary and measures.
+    Return one row per oracle: collisions a minute (mean, p90 and worst room), etc.
 
     Parameters
     ----------
-    room : str
-        The room's name, file or generated spec.
-    seed : int
-        The vehicle's seed (start pose, drafts), as in every flight of that seed.
-    oracle : Oracle
-        The pilot.
+    rooms : list of str
+        Room specs.
+    seeds : list of int
+        The seeds flown in every room.
+    oracles : dict, optional
+        {label: Oracle} (default: :data:`~delfly_avoid.sim.oracle.ORACLES`).
     duration : float
-        Flight time (s).
-    **kw
-        More :class:`~delfly_avoid.runs.FlightJob` fields.
+        Each flight's time (s).
+    jobs : int
+        Local processes.
+    client : distributed.Client, optional
+        Fly on a Dask cluster's workers instead.
 
     Returns
     -------
-    dict
-        ``fly_job``'s summary (collisions, turns, turning fraction, coverage, ...) and
-        measures (metres flown, circling share).
+    list of dict
+        A row per oracle.
 
     """
-    return fly_job(FlightJob(room, seed, duration, pilot=OracleFlight(oracle), **kw))
-
-
-def table(rooms, seeds, oracles=None, duration=60.0):
-    """Return one row per oracle: collisions a minute (mean, p90 and worst room), etc."""
+    oracles = oracles or ORACLES
+    flown = fly_ordered(fly_oracle, oracle_jobs(rooms, seeds, duration, oracles),
+                        client=client, workers=jobs)
     rows = []
-    for label, oracle in (oracles or ORACLES).items():
+    for label in oracles:
         per_room, turning, coverage = [], [], []
         for room in rooms:
-            flights = [fly(room, s, oracle, duration) for s in seeds]
+            flights = [f for f, spec in zip(flown, _specs(rooms, seeds, oracles))
+                       if f['label'] == label and spec == room]
             per_room.append(np.mean([f['collisions'] / (duration / 60.0) for f in flights]))
             turning += [f['turning_fraction'] for f in flights]
             coverage += [f['coverage'] for f in flights]
@@ -87,6 +88,11 @@ def table(rooms, seeds, oracles=None, duration=60.0):
                      'turning_fraction': float(np.mean(turning)),
                      'coverage': float(np.mean(coverage))})
     return rows
+
+
+def _specs(rooms, seeds, oracles):
+    """Return each job's room spec, in :func:`~delfly_avoid.runs.oracle_jobs`' order."""
+    return [spec for spec in rooms for _seed in seeds for _label in oracles]
 
 
 def markdown(rows, label, title=None):
@@ -110,6 +116,8 @@ def parser():
     ap.add_argument('--seen-s', type=float, nargs='+', default=None, metavar='S',
                     help='fly the oracles that take the side from what was seen with each '
                     'of these keeps (s) instead of their own')
+    ap.add_argument('--jobs', type=int, default=2, help='flights flown at once (processes)')
+    scheduler_argument(ap)
     return ap
 
 
@@ -130,7 +138,9 @@ def main(argv=None):
     rooms = list(room_specs(args.rooms).values())
     print(f'{len(rooms)} rooms x seeds {args.seeds}, {args.duration:.0f} s each\n')
     oracles = with_keeps(args.seen_s)
-    for line in markdown(table(rooms, args.seeds, oracles, args.duration), 'oracle'):
+    with scheduler_client(args.scheduler) as client:
+        rows = table(rooms, args.seeds, oracles, args.duration, args.jobs, client)
+    for line in markdown(rows, 'oracle'):
         print(line, flush=True)
     return 0
 

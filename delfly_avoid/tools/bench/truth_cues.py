@@ -37,8 +37,10 @@ import sys
 import numpy as np
 
 from .oracle import markdown
-from ..cli import controller_settings, rooms as room_specs, seeds as seed_list
+from ..cli import controller_settings, rooms as room_specs, scheduler_argument
+from ..cli import seeds as seed_list
 from ...runs import FlightJob, fly_job, fly_ordered, per_room, rates
+from ...runs.cluster import scheduler_client
 from ...sim.truth import TRUTH_CUES, TruthCues
 
 
@@ -52,12 +54,12 @@ def truth_set(text):
     return names
 
 
-def table(rooms, seeds, truths, control=None, duration=60.0, jobs=2):
+def table(rooms, seeds, truths, control=None, duration=60.0, jobs=2, client=None):
     """Return one row per truth set: collisions a minute (mean, p90, worst room), etc."""
     work = [FlightJob(spec, seed, duration, dict(control or {}),
                       pilot=TruthCues(truth))
             for truth in truths for spec in rooms for seed in seeds]
-    results = fly_ordered(fly_job, work, workers=jobs)
+    results = fly_ordered(fly_job, work, client=client, workers=jobs)
     rows, per = [], len(rooms) * len(seeds)
     for i, truth in enumerate(truths):
         mine = results[i * per:(i + 1) * per]
@@ -82,6 +84,7 @@ def flight_arguments(description):
                     help='rudder_controller parameters for every flight')
     ap.add_argument('--duration', type=float, default=60.0)
     ap.add_argument('--jobs', type=int, default=2)
+    scheduler_argument(ap)
     return ap
 
 
@@ -102,7 +105,8 @@ def main(argv=None):
                     help='truth sets: none, or comma lists of tau, halves, yaw')
     args = ap.parse_args(argv)
     rooms, control = flights_of(args)
-    rows = table(rooms, args.seeds, args.truth, control, args.duration, args.jobs)
+    with scheduler_client(args.scheduler) as client:
+        rows = table(rooms, args.seeds, args.truth, control, args.duration, args.jobs, client)
     for line in markdown(rows, 'truth', 'cues made true'):
         print(line, flush=True)
     return 0
