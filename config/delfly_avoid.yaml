@@ -45,6 +45,8 @@
     random_seed: 0
     # Random 5x5 samples in each image half for the entropy of the halves (appearance/halves, for the adaptive controller), drawn apart from the TMG's own samples; 0 = no halves.
     half_samples: 100
+    # The camera stream read: raw = camera/image_raw (sensor_msgs/Image); compressed = camera/image_raw/compressed (sensor_msgs/CompressedImage, JPEG or PNG, as image_transport's compressed plugin publishes it; a bag recorded on a real ROS 2 system often holds only that). Read at start.
+    image_transport: "raw"
 
 /**/optic_flow:
   ros__parameters:
@@ -84,6 +86,8 @@
     brightness_compensation: true
     # Equal image columns of the nearness profile (optic_flow/columns): each column's time-to-impact from the translational flow of the vectors in it.
     profile_columns: 5
+    # The camera stream read: raw = camera/image_raw (sensor_msgs/Image); compressed = camera/image_raw/compressed (sensor_msgs/CompressedImage, JPEG or PNG, as image_transport's compressed plugin publishes it; a bag recorded on a real ROS 2 system often holds only that). Read at start.
+    image_transport: "raw"
     # Rate of ~/overlay (optic_flow/overlay, bgr8): the camera image with the flow vectors, the FoE, tau_OF, sigma_OF, the halves, the TMG and its threshold, the state, the turn and the rudder command; 0 = off (nothing drawn and nothing subscribed for it). [Hz]
     overlay_rate_hz: 0.0
     # The overlay is this many times the flow's W x H, with a 52 px text band below.

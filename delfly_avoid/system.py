@@ -62,6 +62,11 @@ GROUND_STATION_ARGUMENTS = {
     'baudrate': ('57600', 'Serial baud rate of the radio.'),
     'use_sim_time': ('false', 'Run on /clock (bag replay with --clock).'),
     'camera_topic': (CAMERA, 'The camera image topic the cues subscribe to.'),
+    'image_transport': ('raw', 'raw: the cues read camera_topic (sensor_msgs/Image); '
+                        'compressed: they read compressed_topic (sensor_msgs/CompressedImage, '
+                        "JPEG or PNG, image_transport's compressed plugin)."),
+    'compressed_topic': (CAMERA + '/compressed', 'The compressed camera topic the cues read '
+                         'with image_transport:=compressed.'),
     'camera': ('', 'camera_source: a camera (0, /dev/video0), a video file or an image '
                'folder, published on camera_topic; empty = none (use your own driver).'),
 }
@@ -71,11 +76,13 @@ def ground_station():
     """Return the ground station: camera_source (when asked for) and the four nodes."""
     sim_time = {'use_sim_time': 'use_sim_time'}
     camera = ((CAMERA, 'camera_topic'),)
+    cue = {**sim_time, 'image_transport': 'image_transport'}
+    cue_camera = camera + ((CAMERA + '/compressed', 'compressed_topic'),)
     return [
         NodeSpec('camera_source', launch_parameters={**sim_time, 'source': 'camera'},
                  launch_remappings=camera, enabled_by='camera'),
-        NodeSpec('texton_entropy', launch_parameters=sim_time, launch_remappings=camera),
-        NodeSpec('optic_flow', launch_parameters=sim_time, launch_remappings=camera),
+        NodeSpec('texton_entropy', launch_parameters=cue, launch_remappings=cue_camera),
+        NodeSpec('optic_flow', launch_parameters=cue, launch_remappings=cue_camera),
         NodeSpec('rudder_controller', launch_parameters=sim_time),
         NodeSpec('mavlink_bridge', launch_parameters={**sim_time, 'connection': 'connection',
                                                       'baudrate': 'baudrate'}),

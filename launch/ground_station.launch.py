@@ -17,10 +17,13 @@ The ground station: texton_entropy, optic_flow, rudder_controller and mavlink_br
 
     ros2 launch delfly_avoid ground_station.launch.py namespace:=delfly \
         connection:=/dev/ttyUSB0 [baudrate:=57600] [camera:=/dev/video0] \
-        [camera_topic:=/camera/image_raw] [params_file:=my.yaml] [use_sim_time:=true]
+        [camera_topic:=/camera/image_raw] [params_file:=my.yaml] [use_sim_time:=true] \
+        [image_transport:=compressed] [compressed_topic:=/camera/image_raw/compressed]
 
 With ``camera:=`` a camera, video file or image folder, camera_source publishes it on
-``camera_topic``; empty (the default) starts none, for a camera driver of your own. A
+``camera_topic``; empty (the default) starts none, for a camera driver of your own.
+``image_transport:=compressed`` makes the cues read the JPEG or PNG stream on
+``compressed_topic`` instead (a driver behind image_transport, a bag of one). A
 thin loop over delfly_avoid.system.ground_station(), which says which nodes run with
 which launch arguments and remappings. Written for the public API of Jazzy's first launch
 and launch_ros releases (3.4.x, 0.26.x): every substitution list is flat.

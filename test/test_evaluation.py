@@ -303,3 +303,30 @@ def test_frames_say_where_the_shipped_detection_fires(texture, far_most):
     assert set(np.unique(fires)) <= {0.0, 1.0}
     assert fires[ttc < 1.0].mean() >= 0.8                  # within 1 m of the wall
     assert fires[ttc > 5.0].mean() <= far_most             # more than 5 m out
+
+
+def test_a_sqlite3_bag_of_compressed_images_gives_the_raw_bags_sequences(tmp_path):
+    """A real system's bag: image_transport's compressed stream, rosbag2's sqlite3 storage."""
+    from harness import image_msg, write_bag
+    from delfly_avoid.nodes.messages import time_msg
+    from delfly_avoid.sim import textures
+    from delfly_avoid.vision.images import to_compressed
+    from sensor_msgs.msg import CompressedImage
+    from std_msgs.msg import Float32
+    img = textures.make('bricks', 240, seed=3)[:120, :160]
+    raw, packed, t = [], [], 10.0
+    for ttc in np.arange(3.0, 0.0, -0.5):
+        label = ('/sim/time_to_impact', int(t * 1e9), Float32(data=float(ttc)))
+        fmt, data = to_compressed(img, 'png')
+        c = CompressedImage(format=fmt, data=data)
+        c.header.stamp = time_msg(t + 0.01)
+        raw += [label, ('/camera/image_raw', int((t + 0.01) * 1e9), image_msg(img, t + 0.01))]
+        packed += [label, ('/camera/image_raw/compressed', int((t + 0.01) * 1e9), c)]
+        t += 0.5
+    want = E.bag_sequences(write_bag(str(tmp_path / 'raw'), raw))
+    got = E.bag_sequences(write_bag(str(tmp_path / 'packed'), packed, storage='sqlite3'),
+                          topic='camera/image_raw/compressed')
+    assert (tmp_path / 'packed' / 'packed.db3').exists()
+    assert len(got) == len(want) == 1 and np.allclose(got[0].ttc, want[0].ttc)
+    assert np.allclose(got[0].t, want[0].t)
+    assert all(np.array_equal(a, b) for a, b in zip(got[0].frames, want[0].frames))  # PNG

@@ -130,3 +130,31 @@ def test_to_bgr_keeps_colour_and_turns_the_rest_gray(gray):
     out = images.to_bgr(msg(gray, 'mono8', pad=6))
     assert out.shape == gray.shape + (3,)
     assert all(np.array_equal(out[:, :, c], gray) for c in range(3))
+
+
+@pytest.mark.parametrize('kind', ['png', 'jpeg'])
+def test_a_compressed_image_decodes_to_its_gray_frame(gray, kind):
+    fmt, data = images.to_compressed(gray, kind)
+    assert fmt == f'mono8; {kind} compressed mono8'
+    got = images.to_gray(SimpleNamespace(format=fmt, data=data))
+    assert got.shape == gray.shape and got.dtype == np.uint8
+    diff = np.abs(got.astype(int) - gray.astype(int))
+    assert diff.max() == 0 if kind == 'png' else diff.mean() < 3.0
+
+
+def test_a_colour_compressed_image_is_its_luminance(gray):
+    import cv2
+    bgr = np.dstack([gray, gray // 2, 255 - gray])
+    ok, buf = cv2.imencode('.png', bgr)
+    got = images.to_gray(SimpleNamespace(format='bgr8; png compressed bgr8', data=buf.tobytes()))
+    assert np.array_equal(got, cv2.cvtColor(bgr, cv2.COLOR_BGR2GRAY))
+
+
+@pytest.mark.parametrize('data, words', [
+    (b'', 'empty compressed image'),
+    (b'GIF89a' + bytes(50), 'neither a JPEG nor a PNG'),
+    (b'\xff\xd8\xff\xe0' + bytes(60), 'corrupt compressed image'),
+])
+def test_a_bad_compressed_image_is_refused_with_a_reason(data, words):
+    with pytest.raises(images.ImageError, match=words):
+        images.to_gray(SimpleNamespace(format='jpeg', data=data))

@@ -275,9 +275,13 @@ def test_a_mavlink_port_taken_before_the_simulator_binds_it_starts_the_flight_ag
     finally:
         taken.close()
     out = capsys.readouterr().out
-    assert out.count('its MAVLink port was taken before it bound it') == 1, out
-    assert summary['flight_time_s'] == pytest.approx(2 - 1 / 30, abs=0.01)
-    assert all(code == 0 for code in summary['exit_codes'].values())
+    logs = tmp_path / 'flight' / 'logs'
+    told = out + ''.join(f'\n--- {name}.log ---\n' + (logs / f'{name}.log').read_text()[-2000:]
+                         for name in ('delfly_sim', 'bag_recorder')
+                         if (logs / f'{name}.log').exists())
+    assert out.count('its MAVLink port was taken before it bound it') == 1, told
+    assert summary['flight_time_s'] == pytest.approx(2 - 1 / 30, abs=0.01), told
+    assert all(code == 0 for code in summary['exit_codes'].values()), told
 
 
 def _free():

@@ -123,7 +123,7 @@ def test_a_recorded_flight_flies_again_under_its_studys_command(name):
 
 
 def test_a_small_study_flown_on_a_local_dask_cluster_records_what_processes_record(tmp_path):
-    """results fly --scheduler: the same record from a LocalCluster's workers on 127.0.0.1."""
+    """The same record from `results fly --scheduler` on a LocalCluster (127.0.0.1)."""
     pytest.importorskip('distributed')
     from delfly_avoid.runs.cluster import local_client
     study = R.Study('tiny', ('--rooms', 'office', 'plain', '--seeds', '1', '--duration', '4',

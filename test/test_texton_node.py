@@ -195,3 +195,41 @@ def test_the_old_name_of_half_samples_is_taken_at_start_and_refused_later(tester
         assert node.alive()
         log = node.output()
     assert 'side_samples is now half_samples' in log
+
+
+def compressed_msg(gray, t, kind='jpeg'):
+    """Build a sensor_msgs/CompressedImage of a gray array at time t (s), as image_transport."""
+    from delfly_avoid.nodes.messages import time_msg
+    from delfly_avoid.vision.images import to_compressed
+    from sensor_msgs.msg import CompressedImage
+    fmt, data = to_compressed(gray, kind)
+    msg = CompressedImage(format=fmt, data=data)
+    msg.header.stamp, msg.header.frame_id = time_msg(t), 'camera'
+    return msg
+
+
+def test_compressed_images_give_the_raw_entropy_and_a_corrupt_one_is_dropped(tester):
+    """image_transport:=compressed: JPEG and PNG on camera/image_raw/compressed."""
+    img = textures.make('bricks', 240, seed=78)[:120, :160]
+    full = T.TextonEntropy(T.TextonDictionary.load(T.default_dictionary_path()), samples=0)
+    raw = full.entropy(img)
+    node = NodeProcess('texton_entropy', params={'image_transport': 'compressed',
+                                                 'samples': 0, 'rate_hz': 100.0})
+    out = tester.collect(topics.APPEARANCE, Vector3Stamped)
+    with node:
+        topic = topics.CAMERA + '/compressed'
+        got = {}
+        for k, kind in enumerate(('png', 'jpeg')):
+            t = 10.0 + k
+            assert tester.until(
+                lambda: tester.publish(topic, compressed_msg(img, t, kind),
+                                       qos_profile_sensor_data),
+                lambda: any(m.header.stamp.sec == int(t) for m in out.msgs)), node.output()
+            got[kind] = next(m.vector.x for m in out.msgs if m.header.stamp.sec == int(t))
+        corrupt = compressed_msg(img, 12.0, 'jpeg')
+        corrupt.data = bytes(corrupt.data[:40]) + bytes(200)
+        tester.publish(topic, corrupt, qos_profile_sensor_data)
+        assert tester.wait_for(lambda: 'corrupt compressed image' in node.output(), 10)
+        assert node.alive()
+    assert got['png'] == pytest.approx(raw, abs=1e-9)        # PNG is lossless
+    assert abs(got['jpeg'] - raw) < 0.05, (got, raw)          # JPEG at quality 95

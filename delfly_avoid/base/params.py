@@ -36,8 +36,10 @@ from .spec import validate  # noqa: F401 (P.validate: the one check of a value)
 # called (the rudder_controller's rows follow the policy registry as it is)
 INDEX = {
     'camera_source': (('delfly_avoid.vision.capture', 'PARAMS'),),
-    'texton_entropy': (('delfly_avoid.vision.textons', 'PARAMS'),),
+    'texton_entropy': (('delfly_avoid.vision.textons', 'PARAMS'),
+                       ('delfly_avoid.vision.images', 'INPUT_PARAMS')),
     'optic_flow': (('delfly_avoid.vision.optic_flow', 'PARAMS'),
+                   ('delfly_avoid.vision.images', 'INPUT_PARAMS'),
                    ('delfly_avoid.vision.overlay', 'PARAMS')),
     'rudder_controller': (('delfly_avoid.control.rows', 'rows'),),
     'mavlink_bridge': (('delfly_avoid.link.mavlink', 'PARAMS'),),

@@ -20,7 +20,7 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Vector3, Vector3Stamped
 import numpy as np
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import Image
+from sensor_msgs.msg import CompressedImage, Image
 from std_msgs.msg import Header
 
 from .diagnostics import throttled_error
@@ -128,6 +128,10 @@ class ImageInput:
     """
     Subscribe camera/image_raw (sensor-data QoS, newest frame only) and hand on gray frames.
 
+    With ``transport`` 'compressed' it reads image_transport's compressed stream,
+    camera/image_raw/compressed (sensor_msgs/CompressedImage, JPEG or PNG), instead; a
+    frame that does not decode is a bad frame like any other.
+
     ``on_frame(gray, t, msg)`` gets a uint8 gray image and the frame time in seconds (the
     header stamp, or the node clock when the stamp is unset). With a RateGate, frames that
     are not due are skipped before they are converted. Bad frames are counted, logged
@@ -136,11 +140,13 @@ class ImageInput:
     twice: the answer the node gave it through :meth:`answer` goes out once more.
     """
 
-    def __init__(self, node, stats, on_frame, gate=None, topic=T.CAMERA):
+    def __init__(self, node, stats, on_frame, gate=None, topic=T.CAMERA, transport='raw'):
         self._node, self._stats, self._on_frame, self.gate = node, stats, on_frame, gate
         self._last = None
         self._answer = None            # ((publisher, message), ...) of the newest frame
-        self.sub = node.create_subscription(Image, topic, self._callback, sensor_qos())
+        kind = CompressedImage if transport == 'compressed' else Image
+        self.topic = f'{topic}/compressed' if transport == 'compressed' else topic
+        self.sub = node.create_subscription(kind, self.topic, self._callback, sensor_qos())
 
     def _repeated(self, msg):
         last, self._last = self._last, msg

@@ -48,7 +48,8 @@ class OpticFlowNode(Node):
         self.flow = self.params.prepared[0]
         # every cue of the table computed from the optic flow, in the order a frame's go out
         self.cue_pubs = cue_publishers(self, 'optic_flow')
-        self.input = ImageInput(self, self.stats, self._on_frame)
+        self.input = ImageInput(self, self.stats, self._on_frame,
+                                transport=self.params['image_transport'])
         self.overlay = CueOverlay(self, self.params.prepared[1])
         self.diagnostics = Diagnostics(self, self._status)
 

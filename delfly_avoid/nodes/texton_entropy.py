@@ -39,7 +39,8 @@ class TextonEntropyNode(Node):
         self.gate = RateGate(self.params['rate_hz'])
         # every cue of the table computed from the appearance, in the order a frame's go out
         self.cue_pubs = cue_publishers(self, 'appearance')
-        self.input = ImageInput(self, self.stats, self._on_frame, gate=self.gate)
+        self.input = ImageInput(self, self.stats, self._on_frame, gate=self.gate,
+                                transport=self.params['image_transport'])
         self.diagnostics = Diagnostics(self, self._status)
         self.get_logger().info(f'texton_entropy: {self.engine.dictionary.n} textons from '
                                f'{self._dictionary[0]}, s={self.params["samples"]}, '

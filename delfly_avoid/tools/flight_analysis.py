@@ -36,6 +36,7 @@ from .plot import plot_flight, thresholds_of
 from .. import topics as T
 from ..sim.metrics import FreeFloor, turning_fraction
 from ..sim.world import load_room
+from ..vision.images import IMAGE_MSGTYPES
 
 
 def read_flight(bag_path):
@@ -50,7 +51,7 @@ def read_flight(bag_path):
     with Reader(bag_path) as reader:
         for conn, t_ns, raw in reader.messages():
             counts[conn.topic] = counts.get(conn.topic, 0) + 1
-            if conn.msgtype == 'sensor_msgs/msg/Image' or conn.topic == T.DIAGNOSTICS:
+            if conn.msgtype in IMAGE_MSGTYPES or conn.topic == T.DIAGNOSTICS:
                 continue
             msg = ts.deserialize_cdr(raw, conn.msgtype)
             t = t_ns * 1e-9

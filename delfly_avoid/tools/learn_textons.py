@@ -29,7 +29,7 @@ import sys
 import cv2
 
 from . import cli
-from ..vision.images import ImageError, to_gray
+from ..vision.images import IMAGE_MSGTYPES, ImageError, to_gray
 from ..vision.som import learn_dictionary
 
 
@@ -56,12 +56,12 @@ def images_from_video(path, every=5):
 
 
 def images_from_bag(path, topic=None, every=5):
-    """Yield every ``every``-th sensor_msgs/Image of a rosbag2 bag as gray."""
+    """Yield every ``every``-th image (raw or compressed) of a rosbag2 bag as gray."""
     from rosbags.rosbag2 import Reader
     from rosbags.typesys import get_typestore, Stores
     ts = get_typestore(Stores.ROS2_JAZZY)
     with Reader(path) as reader:
-        conns = [c for c in reader.connections if c.msgtype == 'sensor_msgs/msg/Image'
+        conns = [c for c in reader.connections if c.msgtype in IMAGE_MSGTYPES
                  and (topic is None or c.topic == topic)]
         for k, (conn, _t, raw) in enumerate(reader.messages(connections=conns)):
             if k % every:

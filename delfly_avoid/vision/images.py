@@ -13,17 +13,34 @@
 # limitations under the License.
 
 """
-sensor_msgs/Image <-> numpy, for every encoding the package accepts.
+sensor_msgs/Image and CompressedImage <-> numpy, for every encoding the package accepts.
 
 The only module that knows image encodings. Messages are duck-typed (any
 object with ``height``, ``width``, ``encoding``, ``is_bigendian``, ``step``,
-``data``), so this module needs neither rclpy nor cv_bridge.
+``data``; a compressed image: ``format`` and ``data``, JPEG or PNG as image_transport's
+compressed plugin writes them), so this module needs neither rclpy nor cv_bridge.
+:data:`INPUT_PARAMS` is the cue nodes' choice of raw or compressed images.
 """
 
 import cv2
 import numpy as np
 
 from ..base.configs import quote
+from ..base.spec import Param
+
+# the cue nodes' input: camera/image_raw (sensor_msgs/Image), or image_transport's
+# compressed stream of it, camera/image_raw/compressed (sensor_msgs/CompressedImage)
+TRANSPORTS = ('raw', 'compressed')
+# the message types of a camera stream in a bag
+IMAGE_MSGTYPES = ('sensor_msgs/msg/Image', 'sensor_msgs/msg/CompressedImage')
+INPUT_PARAMS = (
+    Param('image_transport', 'raw',
+          'The camera stream read: raw = camera/image_raw (sensor_msgs/Image); compressed = '
+          'camera/image_raw/compressed (sensor_msgs/CompressedImage, JPEG or PNG, as '
+          "image_transport's compressed plugin publishes it; a bag recorded on a real "
+          'ROS 2 system often holds only that). Read at start.', choices=TRANSPORTS,
+          read_only=True),
+)
 
 
 class ImageError(ValueError):
@@ -77,8 +94,9 @@ def to_gray(msg):
 
     Parameters
     ----------
-    msg : sensor_msgs.msg.Image
-        mono8, mono16, rgb8, bgr8, rgba8, bgra8, yuv422 or yuv422_yuy2.
+    msg : sensor_msgs.msg.Image or sensor_msgs.msg.CompressedImage
+        mono8, mono16, rgb8, bgr8, rgba8, bgra8, yuv422 or yuv422_yuy2; or a JPEG or PNG
+        compressed image (:func:`from_compressed`).
 
     Returns
     -------
@@ -90,6 +108,8 @@ def to_gray(msg):
         An encoding it does not know, or a size that does not match the data.
 
     """
+    if is_compressed(msg):
+        return from_compressed(msg)
     enc, px = _pixels(msg)
     if enc in ('mono8', '8uc1'):
         return np.array(px, dtype=np.uint8)
@@ -261,3 +281,102 @@ def fill_image_msg(msg, gray, encoding='mono8', stamp=None, frame_id='camera'):
     if stamp is not None:
         msg.header.stamp = stamp
     return msg
+
+
+def is_compressed(msg):
+    """
+    Return whether a message is a compressed image (it has ``format``, no ``encoding``).
+
+    Parameters
+    ----------
+    msg : object
+        A sensor_msgs/Image or sensor_msgs/CompressedImage (duck-typed).
+
+    Returns
+    -------
+    bool
+        True for a compressed image.
+
+    """
+    return hasattr(msg, 'format') and not hasattr(msg, 'encoding')
+
+
+MAX_COMPRESSED_PIXELS = 4096 * 4096     # a compressed frame larger than this is refused
+
+
+def from_compressed(msg):
+    """
+    Decode a sensor_msgs/CompressedImage (JPEG or PNG, any depth) to uint8 gray.
+
+    Parameters
+    ----------
+    msg : sensor_msgs.msg.CompressedImage
+        Its ``data`` holds the file's bytes; ``format`` is image_transport's text
+        (``"mono8; jpeg compressed mono8"``, ``"bgr8; png compressed bgr8"``, ``"jpeg"``);
+        the bytes say what they are, the format is only quoted in a refusal.
+
+    Returns
+    -------
+    ndarray, shape (height, width), uint8
+
+    Raises
+    ------
+    ImageError
+        No data, bytes that are neither a JPEG nor a PNG, a corrupt file, or a frame
+        larger than :data:`MAX_COMPRESSED_PIXELS`.
+
+    """
+    data = msg.data
+    buf = np.frombuffer(data if isinstance(data, (bytes, bytearray, memoryview))
+                        else memoryview(data), dtype=np.uint8)
+    what = quote(str(msg.format))
+    if buf.size == 0:
+        raise ImageError(f'empty compressed image (format {what})')
+    head = bytes(buf[:8])
+    if not (head.startswith(b'\xff\xd8') or head.startswith(b'\x89PNG\r\n\x1a\n')):
+        raise ImageError(f'a compressed image that is neither a JPEG nor a PNG '
+                         f'(format {what})')
+    img = cv2.imdecode(buf, cv2.IMREAD_UNCHANGED)
+    if img is None or img.size == 0:
+        raise ImageError(f'a corrupt compressed image ({buf.size} bytes, format {what})')
+    if img.shape[0] * img.shape[1] > MAX_COMPRESSED_PIXELS:
+        raise ImageError(f'a compressed image of {img.shape[1]}x{img.shape[0]} pixels, '
+                         f'more than {MAX_COMPRESSED_PIXELS}')
+    # the same gray as the raw encodings give (to_gray): mono16's high byte, BGR's luma
+    if img.dtype == np.uint16:
+        img = (img >> 8).astype(np.uint8)
+    if img.ndim == 3 and img.shape[2] == 2:              # gray and alpha
+        img = img[:, :, 0]
+    elif img.ndim == 3:
+        img = cv2.cvtColor(img, cv2.COLOR_BGRA2GRAY if img.shape[2] == 4 else
+                           cv2.COLOR_BGR2GRAY)
+    return np.ascontiguousarray(img, dtype=np.uint8)
+
+
+def to_compressed(gray, kind='jpeg', quality=95):
+    """
+    Encode a uint8 gray frame as a compressed image's (format, data).
+
+    Parameters
+    ----------
+    gray : ndarray of uint8, shape (H, W)
+        The frame.
+    kind : str
+        'jpeg' or 'png'.
+    quality : int
+        The JPEG quality, 0-100 (image_transport's default: 95).
+
+    Returns
+    -------
+    tuple
+        (format text as image_transport writes it, data bytes).
+
+    """
+    if kind not in ('jpeg', 'png'):
+        raise ImageError(f'cannot compress as {kind!r} (jpeg, png)')
+    params = [cv2.IMWRITE_JPEG_QUALITY, int(quality)] if kind == 'jpeg' else []
+    ok, buf = cv2.imencode('.jpg' if kind == 'jpeg' else '.png',
+                           np.ascontiguousarray(gray, dtype=np.uint8), params)
+    if not ok:
+        raise ImageError(f'{kind} encoding failed')
+    return f'mono8; {kind} compressed mono8', buf.tobytes()
