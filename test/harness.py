@@ -423,14 +423,14 @@ def replay_bag(tester, path, pace=None, after_each=None):
     spin until the nodes under test have answered message k (lock-step replay).
     """
     from rosgraph_msgs.msg import Clock
-    from sensor_msgs.msg import Image
+    from sensor_msgs.msg import CompressedImage, Image
     from rclpy.qos import qos_profile_sensor_data
     k = 0
     for topic, t_ns, msg in read_bag(path):
         clock = Clock()
         clock.clock.sec, clock.clock.nanosec = divmod(int(t_ns), 10 ** 9)
         tester.publish('/clock', clock)
-        qos = qos_profile_sensor_data if isinstance(msg, Image) else 10
+        qos = qos_profile_sensor_data if isinstance(msg, (Image, CompressedImage)) else 10
         tester.publish(topic, msg, qos)
         if after_each is not None:
             after_each(k)
@@ -464,7 +464,8 @@ def diagnostic_values(collector, node_name, since=0.0):
 PROBE_SETTLE = 1.0
 
 
-def probe_image_nodes(tester, answers, topic='camera/image_raw', timeout=20.0):
+def probe_image_nodes(tester, answers, topic='camera/image_raw', timeout=20.0,
+                      compressed=False):
     """
     Send probe frames until image nodes are ready; return each one's settled diagnostics.
 
@@ -482,7 +483,8 @@ def probe_image_nodes(tester, answers, topic='camera/image_raw', timeout=20.0):
     The probes are uniform gray frames stamped 0.05, 0.10, ... s (at most ~20 s of them):
     the optic-flow core finds no features in them (no estimate, no yaw sample), and the
     test's own frames, stamped 10 s or later, come after a gap that restarts tracking and
-    the rate gate, as for a fresh node.
+    the rate gate, as for a fresh node. ``compressed``: the probes are PNG
+    sensor_msgs/CompressedImage on ``topic`` (a node with image_transport compressed).
     """
     import numpy as np
     from diagnostic_msgs.msg import DiagnosticArray
@@ -493,7 +495,9 @@ def probe_image_nodes(tester, answers, topic='camera/image_raw', timeout=20.0):
 
     def probe():
         sent.append(time.monotonic())
-        tester.publish(topic, image_msg(blank, PROBE_DT * len(sent)), qos_profile_sensor_data)
+        t = PROBE_DT * len(sent)
+        msg = compressed_msg(blank, t, 'png') if compressed else image_msg(blank, t)
+        tester.publish(topic, msg, qos_profile_sensor_data)
     try:
         assert tester.until(probe, lambda: all(f() > 0 for f in answers.values()), timeout), \
             f'no answer to {len(sent)} probe frames'
@@ -527,6 +531,17 @@ def probe_image_nodes(tester, answers, topic='camera/image_raw', timeout=20.0):
     finally:
         tester.node.destroy_subscription(diag.sub)
     return reports
+
+
+def compressed_msg(gray, t, kind='jpeg', frame_id='camera'):
+    """Build a sensor_msgs/CompressedImage of a gray array at time t (s), as image_transport."""
+    from delfly_avoid.nodes.messages import time_msg
+    from delfly_avoid.vision.images import to_compressed
+    from sensor_msgs.msg import CompressedImage
+    fmt, data = to_compressed(gray, kind)
+    msg = CompressedImage(format=fmt, data=data)
+    msg.header.stamp, msg.header.frame_id = time_msg(t), frame_id
+    return msg
 
 
 def image_msg(gray, t, encoding='mono8', frame_id='camera'):

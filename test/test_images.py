@@ -158,3 +158,15 @@ def test_a_colour_compressed_image_is_its_luminance(gray):
 def test_a_bad_compressed_image_is_refused_with_a_reason(data, words):
     with pytest.raises(images.ImageError, match=words):
         images.to_gray(SimpleNamespace(format='jpeg', data=data))
+
+
+def test_a_lossless_stream_gives_the_raw_decisions_and_the_raw_replay_the_flights_own():
+    """bench.compressed on a short flight: PNG is raw to the bit; raw is the flight's turns."""
+    from delfly_avoid.tools.bench.compressed import compare
+    rows = {r['encoding']: r for r in compare(['office'], [1], duration=6.0, qualities=(95,))}
+    assert rows['raw']['own'] and rows['raw']['turns'] == rows['raw']['raw_turns'] > 0
+    png = rows['png']
+    assert (png['tau_rel'], png['entropy_bit'], png['same_state']) == (0.0, 0.0, 1.0)
+    assert png['turns'] == png['raw_turns']
+    jpeg = rows['jpeg 95']
+    assert 0.0 < jpeg['entropy_bit'] < 0.1            # lossy, and only a little

@@ -21,7 +21,8 @@ from delfly_avoid.base.params import defaults
 from delfly_avoid.sim.sequences import wall_approach
 from delfly_avoid.vision.optic_flow import FlowConfig, OpticFlow
 from geometry_msgs.msg import Vector3Stamped
-from harness import image_msg, NodeProcess, probe_image_nodes, replay_bag, write_bag
+from harness import (compressed_msg, image_msg, NodeProcess, probe_image_nodes, replay_bag,
+                     write_bag)
 import numpy as np
 import pytest
 from rclpy.qos import qos_profile_sensor_data
@@ -136,3 +137,32 @@ def test_parameters_and_bad_input(tester):
         assert node.alive()
         assert 'unsupported encoding' in node.output()
         assert 'jumped back' in node.output()
+
+
+def test_a_bag_of_png_compressed_images_gives_the_raw_frames_numbers(tester, tmp_path):
+    """image_transport:=compressed: the lossless stream of a flight is the raw one, exactly."""
+    s = wall_approach(tau_start=3.0, tau_end=0.6, yaw_rate_deg_s=5.0, degradation=1.0)
+    topic = f'/{TOPIC}/compressed'
+    bag = write_bag(str(tmp_path / 'approach'), [
+        (topic, int((20 + t) * 1e9), compressed_msg(f, 20 + t, 'png'))
+        for f, t in zip(s['frames'], s['t'])], storage='sqlite3')
+    params = {'use_sim_time': True, 'image_transport': 'compressed'}
+    with NodeProcess('optic_flow', params=params) as node:
+        out = outputs(tester)
+        try:
+            probe_image_nodes(tester, {'optic_flow': lambda: len(out)}, topic=topic,
+                              compressed=True)
+        except AssertionError as e:
+            raise AssertionError(f'{e}\n{node.output()}') from None
+        out.msgs.clear()
+        n = replay_bag(tester, bag, after_each=lockstep(tester, out))
+        assert node.alive()
+    core = OpticFlow(FlowConfig.from_params(defaults('optic_flow')))
+    stamps = [image_msg(f, 20 + t).header.stamp for f, t in zip(s['frames'], s['t'])]
+    est = [core.update(f, st.sec + st.nanosec * 1e-9) for f, st in zip(s['frames'], stamps)]
+    assert n == len(est) == len(out)
+    for key in KEYS:
+        got, want = column(out, key), np.array([getattr(e, key) for e in est])
+        assert np.array_equal(np.isnan(got), np.isnan(want)), key
+        ok = ~np.isnan(want)
+        assert ok.sum() > len(want) // 2 and np.array_equal(got[ok], want[ok]), key

@@ -23,7 +23,8 @@ from delfly_avoid.sim import textures
 from delfly_avoid.sim.approach import zoom_approach
 from delfly_avoid.vision import textons as T
 from geometry_msgs.msg import Vector3Stamped
-from harness import image_msg, NodeProcess, probe_image_nodes, replay_bag, write_bag
+from harness import (compressed_msg, image_msg, NodeProcess, probe_image_nodes, replay_bag,
+                     write_bag)
 import numpy as np
 import pytest
 from rclpy.qos import qos_profile_sensor_data
@@ -195,17 +196,6 @@ def test_the_old_name_of_half_samples_is_taken_at_start_and_refused_later(tester
         assert node.alive()
         log = node.output()
     assert 'side_samples is now half_samples' in log
-
-
-def compressed_msg(gray, t, kind='jpeg'):
-    """Build a sensor_msgs/CompressedImage of a gray array at time t (s), as image_transport."""
-    from delfly_avoid.nodes.messages import time_msg
-    from delfly_avoid.vision.images import to_compressed
-    from sensor_msgs.msg import CompressedImage
-    fmt, data = to_compressed(gray, kind)
-    msg = CompressedImage(format=fmt, data=data)
-    msg.header.stamp, msg.header.frame_id = time_msg(t), 'camera'
-    return msg
 
 
 def test_compressed_images_give_the_raw_entropy_and_a_corrupt_one_is_dropped(tester):
