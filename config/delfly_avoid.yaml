@@ -111,7 +111,7 @@
     appearance_rate_hz: 0.0
     # The camera's horizontal field of view, as optic_flow's fov_horizontal_deg: the bearings the image halves look along (the heading memory keeps them there). [deg]
     fov_horizontal_deg: 61.3
-    # The avoidance policy: paper = fig. 6 exactly: the thresholds and the open-loop turn_sequence of paper.*; adaptive = the same cues on thresholds of its own, more detections (a near or a plain image half, optic flow lost) and a full-rudder turn that lasts while the view is not clear, away from the side seen nearer at the headings of the last seconds (side_rule memory, as shipped), or fixed, or away from the nearer image half; the adaptive.* parameters (docs/control.md).
+    # The avoidance policy: paper = fig. 6 exactly: the thresholds and the open-loop turn_sequence of paper.*; adaptive = the same cues on thresholds of its own, more detections (a near or a plain image half, optic flow lost) and a full-rudder turn that lasts while the view is not clear, away from the side seen nearer at the headings of the last seconds (side_rule memory, as shipped), or fixed, or away from the nearer image half; the adaptive.* parameters (docs/control.md); path = the oracles' form on the camera's cues: detection on the time-to-contact along the body's path (the centre flow columns), a full-rudder turn until the path is free, to the side the moving map holds freer at +-60 deg; the path.* parameters (control/path.py).
     controller: "adaptive"
     paper:
       # Detection when 0 <= tau_OF < tau_max ... The default is calibrated with entropy_threshold (the calibration record: tau* = 2 s, FPR <= 0.2, sigma held at the paper's 2 s); the paper: 2 s (config/paper_literal.yaml). [s]
@@ -204,6 +204,21 @@
       half_appearance:
         # Adaptive: detection also when the TMG entropy of an image half (appearance/halves) is below this and below the other half's by adaptive.side_entropy_margin (a plain surface close up on one side); 0 = off. [bit]
         entropy_threshold: 0.0
+    path:
+      # Path: a turn starts when the time-to-contact along the body's path (the optic flow columns within path.path_deg of the axis) is below this. [s]
+      detect_s: 2.5
+      # Path: the turn goes on until the path's time-to-contact is above this (>= path.detect_s). [s]
+      clear_s: 4.0
+      # Path: the columns whose centre bearing is this near the axis are the path. [deg]
+      path_deg: 15.0
+      # Path: |rudder command| of a turn.
+      turn_command: 1.0
+      # Path: the turn goes to the side the moving map holds freer at +- this bearing; 0 = always right. [deg]
+      look_deg: 60.0
+      # Path: how long the moving map holds what the view saw. [s]
+      map_keep_s: 10.0
+      # Path: the moving map's bins. [deg]
+      map_bin_deg: 5.0
 
 /**/mavlink_bridge:
   ros__parameters:

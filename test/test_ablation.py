@@ -23,8 +23,12 @@ def test_each_variant_changes_one_ingredient_against_the_shipped_controller():
     rows = variants()
     labels = [label for label, _ in rows]
     assert labels[0] == 'adaptive, as shipped' and rows[0][1] == {'controller': 'adaptive'}
-    assert rows[-1] == ('paper, as shipped', {'controller': 'paper'})
+    from delfly_avoid.control import registry
+    others = [name for name in registry.POLICIES if name != 'adaptive']
+    assert others[0] == 'paper' and rows[-len(others):] == [
+        (f'{name}, as shipped', {'controller': name}) for name in others]
     assert len(set(labels)) == len(labels)
+    rows = rows[:-len(others)] + [None]          # the adaptive ones, then a stand-in
     for label, control in rows[1:-1]:
         assert control['controller'] == 'adaptive'
         changed = {k: v for k, v in control.items() if k != 'controller'}

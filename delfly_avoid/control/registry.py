@@ -23,12 +23,13 @@ and docs/nodes.md), the configs in :class:`~.config.ControlConfig`, the tuner's 
 space and the ablation's variants. No rclpy.
 """
 
-from . import adaptive, paper
+from . import adaptive, paper, path
 from ..base.plugins import Registry
 
 POLICIES = Registry('policy')
 POLICIES.add(paper.PLUGIN.name, paper.PLUGIN)          # fig. 6 exactly
 POLICIES.add(adaptive.PLUGIN.name, adaptive.PLUGIN)    # the turn that picks its side and length
+POLICIES.add(path.PLUGIN.name, path.PLUGIN)            # the oracles' form on the camera's cues
 POLICIES.ship()
 DEFAULT = 'adaptive'     # the node's and the cores' default ``controller`` (docs/control.md)
 
