@@ -36,9 +36,7 @@ import sys
 import numpy as np
 
 from ..cli import rooms as room_specs, seeds as seed_list
-from ...control.policy import TURNING
-from ...cues import feed
-from ...sim.lockstep import CameraPilot, cue_cores, FlightConfig, fly
+from ...sim.lockstep import CameraPilot, FlightConfig, fly
 from ...vision.images import from_compressed, to_compressed
 
 
@@ -94,9 +92,15 @@ def decode_as(gray, kind, quality=95):
     return from_compressed(msg)
 
 
+class _Frame:
+    """The one thing of a World that the camera's pilot reads: the newest frame."""
+
+    frame = None
+
+
 def replay(cfg, frames, kind='raw', quality=95):
     """
-    Give recorded frames to fresh cores and a fresh controller; return per-frame series.
+    Give recorded frames to a fresh camera pilot (its cores and controller); return series.
 
     Parameters
     ----------
@@ -113,22 +117,15 @@ def replay(cfg, frames, kind='raw', quality=95):
         ``tau`` (s), ``entropy`` (bit), ``turning`` (bool) a frame, and ``turns`` (int).
 
     """
-    flow, tex, gate, half_samples, ctl = cue_cores(cfg)
+    pilot, world = CameraPilot(cfg), _Frame()
     n = len(frames)
     tau, entropy, turning = np.full(n, np.nan), np.full(n, np.nan), np.zeros(n, bool)
     turns = 0
-    h = np.nan
     for k, (t, raw) in enumerate(frames):
-        gray = decode_as(raw, kind, quality)
-        est = flow.update(gray, t)
-        feed(ctl, t, 'optic_flow', flow.output(gray, est))
-        if gate.due(t):
-            out = tex.output(gray, half_samples)
-            feed(ctl, t, 'appearance', out)
-            h = out.entropy
-        d = ctl.step(t)
-        tau[k], entropy[k], turning[k] = est.tau, h, d.state == TURNING
-        turns += d.event is not None
+        world.frame = decode_as(raw, kind, quality)
+        _command, turning[k], event, cues = pilot.step(world, t)
+        tau[k], entropy[k] = cues['tau'], cues['entropy']
+        turns += event is not None
     return {'tau': tau, 'entropy': entropy, 'turning': turning, 'turns': turns}
 
 
