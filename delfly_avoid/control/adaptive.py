@@ -240,17 +240,6 @@ class AdaptivePolicy(PolicyBase):
         The shipped rule "whatever its form" (relative thresholds, halves, flow lost, the
         fused detector), for evaluate_cues' per-frame column; it keeps what the policy
         keeps between images (the baseline, how long the flow has been lost).
-
-        Parameters
-        ----------
-        image : Image
-            One image's cues (:class:`~.decisions.Image`; times s, nearness 1/s, TMG bits).
-
-        Returns
-        -------
-        list of str
-            The cues that fire.
-
         """
         for detection in self.detections.values():
             detection.observe(image)
@@ -280,19 +269,6 @@ class AdaptivePolicy(PolicyBase):
         comes while it runs, so the decisions are the same however the messages of an
         image arrive and however late the clock is. Between images the command holds;
         stale inputs (no image for input_timeout) end a running turn.
-
-        Parameters
-        ----------
-        t : float
-            The time now (s), on the clock of the cues' stamps.
-        image : Image or None
-            The image due now (:class:`~.decisions.Image`), or None.
-
-        Returns
-        -------
-        Decision or None
-            The rudder command in [-1, 1] (positive = left), the state, a new turn's event.
-
         """
         cfg = self.own
         if image is not None:

@@ -212,39 +212,11 @@ class PaperPolicy(PolicyBase):
         return ended
 
     def detects(self, image):
-        """
-        Return the cues that fire on an image (fig. 6's rule), starting no turn.
-
-        Parameters
-        ----------
-        image : Image
-            One image's cues (:class:`~.decisions.Image`; times s, nearness 1/s, TMG bits).
-
-        Returns
-        -------
-        list of str
-            The cues that fire.
-
-        """
+        """Return the cues that fire on an image (fig. 6's rule), starting no turn."""
         return detect(self.rule, image.tau, image.tau_sigma, image.entropy)
 
     def decide(self, t, image):
-        """
-        Advance to time t with the image due now, or None; return the Decision.
-
-        Parameters
-        ----------
-        t : float
-            The time now (s), on the clock of the cues' stamps.
-        image : Image or None
-            The image due now (:class:`~.decisions.Image`), or None.
-
-        Returns
-        -------
-        Decision or None
-            The rudder command in [-1, 1] (positive = left), the state, a new turn's event.
-
-        """
+        """Advance to time t with the image due now, or None; return the Decision."""
         if self.state == TURNING:
             # the running turn keeps the sequence it started with; an image that arrives
             # while it runs is not decided

@@ -204,40 +204,12 @@ class PathPolicy(PolicyBase):
         return (self.sign or -1), 'tie'
 
     def detects(self, image):
-        """
-        Return the cues that fire on an image ('path' when the path is near), no turn.
-
-        Parameters
-        ----------
-        image : Image
-            One image's cues (:class:`~.decisions.Image`).
-
-        Returns
-        -------
-        list of str
-            The cues that fire.
-
-        """
+        """Return the cues that fire on an image ('path' when the path is near), no turn."""
         tau = path_tau(image, self.own.path_deg)
         return ['path'] if 0 <= tau < self.own.detect_s else []
 
     def decide(self, t, image):
-        """
-        Return the Decision for the image due now (or None); t is the time (s).
-
-        Parameters
-        ----------
-        t : float
-            The time now (s), on the clock of the cues' stamps.
-        image : Image or None
-            The image due now (:class:`~.decisions.Image`), or None.
-
-        Returns
-        -------
-        Decision or None
-            The rudder command in [-1, 1] (positive = left), the state, a new turn's event.
-
-        """
+        """Return the Decision for the image due now (or None); t is the time (s)."""
         own = self.own
         if image is None:
             return Decision(self.sign * own.turn_command if self.state == TURNING else 0.0,

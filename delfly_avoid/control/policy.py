@@ -100,9 +100,12 @@ class Policy(Protocol):
         """Return the policy's counters by name (``turns`` and ``gate_blocks`` at least)."""
 
 
-class PolicyBase:
+class PolicyBase(Policy):
     """
     What the shipped policies share: the ``config`` property, their own section, counters.
+
+    It derives from the :class:`Policy` protocol, whose methods document what a policy's
+    ``decide``, ``detects`` and ``abort`` take and give.
 
     A subclass names itself (``name``, its registry name), gets its own config as
     ``self.own`` each time ``config`` is set, and may refine :meth:`configured`.
