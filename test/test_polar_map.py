@@ -167,7 +167,7 @@ def test_the_moving_map_holds_a_wall_where_it_was_seen_as_the_mav_flies_past_it(
     assert np.nanmin(near[np.abs(wrap(m.centres - m.heading)) < 25 * DEG]) < 0.01
     for k in range(32, 95):
         m.add(image(k / 30, [np.nan] * 5))
-    assert np.all(np.isnan(m.egocentric()[1])) and len(m.px) == 0
+    assert np.all(np.isnan(m.egocentric()[1])) and len(m.points) == 0
 
 
 def test_what_comes_into_view_again_overwrites_the_moving_maps_points():
@@ -185,3 +185,28 @@ def test_what_comes_into_view_again_overwrites_the_moving_maps_points():
     default = ControlConfig().adaptive
     rule.configure(default, default.plugins['map'])
     assert not isinstance(rule.map, MovingMap)
+
+
+def test_held_points_age_out_at_keep_s_and_read_back_as_bearings_and_ranges():
+    from delfly_avoid.control.points import HeldPoints
+    p = HeldPoints(keep_s=2.0)
+    p.add(0.0, [1.0, 0.0], [0.0, 2.0])
+    p.add(1.0, [-3.0], [0.0], quality=0.5)
+    bearing, rng = p.polar_from(0.0, 0.0)
+    assert np.allclose(bearing, [0.0, math.pi / 2, math.pi]) and np.allclose(rng, [1, 2, 3])
+    assert np.allclose(p.confidence(1.0), [0.5, 0.5, 0.5])
+    p.age_out(2.0)                       # exactly keep_s old: still held
+    assert len(p) == 3
+    p.age_out(2.5)
+    assert len(p) == 1 and p.a[0] == -3.0 and p.quality[0] == 0.5
+
+
+def test_the_moving_map_and_the_oracles_map_hold_their_points_in_one_store():
+    """The maps exist once: what differs is what feeds the store (flow columns or true hits)."""
+    from delfly_avoid.control.points import HeldPoints
+    from delfly_avoid.control.polar_map import MovingMap
+    from delfly_avoid.sim.oracle import SeenWalls
+    m, seen = MovingMap(keep_s=3.0), SeenWalls(4.0)
+    assert isinstance(m.points, HeldPoints) and isinstance(seen.points, HeldPoints)
+    m.keep_s = 5.0                       # a plug-in's row, set while running
+    assert m.points.keep_s == 5.0 and seen.points.keep_s == 4.0

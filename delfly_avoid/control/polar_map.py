@@ -35,6 +35,7 @@ import math
 import numpy as np
 
 from .memory import MAX_GAP_S, MAX_NEARNESS
+from .points import HeldPoints
 from ..vision.lens import column_bearings
 
 NAN = math.nan
@@ -286,16 +287,27 @@ class MovingMap(PolarMap):
     MAV moves one second of flight a second along its heading (dead reckoning at its own
     forward speed, which the map need not know: it is the unit). A bin's nearness is
     1 / the range (s) of its nearest point now, its confidence that point's. What is in
-    view overwrites: a new image drops the points its columns see again. The same
-    ``egocentric``, ``escape``, ``free_valley`` and ``blocked``.
+    view overwrites: a new image drops the points its columns see again. The points are
+    held in a :class:`~.points.HeldPoints`, the store the oracles' map of true hits also
+    uses. The same ``egocentric``, ``escape``, ``free_valley`` and ``blocked``.
     """
+
+    @property
+    def keep_s(self):
+        """How long a point is held (s); settable, as a plug-in's row is."""
+        return self._keep_s
+
+    @keep_s.setter
+    def keep_s(self, value):
+        self._keep_s = float(value)
+        if hasattr(self, 'points'):
+            self.points.keep_s = self._keep_s
 
     def reset(self):
         """Forget every point (stale inputs, time running backwards, a gap)."""
         super().reset()
         self.x = self.y = 0.0                       # s of flight, the map's own frame
-        self.px, self.py = np.empty(0), np.empty(0)
-        self.pseen, self.pquality = np.empty(0), np.empty(0)
+        self.points = HeldPoints(self.keep_s)
 
     def _move(self, dt, turn):
         """Turn by ``turn`` (rad) and fly ``dt`` seconds of flight along the mean heading."""
@@ -308,9 +320,7 @@ class MovingMap(PolarMap):
         """Integrate the yaw rate and the flight; replace the points the columns see again."""
         if not self._advance(image):
             return
-        live = image.stamp - self.pseen < self.keep_s              # the aged out are gone
-        self.px, self.py = self.px[live], self.py[live]
-        self.pseen, self.pquality = self.pseen[live], self.pquality[live]
+        self.points.age_out(image.stamp)
         taus = np.asarray(image.get('tau_columns', NAN), float)
         if taus.ndim != 1 or len(taus) == 0:
             return
@@ -324,7 +334,7 @@ class MovingMap(PolarMap):
         again = np.zeros(len(rel), bool)
         for b in bearings[ok]:
             again |= np.abs(wrap(rel - b)) <= half + 1e-12
-        keep = ~again
+        self.points.keep(~again)
         # each column's sector, a point a bin's width apart, on the plane of its depth
         m = max(2, int(math.ceil(2 * half / self.width)) + 1)
         b = (bearings[ok][:, None] + np.linspace(-half, half, m)[None, :]).ravel()
@@ -332,15 +342,13 @@ class MovingMap(PolarMap):
         quality = np.repeat(np.minimum(1.0, np.asarray(vectors, float)[ok] / FULL_VECTORS), m)
         rng = np.where(tau > 0, np.maximum(tau, 1.0 / MAX_NEARNESS) / np.cos(b), FAR_S)
         w = self.heading + b
-        self.px = np.r_[self.px[keep], self.x + rng * np.cos(w)]
-        self.py = np.r_[self.py[keep], self.y + rng * np.sin(w)]
-        self.pseen = np.r_[self.pseen[keep], np.full(len(b), image.stamp)]
-        self.pquality = np.r_[self.pquality[keep], quality]
+        self.points.add(image.stamp, self.x + rng * np.cos(w), self.y + rng * np.sin(w),
+                        quality)
 
     def _points_now(self):
         """Return each point's bearing off the heading (rad) and range (s) now."""
-        dx, dy = self.px - self.x, self.py - self.y
-        return wrap(np.arctan2(dy, dx) - self.heading), np.hypot(dx, dy)
+        bearing, rng = self.points.polar_from(self.x, self.y)
+        return wrap(bearing - self.heading), rng
 
     def confidence(self, now=None):
         """Return each bin's confidence now (that of its nearest point, aged)."""
@@ -354,10 +362,10 @@ class MovingMap(PolarMap):
         now = self.stamp if now is None else now
         bearing = wrap(self.centres - self.heading)
         near, conf = np.full(self.n, NAN), np.zeros(self.n)
-        if now is None or len(self.px) == 0:
+        if now is None or len(self.points) == 0:
             return bearing, near, conf
         rel, rng = self._points_now()
-        pconf = self.pquality * np.clip(1 - (now - self.pseen) / self.keep_s, 0.0, 1.0)
+        pconf = self.points.confidence(now)
         live = pconf > 0
         if not live.any():
             return bearing, near, conf

@@ -44,6 +44,7 @@ import math
 import numpy as np
 
 from .truth import path_distance
+from ..control.points import HeldPoints
 from ..control.polar_map import wrap
 from ..vision.lens import FOV_HORIZONTAL_DEG
 
@@ -56,10 +57,12 @@ class SeenWalls:
     The wall points the camera saw over the last ``keep_s``, in the room's frame.
 
     What a map fed by perfect perception holds with perfect odometry: each frame, the true
-    hits of ``rays`` rays across the lens's field of view (``fov_deg``, deg); the free
-    distance along a bearing is the nearest kept point within ``cone_deg`` of it. With
-    ``moving`` False each hit keeps the heading and the range it was seen at instead, as a
-    polar map's bins do (the MAV's flight since then not taken into account).
+    hits of ``rays`` rays across the lens's field of view (``fov_deg``, deg), held in the
+    package's own store of seen points (:class:`~delfly_avoid.control.points.HeldPoints`,
+    in metres here, where the moving map holds the flow's columns in seconds of flight);
+    the free distance along a bearing is the nearest held point within ``cone_deg`` of it.
+    With ``moving`` False each hit keeps the heading and the range it was seen at instead,
+    as a polar map's bins do (the MAV's flight since then not taken into account).
 
     Parameters
     ----------
@@ -78,12 +81,12 @@ class SeenWalls:
 
     def __init__(self, keep_s, fov_deg=FOV_HORIZONTAL_DEG, rays=121, cone_deg=3.0,
                  moving=True):
-        self.keep_s, self.cone = float(keep_s), math.radians(cone_deg)
+        self.cone = math.radians(cone_deg)
         half = math.radians(fov_deg) / 2
         self.bearings = np.linspace(-half, half, rays)
         self.moving = bool(moving)
-        # each frame's hits: (stamp s, x m, y m), or (stamp, heading rad, range m)
-        self.frames = []
+        # the hits: (x m, y m) in the room, or (heading rad, range m)
+        self.points = HeldPoints(keep_s)
 
     def see(self, room, state, t):
         """Keep the true hits of the view at pose ``state`` (stamp ``t``, s)."""
@@ -91,21 +94,20 @@ class SeenWalls:
         d, _, _ = room.ray_hits(state.x, state.y, np.cos(b), np.sin(b))
         ok = np.isfinite(d)
         if self.moving:
-            self.frames.append((t, state.x + d[ok] * np.cos(b[ok]),
-                                state.y + d[ok] * np.sin(b[ok])))
+            self.points.add(t, state.x + d[ok] * np.cos(b[ok]),
+                            state.y + d[ok] * np.sin(b[ok]))
         else:
-            self.frames.append((t, b[ok], d[ok]))
-        while self.frames and self.frames[0][0] < t - self.keep_s - 1e-9:
-            self.frames.pop(0)
+            self.points.add(t, b[ok], d[ok])
+        self.points.age_out(t)
 
     def free_distance(self, x, y, bearing):
         """Return the distance (m) to the nearest kept point near ``bearing`` (rad), NaN unseen."""
-        if not self.frames:
+        if not len(self.points):
             return math.nan
-        a = np.concatenate([f[1] for f in self.frames])
-        b = np.concatenate([f[2] for f in self.frames])
         if self.moving:
-            a, b = np.arctan2(b - y, a - x), np.hypot(a - x, b - y)
+            a, b = self.points.polar_from(x, y)
+        else:
+            a, b = self.points.a, self.points.b
         off = np.abs(wrap(a - bearing))
         near = off <= self.cone
         return float(np.min(b[near])) if near.any() else math.nan
