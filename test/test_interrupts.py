@@ -71,39 +71,80 @@ def test_the_first_signal_raises_and_every_later_one_is_ignored():
     assert handler(signal.SIGINT, None) is None and handler.stopping
 
 
-CUT_OFF = textwrap.dedent("""
-    import signal
+def test_a_nodes_stop_signal_raises_nothing_and_only_a_late_one_counts_as_late():
+    from delfly_avoid.nodes.common import Interrupts
+    stop = Interrupts(echo_s=2.0)
+    assert stop(signal.SIGINT, None) is None and stop.stopping     # no KeyboardInterrupt
+    assert not stop.late(100.0)           # the first
+    assert not stop.late(100.05)          # launch's copy of the same Ctrl-C
+    assert not stop.late(102.0)           # still within echo_s
+    assert stop.late(102.01)              # a stop that hangs: the user's second Ctrl-C
+
+
+# a node whose shutdown waits in C (a read of stdin, where no Python handler can run) until
+# the test writes a line; argv[1] is its echo_s
+WAITING_NODE = textwrap.dedent("""
     import sys
-    from rclpy.task import Task
-    from delfly_avoid.base.interrupts import FirstSignal
+    import rclpy.node
+    from delfly_avoid.nodes import common
 
-    def half_made_task():
-        # what a KeyboardInterrupt inside Task.__init__ leaves: a Task whose
-        # Future.__init__ never ran, collected at once
-        Task.__new__(Task)
+    common.Interrupts.ECHO_S = float(sys.argv[1])
 
-    handler = FirstSignal((signal.SIGINT,))
-    handler.install()
-    half_made_task()                      # before any signal: reported as ever
-    print('before', file=sys.stderr, flush=True)
-    try:
-        handler(signal.SIGINT, None)
-    except KeyboardInterrupt:
-        pass
-    half_made_task()                      # after the stop signal: dropped
-    class Other:
-        def __del__(self):
-            raise AttributeError('a real fault')
-    Other()
-    print('done')
+    class Waits(rclpy.node.Node):
+        def __init__(self):
+            super().__init__('waits')
+            self.timer = self.create_timer(0.01, self.tick)
+
+        def tick(self):
+            print('spinning', flush=True)
+            self.timer.cancel()
+
+        def on_shutdown(self):
+            print('stopping', flush=True)
+            sys.stdin.readline()
+
+    sys.exit(common.run(Waits, args=['--ros-args', '--log-level', 'warn']))
 """)
 
 
-def test_after_the_first_signal_a_cut_off_rclpy_future_is_not_reported():
-    p = subprocess.run([sys.executable, '-c', CUT_OFF], capture_output=True, text=True,
-                       timeout=60)
-    assert p.returncode == 0 and p.stdout.strip() == 'done', p.stderr
-    before, after = p.stderr.split('before\n')
-    assert "AttributeError: 'Task' object has no attribute '_exception'" in before
-    assert '_exception' not in after
-    assert 'AttributeError: a real fault' in after
+def _waiting_node(echo_s, executor):
+    import os
+    env = dict(os.environ, DELFLY_AVOID_EXECUTOR=executor)
+    p = subprocess.Popen([sys.executable, '-c', WAITING_NODE, str(echo_s)],
+                         stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True, env=env)
+    assert p.stdout.readline().strip() == 'spinning'
+    return p
+
+
+@pytest.mark.parametrize('executor', ['single', 'events'])
+def test_the_copies_of_one_ctrl_c_let_the_node_stop_in_its_own_time(executor):
+    p = _waiting_node(60.0, executor)
+    try:
+        p.send_signal(signal.SIGINT)
+        p.send_signal(signal.SIGINT)        # its copy, as ros2 launch forwards it
+        assert p.stdout.readline().strip() == 'stopping'   # spin returned by itself
+        p.stdin.write('go on\n')
+        p.stdin.flush()
+        rc = p.wait(timeout=60)
+    finally:
+        p.kill()
+        p.wait()
+    err = p.stderr.read()
+    assert rc == 0 and 'Traceback' not in err and 'ending now' not in err, err
+
+
+@pytest.mark.parametrize('executor', ['single', 'events'])
+def test_a_stop_that_hangs_ends_at_once_on_a_late_signal(executor):
+    p = _waiting_node(0.0, executor)        # every signal after the first is late
+    try:
+        p.send_signal(signal.SIGINT)
+        assert p.stdout.readline().strip() == 'stopping'
+        p.send_signal(signal.SIGTERM)       # launch's escalation; the main thread is in C
+        rc = p.wait(timeout=60)             # without it, the node waits for ever
+    finally:
+        p.kill()
+        p.wait()
+    err = p.stderr.read()
+    assert rc == 128 + signal.SIGTERM, err
+    assert 'ending now' in err and 'Traceback' not in err, err

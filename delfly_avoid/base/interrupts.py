@@ -13,13 +13,14 @@
 # limitations under the License.
 
 """
-The first signal stops what runs, every later one is ignored: one handler for nodes and workers.
+The first signal stops what runs, every later one is ignored: the handler under every stop.
 
 A terminal's Ctrl-C signals the whole process group, and ``ros2 launch`` or a tool
-forwards SIGINT again, so a process gets two or more. :class:`FirstSignal` raises
-KeyboardInterrupt on the first (when ``raising``: a node's spin, a worker's running
-flight) and ignores every later one, so none lands in the middle of the cleanup the
-first one started. No rclpy.
+forwards SIGINT again, so a process gets two or more. :class:`FirstSignal` notes the
+first in ``stopping`` and raises KeyboardInterrupt on it only when ``raising`` (a
+worker's running flight, which has no rclpy); it ignores every later one, so none lands
+in the middle of the cleanup the first one started. A node's shell raises nothing
+(``delfly_avoid.nodes.common.Interrupts``). No rclpy.
 """
 
 import signal
@@ -56,7 +57,6 @@ class FirstSignal:
             return
         self.stopping = True
         if self.raising:
-            quiet_cut_off_futures()
             raise KeyboardInterrupt
 
     def ignore(self):
@@ -79,23 +79,12 @@ class _QuietRaces:
     def __init__(self, previous, signals):
         self.previous = previous
         self.texts = {f'Signal {int(s)} ignored due to race condition' for s in signals}
-        self.cut_off = False                 # drop the reports of cut-off rclpy futures
 
     def __call__(self, unraisable):
         e = unraisable.exc_value
         if isinstance(e, OSError) and str(e) in self.texts:
             return                           # ignored, as asked: nothing to report
-        if self.cut_off and _cut_off_future(unraisable):
-            return                           # a future the stop signal never let be
         self.previous(unraisable)
-
-
-def _cut_off_future(unraisable):
-    """Return whether a report is rclpy's Future.__del__ on a future never initialised."""
-    e, where = unraisable.exc_value, unraisable.object
-    return (isinstance(e, AttributeError) and getattr(e, 'name', None) == '_exception'
-            and getattr(where, '__qualname__', '') == 'Future.__del__'
-            and getattr(where, '__module__', '') == 'rclpy.task')
 
 
 def quiet_signal_races(signals):
@@ -114,17 +103,3 @@ def quiet_signal_races(signals):
         return hook
     sys.unraisablehook = _QuietRaces(hook, signals)
     return sys.unraisablehook
-
-
-def quiet_cut_off_futures():
-    """
-    Keep the interpreter quiet about an rclpy future the stop signal cut off as it was made.
-
-    The first signal's KeyboardInterrupt can land inside ``rclpy.task.Task.__init__``
-    before ``Future.__init__`` has set its fields; when that half-made task is collected,
-    ``Future.__del__`` reads ``self._exception`` and the interpreter reports the
-    AttributeError through ``sys.unraisablehook`` (seen once in a double Ctrl-C test
-    under load). Nothing was lost: the task never ran. Only that report is dropped, and
-    only from the first signal on; every other one still goes to the hook there was.
-    """
-    quiet_signal_races(()).cut_off = True

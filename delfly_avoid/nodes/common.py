@@ -25,6 +25,8 @@ import gc
 import os
 import signal
 import sys
+import threading
+import time
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -38,31 +40,86 @@ class StartupError(Exception):
 
 class Interrupts(FirstSignal):
     """
-    SIGINT and SIGTERM: the first one stops the node, every later one is ignored.
+    SIGINT and SIGTERM: the first asks the node to stop, a late one ends the process at once.
+
+    Nothing is raised from the handler, so no signal lands as an exception in whatever
+    line runs. The first signal sets ``stopping``; rclpy's own handler, which chains to
+    this one (installed before ``rclpy.init``), shuts the context down and wakes the
+    executor, and :func:`spin` returns between two callbacks, on either executor.
 
     A terminal's Ctrl-C signals the whole process group and ``ros2 launch`` forwards
-    SIGINT again, so a node gets two; the second must not land inside ``destroy_node()``
-    as a KeyboardInterrupt. Installed before ``rclpy.init``: rclpy's own handlers (which
-    wake the executor and shut the context down) chain to this one, and it is what stays
-    when rclpy uninstalls them at shutdown. On the EventsExecutor, which catches an
-    exception raised in a callback and logs it as FATAL, ``raising`` is False: rclpy's
-    own handler (the context shut down, the executor woken) ends the spin.
+    SIGINT again, so the copies of one Ctrl-C that come within ``echo_s`` of the first
+    are the same request. A signal after that (the user's second Ctrl-C, or launch's
+    SIGTERM once its ``sigterm_timeout`` has run out) means the stop hangs: the process
+    says so in one line and ends at once with 128 + the signal's number. A thread watches
+    the interpreter's wakeup fd for this, so a main thread stuck inside C code (where no
+    Python handler runs) ends as well.
+
+    Parameters
+    ----------
+    echo_s : float
+        How long after the first signal another is taken for its copy (s, monotonic).
+
     """
 
-    def __init__(self):
-        super().__init__((signal.SIGINT, signal.SIGTERM))
+    ECHO_S = 2.0
+
+    def __init__(self, echo_s=None):
+        super().__init__((signal.SIGINT, signal.SIGTERM), raising=False)
+        self.echo_s = float(self.ECHO_S if echo_s is None else echo_s)
+        self.first_at = None                # monotonic s of the first signal
 
     def __call__(self, signum, frame):
-        """Stop the node on the first signal (see the class); from then on, no automatic GC."""
+        """Note the stop (the main thread's Python handler; the timing is :meth:`late`'s)."""
         # a garbage collection that runs while rclpy tears its entities down can hang in a
         # finalizer (seen once: mavlink_bridge on the EventsExecutor, stuck in
         # "Garbage-collecting" inside an event handler's __exit__ after a double Ctrl-C);
         # the process ends in a moment and needs no cycle collector any more
         gc.disable()
-        super().__call__(signum, frame)
+        self.stopping = True
+
+    def late(self, now):
+        """
+        Take one signal at ``now``: return whether it came later than the first's copies.
+
+        Parameters
+        ----------
+        now : float
+            When it came (s, monotonic).
+
+        Returns
+        -------
+        bool
+            True for a signal more than ``echo_s`` after the first.
+
+        """
+        if self.first_at is None:
+            self.first_at = now
+            return False
+        return now - self.first_at > self.echo_s
+
+    def install(self):
+        """Make this the handler of SIGINT and SIGTERM, and start the wakeup fd's watch."""
+        super().install()
+        read, write = os.pipe()
+        os.set_blocking(write, False)
+        signal.set_wakeup_fd(write, warn_on_full_buffer=False)
+        threading.Thread(target=self._watch, args=(read,), name='delfly_avoid signals',
+                         daemon=True).start()
+
+    def _watch(self, fd):
+        """Read the signals' numbers off the wakeup fd; end the process on a late one."""
+        while True:
+            for signum in os.read(fd, 64):
+                now = time.monotonic()
+                if self.late(now):
+                    os.write(2, f'[delfly_avoid] signal {signum} came '
+                                f'{now - self.first_at:.1f} s after the first, while '
+                                f'the node was stopping: ending now\n'.encode())
+                    os._exit(128 + signum)
 
     def ignore(self):
-        """Ignore its signals from here on, and run no automatic GC (shutdown)."""
+        """Ignore its signals from here on, and run no automatic GC (the end of ``run``)."""
         gc.disable()
         super().ignore()
 
@@ -148,20 +205,18 @@ def one_opencv_thread():
         cv2.setNumThreads(1)
 
 
-def spin(executor, name):
+def spin(executor, interrupts):
     """
-    Spin until the context shuts down.
+    Spin, one wait at a time, until the context shuts down or a stop signal has come.
 
-    rclpy 7.1.6's ``EventsExecutor.spin()`` never blocks: it takes a whole core with
-    nothing to do (an empty node: 100 % of a core, against 1.5 % with the loop below), so
-    the events executor is spun one wait at a time; SIGINT wakes it (rclpy registers its
-    ``wake`` on the context's shutdown).
+    The node stops between two callbacks, never inside one. One wait at a time on both
+    executors: rclpy 7.1.6's ``EventsExecutor.spin()`` never blocks (an empty node takes
+    100 % of a core, against 1.5 % this way), and ``SingleThreadedExecutor.spin()`` is
+    this loop. rclpy's signal handler wakes the wait (it registers the executor's wake on
+    the context's shutdown); the timeout bounds it where nothing does.
     """
-    if name == 'events':
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=1.0)
-    else:
-        executor.spin()
+    while rclpy.ok() and not interrupts.stopping:
+        executor.spin_once(timeout_sec=1.0)
 
 
 def help_text(name, doc=''):
@@ -225,33 +280,29 @@ def run(node_factory, args=None):
     rclpy.init(args=args)
     node, rc = None, 0
     try:
-        name = executor_name(args)
-        interrupts.raising = name != 'events'
-        executor = make_executor(name)
+        executor = make_executor(executor_name(args))
         one_opencv_thread()
         node = node_factory()
         executor.add_node(node)
-        spin(executor, name)
+        spin(executor, interrupts)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except StartupError as e:
         rclpy.logging.get_logger('delfly_avoid').error(str(e))
         rc = 1
     except RuntimeError:
-        # SIGINT shuts the context down; a take that it interrupts can surface as a
-        # RuntimeError from rclpy instead of ExternalShutdownException (the handler's
-        # KeyboardInterrupt inside pybind11's argument conversion reads "Unable to convert
-        # call argument"), before the context is down. That is the shutdown, not a fault;
-        # with no signal and the context still up, it is a real error.
+        # SIGINT shuts the context down; a take or a publish in flight as it goes down can
+        # surface as a RuntimeError from rclpy instead of ExternalShutdownException. That
+        # is the shutdown, not a fault; with no signal and the context still up, it is a
+        # real error.
         if rclpy.ok() and not interrupts.stopping:
             raise
     finally:
-        interrupts.ignore()                 # from here on a signal changes nothing
         if node is not None:
             hook = getattr(node, 'on_shutdown', None)
             if hook is not None:
                 hook()
             node.destroy_node()
         rclpy.try_shutdown()
-        interrupts.ignore()                 # rclpy may have put its old handler back
+        interrupts.ignore()                 # from here on (finalization) no signal counts
     return rc
