@@ -15,11 +15,14 @@
 """A flight's record survives a crash: bag_recorder killed with SIGKILL, then recovered."""
 
 import os
+import shutil
+import signal
 import subprocess
 import time
 
 from delfly_avoid.base.bagfiles import flush, needs_recovery, recover, RecoveryError, UNINDEXED
 from harness import exe_path, NodeProcess, ros_env
+import numpy as np
 import pytest
 from std_msgs.msg import String
 
@@ -99,3 +102,62 @@ def test_recover_refuses_what_is_not_a_bag(tmp_path):
     (tmp_path / 'junk' / 'junk.mcap').write_bytes(b'not mcap at all')
     with pytest.raises(RecoveryError, match='not an MCAP'):
         recover(tmp_path / 'junk')
+
+
+# make faults (DELFLY_FAULTS_N 10000): 200 start-stops; the suite: 3
+CYCLES = int(os.environ.get('DELFLY_RECORDER_CYCLES',
+                            '200' if int(os.environ.get('DELFLY_FAULTS_N', '200')) > 1000 else '3'))
+
+
+def _record_and_stop(tester, bag, topic, publish_s=1.5):
+    """
+    One start-stop of bag_recorder: return (s to its subscription matched, the check's rows).
+
+    A topic of its own (no earlier recorder's subscription can be counted), 100 Hz from
+    the moment the recorder's subscription matched, then SIGINT and its copy 50 ms later
+    (as a terminal and ``ros2 launch`` give it).
+    """
+    started = time.monotonic()
+    with NodeProcess('bag_recorder', params={
+            'output': str(bag), 'topics': [f'{topic}:std_msgs/msg/String']}) as node:
+        pub = tester.node.create_publisher(String, topic, 1000)
+        try:
+            assert tester.wait_for(lambda: pub.get_subscription_count() >= 1, 60), \
+                node.output()
+            matched = time.monotonic() - started
+            sent, start = [], time.monotonic()
+            while time.monotonic() - start < publish_s:
+                text = str(len(sent))
+                pub.publish(String(data=text))
+                sent.append((time.monotonic(), text))
+                tester.spin(0.01)
+            stopped_at = time.monotonic()
+            node.proc.send_signal(signal.SIGINT)
+            tester.spin(0.05)
+            node.proc.send_signal(signal.SIGINT)
+            rc = node.proc.wait(60)
+        finally:
+            tester.node.destroy_publisher(pub)
+        out = node.output()
+    assert rc == 0 and 'Traceback' not in out, out
+    assert (bag / 'metadata.yaml').exists() and not needs_recovery(bag), out
+    got = read_strings(bag)                        # rosbags reads it whole, or raises
+    due = [text for t, text in sent if t <= stopped_at - 1.0]
+    assert got[:len(due)] == due and got == [text for _t, text in sent][:len(got)], out
+    return matched, len(got)
+
+
+@pytest.mark.faults
+def test_bag_recorder_closes_a_whole_bag_in_every_start_stop(tester, tmp_path):
+    """Started and stopped again and again (200 times in make faults): every bag whole."""
+    matched, counts, began = [], [], time.monotonic()
+    for k in range(CYCLES):
+        m, n = _record_and_stop(tester, tmp_path / f'bag{k}', f'record_loop/c{k}')
+        matched.append(m)
+        counts.append(n)
+        shutil.rmtree(tmp_path / f'bag{k}')
+    wall = time.monotonic() - began
+    print(f'\nbag_recorder: {CYCLES} start-stops in {wall:.0f} s, every bag closed and whole; '
+          f'{min(counts)}-{max(counts)} messages each; start to subscription matched '
+          f'median {np.median(matched):.2f} s, p90 {np.percentile(matched, 90):.2f} s, '
+          f'max {max(matched):.2f} s')

@@ -44,15 +44,7 @@ def lockstep_flight(out, cues, controller=None, lens='delfly'):
     opts = demo.parser().parse_args(['--room', ROOM, '--seed', str(SEED), '--cues', cues,
                                      '--duration', str(SECONDS), '--lockstep',
                                      '--lens', lens, '--output', str(out), *sets])
-    try:
-        summary = demo.run(opts)
-    except RuntimeError as e:
-        # a known, rare hang of bag_recorder at shutdown loses the bag (not the flight):
-        # fly once more, and say so
-        if 'the bag was not closed' not in str(e):
-            raise
-        print(f'\nbag_recorder did not close its bag; flying {cues} again: {e}')
-        summary = demo.run(opts)
+    summary = demo.run(opts)
     data, turns, collisions, _ = read_flight(os.path.join(str(out), 'bag'))
     return summary, np.array(data['pose']), turns, collisions
 

@@ -76,11 +76,6 @@ class BagRecorderNode(Node):
                 qos = 1000
             self.subs.append(self.create_subscription(
                 msg_type, topic, self._writer_for(conn), qos, raw=True))
-        # a 1 Hz wake-up (steady clock): once SIGINT has shut the context down, the next
-        # wake of the executor ends the spin even if the executor missed the signal's own
-        # wake-up (a recorder was seen waiting in rclpy's wait after SIGINT, losing its bag)
-        self.wake = self.create_timer(1.0, lambda: None,
-                                      clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.flusher = self.create_timer(self.get_parameter('flush_period').value,
                                          self._flush,
                                          clock=Clock(clock_type=ClockType.STEADY_TIME))

@@ -144,9 +144,10 @@ def stop_nodes(procs, timeout=15.0):
     """
     SIGINT every process (recorder last, so the bag holds the end); return exit codes.
 
-    The recorder gets four times ``timeout`` to write and close its bag. A process still
-    running after 5 s gets a second SIGINT; one that does not stop in time dumps its
-    Python stacks into its log (SIGUSR1) and is killed (exit code -9).
+    The recorder gets four times ``timeout`` to write and close its bag. One SIGINT: a
+    node stops between two callbacks by itself (``nodes.common.spin``), and a second
+    signal would end it at once. One that does not stop in time dumps its Python stacks
+    into its log (SIGUSR1) and is killed (exit code -9).
     """
     codes = {}
     # a second Ctrl-C while the nodes stop would leave them running: ignore it meanwhile
@@ -163,21 +164,14 @@ def stop_nodes(procs, timeout=15.0):
 def _stop_each(procs, timeout, codes):
     for name, p in sorted(procs, key=lambda np_: np_[0] == 'bag_recorder'):
         if p.poll() is None:
-            budget = timeout * (4 if name == 'bag_recorder' else 1)
             p.send_signal(signal.SIGINT)
             try:
-                p.wait(min(5.0, budget))
+                p.wait(timeout * (4 if name == 'bag_recorder' else 1))
             except subprocess.TimeoutExpired:
-                # seen here: a node left waiting in rclpy's executor after SIGINT (a lost
-                # wake-up); a second SIGINT wakes it
-                p.send_signal(signal.SIGINT)
-                try:
-                    p.wait(max(budget - 5.0, 1.0))
-                except subprocess.TimeoutExpired:
-                    p.send_signal(signal.SIGUSR1)      # its Python stacks into its log
-                    time.sleep(1.0)
-                    p.kill()
-                    p.wait()
+                p.send_signal(signal.SIGUSR1)      # its Python stacks into its log
+                time.sleep(1.0)
+                p.kill()
+                p.wait()
         codes[name] = p.returncode
 
 
