@@ -105,8 +105,8 @@ def test_recover_refuses_what_is_not_a_bag(tmp_path):
 
 
 # make faults (DELFLY_FAULTS_N 10000): 200 start-stops; the suite: 3
-CYCLES = int(os.environ.get('DELFLY_RECORDER_CYCLES',
-                            '200' if int(os.environ.get('DELFLY_FAULTS_N', '200')) > 1000 else '3'))
+LONG = int(os.environ.get('DELFLY_FAULTS_N', '200')) > 1000
+CYCLES = int(os.environ.get('DELFLY_RECORDER_CYCLES', '200' if LONG else '3'))
 
 
 def _record_and_stop(tester, bag, topic, publish_s=1.5):
