@@ -292,11 +292,11 @@ def test_the_plumbing_benchmark_carries_every_frame_to_the_vehicle_end():
     """bench.plumbing (the pipeline's lower bound) flies its graph and counts what it measures."""
     from delfly_avoid.tools.bench import plumbing as bench_plumbing
     r = bench_plumbing.main(['--duration', '3', '--warm-up', '2'])
-    # 30 Hz frames over 3 s, at most one packet each. Measured on this machine, idle, over
-    # 11 runs of this 3 s window: 45-54 answers and 14.9-17.9 packets a second (the same
-    # on the commit before); 15 was the bound, and it failed 2 runs of 11. The bound is
-    # what the graph must carry: a third of the frames, not most of them lost
-    assert 30 <= r['n'] <= 95, r
+    # 30 Hz frames stamped in 3 s, one answer at most each: at most 91. It carried 90 of
+    # them (29.9-30.0 packets a second) here on 2026-12-25 under load, and 81-85 at
+    # bd79938; the 45-54 seen on 2026-12-24 (about half) did not come back. The lower
+    # bound is what the graph must carry on a loaded machine: half the frames
+    assert 45 <= r['n'] <= 91, r
     assert 10.0 <= r['packets_hz'] <= 32.0, r
     assert 0.0 < r['median_ms'] <= r['p99_ms'] < 1000.0, r
     assert set(r['cpu']) == set(bench_plumbing.ROLES) and all(

@@ -270,7 +270,10 @@ def main(argv=None):
         join_or_kill(procs.values())
         probe.destroy_node()
         rclpy.try_shutdown()
-    return report(np.asarray([ms for t, ms in lat if t0 <= t < t0 + wall], float), rate, cpu)
+    # the answers to the frames stamped in the window (the camera's clock): at most one a
+    # frame, so at most duration x 30 + 1, however late a loaded machine delivers them
+    return report(np.asarray([ms for t, ms in lat if t0 <= t - ms / 1e3 < t0 + wall], float),
+                  rate, cpu)
 
 
 if __name__ == '__main__':
