@@ -69,7 +69,11 @@ GROUND_STATION_ARGUMENTS = {
                          'with image_transport:=compressed.'),
     'camera': ('', 'camera_source: a camera (0, /dev/video0), a video file or an image '
                'folder, published on camera_topic; empty = none (use your own driver).'),
+    'respawn': ('true', 'Start a node again RESPAWN_DELAY_S (1 s) after it died; Ctrl-C '
+                'stops every node for good.'),
 }
+# s: how long launch waits before it starts a node that died again (respawn:=true)
+RESPAWN_DELAY_S = 1.0
 
 
 def ground_station():

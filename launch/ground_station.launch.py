@@ -18,12 +18,14 @@ The ground station: texton_entropy, optic_flow, rudder_controller and mavlink_br
     ros2 launch delfly_avoid ground_station.launch.py namespace:=delfly \
         connection:=/dev/ttyUSB0 [baudrate:=57600] [camera:=/dev/video0] \
         [camera_topic:=/camera/image_raw] [params_file:=my.yaml] [use_sim_time:=true] \
-        [image_transport:=compressed] [compressed_topic:=/camera/image_raw/compressed]
+        [image_transport:=compressed] [compressed_topic:=/camera/image_raw/compressed] \
+        [respawn:=false]
 
 With ``camera:=`` a camera, video file or image folder, camera_source publishes it on
 ``camera_topic``; empty (the default) starts none, for a camera driver of your own.
 ``image_transport:=compressed`` makes the cues read the JPEG or PNG stream on
-``compressed_topic`` instead (a driver behind image_transport, a bag of one). A
+``compressed_topic`` instead (a driver behind image_transport, a bag of one). A node
+that dies is started again 1 s later (``respawn:=false``: not). A
 thin loop over delfly_avoid.system.ground_station(), which says which nodes run with
 which launch arguments and remappings. Written for the public API of Jazzy's first launch
 and launch_ros releases (3.4.x, 0.26.x): every substitution list is flat.
@@ -66,6 +68,10 @@ def generate_launch_description():
             condition=UnlessCondition(EqualsSubstitution(
                 LaunchConfiguration(spec.enabled_by), '')) if spec.enabled_by else None,
             output='screen',
+            # a node that dies (a crash, kill -9) is started again; its rudder went back
+            # to the pilot meanwhile (the bridge's timeout, or the vehicle's)
+            respawn=LaunchConfiguration('respawn'),
+            respawn_delay=system.RESPAWN_DELAY_S,
         )
         for spec in system.ground_station()
     ]

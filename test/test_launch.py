@@ -102,6 +102,10 @@ class Recorded:
             for source, target in self.kwargs.get('remappings', []):
                 normalize_to_list_of_substitutions(source)
                 normalize_to_list_of_substitutions(target)
+            if not isinstance(self.kwargs.get('respawn', False), bool):
+                normalize_to_list_of_substitutions(self.kwargs['respawn'])
+            if not isinstance(self.kwargs.get('respawn_delay', 0.0), (int, float)):
+                raise TypeError('respawn_delay is a float in launch 3.4')
 
     def __eq__(self, other):
         return (type(self) is type(other) and self.args == other.args
@@ -207,6 +211,10 @@ def test_ground_station_launch_is_the_system_description(monkeypatch):
     assert type(cond).__name__ == 'UnlessCondition'
     assert cond.args[0].args[0].args == ('camera',) and cond.args[0].args[1] == ''
     assert all(n.kwargs['condition'] is None for n in nodes[1:])
+    # every node is started again when it dies, unless respawn:=false
+    assert declared['respawn'] == 'true'
+    assert all(n.kwargs['respawn'].args == ('respawn',) and
+               n.kwargs['respawn_delay'] == system.RESPAWN_DELAY_S for n in nodes)
 
 
 @pytest.mark.skipif(REAL_LAUNCH, reason='the stubs stand in only where launch is absent')
