@@ -13,11 +13,12 @@
 # limitations under the License.
 
 """
-The fault suite (``make faults``): fuzzed images and cues, and kill -9 of each node mid-flight.
+The fault suite (``make faults``): fuzzed images and cues, hostile dictionary and room files.
 
 Each scenario prints its figures. ``make test`` runs them short; ``make faults`` runs every
-test marked ``faults`` with DELFLY_FAULTS_N=10000 fuzzed inputs and every node killed
-(the fault-table rows that have their own tests elsewhere carry the same mark).
+test marked ``faults`` with DELFLY_FAULTS_N=10000 fuzzed inputs and every fault of
+``test_faults_realtime.py`` (the fault-table rows that have their own tests elsewhere carry
+the same mark).
 """
 
 import math
@@ -28,9 +29,8 @@ from delfly_avoid import topics as T
 from delfly_avoid.base import params as P
 from delfly_avoid.tools import demo
 from delfly_avoid.tools.bench import pipeline as bench_pipeline
-from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped
-from harness import cue_msg, diagnostic_values, image_msg, NodeProcess, probe_image_nodes
+from harness import cue_msg, image_msg, NodeProcess, probe_image_nodes
 import numpy as np
 import pytest
 from rclpy.qos import qos_profile_sensor_data
@@ -130,58 +130,6 @@ def test_fuzzed_cues_only_ever_give_the_turn_or_straight(tester, controller):
     c = P.defaults('rudder_controller')['adaptive.turn_command']
     turns = {-0.8} if controller == 'paper' else {-c, c}
     assert values <= {round(v, 6) for v in turns} | {0.0}, values
-
-
-def flight_nodes(tmp_path, port):
-    """Return the simulation's processes (sim.system.simulation(), both cues), no recorder."""
-    opts = demo.parser().parse_args(['--room', 'office', '--seed', '3', '--output',
-                                     str(tmp_path)])
-    return [(exe, params) for exe, params in demo.plan(opts, str(tmp_path), port)
-            if exe != 'bag_recorder']
-
-
-KILLED = ['optic_flow', 'texton_entropy', 'rudder_controller', 'mavlink_bridge'] if LONG \
-    else ['optic_flow']
-
-
-@pytest.mark.parametrize('victim', KILLED)
-def test_kill_9_of_a_node_mid_flight_hands_the_rudder_back(tester, tmp_path, victim):
-    diag = tester.collect(T.DIAGNOSTICS, DiagnosticArray)
-    nodes = {exe: NodeProcess(exe, params=params)
-             for exe, params in flight_nodes(tmp_path, demo.free_udp_port())}
-    try:
-        def sim(key):
-            values = list(diagnostic_values(diag, 'delfly_sim'))
-            return values[-1].get(key) if values else None
-        # flying under the ground station's rudder
-        assert tester.wait_for(lambda: sim('rudder_from') == 'ground station', 60), \
-            '\n'.join(n.output()[-2000:] for n in nodes.values())
-        releases = int(sim('releases'))
-        killed = time.monotonic()
-        nodes[victim].kill()            # and the shared memory it leaves, only that
-        # the rudder goes back to the pilot: released by the bridge (stale inputs), or, when
-        # the bridge itself is killed, by the vehicle's own override timeout
-        assert tester.wait_for(lambda: sim('rudder_from') == 'pilot', 20), nodes[victim].output()
-        back = time.monotonic() - killed
-        release = "the vehicle's override timeout (1 s)"
-        if victim != 'mavlink_bridge':
-            assert tester.wait_for(lambda: int(sim('releases')) > releases, 10)
-
-            def bridge(key):
-                values = list(diagnostic_values(diag, 'mavlink_bridge'))
-                return values[-1].get(key) if values else None
-            assert tester.wait_for(lambda: bridge('releases_on_timeout') not in (None, '0'),
-                                   10)
-            release = f'the bridge {float(bridge("release_after_ms_last")):.0f} ms after ' \
-                      'the last command'
-        alive = [name for name, n in nodes.items() if name != victim and n.alive()]
-        print(f'\nkill -9 of {victim} mid-flight: released by {release}; the simulator '
-              f'reports the pilot on the rudder {back:.2f} s after the kill (1 Hz '
-              f'diagnostics); still running: {", ".join(alive)}')
-        assert len(alive) == len(nodes) - 1, {k: n.output()[-1500:] for k, n in nodes.items()}
-    finally:
-        for n in nodes.values():
-            n.__exit__()
 
 
 def test_hostile_dictionary_files_never_stop_the_running_node(tester, tmp_path):
