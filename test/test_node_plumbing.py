@@ -215,3 +215,24 @@ def test_the_deadline_thread_expires_once_per_deadline_and_moves_with_each_arm()
         d.stop()
         d.join(5.0)
     assert not d.is_alive()
+
+
+def test_a_cue_nobody_subscribes_to_is_neither_computed_nor_sent():
+    from types import SimpleNamespace
+    from delfly_avoid.nodes.messages import cue_answers
+    from std_msgs.msg import Header
+    computed = []
+
+    class Publisher:
+        def __init__(self, subscribers):
+            self.subscribers = subscribers
+
+        def get_subscription_count(self):
+            return self.subscribers
+
+    def row(name):
+        return SimpleNamespace(name=name, compute=lambda output: computed.append(name))
+    pubs = [(row('flow_halves'), Publisher(1)), (row('flow_columns'), Publisher(0)),
+            (row('flow'), Publisher(2))]
+    assert cue_answers(pubs, Header(), object()) == []    # compute gave None: nothing sent
+    assert computed == ['flow_halves', 'flow']            # the columns: not even computed

@@ -18,6 +18,7 @@ import json
 import math
 import time
 
+from delfly_avoid import cues as C
 from delfly_avoid import topics as T
 from delfly_avoid.base import params as P
 from diagnostic_msgs.msg import DiagnosticArray
@@ -179,6 +180,25 @@ def test_controller_parameters_live(tester):
         assert tester.until(lambda: cues(tester, 0.1, entropy=1.0),
                             lambda: -0.3 in [round(c, 3) for c in cmd.values()], 10)
         assert 0.6 in [round(c, 3) for c in cmd.values()]
+
+
+def test_the_controller_subscribes_to_the_cues_its_policy_reads_and_follows_a_change(
+        tester):
+    """An image's own cues and the policy's needs; a side rule set while running brings its."""
+    with NodeProcess('rudder_controller') as node:           # adaptive, side rule memory
+        def subscribers(topic):
+            return tester.node.count_subscribers(topic)
+        assert tester.wait_for(lambda: subscribers(T.FLOW) == 1, 30), node.output()
+        assert tester.wait_for(lambda: subscribers(T.APPEARANCE_HALVES) == 1, 10)
+        assert subscribers(C.FLOW_COLUMNS.topic) == 0 and subscribers(T.APPEARANCE) == 1
+        assert tester.set_parameters('/rudder_controller', {'adaptive.side_rule': 'map'}) == \
+            [(True, '')]
+        assert tester.wait_for(lambda: subscribers(C.FLOW_COLUMNS.topic) == 1, 10)   # the map's
+        assert tester.set_parameters('/rudder_controller', {'controller': 'paper'}) == \
+            [(True, '')]
+        assert tester.wait_for(lambda: subscribers(C.FLOW_COLUMNS.topic) == 0 and
+                               subscribers(T.FLOW_HALVES) == 0, 10)       # fig. 6 reads none
+        assert subscribers(T.FLOW) == 1 and subscribers(T.APPEARANCE) == 1
 
 
 @pytest.mark.parametrize('executor', ['single', 'events'])

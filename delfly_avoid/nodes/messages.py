@@ -115,9 +115,16 @@ def cue_publishers(node, source):
 
 
 def cue_answers(publishers, header, output):
-    """Return the (publisher, message) pairs of one frame: every cue it gives, in order."""
+    """
+    Return the (publisher, message) pairs of one frame: every cue it gives, in order.
+
+    A cue nobody subscribes to is neither computed nor encoded nor sent (the controller
+    subscribes to what its policy reads; a recorder, to everything).
+    """
     answers = []
     for cue, publisher in publishers:
+        if publisher.get_subscription_count() == 0:
+            continue
         fields = cue.compute(output)
         if fields is not None:
             answers.append((publisher, encode_cue(cue, header, fields)))
@@ -157,8 +164,7 @@ class ImageInput:
         self._stats.count('frames_received')
         if self._repeated(msg):
             self._stats.count('frames_repeated')
-            if self._answer is not None and \
-                    self._answer[-1][1].header.stamp == msg.header.stamp:
+            if self._answer and self._answer[-1][1].header.stamp == msg.header.stamp:
                 for publisher, answer in self._answer:     # its first may have been lost
                     publisher.publish(answer)
             return

@@ -54,10 +54,9 @@ class RudderControllerNode(Node):
         self._image_stamps = OrderedDict()   # float stamp -> the image's own Time message
         self.pub_cmd = self.create_publisher(Vector3Stamped, T.RUDDER, 10)
         self.pub_event = self.create_publisher(String, T.EVENT, history_qos(T.EVENT))
-        # every cue of the cue table, each through the one path of _on_cue
-        self.subs = [self.create_subscription(T.message_class(cue.message), cue.topic,
-                                              functools.partial(self._on_cue, cue), 10)
-                     for cue in C.TABLE.values()]
+        # the cues of the table the policy reads, each through the one path of _on_cue
+        self.subs = {}
+        self._subscribe()
         self.timer = self.create_timer(1.0 / self.params['rate_hz'], self._tick)
         self.diagnostics = Diagnostics(self, self._status)
 
@@ -71,10 +70,29 @@ class RudderControllerNode(Node):
 
     def _apply(self, cfg, changed):
         self.controller.config = cfg   # thresholds change in flight; a running turn goes on
+        self._subscribe()
         if 'rate_hz' in changed:
             self.timer.cancel()
             self.destroy_timer(self.timer)
             self.timer = self.create_timer(1.0 / self.params['rate_hz'], self._tick)
+
+    def _subscribe(self):
+        """
+        Subscribe to the cues the policy reads: an image's own and its ``needs``.
+
+        A cue no policy in use reads is not subscribed to, so its node neither computes
+        nor sends it (``messages.cue_answers``); a new policy or side rule set while
+        running brings its cues in and lets the others go.
+        """
+        wanted = {name for name, cue in C.TABLE.items() if cue.sync == C.DECIDED or
+                  cue.sync == C.SAMPLED} | set(self.controller.policy.needs)
+        for name in set(self.subs) - wanted:
+            self.destroy_subscription(self.subs.pop(name))
+        for name in sorted(wanted - set(self.subs), key=list(C.TABLE).index):
+            cue = C.TABLE[name]
+            self.subs[name] = self.create_subscription(
+                T.message_class(cue.message), cue.topic, functools.partial(self._on_cue, cue),
+                10)
 
     def _now(self):
         return self.get_clock().now().nanoseconds * 1e-9
