@@ -45,6 +45,12 @@
     random_seed: 0
     # Random 5x5 samples in each image half for the entropy of the halves (appearance/halves, for the adaptive controller), drawn apart from the TMG's own samples; 0 = no halves.
     half_samples: 100
+    # Columns of the appearance per column (appearance/columns: each column's TMG from the frame's own samples, the optic flow's columns); 0 = none.
+    profile_columns: 5
+    # Random 5x5 samples over the frame for the appearance per column, drawn apart from the TMG's own (200 a column of five: 0.08 bit from every position's column TMG, 0.8 ms); 0 = the TMG's own samples binned by column (20 a column at samples 100: 0.52 bit).
+    column_samples: 1000
+    # The camera's horizontal field of view, for the columns' bearings (the DelFly's: 61.3). [deg]
+    fov_horizontal_deg: 61.3
     # The camera stream read: raw = camera/image_raw (sensor_msgs/Image); compressed = camera/image_raw/compressed (sensor_msgs/CompressedImage, JPEG or PNG, as image_transport's compressed plugin publishes it; a bag recorded on a real ROS 2 system often holds only that). Read at start.
     image_transport: "raw"
 

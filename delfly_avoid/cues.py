@@ -36,7 +36,10 @@ from collections import namedtuple
 from dataclasses import dataclass
 import math
 
+import numpy as np
+
 from .vision.lens import column_bearings, FOV_HORIZONTAL_DEG
+from .vision.texton_columns import column_entropies
 
 # how many values a cue has per image
 IMAGE, HALF, COLUMN = 'image', 'half', 'column'
@@ -61,9 +64,12 @@ SCAN = 'sensor_msgs/msg/LaserScan'
 FlowOutput = namedtuple('FlowOutput', 'frame estimate width fov_horizontal_deg',
                         defaults=(FOV_HORIZONTAL_DEG,))
 # the frame, its TMG (bit), its halves' ((left, right) bit, or None), the samples drawn
-# for the whole (0 = every position) and for each half, log2 of the textons
-AppearanceOutput = namedtuple('AppearanceOutput',
-                              'frame entropy halves samples half_samples max_entropy')
+# for the whole (0 = every position) and for each half, log2 of the textons, the TMG's
+# samples' texton counts per column (columns x textons, 0 = the left one; or None) and the
+# field of view (deg) the columns divide
+AppearanceOutput = namedtuple(
+    'AppearanceOutput', 'frame entropy halves samples half_samples max_entropy '
+    'column_counts fov_horizontal_deg', defaults=(None, FOV_HORIZONTAL_DEG))
 
 
 @dataclass(frozen=True)
@@ -154,6 +160,18 @@ def _appearance(out):
 
 def _appearance_halves(out):
     return None if out.halves is None else (*out.halves, out.half_samples)
+
+
+def _appearance_columns(out):
+    if out.column_counts is None:
+        return None
+    counts = np.asarray(out.column_counts)
+    n = len(counts)
+    bearings = column_bearings(n, out.fov_horizontal_deg)
+    step = float(bearings[1] - bearings[0]) if n > 1 else 0.0
+    # right to left, as optic_flow/columns
+    return (column_entropies(counts)[::-1], counts.sum(axis=1)[::-1].astype(float),
+            float(bearings[0]), float(bearings[-1]), step)
 
 
 TAU_HALF = 'time-to-impact of the {} image half (s; negative = receding, NaN = too few '\
@@ -270,6 +288,18 @@ APPEARANCE_HALVES = register(Cue(
      Field('vector.z', '', 'samples per half')),
     _appearance_halves, 'one per processed frame with half_samples > 0, just before its '
     'appearance/cues, same header'))
+APPEARANCE_COLUMNS = register(Cue(
+    'appearance_columns', 'appearance/columns', SCAN, COLUMN, 'appearance', 'with:appearance',
+    (Field('ranges', 'entropy_columns', "each column's TMG: the entropy (bit) of the "
+           "frame's own samples whose centre lies in it, NaN for none, from the right "
+           'column to the left'),
+     Field('intensities', 'appearance_column_samples', 'the samples in each column'),
+     Field('angle_min', '', "the right column's bearing (rad, REP 103: + = left)"),
+     Field('angle_max', '', "the left column's bearing (rad)"),
+     Field('angle_increment', '', "between neighbouring columns (rad): the optic flow's "
+           'columns (lens.column_bearings)')),
+    _appearance_columns, 'one per processed frame with profile_columns > 0, just before '
+    'its appearance/cues, same header'))
 
 
 def nearness(tau):

@@ -96,7 +96,8 @@ def ground_station():
 # the parameters a lens sets, per node (lens.LENSES; config/lens/<lens>.yaml)
 LENS_PARAMETERS = {'delfly_sim': ('fov_horizontal_deg', 'lens_model'),
                    'optic_flow': ('fov_horizontal_deg', 'lens_model', 'tau_fov_deg'),
-                   'rudder_controller': ('fov_horizontal_deg',)}
+                   'rudder_controller': ('fov_horizontal_deg',),
+                   'texton_entropy': ('fov_horizontal_deg',)}
 
 
 def runs(spec, cues):

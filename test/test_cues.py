@@ -99,7 +99,8 @@ def toy():
 # ------------------------------------------------------------------------------- the table
 def test_the_topics_types_and_field_docs_are_the_table():
     assert [c.name for c in C.TABLE.values()] == ['flow', 'flow_halves', 'flow_columns',
-                                                  'appearance', 'appearance_halves']
+                                                  'appearance', 'appearance_halves',
+                                                  'appearance_columns']
     for cue in C.TABLE.values():
         assert T.TYPES[cue.topic] == cue.message
         assert T.FIELDS[cue.topic] == tuple((f.path, f.meaning) for f in cue.fields)
@@ -112,9 +113,12 @@ def test_the_topics_types_and_field_docs_are_the_table():
     # a frame's halves go out before its whole-image message
     assert [c.name for c in C.publish_order('optic_flow')] == ['flow_halves', 'flow_columns',
                                                                'flow']
+    assert [c.name for c in C.publish_order('appearance')] == [
+        'appearance_halves', 'appearance_columns', 'appearance']
     assert C.value_names() == ('tau', 'tau_sigma', 'yaw_rate', 'tau_left', 'tau_right',
                                'tau_columns', 'column_vectors', 'entropy', 'entropy_left',
-                               'entropy_right')
+                               'entropy_right', 'entropy_columns',
+                               'appearance_column_samples')
 
 
 def test_a_bad_row_is_refused_with_its_reason():

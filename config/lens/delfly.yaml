@@ -12,3 +12,6 @@
 /**/rudder_controller:
   ros__parameters:
     fov_horizontal_deg: 61.3
+/**/texton_entropy:
+  ros__parameters:
+    fov_horizontal_deg: 61.3

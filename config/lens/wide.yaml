@@ -13,3 +13,6 @@
 /**/rudder_controller:
   ros__parameters:
     fov_horizontal_deg: 120.0
+/**/texton_entropy:
+  ros__parameters:
+    fov_horizontal_deg: 120.0

@@ -54,7 +54,8 @@ class TextonEntropyNode(Node):
         else:        # read the file only when the path changes; DictionaryError: ValueError
             dictionary = TextonDictionary.load(path)
         engine = TextonEntropy(dictionary, v['samples'], v['image_width'],
-                               v['image_height'], v['random_seed'])
+                               v['image_height'], v['random_seed'], v['profile_columns'],
+                               v['fov_horizontal_deg'], v['column_samples'])
         return (path, dictionary), engine
 
     def _apply(self, prepared, changed):

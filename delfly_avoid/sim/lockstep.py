@@ -135,13 +135,17 @@ def cue_cores(cfg):
     """
     flow = OpticFlow(FlowConfig.from_params({**LENSES[cfg.lens], **cfg.flow}))
     tex_cfg = TextonConfig()
-    tex = TextonEntropy(TextonDictionary.load(default_dictionary_path()), cfg.samples,
-                        tex_cfg.image_width, tex_cfg.image_height, seed=cfg.seed)
     ctl = None
     if CUES[cfg.cues] is not None:    # the controller's lens is the optic flow's
         lens = {'fov_horizontal_deg': flow.config.fov_horizontal_deg}
         ctl = RudderController(ControlConfig.from_params({**CUES[cfg.cues], **lens,
                                                           **cfg.control}))
+    # the appearance per column only where the policy reads it (it costs its own samples)
+    columns = tex_cfg.profile_columns if ctl is not None and \
+        'appearance_columns' in ctl.policy.needs else 0
+    tex = TextonEntropy(TextonDictionary.load(default_dictionary_path()), cfg.samples,
+                        tex_cfg.image_width, tex_cfg.image_height, seed=cfg.seed,
+                        columns=columns, fov_horizontal_deg=flow.config.fov_horizontal_deg)
     return flow, tex, RateGate(tex_cfg.rate_hz), tex_cfg.half_samples, ctl
 
 

@@ -15,7 +15,8 @@
 """
 The appearance variation cue, "TMG" (paper section 2): textons and entropy.
 
-* :class:`TextonDictionary` is the dictionary and its JSON file.
+* :class:`TextonDictionary` is the dictionary and its JSON file (in
+  :mod:`~delfly_avoid.vision.texton_dictionary`, imported here).
 * :class:`TextonEntropy` turns a gray frame into the Shannon entropy (bits) of
   its texton histogram from s random samples, or from every position (s = 0).
 
@@ -33,16 +34,13 @@ import math
 import numpy as np
 
 from .images import resize_gray
-from ..base.configs import field_default, quote
-from ..base.jsonfiles import read_capped, write_atomic
-from ..base.paths import config_path
+from .texton_columns import column_histograms
+# the dictionary and its file live in texton_dictionary; imported from here as ever
+from .texton_dictionary import (  # noqa: F401
+    default_dictionary_path, DictionaryError, MAX_FILE_BYTES, TextonDictionary)
+from ..base.configs import field_default
 from ..base.spec import Param, path_exists_or_empty, RATE
 from ..cues import AppearanceOutput
-
-FORMAT = 'delfly_avoid/texton-dictionary'
-VERSION = 1
-MAX_FILE_BYTES = 4 * 1024 * 1024     # a 30-texton file is ~20 kB; larger is refused unread
-MAX_TEXTONS, MAX_SIDE = 4096, 64
 
 
 @dataclass
@@ -52,7 +50,10 @@ class TextonConfig:
 
     The paper's values: 13 Hz, s = 100 samples in flight, 160 x 120 frames. ``seed`` seeds
     the sample positions (-1: from the OS); ``half_samples`` the samples of each image
-    half for the entropy of the halves (0 = none).
+    half for the entropy of the halves (0 = none); ``profile_columns`` the columns of the
+    appearance per column (the optic flow's columns; 0 = none) over ``fov_horizontal_deg``,
+    from ``column_samples`` samples over the frame drawn apart from the TMG's (0 = the
+    TMG's own, binned by column: about 20 a column at s = 100, too few; docs/evaluation.md).
     """
 
     rate_hz: float = 13.0          # Hz
@@ -61,129 +62,13 @@ class TextonConfig:
     image_height: int = 120        # px
     random_seed: int = 0
     half_samples: int = 100
-
-
-class DictionaryError(ValueError):
-    """A dictionary file that cannot be used."""
-
-
-class TextonDictionary:
-    """n textons of w x h gray levels, with the record of how they were made."""
-
-    def __init__(self, textons, w=5, h=5, made_by=None, lattice=None, calibration=None):
-        textons = np.asarray(textons, dtype=np.float64)
-        if textons.ndim != 2 or textons.shape[1] != w * h:
-            raise DictionaryError(f'textons must be n x {w * h}, got {textons.shape}')
-        if textons.shape[0] < 2:
-            raise DictionaryError('a dictionary needs at least 2 textons')
-        if not np.all(np.isfinite(textons)) or textons.min() < 0 or textons.max() > 255:
-            raise DictionaryError('texton values must be gray levels in [0, 255]')
-        self.textons = np.round(textons).astype(np.float32)
-        self.w, self.h = int(w), int(h)
-        self.made_by = dict(made_by or {})
-        self.lattice = list(lattice) if lattice else None
-        # the thresholds calibrated for this dictionary (evaluate_cues --calibrate), if any
-        self.calibration = dict(calibration) if isinstance(calibration, dict) else None
-
-    @property
-    def n(self):
-        """Return the number of textons."""
-        return self.textons.shape[0]
-
-    def to_json(self):
-        """Return the dictionary as a JSON-serialisable dict (the file format)."""
-        return {
-            'format': FORMAT,
-            'version': VERSION,
-            'description': 'Texton dictionary for the appearance variation cue: n textons of '
-                           'w x h gray levels (0-255), each a row-major list of w*h integers.',
-            'n': self.n, 'w': self.w, 'h': self.h,
-            'lattice': self.lattice,
-            'made_by': self.made_by,
-            **({'calibration': self.calibration} if self.calibration else {}),
-            'textons': self.textons.astype(int).tolist(),
-        }
-
-    def save(self, path):
-        """
-        Write the dictionary file atomically (temp file, then rename).
-
-        Parameters
-        ----------
-        path : str
-            The file to write (JSON).
-
-        """
-        write_atomic(path, self.to_json())
-
-    @classmethod
-    def load(cls, path):
-        """
-        Read and validate a dictionary file; raise DictionaryError when unusable.
-
-        The file is size-capped before it is read (MAX_FILE_BYTES), parsed defensively
-        (deep nesting, huge numbers and NaN are refused) and checked against the schema
-        (types, ranges, shapes) before anything is built from it.
-
-        Parameters
-        ----------
-        path : str
-            The dictionary file (JSON).
-
-        Returns
-        -------
-        TextonDictionary
-            The dictionary.
-
-        """
-        name = quote(str(path))
-        doc = read_capped(path, MAX_FILE_BYTES, DictionaryError, 'dictionary')
-        _check_schema(doc, name)
-        textons = np.asarray(doc['textons'], dtype=np.float64)
-        if textons.shape != (doc['n'], doc['w'] * doc['h']):
-            raise DictionaryError(f'{name}: textons have shape {textons.shape}, '
-                                  f'header says {doc["n"]} x {doc["w"] * doc["h"]}')
-        return cls(textons, doc['w'], doc['h'], doc.get('made_by'), doc.get('lattice'),
-                   doc.get('calibration'))
-
-
-def _int_in(doc, key, lo, hi):
-    v = doc.get(key)
-    return isinstance(v, int) and not isinstance(v, bool) and lo <= v <= hi
-
-
-def _check_schema(doc, name):
-    """Refuse anything but the documented layout (no value is trusted before this)."""
-    if not isinstance(doc, dict) or doc.get('format') != FORMAT:
-        raise DictionaryError(f'{name} is not a {FORMAT} file')
-    if doc.get('version') != VERSION:
-        raise DictionaryError(f'{name}: unsupported version {quote(doc.get("version"))}')
-    for key, lo, hi in (('n', 2, MAX_TEXTONS), ('w', 1, MAX_SIDE), ('h', 1, MAX_SIDE)):
-        if not _int_in(doc, key, lo, hi):
-            raise DictionaryError(f'{name}: {key} must be an integer in {lo}..{hi}, got '
-                                  f'{quote(doc.get(key))}')
-    rows = doc.get('textons')
-    if not isinstance(rows, list) or len(rows) != doc['n'] or not all(
-            isinstance(r, list) and len(r) == doc['w'] * doc['h'] and all(
-                isinstance(v, (int, float)) and not isinstance(v, bool) for v in r)
-            for r in rows):
-        raise DictionaryError(f'{name}: textons must be {doc["n"]} lists of '
-                              f'{doc["w"] * doc["h"]} numbers')
-    for key in ('made_by', 'calibration'):
-        if doc.get(key) is not None and not isinstance(doc[key], dict):
-            raise DictionaryError(f'{name}: {key} must be an object')
-    lattice = doc.get('lattice')
-    if lattice is not None and not (isinstance(lattice, list) and len(lattice) == 2 and all(
-            isinstance(v, int) and not isinstance(v, bool) and v > 0 for v in lattice)):
-        raise DictionaryError(f'{name}: lattice must be [rows, cols]')
-
-
-def default_dictionary_path():
-    """Return the path of the packaged default dictionary (install share or source tree)."""
-    return config_path('textons_default.json')
+    profile_columns: int = 5       # columns of the appearance per column (0 = none)
+    column_samples: int = 1000     # their samples over the frame (0 = the TMG's own)
+    fov_horizontal_deg: float = 61.3   # deg: the lens's, for the columns' bearings
 
 
 HALF_STREAM = 1          # the seed sequence of the halves' sample generator
+COLUMN_STREAM = 2        # ... and of the columns'
 
 
 def entropy_bits(counts):
@@ -213,8 +98,13 @@ class TextonEntropy:
     """Texton histogram and entropy of gray frames (the TMG cue)."""
 
     def __init__(self, dictionary, samples=TextonConfig.samples, width=TextonConfig.image_width,
-                 height=TextonConfig.image_height, seed=TextonConfig.random_seed):
+                 height=TextonConfig.image_height, seed=TextonConfig.random_seed,
+                 columns=TextonConfig.profile_columns,
+                 fov_horizontal_deg=TextonConfig.fov_horizontal_deg,
+                 column_samples=TextonConfig.column_samples):
         self.dictionary = dictionary
+        self.columns, self.fov_horizontal_deg = int(columns), float(fov_horizontal_deg)
+        self.column_samples = int(column_samples)
         self.width, self.height = int(width), int(height)
         if self.width < dictionary.w or self.height < dictionary.h:
             raise ValueError('the frame is smaller than a texton')
@@ -223,6 +113,8 @@ class TextonEntropy:
         # the halves draw from a generator of their own: TMG's samples stay as they were
         self.half_rng = np.random.default_rng(
             None if seed is None or seed < 0 else [int(seed), HALF_STREAM])
+        self.column_rng = np.random.default_rng(
+            None if seed is None or seed < 0 else [int(seed), COLUMN_STREAM])
         w, h = dictionary.w, dictionary.h
         self.out_h, self.out_w = self.height - h + 1, self.width - w + 1
         t = dictionary.textons.astype(np.float64)
@@ -353,13 +245,16 @@ class TextonEntropy:
 
         """
         img = self.prepare(gray) if prepared is None else prepared
-        s = self.samples if samples is None else int(samples)
+        _xs, labels = self._sampled(img, self.samples if samples is None else int(samples))
+        return np.bincount(labels, minlength=self.dictionary.n)
+
+    def _sampled(self, img, s):
+        """Return the left edges (px) and nearest textons of s random samples (0: all)."""
         if s == 0:
             labels = self.labels_all(img)
-        else:
-            ys, xs = self.sample_positions(s)
-            labels = self.labels_at(img, ys, xs)
-        return np.bincount(labels.ravel(), minlength=self.dictionary.n)
+            return np.broadcast_to(np.arange(self.out_w), labels.shape).ravel(), labels.ravel()
+        ys, xs = self.sample_positions(s)
+        return xs, self.labels_at(img, ys, xs)
 
     def entropy(self, gray, samples=None):
         """
@@ -419,7 +314,9 @@ class TextonEntropy:
         Return a frame's TMG and, with ``half_samples``, its halves', resizing it once.
 
         The same numbers as :meth:`entropy` and :meth:`half_entropies` called one after
-        the other (each draws from a generator of its own).
+        the other (each draws from a generator of its own). With ``columns`` > 0 the texton
+        counts per column are left in ``column_counts`` (columns x textons): of
+        ``column_samples`` drawn from a generator of their own, or of the TMG's samples.
 
         Parameters
         ----------
@@ -435,8 +332,19 @@ class TextonEntropy:
 
         """
         img = self.prepare(gray)
-        h = entropy_bits(self.histogram(gray, prepared=img))
+        xs, labels = self._sampled(img, self.samples)
+        h = entropy_bits(np.bincount(labels, minlength=self.dictionary.n))
+        self.column_counts = self._columns(img, xs, labels) if self.columns > 0 else None
         return h, (self._halves(img, half_samples) if half_samples > 0 else None)
+
+    def _columns(self, img, xs, labels):
+        """Return the texton counts per column: of column_samples of their own, or these."""
+        if self.column_samples > 0:
+            k = self.column_rng.integers(0, self.positions, size=self.column_samples)
+            ys, xs = np.divmod(k, self.out_w)
+            labels = self.labels_at(img, ys, xs)
+        return column_histograms(xs, labels, self.dictionary.n, self.columns, self.width,
+                                 self.dictionary.w, self.fov_horizontal_deg)
 
     def output(self, gray, half_samples=0):
         """
@@ -460,7 +368,8 @@ class TextonEntropy:
         """
         h, halves = self.appearance(gray, half_samples)
         return AppearanceOutput(gray, h, halves, self.samples, half_samples,
-                                math.log2(self.dictionary.n))
+                                math.log2(self.dictionary.n), self.column_counts,
+                                self.fov_horizontal_deg)
 
 
 def _default(name):
@@ -486,4 +395,15 @@ PARAMS = (
           'for the entropy of the halves (appearance/halves, for the adaptive controller), '
           "drawn apart from the TMG's own samples; 0 = no halves.", lo=0, hi=100000,
           old='side_samples'),
+    Param('profile_columns', _default('profile_columns'), 'Columns of the appearance per '
+          "column (appearance/columns: each column's TMG from the frame's own samples, the "
+          "optic flow's columns); 0 = none.", lo=0, hi=64),
+    Param('column_samples', _default('column_samples'), 'Random 5x5 samples over the frame '
+          "for the appearance per column, drawn apart from the TMG's own (200 a column of "
+          "five: 0.08 bit from every position's column TMG, 0.8 ms); 0 = the TMG's own "
+          'samples binned by column (20 a column at samples 100: 0.52 bit).', lo=0,
+          hi=100000),
+    Param('fov_horizontal_deg', _default('fov_horizontal_deg'), "The camera's horizontal "
+          "field of view, for the columns' bearings (the DelFly's: 61.3).", lo=1.0, hi=179.0,
+          unit='deg'),
 )
