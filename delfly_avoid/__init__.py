@@ -30,7 +30,7 @@ LAYERS = {
     'base': ('plumbing: parameter rows, configs, plug-ins, files, timing, signals', ()),
     'vision': ('the camera cues: textons, optic flow, lens, images, overlay, capture',
                ('base', 'cues')),
-    'cues': ('the table of cues (vision.lens for the columns)', ('vision',)),
+    'cues': ('the table of cues (vision.lens and texton_columns for the columns)', ('vision',)),
     'topics': ('the topic names, from the cue table', ('cues',)),
     'link': ('command -> MAVLink frames, heartbeat, release, signing', ('base',)),
     'control': ('the synchroniser and the policies', ('base', 'vision', 'cues')),
