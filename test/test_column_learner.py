@@ -68,3 +68,16 @@ def test_a_new_room_is_learned_again_after_reset_and_forgetting_follows_a_change
         assert learner.predict(histograms(rng, [0]))[0][0] == pytest.approx(near, abs=0.1)
     learner.reset()
     assert learner.samples == 0 and learner.predict(histograms(rng, [0]))[1] == 0.0
+
+
+def test_the_probes_score_is_right_on_rows_of_known_answers():
+    from delfly_avoid.tools.bench.column_learner import score
+    truth = np.array([1.0, 3.0, 0.5, 8.0, -2.0])          # s: near are 1.0 and 0.5
+    near = np.array([1.0, 1 / 3, 2.0, 0.125, 0.0])
+    rows = [(t, near, 0.9, near[::-1], truth, near[::-1] * 4, near, t >= 5)
+            for t in np.arange(0, 10, 0.5)]
+    got = score(rows, 0, 10)
+    assert got['learned_err'] == 0.0 and got['auc_learned'] == 1.0
+    assert got['auc_entropy'] == 1.0 - got['auc_flow']    # -entropy ranks as flow reversed
+    assert got['untaught'] == 0.0 and got['confidence'] == 0.9
+    assert score(rows, 20, 30) is None
