@@ -110,7 +110,12 @@ class Interrupts(FirstSignal):
     def _watch(self, fd):
         """Read the signals' numbers off the wakeup fd; end the process on a late one."""
         while True:
-            for signum in os.read(fd, 64):
+            data = os.read(fd, 64)
+            if not data:
+                return                            # the write end is gone: nothing to watch
+            for signum in data:
+                if signum not in self.signals:
+                    continue                      # another Python handler's signal
                 now = time.monotonic()
                 if self.late(now):
                     os.write(2, f'[delfly_avoid] signal {signum} came '
