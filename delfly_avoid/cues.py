@@ -24,9 +24,10 @@ one frame (:class:`FlowOutput`, :class:`AppearanceOutput`) to the values of the 
 fields, or None when the frame gives no message of it.
 
 Both engines go through the table: the optic_flow and texton_entropy nodes publish each
-cue of their source with its ``compute`` and the rudder_controller subscribes to every
-row; the in-process engine (``sim/lockstep.py``) hands the same ``compute``'s values to the
-same :meth:`RudderController.update <delfly_avoid.control.RudderController.update>`.
+cue of their source with its ``compute`` (one nobody subscribes to is not computed) and
+the rudder_controller subscribes to the rows its policy reads; the in-process engine
+(``sim/lockstep.py``) hands the same ``compute``'s values to the same
+:meth:`RudderController.update <delfly_avoid.control.RudderController.update>`.
 A new cue is a core function and one row (:func:`register`); ``topics.py`` takes the
 cue topics' names and types from the rows, and docs/nodes.md's topic tables and every
 node's ``--help`` are generated from them. No rclpy, no other module of the package.
