@@ -69,6 +69,7 @@ class TextonConfig:
 
 HALF_STREAM = 1          # the seed sequence of the halves' sample generator
 COLUMN_STREAM = 2        # ... and of the columns'
+BLOCK = 100              # patches matched in one product (labels_at)
 
 
 def entropy_bits(counts):
@@ -204,8 +205,15 @@ class TextonEntropy:
         flat = img.reshape(-1)
         base = np.asarray(ys, np.intp) * self.width + np.asarray(xs, np.intp)
         patches = flat[base[:, None] + self._offsets[None, :]]
-        scores = patches @ self._a[:, :-1].T + self._a[:, -1]
-        return np.argmin(scores, axis=1)
+        weights, bias = self._a[:, :-1].T, self._a[:, -1]
+        # a product of BLOCK patches at a time: OpenBLAS runs a larger one on threads of
+        # its own that then spin for a while (1000 patches at 13 Hz kept one busy: 100 %
+        # of a core); the scores are exact integers, so the labels are the same
+        labels = np.empty(len(base), np.intp)
+        for k in range(0, len(base), BLOCK):
+            scores = patches[k:k + BLOCK] @ weights + bias
+            labels[k:k + BLOCK] = np.argmin(scores, axis=1)
+        return labels
 
     def sample_positions(self, s):
         """
