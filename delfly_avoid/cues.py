@@ -143,16 +143,20 @@ def _flow_halves(out):
     return e.tau_left, e.tau_right, (e.foe[0] - half) / half
 
 
+def _scan(ranges, intensities, fov_horizontal_deg):
+    """Return a column cue's LaserScan fields from its left-to-right values per column."""
+    bearings = column_bearings(len(ranges), fov_horizontal_deg)
+    step = float(bearings[1] - bearings[0]) if len(ranges) > 1 else 0.0
+    # right to left, as a LaserScan runs counter-clockwise from angle_min
+    return (np.asarray(ranges)[::-1], np.asarray(intensities)[::-1].astype(float),
+            float(bearings[0]), float(bearings[-1]), step)
+
+
 def _flow_columns(out):
     e = out.estimate
-    n = len(e.tau_columns)
-    if n == 0:                                   # no estimate: no profile this frame
+    if len(e.tau_columns) == 0:                  # no estimate: no profile this frame
         return None
-    bearings = column_bearings(n, out.fov_horizontal_deg)
-    step = float(bearings[1] - bearings[0]) if n > 1 else 0.0
-    # right to left, as a LaserScan runs counter-clockwise from angle_min
-    return (e.tau_columns[::-1], e.column_vectors[::-1].astype(float), float(bearings[0]),
-            float(bearings[-1]), step)
+    return _scan(e.tau_columns, e.column_vectors, out.fov_horizontal_deg)
 
 
 def _appearance(out):
@@ -167,12 +171,15 @@ def _appearance_columns(out):
     if out.column_counts is None:
         return None
     counts = np.asarray(out.column_counts)
-    n = len(counts)
-    bearings = column_bearings(n, out.fov_horizontal_deg)
-    step = float(bearings[1] - bearings[0]) if n > 1 else 0.0
-    # right to left, as optic_flow/columns
-    return (column_entropies(counts)[::-1], counts.sum(axis=1)[::-1].astype(float),
-            float(bearings[0]), float(bearings[-1]), step)
+    return _scan(column_entropies(counts), counts.sum(axis=1), out.fov_horizontal_deg)
+
+
+# the bearing fields of a column cue's LaserScan
+SCAN_ANGLES = (
+    Field('angle_min', '', "the right column's bearing (rad, REP 103: + = left)"),
+    Field('angle_max', '', "the left column's bearing (rad)"),
+    Field('angle_increment', '', 'between neighbouring columns (rad): the columns are '
+          'equal sectors of the field of view (lens.column_bearings)'))
 
 
 TAU_HALF = 'time-to-impact of the {} image half (s; negative = receding, NaN = too few '\
@@ -267,11 +274,7 @@ FLOW_COLUMNS = register(Cue(
     (Field('ranges', 'tau_columns', "each column's time-to-impact from the translational "
            'flow (s; negative = receding, NaN = too few vectors), from the right column '
            'to the left'),
-     Field('intensities', 'column_vectors', "each column's flow vectors"),
-     Field('angle_min', '', "the right column's bearing (rad, REP 103: + = left)"),
-     Field('angle_max', '', "the left column's bearing (rad)"),
-     Field('angle_increment', '', 'between neighbouring columns (rad): the columns are '
-           'equal sectors of the field of view (lens.column_bearings)')),
+     Field('intensities', 'column_vectors', "each column's flow vectors"), *SCAN_ANGLES),
     _flow_columns, 'one per frame with an estimate, just before its optic_flow/cues, same '
     'header; profile_columns columns'))
 APPEARANCE = register(Cue(
@@ -292,13 +295,10 @@ APPEARANCE_HALVES = register(Cue(
 APPEARANCE_COLUMNS = register(Cue(
     'appearance_columns', 'appearance/columns', SCAN, COLUMN, 'appearance', 'with:appearance',
     (Field('ranges', 'entropy_columns', "each column's TMG: the entropy (bit) of the "
-           "frame's own samples whose centre lies in it, NaN for none, from the right "
-           'column to the left'),
+           'column samples whose centre lies in it, NaN for none, from the right column '
+           "to the left (the optic flow's columns)"),
      Field('intensities', 'appearance_column_samples', 'the samples in each column'),
-     Field('angle_min', '', "the right column's bearing (rad, REP 103: + = left)"),
-     Field('angle_max', '', "the left column's bearing (rad)"),
-     Field('angle_increment', '', "between neighbouring columns (rad): the optic flow's "
-           'columns (lens.column_bearings)')),
+     *SCAN_ANGLES),
     _appearance_columns, 'one per processed frame with profile_columns > 0, just before '
     'its appearance/cues, same header'))
 

@@ -27,6 +27,30 @@ import numpy as np
 AGE_TOLERANCE_S = 1e-9     # s: a point exactly ``keep_s`` old is still held
 
 
+def aged_confidence(quality, seen, now, keep_s):
+    """
+    Return quality times (1 - age / keep_s), clipped to [0, 1]: what is seen fades.
+
+    Parameters
+    ----------
+    quality : ndarray
+        Each item's quality when it was seen, in [0, 1].
+    seen : ndarray
+        When each was seen (s).
+    now : float
+        The time (s).
+    keep_s : float
+        How long an item is held (s): its confidence is 0 by then.
+
+    Returns
+    -------
+    ndarray
+        Each item's confidence now.
+
+    """
+    return quality * np.clip(1 - (now - seen) / keep_s, 0.0, 1.0)
+
+
 class HeldPoints:
     """
     Points (``a``, ``b``), each with the stamp it was seen at and a quality in [0, 1].
@@ -133,4 +157,4 @@ class HeldPoints:
             Each point's confidence now.
 
         """
-        return self.quality * np.clip(1 - (now - self.seen) / self.keep_s, 0.0, 1.0)
+        return aged_confidence(self.quality, self.seen, now, self.keep_s)

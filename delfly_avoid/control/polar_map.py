@@ -35,7 +35,7 @@ import math
 import numpy as np
 
 from .memory import MAX_GAP_S, MAX_NEARNESS
-from .points import HeldPoints
+from .points import aged_confidence, HeldPoints
 from ..vision.lens import column_bearings
 
 NAN = math.nan
@@ -177,7 +177,7 @@ class PolarMap:
         now = self.stamp if now is None else now
         if now is None:
             return np.zeros(self.n)
-        return self.quality * np.clip(1 - (now - self.seen) / self.keep_s, 0.0, 1.0)
+        return aged_confidence(self.quality, self.seen, now, self.keep_s)
 
     def egocentric(self):
         """Return (bearing off the heading of now (rad), nearness, confidence) of each bin."""
